@@ -230,11 +230,13 @@ impl Gains {
 
     pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|e| {
-            ConfigError::new(path.display().to_string(), format!("cannot read the gains file: {e}"))
+            ConfigError::new(
+                path.display().to_string(),
+                format!("cannot read the gains file: {e}"),
+            )
         })?;
-        Self::from_json_str(&text).map_err(|e| {
-            ConfigError::new(format!("{}: {}", path.display(), e.field), e.rule)
-        })
+        Self::from_json_str(&text)
+            .map_err(|e| ConfigError::new(format!("{}: {}", path.display(), e.field), e.rule))
     }
 }
 
@@ -246,7 +248,10 @@ impl Check {
         if value.is_finite() {
             Ok(value)
         } else {
-            Err(ConfigError::new(field, format!("must be a finite number, got {value}")))
+            Err(ConfigError::new(
+                field,
+                format!("must be a finite number, got {value}"),
+            ))
         }
     }
 

@@ -4,11 +4,21 @@
 //! selected), apply the safety mechanism, extract thrust and roll/pitch references, differentiate them,
 //! run the inner rate MRAC loop, allocate to the eight motors and saturate. All states advance together
 //! by forward Euler with the caller's step h (the reference's "RK4" is Euler in fact, quirk 7).
-use nalgebra::{Matrix3, Matrix6x3, Vector3, Vector6};
+use nalgebra::{DMatrix, Matrix3, Matrix6, Matrix6x3, SMatrix, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
-use crate::config::{ControllerKind, Gains};
+use crate::adaptive::AdaptiveLaw;
+use crate::attitude::{
+    euler_from_rotation, euler_rate_matrix, euler_rate_matrix_derivative, rotation_from_quaternion,
+    thrust_and_tilt_reference, wrap_angle,
+};
+use crate::config::{Check, ControllerKind, Gains};
+use crate::differentiator::Differentiator;
 use crate::error::ConfigError;
+use crate::funnel::Funnel;
+use crate::lyapunov::{max_real_eigenvalue, solve_continuous_lyapunov};
+use crate::mixer::{normalized_command, Mixer};
+use crate::safety::SafetyMechanism;
 use crate::trajectory::{Mission, Trajectory, TrajectorySample};
 
 /// What the vehicle's estimator reports at the start of a tick.
@@ -211,19 +221,282 @@ pub enum StepError {
     NoMission,
 }
 
+/// How far a measured quaternion's norm may be from 1 before the tick is refused; within it, it is normalized.
+const QUATERNION_NORM_TOLERANCE: f64 = 1e-3;
+
+/// Outer-loop parameters (reference §5) and the matrices derived from them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OuterParams {
+    pub k_p: Vector3<f64>,
+    pub k_d: Vector3<f64>,
+    pub k_i: Vector3<f64>,
+    /// A_ref = [[0, I], [−K_P, −K_D]] of eq. (2).
+    pub a_ref: Matrix6<f64>,
+    /// B_ref = [0; I/m̂].
+    pub b_ref: Matrix6x3<f64>,
+    /// Q and P of eq. (14).
+    pub q: Matrix6<f64>,
+    pub p: Matrix6<f64>,
+    pub law: AdaptiveLaw<6, 3, 6>,
+}
+
+/// Inner-loop parameters (reference §8).
+#[derive(Debug, Clone, PartialEq)]
+pub struct InnerParams {
+    pub k_p_angle: Vector3<f64>,
+    pub k_i_angle: Vector3<f64>,
+    pub k_p_rate: Vector3<f64>,
+    pub k_i_rate: Vector3<f64>,
+    pub k_p_rate_ref: Vector3<f64>,
+    pub k_i_rate_ref: Vector3<f64>,
+    /// P_rot of A_rotᵀP + PA_rot = −Q_rot with A_rot = −K_P,ωref.
+    pub p: Matrix3<f64>,
+    pub law: AdaptiveLaw<3, 3, 6>,
+}
+
 /// The controller: validated parameters, the mission trajectory, and the state.
 #[derive(Debug, Clone)]
 pub struct Controller {
     kind: ControllerKind,
+    mass: f64,
+    gravity: f64,
+    inertia: Matrix3<f64>,
+    outer: OuterParams,
+    funnel: Option<Funnel>,
+    safety: Option<SafetyMechanism>,
+    differentiator: Differentiator,
+    inner: InnerParams,
+    mixer: Mixer,
     trajectory: Option<Trajectory>,
     state: ControllerState,
-    _gains: Gains,
+}
+
+fn diag3(field: &str, v: &[f64; 3], allow_zero: bool) -> Result<Vector3<f64>, ConfigError> {
+    for (i, x) in v.iter().enumerate() {
+        let name = format!("{field}[{i}]");
+        if allow_zero {
+            Check::non_negative(&name, *x)?;
+        } else {
+            Check::positive(&name, *x)?;
+        }
+    }
+    Ok(Vector3::from_column_slice(v))
+}
+
+fn lyapunov6(field: &str, a: &Matrix6<f64>, q: &Matrix6<f64>) -> Result<Matrix6<f64>, ConfigError> {
+    let x = solve_continuous_lyapunov(
+        &DMatrix::from_column_slice(6, 6, a.as_slice()),
+        &DMatrix::from_column_slice(6, 6, q.as_slice()),
+    )
+    .map_err(|e| ConfigError::new(field, format!("Lyapunov equation (14): {e}")))?;
+    Ok(Matrix6::from_column_slice(x.as_slice()))
+}
+
+fn symmetric_positive_definite(field: &str, m: &DMatrix<f64>, semi: bool) -> Result<(), ConfigError> {
+    if m.iter().any(|v| !v.is_finite()) {
+        return Err(ConfigError::new(field, "must contain only finite numbers"));
+    }
+    if (m - m.transpose()).abs().max() > 1e-12 * m.abs().max().max(1.0) {
+        return Err(ConfigError::new(field, "must be symmetric"));
+    }
+    let lambda_min = m.clone().symmetric_eigen().eigenvalues.min();
+    if (semi && lambda_min < -1e-12) || (!semi && lambda_min <= 0.0) {
+        let what = if semi {
+            "positive semidefinite"
+        } else {
+            "positive definite"
+        };
+        return Err(ConfigError::new(
+            field,
+            format!("must be {what}, smallest eigenvalue is {lambda_min}"),
+        ));
+    }
+    Ok(())
+}
+
+impl OuterParams {
+    fn new(gains: &Gains, mass: f64) -> Result<Self, ConfigError> {
+        let cfg = &gains.outer;
+        let k_p = diag3("outer.k_p", &cfg.k_p, false)?;
+        let k_d = diag3("outer.k_d", &cfg.k_d, false)?;
+        let k_i = diag3("outer.k_i", &cfg.k_i, true)?;
+        let mut a_ref = Matrix6::zeros();
+        a_ref.fixed_view_mut::<3, 3>(0, 3).copy_from(&Matrix3::identity());
+        a_ref
+            .fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&Matrix3::from_diagonal(&-k_p));
+        a_ref
+            .fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&Matrix3::from_diagonal(&-k_d));
+        let spectral_abscissa = max_real_eigenvalue(&DMatrix::from_column_slice(6, 6, a_ref.as_slice()));
+        if spectral_abscissa >= 0.0 {
+            return Err(ConfigError::new(
+                "outer.k_p",
+                format!("A_ref must be Hurwitz, its largest eigenvalue real part is {spectral_abscissa}"),
+            ));
+        }
+        let mut b_ref = Matrix6x3::zeros();
+        b_ref
+            .fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&(Matrix3::identity() / mass));
+        let q = Matrix6::from_fn(|i, j| cfg.q[i][j]);
+        symmetric_positive_definite("outer.q", &DMatrix::from_column_slice(6, 6, q.as_slice()), false)?;
+        let p = lyapunov6("outer.q", &a_ref, &q)?;
+        let law = AdaptiveLaw::new(
+            "outer",
+            &cfg.gamma_x,
+            &cfg.gamma_r,
+            &cfg.gamma_theta,
+            &cfg.dead_zone,
+            &cfg.projection,
+            &cfg.e_modification,
+        )?;
+        Ok(Self {
+            k_p,
+            k_d,
+            k_i,
+            a_ref,
+            b_ref,
+            q,
+            p,
+            law,
+        })
+    }
+}
+
+impl InnerParams {
+    fn new(gains: &Gains) -> Result<Self, ConfigError> {
+        let cfg = &gains.inner;
+        let k_p_rate_ref = diag3("inner.k_p_rate_ref", &cfg.k_p_rate_ref, false)?;
+        let q = diag3("inner.q", &cfg.q, false)?;
+        let a = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
+            3,
+            k_p_rate_ref.iter().map(|k| -k),
+        ));
+        let p = solve_continuous_lyapunov(
+            &a,
+            &DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(q.as_slice())),
+        )
+        .map_err(|e| ConfigError::new("inner.q", format!("Lyapunov equation for P_rot: {e}")))?;
+        Ok(Self {
+            k_p_angle: diag3("inner.k_p_angle", &cfg.k_p_angle, false)?,
+            k_i_angle: diag3("inner.k_i_angle", &cfg.k_i_angle, true)?,
+            k_p_rate: diag3("inner.k_p_rate", &cfg.k_p_rate, false)?,
+            k_i_rate: diag3("inner.k_i_rate", &cfg.k_i_rate, true)?,
+            k_p_rate_ref,
+            k_i_rate_ref: diag3("inner.k_i_rate_ref", &cfg.k_i_rate_ref, true)?,
+            p: Matrix3::from_column_slice(p.as_slice()),
+            law: AdaptiveLaw::new(
+                "inner",
+                &cfg.gamma_x,
+                &cfg.gamma_r,
+                &cfg.gamma_theta,
+                &cfg.dead_zone,
+                &cfg.projection,
+                &cfg.e_modification,
+            )?,
+        })
+    }
+}
+
+fn check_vector(field: &'static str, v: &Vector3<f64>) -> Result<(), StepError> {
+    match v.iter().find(|x| !x.is_finite()) {
+        Some(value) => Err(StepError::NonFinite { field, value: *value }),
+        None => Ok(()),
+    }
+}
+
+impl Measurement {
+    /// Rejects non-finite values and non-unit quaternions; returns the normalized quaternion.
+    fn validated_quaternion(&self) -> Result<[f64; 4], StepError> {
+        check_vector("position", &self.position)?;
+        check_vector("velocity", &self.velocity)?;
+        check_vector("omega", &self.omega)?;
+        if let Some(value) = self.quaternion.iter().find(|x| !x.is_finite()) {
+            return Err(StepError::NonFinite {
+                field: "quaternion",
+                value: *value,
+            });
+        }
+        let norm = self.quaternion.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
+            return Err(StepError::BadQuaternion { norm });
+        }
+        Ok(self.quaternion.map(|x| x / norm))
+    }
+}
+
+impl ExternalReference {
+    fn validate(&self) -> Result<(), StepError> {
+        check_vector("reference.position", &self.position)?;
+        check_vector("reference.velocity", &self.velocity)?;
+        check_vector("reference.acceleration", &self.acceleration)?;
+        if !self.yaw.is_finite() {
+            return Err(StepError::NonFinite {
+                field: "reference.yaw",
+                value: self.yaw,
+            });
+        }
+        Ok(())
+    }
+
+    fn sample(&self) -> TrajectorySample {
+        TrajectorySample {
+            pos: self.position,
+            vel: self.velocity,
+            acc: self.acceleration,
+            jerk: Vector3::zeros(),
+            yaw: self.yaw,
+            yaw_rate: 0.0,
+            yaw_acc: 0.0,
+        }
+    }
 }
 
 impl Controller {
     /// Validates the gains (every rule of Theorem IV.1 and the pipeline) and builds the controller at t = 0.
-    pub fn new(_gains: &Gains, _mission: Option<&Mission>) -> Result<Self, ConfigError> {
-        todo!("core")
+    pub fn new(gains: &Gains, mission: Option<&Mission>) -> Result<Self, ConfigError> {
+        let mass = Check::positive("vehicle.mass", gains.vehicle.mass)?;
+        let gravity = Check::positive("vehicle.gravity", gains.vehicle.gravity)?;
+        let inertia = Matrix3::from_fn(|i, j| gains.vehicle.inertia[i][j]);
+        symmetric_positive_definite(
+            "vehicle.inertia",
+            &DMatrix::from_column_slice(3, 3, inertia.as_slice()),
+            false,
+        )?;
+        let outer = OuterParams::new(gains, mass)?;
+        let funnel = match (gains.controller, &gains.funnel) {
+            (ControllerKind::Funnel, Some(cfg)) => Some(Funnel::new(cfg, &outer.a_ref, &outer.p, &outer.q)?),
+            (ControllerKind::Funnel, None) => {
+                return Err(ConfigError::new(
+                    "funnel",
+                    "controller = funnel needs a `funnel` section",
+                ))
+            }
+            _ => None,
+        };
+        let safety = if gains.safety.enabled {
+            Some(SafetyMechanism::new(&gains.safety)?)
+        } else {
+            None
+        };
+        let trajectory = mission.map(Trajectory::from_mission).transpose()?;
+        let mut controller = Self {
+            kind: gains.controller,
+            mass,
+            gravity,
+            inertia,
+            outer,
+            funnel,
+            safety,
+            differentiator: Differentiator::new(&gains.differentiator)?,
+            inner: InnerParams::new(gains)?,
+            mixer: Mixer::new(&gains.mixer)?,
+            trajectory,
+            state: ControllerState::initial(None),
+        };
+        controller.reset();
+        Ok(controller)
     }
 
     pub fn kind(&self) -> ControllerKind {
@@ -232,6 +505,22 @@ impl Controller {
 
     pub fn trajectory(&self) -> Option<&Trajectory> {
         self.trajectory.as_ref()
+    }
+
+    pub fn funnel(&self) -> Option<&Funnel> {
+        self.funnel.as_ref()
+    }
+
+    pub fn outer_params(&self) -> &OuterParams {
+        &self.outer
+    }
+
+    pub fn inner_params(&self) -> &InnerParams {
+        &self.inner
+    }
+
+    pub fn mixer(&self) -> &Mixer {
+        &self.mixer
     }
 
     pub fn state(&self) -> &ControllerState {
@@ -245,17 +534,230 @@ impl Controller {
 
     /// Back to t = 0 with the initial state.
     pub fn reset(&mut self) {
-        todo!("core")
+        self.state = ControllerState::initial(self.funnel.as_ref().map(|f| f.eta_initial));
     }
 
     /// Computes the tick's output and the next state without committing it.
     pub fn evaluate(
         &self,
-        _measurement: &Measurement,
-        _reference: &ReferenceInput,
-        _h: f64,
+        measurement: &Measurement,
+        reference: &ReferenceInput,
+        h: f64,
     ) -> Result<(StepOutput, ControllerState), StepError> {
-        todo!("core")
+        if !(h.is_finite() && h > 0.0) {
+            return Err(StepError::BadStep { h });
+        }
+        let quaternion = measurement.validated_quaternion()?;
+        let mut next = self.state.clone();
+        let user = match reference {
+            ReferenceInput::Mission => {
+                let trajectory = self.trajectory.as_ref().ok_or(StepError::NoMission)?;
+                trajectory.sample(self.state.time, &mut next.held_yaw)
+            }
+            ReferenceInput::External(external) => {
+                external.validate()?;
+                external.sample()
+            }
+        };
+        let mut diag = Diagnostics {
+            time: self.state.time,
+            user,
+            ..Diagnostics::default()
+        };
+        let rotation = rotation_from_quaternion(&quaternion);
+        let (p, v, omega) = (measurement.position, measurement.velocity, measurement.omega);
+        let adapt = self.kind != ControllerKind::Baseline;
+
+        // ---- Outer loop (reference §5, eqs. (2), (19), (20)).
+        let outer = &self.outer;
+        let state = &self.state.outer;
+        let x = Vector6::new(p.x, p.y, p.z, v.x, v.y, v.z);
+        let p_ref = state.x_ref.fixed_rows::<3>(0).into_owned();
+        let v_ref = state.x_ref.fixed_rows::<3>(3).into_owned();
+        let r = (-outer.k_i.component_mul(&state.command_integral)
+            + user.acc
+            + outer.k_p.component_mul(&user.pos)
+            + outer.k_d.component_mul(&user.vel))
+            * self.mass;
+        let x_ref_dot = outer.a_ref * state.x_ref + outer.b_ref * r;
+        let v_ref_dot = x_ref_dot.fixed_rows::<3>(3).into_owned();
+        let e = x - state.x_ref;
+        let e_dot = (e - state.previous_error.unwrap_or(e)) / h;
+        let mu_pd = -(outer.k_p.component_mul(&(p - p_ref)) + outer.k_d.component_mul(&(v - v_ref))
+            - v_ref_dot)
+            * self.mass;
+        let v_body = rotation.transpose() * v;
+        let drag_regressor = v_body * (-0.5 * v_body.norm());
+        let phi = Vector6::new(
+            mu_pd.x,
+            mu_pd.y,
+            mu_pd.z,
+            drag_regressor.x,
+            drag_regressor.y,
+            drag_regressor.z,
+        );
+        let mu_ad = AdaptiveLaw::<6, 3, 6>::control(&state.gains, &x, &r, &phi);
+        let mu_raw = mu_pd + mu_ad;
+
+        let constraint = match (&self.funnel, self.state.eta) {
+            (Some(funnel), Some(eta)) => funnel.constraint(eta, &e, &outer.p),
+            _ => crate::funnel::FunnelConstraint {
+                h: 1.0,
+                weighted_error: 0.0,
+                v_e: (e.transpose() * outer.p * e)[0],
+            },
+        };
+        let weighting = match &self.funnel {
+            Some(funnel) => outer.p + funnel.m * constraint.v_e,
+            None => outer.p,
+        };
+        // g = eᵀ(P + V_e M)B / H with B = [0; I].
+        let g: SMatrix<f64, 1, 3> = (e.transpose() * weighting).fixed_columns::<3>(3) / constraint.h;
+        let dead_zone = outer.law.dead_zone.factor(e.norm());
+        if adapt {
+            let rates = outer.law.rates(&state.gains, &x, &r, &phi, &g, dead_zone);
+            next.outer.gains.kx += rates.rates.kx * h;
+            next.outer.gains.kr += rates.rates.kr * h;
+            next.outer.gains.theta += rates.rates.theta * h;
+            diag.outer_projection = rates.projection;
+        }
+
+        // ---- Safety mechanism and thrust/attitude extraction (reference §4, §7).
+        let weight = self.mass * self.gravity;
+        let safety_scale = self.safety.as_ref().map_or(1.0, |s| s.scale(&mu_raw, weight));
+        let mu = mu_raw * safety_scale;
+        let (thrust, roll_ref, pitch_ref) = thrust_and_tilt_reference(&mu, weight, user.yaw);
+
+        // ---- Funnel: ξ, λ_sat, σ_nom and η̇ (eqs. (12), (13), (16), (18)).
+        if let (Some(funnel), Some(eta)) = (&self.funnel, self.state.eta) {
+            let xi = funnel.xi(thrust);
+            let lambda_sat = funnel.lambda_sat(eta, &e, &constraint, &outer.p, &outer.q);
+            let sigma_nom = (eta * xi).min(lambda_sat);
+            let (eta_dot, case) = funnel.eta_rate(eta, &e, &e_dot, constraint.h, sigma_nom);
+            next.eta = Some(funnel.advance_eta(eta, eta_dot, h));
+            diag.eta = eta;
+            diag.eta_dot = eta_dot;
+            diag.eta_case = case;
+            diag.xi = xi;
+            diag.lambda_sat = lambda_sat;
+            diag.sigma_nom = sigma_nom;
+            diag.diameter = funnel.diameter(eta);
+        } else {
+            diag.diameter = 1.0;
+        }
+        next.outer.x_ref += x_ref_dot * h;
+        next.outer.command_integral += (p_ref - user.pos) * h;
+        next.outer.previous_error = Some(e);
+
+        // ---- Reference differentiators for φ_ref, θ_ref.
+        let roll_d = self
+            .differentiator
+            .evaluate(&self.state.roll_ref_differentiator, roll_ref);
+        let pitch_d = self
+            .differentiator
+            .evaluate(&self.state.pitch_ref_differentiator, pitch_ref);
+        next.roll_ref_differentiator.x1 += roll_d.state_dot.x1 * h;
+        next.roll_ref_differentiator.x2 += roll_d.state_dot.x2 * h;
+        next.pitch_ref_differentiator.x1 += pitch_d.state_dot.x1 * h;
+        next.pitch_ref_differentiator.x2 += pitch_d.state_dot.x2 * h;
+
+        // ---- Inner loop (reference §8).
+        let inner = &self.inner;
+        let istate = &self.state.inner;
+        let attitude = euler_from_rotation(&rotation);
+        let attitude_ref = Vector3::new(roll_ref, pitch_ref, user.yaw);
+        let attitude_ref_rate = Vector3::new(roll_d.rate, pitch_d.rate, user.yaw_rate);
+        let attitude_ref_acc = Vector3::new(roll_d.acceleration, pitch_d.acceleration, user.yaw_acc);
+        let angle_error = Vector3::new(
+            attitude.x - attitude_ref.x,
+            attitude.y - attitude_ref.y,
+            wrap_angle(attitude.z - attitude_ref.z),
+        );
+        let j = euler_rate_matrix(&attitude);
+        // J is singular only at θ = ±90°, which the tilt cone keeps far away.
+        let attitude_rate = j.try_inverse().map_or(Vector3::zeros(), |j_inv| j_inv * omega);
+        let j_dot = euler_rate_matrix_derivative(&attitude, &attitude_rate);
+        let angle_error_rate = attitude_rate - attitude_ref_rate;
+        let rate_command_euler = -inner.k_p_angle.component_mul(&angle_error)
+            - inner.k_i_angle.component_mul(&istate.angle_error_integral)
+            + attitude_ref_rate;
+        let rate_command = j * rate_command_euler;
+        let rate_command_dot = j_dot * rate_command_euler
+            + j * (-inner.k_p_angle.component_mul(&angle_error_rate)
+                - inner.k_i_angle.component_mul(&angle_error)
+                + attitude_ref_acc);
+        let r_rot = inner.k_p_rate_ref.component_mul(&rate_command)
+            - inner.k_i_rate_ref.component_mul(&istate.rate_ref_integral)
+            + rate_command_dot;
+        let rate_ref_dot = -inner.k_p_rate_ref.component_mul(&istate.rate_ref) + r_rot;
+        let e_rot = omega - istate.rate_ref;
+        let moment_pi = -(self.inertia
+            * (inner.k_p_rate.component_mul(&e_rot)
+                + inner.k_i_rate.component_mul(&istate.rate_error_integral)
+                - rate_ref_dot));
+        let phi_rot = Vector6::new(
+            moment_pi.x,
+            moment_pi.y,
+            moment_pi.z,
+            omega.y * omega.z,
+            omega.x * omega.z,
+            omega.x * omega.y,
+        );
+        let moment_ad = AdaptiveLaw::<3, 3, 6>::control(&istate.gains, &omega, &r_rot, &phi_rot);
+        let moment = moment_pi + omega.cross(&(self.inertia * omega)) + moment_ad;
+        if adapt {
+            let g_rot: SMatrix<f64, 1, 3> = e_rot.transpose() * inner.p;
+            let dz = inner.law.dead_zone.factor(e_rot.norm());
+            let rates = inner
+                .law
+                .rates(&istate.gains, &omega, &r_rot, &phi_rot, &g_rot, dz);
+            next.inner.gains.kx += rates.rates.kx * h;
+            next.inner.gains.kr += rates.rates.kr * h;
+            next.inner.gains.theta += rates.rates.theta * h;
+            diag.inner_projection = rates.projection;
+        }
+        next.inner.angle_error_integral += angle_error * h;
+        next.inner.rate_ref += rate_ref_dot * h;
+        next.inner.rate_ref_integral += (istate.rate_ref - rate_command) * h;
+        next.inner.rate_error_integral += e_rot * h;
+        next.time = self.state.time + h;
+
+        // ---- Allocation and saturation.
+        let motor_requested = self.mixer.allocate([thrust, moment.x, moment.y, moment.z]);
+        let motor_thrust = self.mixer.saturate(&motor_requested);
+        let motor_command = motor_thrust.map(normalized_command);
+
+        diag.x_ref = state.x_ref;
+        diag.error = e;
+        diag.error_norm = e.norm();
+        let user_x = Vector6::new(
+            user.pos.x, user.pos.y, user.pos.z, user.vel.x, user.vel.y, user.vel.z,
+        );
+        diag.user_error_norm = (x - user_x).norm();
+        diag.weighted_error = constraint.weighted_error;
+        diag.constraint = constraint.h;
+        diag.v_e = constraint.v_e;
+        diag.dead_zone = dead_zone;
+        diag.outer_gain_norms = AdaptiveLaw::<6, 3, 6>::norms(&state.gains);
+        diag.inner_gain_norms = AdaptiveLaw::<3, 3, 6>::norms(&istate.gains);
+        diag.mu_pd = mu_pd;
+        diag.mu_ad = mu_ad;
+        diag.mu_raw = mu_raw;
+        diag.mu = mu;
+        diag.safety_scale = safety_scale;
+        diag.attitude = attitude;
+        diag.attitude_ref = attitude_ref;
+        diag.rate_ref = istate.rate_ref;
+
+        let output = StepOutput {
+            motor_thrust,
+            motor_requested,
+            motor_command,
+            thrust,
+            moment,
+            diagnostics: diag,
+        };
+        Ok((output, next))
     }
 
     /// Computes the tick's output from (state, measurement) and advances the state by h.
@@ -268,5 +770,30 @@ impl Controller {
         let (output, next) = self.evaluate(measurement, reference, h)?;
         self.state = next;
         Ok(output)
+    }
+}
+
+impl ControllerState {
+    fn initial(eta: Option<f64>) -> Self {
+        Self {
+            time: 0.0,
+            outer: OuterState {
+                x_ref: Vector6::zeros(),
+                command_integral: Vector3::zeros(),
+                gains: AdaptiveLaw::<6, 3, 6>::zero_gains(),
+                previous_error: None,
+            },
+            eta,
+            inner: InnerState {
+                angle_error_integral: Vector3::zeros(),
+                rate_ref: Vector3::zeros(),
+                rate_ref_integral: Vector3::zeros(),
+                rate_error_integral: Vector3::zeros(),
+                gains: AdaptiveLaw::<3, 3, 6>::zero_gains(),
+            },
+            roll_ref_differentiator: DifferentiatorState::default(),
+            pitch_ref_differentiator: DifferentiatorState::default(),
+            held_yaw: 0.0,
+        }
     }
 }

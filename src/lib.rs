@@ -1,11 +1,17 @@
 //! Robust multi-constraint funnel MRAC (Theorem IV.1 of the paper) and the X8 flight pipeline.
 #![forbid(unsafe_code)]
 
+pub mod adaptive;
+pub mod attitude;
 pub mod config;
 pub mod controller;
+pub mod differentiator;
 pub mod error;
+pub mod funnel;
 pub mod lyapunov;
+pub mod mixer;
 pub mod projection;
+pub mod safety;
 pub mod trajectory;
 
 pub use config::{ControllerKind, Gains};
