@@ -1,0 +1,269 @@
+"""``python -m sim``: fly one run, all six runs + the report, or only the report.
+
+Exit status: 0 when every requested run was flown (a run whose plant diverged, or a claim that does not hold, is a
+finding reported in the summary, not a failure); 1 when a run could not be done for a software reason (no FMU, an
+FMU call failing, a file that cannot be written); 2 for bad command-line input; 3 for ``run`` when that single run
+diverged (its partial log is written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from sim.missions import (
+    ALL_RUNS,
+    CONDITIONS,
+    CONTROLLERS,
+    DEFAULT_DURATION,
+    DEFAULT_ROPE_ELEMENTS,
+    DEFAULT_STEP,
+    MissionConfig,
+)
+
+EXIT_OK = 0
+EXIT_SOFTWARE = 1
+EXIT_USAGE = 2
+EXIT_DIVERGED = 3
+
+log = logging.getLogger("sim")
+
+
+def _positive_float(name: str) -> type:
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{name} must be a number, got {text!r}"
+            ) from None
+        if not value > 0.0 or value == float("inf"):
+            raise argparse.ArgumentTypeError(
+                f"{name} must be a finite number > 0, got {text!r}"
+            )
+        return value
+
+    parse.__name__ = name  # argparse names the type in its messages
+    return parse  # type: ignore[return-value]
+
+
+def _positive_int(name: str) -> type:
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{name} must be an integer, got {text!r}"
+            ) from None
+        if value < 1:
+            raise argparse.ArgumentTypeError(f"{name} must be >= 1, got {text!r}")
+        return value
+
+    parse.__name__ = name
+    return parse  # type: ignore[return-value]
+
+
+def _add_run_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--duration",
+        type=_positive_float("duration"),
+        default=DEFAULT_DURATION,
+        help=f"simulated seconds (default {DEFAULT_DURATION}, the paper's horizon)",
+    )
+    p.add_argument(
+        "--step",
+        type=_positive_float("step"),
+        default=DEFAULT_STEP,
+        help=f"communication step in s, one controller tick each (default {DEFAULT_STEP} = 200 Hz)",
+    )
+    p.add_argument(
+        "--rope-elements",
+        type=_positive_int("rope-elements"),
+        default=DEFAULT_ROPE_ELEMENTS,
+        help=f"ANCF cable elements of the off-nominal rope (default {DEFAULT_ROPE_ELEMENTS})",
+    )
+    p.add_argument(
+        "--substeps",
+        type=_positive_int("substeps"),
+        default=1,
+        help="plant solver steps per communication step, thrust held (default 1)",
+    )
+    p.add_argument(
+        "--plant-loop",
+        choices=("step", "run"),
+        default="step",
+        help="'step': the master steps the plant; 'run': exudyn owns the loop (faster, same results)",
+    )
+    p.add_argument(
+        "--fmu",
+        type=Path,
+        default=Path("build/FunnelMRAC.fmu"),
+        help="controller FMU (default build/FunnelMRAC.fmu, built by `make fmu`)",
+    )
+    _add_common(p)
+
+
+def _add_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("results"),
+        help="results directory (default results/)",
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "-v",
+        "--verbose",
+        action="store_true",
+        help="debug logging (FMU messages included)",
+    )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m sim",
+        description="Fly the FunnelMRAC FMU on the exudyn X8 plant and report the paper's experiment.",
+        epilog="Exit status: 0 done (failing claims are findings), 1 software failure, 2 bad input, "
+        "3 (run) the run diverged.",
+    )
+    sub = parser.add_subparsers(
+        dest="command", metavar="{run,all,report}", required=True
+    )
+    run = sub.add_parser(
+        "run",
+        help="fly one condition × controller",
+        description="Fly one run; writes <out>/<condition>/<controller>.csv and .json.",
+    )
+    run.add_argument(
+        "--condition",
+        choices=CONDITIONS,
+        required=True,
+        help="nominal: X8 alone; offnominal: + rope and ball",
+    )
+    run.add_argument(
+        "--controller",
+        choices=CONTROLLERS,
+        required=True,
+        help="funnel, classical or baseline",
+    )
+    _add_run_options(run)
+    every = sub.add_parser(
+        "all",
+        help="the six runs, then the report",
+        description="Fly nominal and offnominal × funnel, classical, baseline, then write the report.",
+    )
+    _add_run_options(every)
+    rep = sub.add_parser(
+        "report",
+        help="figures and summary from existing runs",
+        description="Recompute metrics and claims from <out>/*/*.csv; write figures and summary.",
+    )
+    _add_common(rep)
+    return parser
+
+
+def _configure_logging(verbose: bool) -> None:
+    logging.basicConfig(
+        level=logging.DEBUG if verbose else logging.INFO,
+        format="%(levelname)s %(name)s: %(message)s",
+    )
+    # matplotlib and PIL are chatty at DEBUG and say nothing about our runs
+    for name in ("matplotlib", "PIL"):
+        logging.getLogger(name).setLevel(logging.WARNING)
+
+
+def _config(args: argparse.Namespace, condition: str, controller: str) -> MissionConfig:
+    return MissionConfig(
+        condition=condition,  # type: ignore[arg-type]
+        controller=controller,  # type: ignore[arg-type]
+        duration=args.duration,
+        step=args.step,
+        rope_elements=args.rope_elements,
+        substeps=args.substeps,
+    )
+
+
+def _fly(args: argparse.Namespace, config: MissionConfig) -> int:
+    """One run; returns an exit status. Imports the plant lazily so that ``--help`` stays fast."""
+    from sim.fmu_slave import FmuError, FmuNotFoundError
+    from sim.master import SimulationDiverged, run_mission
+    from sim.report import SOFTWARE_CAUSES
+
+    try:
+        result = run_mission(
+            config,
+            fmu_path=args.fmu,
+            out_dir=args.out,
+            progress=not args.no_progress,
+            plant_loop=args.plant_loop,
+        )
+    except SimulationDiverged as exc:
+        log.warning("%s", exc)
+        return EXIT_SOFTWARE if exc.cause in SOFTWARE_CAUSES else EXIT_DIVERGED
+    except (FmuNotFoundError, FmuError, OSError) as exc:
+        log.error("%s could not be flown: %s", config.run_id, exc)
+        return EXIT_SOFTWARE
+    w = result.metadata["wall_time"]
+    log.info(
+        "%s: %d steps, wall %.2f s (real-time factor %.1f) -> %s",
+        config.run_id,
+        result.metadata["steps_completed"],
+        w["total"],  # type: ignore[index]
+        result.metadata["real_time_factor"],
+        result.csv_path,
+    )
+    return EXIT_OK
+
+
+def _report(out: Path) -> int:
+    from sim.report import ReportError, build_report
+
+    try:
+        rep = build_report(out)
+    except (ReportError, OSError) as exc:
+        log.error("report failed: %s", exc)
+        return EXIT_SOFTWARE
+    claims = rep.summary["claims"]
+    verdicts = ", ".join(
+        f"{k} {'holds' if v.get('holds') else 'does NOT hold'}"
+        for k, v in claims.items()
+    )  # type: ignore[union-attr]
+    print(f"summary: {rep.summary_json} and {rep.summary_md}")
+    print(
+        f"figures: {rep.figures[0].parent}/ ({', '.join(p.name for p in rep.figures)})"
+    )
+    print(f"claims: {verdicts}")
+    return EXIT_OK
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    _configure_logging(args.verbose)
+    if args.command == "report":
+        return _report(args.out)
+    try:
+        if args.command == "run":
+            configs = [_config(args, args.condition, args.controller)]
+        else:
+            configs = [_config(args, c, k) for c, k in ALL_RUNS]
+    except ValueError as exc:  # e.g. a duration shorter than one step
+        parser.error(str(exc))
+    if args.command == "run":
+        return _fly(args, configs[0])
+    statuses = [_fly(args, c) for c in configs]
+    software = [
+        c.run_id for c, s in zip(configs, statuses, strict=True) if s == EXIT_SOFTWARE
+    ]
+    rep = _report(args.out)
+    if software:
+        log.error("runs that could not be done: %s", ", ".join(software))
+        return EXIT_SOFTWARE
+    return rep
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,437 @@
+"""Thin typed wrapper over fmpy's FMU2Slave for the controller FMU.
+
+* The FMU is read (modelDescription, validated) and extracted once per :class:`FmuSlave`; the directory goes away
+  with :meth:`FmuSlave.close`.
+* Variables are looked up by name; value references always come from the modelDescription.
+* The FMU's log messages go to Python ``logging`` (logger ``sim.fmu``) through fmpy's native logger proxy, which
+  does the printf formatting ctypes cannot; the last messages are kept so an :class:`FmuError` can quote them.
+  The proxy stores *one* Python callback in a C global, so every instance shares one process-lifetime callback
+  (:data:`_ROUTER`) that dispatches by ``componentEnvironment``: a callback owned by an instance could be freed
+  while the C global still points at it.
+* The hot path (:meth:`set_real` / :meth:`get_real` / :meth:`do_step`) uses value-reference arrays and value
+  buffers prepared once (:meth:`real_block`), so one step allocates nothing.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import itertools
+import logging
+import shutil
+import threading
+from collections import deque
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+from typing import Self
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (
+    FMU2Slave,
+    calloc,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    free,
+)
+from fmpy.logging import addLoggerProxy
+from numpy.typing import NDArray
+
+LOGGER_NAME = "sim.fmu"
+_STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
+_LEVEL = (
+    logging.INFO,
+    logging.WARNING,
+    logging.WARNING,
+    logging.ERROR,
+    logging.CRITICAL,
+    logging.INFO,
+)
+
+
+LogSink = Callable[[int, int, str, str, str], None]
+"""(environment id, status, instance name, category, message) → None."""
+
+
+class _LogRouter:
+    """The one logger callback handed to fmpy's proxy, dispatching each message to its instance by environment id."""
+
+    def __init__(self) -> None:
+        self._sinks: dict[int, LogSink] = {}
+        self._ids = itertools.count(1)
+        self._lock = threading.Lock()
+        self.orphans: deque[str] = deque(maxlen=100)
+
+    def register(self, sink: LogSink) -> int:
+        with self._lock:
+            env = next(self._ids)
+            self._sinks[env] = sink
+        return env
+
+    def unregister(self, env: int) -> None:
+        with self._lock:
+            self._sinks.pop(env, None)
+
+    def __call__(
+        self,
+        env: int | None,
+        instance: bytes | None,
+        status: int,
+        category: bytes | None,
+        message: bytes | None,
+    ) -> None:
+        name = instance.decode("utf-8", "replace") if instance else ""
+        cat = category.decode("utf-8", "replace") if category else ""
+        text = message.decode("utf-8", "replace") if message else ""
+        sink = self._sinks.get(int(env)) if env else None
+        if sink is None:
+            # A message from an instance we did not create (or after it was freed) is not dropped silently.
+            self.orphans.append(f"{name} [{cat}] {text}")
+            logging.getLogger(LOGGER_NAME).warning("%s [%s] %s", name, cat, text)
+            return
+        sink(int(env), status, name, cat, text)
+
+
+_ROUTER = _LogRouter()
+# Kept alive for the whole process: fmpy's proxy keeps a pointer to it in a C global.
+_LOGGER_THUNK = fmi2CallbackLoggerTYPE(_ROUTER)
+_ALLOCATE = fmi2CallbackAllocateMemoryTYPE(calloc)
+_FREE = fmi2CallbackFreeMemoryTYPE(free)
+
+
+class FmuNotFoundError(FileNotFoundError):
+    """The FMU archive does not exist."""
+
+
+class FmuError(RuntimeError):
+    """An FMI call returned Discard, Error or Fatal (or the FMU could not be instantiated)."""
+
+    def __init__(
+        self, function: str, status: int | None, messages: Sequence[str] = ()
+    ) -> None:
+        label = (
+            _STATUS[status]
+            if status is not None and 0 <= status < len(_STATUS)
+            else "failed"
+        )
+        tail = f": {messages[-1]}" if messages else ""
+        super().__init__(f"{function} returned {label}{tail}")
+        self.function = function
+        self.status = status
+        self.messages = list(messages)
+
+
+@dataclass(frozen=True)
+class Variable:
+    name: str
+    vr: int
+    type: str
+    """Real, Integer, Boolean, String or Enumeration."""
+    causality: str
+    variability: str
+    initial: str | None
+    start: str | None
+    items: Mapping[str, int] | None = None
+    """Enumeration items (name → value), None for other types."""
+
+
+class RealBlock:
+    """Value references of a fixed list of Real (or Integer) variables, with a reusable value buffer."""
+
+    def __init__(
+        self, names: Sequence[str], vrs: Sequence[int], integer: bool = False
+    ) -> None:
+        self.names = tuple(names)
+        self.n = len(vrs)
+        self._vr = (ctypes.c_uint * self.n)(*vrs)
+        self.integer = integer
+        self.buffer: NDArray[np.float64] | NDArray[np.int32] = np.zeros(
+            self.n, dtype=np.int32 if integer else float
+        )
+        ctype = ctypes.c_int if integer else ctypes.c_double
+        self._ptr = self.buffer.ctypes.data_as(ctypes.POINTER(ctype))
+
+    def __len__(self) -> int:
+        return self.n
+
+
+class FmuSlave:
+    """One controller instance from an FMU archive. Use as a context manager, or call :meth:`close`."""
+
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        instance_name: str = "controller",
+        validate: bool = True,
+        logger_name: str = LOGGER_NAME,
+        keep_messages: int = 200,
+    ) -> None:
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise FmuNotFoundError(f"{self.path} not found: run `make fmu`")
+        self.model_description = read_model_description(
+            str(self.path), validate=validate
+        )
+        if self.model_description.coSimulation is None:
+            raise FmuError(
+                "read_model_description",
+                None,
+                [f"{self.path} is not a Co-Simulation FMU"],
+            )
+        self.instance_name = instance_name
+        self.log = logging.getLogger(logger_name)
+        self.messages: deque[str] = deque(maxlen=keep_messages)
+        self.variables: dict[str, Variable] = {}
+        for v in self.model_description.modelVariables:
+            items = None
+            if v.type == "Enumeration" and v.declaredType is not None:
+                items = {str(it.name): int(it.value) for it in v.declaredType.items}
+            self.variables[v.name] = Variable(
+                name=v.name,
+                vr=int(v.valueReference),
+                type=str(v.type),
+                causality=str(v.causality),
+                variability=str(v.variability),
+                initial=None if v.initial is None else str(v.initial),
+                start=None if v.start is None else str(v.start),
+                items=items,
+            )
+        self._unzip_dir: str | None = extract(str(self.path))
+        self._fmu: FMU2Slave | None = None
+        self._callbacks: fmi2CallbackFunctions | None = None
+        self._env: int | None = None
+
+    # ------------------------------------------------------------------------------------------------------------
+    # Model description queries
+    # ------------------------------------------------------------------------------------------------------------
+
+    @property
+    def guid(self) -> str:
+        return str(self.model_description.guid)
+
+    @property
+    def model_identifier(self) -> str:
+        return str(self.model_description.coSimulation.modelIdentifier)
+
+    def variable(self, name: str) -> Variable:
+        try:
+            return self.variables[name]
+        except KeyError:
+            raise KeyError(f"{self.path.name} declares no variable {name!r}") from None
+
+    def names(self, causality: str, types: Iterable[str]) -> list[str]:
+        """Variable names of a causality and base types, in modelDescription order."""
+        wanted = set(types)
+        return [
+            v.name
+            for v in self.variables.values()
+            if v.causality == causality and v.type in wanted
+        ]
+
+    def enumeration_items(self, name: str) -> dict[str, int]:
+        v = self.variable(name)
+        if v.items is None:
+            raise TypeError(f"{name} is a {v.type}, not an Enumeration")
+        return dict(v.items)
+
+    def real_block(self, names: Sequence[str]) -> RealBlock:
+        bad = [n for n in names if self.variable(n).type != "Real"]
+        if bad:
+            raise TypeError(f"not Real variables: {', '.join(bad)}")
+        return RealBlock(names, [self.variables[n].vr for n in names])
+
+    def integer_block(self, names: Sequence[str]) -> RealBlock:
+        bad = [
+            n for n in names if self.variable(n).type not in ("Integer", "Enumeration")
+        ]
+        if bad:
+            raise TypeError(f"not Integer/Enumeration variables: {', '.join(bad)}")
+        return RealBlock(names, [self.variables[n].vr for n in names], integer=True)
+
+    # ------------------------------------------------------------------------------------------------------------
+    # Life cycle
+    # ------------------------------------------------------------------------------------------------------------
+
+    def _on_log(
+        self, _env: int, status: int, instance: str, category: str, text: str
+    ) -> None:
+        self.messages.append(f"[{category}] {text}" if category else text)
+        level = _LEVEL[status] if 0 <= status < len(_LEVEL) else logging.ERROR
+        self.log.log(
+            level, "%s [%s] %s", instance or self.instance_name, category, text
+        )
+
+    def _call(self, function: str, *args: object) -> None:
+        """Run ``FMU2Slave.<function>(*args)``, turning fmpy's FMICallException into :class:`FmuError`."""
+        fmu = self._require()
+        try:
+            getattr(fmu, function)(*args)
+        except FMICallException as exc:
+            raise FmuError(
+                exc.function, getattr(exc, "status", None), list(self.messages)
+            ) from exc
+
+    def _require(self) -> FMU2Slave:
+        if self._fmu is None:
+            raise RuntimeError("FMU not instantiated")
+        return self._fmu
+
+    def instantiate(self, *, logging_on: bool = False) -> None:
+        if self._fmu is not None:
+            raise RuntimeError("FMU already instantiated")
+        self._env = _ROUTER.register(self._on_log)
+        cb = fmi2CallbackFunctions()
+        cb.logger = _LOGGER_THUNK
+        cb.allocateMemory = _ALLOCATE
+        cb.freeMemory = _FREE
+        cb.componentEnvironment = ctypes.c_void_p(self._env)
+        addLoggerProxy(ctypes.byref(cb))
+        self._callbacks = cb  # fmi2Instantiate may keep a pointer to the struct itself
+        fmu = FMU2Slave(
+            guid=self.guid,
+            unzipDirectory=self._unzip_dir,
+            modelIdentifier=self.model_identifier,
+            instanceName=self.instance_name,
+        )
+        try:
+            fmu.instantiate(visible=False, callbacks=cb, loggingOn=logging_on)
+        except (
+            Exception
+        ) as exc:  # fmpy raises a bare Exception when fmi2Instantiate returns NULL
+            fmu.freeLibrary()
+            _ROUTER.unregister(self._env)
+            raise FmuError("fmi2Instantiate", None, [*self.messages, str(exc)]) from exc
+        self._fmu = fmu
+
+    def setup_experiment(
+        self, start_time: float = 0.0, stop_time: float | None = None
+    ) -> None:
+        self._call("setupExperiment", None, start_time, stop_time)
+
+    def enter_initialization_mode(self) -> None:
+        self._call("enterInitializationMode")
+
+    def exit_initialization_mode(self) -> None:
+        self._call("exitInitializationMode")
+
+    def do_step(self, t: float, h: float) -> None:
+        fmu = self._require()
+        try:
+            fmu.fmi2DoStep(fmu.component, t, h, 1)
+        except FMICallException as exc:
+            raise FmuError(
+                exc.function, getattr(exc, "status", None), list(self.messages)
+            ) from exc
+
+    def terminate(self) -> None:
+        self._call("terminate")
+
+    def close(self) -> None:
+        """Free the instance (if any), unload the library and remove the extracted archive. Idempotent."""
+        if self._fmu is not None:
+            fmu, self._fmu = self._fmu, None
+            try:
+                fmu.freeInstance()
+            except Exception:  # an instance in the fatal state may not accept anything; unload regardless
+                self.log.debug("fmi2FreeInstance failed", exc_info=True)
+                try:
+                    fmu.freeLibrary()
+                except Exception:
+                    self.log.debug("freeLibrary failed", exc_info=True)
+        if self._env is not None:
+            _ROUTER.unregister(self._env)
+            self._env = None
+        if self._unzip_dir is not None:
+            shutil.rmtree(self._unzip_dir, ignore_errors=True)
+            self._unzip_dir = None
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    # ------------------------------------------------------------------------------------------------------------
+    # Values
+    # ------------------------------------------------------------------------------------------------------------
+
+    def set_parameters(self, values: Mapping[str, float | int | str | bool]) -> None:
+        """Set variables by name, by their declared type. An Enumeration accepts an item name or its value."""
+        for name, value in values.items():
+            v = self.variable(name)
+            if v.type == "Real":
+                self._call("setReal", [v.vr], [float(value)])
+            elif v.type in ("Integer", "Enumeration"):
+                self._call("setInteger", [v.vr], [self._integer_value(v, value)])
+            elif v.type == "Boolean":
+                self._call("setBoolean", [v.vr], [bool(value)])
+            elif v.type == "String":
+                self._call("setString", [v.vr], [str(value)])
+            else:
+                raise TypeError(f"cannot set {name}: unsupported type {v.type}")
+
+    @staticmethod
+    def _integer_value(v: Variable, value: float | str | bool) -> int:
+        if isinstance(value, str):
+            by_name = {k.lower(): n for k, n in (v.items or {}).items()}
+            if value.lower() not in by_name:
+                allowed = ", ".join(v.items) if v.items else "integers"
+                raise ValueError(f"{v.name} has no item {value!r} (allowed: {allowed})")
+            return by_name[value.lower()]
+        if isinstance(value, float) and not value.is_integer():
+            raise ValueError(f"{v.name} needs an integer, got {value!r}")
+        return int(value)
+
+    def set_real(
+        self, block: RealBlock, values: NDArray[np.float64] | Sequence[float]
+    ) -> None:
+        """Set ``block``'s variables (in block order) from ``values``."""
+        fmu = self._require()
+        block.buffer[:] = values
+        try:
+            fmu.fmi2SetReal(fmu.component, block._vr, block.n, block._ptr)
+        except FMICallException as exc:
+            raise FmuError(
+                exc.function, getattr(exc, "status", None), list(self.messages)
+            ) from exc
+
+    def get_real(self, block: RealBlock) -> NDArray[np.float64]:
+        """Current values of ``block``'s Real variables; the returned array is the block's buffer (copy to keep)."""
+        fmu = self._require()
+        try:
+            fmu.fmi2GetReal(fmu.component, block._vr, block.n, block._ptr)
+        except FMICallException as exc:
+            raise FmuError(
+                exc.function, getattr(exc, "status", None), list(self.messages)
+            ) from exc
+        return block.buffer  # type: ignore[return-value]
+
+    def get_integer(self, block: RealBlock) -> NDArray[np.int32]:
+        fmu = self._require()
+        try:
+            fmu.fmi2GetInteger(fmu.component, block._vr, block.n, block._ptr)
+        except FMICallException as exc:
+            raise FmuError(
+                exc.function, getattr(exc, "status", None), list(self.messages)
+            ) from exc
+        return block.buffer  # type: ignore[return-value]
+
+    def get_string(self, name: str) -> str:
+        fmu = self._require()
+        try:
+            value = fmu.getString([self.variable(name).vr])[0]
+        except FMICallException as exc:
+            raise FmuError(
+                exc.function, getattr(exc, "status", None), list(self.messages)
+            ) from exc
+        return value.decode("utf-8") if isinstance(value, bytes) else str(value)

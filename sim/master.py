@@ -1,0 +1,489 @@
+"""Co-simulation master: the controller FMU and the exudyn plant, one communication step at a time.
+
+Per step k = 0..N−1 (reference §3, "FMU mapping"):
+
+1. read the plant state at t_k (tracking-marker p, v; quaternion body FRD → NED; ω in FRD);
+2. set the FMU inputs, ``doStep(t_k, h)``: the FMU computes u_k from (y_k, measurements at t_k);
+3. read ``motor.thrust[1..8]`` (after saturation) and every other Real/Integer output;
+4. ``plant.step(thrusts)``: the thrusts are held (ZOH) over [t_k, t_k + h].
+
+Row k of the log is (t_k, plant state at t_k, FMU outputs of doStep(t_k)): the error at t_k beside the u_k it caused.
+
+**t = 0 thrust.** The plant defers its solver initialisation (and thus its initial accelerations) to its first step
+and then uses the first thrust it is given; the master builds it with ``initial_thrust=None``, so the solver starts
+with exactly u_0 = the output of ``doStep(0, h)``. No second evaluation of the controller (e.g. reading outputs in
+initialization mode) is needed, and nothing can make the plant's initial thrust disagree with the logged u_0.
+
+**Divergence.** A :class:`sim.plant.PlantDivergence` (solver failure, non-finite state, rope strain beyond
+``max_rope_strain``), a non-finite FMU output, the ball centre (offnominal) or the COM (nominal) below the floor
+(NED z > ``floor_z_ned``), ‖e‖ > ``max_error_norm``, or an FMU call failing stops the run. The CSV up to and including
+the last logged row is still written, the sidecar says ``"diverged": true`` with the time and cause, and
+:class:`SimulationDiverged` is raised.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import platform
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field, is_dataclass, replace
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+from tqdm import tqdm
+
+from sim.fmu_slave import FmuError, FmuSlave
+from sim.missions import MissionConfig
+from sim.plant import PlantDivergence, PlantState, X8Plant
+from sim.vehicle import PayloadParams, VehicleParams
+
+log = logging.getLogger("sim.master")
+
+DEFAULT_FMU = Path("build/FunnelMRAC.fmu")
+INPUT_NAMES: tuple[str, ...] = (
+    "pos.x", "pos.y", "pos.z",
+    "vel.x", "vel.y", "vel.z",
+    "quat.w", "quat.x", "quat.y", "quat.z",
+    "omega.x", "omega.y", "omega.z",
+)  # fmt: skip
+THRUST_NAMES: tuple[str, ...] = tuple(f"motor.thrust[{i}]" for i in range(1, 9))
+CONTROLLER_CODES: Mapping[str, int] = {"funnel": 1, "classical": 2, "baseline": 3}
+"""Used only when ``controller`` is a plain Integer; an Enumeration is resolved from its declared items."""
+OPTIONAL_PARAMETERS = frozenset({"reference"})
+"""Set only when the FMU declares them (their default is already the mission)."""
+
+PLANT_COLUMNS: tuple[str, ...] = (
+    "time",
+    "plant.pos.x", "plant.pos.y", "plant.pos.z",
+    "plant.vel.x", "plant.vel.y", "plant.vel.z",
+    "plant.quat.w", "plant.quat.x", "plant.quat.y", "plant.quat.z",
+    "plant.euler.roll", "plant.euler.pitch", "plant.euler.yaw",
+    "plant.omega.x", "plant.omega.y", "plant.omega.z",
+    "plant.com.x", "plant.com.y", "plant.com.z",
+    "plant.ball.x", "plant.ball.y", "plant.ball.z",
+    "plant.rope.tension", "plant.rope.stretch",
+)  # fmt: skip
+"""Plant signals at t_k; ball and rope columns are NaN without payload (same header for every run)."""
+
+
+class SimulationDiverged(RuntimeError):
+    """A run stopped early; the partial CSV is at ``csv_path``."""
+
+    def __init__(
+        self, run_id: str, time: float, cause: str, detail: str, csv_path: Path | None
+    ) -> None:
+        where = f"; partial log {csv_path}" if csv_path is not None else ""
+        super().__init__(
+            f"{run_id} diverged at t = {time:.4f} s: {cause} ({detail}){where}"
+        )
+        self.run_id = run_id
+        self.time = time
+        self.cause = cause
+        self.detail = detail
+        self.csv_path = csv_path
+
+
+@dataclass
+class _Stop(Exception):
+    """Internal: a divergence detected by the master's own checks."""
+
+    time: float
+    cause: str
+    detail: str
+
+
+def quaternion_to_euler(
+    q: Sequence[float] | NDArray[np.float64],
+) -> tuple[float, float, float]:
+    """3-2-1 Euler angles (roll φ, pitch θ, yaw ψ) of a unit quaternion (w, x, y, z), body → NED (reference §1)."""
+    w, x, y, z = (float(c) for c in q)
+    n = math.sqrt(w * w + x * x + y * y + z * z) or 1.0
+    w, x, y, z = w / n, x / n, y / n, z / n
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+class RunLog:
+    """Preallocated per-step log: plant columns then every FMU Real output then every Integer output."""
+
+    def __init__(
+        self, n_rows: int, real_names: Sequence[str], integer_names: Sequence[str] = ()
+    ) -> None:
+        self.columns: list[str] = [*PLANT_COLUMNS, *real_names, *integer_names]
+        if len(set(self.columns)) != len(self.columns):
+            dup = sorted({c for c in self.columns if self.columns.count(c) > 1})
+            raise ValueError(f"duplicate log columns: {dup}")
+        self.data: NDArray[np.float64] = np.full((n_rows, len(self.columns)), np.nan)
+        self.rows = 0
+        self._n_plant = len(PLANT_COLUMNS)
+        self._real = slice(self._n_plant, self._n_plant + len(real_names))
+        self._int = slice(self._real.stop, self._real.stop + len(integer_names))
+
+    def record_plant(self, k: int, state: PlantState) -> None:
+        row = self.data[k]
+        row[0] = state.time
+        row[1:4] = state.position
+        row[4:7] = state.velocity
+        q = state.quaternion
+        row[7:11] = q
+        row[11:14] = quaternion_to_euler(q)
+        row[14:17] = state.omega
+        row[17:20] = state.com_position
+        ball = state.ball_position
+        if ball is not None:
+            row[20:23] = ball
+            row[23] = state.rope_tension
+            row[24] = state.rope_stretch
+        self.rows = max(self.rows, k + 1)
+
+    def record_fmu(
+        self, k: int, reals: NDArray[np.float64], integers: NDArray[np.int32] | None
+    ) -> None:
+        row = self.data[k]
+        row[self._real] = reals
+        if integers is not None:
+            row[self._int] = integers
+
+    def column(self, name: str) -> NDArray[np.float64]:
+        return self.data[: self.rows, self.columns.index(name)]
+
+    def as_dict(self) -> dict[str, NDArray[np.float64]]:
+        filled = self.data[: self.rows]
+        return {name: filled[:, i] for i, name in enumerate(self.columns)}
+
+    def write_csv(self, path: Path) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        np.savetxt(
+            tmp,
+            self.data[: self.rows],
+            delimiter=",",
+            header=",".join(self.columns),
+            comments="",
+            fmt="%.10g",
+        )
+        tmp.replace(path)
+
+
+@dataclass
+class Timers:
+    """Wall-clock seconds (perf_counter) spent in each part of a run."""
+
+    setup: float = 0.0
+    fmu: float = 0.0
+    plant: float = 0.0
+    logging: float = 0.0
+    write: float = 0.0
+    total: float = 0.0
+
+    def as_dict(self) -> dict[str, object]:
+        loop = self.fmu + self.plant + self.logging
+        shares = {
+            k: (getattr(self, k) / loop if loop > 0 else math.nan)
+            for k in ("fmu", "plant", "logging")
+        }
+        return {
+            "setup": self.setup,
+            "fmu": self.fmu,
+            "plant": self.plant,
+            "logging": self.logging,
+            "write": self.write,
+            "loop": loop,
+            "total": self.total,
+            "shares_of_loop": shares,
+        }
+
+
+@dataclass
+class RunResult:
+    config: MissionConfig
+    csv_path: Path
+    json_path: Path
+    metadata: dict[str, object]
+    log: RunLog
+    timers: Timers = field(default_factory=Timers)
+
+    @property
+    def diverged(self) -> bool:
+        return bool(self.metadata.get("diverged"))
+
+
+PlantFactory = Callable[[MissionConfig], X8Plant]
+
+
+def build_plant(config: MissionConfig) -> X8Plant:
+    """The exudyn plant for ``config``: X8 alone (nominal) or with the rope-slung ball (offnominal).
+
+    ``initial_thrust`` is left None on purpose: the plant then initialises its solver with the first thrust it is
+    stepped with, which is u_0 from ``doStep(0, h)`` (see the module docstring)."""
+    payload = None
+    if config.has_payload:
+        payload = replace(
+            PayloadParams(elements=config.rope_elements),
+            **dict(config.payload_overrides),
+        )
+    return X8Plant(
+        vehicle=VehicleParams(),
+        payload=payload,
+        step=config.step,
+        initial_thrust=None,
+        substeps=config.substeps,
+        max_rope_strain=config.max_rope_strain,
+    )
+
+
+def _plant_metadata(plant: X8Plant) -> dict[str, object]:
+    out: dict[str, object] = {}
+    for name in ("vehicle", "payload"):
+        p = getattr(plant, name, None)
+        out[name] = asdict(p) if is_dataclass(p) and not isinstance(p, type) else None
+    return out
+
+
+def _versions() -> dict[str, str]:
+    out = {"python": platform.python_version(), "numpy": np.__version__}
+    for mod in ("fmpy", "exudyn"):
+        try:
+            out[mod] = str(__import__(mod).__version__)
+        except (ImportError, AttributeError):  # pragma: no cover - reporting only
+            out[mod] = "unknown"
+    return out
+
+
+def _resolve_parameters(
+    slave: FmuSlave, params: Mapping[str, float | int | str | bool]
+) -> dict[str, float | int | str | bool]:
+    """Drop optional parameters the FMU does not declare; map ``controller`` names for a plain Integer."""
+    out: dict[str, float | int | str | bool] = {}
+    for name, value in params.items():
+        if name not in slave.variables:
+            if name in OPTIONAL_PARAMETERS:
+                continue
+            raise KeyError(f"{slave.path.name} declares no parameter {name!r}")
+        v = slave.variables[name]
+        if name == "controller" and isinstance(value, str) and v.type == "Integer":
+            value = CONTROLLER_CODES[value]
+        out[name] = value
+    return out
+
+
+def run_mission(
+    config: MissionConfig,
+    *,
+    fmu_path: Path | str = DEFAULT_FMU,
+    out_dir: Path | str = "results",
+    progress: bool = True,
+    plant_factory: PlantFactory = build_plant,
+    plant_loop: str = "step",
+) -> RunResult:
+    """Fly one run and write ``<out_dir>/<condition>/<controller>.csv`` and ``.json``.
+
+    plant_loop: "step" (the master calls ``plant.step`` each tick) or "run" (``plant.run`` owns the loop through a
+    pre-step callback, ≈ 2× cheaper in exudyn; same results).
+    Raises :class:`SimulationDiverged` (after writing the partial log) or :class:`sim.fmu_slave.FmuNotFoundError`.
+    """
+    if plant_loop not in ("step", "run"):
+        raise ValueError(f"plant_loop must be 'step' or 'run', got {plant_loop!r}")
+    timers = Timers()
+    t_start = time.perf_counter()
+    out = Path(out_dir)
+    csv_path = out / config.condition / f"{config.controller}.csv"
+    json_path = csv_path.with_suffix(".json")
+    n, h = config.n_steps, config.step
+
+    slave = FmuSlave(fmu_path, instance_name=config.controller)
+    divergence: dict[str, object] | None = None
+    initial_thrust: list[float] | None = None
+    try:
+        inputs = slave.real_block(INPUT_NAMES)
+        real_names = slave.names("output", ("Real",))
+        int_names = slave.names("output", ("Integer", "Enumeration"))
+        missing = [t for t in THRUST_NAMES if t not in real_names]
+        if missing:
+            raise KeyError(f"{slave.path.name} declares no Real output {missing[0]!r}")
+        outputs = slave.real_block(real_names)
+        ints = slave.integer_block(int_names) if int_names else None
+        thrust_idx = np.array([real_names.index(t) for t in THRUST_NAMES])
+        err_idx = real_names.index("error.norm") if "error.norm" in real_names else None
+        runlog = RunLog(n, real_names, int_names)
+        params = _resolve_parameters(slave, config.parameters())
+
+        plant = plant_factory(config)
+        slave.instantiate()
+        slave.setup_experiment(0.0, config.stop_time)
+        slave.set_parameters(params)
+        slave.enter_initialization_mode()
+        state0 = plant.state()
+        slave.set_real(inputs, _inputs(state0))
+        slave.exit_initialization_mode()
+        timers.setup = time.perf_counter() - t_start
+
+        meas = np.zeros(len(INPUT_NAMES))
+        floor = config.floor_z_ned
+        max_err = config.max_error_norm
+        pc = time.perf_counter
+        bar = tqdm(
+            total=n,
+            desc=config.run_id,
+            unit="step",
+            disable=not progress or not sys.stderr.isatty(),
+            mininterval=0.25,
+            leave=False,
+        )
+        k_box = [0]
+
+        def tick(state: PlantState) -> NDArray[np.float64]:
+            """Log the state at t_k, step the FMU, log its outputs, return the thrusts to hold over [t_k, t_k+h]."""
+            nonlocal initial_thrust
+            k = k_box[0]
+            t0 = pc()
+            t_k = k * h
+            runlog.record_plant(k, state)
+            _check_state(state, floor, config.has_payload)
+            _fill_inputs(meas, state)
+            t1 = pc()
+            slave.set_real(inputs, meas)
+            slave.do_step(t_k, h)
+            reals = slave.get_real(outputs)
+            iv = slave.get_integer(ints) if ints is not None else None
+            t2 = pc()
+            runlog.record_fmu(k, reals, iv)
+            thrusts = reals[thrust_idx].copy()
+            if not np.isfinite(thrusts).all():
+                raise _Stop(
+                    t_k, "fmu_non_finite_output", f"motor.thrust = {thrusts.tolist()}"
+                )
+            if err_idx is not None and not (reals[err_idx] <= max_err):
+                raise _Stop(
+                    t_k,
+                    "error_bound",
+                    f"error.norm = {reals[err_idx]:.4g} > {max_err:g}",
+                )
+            if k == 0:
+                initial_thrust = thrusts.tolist()
+            k_box[0] = k + 1
+            if k % 20 == 0:
+                bar.update(20 if k + 20 <= n else n - k)
+            t3 = pc()
+            timers.fmu += t2 - t1
+            timers.logging += (t1 - t0) + (t3 - t2)
+            return thrusts
+
+        try:
+            if plant_loop == "step":
+                state = state0
+                for _ in range(n):
+                    thrusts = tick(state)
+                    t0 = pc()
+                    state = plant.step(thrusts)
+                    timers.plant += pc() - t0
+            else:
+                t0 = pc()
+                fmu_before, log_before = timers.fmu, timers.logging
+                try:
+                    plant.run(n, tick)
+                finally:
+                    inside = (timers.fmu - fmu_before) + (timers.logging - log_before)
+                    timers.plant += pc() - t0 - inside
+        except PlantDivergence as exc:
+            divergence = {
+                "time": float(exc.time),
+                "cause": str(exc.cause),
+                "detail": str(exc),
+            }
+        except _Stop as exc:
+            divergence = {"time": exc.time, "cause": exc.cause, "detail": exc.detail}
+        except FmuError as exc:
+            divergence = {
+                "time": k_box[0] * h,
+                "cause": "fmu_error",
+                "detail": str(exc),
+            }
+        finally:
+            bar.close()
+        if divergence is None:
+            slave.terminate()
+    finally:
+        slave.close()
+
+    t_w = time.perf_counter()
+    runlog.write_csv(csv_path)
+    timers.write = time.perf_counter() - t_w
+    timers.total = time.perf_counter() - t_start
+    steps_done = k_box[0]
+    metadata: dict[str, object] = {
+        "run": config.run_id,
+        **config.metadata(),
+        "steps_completed": steps_done,
+        "rows": runlog.rows,
+        "simulated_time": steps_done * h,
+        "diverged": divergence is not None,
+        "divergence": divergence,
+        "initial_thrust": initial_thrust,
+        "initial_thrust_note": "u_0 from doStep(0, h); the plant initialised its solver with it (initial_thrust=None)",
+        "plant_loop": plant_loop,
+        "csv": str(csv_path),
+        "columns": len(runlog.columns),
+        "wall_time": timers.as_dict(),
+        "real_time_factor": (steps_done * h) / timers.total
+        if timers.total > 0
+        else math.nan,
+        "fmu": {
+            "path": str(fmu_path),
+            "guid": slave.guid,
+            "model_identifier": slave.model_identifier,
+            "generation_tool": slave.model_description.generationTool,
+            "parameters": {k: v for k, v in params.items()},
+        },
+        "plant": _plant_metadata(plant),
+        "versions": _versions(),
+        "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
+    json_path.write_text(json.dumps(metadata, indent=2, default=str) + "\n")
+    result = RunResult(config, csv_path, json_path, metadata, runlog, timers)
+    if divergence is not None:
+        raise SimulationDiverged(
+            config.run_id,
+            float(divergence["time"]),
+            str(divergence["cause"]),
+            str(divergence["detail"]),
+            csv_path,
+        )
+    return result
+
+
+def _inputs(state: PlantState) -> NDArray[np.float64]:
+    v = np.zeros(len(INPUT_NAMES))
+    _fill_inputs(v, state)
+    return v
+
+
+def _fill_inputs(buf: NDArray[np.float64], state: PlantState) -> None:
+    buf[0:3] = state.position
+    buf[3:6] = state.velocity
+    buf[6:10] = state.quaternion
+    buf[10:13] = state.omega
+
+
+def _check_state(state: PlantState, floor_z: float, payload: bool) -> None:
+    """The master's own plant checks (the plant checks finiteness and rope strain itself)."""
+    t = float(state.time)
+    if payload and state.ball_position is not None:
+        z = float(state.ball_position[2])
+        if not (z <= floor_z):
+            raise _Stop(
+                t, "below_floor", f"ball centre z_ned = {z:.4f} m > floor {floor_z:g} m"
+            )
+    else:
+        z = float(state.com_position[2])
+        if not (z <= floor_z):
+            raise _Stop(
+                t, "below_floor", f"COM z_ned = {z:.4f} m > floor {floor_z:g} m"
+            )

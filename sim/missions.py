@@ -1,0 +1,152 @@
+"""Run configurations of the paper's experiment (§V): which condition, which controller, how long, how fine.
+
+A :class:`MissionConfig` is everything the co-simulation master needs to fly one run: the plant to build (nominal =
+X8 alone, offnominal = X8 plus the rope-slung ball the controller knows nothing about), the FMU parameters to set,
+the horizon and the communication step, and the divergence bounds that stop a run that has left physics.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Literal, get_args
+
+Condition = Literal["nominal", "offnominal"]
+ControllerName = Literal["funnel", "classical", "baseline"]
+
+CONDITIONS: tuple[Condition, ...] = get_args(Condition)
+CONTROLLERS: tuple[ControllerName, ...] = get_args(ControllerName)
+
+#: The four runs the paper's claims are about (Figs. 4–7); baseline runs are reported beside them, never claimed.
+PAPER_RUNS: tuple[tuple[Condition, ControllerName], ...] = (
+    ("nominal", "funnel"),
+    ("nominal", "classical"),
+    ("offnominal", "funnel"),
+    ("offnominal", "classical"),
+)
+ALL_RUNS: tuple[tuple[Condition, ControllerName], ...] = (
+    *PAPER_RUNS,
+    ("nominal", "baseline"),
+    ("offnominal", "baseline"),
+)
+
+DEFAULT_DURATION = 21.5
+"""s; the paper's horizon (reference §10.3): trajectory to 20.16 s, then hover at the last waypoint."""
+DEFAULT_STEP = 0.005
+"""s; 200 Hz, one controller tick per communication step (reference §3)."""
+DEFAULT_ROPE_ELEMENTS = 10
+"""ANCF cable elements of the reference rope (§11)."""
+
+DEFAULT_FLOOR_Z_NED = 0.25
+"""m, NED z of the reference scene's floor top (Chrono Y = −0.25 m, §11). The run is declared diverged when the ball
+centre (offnominal) or the vehicle COM (nominal) goes below it, i.e. z_ned > this. Nothing collides with the floor in
+the reference either, so passing through it means the vehicle fell; the ball starts 0.066 m above it."""
+DEFAULT_MAX_ROPE_STRAIN = 0.05
+"""Relative rope elongation (stretch / unstretched length) beyond which the rope model has blown up: the hanging ball
+strains the reference rope by ≈ 2e-5, and even 10 g of acceleration stays below 1e-3."""
+DEFAULT_MAX_ERROR_NORM = 50.0
+"""‖e‖ above which the vehicle has flown away (the mission spans a few metres)."""
+
+
+def _check_choice(name: str, value: str, allowed: tuple[str, ...]) -> None:
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of {', '.join(allowed)}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class MissionConfig:
+    """One co-simulation run. ``fmu_parameters`` overrides/extends what :meth:`parameters` sets on the FMU."""
+
+    condition: Condition
+    controller: ControllerName
+    duration: float = DEFAULT_DURATION
+    step: float = DEFAULT_STEP
+    rope_elements: int = DEFAULT_ROPE_ELEMENTS
+    substeps: int = 1
+    """Plant solver substeps per communication step (thrusts held across them)."""
+    floor_z_ned: float = DEFAULT_FLOOR_Z_NED
+    max_rope_strain: float = DEFAULT_MAX_ROPE_STRAIN
+    max_error_norm: float = DEFAULT_MAX_ERROR_NORM
+    gains_file: str = ""
+    """Empty: the FMU's built-in gains for the selected controller."""
+    mission_file: str = ""
+    """Empty: the FMU's built-in lemniscate mission."""
+    fmu_parameters: Mapping[str, float | int | str | bool] = field(default_factory=dict)
+    payload_overrides: Mapping[str, float | int | bool] = field(default_factory=dict)
+    """Fields of :class:`sim.vehicle.PayloadParams` to change (offnominal only), e.g. for a diverging test."""
+
+    def __post_init__(self) -> None:
+        _check_choice("condition", self.condition, CONDITIONS)
+        _check_choice("controller", self.controller, CONTROLLERS)
+        if not (self.duration > 0.0):
+            raise ValueError(f"duration must be > 0 s, got {self.duration!r}")
+        if not (self.step > 0.0):
+            raise ValueError(f"step must be > 0 s, got {self.step!r}")
+        if self.duration < self.step:
+            raise ValueError(
+                f"duration {self.duration} s is shorter than one step {self.step} s"
+            )
+        if int(self.rope_elements) != self.rope_elements or self.rope_elements < 1:
+            raise ValueError(
+                f"rope elements must be an integer >= 1, got {self.rope_elements!r}"
+            )
+        if int(self.substeps) != self.substeps or self.substeps < 1:
+            raise ValueError(f"substeps must be an integer >= 1, got {self.substeps!r}")
+
+    @property
+    def run_id(self) -> str:
+        """``"<condition>/<controller>"``, the key of the run in ``summary.json``."""
+        return f"{self.condition}/{self.controller}"
+
+    @property
+    def has_payload(self) -> bool:
+        return self.condition == "offnominal"
+
+    @property
+    def n_steps(self) -> int:
+        """Communication steps k = 0..N−1, each from t_k = k·h to t_k + h; N·h is the horizon rounded to a step."""
+        return max(1, round(self.duration / self.step))
+
+    @property
+    def stop_time(self) -> float:
+        return self.n_steps * self.step
+
+    def parameters(self) -> dict[str, float | int | str | bool]:
+        """FMU parameters by variable name; ``controller`` is the enumeration item name, resolved by the wrapper."""
+        params: dict[str, float | int | str | bool] = {
+            "controller": self.controller,
+            "reference": "mission",
+        }
+        if self.gains_file:
+            params["gains_file"] = self.gains_file
+        if self.mission_file:
+            params["mission_file"] = self.mission_file
+        params.update(self.fmu_parameters)
+        return params
+
+    def metadata(self) -> dict[str, object]:
+        return {
+            "condition": self.condition,
+            "controller": self.controller,
+            "duration": self.duration,
+            "step": self.step,
+            "n_steps": self.n_steps,
+            "rope_elements": self.rope_elements if self.has_payload else None,
+            "substeps": self.substeps,
+            "payload": self.has_payload,
+            "payload_overrides": dict(self.payload_overrides),
+            "divergence_bounds": {
+                "floor_z_ned": self.floor_z_ned,
+                "floor_applies_to": "ball centre"
+                if self.has_payload
+                else "vehicle COM",
+                "max_rope_strain": self.max_rope_strain,
+                "max_error_norm": self.max_error_norm,
+            },
+            "fmu_parameters": self.parameters(),
+        }
+
+
+def all_runs(**kwargs: object) -> list[MissionConfig]:
+    """The six runs of ``python -m sim all`` (four paper runs, then the two baselines)."""
+    return [MissionConfig(condition=c, controller=k, **kwargs) for c, k in ALL_RUNS]  # type: ignore[arg-type]
