@@ -1,0 +1,240 @@
+"""``python -m sim``: help, bad input, and the report on fabricated results (no FMU, no plant)."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sim import cli, metrics
+from sim.master import PLANT_COLUMNS
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.parametrize("command", [[], ["run"], ["all"], ["report"]])
+def test_help_of_every_command(
+    command: list[str], capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit) as exc:
+        cli.main([*command, "--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith("usage: python -m sim")
+    if command in (["run"], ["all"]):
+        for option in ("--duration", "--step", "--rope-elements", "--out"):
+            assert option in out
+    if command == ["run"]:
+        assert "--condition" in out and "--controller" in out
+
+
+def test_module_entry_point() -> None:
+    proc = subprocess.run(
+        [sys.executable, "-m", "sim", "--help"],
+        check=False,
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "{run,all,report}" in proc.stdout
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (
+            ["run", "--condition", "windy", "--controller", "funnel"],
+            "invalid choice: 'windy'",
+        ),
+        (["run", "--condition", "nominal"], "--controller"),
+        (
+            ["run", "--condition", "nominal", "--controller", "pid"],
+            "invalid choice: 'pid'",
+        ),
+        (["all", "--step", "-0.005"], "step must be a finite number > 0"),
+        (["all", "--duration", "abc"], "duration must be a number"),
+        (["all", "--rope-elements", "0"], "rope-elements must be >= 1"),
+        (["all", "--duration", "0.001", "--step", "0.005"], "shorter than one step"),
+        (["all", "--frobnicate"], "unrecognized arguments: --frobnicate"),
+        (["fly"], "invalid choice: 'fly'"),
+    ],
+)
+def test_bad_input_is_a_usage_error_naming_it(
+    argv: list[str], needle: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit) as exc:
+        cli.main(argv)
+    assert exc.value.code == cli.EXIT_USAGE
+    assert needle in capsys.readouterr().err
+
+
+def test_run_without_the_fmu_says_how_to_build_it(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    code = cli.main(
+        [
+            "run",
+            "--condition",
+            "nominal",
+            "--controller",
+            "funnel",
+            "--fmu",
+            str(tmp_path / "missing.fmu"),
+            "--out",
+            str(tmp_path),
+            "--no-progress",
+        ]
+    )
+    assert code == cli.EXIT_SOFTWARE
+    assert "make fmu" in caplog.text and "missing.fmu" in caplog.text
+
+
+def test_report_without_runs_is_a_clear_error(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    assert cli.main(["report", "--out", str(tmp_path)]) == cli.EXIT_SOFTWARE
+    assert "no runs under" in caplog.text and "python -m sim all" in caplog.text
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# The report on fabricated runs
+# ----------------------------------------------------------------------------------------------------------------
+
+
+def _write_run(
+    out: Path,
+    run_id: str,
+    error: float,
+    duration: float = 3.0,
+    diverged_at: float | None = None,
+    late_saturation: bool = False,
+) -> None:
+    """A master-shaped CSV + sidecar: ‖e‖ constant, a circle flown 1 cm off the user path, hover thrust."""
+    condition, controller = run_id.split("/")
+    h = 0.005
+    t = np.arange(round((diverged_at or duration) / h)) * h
+    cols: dict[str, np.ndarray] = {c: np.full_like(t, math.nan) for c in PLANT_COLUMNS}
+    cols["time"] = t
+    user = np.column_stack([np.cos(t), np.sin(t), np.full_like(t, -1.0)])
+    for i, a in enumerate("xyz"):
+        cols[f"plant.pos.{a}"] = user[:, i] + 0.01
+        cols[f"user.pos.{a}"] = user[:, i]
+    cols["error.norm"] = np.full_like(t, error)
+    cols["error.user_norm"] = np.full_like(t, 2 * error)
+    cols["u.thrust"] = np.full_like(t, 19.86)
+    for i in range(1, 9):
+        req = np.full_like(t, 2.48)
+        if late_saturation:
+            req[t.size // 2] = 11.0
+        cols[f"motor.requested[{i}]"] = req
+        cols[f"motor.thrust[{i}]"] = np.clip(
+            req, metrics.THRUST_MIN, metrics.THRUST_MAX
+        )
+    funnel = controller == "funnel"
+    cols["funnel.diameter"] = np.full_like(t, 0.8 if funnel else 1.0)
+    cols["funnel.weighted_error"] = np.full_like(t, error**2 if funnel else 0.0)
+    cols["funnel.H"] = cols["funnel.diameter"] - cols["funnel.weighted_error"]
+    names = list(cols)
+    path = out / condition / f"{controller}.csv"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savetxt(
+        path,
+        np.column_stack([cols[n] for n in names]),
+        delimiter=",",
+        header=",".join(names),
+        comments="",
+    )
+    divergence = (
+        {
+            "time": diverged_at,
+            "cause": "rope_overstretch",
+            "detail": "rope end-to-end strain 0.06 exceeds 0.05",
+        }
+        if diverged_at is not None
+        else None
+    )
+    meta = {
+        "run": run_id,
+        "diverged": diverged_at is not None,
+        "divergence": divergence,
+        "simulated_time": float(t.size * h),
+        "wall_time": {"total": 1.25, "fmu": 0.2, "plant": 0.9, "logging": 0.1},
+        "real_time_factor": float(t.size * h) / 1.25,
+    }
+    path.with_suffix(".json").write_text(json.dumps(meta))
+
+
+def test_report_on_fabricated_runs_writes_summary_and_figures(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _write_run(tmp_path, "nominal/funnel", 0.02)
+    _write_run(tmp_path, "nominal/classical", 0.04)
+    _write_run(tmp_path, "offnominal/funnel", 0.03, late_saturation=True)
+    _write_run(tmp_path, "offnominal/classical", 0.3, diverged_at=1.5)
+    _write_run(tmp_path, "nominal/baseline", 0.1)
+
+    assert (
+        cli.main(["report", "--out", str(tmp_path)]) == cli.EXIT_OK
+    )  # failing claims are findings
+    out = capsys.readouterr().out
+    assert str(tmp_path / "summary.md") in out and str(tmp_path / "figures") in out
+
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert set(summary["runs"]) == {
+        "nominal/funnel",
+        "nominal/classical",
+        "offnominal/funnel",
+        "offnominal/classical",
+        "nominal/baseline",
+    }
+    assert summary["missing_runs"] == ["offnominal/baseline"]
+    nf = summary["runs"]["nominal/funnel"]
+    assert nf["error"]["rms"] == pytest.approx(0.02)
+    assert nf["wall_time"] == 1.25 and nf["diverged"] is False
+    oc = summary["runs"]["offnominal/classical"]
+    assert (
+        oc["diverged"] is True and oc["samples"] == 300
+    )  # metrics up to the divergence
+    claims = summary["claims"]
+    assert claims["C1"]["holds"] is True
+    assert (
+        claims["C2"]["holds"] is False and "rope_overstretch" in claims["C2"]["reason"]
+    )
+    assert claims["C3"]["holds"] is True
+    assert (
+        claims["C4"]["holds"] is False
+        and "offnominal/classical" in claims["C4"]["reason"]
+    )
+    assert claims["C5"]["holds"] is True
+
+    md = (tmp_path / "summary.md").read_text()
+    assert "**C2: DOES NOT HOLD**" in md and "**C1: HOLDS**" in md
+    assert "diverged at 1.5 s (rope_overstretch)" in md
+
+    figures = sorted(p.name for p in (tmp_path / "figures").glob("*.png"))
+    assert figures == [
+        "fig3_path.png",
+        "fig4_error.png",
+        "fig5_thrust_nominal.png",
+        "fig5_thrust_offnominal.png",
+        "fig6_l2.png",
+        "fig7_funnel.png",
+    ]
+    assert all((tmp_path / "figures" / f).stat().st_size > 10_000 for f in figures)
+
+
+def test_report_names_a_corrupt_csv(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    _write_run(tmp_path, "nominal/funnel", 0.02)
+    path = tmp_path / "nominal" / "funnel.csv"
+    path.write_text(path.read_text().splitlines()[0] + "\n1,2,3\n")
+    assert cli.main(["report", "--out", str(tmp_path)]) == cli.EXIT_SOFTWARE
+    assert str(path) in caplog.text
