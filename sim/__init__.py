@@ -1,1 +1,3 @@
-"""Plant side of the X8 funnel-MRAC co-simulation: the exudyn multibody model of the X8 and its slung ball."""
+"""The X8 funnel-MRAC experiment: the exudyn plant (``plant``, ``vehicle``), the controller FMU wrapper
+(``fmu_slave``), the co-simulation master (``master``, ``missions``), metrics and claims (``metrics``), the report
+(``report``) and the command line (``cli``; ``python -m sim``)."""

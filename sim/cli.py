@@ -199,6 +199,7 @@ def _fly(args: argparse.Namespace, config: MissionConfig) -> int:
             out_dir=args.out,
             progress=not args.no_progress,
             plant_loop=args.plant_loop,
+            fmu_logging="all" if args.verbose else "warnings",
         )
     except SimulationDiverged as exc:
         log.warning("%s", exc)

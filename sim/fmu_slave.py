@@ -308,6 +308,16 @@ class FmuSlave:
             raise FmuError("fmi2Instantiate", None, [*self.messages, str(exc)]) from exc
         self._fmu = fmu
 
+    @property
+    def log_categories(self) -> list[str]:
+        return [str(c.name) for c in self.model_description.logCategories]
+
+    def set_debug_logging(self, on: bool, categories: Sequence[str] = ()) -> None:
+        """``fmi2SetDebugLogging``; categories the FMU does not declare are left out (an FMU may refuse them)."""
+        declared = set(self.log_categories)
+        wanted = [c for c in categories if c in declared]
+        self._call("setDebugLogging", on, wanted)
+
     def setup_experiment(
         self, start_time: float = 0.0, stop_time: float | None = None
     ) -> None:

@@ -23,10 +23,12 @@ the last logged row is still written, the sidecar says ``"diverged": true`` with
 
 from __future__ import annotations
 
+import hashlib
 import json
 import logging
 import math
 import platform
+import subprocess
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -56,6 +58,18 @@ CONTROLLER_CODES: Mapping[str, int] = {"funnel": 1, "classical": 2, "baseline": 
 """Used only when ``controller`` is a plain Integer; an Enumeration is resolved from its declared items."""
 OPTIONAL_PARAMETERS = frozenset({"reference"})
 """Set only when the FMU declares them (their default is already the mission)."""
+
+FMU_LOG_CATEGORIES: Mapping[str, tuple[str, ...] | None] = {
+    "warnings": (
+        "logStatusError",
+        "logStatusWarning",
+        "logStatusDiscard",
+        "logStatusFatal",
+    ),
+    "all": (),  # () = every category the FMU declares
+    "off": None,
+}
+"""fmu_logging choice → fmi2SetDebugLogging categories (None: instantiate with loggingOn = false)."""
 
 PLANT_COLUMNS: tuple[str, ...] = (
     "time",
@@ -257,6 +271,32 @@ def _versions() -> dict[str, str]:
     return out
 
 
+def _git_commit() -> str | None:
+    """The checkout's commit (and "+dirty"), so a result can be traced to the code that produced it."""
+    try:
+        rev = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=10,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=10,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return rev + ("+dirty" if dirty else "")
+
+
+def _sha256(path: Path | str) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
 def _resolve_parameters(
     slave: FmuSlave, params: Mapping[str, float | int | str | bool]
 ) -> dict[str, float | int | str | bool]:
@@ -282,15 +322,22 @@ def run_mission(
     progress: bool = True,
     plant_factory: PlantFactory = build_plant,
     plant_loop: str = "step",
+    fmu_logging: str = "warnings",
 ) -> RunResult:
     """Fly one run and write ``<out_dir>/<condition>/<controller>.csv`` and ``.json``.
 
     plant_loop: "step" (the master calls ``plant.step`` each tick) or "run" (``plant.run`` owns the loop through a
     pre-step callback, ≈ 2× cheaper in exudyn; same results).
+    fmu_logging: "warnings" (the FMU's errors and warnings reach Python logging), "all" (every category it
+    declares, for debugging) or "off" (loggingOn = false: FMI then forbids the FMU to call the logger at all).
     Raises :class:`SimulationDiverged` (after writing the partial log) or :class:`sim.fmu_slave.FmuNotFoundError`.
     """
     if plant_loop not in ("step", "run"):
         raise ValueError(f"plant_loop must be 'step' or 'run', got {plant_loop!r}")
+    if fmu_logging not in FMU_LOG_CATEGORIES:
+        raise ValueError(
+            f"fmu_logging must be one of {', '.join(FMU_LOG_CATEGORIES)}, got {fmu_logging!r}"
+        )
     timers = Timers()
     t_start = time.perf_counter()
     out = Path(out_dir)
@@ -316,7 +363,10 @@ def run_mission(
         params = _resolve_parameters(slave, config.parameters())
 
         plant = plant_factory(config)
-        slave.instantiate()
+        categories = FMU_LOG_CATEGORIES[fmu_logging]
+        slave.instantiate(logging_on=categories is not None)
+        if categories is not None:
+            slave.set_debug_logging(True, categories or slave.log_categories)
         slave.setup_experiment(0.0, config.stop_time)
         slave.set_parameters(params)
         slave.enter_initialization_mode()
@@ -437,6 +487,7 @@ def run_mission(
         else math.nan,
         "fmu": {
             "path": str(fmu_path),
+            "sha256": _sha256(fmu_path),
             "guid": slave.guid,
             "model_identifier": slave.model_identifier,
             "generation_tool": slave.model_description.generationTool,
@@ -444,6 +495,7 @@ def run_mission(
         },
         "plant": _plant_metadata(plant),
         "versions": _versions(),
+        "git_commit": _git_commit(),
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
     json_path.write_text(json.dumps(metadata, indent=2, default=str) + "\n")

@@ -1,0 +1,232 @@
+"""Short co-simulations with the real FMU (build/FunnelMRAC.fmu) and the real exudyn plant.
+
+Each run is ≤ 1 s of simulated time (200 steps), so the whole file takes a few seconds.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sim.fmu_slave import FmuError
+from sim.master import (
+    INPUT_NAMES,
+    PLANT_COLUMNS,
+    THRUST_NAMES,
+    RunResult,
+    SimulationDiverged,
+    run_mission,
+)
+from sim.metrics import THRUST_MAX, THRUST_MIN
+from sim.missions import MissionConfig
+from sim.vehicle import PayloadParams, VehicleParams
+
+REPO = Path(__file__).resolve().parents[2]
+FMU = REPO / "build" / "FunnelMRAC.fmu"
+WEIGHT = VehicleParams().weight
+PAYLOAD_WEIGHT = PayloadParams().total_mass * VehicleParams().gravity
+
+FMU_OUTPUTS = (
+    *THRUST_NAMES,
+    *(f"motor.requested[{i}]" for i in range(1, 9)),
+    *(f"motor.command[{i}]" for i in range(1, 9)),
+    "u.thrust",
+    "ref.pos.z",
+    "user.pos.z",
+    "error.norm",
+    "error.user_norm",
+    "funnel.weighted_error",
+    "funnel.diameter",
+    "funnel.eta",
+    "funnel.H",
+    "funnel.case",
+)
+
+
+@pytest.fixture(scope="module")
+def fmu() -> Path:
+    if not FMU.is_file():
+        pytest.fail(f"{FMU} is missing: run `make fmu` first", pytrace=False)
+    return FMU
+
+
+def _fly(fmu: Path, out: Path, **config: object) -> RunResult:
+    cfg = MissionConfig(**{"duration": 1.0, **config})  # type: ignore[arg-type]
+    return run_mission(cfg, fmu_path=fmu, out_dir=out, progress=False)
+
+
+def _csv(path: Path) -> dict[str, np.ndarray]:
+    header = path.read_text().splitlines()[0].split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {n: data[:, i] for i, n in enumerate(header)}
+
+
+@pytest.mark.parametrize(
+    ("condition", "controller"),
+    [
+        ("nominal", "funnel"),
+        ("offnominal", "funnel"),
+        ("nominal", "classical"),
+        ("offnominal", "baseline"),
+    ],
+)
+def test_one_second_of_the_mission(
+    fmu: Path, tmp_path: Path, condition: str, controller: str
+) -> None:
+    result = _fly(fmu, tmp_path, condition=condition, controller=controller)
+    assert result.csv_path == tmp_path / condition / f"{controller}.csv"
+    cols = _csv(result.csv_path)
+    for name in (*PLANT_COLUMNS, *FMU_OUTPUTS):
+        assert name in cols, f"column {name} missing from {result.csv_path.name}"
+    n = 200
+    assert cols["time"].size == n
+    np.testing.assert_allclose(cols["time"], np.arange(n) * 0.005, atol=1e-12)
+
+    payload_cols = {
+        "plant.ball.x",
+        "plant.ball.y",
+        "plant.ball.z",
+        "plant.rope.tension",
+        "plant.rope.stretch",
+    }
+    for name, values in cols.items():
+        if name in payload_cols and condition == "nominal":
+            assert np.isnan(values).all(), f"{name} logged without a payload"
+        else:
+            assert np.isfinite(values).all(), f"{name} has non-finite values"
+
+    # The vehicle climbs toward the first waypoint (1.8 m up at 1.2 s) and stays level-ish.
+    z0, z1 = cols["plant.pos.z"][0], cols["plant.pos.z"][-1]
+    assert z1 < z0 - 0.2, f"did not lift: z {z0:.3f} -> {z1:.3f} m (NED)"
+    assert (
+        np.abs(cols["plant.euler.roll"]).max() < 0.5
+        and np.abs(cols["plant.euler.pitch"]).max() < 0.5
+    )
+    # Hover-ish thrust: the controller carries the vehicle (and, unaware, the payload) plus the climb.
+    carried = WEIGHT + (PAYLOAD_WEIGHT if condition == "offnominal" else 0.0)
+    applied = np.column_stack([cols[t] for t in THRUST_NAMES])
+    total = applied.sum(axis=1)
+    assert 0.7 * carried < total[40:].mean() < 1.6 * carried
+    assert applied.min() >= THRUST_MIN - 1e-9 and applied.max() <= THRUST_MAX + 1e-9
+    np.testing.assert_allclose(
+        cols["u.thrust"][40:].mean(), total[40:].mean(), rtol=0.1
+    )  # the mixer distributes u1 (saturation aside)
+    if controller == "funnel":
+        assert cols["funnel.H"].min() > 0.0
+        assert (cols["funnel.weighted_error"] < cols["funnel.diameter"]).all()
+    if condition == "offnominal":
+        assert cols["plant.rope.tension"].mean() == pytest.approx(
+            PAYLOAD_WEIGHT, rel=0.3
+        )
+
+    meta = json.loads(result.json_path.read_text())
+    assert meta["diverged"] is False and meta["steps_completed"] == n
+    assert meta["fmu"]["parameters"]["controller"] == controller
+    assert set(meta["wall_time"]["shares_of_loop"]) == {"fmu", "plant", "logging"}
+    assert meta["wall_time"]["total"] > 0 and meta["real_time_factor"] > 0
+    assert meta["versions"]["exudyn"] and meta["versions"]["fmpy"]
+    assert len(meta["initial_thrust"]) == 8
+
+
+def test_both_plant_loops_give_the_same_run(fmu: Path, tmp_path: Path) -> None:
+    a = run_mission(
+        MissionConfig("offnominal", "funnel", duration=0.5),
+        fmu_path=fmu,
+        out_dir=tmp_path / "step",
+        progress=False,
+    )
+    b = run_mission(
+        MissionConfig("offnominal", "funnel", duration=0.5),
+        fmu_path=fmu,
+        out_dir=tmp_path / "run",
+        progress=False,
+        plant_loop="run",
+    )
+    pa, pb = a.log.as_dict(), b.log.as_dict()
+    for name in ("plant.pos.z", "plant.ball.x", "motor.thrust[1]", "error.norm"):
+        np.testing.assert_allclose(pa[name], pb[name], atol=1e-7, err_msg=name)
+
+
+def test_error_bound_stops_the_run_naming_time_and_cause(
+    fmu: Path, tmp_path: Path
+) -> None:
+    with pytest.raises(SimulationDiverged) as exc:
+        _fly(
+            fmu, tmp_path, condition="nominal", controller="funnel", max_error_norm=0.05
+        )
+    err = exc.value
+    assert err.cause == "error_bound"
+    assert f"t = {err.time:.4f} s" in str(err) and "error.norm" in str(err)
+    assert 0.0 <= err.time < 1.0
+    assert err.csv_path is not None and err.csv_path.is_file()
+    cols = _csv(err.csv_path)
+    assert (
+        cols["time"].size == round(err.time / 0.005) + 1
+    )  # every step up to and including the stopping one
+    meta = json.loads(err.csv_path.with_suffix(".json").read_text())
+    assert meta["diverged"] is True
+    assert (
+        meta["divergence"]["cause"] == "error_bound"
+        and meta["divergence"]["time"] == err.time
+    )
+
+
+def test_plant_divergence_keeps_the_partial_log(fmu: Path, tmp_path: Path) -> None:
+    # The hanging ball strains the reference rope by ≈ 2e-5; a bound of 1e-7 is crossed at the first step.
+    with pytest.raises(SimulationDiverged) as exc:
+        _fly(
+            fmu,
+            tmp_path,
+            condition="offnominal",
+            controller="classical",
+            max_rope_strain=1e-7,
+        )
+    err = exc.value
+    assert err.cause == "rope_overstretch"
+    assert "diverged at t =" in str(err) and "strain" in str(err)
+    assert err.csv_path is not None and _csv(err.csv_path)["time"].size >= 1
+
+
+def test_a_bad_fmu_parameter_is_refused_with_its_name(
+    fmu: Path, tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    caplog.set_level(logging.INFO)
+    with pytest.raises(FmuError) as exc:
+        _fly(
+            fmu,
+            tmp_path,
+            condition="nominal",
+            controller="funnel",
+            fmu_parameters={"funnel.delta1": -1.0},
+        )
+    assert "delta1" in str(exc.value)
+    # the FMU's own log message reached Python logging
+    assert any(
+        r.name == "sim.fmu" and "delta1" in r.getMessage() for r in caplog.records
+    )
+    assert not (
+        tmp_path / "nominal" / "funnel.csv"
+    ).exists()  # nothing was flown, nothing pretends to be
+
+
+def test_unknown_parameter_is_refused_before_flying(fmu: Path, tmp_path: Path) -> None:
+    with pytest.raises(KeyError, match="funnel.nonsense"):
+        _fly(
+            fmu,
+            tmp_path,
+            condition="nominal",
+            controller="funnel",
+            fmu_parameters={"funnel.nonsense": 1.0},
+        )
+
+
+def test_the_master_feeds_every_measurement_input(fmu: Path) -> None:
+    from sim.fmu_slave import FmuSlave
+
+    with FmuSlave(fmu) as slave:
+        inputs = set(slave.names("input", ("Real",)))
+    assert set(INPUT_NAMES) <= inputs
