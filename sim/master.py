@@ -343,6 +343,9 @@ def run_mission(
     out = Path(out_dir)
     csv_path = out / config.condition / f"{config.controller}.csv"
     json_path = csv_path.with_suffix(".json")
+    # A run that fails before it flies must not leave an older run's files to be reported as its result.
+    for stale in (csv_path, json_path):
+        stale.unlink(missing_ok=True)
     n, h = config.n_steps, config.step
 
     slave = FmuSlave(fmu_path, instance_name=config.controller)

@@ -195,6 +195,9 @@ def test_a_bad_fmu_parameter_is_refused_with_its_name(
     fmu: Path, tmp_path: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
     caplog.set_level(logging.INFO)
+    stale = tmp_path / "nominal" / "funnel.csv"
+    stale.parent.mkdir(parents=True)
+    stale.write_text("time\n0\n")  # an older run's result must not survive a failed one
     with pytest.raises(FmuError) as exc:
         _fly(
             fmu,
