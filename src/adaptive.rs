@@ -193,6 +193,17 @@ impl<const N: usize, const M: usize, const R: usize> AdaptiveLaw<N, M, R> {
         (rate, active)
     }
 
+    /// One forward-Euler step K̂ ← K̂ + h·K̂̇, each block then confined to its projection set
+    /// ([`EllipsoidProjection::confine`]: the discrete counterpart of Theorem III.1's invariance).
+    pub fn integrate(&self, gains: &mut Gains<N, M, R>, rates: &Gains<N, M, R>, h: f64) {
+        gains.kx += rates.kx * h;
+        gains.kr += rates.kr * h;
+        gains.theta += rates.theta * h;
+        self.projection_kx.confine(gains.kx.as_mut_slice());
+        self.projection_kr.confine(gains.kr.as_mut_slice());
+        self.projection_theta.confine(gains.theta.as_mut_slice());
+    }
+
     pub fn norms(gains: &Gains<N, M, R>) -> GainNorms {
         GainNorms {
             kx: gains.kx.norm(),

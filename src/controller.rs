@@ -399,9 +399,10 @@ impl InnerParams {
     }
 }
 
-fn check_vector(field: &'static str, v: &Vector3<f64>) -> Result<(), StepError> {
-    match v.iter().find(|x| !x.is_finite()) {
-        Some(value) => Err(StepError::NonFinite { field, value: *value }),
+/// `names` are the components' full names (e.g. `position.x`), so the error says which one is bad.
+fn check_components(names: &[&'static str], values: &[f64]) -> Result<(), StepError> {
+    match names.iter().zip(values).find(|(_, x)| !x.is_finite()) {
+        Some((field, value)) => Err(StepError::NonFinite { field, value: *value }),
         None => Ok(()),
     }
 }
@@ -409,15 +410,19 @@ fn check_vector(field: &'static str, v: &Vector3<f64>) -> Result<(), StepError> 
 impl Measurement {
     /// Rejects non-finite values and non-unit quaternions; returns the normalized quaternion.
     fn validated_quaternion(&self) -> Result<[f64; 4], StepError> {
-        check_vector("position", &self.position)?;
-        check_vector("velocity", &self.velocity)?;
-        check_vector("omega", &self.omega)?;
-        if let Some(value) = self.quaternion.iter().find(|x| !x.is_finite()) {
-            return Err(StepError::NonFinite {
-                field: "quaternion",
-                value: *value,
-            });
-        }
+        check_components(
+            &["position.x", "position.y", "position.z"],
+            self.position.as_slice(),
+        )?;
+        check_components(
+            &["velocity.x", "velocity.y", "velocity.z"],
+            self.velocity.as_slice(),
+        )?;
+        check_components(&["omega.x", "omega.y", "omega.z"], self.omega.as_slice())?;
+        check_components(
+            &["quaternion.w", "quaternion.x", "quaternion.y", "quaternion.z"],
+            &self.quaternion,
+        )?;
         let norm = self.quaternion.iter().map(|x| x * x).sum::<f64>().sqrt();
         if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
             return Err(StepError::BadQuaternion { norm });
@@ -428,16 +433,31 @@ impl Measurement {
 
 impl ExternalReference {
     fn validate(&self) -> Result<(), StepError> {
-        check_vector("reference.position", &self.position)?;
-        check_vector("reference.velocity", &self.velocity)?;
-        check_vector("reference.acceleration", &self.acceleration)?;
-        if !self.yaw.is_finite() {
-            return Err(StepError::NonFinite {
-                field: "reference.yaw",
-                value: self.yaw,
-            });
-        }
-        Ok(())
+        check_components(
+            &[
+                "reference.position.x",
+                "reference.position.y",
+                "reference.position.z",
+            ],
+            self.position.as_slice(),
+        )?;
+        check_components(
+            &[
+                "reference.velocity.x",
+                "reference.velocity.y",
+                "reference.velocity.z",
+            ],
+            self.velocity.as_slice(),
+        )?;
+        check_components(
+            &[
+                "reference.acceleration.x",
+                "reference.acceleration.y",
+                "reference.acceleration.z",
+            ],
+            self.acceleration.as_slice(),
+        )?;
+        check_components(&["reference.yaw"], &[self.yaw])
     }
 
     fn sample(&self) -> TrajectorySample {
@@ -616,9 +636,7 @@ impl Controller {
         let dead_zone = outer.law.dead_zone.factor(e.norm());
         if adapt {
             let rates = outer.law.rates(&state.gains, &x, &r, &phi, &g, dead_zone);
-            next.outer.gains.kx += rates.rates.kx * h;
-            next.outer.gains.kr += rates.rates.kr * h;
-            next.outer.gains.theta += rates.rates.theta * h;
+            outer.law.integrate(&mut next.outer.gains, &rates.rates, h);
             diag.outer_projection = rates.projection;
         }
 
@@ -711,9 +729,7 @@ impl Controller {
             let rates = inner
                 .law
                 .rates(&istate.gains, &omega, &r_rot, &phi_rot, &g_rot, dz);
-            next.inner.gains.kx += rates.rates.kx * h;
-            next.inner.gains.kr += rates.rates.kr * h;
-            next.inner.gains.theta += rates.rates.theta * h;
+            inner.law.integrate(&mut next.inner.gains, &rates.rates, h);
             diag.inner_projection = rates.projection;
         }
         next.inner.angle_error_integral += angle_error * h;

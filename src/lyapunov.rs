@@ -67,10 +67,7 @@ pub enum LyapunovError {
 /// 5. The residual ‖AᵀX + XA + Q‖_F is checked against
 ///    [`RESIDUAL_RTOL`] · max(1, ‖Q‖_F) ([`LyapunovError::Residual`]), which also catches
 ///    non-finite entries in Q.
-pub fn solve_continuous_lyapunov(
-    a: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-) -> Result<DMatrix<f64>, LyapunovError> {
+pub fn solve_continuous_lyapunov(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, LyapunovError> {
     let (rows, cols) = a.shape();
     let (q_rows, q_cols) = q.shape();
     if rows != cols || q_rows != q_cols || rows != q_rows {

@@ -105,6 +105,26 @@ impl EllipsoidProjection {
         }
     }
 
+    /// Pulls θ back onto the bound sphere ‖θ‖ = a (h = 1) when a discrete update has carried it outside.
+    ///
+    /// Theorem III.1 keeps h ≤ 1 for the continuous flow; forward Euler at the controller rate can step past
+    /// the bound when the rate is large (small sets, H near 0), and outside it the correction h∇h(∇h·θ̇)/‖∇h‖²
+    /// of eq. (4) over-corrects by the factor h > 1, so the gains then oscillate outward without bound. The
+    /// radial pull-back is the Euclidean projection onto the ball, so it restores exactly the invariant the
+    /// theorem relies on; it never acts while the flow stays inside (the reference gains never reach it).
+    /// Returns true when it acted.
+    pub fn confine(&self, theta: &mut [f64]) -> bool {
+        let norm_sq: f64 = theta.iter().map(|t| t * t).sum();
+        let bound_sq = self.semi_axis * self.semi_axis;
+        if norm_sq > bound_sq {
+            let scale = (bound_sq / norm_sq).sqrt();
+            theta.iter_mut().for_each(|t| *t *= scale);
+            true
+        } else {
+            false
+        }
+    }
+
     /// Applies eq. (4) in place: if h(θ) > 0 and ∇h·θ̇ > 0, then
     /// θ̇ ← θ̇ − h ∇h (∇h·θ̇)/‖∇h‖²; otherwise θ̇ is left unchanged.
     ///

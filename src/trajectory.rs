@@ -85,10 +85,7 @@ impl Mission {
         if self.times.len() != n {
             return Err(ConfigError::new(
                 "times",
-                format!(
-                    "expected one time per waypoint ({n}), found {}",
-                    self.times.len()
-                ),
+                format!("expected one time per waypoint ({n}), found {}", self.times.len()),
             ));
         }
         for (k, wp) in self.waypoints.iter().enumerate() {
@@ -288,9 +285,8 @@ impl Trajectory {
             let backward = r.amax() / (kkt_norm_inf * sol.amax() + rhs.amax());
             let constraint = r.rows(n_var, n_con).amax();
             // Written so that a NaN residual fails the check.
-            let accurate = sol.iter().all(|v| v.is_finite())
-                && backward <= 1e-10
-                && constraint <= 1e-9 * b_scale;
+            let accurate =
+                sol.iter().all(|v| v.is_finite()) && backward <= 1e-10 && constraint <= 1e-9 * b_scale;
             if !accurate {
                 return Err(ConfigError::new(
                     "times",
@@ -399,8 +395,8 @@ impl Trajectory {
         } else {
             let yaw = vel.y.atan2(vel.x);
             let rate = (vel.x * acc.y - vel.y * acc.x) / v2;
-            let yacc = (vel.x * jerk.y - vel.y * jerk.x) / v2
-                - 2.0 * (vel.x * acc.x + vel.y * acc.y) * rate / v2;
+            let yacc =
+                (vel.x * jerk.y - vel.y * jerk.x) / v2 - 2.0 * (vel.x * acc.x + vel.y * acc.y) * rate / v2;
             *held_yaw = yaw;
             (yaw, rate, yacc)
         };

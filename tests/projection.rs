@@ -280,10 +280,7 @@ fn reference_blocks_have_epsilon_99() {
 fn invalid_constructor_arguments_are_rejected() {
     for a in [0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
         let err = EllipsoidProjection::new(a, 0.1).expect_err("invalid semi-axis accepted");
-        assert!(
-            err.contains("semi_axis"),
-            "message should name semi_axis: {err}"
-        );
+        assert!(err.contains("semi_axis"), "message should name semi_axis: {err}");
     }
     for alpha in [0.0, 1.0, -0.1, 1.5, f64::NAN, f64::INFINITY] {
         let err = EllipsoidProjection::new(30.0, alpha).expect_err("invalid alpha accepted");
@@ -316,4 +313,17 @@ fn project_length_mismatch_panics() {
 fn gradient_length_mismatch_panics() {
     let p = EllipsoidProjection::new(1.0, 0.5).unwrap();
     p.gradient(&[1.0, 0.0], &mut [0.0; 3]);
+}
+
+#[test]
+fn confine_pulls_an_outside_point_radially_onto_the_bound_and_leaves_inside_points_alone() {
+    let p = EllipsoidProjection::new(2.0, 0.1).unwrap();
+    let mut outside = [3.0, 4.0, 0.0];
+    assert!(p.confine(&mut outside));
+    assert!((p.h(&outside) - 1.0).abs() < 1e-12, "h = {}", p.h(&outside));
+    assert!((outside[0] / outside[1] - 0.75).abs() < 1e-12, "direction kept");
+    let mut inside = [0.5, -1.0, 1.2];
+    let before = inside;
+    assert!(!p.confine(&mut inside));
+    assert_eq!(inside, before);
 }

@@ -1,0 +1,198 @@
+//! The step function's contract: bad input is refused and leaves the state untouched; the variants differ
+//! exactly where they should; the optional e-modification pulls the gains toward zero.
+use funnel_mrac::adaptive::AdaptiveLaw;
+use funnel_mrac::config::{DeadZoneConfig, EModificationConfig, ProjectionConfig};
+use funnel_mrac::controller::{AdaptiveGains, EtaCase, Measurement, ReferenceInput, StepError};
+use funnel_mrac::{Controller, ControllerKind, Gains, Mission, DEFAULT_MISSION};
+use nalgebra::{SMatrix, SVector, Vector3};
+
+fn hover_measurement() -> Measurement {
+    Measurement {
+        position: Vector3::new(0.0293, 0.0, -0.049),
+        velocity: Vector3::zeros(),
+        quaternion: [1.0, 0.0, 0.0, 0.0],
+        omega: Vector3::zeros(),
+    }
+}
+
+fn mission_controller(kind: ControllerKind) -> Controller {
+    let mission = Mission::from_json_str(DEFAULT_MISSION).unwrap();
+    Controller::new(&Gains::reference(kind), Some(&mission)).unwrap()
+}
+
+#[test]
+fn non_finite_measurements_are_refused_and_the_state_is_unchanged() {
+    let mut controller = mission_controller(ControllerKind::Funnel);
+    for _ in 0..50 {
+        controller
+            .step(&hover_measurement(), &ReferenceInput::Mission, 0.005)
+            .unwrap();
+    }
+    let before = controller.state().clone();
+    let mut cases: Vec<(&str, Measurement)> = Vec::new();
+    let mut m = hover_measurement();
+    m.position.x = f64::NAN;
+    cases.push(("position.x", m));
+    let mut m = hover_measurement();
+    m.velocity.z = f64::INFINITY;
+    cases.push(("velocity.z", m));
+    let mut m = hover_measurement();
+    m.omega.y = f64::NEG_INFINITY;
+    cases.push(("omega.y", m));
+    let mut m = hover_measurement();
+    m.quaternion[2] = f64::NAN;
+    cases.push(("quaternion.y", m));
+    for (field, m) in cases {
+        let err = controller.step(&m, &ReferenceInput::Mission, 0.005).unwrap_err();
+        assert!(
+            matches!(err, StepError::NonFinite { .. }),
+            "{field}: expected NonFinite, got {err:?}"
+        );
+        assert!(
+            err.to_string().contains(field),
+            "the message names `{field}`: {err}"
+        );
+        assert_eq!(controller.state(), &before, "{field}: the state must not change");
+    }
+    let mut m = hover_measurement();
+    m.quaternion = [0.5, 0.0, 0.0, 0.0];
+    assert!(matches!(
+        controller.step(&m, &ReferenceInput::Mission, 0.005),
+        Err(StepError::BadQuaternion { .. })
+    ));
+    for h in [0.0, -0.005, f64::NAN, f64::INFINITY] {
+        assert!(matches!(
+            controller.step(&hover_measurement(), &ReferenceInput::Mission, h),
+            Err(StepError::BadStep { .. })
+        ));
+    }
+    assert_eq!(controller.state(), &before);
+    // A controller built without a mission refuses mission mode rather than inventing a trajectory.
+    let mut external_only = Controller::new(&Gains::reference(ControllerKind::Funnel), None).unwrap();
+    assert!(matches!(
+        external_only.step(&hover_measurement(), &ReferenceInput::Mission, 0.005),
+        Err(StepError::NoMission)
+    ));
+}
+
+#[test]
+fn evaluate_is_pure_and_step_commits_what_evaluate_computed() {
+    let mut controller = mission_controller(ControllerKind::Funnel);
+    let before = controller.state().clone();
+    let (out, next) = controller
+        .evaluate(&hover_measurement(), &ReferenceInput::Mission, 0.005)
+        .unwrap();
+    assert_eq!(controller.state(), &before);
+    let stepped = controller
+        .step(&hover_measurement(), &ReferenceInput::Mission, 0.005)
+        .unwrap();
+    assert_eq!(stepped, out);
+    assert_eq!(controller.state(), &next);
+    controller.reset();
+    assert_eq!(controller.state(), &before);
+}
+
+#[test]
+fn set_state_restores_a_run_bit_identically() {
+    let mut a = mission_controller(ControllerKind::Funnel);
+    for _ in 0..100 {
+        a.step(&hover_measurement(), &ReferenceInput::Mission, 0.005)
+            .unwrap();
+    }
+    let saved = a.state().clone();
+    let mut b = mission_controller(ControllerKind::Funnel);
+    b.set_state(saved);
+    for k in 0..100 {
+        let mut m = hover_measurement();
+        m.position.z -= 0.001 * k as f64;
+        let (oa, ob) = (
+            a.step(&m, &ReferenceInput::Mission, 0.005).unwrap(),
+            b.step(&m, &ReferenceInput::Mission, 0.005).unwrap(),
+        );
+        assert_eq!(oa, ob, "tick {k}");
+    }
+}
+
+#[test]
+fn the_variants_differ_only_where_they_should() {
+    let mut funnel = mission_controller(ControllerKind::Funnel);
+    let mut classical = mission_controller(ControllerKind::Classical);
+    let mut baseline = mission_controller(ControllerKind::Baseline);
+    let mut m = hover_measurement();
+    m.position.x += 0.05;
+    for _ in 0..200 {
+        let f = funnel.step(&m, &ReferenceInput::Mission, 0.005).unwrap();
+        let c = classical.step(&m, &ReferenceInput::Mission, 0.005).unwrap();
+        let b = baseline.step(&m, &ReferenceInput::Mission, 0.005).unwrap();
+        assert!(f.diagnostics.constraint < 1.0 && f.diagnostics.eta_case != EtaCase::Inactive);
+        assert_eq!(c.diagnostics.constraint, 1.0, "classical: H ≡ 1");
+        assert_eq!(c.diagnostics.weighted_error, 0.0, "classical: M = 0");
+        assert_eq!(c.diagnostics.eta_case, EtaCase::Inactive);
+        assert_eq!(
+            b.diagnostics.mu_ad,
+            Vector3::zeros(),
+            "baseline: no adaptive term"
+        );
+        // Same reference model and the same error for the same measurement history.
+        assert_eq!(f.diagnostics.x_ref, c.diagnostics.x_ref);
+        assert_eq!(c.diagnostics.x_ref, b.diagnostics.x_ref);
+    }
+    let zero = AdaptiveLaw::<6, 3, 6>::zero_gains();
+    assert_eq!(baseline.state().outer.gains, zero, "baseline: K̂ ≡ 0");
+    assert_ne!(classical.state().outer.gains, zero, "classical adapts");
+    assert_ne!(
+        funnel.state().outer.gains,
+        classical.state().outer.gains,
+        "the funnel weighting matters"
+    );
+}
+
+fn law(e_modification: bool) -> AdaptiveLaw<6, 3, 6> {
+    AdaptiveLaw::new(
+        "outer",
+        &[10.0; 6],
+        &[0.03, 0.03, 0.12],
+        &[10.0; 6],
+        &DeadZoneConfig { e0: 0.005, e1: 0.01 },
+        &ProjectionConfig {
+            alpha: 0.1,
+            semi_axis_kx: 30.0,
+            semi_axis_kr: 2.5,
+            semi_axis_theta: 7.5,
+        },
+        &EModificationConfig {
+            enabled: e_modification,
+            sigma: 0.5,
+        },
+    )
+    .unwrap()
+}
+
+#[test]
+fn e_modification_pulls_every_gain_block_toward_zero() {
+    let gains = AdaptiveGains {
+        kx: SMatrix::<f64, 6, 3>::from_fn(|i, j| 0.3 * (i as f64 - 2.0) + 0.1 * j as f64),
+        kr: SMatrix::<f64, 3, 3>::from_fn(|i, j| if i == j { 0.4 } else { -0.1 }),
+        theta: SMatrix::<f64, 6, 3>::from_fn(|i, j| 0.2 - 0.05 * (i + j) as f64),
+    };
+    // Zero regressors isolate the leakage term; g ≠ 0 and the dead zone fully open.
+    let (x, r, phi) = (
+        SVector::<f64, 6>::zeros(),
+        SVector::<f64, 3>::zeros(),
+        SVector::<f64, 6>::zeros(),
+    );
+    let g = SMatrix::<f64, 1, 3>::new(0.3, -0.2, 0.5);
+    let with = law(true).rates(&gains, &x, &r, &phi, &g, 1.0).rates;
+    let without = law(false).rates(&gains, &x, &r, &phi, &g, 1.0).rates;
+    assert_eq!(without, AdaptiveLaw::<6, 3, 6>::zero_gains());
+    // d/dt ½‖K̂‖² = ⟨K̂, K̂̇⟩ < 0 for each block: the leakage shrinks the gains.
+    assert!(gains.kx.dot(&with.kx) < 0.0, "K̂x pushed away from zero");
+    assert!(gains.kr.dot(&with.kr) < 0.0, "K̂r pushed away from zero");
+    assert!(gains.theta.dot(&with.theta) < 0.0, "Θ̂ pushed away from zero");
+    // Exactly −Γσ‖g‖K̂ for K̂x (Γx = 10 I, σ = 0.5).
+    let expected = gains.kx * (-10.0 * 0.5 * g.norm());
+    assert!((with.kx - expected).abs().max() < 1e-12);
+    // It rests with the adaptation inside the dead zone.
+    let rested = law(true).rates(&gains, &x, &r, &phi, &g, 0.0).rates;
+    assert_eq!(rested, AdaptiveLaw::<6, 3, 6>::zero_gains());
+}
