@@ -1,7 +1,5 @@
 //! Tests of the continuous Lyapunov solver (paper eqs. (10) and (14), reference §5 and §6).
-use funnel_mrac::lyapunov::{
-    max_real_eigenvalue, residual, solve_continuous_lyapunov, LyapunovError,
-};
+use funnel_mrac::lyapunov::{max_real_eigenvalue, residual, solve_continuous_lyapunov, LyapunovError};
 use nalgebra::{DMatrix, SymmetricEigen};
 use proptest::prelude::*;
 

@@ -166,10 +166,7 @@ fn yaw_reference_at_200hz() {
     assert_eq!(run.len(), 4301);
 
     // Held at 0 while ‖v_xy‖ < 1e-5 m/s: ticks 0–2; tick 3 (t = 0.015 s) steps to ≈ −6.34°.
-    let first = run
-        .iter()
-        .position(|(_, s)| s.vel.xy().norm() >= 1e-5)
-        .unwrap();
+    let first = run.iter().position(|(_, s)| s.vel.xy().norm() >= 1e-5).unwrap();
     assert_eq!(first, 3);
     for (t, s) in &run[..first] {
         assert_eq!((s.yaw, s.yaw_rate, s.yaw_acc), (0.0, 0.0, 0.0), "t = {t}");
@@ -204,10 +201,7 @@ fn yaw_reference_at_200hz() {
 
     // Final held heading ≈ 58.57°, held with zero rate from the end to the horizon.
     let final_yaw = run.last().unwrap().1.yaw.to_degrees();
-    assert!(
-        (final_yaw - 58.57).abs() < 0.02,
-        "final heading {final_yaw}°"
-    );
+    assert!((final_yaw - 58.57).abs() < 0.02, "final heading {final_yaw}°");
     for (t, s) in &run[last_moving + 1..] {
         assert_eq!(s.yaw.to_degrees(), final_yaw, "t = {t}");
         assert_eq!((s.yaw_rate, s.yaw_acc), (0.0, 0.0), "t = {t}");
@@ -220,9 +214,7 @@ fn yaw_rate_and_acceleration_match_finite_differences() {
     let h = 1e-5;
     let yaw = |t: f64| traj.sample(t, &mut 0.0).yaw;
     let rate = |t: f64| traj.sample(t, &mut 0.0).yaw_rate;
-    let wrap = |a: f64| {
-        (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
-    };
+    let wrap = |a: f64| (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
     for k in 1..200 {
         let t = 0.05 + k as f64 * 0.1; // between waypoints (snap jumps there)
         let s = traj.sample(t, &mut 0.0);
@@ -350,10 +342,7 @@ fn bad_missions_name_the_field() {
 
     let e = err_of(&GOOD.replace("\"horizon\": 3", "\"horizon\": 3, \"hover_time\": 2"));
     assert_eq!(e.field, "mission");
-    assert!(
-        e.rule.contains("hover_time") && e.rule.contains("line 1"),
-        "{e}"
-    );
+    assert!(e.rule.contains("hover_time") && e.rule.contains("line 1"), "{e}");
 
     let e = err_of(&GOOD.replace("\"name\": \"m\", ", ""));
     assert_eq!(e.field, "mission");
@@ -373,10 +362,7 @@ fn non_finite_values_name_their_path() {
     let mut m = Mission::from_json_str(GOOD).unwrap();
     m.waypoints[1][1] = f64::NAN;
     assert_eq!(m.validate().unwrap_err().field, "waypoints[1][1]");
-    assert_eq!(
-        Trajectory::from_mission(&m).unwrap_err().field,
-        "waypoints[1][1]"
-    );
+    assert_eq!(Trajectory::from_mission(&m).unwrap_err().field, "waypoints[1][1]");
 
     let mut m = Mission::from_json_str(GOOD).unwrap();
     m.times[2] = f64::INFINITY;
