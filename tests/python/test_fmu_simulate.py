@@ -1,0 +1,163 @@
+"""Whole runs: fmpy.simulate_fmu on the DefaultExperiment, the three controllers, the external reference."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from fmu_harness import (
+    CMD_ACCELERATION,
+    CMD_POSITION,
+    CMD_VELOCITY,
+    CMD_YAW,
+    HOVER_POSITION,
+    HOVER_THRUST,
+    MOTOR_REQUESTED,
+    MOTOR_THRUST,
+    REF_POSITION,
+    STEP_SIZE,
+    STOP_TIME,
+    THRUST_MAX,
+    THRUST_MIN,
+    USER_POSITION,
+    USER_VELOCITY,
+    USER_YAW,
+    FmuInfo,
+    Instance,
+    run_steps,
+)
+
+
+def _simulate(fmu_path: Path, **start_values: float) -> np.ndarray:
+    return simulate_fmu(
+        str(fmu_path), output_interval=STEP_SIZE, start_values=start_values
+    )
+
+
+def _assert_whole_run(result: np.ndarray, what: str) -> None:
+    time = result["time"]
+    assert time[0] == 0.0 and abs(time[-1] - STOP_TIME) < 1e-9, (
+        f"{what}: ran {time[0]}…{time[-1]} s"
+    )
+    assert len(time) == round(STOP_TIME / STEP_SIZE) + 1, (
+        f"{what}: {len(time)} samples, expected one per 5 ms"
+    )
+    bad = [name for name in result.dtype.names if not np.isfinite(result[name]).all()]
+    assert not bad, f"{what}: non-finite outputs {bad}"
+    thrust = np.column_stack([result[n] for n in MOTOR_THRUST])
+    assert thrust.min() >= THRUST_MIN - 1e-12 and thrust.max() <= THRUST_MAX + 1e-12, (
+        f"{what}: motor.thrust leaves [{THRUST_MIN}, {THRUST_MAX}] N: {thrust.min()}…{thrust.max()}"
+    )
+
+
+def test_simulate_fmu_runs_the_default_experiment(fmu_path: Path) -> None:
+    result = _simulate(fmu_path)
+    _assert_whole_run(result, "funnel")
+    # The mission is the lemniscate: the user trajectory really moves (≈ 1 m), and ends in the hover at 1 m up.
+    travel = np.hypot(result["user.pos.x"], result["user.pos.y"]).max()
+    assert travel > 0.5, (
+        f"the mission's user trajectory never left the origin (max horizontal {travel} m)"
+    )
+    assert abs(result["user.pos.z"][-1] - (-1.0)) < 1e-6, (
+        f"user.pos.z at 21.5 s is {result['user.pos.z'][-1]}"
+    )
+    assert set(np.unique(result["funnel.case"])) <= {1, 2, 3, 4, 5}, np.unique(
+        result["funnel.case"]
+    )
+
+
+@pytest.mark.parametrize("controller", ["classical", "baseline"])
+def test_the_other_controllers_run_the_default_experiment(
+    fmu_path: Path, fmu_info: FmuInfo, controller: str
+) -> None:
+    result = _simulate(
+        fmu_path, controller=fmu_info.enumeration_items("controller")[controller]
+    )
+    _assert_whole_run(result, controller)
+    if controller == "baseline":
+        for block in ("adapt.norm.Kx", "adapt.norm.Kr", "adapt.norm.Theta"):
+            assert (result[block] == 0.0).all(), (
+                f"baseline has adaptation off, yet {block} moved"
+            )
+    else:
+        assert result["adapt.norm.Kx"].max() > 0.0, "classical MRAC never adapted K̂x"
+
+
+def _external(
+    inst: Instance, cmd_position: tuple[float, float, float], yaw: float
+) -> None:
+    values = dict(zip(CMD_POSITION, cmd_position, strict=True))
+    values |= {n: 0.0 for n in CMD_VELOCITY + CMD_ACCELERATION}
+    values[CMD_YAW] = yaw
+    inst.set_reals(values)
+
+
+def test_external_constant_command_gives_a_hover(
+    instance: Instance, fmu_info: FmuInfo
+) -> None:
+    def in_init(inst: Instance) -> None:
+        _external(inst, HOVER_POSITION, 0.0)
+
+    instance.initialize(parameters={"reference": "external"}, in_init=in_init)
+    rows = run_steps(
+        instance, 800
+    )  # 4 s; run_steps re-applies only the measurement, cmd stays as set
+    assert np.isfinite(rows).all()
+    col = fmu_info.columns
+    user = rows[:, col(USER_POSITION + USER_VELOCITY + (USER_YAW,))]
+    want = np.array([*HOVER_POSITION, 0.0, 0.0, 0.0, 0.0])
+    assert (user == want).all(), (
+        f"user.* must equal cmd.*; got {user[-1]} (first mismatch row {np.argmax((user != want).any(axis=1))})"
+    )
+    u = rows[:, col(("u.thrust",))[0]]
+    assert abs(u[-1] - HOVER_THRUST) < 0.1 * HOVER_THRUST, (
+        f"u.thrust {u[-1]} N after 4 s of hover, m·g = {HOVER_THRUST:.2f}"
+    )
+    requested = rows[:, col(MOTOR_REQUESTED)].sum(axis=1)
+    assert np.allclose(requested, u, rtol=1e-9, atol=1e-9), (
+        "Σ motor.requested must equal u.thrust (the mixer keeps the total)"
+    )
+    thrust = rows[-1, col(MOTOR_THRUST)]
+    assert np.allclose(thrust, HOVER_THRUST / 8, rtol=0.2), (
+        f"per-motor thrusts {thrust} N at hover, ≈ {HOVER_THRUST / 8:.2f} each"
+    )
+    ref = rows[:, col(REF_POSITION)]
+    gap = np.linalg.norm(ref - np.array(HOVER_POSITION), axis=1)
+    assert gap[-1] < 0.5 * np.linalg.norm(HOVER_POSITION), (
+        f"x_ref did not move toward the command: gap {gap[0]} → {gap[-1]} m"
+    )
+
+
+def test_external_command_is_followed_as_given(
+    instance: Instance, fmu_info: FmuInfo
+) -> None:
+    def in_init(inst: Instance) -> None:
+        _external(inst, (0.2, -0.1, -0.5), 0.3)
+
+    instance.initialize(parameters={"reference": "external"}, in_init=in_init)
+    rows = run_steps(instance, 100)
+    assert np.isfinite(rows).all()
+    col = fmu_info.columns
+    assert (rows[:, col(USER_POSITION)] == np.array([0.2, -0.1, -0.5])).all()
+    assert (rows[:, col((USER_YAW,))] == 0.3).all()
+    # A new command mid-run is taken at the next step.
+    _external(instance, (0.0, 0.0, -1.0), -0.2)
+    rows = run_steps(instance, 1)
+    assert (rows[0, col(USER_POSITION)] == np.array([0.0, 0.0, -1.0])).all()
+    assert rows[0, col((USER_YAW,))[0]] == -0.2
+
+
+def test_mission_mode_ignores_the_cmd_inputs(
+    make_instance: Callable[..., Instance],
+) -> None:
+    plain = make_instance()
+    plain.initialize()
+    noisy = make_instance()
+    noisy.initialize(in_init=lambda inst: _external(inst, (5.0, 5.0, -5.0), 1.0))
+    a, b = run_steps(plain, 50, seed=1), run_steps(noisy, 50, seed=1)
+    assert np.array_equal(a, b), (
+        "with reference = mission the cmd.* inputs must have no effect"
+    )

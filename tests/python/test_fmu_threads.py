@@ -1,0 +1,60 @@
+"""Per-instance state: 8 instances stepped from 8 threads match single-instance runs bit for bit."""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+
+import numpy as np
+from fmu_harness import FmuInfo, Instance, assert_bit_identical, run_steps
+
+N_THREADS = 8
+N_STEPS = 300
+
+
+def test_eight_instances_in_eight_threads_match_a_single_instance(
+    make_instance: Callable[..., Instance], fmu_info: FmuInfo
+) -> None:
+    # The reference: one instance, reset between the runs, each run with its own measurement sequence.
+    single = make_instance("single")
+    expected: list[np.ndarray] = []
+    for seed in range(N_THREADS):
+        single.initialize()
+        expected.append(run_steps(single, N_STEPS, seed=seed))
+        single.reset()
+    assert not all(np.array_equal(expected[0], e) for e in expected[1:]), (
+        "the seeds must give different runs"
+    )
+
+    instances = [make_instance(f"worker{i}") for i in range(N_THREADS)]
+    for inst in instances:
+        inst.initialize()
+    results: list[np.ndarray | None] = [None] * N_THREADS
+    failures: list[BaseException] = []
+    start = threading.Barrier(N_THREADS)
+
+    def work(i: int) -> None:
+        try:
+            start.wait()  # all threads step at the same time
+            results[i] = run_steps(instances[i], N_STEPS, seed=i)
+        except BaseException as e:  # noqa: BLE001 - re-raised in the main thread
+            failures.append(e)
+
+    threads = [
+        threading.Thread(target=work, args=(i,), name=f"fmu-{i}")
+        for i in range(N_THREADS)
+    ]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=60)
+    assert not any(t.is_alive() for t in threads), "a worker thread hung"
+    assert not failures, f"worker failures: {failures!r}"
+    for i, got in enumerate(results):
+        assert got is not None
+        assert_bit_identical(got, expected[i], fmu_info, f"thread {i}")
+    for inst in instances:
+        assert not inst.errors(), inst.log_text()
+        assert all(r.instance == inst.name for r in inst.log), (
+            "a log record reached the wrong instance"
+        )
