@@ -1,0 +1,84 @@
+"""One 5 ms step of the exudyn plant alone (no FMU), nominal and off-nominal with ropes of several lengths.
+
+The plant is held at hover: every motor gives 1/8 of the total weight (vehicle + rope + ball), the load the
+controller would ask for at rest, so the Newton iterations are those of a quiet flight rather than of a fall.
+Each repeat builds a fresh plant, takes ``warmup`` untimed steps (solver initialisation, first Jacobians), then
+times ``steps`` steps one by one; the figure is the median over all timed steps of all repeats. ``plant.step``
+is what the master calls each tick (its default ``plant_loop="step"``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from bench.stats import Summary
+from sim.plant import X8Plant
+from sim.vehicle import PayloadParams, VehicleParams
+
+ROPE_ELEMENTS: tuple[int, ...] = (4, 10, 20, 40)
+STEP = 0.005
+
+
+def case_names(elements: Sequence[int] = ROPE_ELEMENTS) -> list[str]:
+    return ["nominal", *(f"offnominal_{n}" for n in elements)]
+
+
+def _plant(rope_elements: int | None) -> tuple[X8Plant, list[float]]:
+    vehicle = VehicleParams()
+    payload = None if rope_elements is None else PayloadParams(elements=rope_elements)
+    mass = vehicle.mass + (0.0 if payload is None else payload.total_mass)
+    hover = [mass * vehicle.gravity / VehicleParams.n_motors] * VehicleParams.n_motors
+    plant = X8Plant(vehicle=vehicle, payload=payload, step=STEP, initial_thrust=hover)
+    return plant, hover
+
+
+def time_plant(
+    rope_elements: int | None, steps: int = 300, warmup: int = 20, repeats: int = 3
+) -> tuple[Summary, float]:
+    """(µs per step over all timed steps, mean µs per step) for one plant configuration."""
+    per_step: list[float] = []
+    pc = time.perf_counter
+    for _ in range(repeats):
+        plant, hover = _plant(rope_elements)
+        for _ in range(warmup):
+            plant.step(hover)
+        for _ in range(steps):
+            t0 = pc()
+            plant.step(hover)
+            per_step.append((pc() - t0) * 1e6)
+    return Summary.of(per_step), math.fsum(per_step) / len(per_step)
+
+
+@dataclass(frozen=True)
+class PlantResult:
+    step_us: dict[str, Summary]
+    mean_us: dict[str, float]
+
+
+def plant_step_us(
+    elements: Sequence[int] = ROPE_ELEMENTS,
+    steps: int = 300,
+    warmup: int = 20,
+    repeats: int = 3,
+) -> PlantResult:
+    step_us: dict[str, Summary] = {}
+    mean_us: dict[str, float] = {}
+    configs: list[tuple[str, int | None]] = [("nominal", None)]
+    configs += [(f"offnominal_{n}", n) for n in elements]
+    for name, n in configs:
+        step_us[name], mean_us[name] = time_plant(n, steps, warmup, repeats)
+    return PlantResult(step_us, mean_us)
+
+
+def log_log_slope(xs: Sequence[float], ys: Sequence[float]) -> float:
+    """Least-squares slope of log y against log x: 1 = linear growth, 2 = quadratic."""
+    if len(xs) != len(ys) or len(xs) < 2:
+        raise ValueError("a slope needs at least two (x, y) pairs")
+    lx = [math.log(x) for x in xs]
+    ly = [math.log(y) for y in ys]
+    mx, my = sum(lx) / len(lx), sum(ly) / len(ly)
+    sxx = sum((a - mx) ** 2 for a in lx)
+    return sum((a - mx) * (b - my) for a, b in zip(lx, ly, strict=True)) / sxx

@@ -1,0 +1,190 @@
+"""build/bench.json (schema and writer) and the printed table of figures, targets and verdicts."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from bench.targets import Check, evaluate
+
+SUMMARY_KEYS = ("median", "min", "max")
+REQUIRED: Mapping[str, Sequence[str]] = {
+    "core_step_ns": ("funnel", "classical"),
+    "c_abi_step_ns": ("funnel", "classical"),
+    "fmpy_step_us": (),
+    "plant_step_us": (
+        "nominal",
+        "offnominal_4",
+        "offnominal_10",
+        "offnominal_20",
+        "offnominal_40",
+    ),
+    "missions": (
+        "nominal/funnel",
+        "nominal/classical",
+        "offnominal/funnel",
+        "offnominal/classical",
+    ),
+}
+MISSION_KEYS = ("wall_s", "rtf", "share_fmu", "share_plant", "share_logging")
+
+
+def _is_summary(x: object) -> bool:
+    return isinstance(x, Mapping) and all(
+        isinstance(x.get(k), int | float) for k in SUMMARY_KEYS
+    )
+
+
+def schema_problems(doc: Mapping[str, Any]) -> list[str]:
+    """What build/bench.json lacks of the issue's required keys (empty when complete)."""
+    problems: list[str] = []
+    for key, subkeys in REQUIRED.items():
+        if key not in doc:
+            problems.append(f"missing {key}")
+            continue
+        value = doc[key]
+        if not subkeys:
+            if not _is_summary(value):
+                problems.append(f"{key} is not {{median, min, max}}")
+            continue
+        for sub in subkeys:
+            item = value.get(sub) if isinstance(value, Mapping) else None
+            if item is None:
+                problems.append(f"missing {key}.{sub}")
+            elif key == "missions":
+                for mk in MISSION_KEYS:
+                    v = item.get(mk)
+                    ok = (
+                        _is_summary(v)
+                        if mk in ("wall_s", "rtf")
+                        else isinstance(v, float | int)
+                    )
+                    if not ok:
+                        problems.append(f"missions.{sub}.{mk} missing or malformed")
+            elif not _is_summary(item):
+                problems.append(f"{key}.{sub} is not {{median, min, max}}")
+    return problems
+
+
+@dataclass(frozen=True)
+class Row:
+    figure: str
+    unit: str
+    median: float | None
+    low: float | None
+    high: float | None
+    check: Check | None = None
+
+
+def _summary_row(
+    figure: str, unit: str, s: Mapping[str, float] | None, check: Check | None = None
+) -> Row:
+    if s is None:
+        return Row(figure, unit, None, None, None, check)
+    return Row(figure, unit, s["median"], s["min"], s["max"], check)
+
+
+def rows(doc: Mapping[str, Any], checks: Sequence[Check]) -> list[Row]:
+    by_name = {c.name: c for c in checks}
+    out: list[Row] = []
+    for kind in ("funnel", "classical"):
+        out.append(
+            _summary_row(
+                f"core step {kind}", "ns", (doc.get("core_step_ns") or {}).get(kind)
+            )
+        )
+    for kind in ("funnel", "classical"):
+        out.append(
+            _summary_row(
+                f"C-ABI step {kind}",
+                "ns",
+                (doc.get("c_abi_step_ns") or {}).get(kind),
+                by_name.get(f"C-ABI step ({kind})"),
+            )
+        )
+    out.append(
+        _summary_row("fmpy step (master's ctypes path)", "µs", doc.get("fmpy_step_us"))
+    )
+    out.append(
+        _summary_row("fmpy step (list API)", "µs", doc.get("fmpy_step_us_list_api"))
+    )
+    plant = doc.get("plant_step_us") or {}
+    for name in REQUIRED["plant_step_us"]:
+        out.append(_summary_row(f"plant step {name}", "µs", plant.get(name)))
+    scaling = by_name.get("plant cost vs rope elements")
+    if scaling is not None:
+        out.append(
+            Row("plant growth with rope elements", "", None, None, None, scaling)
+        )
+    missions = doc.get("missions") or {}
+    for run_id in REQUIRED["missions"]:
+        m = missions.get(run_id) or {}
+        out.append(_summary_row(f"{run_id} wall", "s", m.get("wall_s")))
+        out.append(
+            _summary_row(
+                f"{run_id} RTF",
+                "×",
+                m.get("rtf"),
+                by_name.get(f"RTF {run_id} (1 core)"),
+            )
+        )
+        shares = m.get("shares") or {}
+        for part in ("fmu", "plant", "logging"):
+            s = shares.get(part)
+            pct = None if s is None else {k: 100 * s[k] for k in SUMMARY_KEYS}
+            check = by_name.get(f"FMU+fmpy share {run_id}") if part == "fmu" else None
+            out.append(_summary_row(f"{run_id} share {part}", "%", pct, check))
+        if m.get("diverged"):
+            out.append(
+                Row(f"{run_id} DIVERGED ×{len(m['diverged'])}", "", None, None, None)
+            )
+    return out
+
+
+def _num(x: float | None) -> str:
+    if x is None:
+        return "—"
+    return f"{x:.4g}" if abs(x) < 1e4 else f"{x:.0f}"
+
+
+def table(doc: Mapping[str, Any], checks: Sequence[Check]) -> str:
+    """Plain-text table: figure, median [min, max], and where a target applies the target and PASS/MISS."""
+    header = ("figure", "unit", "median", "min", "max", "target", "verdict")
+    body = [
+        (
+            r.figure,
+            r.unit,
+            _num(r.median),
+            _num(r.low),
+            _num(r.high),
+            "" if r.check is None else r.check.target,
+            "" if r.check is None else f"{r.check.verdict} ({r.check.figure})",
+        )
+        for r in rows(doc, checks)
+    ]
+    widths = [
+        max(len(str(line[i])) for line in [header, *body]) for i in range(len(header))
+    ]
+    fmt = "  ".join(
+        f"{{:{'<' if i in (0, 1, 5, 6) else '>'}{w}}}" for i, w in enumerate(widths)
+    )
+    lines = [fmt.format(*header), fmt.format(*("-" * w for w in widths))]
+    lines += [fmt.format(*line) for line in body]
+    return "\n".join(line.rstrip() for line in lines)
+
+
+def finish(doc: dict[str, Any], out: Path) -> tuple[str, list[Check]]:
+    """Adds the checks to ``doc``, writes it to ``out`` and returns the table and the checks."""
+    checks = evaluate(doc)
+    doc["targets"] = [c.as_dict() for c in checks]
+    doc["schema_problems"] = schema_problems(doc)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(out.suffix + ".tmp")
+    tmp.write_text(json.dumps(doc, indent=2, ensure_ascii=False) + "\n")
+    tmp.replace(out)
+    text = table(doc, checks)
+    out.with_suffix(".txt").write_text(text + "\n")
+    return text, checks

@@ -1,0 +1,116 @@
+"""The issue's speed targets, checked against the figures of one benchmark run. A target is never relaxed here:
+a figure that misses it is reported as MISS."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from bench.plant_step import log_log_slope
+
+C_ABI_STEP_NS_MAX = 2000.0
+OFFNOMINAL_RTF_MIN = 10.0
+FMU_SHARE_MAX = 0.25
+PLANT_SLOPE_MAX = 1.1
+"""Linear growth is slope 1; the 0.1 is for timing noise (about ±5 % per figure over a doubling of elements)."""
+
+
+@dataclass(frozen=True)
+class Check:
+    name: str
+    figure: str
+    target: str
+    passed: bool | None
+    """None: the figure could not be measured (not run, or the run diverged), which is not a pass."""
+
+    @property
+    def verdict(self) -> str:
+        return {True: "PASS", False: "MISS", None: "N/A"}[self.passed]
+
+    def as_dict(self) -> dict[str, object]:
+        return {
+            "name": self.name,
+            "figure": self.figure,
+            "target": self.target,
+            "pass": self.passed,
+            "verdict": self.verdict,
+        }
+
+
+def plant_scaling(plant: Mapping[str, Mapping[str, float]]) -> dict[str, float] | None:
+    """Growth of the median plant step with rope elements: the end-segment and whole-range log-log slopes."""
+    sizes = sorted(int(k.split("_")[1]) for k in plant if k.startswith("offnominal_"))
+    if len(sizes) < 2:
+        return None
+    cost = [plant[f"offnominal_{n}"]["median"] for n in sizes]
+    a, b = sizes[-2], sizes[-1]
+    return {
+        "elements": sizes,  # type: ignore[dict-item]
+        "end_slope": log_log_slope([a, b], cost[-2:]),
+        "end_segment": f"{a}->{b}",  # type: ignore[dict-item]
+        "fit_slope": log_log_slope(sizes, cost),
+        "ratio_last_first": cost[-1] / cost[0],
+        "elements_ratio_last_first": b / sizes[0],
+    }
+
+
+def evaluate(doc: Mapping[str, Any]) -> list[Check]:
+    checks: list[Check] = []
+    c_abi = doc.get("c_abi_step_ns") or {}
+    for kind in ("funnel", "classical"):
+        s = c_abi.get(kind)
+        checks.append(
+            Check(
+                f"C-ABI step ({kind})",
+                "—" if s is None else f"{s['median']:.0f} ns",
+                f"≤ {C_ABI_STEP_NS_MAX:.0f} ns",
+                None if s is None else s["median"] <= C_ABI_STEP_NS_MAX,
+            )
+        )
+    missions = doc.get("missions") or {}
+    for run_id in ("offnominal/funnel", "offnominal/classical"):
+        m = missions.get(run_id) or {}
+        rtf = m.get("rtf")
+        checks.append(
+            Check(
+                f"RTF {run_id} (1 core)",
+                "—" if rtf is None else f"{rtf['median']:.2f}",
+                f"≥ {OFFNOMINAL_RTF_MIN:g}",
+                None if rtf is None else rtf["median"] >= OFFNOMINAL_RTF_MIN,
+            )
+        )
+    for run_id in (
+        "nominal/funnel",
+        "nominal/classical",
+        "offnominal/funnel",
+        "offnominal/classical",
+    ):
+        m = missions.get(run_id) or {}
+        share = m.get("share_fmu")
+        ok = (
+            None
+            if share is None or not math.isfinite(share)
+            else share <= FMU_SHARE_MAX
+        )
+        checks.append(
+            Check(
+                f"FMU+fmpy share {run_id}",
+                "—" if share is None else f"{100 * share:.1f} %",
+                f"≤ {100 * FMU_SHARE_MAX:.0f} %",
+                ok,
+            )
+        )
+    scaling = doc.get("plant_scaling")
+    checks.append(
+        Check(
+            "plant cost vs rope elements",
+            "—"
+            if scaling is None
+            else f"slope {scaling['end_slope']:.2f} ({scaling['end_segment']})",
+            f"log-log slope ≤ {PLANT_SLOPE_MAX:g} (linear = 1)",
+            None if scaling is None else scaling["end_slope"] <= PLANT_SLOPE_MAX,
+        )
+    )
+    return checks
