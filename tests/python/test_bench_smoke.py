@@ -62,11 +62,8 @@ def test_quick_bench_writes_every_figure(tmp_path: Path) -> None:
     # The table names every target with a verdict.
     verdicts = {t["name"]: t["verdict"] for t in doc["targets"]}
     assert set(verdicts.values()) <= {"PASS", "MISS"}, verdicts
-    assert (
-        "C-ABI step (funnel)" in proc.stdout
-        and "PASS" in proc.stdout
-        or "MISS" in proc.stdout
-    )
+    assert "C-ABI step funnel" in proc.stdout
+    assert any(v in proc.stdout for v in ("PASS", "MISS"))
 
 
 def test_summary_and_targets_on_known_figures() -> None:
