@@ -1,0 +1,53 @@
+//! Writes modelDescription/modelDescription.xml and fmu/README.md from the variable table.
+//!
+//! `--check` only compares and exits 1 when a committed file is stale.
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use FunnelMRAC::{docs, model_description};
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("fmu/ sits inside the workspace")
+        .to_path_buf()
+}
+
+fn main() -> ExitCode {
+    let check = std::env::args().skip(1).any(|a| a == "--check");
+    let root = workspace_root();
+    let files = [
+        (model_description::COMMITTED_PATH, model_description::generate()),
+        (docs::README_PATH, docs::readme()),
+    ];
+    let mut stale = false;
+    for (relative, text) in files {
+        let path = root.join(relative);
+        let current = std::fs::read_to_string(&path).ok();
+        if current.as_deref() == Some(text.as_str()) {
+            println!("{relative}: up to date");
+            continue;
+        }
+        if check {
+            eprintln!("{relative}: stale; run `cargo run -p funnel-mrac-fmu --bin write-model-description`");
+            stale = true;
+            continue;
+        }
+        if let Some(dir) = path.parent() {
+            if let Err(e) = std::fs::create_dir_all(dir) {
+                eprintln!("cannot create {}: {e}", dir.display());
+                return ExitCode::FAILURE;
+            }
+        }
+        if let Err(e) = std::fs::write(&path, text) {
+            eprintln!("cannot write {}: {e}", path.display());
+            return ExitCode::FAILURE;
+        }
+        println!("{relative}: written");
+    }
+    if stale {
+        ExitCode::FAILURE
+    } else {
+        ExitCode::SUCCESS
+    }
+}

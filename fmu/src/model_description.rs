@@ -1,0 +1,159 @@
+//! Writes modelDescription.xml from the variable table.
+//!
+//! Hand-written rather than via fmi-schema: that crate always emits empty ModelStructure lists (invalid
+//! against the XSD) and cannot put units on variables. The output is deterministic (no generation date)
+//! so that the committed copy can be compared byte for byte.
+use std::fmt::Write as _;
+
+use crate::vars::{
+    self, Causality, Initial, LogCategory, Start, Var, VarType, CAPABILITIES, CONTROLLER_KIND_TYPE,
+    DEFAULT_START_TIME, DEFAULT_STEP_SIZE, DEFAULT_STOP_TIME, MODEL_DESCRIPTION, MODEL_IDENTIFIER,
+    REFERENCE_SOURCE_TYPE,
+};
+
+/// Where the committed copy lives, relative to the workspace root.
+pub const COMMITTED_PATH: &str = "modelDescription/modelDescription.xml";
+
+/// XML attribute escaping (`& < > "`).
+pub fn escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for ch in text.chars() {
+        match ch {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            _ => out.push(ch),
+        }
+    }
+    out
+}
+
+fn start_attribute(start: &Option<Start>) -> String {
+    match start {
+        None => String::new(),
+        Some(Start::Real(x)) => format!(" start=\"{x}\""),
+        Some(Start::Integer(i)) => format!(" start=\"{i}\""),
+        Some(Start::String(s)) => format!(" start=\"{}\"", escape(s)),
+    }
+}
+
+fn scalar_variable(out: &mut String, v: &Var) {
+    let _ = write!(
+        out,
+        "    <ScalarVariable name=\"{}\" valueReference=\"{}\" description=\"{}\" causality=\"{}\" variability=\"{}\"",
+        escape(&v.name),
+        v.vr,
+        escape(&v.description),
+        v.causality.name(),
+        v.variability.name()
+    );
+    if let Some(initial) = v.initial {
+        let _ = write!(out, " initial=\"{}\"", initial.name());
+    }
+    out.push_str(">\n      <");
+    out.push_str(v.ty.xml_element());
+    if let VarType::Enumeration(ty) = v.ty {
+        let _ = write!(out, " declaredType=\"{}\"", ty.name);
+    }
+    if let Some(unit) = v.unit {
+        let _ = write!(out, " unit=\"{}\"", escape(unit.name()));
+    }
+    out.push_str(&start_attribute(&v.start));
+    out.push_str("/>\n    </ScalarVariable>\n");
+}
+
+/// The complete modelDescription.xml text.
+pub fn generate() -> String {
+    let vars = vars::variables();
+    let mut out = String::new();
+    out.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    // XML comments may not contain "--", so the command is named, not quoted.
+    out.push_str(
+        "<!-- Generated from fmu/src/vars.rs by the write-model-description binary of funnel-mrac-fmu; do not edit. -->\n",
+    );
+    let _ = writeln!(
+        out,
+        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{MODEL_IDENTIFIER}\" guid=\"{}\" description=\"{}\" \
+         author=\"funnel-mrac\" version=\"{}\" generationTool=\"funnel-mrac-fmu {}\" \
+         variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">",
+        vars::guid(),
+        escape(MODEL_DESCRIPTION),
+        env!("CARGO_PKG_VERSION"),
+        env!("CARGO_PKG_VERSION"),
+    );
+    let _ = write!(out, "  <CoSimulation modelIdentifier=\"{MODEL_IDENTIFIER}\"");
+    for (flag, on) in CAPABILITIES {
+        let _ = write!(out, "\n    {flag}=\"{on}\"");
+    }
+    out.push_str("/>\n");
+
+    out.push_str("  <UnitDefinitions>\n");
+    for unit in vars::units_in_use() {
+        let _ = write!(
+            out,
+            "    <Unit name=\"{}\">\n      <BaseUnit",
+            escape(unit.name())
+        );
+        for (base, exponent) in unit.base_units() {
+            let _ = write!(out, " {base}=\"{exponent}\"");
+        }
+        out.push_str("/>\n    </Unit>\n");
+    }
+    out.push_str("  </UnitDefinitions>\n");
+
+    out.push_str("  <TypeDefinitions>\n");
+    for ty in [&CONTROLLER_KIND_TYPE, &REFERENCE_SOURCE_TYPE] {
+        let _ = writeln!(out, "    <SimpleType name=\"{}\">\n      <Enumeration>", ty.name);
+        for (i, (item, description)) in ty.items.iter().enumerate() {
+            let _ = writeln!(
+                out,
+                "        <Item name=\"{item}\" value=\"{}\" description=\"{}\"/>",
+                i + 1,
+                escape(description)
+            );
+        }
+        out.push_str("      </Enumeration>\n    </SimpleType>\n");
+    }
+    out.push_str("  </TypeDefinitions>\n");
+
+    out.push_str("  <LogCategories>\n");
+    for c in LogCategory::ALL {
+        let _ = writeln!(
+            out,
+            "    <Category name=\"{}\" description=\"{}\"/>",
+            c.name(),
+            escape(c.description())
+        );
+    }
+    out.push_str("  </LogCategories>\n");
+    let _ = writeln!(
+        out,
+        "  <DefaultExperiment startTime=\"{DEFAULT_START_TIME}\" stopTime=\"{DEFAULT_STOP_TIME}\" stepSize=\"{DEFAULT_STEP_SIZE}\"/>"
+    );
+
+    out.push_str("  <ModelVariables>\n");
+    for (i, v) in vars.iter().enumerate() {
+        let _ = writeln!(out, "    <!-- index {} -->", i + 1);
+        scalar_variable(&mut out, v);
+    }
+    out.push_str("  </ModelVariables>\n");
+
+    out.push_str("  <ModelStructure>\n    <Outputs>\n");
+    // After fmi2DoStep(t, h) the outputs depend on the inputs set before that call, not on inputs set
+    // afterwards: there is no direct feedthrough at a communication point, hence the empty lists.
+    for v in vars.iter().filter(|v| v.causality == Causality::Output) {
+        let _ = writeln!(out, "      <Unknown index=\"{}\" dependencies=\"\"/>", v.index());
+    }
+    out.push_str("    </Outputs>\n    <InitialUnknowns>\n");
+    // In initialization mode the outputs are computed from the inputs and parameters: the dependency
+    // list is left out, which means "depends on all of them".
+    for v in vars
+        .iter()
+        .filter(|v| v.causality == Causality::Output && v.initial == Some(Initial::Calculated))
+    {
+        let _ = writeln!(out, "      <Unknown index=\"{}\"/>", v.index());
+    }
+    out.push_str("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
+    out
+}
