@@ -94,8 +94,9 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--plant-loop",
         choices=("step", "run"),
-        default="step",
-        help="'step': the master steps the plant; 'run': exudyn owns the loop (faster, same results)",
+        default="run",
+        help="'run' (default): exudyn owns the loop and calls the master back each step (≈ 1.8× faster); "
+        "'step': the master steps the plant; same results",
     )
     p.add_argument(
         "--fmu",

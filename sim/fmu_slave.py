@@ -316,6 +316,10 @@ class FmuSlave:
         """``fmi2SetDebugLogging``; categories the FMU does not declare are left out (an FMU may refuse them)."""
         declared = set(self.log_categories)
         wanted = [c for c in categories if c in declared]
+        if on and wanted:
+            # FMI 2.0 says "only the given categories"; some FMUs merely switch the given ones on and keep the
+            # rest as instantiated. Everything off first gives the standard's meaning with either reading.
+            self._call("setDebugLogging", False, [])
         self._call("setDebugLogging", on, wanted)
 
     def setup_experiment(

@@ -321,13 +321,14 @@ def run_mission(
     out_dir: Path | str = "results",
     progress: bool = True,
     plant_factory: PlantFactory = build_plant,
-    plant_loop: str = "step",
+    plant_loop: str = "run",
     fmu_logging: str = "warnings",
 ) -> RunResult:
     """Fly one run and write ``<out_dir>/<condition>/<controller>.csv`` and ``.json``.
 
-    plant_loop: "step" (the master calls ``plant.step`` each tick) or "run" (``plant.run`` owns the loop through a
-    pre-step callback, ≈ 2× cheaper in exudyn; same results).
+    plant_loop: "run" (``plant.run`` owns the loop and calls the master back before every step: exudyn keeps its
+    Jacobian, ≈ 1.8× cheaper in the plant) or "step" (the master calls ``plant.step`` each tick). Both give the
+    same run (positions to ≈ 1e-9 m, rope tension to ≈ 3e-4 N).
     fmu_logging: "warnings" (the FMU's errors and warnings reach Python logging), "all" (every category it
     declares, for debugging) or "off" (loggingOn = false: FMI then forbids the FMU to call the logger at all).
     Raises :class:`SimulationDiverged` (after writing the partial log) or :class:`sim.fmu_slave.FmuNotFoundError`.

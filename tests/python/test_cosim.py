@@ -54,9 +54,11 @@ def fmu() -> Path:
     return FMU
 
 
-def _fly(fmu: Path, out: Path, **config: object) -> RunResult:
+def _fly(fmu: Path, out: Path, plant_loop: str = "run", **config: object) -> RunResult:
     cfg = MissionConfig(**{"duration": 1.0, **config})  # type: ignore[arg-type]
-    return run_mission(cfg, fmu_path=fmu, out_dir=out, progress=False)
+    return run_mission(
+        cfg, fmu_path=fmu, out_dir=out, progress=False, plant_loop=plant_loop
+    )
 
 
 def _csv(path: Path) -> dict[str, np.ndarray]:
@@ -138,6 +140,7 @@ def test_both_plant_loops_give_the_same_run(fmu: Path, tmp_path: Path) -> None:
         fmu_path=fmu,
         out_dir=tmp_path / "step",
         progress=False,
+        plant_loop="step",
     )
     b = run_mission(
         MissionConfig("offnominal", "funnel", duration=0.5),
@@ -151,12 +154,18 @@ def test_both_plant_loops_give_the_same_run(fmu: Path, tmp_path: Path) -> None:
         np.testing.assert_allclose(pa[name], pb[name], atol=1e-7, err_msg=name)
 
 
+@pytest.mark.parametrize("plant_loop", ["run", "step"])
 def test_error_bound_stops_the_run_naming_time_and_cause(
-    fmu: Path, tmp_path: Path
+    fmu: Path, tmp_path: Path, plant_loop: str
 ) -> None:
     with pytest.raises(SimulationDiverged) as exc:
         _fly(
-            fmu, tmp_path, condition="nominal", controller="funnel", max_error_norm=0.05
+            fmu,
+            tmp_path,
+            plant_loop,
+            condition="nominal",
+            controller="funnel",
+            max_error_norm=0.05,
         )
     err = exc.value
     assert err.cause == "error_bound"
@@ -164,23 +173,25 @@ def test_error_bound_stops_the_run_naming_time_and_cause(
     assert 0.0 <= err.time < 1.0
     assert err.csv_path is not None and err.csv_path.is_file()
     cols = _csv(err.csv_path)
-    assert (
-        cols["time"].size == round(err.time / 0.005) + 1
-    )  # every step up to and including the stopping one
+    # every step up to and including the stopping one
+    assert cols["time"].size == round(err.time / 0.005) + 1
+    assert np.isfinite(cols["error.norm"]).all()
     meta = json.loads(err.csv_path.with_suffix(".json").read_text())
     assert meta["diverged"] is True
-    assert (
-        meta["divergence"]["cause"] == "error_bound"
-        and meta["divergence"]["time"] == err.time
-    )
+    assert meta["divergence"]["cause"] == "error_bound"
+    assert meta["divergence"]["time"] == err.time
 
 
-def test_plant_divergence_keeps_the_partial_log(fmu: Path, tmp_path: Path) -> None:
+@pytest.mark.parametrize("plant_loop", ["run", "step"])
+def test_plant_divergence_keeps_the_partial_log(
+    fmu: Path, tmp_path: Path, plant_loop: str
+) -> None:
     # The hanging ball strains the reference rope by ≈ 2e-5; a bound of 1e-7 is crossed at the first step.
     with pytest.raises(SimulationDiverged) as exc:
         _fly(
             fmu,
             tmp_path,
+            plant_loop,
             condition="offnominal",
             controller="classical",
             max_rope_strain=1e-7,
@@ -189,6 +200,8 @@ def test_plant_divergence_keeps_the_partial_log(fmu: Path, tmp_path: Path) -> No
     assert err.cause == "rope_overstretch"
     assert "diverged at t =" in str(err) and "strain" in str(err)
     assert err.csv_path is not None and _csv(err.csv_path)["time"].size >= 1
+    meta = json.loads(err.csv_path.with_suffix(".json").read_text())
+    assert meta["diverged"] is True and meta["plant_loop"] == plant_loop
 
 
 def test_a_bad_fmu_parameter_is_refused_with_its_name(
