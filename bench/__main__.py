@@ -29,7 +29,15 @@ from bench.paths import FMU, REPO, WORK, require_fmu
 from bench.report import finish
 from bench.rust import QUICK_CRITERION, CriterionSettings
 
-PHASES: tuple[str, ...] = ("core", "c_abi", "fmpy", "plant", "missions", "profile")
+PHASES: tuple[str, ...] = (
+    "core",
+    "c_abi",
+    "fmpy",
+    "plant",
+    "missions",
+    "missions_run_loop",
+    "profile",
+)
 
 
 @dataclass(frozen=True)
@@ -63,7 +71,7 @@ class Settings:
             plant_steps=300,
             plant_warmup=20,
             plant_repeats=3,
-            mission_repetitions=3,
+            mission_repetitions=5,
             mission_duration=None,
             profile_duration=None,
         )
@@ -122,7 +130,7 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
         action="store_true",
         help="a few iterations of each benchmark (smoke test)",
     )
-    p.add_argument("--repetitions", type=int, help="mission repetitions (default 3)")
+    p.add_argument("--repetitions", type=int, help="mission repetitions (default 5)")
     p.add_argument(
         "--cpu",
         type=int,
@@ -248,6 +256,7 @@ def main(argv: list[str] | None = None) -> int:
             f" + fmi2GetInteger({r.integer_outputs} outputs)",
             "steps_per_sample": r.steps_per_sample,
             "max_thrust_diff_vs_core_N": r.max_thrust_diff_vs_core,
+            "breakdown_ns_per_call": r.breakdown_ns,
         }
         state["c_abi_done"] = True
 
@@ -295,6 +304,20 @@ def main(argv: list[str] | None = None) -> int:
         )
         doc["missions"] = {k: v.as_dict() for k, v in figures.items()}
 
+    def missions_run_loop() -> None:
+        """The same runs with exudyn owning the loop (``--plant-loop run``), the master's faster option."""
+        from bench.missions import mission_figures
+
+        reps = max(1, min(3, s.mission_repetitions))
+        figures = mission_figures(
+            require_fmu(args.fmu),
+            work / "runs-run-loop",
+            reps,
+            s.mission_duration,
+            plant_loop="run",
+        )
+        doc["missions_plant_loop_run"] = {k: v.as_dict() for k, v in figures.items()}
+
     def profile() -> None:
         from bench.profile import profile_run
 
@@ -309,15 +332,22 @@ def main(argv: list[str] | None = None) -> int:
         )
 
     t_all = time.perf_counter()
+    # Other processes on the machine inflate every figure: the load averages say how quiet it was.
+    load_at_start = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
     phase("core", core)
     phase("c_abi", c_abi)
     pinned = _pin(args.cpu)
     doc["machine"] = _machine(pinned)
+    doc["machine"]["load_average_at_start"] = load_at_start
     phase("fmpy", fmpy)
     phase("plant", plant)
     phase("missions", missions)
+    phase("missions_run_loop", missions_run_loop)
     phase("profile", profile)
     doc["total_seconds"] = round(time.perf_counter() - t_all, 1)
+    doc["machine"]["load_average_at_end"] = (
+        list(os.getloadavg()) if hasattr(os, "getloadavg") else None
+    )
 
     text, checks = finish(doc, args.out)
     print(text)

@@ -141,6 +141,16 @@ def rows(doc: Mapping[str, Any], checks: Sequence[Check]) -> list[Row]:
             out.append(
                 Row(f"{run_id} DIVERGED ×{len(m['diverged'])}", "", None, None, None)
             )
+    # Informative only: the targets are checked on the master's default loop, the one `make sim` flies.
+    run_loop = doc.get("missions_plant_loop_run") or {}
+    for run_id in REQUIRED["missions"]:
+        m = run_loop.get(run_id) or {}
+        if "rtf" in m:
+            out.append(_summary_row(f"{run_id} RTF (--plant-loop run)", "×", m["rtf"]))
+        if m.get("diverged"):
+            out.append(
+                Row(f"{run_id} (--plant-loop run) DIVERGED", "", None, None, None)
+            )
     return out
 
 

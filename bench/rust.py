@@ -98,6 +98,7 @@ def extract_fmu(fmu: Path, into: Path) -> Path:
 class CAbiResult:
     ns_per_step: dict[str, Summary]
     max_thrust_diff_vs_core: dict[str, float]
+    breakdown_ns: dict[str, dict[str, float]]
     real_outputs: int
     integer_outputs: int
     steps_per_sample: int
@@ -143,6 +144,7 @@ def c_abi_step_ns(
         max_thrust_diff_vs_core={
             k: float(kinds[k]["max_thrust_diff_vs_core"]) for k in KINDS
         },
+        breakdown_ns={k: dict(kinds[k]["breakdown_ns"]) for k in KINDS},
         real_outputs=int(report["real_outputs_per_step"]),
         integer_outputs=int(report["integer_outputs_per_step"]),
         steps_per_sample=int(report["steps_per_sample"]),

@@ -223,6 +223,16 @@ struct KindReport {
     ns_per_step: Vec<f64>,
     /// max |thrust_FMU − thrust_core| over the verification pass, N.
     max_thrust_diff_vs_core: f64,
+    /// Mean ns per call over one mission, each call timed on its own.
+    breakdown_ns: Breakdown,
+}
+
+#[derive(Serialize)]
+struct Breakdown {
+    set_real: f64,
+    do_step: f64,
+    get_real: f64,
+    get_integer: f64,
 }
 
 #[derive(Serialize)]
@@ -289,10 +299,39 @@ fn bench_kind(
             ns_per_step.push(elapsed.as_nanos() as f64 / ticks.len() as f64);
         }
     }
+
+    // Where the time of a tick goes: one more mission with every call timed on its own. The clock reads add
+    // ≈ 20–40 ns per call, so these means sum to a little more than the batch figure above.
+    start_run(fmu, io, kind, &ticks[0], true)?;
+    let mut parts = [0u128; 4];
+    for (k, m) in ticks.iter().enumerate() {
+        let x = inputs_of(m);
+        let t0 = Instant::now();
+        fmu.set_real(&io.inputs, &x).map_err(|e| e.to_string())?;
+        let t1 = Instant::now();
+        fmu.do_step(k as f64 * flight::STEP, flight::STEP)
+            .map_err(|e| format!("tick {k}: {e}"))?;
+        let t2 = Instant::now();
+        fmu.get_real(&io.reals, &mut reals).map_err(|e| e.to_string())?;
+        let t3 = Instant::now();
+        fmu.get_integer(&io.integers, &mut ints)
+            .map_err(|e| e.to_string())?;
+        let t4 = Instant::now();
+        for (slot, (a, b)) in parts.iter_mut().zip([(t0, t1), (t1, t2), (t2, t3), (t3, t4)]) {
+            *slot += (b - a).as_nanos();
+        }
+    }
+    let per_tick = |total: u128| total as f64 / ticks.len() as f64;
     fmu.terminate().map_err(|e| e.to_string())?;
     Ok(KindReport {
         ns_per_step,
         max_thrust_diff_vs_core: max_diff,
+        breakdown_ns: Breakdown {
+            set_real: per_tick(parts[0]),
+            do_step: per_tick(parts[1]),
+            get_real: per_tick(parts[2]),
+            get_integer: per_tick(parts[3]),
+        },
     })
 }
 

@@ -54,7 +54,8 @@ impl ModelDescription {
     }
 
     pub fn parse(text: &str) -> Result<Self, Error> {
-        let doc = roxmltree::Document::parse(text).map_err(|e| Error(format!("not XML: {e}")))?;
+        let text = without_comments(text);
+        let doc = roxmltree::Document::parse(&text).map_err(|e| Error(format!("not XML: {e}")))?;
         let root = doc.root_element();
         let attr = |node: roxmltree::Node, name: &str| -> Result<String, Error> {
             node.attribute(name)
@@ -156,6 +157,25 @@ impl ModelDescription {
     }
 }
 
+/// The text with every `<!-- … -->` removed. Comments carry nothing the harness reads, and a comment with
+/// `--` inside (not well-formed XML 1.0, but accepted by libxml2 and hence by fmpy) must not stop a benchmark.
+fn without_comments(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(start) = rest.find("<!--") {
+        out.push_str(&rest[..start]);
+        match rest[start + 4..].find("-->") {
+            Some(end) => rest = &rest[start + 4 + end + 3..],
+            None => {
+                rest = "";
+                break;
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -189,6 +209,19 @@ mod tests {
             .map(|v| v.value_reference)
             .collect();
         assert_eq!(ints, vec![7]);
+    }
+
+    #[test]
+    fn ignores_comments_even_with_double_hyphens() {
+        let xml = XML.replacen(
+            "<CoSimulation",
+            "<!-- made by `cargo run --bin x` --><CoSimulation",
+            1,
+        );
+        assert_eq!(
+            ModelDescription::parse(&xml).unwrap().model_identifier,
+            "FunnelMRAC"
+        );
     }
 
     #[test]
