@@ -122,9 +122,12 @@ def thrust_band_stats(
     r = r[keep]
     out = outside_band(r, lo, hi)
     per_step = out.any(axis=1) if r.size else np.zeros(0, dtype=bool)
+    t_bad = t_[keep][per_step] if per_step.size else np.zeros(0)
     return {
         "from_time": float(t_from),
         "samples": int(r.shape[0]),
+        "first_violation_time": float(t_bad[0]) if t_bad.size else None,
+        "last_violation_time": float(t_bad[-1]) if t_bad.size else None,
         "requested_min": _min(r),
         "requested_max": _max(r),
         "violating_steps": int(per_step.sum()),
@@ -182,6 +185,13 @@ def run_metrics(
         "thrust": thrust_block,
         "wall_time": wall_time,
     }
+    if "funnel.case" in log:
+        cases = np.asarray(log["funnel.case"], dtype=float)[valid]
+        values, counts = np.unique(cases[np.isfinite(cases)], return_counts=True)
+        m["eta_case_fraction"] = {
+            str(int(v)): float(c) / max(1, cases.size)
+            for v, c in zip(values, counts, strict=True)
+        }
     if "funnel.H" in log:
         m["min_H"] = _min(np.asarray(log["funnel.H"], dtype=float)[valid])
     if "funnel.weighted_error" in log and "funnel.diameter" in log:

@@ -283,6 +283,27 @@ def summary_markdown(summary: Mapping[str, object]) -> str:
     missing = summary.get("missing_runs") or []
     if missing:
         lines += ["", f"Not run: {', '.join(missing)}."]  # type: ignore[arg-type]
+    case_lines = [
+        f"| {rid} | "
+        + " | ".join(
+            _fmt(_get(r, "eta_case_fraction", str(k)) or 0.0, 3) for k in range(1, 6)
+        )
+        + " |"
+        for rid, r in runs.items()
+        if str(rid).endswith("/funnel") and _get(r, "eta_case_fraction")
+    ]
+    if case_lines:
+        lines += [
+            "",
+            (
+                "Share of steps in each case of the η law (16a H ≤ δ2, 16b σ_nom, 16c η at √δ1, "
+                "16d η at √(η_max − δ3), 16e ‖e‖ ≤ e_min):"
+            ),
+            "",
+            "| run | 16a | 16b | 16c | 16d | 16e |",
+            "|---|---|---|---|---|---|",
+            *case_lines,
+        ]
     lines += ["", "## Claims", ""]
     claims = summary["claims"]
     assert isinstance(claims, Mapping)
@@ -326,9 +347,10 @@ def _claim_text(cid: str, c: Mapping[str, object]) -> str:
             parts.append(
                 f"{rid} requested {_fmt(_get(w, 'requested_min'))}–{_fmt(_get(w, 'requested_max'))} N, "
                 f"outside the band in {_fmt(_get(w, 'violating_steps'))} steps "
-                f"({_fmt(_get(w, 'saturated_fraction'), 3)}); after {c['transient_cut']} s "
+                f"({_fmt(_get(w, 'saturated_fraction'), 3)}){_when(w)}; after {c['transient_cut']} s "
                 f"{_fmt(_get(a, 'requested_min'))}–{_fmt(_get(a, 'requested_max'))} N, "
                 f"{_fmt(_get(a, 'violating_steps'))} steps ({_fmt(_get(a, 'saturated_fraction'), 3)})"
+                f"{_when(a)}"
             )
         return (
             f"{c['statement']}, whole run: {_fmt(c['holds'])}; after the {c['transient_cut']} s transient: "
@@ -343,6 +365,16 @@ def _claim_text(cid: str, c: Mapping[str, object]) -> str:
         ]
         return f"{c['statement']}: " + "; ".join(parts) + "."
     return json.dumps(_finite_or_none(c))
+
+
+def _when(stats: object) -> str:
+    first, last = (
+        _get(stats, "first_violation_time"),
+        _get(stats, "last_violation_time"),
+    )
+    if first is None:
+        return ""
+    return f" at t = {_fmt(first)}–{_fmt(last)} s"
 
 
 def write_summary(summary: Mapping[str, object], out_dir: Path) -> tuple[Path, Path]:
@@ -549,7 +581,7 @@ def fig5_thrust(runs: Mapping[str, RunData], condition: str, path: Path) -> Path
 
 def fig6_l2(runs: Mapping[str, RunData], path: Path) -> Path:
     """Fig. 6: √cumtrapz ‖e‖²; the off-nominal panel also shows nominal classical (C3) and the cut."""
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
     for j, cond in enumerate(CONDITIONS):
         ax = axes[j]
         cruns = _runs_of(runs, cond)
