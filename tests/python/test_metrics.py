@@ -68,9 +68,12 @@ def test_band_fraction_counts_steps_with_any_motor_outside() -> None:
     assert stats["saturated_fraction"] == pytest.approx(0.2)
     assert stats["within_band"] is False
     assert stats["requested_max"] == 12.0 and stats["requested_min"] == 0.1
+    assert stats["first_violation_time"] == pytest.approx(t[1])
+    assert stats["last_violation_time"] == pytest.approx(t[2])
     after = metrics.thrust_band_stats(t, r, t_from=0.015)
     assert after["samples"] == 7 and after["within_band"] is True
     assert after["saturated_fraction"] == 0.0
+    assert after["first_violation_time"] is None
 
 
 def test_band_edges_are_inside() -> None:
@@ -309,3 +312,10 @@ def test_c5_needs_the_funnel_columns() -> None:
     )
     c5 = evaluate_claims(runs)["C5"]
     assert c5["holds"] is False and "funnel.weighted_error" in c5["reason"]
+
+
+def test_eta_case_shares() -> None:
+    log = synthetic_log(duration=0.995)  # 200 samples
+    log["funnel.case"] = np.repeat([2.0, 4.0], [150, 50])
+    m = metrics.run_metrics(log)
+    assert m["eta_case_fraction"] == {"2": 0.75, "4": 0.25}
