@@ -35,7 +35,7 @@ PHASES: tuple[str, ...] = (
     "fmpy",
     "plant",
     "missions",
-    "missions_run_loop",
+    "missions_other_loop",
     "profile",
 )
 
@@ -145,6 +145,10 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
     if args.repetitions is not None and args.repetitions < 1:
         p.error("--repetitions must be >= 1")
     return args
+
+
+def other_loop(loop: str) -> str:
+    return {"run": "step", "step": "run"}[loop]
 
 
 def _pin(cpu: int | None) -> int | None:
@@ -283,18 +287,28 @@ def main(argv: list[str] | None = None) -> int:
         }
 
     def plant() -> None:
+        from bench.missions import default_plant_loop
         from bench.plant_step import plant_step_us
         from bench.targets import plant_scaling
 
-        r = plant_step_us(
-            steps=s.plant_steps, warmup=s.plant_warmup, repeats=s.plant_repeats
-        )
-        doc["plant_step_us"] = {k: v.as_dict() for k, v in r.step_us.items()}
-        doc["plant_step_mean_us"] = r.mean_us
+        default = default_plant_loop()
+        for loop in (default, other_loop(default)):
+            r = plant_step_us(
+                steps=s.plant_steps,
+                warmup=s.plant_warmup,
+                repeats=s.plant_repeats,
+                loop=loop,
+            )
+            suffix = "" if loop == default else f"_{loop}_loop"
+            doc[f"plant_step_us{suffix}"] = {
+                k: v.as_dict() for k, v in r.step_us.items()
+            }
+            doc[f"plant_step_mean_us{suffix}"] = r.mean_us
+        doc["plant_loop"] = {"default": default, "other": other_loop(default)}
         doc["plant_scaling"] = plant_scaling(doc["plant_step_us"])
 
     def missions() -> None:
-        from bench.missions import mission_figures
+        from bench.missions import default_plant_loop, mission_figures
 
         figures = mission_figures(
             require_fmu(args.fmu),
@@ -303,20 +317,24 @@ def main(argv: list[str] | None = None) -> int:
             s.mission_duration,
         )
         doc["missions"] = {k: v.as_dict() for k, v in figures.items()}
+        doc["missions_plant_loop"] = default_plant_loop()
 
-    def missions_run_loop() -> None:
-        """The same runs with exudyn owning the loop (``--plant-loop run``), the master's faster option."""
-        from bench.missions import mission_figures
+    def missions_other_loop() -> None:
+        """The same runs on the master's other plant loop (`--plant-loop`), for comparison; no target."""
+        from bench.missions import default_plant_loop, mission_figures
 
-        reps = max(1, min(3, s.mission_repetitions))
+        loop = other_loop(default_plant_loop())
         figures = mission_figures(
             require_fmu(args.fmu),
-            work / "runs-run-loop",
-            reps,
+            work / f"runs-{loop}-loop",
+            max(1, min(3, s.mission_repetitions)),
             s.mission_duration,
-            plant_loop="run",
+            plant_loop=loop,
         )
-        doc["missions_plant_loop_run"] = {k: v.as_dict() for k, v in figures.items()}
+        doc["missions_other_loop"] = {
+            "plant_loop": loop,
+            "runs": {k: v.as_dict() for k, v in figures.items()},
+        }
 
     def profile() -> None:
         from bench.profile import profile_run
@@ -342,7 +360,7 @@ def main(argv: list[str] | None = None) -> int:
     phase("fmpy", fmpy)
     phase("plant", plant)
     phase("missions", missions)
-    phase("missions_run_loop", missions_run_loop)
+    phase("missions_other_loop", missions_other_loop)
     phase("profile", profile)
     doc["total_seconds"] = round(time.perf_counter() - t_all, 1)
     doc["machine"]["load_average_at_end"] = (

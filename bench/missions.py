@@ -8,6 +8,7 @@ calls, in the plant, and in logging (per-step log rows plus the CSV write). Repe
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -68,11 +69,20 @@ class MissionFigures:
         }
 
 
+def default_plant_loop() -> str:
+    """The loop ``run_mission`` (and so ``make sim``) uses when not told otherwise."""
+    return str(inspect.signature(run_mission).parameters["plant_loop"].default)
+
+
 def time_run(
-    config: MissionConfig, fmu: Path, out_dir: Path, plant_loop: str = "step"
+    config: MissionConfig, fmu: Path, out_dir: Path, plant_loop: str | None = None
 ) -> Sample:
     result = run_mission(
-        config, fmu_path=fmu, out_dir=out_dir, progress=False, plant_loop=plant_loop
+        config,
+        fmu_path=fmu,
+        out_dir=out_dir,
+        progress=False,
+        plant_loop=plant_loop or default_plant_loop(),
     )
     t = result.timers
     simulated = float(result.metadata["simulated_time"])  # type: ignore[arg-type]
@@ -91,7 +101,7 @@ def mission_figures(
     repetitions: int = 3,
     duration: float | None = None,
     runs: Sequence[str] = RUN_IDS,
-    plant_loop: str = "step",
+    plant_loop: str | None = None,
     on_sample: Callable[[str, Sample], None] | None = None,
 ) -> dict[str, MissionFigures]:
     """``repetitions`` timed flights of each run; a diverged flight is recorded as such, never timed."""

@@ -3,12 +3,15 @@
 The plant is held at hover: every motor gives 1/8 of the total weight (vehicle + rope + ball), the load the
 controller would ask for at rest, so the Newton iterations are those of a quiet flight rather than of a fall.
 Each repeat builds a fresh plant, takes ``warmup`` untimed steps (solver initialisation, first Jacobians), then
-times ``steps`` steps one by one; the figure is the median over all timed steps of all repeats. ``plant.step``
-is what the master calls each tick (its default ``plant_loop="step"``).
+times ``steps`` steps one by one; the figure is the median over all timed steps of all repeats.
+
+Both ways the master can drive the plant are timed: ``run`` (exudyn owns the loop and calls back before each
+step; a step is the time between two callbacks) and ``step`` (one ``plant.step`` call per step).
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from collections.abc import Sequence
@@ -35,20 +38,45 @@ def _plant(rope_elements: int | None) -> tuple[X8Plant, list[float]]:
     return plant, hover
 
 
-def time_plant(
-    rope_elements: int | None, steps: int = 300, warmup: int = 20, repeats: int = 3
-) -> tuple[Summary, float]:
-    """(µs per step over all timed steps, mean µs per step) for one plant configuration."""
-    per_step: list[float] = []
+def _times_step_loop(rope_elements: int | None, n: int) -> list[float]:
+    plant, hover = _plant(rope_elements)
     pc = time.perf_counter
+    out: list[float] = []
+    for _ in range(n):
+        t0 = pc()
+        plant.step(hover)
+        out.append((pc() - t0) * 1e6)
+    return out
+
+
+def _times_run_loop(rope_elements: int | None, n: int) -> list[float]:
+    plant, hover = _plant(rope_elements)
+    stamps: list[float] = []
+    pc = time.perf_counter
+
+    def hold(_state: object) -> list[float]:
+        stamps.append(pc())
+        return hover
+
+    # n + 1 callbacks bracket n steps.
+    plant.run(n + 1, hold)
+    return [(b - a) * 1e6 for a, b in itertools.pairwise(stamps)][:n]
+
+
+def time_plant(
+    rope_elements: int | None,
+    steps: int = 300,
+    warmup: int = 20,
+    repeats: int = 3,
+    loop: str = "run",
+) -> tuple[Summary, float]:
+    """(µs per step over all timed steps, mean µs per step) for one plant configuration and loop."""
+    if loop not in ("run", "step"):
+        raise ValueError(f"loop must be 'run' or 'step', got {loop!r}")
+    timer = _times_run_loop if loop == "run" else _times_step_loop
+    per_step: list[float] = []
     for _ in range(repeats):
-        plant, hover = _plant(rope_elements)
-        for _ in range(warmup):
-            plant.step(hover)
-        for _ in range(steps):
-            t0 = pc()
-            plant.step(hover)
-            per_step.append((pc() - t0) * 1e6)
+        per_step += timer(rope_elements, warmup + steps)[warmup:]
     return Summary.of(per_step), math.fsum(per_step) / len(per_step)
 
 
@@ -63,13 +91,14 @@ def plant_step_us(
     steps: int = 300,
     warmup: int = 20,
     repeats: int = 3,
+    loop: str = "run",
 ) -> PlantResult:
     step_us: dict[str, Summary] = {}
     mean_us: dict[str, float] = {}
     configs: list[tuple[str, int | None]] = [("nominal", None)]
     configs += [(f"offnominal_{n}", n) for n in elements]
     for name, n in configs:
-        step_us[name], mean_us[name] = time_plant(n, steps, warmup, repeats)
+        step_us[name], mean_us[name] = time_plant(n, steps, warmup, repeats, loop)
     return PlantResult(step_us, mean_us)
 
 

@@ -114,6 +114,17 @@ def rows(doc: Mapping[str, Any], checks: Sequence[Check]) -> list[Row]:
     plant = doc.get("plant_step_us") or {}
     for name in REQUIRED["plant_step_us"]:
         out.append(_summary_row(f"plant step {name}", "µs", plant.get(name)))
+    loops = doc.get("plant_loop") or {}
+    other_plant = doc.get(f"plant_step_us_{loops.get('other')}_loop") or {}
+    for name in REQUIRED["plant_step_us"]:
+        if name in other_plant:
+            out.append(
+                _summary_row(
+                    f"plant step {name} (--plant-loop {loops['other']})",
+                    "µs",
+                    other_plant[name],
+                )
+            )
     scaling = by_name.get("plant cost vs rope elements")
     if scaling is not None:
         out.append(
@@ -142,14 +153,17 @@ def rows(doc: Mapping[str, Any], checks: Sequence[Check]) -> list[Row]:
                 Row(f"{run_id} DIVERGED ×{len(m['diverged'])}", "", None, None, None)
             )
     # Informative only: the targets are checked on the master's default loop, the one `make sim` flies.
-    run_loop = doc.get("missions_plant_loop_run") or {}
+    other = doc.get("missions_other_loop") or {}
+    loop = other.get("plant_loop", "other")
     for run_id in REQUIRED["missions"]:
-        m = run_loop.get(run_id) or {}
+        m = (other.get("runs") or {}).get(run_id) or {}
         if "rtf" in m:
-            out.append(_summary_row(f"{run_id} RTF (--plant-loop run)", "×", m["rtf"]))
+            out.append(
+                _summary_row(f"{run_id} RTF (--plant-loop {loop})", "×", m["rtf"])
+            )
         if m.get("diverged"):
             out.append(
-                Row(f"{run_id} (--plant-loop run) DIVERGED", "", None, None, None)
+                Row(f"{run_id} (--plant-loop {loop}) DIVERGED", "", None, None, None)
             )
     return out
 
