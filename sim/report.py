@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import time
+import zipfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -174,6 +175,71 @@ def _valid_error(run: RunData) -> tuple[FloatArray, FloatArray]:
     return t[ok], e[ok]
 
 
+def _flatten(d: object, prefix: str = "") -> dict[str, object]:
+    if isinstance(d, Mapping):
+        out: dict[str, object] = {}
+        for k, v in d.items():
+            out.update(_flatten(v, f"{prefix}/{k}"))
+        return out
+    return {prefix: d}
+
+
+def shared_gains_check(runs: Mapping[str, RunData]) -> dict[str, object]:
+    """The experiment's premise, checked on what was flown: every run used the same FMU, and the gains files it
+    ships for the controllers differ only in the controller kind and the funnel block."""
+    paths = {str(_get(r.meta, "fmu", "path")) for r in runs.values()}
+    hashes = {str(_get(r.meta, "fmu", "sha256")) for r in runs.values()}
+    params = {
+        json.dumps(_get(r.meta, "fmu", "parameters", "gains_file"))
+        for r in runs.values()
+    }
+    out: dict[str, object] = {
+        "same_fmu": len(hashes) == 1,
+        "fmu_sha256": sorted(hashes),
+    }
+    if params != {"null"}:
+        out.update(
+            identical=False, reason="a run set gains_file; compare those files by hand"
+        )
+        return out
+    fmu = Path(next(iter(paths)))
+    try:
+        with zipfile.ZipFile(fmu) as z:
+            gains = {
+                Path(n).stem: _flatten(json.loads(z.read(n)))
+                for n in z.namelist()
+                if n.startswith("resources/gains/") and n.endswith(".json")
+            }
+    except (OSError, zipfile.BadZipFile, json.JSONDecodeError, KeyError) as exc:
+        out.update(identical=None, reason=f"cannot read the gains in {fmu}: {exc}")
+        return out
+    own = (
+        "/controller",
+        "/funnel",
+    )  # what may legitimately differ between the controllers
+    shared = {
+        name: {k: v for k, v in g.items() if not k.startswith(own)}
+        for name, g in gains.items()
+    }
+    names = sorted(shared)
+    differences = sorted(
+        {
+            k
+            for a in names
+            for b in names
+            for k in set(shared[a]) | set(shared[b])
+            if shared[a].get(k, "<absent>") != shared[b].get(k, "<absent>")
+        }
+    )
+    out.update(
+        identical=not differences and len(names) > 1,
+        files=[f"resources/gains/{n}.json" for n in names],
+        excluded=list(own),
+        differences=differences,
+    )
+    return out
+
+
 def summarize(runs: Mapping[str, RunData]) -> dict[str, object]:
     entries: dict[str, object] = {}
     claim_inputs: dict[str, metrics.RunSummary] = {}
@@ -193,6 +259,7 @@ def summarize(runs: Mapping[str, RunData]) -> dict[str, object]:
             "baseline": "adaptation off; reported beside the paper's runs, not part of any claim",
         },
         "missing_runs": missing,
+        "shared_gains": shared_gains_check(runs),
         "runs": entries,
         "claims": claims,
     }
@@ -280,6 +347,20 @@ def summary_markdown(summary: Mapping[str, object]) -> str:
             )
             + " |"
         )
+    g = summary.get("shared_gains")
+    if isinstance(g, Mapping):
+        lines += [
+            "",
+            f"Same FMU for every run: {_fmt(g.get('same_fmu'))}; gains shared by the controllers identical "
+            f"(all but {', '.join(g.get('excluded') or [])}): {_fmt(g.get('identical'))}"
+            + (
+                f" — differences: {', '.join(g['differences'])}"
+                if g.get("differences")
+                else ""
+            )
+            + (f" ({g['reason']})" if g.get("reason") else "")
+            + ".",
+        ]
     missing = summary.get("missing_runs") or []
     if missing:
         lines += ["", f"Not run: {', '.join(missing)}."]  # type: ignore[arg-type]

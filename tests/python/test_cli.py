@@ -238,3 +238,45 @@ def test_report_names_a_corrupt_csv(
     path.write_text(path.read_text().splitlines()[0] + "\n1,2,3\n")
     assert cli.main(["report", "--out", str(tmp_path)]) == cli.EXIT_SOFTWARE
     assert str(path) in caplog.text
+
+
+def _fake_fmu(path: Path, classical_kp: float) -> Path:
+    import zipfile
+
+    common = {"outer": {"k_p": [5.0, 5.0, 6.0]}, "mixer": {"thrust_max": 10.625}}
+    files = {
+        "funnel": {"controller": "funnel", **common, "funnel": {"eta_max": 0.5}},
+        "classical": {
+            "controller": "classical",
+            "outer": {"k_p": [classical_kp, 5.0, 6.0]},
+            "mixer": common["mixer"],
+        },
+    }
+    with zipfile.ZipFile(path, "w") as z:
+        for name, content in files.items():
+            z.writestr(f"resources/gains/{name}.json", json.dumps(content))
+    return path
+
+
+@pytest.mark.parametrize(("kp", "identical"), [(5.0, True), (5.5, False)])
+def test_shared_gains_are_checked_in_the_flown_fmu(
+    tmp_path: Path, kp: float, identical: bool
+) -> None:
+    from sim.report import RunData, shared_gains_check
+
+    fmu = _fake_fmu(tmp_path / "F.fmu", kp)
+    meta = {
+        "fmu": {
+            "path": str(fmu),
+            "sha256": "abc",
+            "parameters": {"controller": "funnel"},
+        }
+    }
+    runs = {
+        rid: RunData(rid.split("/")[0], rid.split("/")[1], {}, meta, tmp_path / "x.csv")  # type: ignore[arg-type]
+        for rid in ("nominal/funnel", "nominal/classical")
+    }
+    check = shared_gains_check(runs)
+    assert check["same_fmu"] is True
+    assert check["identical"] is identical
+    assert check["differences"] == ([] if identical else ["/outer/k_p"])
