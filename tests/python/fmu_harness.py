@@ -6,7 +6,8 @@ What it gives the tests:
   (the session fixture ``fmu_info`` in ``conftest.py`` calls it and *fails* when the FMU has not been built);
 * :class:`Instance` wraps one FMU instance with a capturing logger (every ``fmi2CallbackLogger`` call lands
   in ``Instance.log``) and remembers the status of every FMI call;
-* :func:`set_hover` sets the hovering measurement, :func:`run_steps` steps and records all Real outputs.
+* :func:`set_start_point` sets the reference's start measurement, :func:`run_steps` steps and records all Real
+  outputs.
 
 The variable names are the interface contract of issue 3 (``pos.x`` … ``omega.z``, ``motor.thrust[1]`` …); the
 value references always come from the modelDescription.
@@ -63,8 +64,12 @@ VEHICLE_MASS = 2.025
 GRAVITY = 9.80665
 HOVER_THRUST = VEHICLE_MASS * GRAVITY
 
-#: The vehicle at its start point: the tracking marker's NED position (reference §2.1), at rest, level.
-HOVER_POSITION = (0.0293, 0.0, -0.04925)
+#: The reference's start point: the tracking marker's NED position at t = 0 (reference §2.1). The reference
+#: model starts at x_ref = 0, so this start has an error e(0) ≈ 5.7 cm and a transient; and since nothing
+#: here closes the loop (the measurement does not respond to the thrust), a mission-mode run drifts far from
+#: hover. A true hover is the origin with ``reference = external`` and a zero command (:func:`set_origin`).
+START_POSITION = (0.0293, 0.0, -0.04925)
+ORIGIN = (0.0, 0.0, 0.0)
 HOVER_VELOCITY = (0.0, 0.0, 0.0)
 HOVER_QUATERNION = (1.0, 0.0, 0.0, 0.0)
 HOVER_OMEGA = (0.0, 0.0, 0.0)
@@ -366,8 +371,11 @@ def copy_unzipped(info: FmuInfo, target: Path) -> FmuInfo:
 # Instances
 
 
-class TrackingSlave(FMU2Slave):
-    """``FMU2Slave`` that remembers the status of every FMI call (fmpy raises on status > Warning)."""
+class FMU2TrackingSlave(FMU2Slave):
+    """``FMU2Slave`` that remembers the status of every FMI call (fmpy raises on status > Warning).
+
+    The name must start with ``FMU2``: fmpy picks the FMI version of the functions it binds from the class name.
+    """
 
     def __init__(self, **kwargs: Any) -> None:
         self.calls: list[tuple[str, int]] = []
@@ -412,7 +420,7 @@ class Instance:
         self.env, self.log = ROUTER.register()
         self._callbacks = make_callbacks(self.env)
         with _chdir_lock:
-            self.fmu = TrackingSlave(
+            self.fmu = FMU2TrackingSlave(
                 guid=guid if guid is not None else info.guid,
                 unzipDirectory=str(info.unzip_dir),
                 modelIdentifier=info.model_identifier,
@@ -449,7 +457,7 @@ class Instance:
         self.fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
         self.fmu.enterInitializationMode()
         if hover:
-            set_hover(self)
+            set_start_point(self)
         if in_init is not None:
             in_init(self)
         self.fmu.exitInitializationMode()
@@ -544,11 +552,16 @@ class Instance:
         )
 
 
-def set_hover(inst: Instance) -> None:
+def set_start_point(inst: Instance) -> None:
     """The start measurement: marker at (0.0293, 0, −0.04925) m NED, at rest, level (q = 1)."""
     set_measurement(
-        inst, [*HOVER_POSITION, *HOVER_VELOCITY, *HOVER_QUATERNION, *HOVER_OMEGA]
+        inst, [*START_POSITION, *HOVER_VELOCITY, *HOVER_QUATERNION, *HOVER_OMEGA]
     )
+
+
+def set_origin(inst: Instance) -> None:
+    """At rest and level at the origin, where the reference model starts: e = 0."""
+    set_measurement(inst, [*ORIGIN, *HOVER_VELOCITY, *HOVER_QUATERNION, *HOVER_OMEGA])
 
 
 def set_measurement(inst: Instance, values: Sequence[float]) -> None:
@@ -561,7 +574,7 @@ def perturbed_measurement(k: int, seed: int = 0) -> list[float]:
     t = k * STEP_SIZE
     a = 0.01 * (1 + seed % 4)
     w = 1.0 + 0.37 * seed
-    px, py, pz = HOVER_POSITION
+    px, py, pz = START_POSITION
     position = [
         px + a * math.sin(w * t),
         py + a * math.cos(1.3 * w * t) - a,
@@ -594,18 +607,24 @@ def perturbed_measurement(k: int, seed: int = 0) -> list[float]:
     return [*position, *velocity, *quaternion, *omega]
 
 
-def run_steps(inst: Instance, n: int, *, seed: int | None = None) -> np.ndarray:
+def run_steps(
+    inst: Instance,
+    n: int,
+    *,
+    seed: int | None = None,
+    hold: Callable[[Instance], None] | None = None,
+) -> np.ndarray:
     """n ticks: set the measurement at t_k, doStep(t_k, h), read all Real outputs. Returns an (n, outputs) array.
 
-    ``seed=None`` holds the hover measurement; an integer uses :func:`perturbed_measurement`, so two runs
-    from the same state and tick see the same inputs.
+    ``seed=None`` holds a fixed measurement (``hold``, by default :func:`set_start_point`); an integer uses
+    :func:`perturbed_measurement`, so two runs from the same state and tick see the same inputs.
     """
     vrs = inst.info.vrs(MEASUREMENT)
     out_vrs = inst.info.real_output_vrs
     rows = np.empty((n, len(out_vrs)), dtype=np.float64)
     for i in range(n):
         if seed is None:
-            set_hover(inst)
+            (hold or set_start_point)(inst)
         else:
             inst.fmu.setReal(vrs, perturbed_measurement(inst.k, seed))
         inst.step()

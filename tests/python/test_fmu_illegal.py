@@ -13,7 +13,7 @@ from fmu_harness import (
     assert_usable_after_reset,
     expect_fmi_error,
     run_steps,
-    set_hover,
+    set_start_point,
 )
 
 
@@ -26,7 +26,7 @@ def test_do_step_before_initialization(instance: Instance) -> None:
 def test_do_step_in_initialization_mode(instance: Instance) -> None:
     instance.fmu.setupExperiment(startTime=0.0)
     instance.fmu.enterInitializationMode()
-    set_hover(instance)
+    set_start_point(instance)
     expect_fmi_error(instance.fmu.doStep, 0.0, STEP_SIZE)
     assert_logged_error(instance, "fmi2DoStep")
     assert_usable_after_reset(instance)

@@ -19,7 +19,7 @@ from fmu_harness import (
     assert_logged_error,
     assert_usable_after_reset,
     run_steps,
-    set_hover,
+    set_start_point,
 )
 
 
@@ -53,7 +53,7 @@ def test_non_finite_input_is_rejected_naming_the_variable(
 ) -> None:
     instance.initialize()
     good = run_steps(instance, 5)[-1]
-    set_hover(instance)
+    set_start_point(instance)
     failed = _first_error(
         [
             ("fmi2SetReal", lambda: instance.fmu.setReal([fmu_info.vr(name)], [value])),
@@ -138,7 +138,7 @@ def test_invalid_parameter_fails_initialization_naming_it(
     ]
     calls += [
         ("fmi2EnterInitializationMode", instance.fmu.enterInitializationMode),
-        ("hover inputs", lambda: set_hover(instance)),
+        ("hover inputs", lambda: set_start_point(instance)),
         ("fmi2ExitInitializationMode", instance.fmu.exitInitializationMode),
     ]
     failed = _first_error(calls)
@@ -170,7 +170,7 @@ def _gains_file_error(instance: Instance, name: str, path: str) -> None:
         [
             (f"set {name}", lambda: instance.set_parameter(name, path)),
             ("fmi2EnterInitializationMode", instance.fmu.enterInitializationMode),
-            ("hover inputs", lambda: set_hover(instance)),
+            ("hover inputs", lambda: set_start_point(instance)),
             ("fmi2ExitInitializationMode", instance.fmu.exitInitializationMode),
         ]
     )

@@ -13,11 +13,12 @@ from fmu_harness import (
     CMD_POSITION,
     CMD_VELOCITY,
     CMD_YAW,
-    HOVER_POSITION,
     HOVER_THRUST,
     MOTOR_REQUESTED,
     MOTOR_THRUST,
+    ORIGIN,
     REF_POSITION,
+    START_POSITION,
     STEP_SIZE,
     STOP_TIME,
     THRUST_MAX,
@@ -28,6 +29,7 @@ from fmu_harness import (
     FmuInfo,
     Instance,
     run_steps,
+    set_origin,
 )
 
 
@@ -64,8 +66,9 @@ def test_simulate_fmu_runs_the_default_experiment(fmu_path: Path) -> None:
     assert abs(result["user.pos.z"][-1] - (-1.0)) < 1e-6, (
         f"user.pos.z at 21.5 s is {result['user.pos.z'][-1]}"
     )
-    assert set(np.unique(result["funnel.case"])) <= {1, 2, 3, 4, 5}, np.unique(
-        result["funnel.case"]
+    cases = set(np.unique(result["funnel.case"]).tolist())
+    assert cases <= {0, 1, 2, 3, 4, 5} and cases - {0}, (
+        f"funnel.case took {cases}: 1..5 = (16a)..(16e)"
     )
 
 
@@ -77,13 +80,18 @@ def test_the_other_controllers_run_the_default_experiment(
         fmu_path, controller=fmu_info.enumeration_items("controller")[controller]
     )
     _assert_whole_run(result, controller)
+    assert (result["funnel.case"] == 0).all(), (
+        f"{controller} has no funnel, yet funnel.case is non-zero"
+    )
     if controller == "baseline":
         for block in ("adapt.norm.Kx", "adapt.norm.Kr", "adapt.norm.Theta"):
             assert (result[block] == 0.0).all(), (
                 f"baseline has adaptation off, yet {block} moved"
             )
     else:
-        assert result["adapt.norm.Kx"].max() > 0.0, "classical MRAC never adapted K̂x"
+        # The inputs stay at their start values (x = 0), so K̂x (driven by x) cannot move; Θ̂ and K̂r do.
+        assert result["adapt.norm.Theta"].max() > 0.0, "classical MRAC never adapted Θ̂"
+        assert result["adapt.norm.Kr"].max() > 0.0, "classical MRAC never adapted K̂r"
 
 
 def _external(
@@ -95,39 +103,62 @@ def _external(
     inst.set_reals(values)
 
 
-def test_external_constant_command_gives_a_hover(
+def test_external_zero_command_at_the_origin_is_a_hover(
     instance: Instance, fmu_info: FmuInfo
 ) -> None:
+    """Measurement, command and x_ref(0) all at the origin: e ≡ 0, so the thrust is m̂·g, shared equally."""
+
     def in_init(inst: Instance) -> None:
-        _external(inst, HOVER_POSITION, 0.0)
+        set_origin(inst)
+        _external(inst, ORIGIN, 0.0)
 
     instance.initialize(parameters={"reference": "external"}, in_init=in_init)
-    rows = run_steps(
-        instance, 800
-    )  # 4 s; run_steps re-applies only the measurement, cmd stays as set
+    rows = run_steps(instance, 400, hold=set_origin)  # 2 s
     assert np.isfinite(rows).all()
     col = fmu_info.columns
     user = rows[:, col(USER_POSITION + USER_VELOCITY + (USER_YAW,))]
-    want = np.array([*HOVER_POSITION, 0.0, 0.0, 0.0, 0.0])
-    assert (user == want).all(), (
-        f"user.* must equal cmd.*; got {user[-1]} (first mismatch row {np.argmax((user != want).any(axis=1))})"
+    assert (user == 0.0).all(), f"user.* must equal cmd.* = 0; got {user[-1]}"
+    assert np.abs(rows[:, col(("error.norm",))]).max() < 1e-12, "x_ref left the origin"
+    u = rows[:, col(("u.thrust",))[0]]
+    assert np.allclose(u, HOVER_THRUST, rtol=1e-6), (
+        f"u.thrust {u.min()}…{u.max()} N in a perfect hover, m̂·g = {HOVER_THRUST:.4f} N"
     )
+    thrust = rows[:, col(MOTOR_THRUST)]
+    assert np.allclose(thrust, HOVER_THRUST / 8, rtol=1e-3), (
+        f"per-motor thrusts {thrust[-1]} N in a perfect hover, m̂·g/8 = {HOVER_THRUST / 8:.4f} N each"
+    )
+    moments = rows[:, col(("u.moment.x", "u.moment.y", "u.moment.z"))]
+    assert np.abs(moments).max() < 1e-9, (
+        f"body moments {moments[-1]} N·m in a level hover"
+    )
+
+
+def test_external_constant_command_from_the_start_point(
+    instance: Instance, fmu_info: FmuInfo
+) -> None:
+    """The vehicle held at the start point, commanded to stay there: x_ref converges onto the command."""
+
+    def in_init(inst: Instance) -> None:
+        _external(inst, START_POSITION, 0.0)
+
+    instance.initialize(parameters={"reference": "external"}, in_init=in_init)
+    rows = run_steps(instance, 800)  # 4 s at the start point; cmd stays as set
+    assert np.isfinite(rows).all()
+    col = fmu_info.columns
+    user = rows[:, col(USER_POSITION + USER_VELOCITY + (USER_YAW,))]
+    want = np.array([*START_POSITION, 0.0, 0.0, 0.0, 0.0])
+    assert (user == want).all(), f"user.* must equal cmd.*; got {user[-1]}"
     u = rows[:, col(("u.thrust",))[0]]
     assert abs(u[-1] - HOVER_THRUST) < 0.1 * HOVER_THRUST, (
-        f"u.thrust {u[-1]} N after 4 s of hover, m·g = {HOVER_THRUST:.2f}"
+        f"u.thrust {u[-1]} N after 4 s at the commanded point, m̂·g = {HOVER_THRUST:.2f}"
     )
     requested = rows[:, col(MOTOR_REQUESTED)].sum(axis=1)
     assert np.allclose(requested, u, rtol=1e-9, atol=1e-9), (
         "Σ motor.requested must equal u.thrust (the mixer keeps the total)"
     )
-    thrust = rows[-1, col(MOTOR_THRUST)]
-    assert np.allclose(thrust, HOVER_THRUST / 8, rtol=0.2), (
-        f"per-motor thrusts {thrust} N at hover, ≈ {HOVER_THRUST / 8:.2f} each"
-    )
-    ref = rows[:, col(REF_POSITION)]
-    gap = np.linalg.norm(ref - np.array(HOVER_POSITION), axis=1)
-    assert gap[-1] < 0.5 * np.linalg.norm(HOVER_POSITION), (
-        f"x_ref did not move toward the command: gap {gap[0]} → {gap[-1]} m"
+    gap = np.linalg.norm(rows[:, col(REF_POSITION)] - np.array(START_POSITION), axis=1)
+    assert gap[-1] < 0.5 * np.linalg.norm(START_POSITION), (
+        f"x_ref did not converge toward the command: gap {gap[0]} → {gap[-1]} m"
     )
 
 

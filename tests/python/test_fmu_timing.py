@@ -14,7 +14,7 @@ from fmu_harness import (
     assert_usable_after_reset,
     expect_fmi_error,
     run_steps,
-    set_hover,
+    set_start_point,
 )
 
 
@@ -24,7 +24,7 @@ def test_communication_point_that_does_not_match_is_an_error(
 ) -> None:
     instance.initialize()
     run_steps(instance, 4)
-    set_hover(instance)
+    set_start_point(instance)
     expect_fmi_error(instance.fmu.doStep, instance.time + offset, STEP_SIZE)
     assert_logged_error(instance, "fmi2DoStep")
     assert_usable_after_reset(instance)
@@ -44,10 +44,10 @@ def test_round_off_in_the_communication_point_is_tolerated(instance: Instance) -
     instance.initialize()
     t = 0.0
     for _ in range(200):  # accumulated t += h drifts from k·h
-        set_hover(instance)
+        set_start_point(instance)
         instance.fmu.doStep(t, STEP_SIZE)
         t += STEP_SIZE
-    set_hover(instance)
+    set_start_point(instance)
     instance.fmu.doStep(t * (1 + 1e-14), STEP_SIZE * (1 - 1e-12))
     assert np.isfinite(instance.outputs()).all()
 
@@ -60,13 +60,13 @@ def test_variable_communication_step_size(
     instance.initialize()
     t = 0.0
     for h in [STEP_SIZE, 0.0025, 0.01, STEP_SIZE, 0.001, 0.02]:
-        set_hover(instance)
+        set_start_point(instance)
         instance.fmu.doStep(t, h)
         t += h
         assert np.isfinite(instance.outputs()).all(), (
             f"non-finite outputs after a step of {h} s"
         )
-    set_hover(instance)
+    set_start_point(instance)
     expect_fmi_error(
         instance.fmu.doStep, t - 0.02, STEP_SIZE
     )  # the FMU tracked the variable steps
