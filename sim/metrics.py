@@ -329,6 +329,13 @@ def claim_offnominal_funnel_beats_nominal_classical(
             "reason": f"runs were evaluated with cut(s) {sorted(cuts)} s, not {t_cut} s",
         }
     a, b = f.error("l2_after_cut"), c.error("l2_after_cut")
+    if not (math.isfinite(a) and math.isfinite(b)):
+        return {
+            "holds": False,
+            "reason": f"no L2 after the {t_cut} s cut: a run ends before it "
+            f"({f_id} {f.metrics.get('t_end')} s, {c_id} {c.metrics.get('t_end')} s)",
+            "cut": float(t_cut),
+        }
     return {
         "holds": _less(a, b),
         "statement": "L2 of ‖e‖ over t ≥ cut: offnominal funnel < nominal classical",

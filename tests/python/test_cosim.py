@@ -246,3 +246,37 @@ def test_the_master_feeds_every_measurement_input(fmu: Path) -> None:
     with FmuSlave(fmu) as slave:
         inputs = set(slave.names("input", ("Real",)))
     assert set(INPUT_NAMES) <= inputs
+
+
+def test_sim_all_end_to_end(
+    fmu: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`python -m sim all` on a short horizon: six runs, the report, exit 0 although claims fail."""
+    from sim import cli
+
+    code = cli.main(
+        [
+            "all",
+            "--duration",
+            "0.25",
+            "--fmu",
+            str(fmu),
+            "--out",
+            str(tmp_path),
+            "--no-progress",
+        ]
+    )
+    assert code == cli.EXIT_OK
+    out = capsys.readouterr().out
+    assert f"summary: {tmp_path / 'summary.json'}" in out
+    assert f"figures: {tmp_path / 'figures'}/" in out
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert len(summary["runs"]) == 6 and summary["missing_runs"] == []
+    assert all(
+        r["samples"] == 50 and not r["diverged"] for r in summary["runs"].values()
+    )
+    assert summary["shared_gains"]["identical"] is True
+    # 0.25 s ends before the 2 s cut: C3 cannot be decided and therefore does not hold
+    assert summary["claims"]["C3"]["holds"] is False
+    assert "ends before" in summary["claims"]["C3"]["reason"]
+    assert len(list((tmp_path / "figures").glob("*.png"))) == 6

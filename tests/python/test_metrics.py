@@ -319,3 +319,15 @@ def test_eta_case_shares() -> None:
     log["funnel.case"] = np.repeat([2.0, 4.0], [150, 50])
     m = metrics.run_metrics(log)
     assert m["eta_case_fraction"] == {"2": 0.75, "4": 0.25}
+
+
+def test_c3_is_undecided_when_a_run_ends_before_the_cut() -> None:
+    runs = paper_runs(
+        **{
+            "nominal/classical": _summary(
+                synthetic_log(duration=1.0, error=0.04, with_funnel=False)
+            )
+        }
+    )
+    c3 = evaluate_claims(runs)["C3"]
+    assert c3["holds"] is False and "ends before" in c3["reason"]
