@@ -300,14 +300,6 @@ fn instantiate(
     for w in warnings {
         model.logger.warning(&w);
     }
-    model.logger.event(&format!(
-        "instantiated (GUID {}, resources {})",
-        vars::guid(),
-        model
-            .resources
-            .as_ref()
-            .map_or("none".to_string(), |p| p.display().to_string())
-    ));
     Some(Box::new(Instance {
         magic: INSTANCE_MAGIC,
         model,

@@ -13,6 +13,7 @@ pub mod ffi;
 pub mod machine;
 pub mod model;
 pub mod model_description;
+pub mod package;
 pub mod snapshot;
 pub mod uri;
 pub mod vars;

@@ -6,13 +6,11 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use funnel_mrac::config::{DEFAULT_CLASSICAL_GAINS, DEFAULT_FUNNEL_GAINS};
-use funnel_mrac::{ControllerKind, Gains, DEFAULT_MISSION};
 use zip::write::FileOptions;
 use zip::CompressionMethod;
-use FunnelMRAC::model::{default_gains_resource, DEFAULT_MISSION_RESOURCE};
+use FunnelMRAC::model_description;
+use FunnelMRAC::package::archive_files;
 use FunnelMRAC::vars::MODEL_IDENTIFIER;
-use FunnelMRAC::{docs, model_description};
 
 fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -54,35 +52,9 @@ fn entries(library: &Path) -> Result<Vec<(String, Vec<u8>)>, String> {
             library.display()
         )
     })?;
-    let baseline = serde_json::to_string_pretty(&Gains::reference(ControllerKind::Baseline))
-        .map_err(|e| format!("cannot serialize the baseline gains: {e}"))?;
-    Ok(vec![
-        (
-            "modelDescription.xml".to_string(),
-            model_description::generate().into_bytes(),
-        ),
-        (format!("binaries/linux64/{MODEL_IDENTIFIER}.so"), so),
-        (
-            format!("resources/{}", default_gains_resource(ControllerKind::Funnel)),
-            DEFAULT_FUNNEL_GAINS.as_bytes().to_vec(),
-        ),
-        (
-            format!("resources/{}", default_gains_resource(ControllerKind::Classical)),
-            DEFAULT_CLASSICAL_GAINS.as_bytes().to_vec(),
-        ),
-        (
-            format!("resources/{}", default_gains_resource(ControllerKind::Baseline)),
-            (baseline + "\n").into_bytes(),
-        ),
-        (
-            format!("resources/{DEFAULT_MISSION_RESOURCE}"),
-            DEFAULT_MISSION.as_bytes().to_vec(),
-        ),
-        (
-            "documentation/index.html".to_string(),
-            docs::index_html().into_bytes(),
-        ),
-    ])
+    let mut entries = archive_files();
+    entries.insert(1, (format!("binaries/linux64/{MODEL_IDENTIFIER}.so"), so));
+    Ok(entries)
 }
 
 fn write_zip(path: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), String> {
@@ -108,7 +80,11 @@ fn run() -> Result<(), String> {
     let args = parse_args()?;
     let entries = entries(&args.library)?;
     let committed = workspace_root().join(model_description::COMMITTED_PATH);
-    if std::fs::read(&committed).ok().as_deref() != Some(entries[0].1.as_slice()) {
+    let generated = entries
+        .iter()
+        .find(|(name, _)| name == "modelDescription.xml")
+        .map(|(_, b)| b.as_slice());
+    if std::fs::read(&committed).ok().as_deref() != generated {
         eprintln!(
             "warning: {} differs from the table; run `cargo run -p funnel-mrac-fmu --bin write-model-description`",
             committed.display()

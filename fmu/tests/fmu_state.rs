@@ -1,0 +1,192 @@
+//! FMU state: get/set and (de)serialization continue bit-identically; bad blobs are refused, never trusted.
+mod common;
+
+use common::*;
+use FunnelMRAC::ffi;
+use FunnelMRAC::machine::MachineState;
+use FunnelMRAC::snapshot::{FORMAT_VERSION, MAGIC};
+use FunnelMRAC::vars;
+
+/// An instance 60 ticks into a run with a non-default parameter.
+fn warmed_up() -> Fmu {
+    let mut fmu = Fmu::new();
+    fmu.initialize(|f| {
+        assert_eq!(f.set_real("funnel.diameter0", 0.3), OK);
+    });
+    fmu.run(0, 60);
+    fmu
+}
+
+#[test]
+fn get_and_set_fmu_state_continue_bit_identically() {
+    let mut fmu = warmed_up();
+    let state = fmu.get_state();
+    let t = fmu.time;
+    let first = fmu.run(60, 200);
+    assert_eq!(ffi::fmi2SetFMUstate(fmu.c, state), OK);
+    fmu.time = t;
+    let again = fmu.run(60, 200);
+    assert_eq!(bits(&first), bits(&again));
+    // A second GetFMUstate into the same handle overwrites it in place.
+    let mut same = state;
+    assert_eq!(ffi::fmi2GetFMUstate(fmu.c, &mut same), OK);
+    assert_eq!(same, state);
+    let t = fmu.time;
+    let third = fmu.run(260, 20);
+    assert_eq!(ffi::fmi2SetFMUstate(fmu.c, state), OK);
+    fmu.time = t;
+    assert_eq!(bits(&third), bits(&fmu.run(260, 20)));
+    fmu.free_state(state);
+}
+
+#[test]
+fn serialized_state_continues_bit_identically_here_and_in_a_fresh_instance() {
+    let mut fmu = warmed_up();
+    let state = fmu.get_state();
+    let blob = fmu.serialize(state);
+    fmu.free_state(state);
+    let t = fmu.time;
+    let first = fmu.run(60, 200);
+
+    let (status, restored) = fmu.deserialize(&blob);
+    assert_eq!(status, OK, "{}", fmu.last_error());
+    assert_eq!(ffi::fmi2SetFMUstate(fmu.c, restored), OK);
+    fmu.free_state(restored);
+    fmu.time = t;
+    assert_eq!(bits(&first), bits(&fmu.run(60, 200)));
+
+    // Another instance, never initialized: the state brings parameters, time and state machine along.
+    let mut other = Fmu::new();
+    let (status, restored) = other.deserialize(&blob);
+    assert_eq!(status, OK);
+    assert_eq!(ffi::fmi2SetFMUstate(other.c, restored), OK);
+    other.free_state(restored);
+    assert_eq!(other.state(), MachineState::StepComplete);
+    assert_eq!(other.get_real("funnel.diameter0"), 0.3);
+    other.time = t;
+    assert_eq!(bits(&first), bits(&other.run(60, 200)));
+}
+
+#[test]
+fn a_saved_state_recovers_an_instance_from_the_error_state() {
+    let mut fmu = warmed_up();
+    let state = fmu.get_state();
+    let t = fmu.time;
+    let expected = fmu.run(60, 30);
+    assert_eq!(ffi::fmi2SetFMUstate(fmu.c, state), OK);
+    fmu.time = t;
+    assert_eq!(fmu.set_real("pos.x", f64::NAN), ERROR);
+    assert_eq!(fmu.state(), MachineState::Error);
+    assert_eq!(
+        ffi::fmi2SetFMUstate(fmu.c, state),
+        OK,
+        "FMI 2.0.5 §2.1.3: restore after an error"
+    );
+    assert_eq!(fmu.state(), MachineState::StepComplete);
+    assert_eq!(bits(&expected), bits(&fmu.run(60, 30)));
+    fmu.free_state(state);
+}
+
+#[test]
+fn the_funnel_warning_latch_is_part_of_the_state() {
+    let mut fmu = Fmu::new();
+    fmu.initialize(|_| {});
+    let before = fmu.get_state();
+    let count = |f: &Fmu| f.messages(WARNING).len();
+    fmu.run(0, 400);
+    assert_eq!(count(&fmu), 1, "the open-loop run violates the funnel once");
+    let after = fmu.get_state();
+    let t_after = fmu.time;
+    assert_eq!(ffi::fmi2SetFMUstate(fmu.c, before), OK);
+    fmu.time = 0.0;
+    fmu.run(0, 400);
+    assert_eq!(
+        count(&fmu),
+        2,
+        "restored to before the violation: it is reported again"
+    );
+    assert_eq!(ffi::fmi2SetFMUstate(fmu.c, after), OK);
+    fmu.time = t_after;
+    fmu.run(400, 50);
+    assert_eq!(count(&fmu), 2, "restored to after the violation: no repeat");
+    fmu.free_state(before);
+    fmu.free_state(after);
+}
+
+#[test]
+fn every_corrupted_or_truncated_blob_is_refused() {
+    let fmu = warmed_up();
+    let state = fmu.get_state();
+    let blob = fmu.serialize(state);
+    fmu.free_state(state);
+    let header = MAGIC.len() + 4 + 2 + vars::guid().len() + 8 + 4;
+    assert!(blob.len() > header);
+
+    // Every byte of the header and a stride through the payload, each flipped.
+    let positions = (0..header).chain((header..blob.len()).step_by(13));
+    for i in positions {
+        let mut bad = blob.clone();
+        bad[i] ^= 0x5a;
+        let (status, st) = fmu.deserialize(&bad);
+        assert_eq!(status, ERROR, "a flipped byte at offset {i} was accepted");
+        assert!(st.is_null());
+        assert!(fmu.last_error().contains("rejected"), "{}", fmu.last_error());
+        assert_eq!(ffi::fmi2Reset(fmu.c), OK);
+    }
+    for len in (0..header + 8).chain((header..blob.len()).step_by(97)) {
+        let (status, _) = fmu.deserialize(&blob[..len]);
+        assert_eq!(status, ERROR, "a blob truncated to {len} bytes was accepted");
+        assert_eq!(ffi::fmi2Reset(fmu.c), OK);
+    }
+    let mut padded = blob.clone();
+    padded.push(0);
+    assert_eq!(fmu.deserialize(&padded).0, ERROR);
+    assert!(fmu.last_error().contains("follow"), "{}", fmu.last_error());
+}
+
+#[test]
+fn specific_blob_defects_are_named() {
+    let fmu = warmed_up();
+    let state = fmu.get_state();
+    let blob = fmu.serialize(state);
+    let guid_at = MAGIC.len() + 4 + 2;
+    let payload_at = guid_at + vars::guid().len() + 12;
+    let check = |bytes: &[u8], needle: &str| {
+        assert_eq!(fmu.deserialize(bytes).0, ERROR);
+        let msg = fmu.last_error();
+        assert!(msg.contains(needle), "expected {needle:?} in {msg}");
+        assert_eq!(ffi::fmi2Reset(fmu.c), OK);
+    };
+    let mut b = blob.clone();
+    b[0] = b'X';
+    check(&b, "wrong magic");
+    let mut b = blob.clone();
+    b[8..12].copy_from_slice(&(FORMAT_VERSION + 1).to_le_bytes());
+    check(&b, "format version");
+    let mut b = blob.clone();
+    b[guid_at + 1] = if b[guid_at + 1] == b'0' { b'1' } else { b'0' };
+    check(&b, "another FMU");
+    let mut b = blob.clone();
+    b[payload_at + 3] ^= 1;
+    check(&b, "checksum");
+    // A payload with a valid checksum that is not a state: decoding fails cleanly.
+    let mut b = blob[..payload_at - 12].to_vec();
+    let garbage: Vec<u8> = (0..500u32)
+        .map(|i| (i.wrapping_mul(2654435761) >> 13) as u8)
+        .collect();
+    b.extend_from_slice(&(garbage.len() as u64).to_le_bytes());
+    b.extend_from_slice(&crc32fast::hash(&garbage).to_le_bytes());
+    b.extend_from_slice(&garbage);
+    check(&b, "does not decode");
+
+    // The serialization buffer must have exactly the announced size.
+    let mut small = vec![0u8; blob.len() - 1];
+    assert_eq!(
+        ffi::fmi2SerializeFMUstate(fmu.c, state, small.as_mut_ptr(), small.len()),
+        ERROR
+    );
+    assert!(fmu.last_error().contains("exactly"));
+    assert_eq!(ffi::fmi2Reset(fmu.c), OK);
+    fmu.free_state(state);
+    assert_eq!(ffi::fmi2SetFMUstate(fmu.c, std::ptr::null_mut()), ERROR);
+}
