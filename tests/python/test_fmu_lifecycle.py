@@ -6,8 +6,10 @@ from collections.abc import Callable
 
 import numpy as np
 import pytest
+from fmpy.fmi1 import FMICallException
 from fmu_harness import (
     MOTOR_THRUST,
+    STEP_SIZE,
     THRUST_MAX,
     THRUST_MIN,
     FmuInfo,
@@ -211,3 +213,35 @@ def test_unsupported_optional_functions_return_error_with_a_message(
         assert any(r.status >= Status.ERROR for r in instance.log[before:]), (
             f"{name} returned Error without a log"
         )
+
+
+# fmi2StatusKind (FMI 2.0.5 §4.2.3)
+DO_STEP_STATUS, PENDING_STATUS, LAST_SUCCESSFUL_TIME, TERMINATED = 0, 1, 2, 3
+
+
+def test_status_inquiry(instance: Instance) -> None:
+    instance.initialize()
+    run_steps(instance, 10)
+    fmu = instance.fmu
+    assert abs(fmu.getRealStatus(LAST_SUCCESSFUL_TIME) - 10 * STEP_SIZE) < 1e-12
+    assert fmu.getBooleanStatus(TERMINATED) is False
+    # A synchronous FMU has no pending or asynchronous step status: FMI asks for fmi2Discard, with a reason.
+    for name, call in [
+        ("fmi2GetStatus", lambda: fmu.getStatus(DO_STEP_STATUS)),
+        ("fmi2GetStringStatus", lambda: fmu.getStringStatus(PENDING_STATUS)),
+        ("fmi2GetIntegerStatus", lambda: fmu.getIntegerStatus(DO_STEP_STATUS)),
+    ]:
+        before = len(instance.log)
+        try:
+            call()
+        except FMICallException as e:
+            assert e.status in (Status.DISCARD, Status.ERROR), (
+                f"{name}: {Status(e.status).name}"
+            )
+            assert instance.log[before:], f"{name} refused without a log message"
+        else:
+            raise AssertionError(
+                f"{name} answered a status this synchronous FMU cannot have"
+            )
+    # Discard is not an error: the instance steps on.
+    run_steps(instance, 2)

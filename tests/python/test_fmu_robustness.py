@@ -64,6 +64,113 @@ def test_null_instance_is_an_error_never_a_crash(fmu_info: FmuInfo) -> None:
     assert not wrong, f"functions that did not refuse a NULL instance: {wrong}"
 
 
+def _instantiate_probe(library: str, guid: str, resources: str) -> None:
+    """Child process: fmi2Instantiate with NULL or odd arguments; each must return NULL or a usable instance."""
+    from fmpy.fmi2 import fmi2CallbackFunctions
+
+    lib = ctypes.CDLL(library)
+    lib.fmi2Instantiate.restype = ctypes.c_void_p
+    lib.fmi2Instantiate.argtypes = [
+        ctypes.c_char_p,
+        ctypes.c_int,
+        ctypes.c_char_p,
+        ctypes.c_char_p,
+        ctypes.c_void_p,
+        ctypes.c_int,
+        ctypes.c_int,
+    ]
+    lib.fmi2SetupExperiment.argtypes = [
+        ctypes.c_void_p,
+        ctypes.c_int,
+        ctypes.c_double,
+        ctypes.c_double,
+    ]
+    lib.fmi2SetupExperiment.argtypes += [ctypes.c_int, ctypes.c_double]
+    lib.fmi2EnterInitializationMode.argtypes = [ctypes.c_void_p]
+    lib.fmi2ExitInitializationMode.argtypes = [ctypes.c_void_p]
+    lib.fmi2DoStep.argtypes = [
+        ctypes.c_void_p,
+        ctypes.c_double,
+        ctypes.c_double,
+        ctypes.c_int,
+    ]
+    lib.fmi2FreeInstance.argtypes = [ctypes.c_void_p]
+    lib.fmi2FreeInstance.restype = None
+    no_logger = fmi2CallbackFunctions()  # every callback NULL
+    cases = {
+        "NULL instance name": (
+            None,
+            guid.encode(),
+            resources.encode(),
+            ctypes.byref(no_logger),
+        ),
+        "NULL GUID": (b"x", None, resources.encode(), ctypes.byref(no_logger)),
+        "NULL resource location": (b"x", guid.encode(), None, ctypes.byref(no_logger)),
+        "NULL callbacks": (b"x", guid.encode(), resources.encode(), None),
+        "callbacks without a logger": (
+            b"x",
+            guid.encode(),
+            resources.encode(),
+            ctypes.byref(no_logger),
+        ),
+    }
+    results: dict[str, object] = {}
+    for label, (name, token, location, callbacks) in cases.items():
+        c = lib.fmi2Instantiate(name, 1, token, location, callbacks, 0, 1)
+        if not c:
+            results[label] = "NULL"
+            continue
+        # An instance came back: a run and an illegal call (which logs) must not crash without a logger.
+        statuses = [
+            lib.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
+            lib.fmi2EnterInitializationMode(c),
+            lib.fmi2ExitInitializationMode(c),
+            lib.fmi2DoStep(c, 0.0, 0.005, 1),
+            lib.fmi2DoStep(
+                c, 5.0, 0.005, 1
+            ),  # wrong communication point: fmi2Error, logged to nobody
+        ]
+        lib.fmi2FreeInstance(c)
+        results[label] = statuses
+    print(json.dumps(results))
+
+
+def test_instantiate_with_null_or_missing_arguments_never_crashes(
+    fmu_info: FmuInfo,
+) -> None:
+    resources = (fmu_info.unzip_dir / "resources").as_uri()
+    code = (
+        "import test_fmu_robustness as t; "
+        f"t._instantiate_probe({str(fmu_info.library_path)!r}, {fmu_info.guid!r}, {resources!r})"
+    )
+    child = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=Path(__file__).parent,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert child.returncode == 0, (
+        f"fmi2Instantiate with NULL arguments killed the process (exit {child.returncode}):\n"
+        f"{child.stderr[-3000:]}"
+    )
+    results = json.loads(child.stdout.strip().splitlines()[-1])
+    for label in ("NULL instance name", "NULL GUID"):
+        assert results[label] == "NULL", (
+            f"{label}: fmi2Instantiate must return NULL, got an instance"
+        )
+    for label, outcome in results.items():
+        if outcome != "NULL":
+            *run, illegal = outcome
+            assert illegal == Status.ERROR, (
+                f"{label}: the illegal doStep returned {illegal}"
+            )
+            assert all(s <= Status.WARNING for s in run) or Status.ERROR in run, (
+                f"{label}: {run}"
+            )
+
+
 def test_resources_in_a_directory_with_spaces_and_percent_signs(
     fmu_info: FmuInfo, tmp_path: Path, make_instance: Callable[..., Instance]
 ) -> None:
