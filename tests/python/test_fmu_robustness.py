@@ -166,8 +166,12 @@ def test_instantiate_with_null_or_missing_arguments_never_crashes(
             assert illegal == Status.ERROR, (
                 f"{label}: the illegal doStep returned {illegal}"
             )
-            assert all(s <= Status.WARNING for s in run) or Status.ERROR in run, (
-                f"{label}: {run}"
+            # Without a resource location the FMU may refuse to initialize (its defaults live there).
+            refused_init = (
+                label == "NULL resource location" and Status.ERROR in run[1:3]
+            )
+            assert refused_init or all(s <= Status.WARNING for s in run), (
+                f"{label}: statuses {run}"
             )
 
 
