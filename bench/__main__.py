@@ -306,6 +306,9 @@ def main(argv: list[str] | None = None) -> int:
             doc[f"plant_step_mean_us{suffix}"] = r.mean_us
         doc["plant_loop"] = {"default": default, "other": other_loop(default)}
         doc["plant_scaling"] = plant_scaling(doc["plant_step_us"])
+        doc["plant_scaling_other_loop"] = plant_scaling(
+            doc[f"plant_step_us_{other_loop(default)}_loop"]
+        )
 
     def missions() -> None:
         from bench.missions import default_plant_loop, mission_figures

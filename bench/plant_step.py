@@ -1,7 +1,7 @@
 """One 5 ms step of the exudyn plant alone (no FMU), nominal and off-nominal with ropes of several lengths.
 
-The plant is held at hover: every motor gives 1/8 of the total weight (vehicle + rope + ball), the load the
-controller would ask for at rest, so the Newton iterations are those of a quiet flight rather than of a fall.
+The plant is held at hover by a small PD law (``bench.hover``, run outside the timed part), so the Newton
+iterations are those of a quiet flight rather than of a fall; the solver starts with the hover thrust.
 Each repeat builds a fresh plant, takes ``warmup`` untimed steps (solver initialisation, first Jacobians), then
 times ``steps`` steps one by one; the figure is the median over all timed steps of all repeats.
 
@@ -11,14 +11,17 @@ step; a step is the time between two callbacks) and ``step`` (one ``plant.step``
 
 from __future__ import annotations
 
-import itertools
 import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
+from numpy.typing import NDArray
+
+from bench.hover import HoverController
 from bench.stats import Summary
-from sim.plant import X8Plant
+from sim.plant import PlantState, X8Plant
 from sim.vehicle import PayloadParams, VehicleParams
 
 ROPE_ELEMENTS: tuple[int, ...] = (4, 10, 20, 40)
@@ -29,38 +32,51 @@ def case_names(elements: Sequence[int] = ROPE_ELEMENTS) -> list[str]:
     return ["nominal", *(f"offnominal_{n}" for n in elements)]
 
 
-def _plant(rope_elements: int | None) -> tuple[X8Plant, list[float]]:
+def _plant(rope_elements: int | None) -> tuple[X8Plant, HoverController]:
     vehicle = VehicleParams()
     payload = None if rope_elements is None else PayloadParams(elements=rope_elements)
-    mass = vehicle.mass + (0.0 if payload is None else payload.total_mass)
-    hover = [mass * vehicle.gravity / VehicleParams.n_motors] * VehicleParams.n_motors
-    plant = X8Plant(vehicle=vehicle, payload=payload, step=STEP, initial_thrust=hover)
-    return plant, hover
+    carried = 0.0 if payload is None else payload.total_mass
+    hover = [(vehicle.mass + carried) * vehicle.gravity / VehicleParams.n_motors]
+    plant = X8Plant(
+        vehicle=vehicle,
+        payload=payload,
+        step=STEP,
+        initial_thrust=hover * VehicleParams.n_motors,
+    )
+    controller = HoverController(vehicle, carried, float(plant.state().position[2]))
+    return plant, controller
 
 
 def _times_step_loop(rope_elements: int | None, n: int) -> list[float]:
+    """µs of each ``plant.step`` call; the hover law runs outside the timed call."""
     plant, hover = _plant(rope_elements)
     pc = time.perf_counter
     out: list[float] = []
+    state = plant.state()
     for _ in range(n):
+        thrusts = hover(state)
         t0 = pc()
-        plant.step(hover)
+        state = plant.step(thrusts)
         out.append((pc() - t0) * 1e6)
     return out
 
 
 def _times_run_loop(rope_elements: int | None, n: int) -> list[float]:
+    """µs between successive pre-step callbacks, minus the time spent in the callback itself."""
     plant, hover = _plant(rope_elements)
-    stamps: list[float] = []
+    enter: list[float] = []
+    leave: list[float] = []
     pc = time.perf_counter
 
-    def hold(_state: object) -> list[float]:
-        stamps.append(pc())
-        return hover
+    def hold(state: PlantState) -> NDArray[np.float64]:
+        enter.append(pc())
+        thrusts = hover(state)
+        leave.append(pc())
+        return thrusts
 
     # n + 1 callbacks bracket n steps.
     plant.run(n + 1, hold)
-    return [(b - a) * 1e6 for a, b in itertools.pairwise(stamps)][:n]
+    return [(b - a) * 1e6 for a, b in zip(leave, enter[1:], strict=False)][:n]
 
 
 def time_plant(

@@ -125,11 +125,18 @@ def rows(doc: Mapping[str, Any], checks: Sequence[Check]) -> list[Row]:
                     other_plant[name],
                 )
             )
-    scaling = by_name.get("plant cost vs rope elements")
-    if scaling is not None:
-        out.append(
-            Row("plant growth with rope elements", "", None, None, None, scaling)
-        )
+    for c in checks:
+        if c.name.startswith("plant cost vs rope elements"):
+            out.append(
+                Row(
+                    c.name.replace("plant cost", "plant growth"),
+                    "",
+                    None,
+                    None,
+                    None,
+                    c,
+                )
+            )
     missions = doc.get("missions") or {}
     for run_id in REQUIRED["missions"]:
         m = missions.get(run_id) or {}

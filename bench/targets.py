@@ -14,7 +14,7 @@ C_ABI_STEP_NS_MAX = 2000.0
 OFFNOMINAL_RTF_MIN = 10.0
 FMU_SHARE_MAX = 0.25
 PLANT_SLOPE_MAX = 1.1
-"""Linear growth is slope 1; the 0.1 is for timing noise (about ±5 % per figure over a doubling of elements)."""
+"""Linear growth is slope 1; the 0.1 is for timing noise (about ±5 % per median over a doubling of elements)."""
 
 
 @dataclass(frozen=True)
@@ -39,20 +39,29 @@ class Check:
         }
 
 
-def plant_scaling(plant: Mapping[str, Mapping[str, float]]) -> dict[str, float] | None:
-    """Growth of the median plant step with rope elements: the end-segment and whole-range log-log slopes."""
+def plant_scaling(plant: Mapping[str, Mapping[str, float]]) -> dict[str, Any] | None:
+    """Growth of the median plant step with rope elements, as log-log slopes (1 = linear).
+
+    The check uses the steepest segment between consecutive sizes: a fixed overhead flattens a whole-range fit,
+    so only the local slopes show where growth turns superlinear.
+    """
     sizes = sorted(int(k.split("_")[1]) for k in plant if k.startswith("offnominal_"))
     if len(sizes) < 2:
         return None
     cost = [plant[f"offnominal_{n}"]["median"] for n in sizes]
-    a, b = sizes[-2], sizes[-1]
+    segments = {
+        f"{a}->{b}": log_log_slope([a, b], [ca, cb])
+        for a, b, ca, cb in zip(sizes, sizes[1:], cost, cost[1:], strict=False)
+    }
+    steepest = max(segments, key=segments.__getitem__)
     return {
-        "elements": sizes,  # type: ignore[dict-item]
-        "end_slope": log_log_slope([a, b], cost[-2:]),
-        "end_segment": f"{a}->{b}",  # type: ignore[dict-item]
+        "elements": sizes,
+        "segment_slopes": segments,
+        "max_slope": segments[steepest],
+        "max_slope_segment": steepest,
         "fit_slope": log_log_slope(sizes, cost),
         "ratio_last_first": cost[-1] / cost[0],
-        "elements_ratio_last_first": b / sizes[0],
+        "elements_ratio_last_first": sizes[-1] / sizes[0],
     }
 
 
@@ -102,15 +111,28 @@ def evaluate(doc: Mapping[str, Any]) -> list[Check]:
                 ok,
             )
         )
-    scaling = doc.get("plant_scaling")
-    checks.append(
-        Check(
-            "plant cost vs rope elements",
-            "—"
-            if scaling is None
-            else f"slope {scaling['end_slope']:.2f} ({scaling['end_segment']})",
-            f"log-log slope ≤ {PLANT_SLOPE_MAX:g} (linear = 1)",
-            None if scaling is None else scaling["end_slope"] <= PLANT_SLOPE_MAX,
+    loops = doc.get("plant_loop") or {}
+    for key, label in (
+        (
+            "plant_scaling",
+            f"plant cost vs rope elements ({loops.get('default', 'default')} loop)",
+        ),
+        (
+            "plant_scaling_other_loop",
+            f"plant cost vs rope elements ({loops.get('other', 'other')} loop)",
+        ),
+    ):
+        scaling = doc.get(key)
+        if scaling is None and key == "plant_scaling_other_loop":
+            continue
+        checks.append(
+            Check(
+                label,
+                "—"
+                if scaling is None
+                else f"max slope {scaling['max_slope']:.2f} ({scaling['max_slope_segment']})",
+                f"every segment's log-log slope ≤ {PLANT_SLOPE_MAX:g} (linear = 1)",
+                None if scaling is None else scaling["max_slope"] <= PLANT_SLOPE_MAX,
+            )
         )
-    )
     return checks

@@ -73,7 +73,7 @@ def test_summary_and_targets_on_known_figures() -> None:
         f"offnominal_{n}": {"median": 7.0 * n, "min": 0, "max": 0}
         for n in (4, 10, 20, 40)
     }
-    assert math.isclose(plant_scaling(linear)["end_slope"], 1.0)  # type: ignore[index]
+    assert math.isclose(plant_scaling(linear)["max_slope"], 1.0)  # type: ignore[index]
     quadratic = {k: {**v, "median": v["median"] ** 2} for k, v in linear.items()}
     doc = {
         "c_abi_step_ns": {"funnel": {"median": 2500.0}, "classical": {"median": 800.0}},
@@ -83,7 +83,22 @@ def test_summary_and_targets_on_known_figures() -> None:
     verdicts = {c.name: c.verdict for c in evaluate(doc)}
     assert verdicts["C-ABI step (funnel)"] == "MISS"
     assert verdicts["C-ABI step (classical)"] == "PASS"
-    assert verdicts["plant cost vs rope elements"] == "MISS"
+    assert verdicts["plant cost vs rope elements (default loop)"] == "MISS"
     assert verdicts["RTF offnominal/funnel (1 core)"] == "MISS"
     assert verdicts["FMU+fmpy share offnominal/funnel"] == "PASS"
     assert verdicts["RTF offnominal/classical (1 core)"] == "N/A"
+
+
+def test_plant_scaling_catches_a_superlinear_segment_that_a_fit_hides() -> None:
+    # A fixed overhead keeps the whole-range fit below 1, but 10 -> 20 elements nearly triples the cost.
+    kinked = {
+        f"offnominal_{n}": {"median": c, "min": 0, "max": 0}
+        for n, c in ((4, 100.0), (10, 110.0), (20, 300.0), (40, 400.0))
+    }
+    scaling = plant_scaling(kinked)
+    assert scaling is not None
+    assert scaling["fit_slope"] < 1.0
+    assert scaling["max_slope_segment"] == "10->20" and scaling["max_slope"] > 1.4
+    doc = {"plant_scaling": scaling, "plant_loop": {"default": "run", "other": "step"}}
+    verdicts = {c.name: c.verdict for c in evaluate(doc)}
+    assert verdicts["plant cost vs rope elements (run loop)"] == "MISS"
