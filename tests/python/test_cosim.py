@@ -280,3 +280,35 @@ def test_sim_all_end_to_end(
     assert summary["claims"]["C3"]["holds"] is False
     assert "ends before" in summary["claims"]["C3"]["reason"]
     assert len(list((tmp_path / "figures").glob("*.png"))) == 6
+
+
+def test_sim_run_exits_3_when_the_run_diverges(
+    fmu: Path,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    from dataclasses import replace
+
+    from sim import cli
+
+    real_config = cli._config
+    monkeypatch.setattr(
+        cli, "_config", lambda *a: replace(real_config(*a), max_error_norm=0.05)
+    )
+    argv = [
+        "run",
+        "--condition",
+        "nominal",
+        "--controller",
+        "classical",
+        "--duration",
+        "1",
+    ]
+    code = cli.main([*argv, "--fmu", str(fmu), "--out", str(tmp_path), "--no-progress"])
+    assert code == cli.EXIT_DIVERGED
+    assert (
+        "nominal/classical diverged at t =" in caplog.text
+        and "error_bound" in caplog.text
+    )
+    assert (tmp_path / "nominal" / "classical.csv").is_file()
