@@ -9,6 +9,7 @@ calls, in the plant, and in logging (per-step log rows plus the CSV write). Repe
 from __future__ import annotations
 
 import inspect
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,6 +30,8 @@ class Sample:
     fmu_s: float
     plant_s: float
     logging_s: float
+    cpu_s: float
+    """Process CPU time during the run: ≈ wall_s when the pinned core was not shared with other processes."""
 
     @property
     def rtf(self) -> float:
@@ -64,6 +67,14 @@ class MissionFigures:
             "share_other": other.median,
             "shares": {k: v.as_dict() for k, v in shares.items()}
             | {"other": other.as_dict()},
+            # Simulated seconds per CPU second: what the RTF would be on an uncontended core. Informative; the
+            # target is checked on wall time.
+            "rtf_cpu": Summary.of(
+                s.simulated_s / s.cpu_s for s in self.samples
+            ).as_dict(),
+            "cpu_over_wall": Summary.of(
+                s.cpu_s / s.wall_s for s in self.samples
+            ).as_dict(),
             "repetitions": len(self.samples),
             "diverged": self.diverged,
         }
@@ -77,6 +88,7 @@ def default_plant_loop() -> str:
 def time_run(
     config: MissionConfig, fmu: Path, out_dir: Path, plant_loop: str | None = None
 ) -> Sample:
+    cpu0 = time.process_time()
     result = run_mission(
         config,
         fmu_path=fmu,
@@ -84,6 +96,7 @@ def time_run(
         progress=False,
         plant_loop=plant_loop or default_plant_loop(),
     )
+    cpu = time.process_time() - cpu0
     t = result.timers
     simulated = float(result.metadata["simulated_time"])  # type: ignore[arg-type]
     return Sample(
@@ -92,6 +105,7 @@ def time_run(
         fmu_s=t.fmu,
         plant_s=t.plant,
         logging_s=t.logging + t.write,
+        cpu_s=cpu,
     )
 
 

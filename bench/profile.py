@@ -21,19 +21,28 @@ class Hotspot:
     share: float
 
 
+def _identity(frame: Frame) -> tuple[str, str]:
+    where = f"{frame.file_path_short}:{frame.line_no}" if frame.file_path_short else ""
+    return (frame.function or "?", where)
+
+
 def self_times(root: Frame) -> dict[tuple[str, str], float]:
-    """Seconds spent in each function itself (not its callees), summed over every call path."""
+    """Seconds spent in each function itself (not its callees), summed over every call path.
+
+    pyinstrument records a function's own time as a synthetic ``[self]`` child; it is credited to the parent.
+    """
     out: dict[tuple[str, str], float] = defaultdict(float)
-    stack = [root]
+    stack: list[tuple[Frame, Frame | None]] = [(root, None)]
     while stack:
-        frame = stack.pop()
+        frame, parent = stack.pop()
         children = list(frame.children)
+        if frame.is_synthetic_leaf and parent is not None:
+            out[_identity(parent)] += frame.time
+            continue
         own = frame.time - sum(c.time for c in children)
-        where = (
-            f"{frame.file_path_short}:{frame.line_no}" if frame.file_path_short else ""
-        )
-        out[(frame.function or "?", where)] += max(own, 0.0)
-        stack.extend(children)
+        if own > 0.0:
+            out[_identity(frame)] += own
+        stack.extend((c, frame) for c in children)
     return out
 
 
@@ -69,6 +78,8 @@ def profile_run(
     return {
         "run": run_id,
         "profiled_wall_s": total,
+        # CPU time well below wall time means the pinned core was shared with other processes.
+        "profiled_cpu_s": float(session.cpu_time),
         "timers_while_profiled": {
             "wall_s": sample.wall_s,
             "share_fmu": sample.share("fmu"),

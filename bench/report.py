@@ -149,6 +149,10 @@ def rows(doc: Mapping[str, Any], checks: Sequence[Check]) -> list[Row]:
                 by_name.get(f"RTF {run_id} (1 core)"),
             )
         )
+        if "rtf_cpu" in m:
+            out.append(
+                _summary_row(f"{run_id} RTF on CPU time (info)", "×", m["rtf_cpu"])
+            )
         shares = m.get("shares") or {}
         for part in ("fmu", "plant", "logging"):
             s = shares.get(part)
