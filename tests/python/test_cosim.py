@@ -312,3 +312,26 @@ def test_sim_run_exits_3_when_the_run_diverges(
         and "error_bound" in caplog.text
     )
     assert (tmp_path / "nominal" / "classical.csv").is_file()
+
+
+def test_fmu_messages_reach_the_instance_that_logged_them(fmu: Path) -> None:
+    """fmpy's logger proxy is one C global; the wrapper's router must still keep two instances apart."""
+    from sim.fmu_slave import FmuSlave
+
+    with (
+        FmuSlave(fmu, instance_name="good") as good,
+        FmuSlave(fmu, instance_name="bad") as bad,
+    ):
+        # "bad" first: a proxy that only knew the last instance would hand bad's messages to "good"
+        for slave in (bad, good):
+            slave.instantiate(logging_on=True)
+            slave.setup_experiment(0.0, 1.0)
+        bad.set_parameters({"funnel.delta1": -1.0})
+        good.enter_initialization_mode()
+        bad.enter_initialization_mode()
+        good.exit_initialization_mode()
+        with pytest.raises(FmuError, match="delta1"):
+            bad.exit_initialization_mode()
+        assert any("delta1" in m for m in bad.messages)
+        assert not any("delta1" in m for m in good.messages)
+        assert good.messages  # the good instance logged its own events
