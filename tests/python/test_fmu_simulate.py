@@ -192,3 +192,21 @@ def test_mission_mode_ignores_the_cmd_inputs(
     assert np.array_equal(a, b), (
         "with reference = mission the cmd.* inputs must have no effect"
     )
+
+
+def test_simulate_fmu_accepts_start_values_for_inputs(fmu_path: Path) -> None:
+    """`fmpy simulate --start-values pos.x …` sets inputs before fmi2EnterInitializationMode.
+
+    FMI 2.0's state table lists inputs as settable only from Initialization Mode on, but fmpy (like FMI 3.0
+    and the Reference FMUs) sets them in Instantiated; an FMU used from fmpy must accept that.
+    """
+    result = simulate_fmu(
+        str(fmu_path),
+        output_interval=STEP_SIZE,
+        stop_time=0.05,
+        start_values={"pos.x": 0.1, "quat.w": 1.0},
+    )
+    assert np.isfinite(result["error.norm"]).all()
+    assert result["error.norm"][0] >= 0.1 - 1e-12, (
+        "the start value of pos.x did not reach the controller"
+    )
