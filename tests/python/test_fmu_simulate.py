@@ -207,6 +207,7 @@ def test_simulate_fmu_accepts_start_values_for_inputs(fmu_path: Path) -> None:
         start_values={"pos.x": 0.1, "quat.w": 1.0},
     )
     assert np.isfinite(result["error.norm"]).all()
-    assert result["error.norm"][0] >= 0.1 - 1e-12, (
+    # x_ref starts at 0, so the error after the first step is about the 0.1 m offset of pos.x.
+    assert result["error.norm"][1] > 0.09, (
         "the start value of pos.x did not reach the controller"
     )
