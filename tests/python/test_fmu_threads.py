@@ -1,4 +1,5 @@
-"""Per-instance state: 8 instances stepped from 8 threads match single-instance runs bit for bit."""
+"""Per-instance state: 8 instances, each configured differently, stepped from 8 threads match single-instance
+runs bit for bit."""
 
 from __future__ import annotations
 
@@ -10,6 +11,15 @@ from fmu_harness import FmuInfo, Instance, assert_bit_identical, run_steps
 
 N_THREADS = 8
 N_STEPS = 300
+CONTROLLERS = ("funnel", "classical", "baseline")
+
+
+def _parameters(i: int) -> dict[str, str | float]:
+    """Each worker flies its own configuration, so shared (global) configuration would show up too."""
+    return {
+        "controller": CONTROLLERS[i % len(CONTROLLERS)],
+        "vehicle.mass": 2.025 + 0.05 * i,
+    }
 
 
 def test_eight_instances_in_eight_threads_match_a_single_instance(
@@ -19,7 +29,7 @@ def test_eight_instances_in_eight_threads_match_a_single_instance(
     single = make_instance("single")
     expected: list[np.ndarray] = []
     for seed in range(N_THREADS):
-        single.initialize()
+        single.initialize(parameters=_parameters(seed))
         expected.append(run_steps(single, N_STEPS, seed=seed))
         single.reset()
     assert not all(np.array_equal(expected[0], e) for e in expected[1:]), (
@@ -27,8 +37,8 @@ def test_eight_instances_in_eight_threads_match_a_single_instance(
     )
 
     instances = [make_instance(f"worker{i}") for i in range(N_THREADS)]
-    for inst in instances:
-        inst.initialize()
+    for i, inst in enumerate(instances):
+        inst.initialize(parameters=_parameters(i))
     results: list[np.ndarray | None] = [None] * N_THREADS
     failures: list[BaseException] = []
     start = threading.Barrier(N_THREADS)
