@@ -115,6 +115,9 @@ def test_shared_library_is_named_after_the_model_identifier(fmu_info: FmuInfo) -
 
 
 def test_exports_exactly_the_34_fmi2_functions(fmu_info: FmuInfo) -> None:
+    assert shutil.which("nm"), (
+        "nm is missing: install binutils (apt-get install -y binutils)"
+    )
     nm = _run("nm", "-D", "--defined-only", str(fmu_info.library_path))
     assert nm.returncode == 0, nm.stderr
     exported: list[str] = []
