@@ -80,7 +80,19 @@ fn blocks() -> Vec<Block> {
             vars::guid()
         )),
         Heading("Build and check"),
-        Code("make fmu        # writes build/FunnelMRAC.fmu\nmake fmu-check  # fmpy validate + fmutool -check".to_string()),
+        Code(
+            "make fmu        # writes build/FunnelMRAC.fmu\n\
+             make fmu-check  # fmpy validate + fmutool -check\n\
+             cargo test -p funnel-mrac-fmu   # the exported functions driven from Rust"
+                .to_string(),
+        ),
+        Paragraph(
+            "The variable table in `fmu/src/vars.rs` generates modelDescription/modelDescription.xml, this \
+             README and documentation/index.html; after changing it run \
+             `cargo run -p funnel-mrac-fmu --bin write-model-description` (a test fails while the committed \
+             files are stale). The GUID is a hash of the table, so the binary and the XML cannot disagree."
+                .to_string(),
+        ),
         Heading("Run it"),
         Paragraph(format!(
             "Always pass the output interval: fmpy otherwise doubles the DefaultExperiment step size to \
@@ -89,7 +101,7 @@ fn blocks() -> Vec<Block> {
         Code(format!(
             ".venv/bin/fmpy simulate build/FunnelMRAC.fmu --output-interval {DEFAULT_STEP_SIZE} --stop-time {DEFAULT_STOP_TIME}\n\
              .venv/bin/fmpy simulate build/FunnelMRAC.fmu --output-interval {DEFAULT_STEP_SIZE} \\\n    \
-             --start-values controller 2 funnel.delta3 0.2 --output-file out.csv"
+             --start-values funnel.delta3 0.2 vehicle.mass 2.1 --output-file out.csv"
         )),
         Code(format!(
             "import fmpy\n\
@@ -121,7 +133,8 @@ fn blocks() -> Vec<Block> {
              the parameter and the rule it breaks (e.g. `funnel.delta3` must be > `funnel.delta2`)."
                 .to_string(),
             "fmi2SetReal rejects NaN/Inf (fmi2Error naming the variable; nothing is stored). Inputs can be set \
-             from initialization mode on, parameters only before fmi2ExitInitializationMode."
+             in every state before fmi2Terminate (fmpy sets input start values already in the instantiated \
+             state), parameters only before fmi2ExitInitializationMode."
                 .to_string(),
             "fmi2DoStep needs h > 0 and a communication point equal to the end of the previous step \
              (relative tolerance 1e-9); the step size may vary. When the funnel constraint H drops to 0 \

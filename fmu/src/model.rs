@@ -785,9 +785,11 @@ impl Model {
                     var.name
                 )))
             }
+            // FMI 2.0.5 note 1 reads as "not in instantiated" for inputs (they have no `initial`), but
+            // fmpy's simulate_fmu sets input start values there, and accepting them loses nothing.
             Causality::Input => matches!(
                 state,
-                MachineState::InitializationMode | MachineState::StepComplete
+                MachineState::Instantiated | MachineState::InitializationMode | MachineState::StepComplete
             ),
             Causality::Parameter => matches!(
                 state,
@@ -797,12 +799,8 @@ impl Model {
         if ok {
             return Ok(());
         }
-        let rule = match var.causality {
-            Causality::Input => "inputs can be set from fmi2EnterInitializationMode on",
-            _ => "fixed parameters can be set only before fmi2ExitInitializationMode",
-        };
         Err(Failure::error(format!(
-            "{function}: cannot set `{}` in state {}: {rule}",
+            "{function}: cannot set `{}` in state {}: fixed parameters can be set only before fmi2ExitInitializationMode",
             var.name,
             state.name()
         )))

@@ -83,10 +83,10 @@ fn illegal_calls_fail_with_a_logged_message_and_reset_recovers() {
     assert_eq!(fmu.reset(), OK);
     assert_eq!(
         fmu.set_real("pos.x", 1.0),
-        ERROR,
-        "inputs are not settable in instantiated"
+        OK,
+        "fmpy sets input start values in instantiated"
     );
-    assert!(fmu.last_error().contains("`pos.x`"));
+    assert_eq!(fmu.get_real_in_init("pos.x"), 1.0);
     assert_eq!(fmu.reset(), OK);
     fmu.initialize(|_| {});
     assert_eq!(

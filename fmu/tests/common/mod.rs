@@ -267,6 +267,13 @@ impl Fmu {
         v[0]
     }
 
+    /// Enters initialization mode (Get is not legal in instantiated) and reads one Real.
+    pub fn get_real_in_init(&mut self, name: &str) -> f64 {
+        assert_eq!(self.setup(0.0, None), OK);
+        assert_eq!(self.enter(), OK);
+        self.get_real(name)
+    }
+
     pub fn get_integer(&self, name: &str) -> c_int {
         let vr = vr(name);
         let mut value = -1;
