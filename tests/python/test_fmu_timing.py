@@ -3,17 +3,21 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pytest
+from fmpy.fmi1 import FMICallException
 from fmu_harness import (
     STEP_SIZE,
     FmuInfo,
     Instance,
+    Status,
     assert_logged_error,
     assert_usable_after_reset,
     expect_fmi_error,
     run_steps,
+    set_origin,
     set_start_point,
 )
 
@@ -71,3 +75,50 @@ def test_variable_communication_step_size(
         instance.fmu.doStep, t - 0.02, STEP_SIZE
     )  # the FMU tracked the variable steps
     assert_usable_after_reset(instance)
+
+
+def _fly_to_one_metre(
+    inst: Instance, h: float, duration: float = 4.0
+) -> tuple[list[float], str | None]:
+    """External command 1 m north, vehicle held at the origin: x_ref's state after ``duration``, or the refusal."""
+
+    def in_init(i: Instance) -> None:
+        set_origin(i)
+        i.set_reals({"cmd.pos.x": 1.0})
+
+    inst.initialize(parameters={"reference": "external"}, in_init=in_init)
+    t = 0.0
+    for _ in range(round(duration / h)):
+        set_origin(inst)
+        try:
+            inst.fmu.doStep(t, h)
+        except FMICallException as e:
+            assert e.status == Status.ERROR, (
+                f"doStep(h = {h}) returned {Status(e.status).name}"
+            )
+            return [], "\n".join(r.message for r in inst.errors())
+        t += h
+    return inst.get_reals(["ref.pos.x", "ref.vel.x"]), None
+
+
+@pytest.mark.parametrize("h", [0.02, 0.1, 0.5])
+def test_a_long_communication_step_is_integrated_stably_or_refused(
+    make_instance: Callable[..., Instance], h: float
+) -> None:
+    """canHandleVariableCommunicationStepSize: a step longer than the 5 ms controller period must either give
+    (about) the same reference-model trajectory as 5 ms steps, or be refused with fmi2Error saying why —
+    never a silently diverging forward-Euler step (the reference model has a pole at −7.3 rad/s)."""
+    (ref_pos, ref_vel), _ = _fly_to_one_metre(make_instance(), STEP_SIZE)
+    got, refused = _fly_to_one_metre(make_instance(), h)
+    if refused is not None:
+        assert "step" in refused.lower(), (
+            f"doStep(h = {h}) refused without naming the step size: {refused}"
+        )
+        return
+    assert np.isfinite(got).all()
+    assert abs(got[0] - ref_pos) < 0.05 * abs(ref_pos), (
+        f"ref.pos.x after 4 s: {got[0]} m with h = {h} s, {ref_pos} m with h = {STEP_SIZE} s"
+    )
+    assert abs(got[1] - ref_vel) < 0.05 + 0.05 * abs(ref_vel), (
+        f"ref.vel.x after 4 s: {got[1]} m/s with h = {h} s, {ref_vel} m/s with h = {STEP_SIZE} s"
+    )
