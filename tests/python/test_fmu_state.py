@@ -132,6 +132,37 @@ def test_serialize_and_deserialize_into_the_same_and_a_new_instance(
     )
 
 
+def test_a_restored_state_carries_its_configuration(
+    make_instance: Callable[..., Instance], fmu_info: FmuInfo
+) -> None:
+    """A classical, 2.5 kg state restored into a default (funnel) instance, and into a fresh instantiated one,
+    flies as the classical 2.5 kg controller: the configuration travels with the state."""
+    source = make_instance()
+    source.initialize(parameters={"controller": "classical", "vehicle.mass": 2.5})
+    run_steps(source, 50, seed=3)
+    state = source.fmu.getFMUstate()
+    blob = source.fmu.serializeFMUstate(state)
+    source.fmu.freeFMUstate(state)
+    expected = run_steps(source, 50, seed=3)
+
+    configured = make_instance()
+    configured.initialize()
+    fresh = make_instance()  # still in Instantiated
+    for target, what in (
+        (configured, "into a funnel instance"),
+        (fresh, "into an instantiated instance"),
+    ):
+        restored = target.fmu.deSerializeFMUstate(blob)
+        target.fmu.setFMUstate(restored)
+        target.fmu.freeFMUstate(restored)
+        target.k = 50
+        assert_bit_identical(run_steps(target, 50, seed=3), expected, fmu_info, what)
+        assert target.get_real("vehicle.mass") == 2.5
+        assert target.fmu.getInteger([fmu_info.vr("controller")]) == [
+            fmu_info.enumeration_items("controller")["classical"]
+        ]
+
+
 # --- bad blobs, in a child process so that a crash is a test failure and not the end of the session -----------
 
 
@@ -172,7 +203,7 @@ def _probe(fmu_path: str, unzip_dir: str) -> None:
             inst.fmu.freeFMUstate(leaked)
         except FMICallException as e:
             status = int(e.status)
-        except Exception as e:  # noqa: BLE001 - reported to the parent verbatim
+        except Exception as e:
             status = f"{type(e).__name__}: {e}"
         logged = [str(r) for r in inst.log[before:] if r.status >= Status.ERROR]
         path = "restore"
