@@ -127,7 +127,8 @@ fn blocks() -> Vec<Block> {
             "A parameter overrides the gains file only if the master set it. gains_file = \"\" selects \
              resources/gains/<controller>.json, mission_file = \"\" resources/missions/lemniscate.json; \
              relative paths are tried in the working directory, then in resources/. After \
-             fmi2ExitInitializationMode every parameter reads back the value in force."
+             fmi2ExitInitializationMode every parameter reads back the value in force (before, the value set \
+             or the start value)."
                 .to_string(),
             "Invalid parameters make fmi2ExitInitializationMode return fmi2Error with a message that names \
              the parameter and the rule it breaks (e.g. `funnel.delta3` must be > `funnel.delta2`)."

@@ -414,6 +414,7 @@ impl Model {
     pub fn exit_initialization_mode(&mut self) -> FmiResult {
         let mut status = self.ensure_configured()?;
         self.ensure_initial_output()?;
+        self.publish_values_in_force();
         self.data.time = self.data.start_time;
         self.data.machine = MachineState::StepComplete;
         status = status.max(self.check_constraint());
@@ -634,14 +635,6 @@ impl Model {
             "configured controller = {} from {source}",
             gains.controller.name()
         ));
-        // Parameters now read back the values in force.
-        let params = &mut self.data.parameters;
-        params.controller.value = controller_kind_value(gains.controller);
-        for g in GainParameter::ALL {
-            if let Some(x) = g.read(&gains) {
-                params.gains[g as usize].value = x;
-            }
-        }
         self.data.configuration = Some(Configuration {
             gains,
             mission: mission.as_ref().map(MissionRecord::from),
@@ -649,6 +642,19 @@ impl Model {
         });
         self.controller = Some(controller);
         Ok(status)
+    }
+
+    /// From stepComplete on, parameters read back the configuration in force (in initialization mode they
+    /// still read what was set, or the start value).
+    fn publish_values_in_force(&mut self) {
+        let gains = &self.data.configuration.as_ref().expect("configured").gains;
+        let params = &mut self.data.parameters;
+        params.controller.value = controller_kind_value(gains.controller);
+        for g in GainParameter::ALL {
+            if let Some(x) = g.read(gains) {
+                params.gains[g as usize].value = x;
+            }
+        }
     }
 
     fn reference_input(&self) -> ReferenceInput {

@@ -600,3 +600,50 @@ fn unsupported_optional_functions_report_why() {
     assert_eq!(status, ERROR);
     assert!(fmu.last_error().contains("providesDirectionalDerivative"));
 }
+
+#[test]
+fn a_non_zero_start_time_starts_the_mission_at_its_beginning() {
+    let mut fmu = Fmu::new();
+    assert_eq!(fmu.setup(10.0, Some(11.0)), OK);
+    assert_eq!(fmu.enter(), OK);
+    assert!(fmu.exit() <= WARNING);
+    assert_eq!(
+        ffi::fmi2DoStep(fmu.c, 0.0, H, 0),
+        ERROR,
+        "the first step starts at startTime"
+    );
+    assert_eq!(fmu.reset(), OK);
+    assert_eq!(fmu.setup(10.0, Some(11.0)), OK);
+    assert_eq!(fmu.enter(), OK);
+    assert!(fmu.exit() <= WARNING);
+    let rows = fmu.run(0, 2);
+    let user_z = real_output_vrs()
+        .iter()
+        .position(|v| *v == vr("user.pos.z"))
+        .unwrap();
+    // Mission time 0 is the first waypoint (the origin), whatever the FMU's start time.
+    assert_eq!(rows[0][user_z], 0.0);
+    let mut t = 0.0;
+    assert_eq!(ffi::fmi2GetRealStatus(fmu.c, 2, &mut t), OK);
+    assert!((t - (10.0 + 2.0 * H)).abs() < 1e-12);
+}
+
+#[test]
+fn parameters_read_back_the_values_of_a_custom_gains_file() {
+    let mut fmu = Fmu::new();
+    let text = funnel_mrac::config::DEFAULT_FUNNEL_GAINS.replace("\"delta1\": 0.1", "\"delta1\": 0.12");
+    assert_ne!(text, funnel_mrac::config::DEFAULT_FUNNEL_GAINS);
+    let path = fmu.resources.join("custom.json");
+    std::fs::write(&path, text).unwrap();
+    assert_eq!(fmu.set_string("gains_file", path.to_str().unwrap()), OK);
+    assert_eq!(fmu.setup(0.0, None), OK);
+    assert_eq!(fmu.enter(), OK);
+    fmu.outputs(); // configures the controller on demand
+    assert_eq!(
+        fmu.get_real("funnel.delta1"),
+        0.1,
+        "in initialization mode a parameter reads its set or start value"
+    );
+    assert!(fmu.exit() <= WARNING);
+    assert_eq!(fmu.get_real("funnel.delta1"), 0.12);
+}
