@@ -14,6 +14,7 @@ from fmu_harness import (
     CMD_VELOCITY,
     CMD_YAW,
     HOVER_THRUST,
+    MOTOR_COMMAND,
     MOTOR_REQUESTED,
     MOTOR_THRUST,
     ORIGIN,
@@ -53,9 +54,22 @@ def _assert_whole_run(result: np.ndarray, what: str) -> None:
     assert thrust.min() >= THRUST_MIN - 1e-12 and thrust.max() <= THRUST_MAX + 1e-12, (
         f"{what}: motor.thrust leaves [{THRUST_MIN}, {THRUST_MAX}] N: {thrust.min()}…{thrust.max()}"
     )
+    command = np.column_stack([result[n] for n in MOTOR_COMMAND])
+    assert command.min() >= 0.0 and command.max() <= 1.0, (
+        f"{what}: motor.command leaves [0, 1]"
+    )
+    # H = η_max − η² − eᵀMe = diameter − weighted error, output by output.
+    gap = result["funnel.H"] - (
+        result["funnel.diameter"] - result["funnel.weighted_error"]
+    )
+    assert np.abs(gap).max() < 1e-12, (
+        f"{what}: funnel.H ≠ funnel.diameter − funnel.weighted_error"
+    )
 
 
-def test_simulate_fmu_runs_the_default_experiment(fmu_path: Path) -> None:
+def test_simulate_fmu_runs_the_default_experiment(
+    fmu_path: Path, fmu_info: FmuInfo
+) -> None:
     result = _simulate(fmu_path)
     _assert_whole_run(result, "funnel")
     # The mission is the lemniscate: the user trajectory really moves (≈ 1 m), and ends in the hover at 1 m up.
@@ -66,6 +80,17 @@ def test_simulate_fmu_runs_the_default_experiment(fmu_path: Path) -> None:
     assert abs(result["user.pos.z"][-1] - (-1.0)) < 1e-6, (
         f"user.pos.z at 21.5 s is {result['user.pos.z'][-1]}"
     )
+    # η stays in [√δ1, √(η_max − δ3)], so the diameter η_max − η² stays in [δ3, η_max − δ1] (the defaults).
+    eta_max, delta1, delta3 = (
+        float(fmu_info.var(f"funnel.{n}").start)
+        for n in ("eta_max", "delta1", "delta3")
+    )
+    eta = result["funnel.eta"]
+    assert (
+        eta.min() >= np.sqrt(delta1) - 1e-12
+        and eta.max() <= np.sqrt(eta_max - delta3) + 1e-12
+    ), f"funnel.eta left its bounds: {eta.min()}…{eta.max()}"
+    assert np.abs(result["funnel.diameter"] - (eta_max - eta**2)).max() < 1e-12
     cases = set(np.unique(result["funnel.case"]).tolist())
     assert cases <= {0, 1, 2, 3, 4, 5} and cases - {0}, (
         f"funnel.case took {cases}: 1..5 = (16a)..(16e)"
@@ -80,6 +105,9 @@ def test_the_other_controllers_run_the_default_experiment(
         fmu_path, controller=fmu_info.enumeration_items("controller")[controller]
     )
     _assert_whole_run(result, controller)
+    assert (result["funnel.H"] == 1.0).all() and (
+        result["funnel.weighted_error"] == 0.0
+    ).all(), f"{controller} has no funnel: H ≡ 1 and eᵀMe ≡ 0"
     assert (result["funnel.case"] == 0).all(), (
         f"{controller} has no funnel, yet funnel.case is non-zero"
     )
