@@ -245,3 +245,52 @@ def test_status_inquiry(instance: Instance) -> None:
             )
     # Discard is not an error: the instance steps on.
     run_steps(instance, 2)
+
+
+def _categories_logged(inst: Instance, on: bool, categories: list[str]) -> set[str]:
+    """setDebugLogging(on, categories), then a run that logs events, a funnel warning and an error."""
+    inst.fmu.setDebugLogging(on, categories)
+    before = len(inst.log)
+    inst.initialize()
+    run_steps(
+        inst, 80
+    )  # the start point in mission mode violates the funnel at ≈ 0.29 s: a warning
+    expect_fmi_error(inst.fmu.doStep, 99.0, STEP_SIZE)
+    return {r.category for r in inst.log[before:]}
+
+
+@pytest.mark.parametrize(
+    ("on", "categories", "allowed", "required"),
+    [
+        (True, ["logStatusError"], {"logStatusError"}, {"logStatusError"}),
+        (True, ["logEvents"], {"logEvents", "logStatusError"}, {"logEvents"}),
+        (
+            True,
+            [],
+            {"logEvents", "logStatusWarning", "logStatusError"},
+            {"logEvents", "logStatusWarning"},
+        ),
+        (
+            False,
+            ["logEvents"],
+            {"logStatusWarning", "logStatusError"},
+            {"logStatusWarning"},
+        ),
+    ],
+)
+def test_set_debug_logging_selects_exactly_the_given_categories(
+    make_instance: Callable[..., Instance],
+    on: bool,
+    categories: list[str],
+    allowed: set[str],
+    required: set[str],
+) -> None:
+    """FMI 2.0.5 §2.1.5: with loggingOn and categories, *only* those are output; with loggingOn false and
+    categories, only those are not. (An error record may always come through: it is not debug output.)"""
+    logged = _categories_logged(make_instance(logging_on=True), on, categories)
+    assert logged <= allowed | {"logStatusError"}, (
+        f"setDebugLogging({on}, {categories}): the FMU still logged {sorted(logged - allowed)}"
+    )
+    assert required <= logged, (
+        f"setDebugLogging({on}, {categories}): nothing under {sorted(required - logged)}"
+    )
