@@ -294,3 +294,16 @@ def test_set_debug_logging_selects_exactly_the_given_categories(
     assert required <= logged, (
         f"setDebugLogging({on}, {categories}): nothing under {sorted(required - logged)}"
     )
+
+
+def test_outputs_after_initialization_are_the_first_tick(
+    instance: Instance, fmu_info: FmuInfo
+) -> None:
+    """The documented semantics: outputs after fmi2DoStep(t, h) are the controller tick at t from the inputs
+    set before the call, and after fmi2ExitInitializationMode the same tick without advancing the state."""
+    instance.initialize()
+    after_init = instance.outputs()
+    first_step = run_steps(instance, 1)  # the same start measurement
+    assert_bit_identical(
+        first_step, after_init[np.newaxis, :], fmu_info, "after init vs the first step"
+    )
