@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -239,3 +241,35 @@ def test_simulate_fmu_accepts_start_values_for_inputs(fmu_path: Path) -> None:
     assert result["error.norm"][1] > 0.09, (
         "the start value of pos.x did not reach the controller"
     )
+
+
+def test_fmpy_simulate_cli_runs_the_default_experiment(
+    fmu_path: Path, tmp_path: Path
+) -> None:
+    """The command a user runs first: `fmpy simulate FunnelMRAC.fmu --output-interval 0.005`."""
+    out = tmp_path / "run.csv"
+    fmpy_cli = Path(sys.executable).parent / "fmpy"
+    cli = subprocess.run(
+        [
+            str(fmpy_cli),
+            "simulate",
+            str(fmu_path),
+            "--output-interval",
+            str(STEP_SIZE),
+            "--output-file",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert cli.returncode == 0, (
+        f"`fmpy simulate` exited {cli.returncode}:\n{cli.stdout}{cli.stderr}"
+    )
+    table = np.genfromtxt(out, delimiter=",", names=True)
+    assert (
+        len(table) == round(STOP_TIME / STEP_SIZE) + 1
+        and abs(table["time"][-1] - STOP_TIME) < 1e-9
+    )
+    assert all(np.isfinite(table[name]).all() for name in table.dtype.names)
