@@ -228,3 +228,32 @@ def test_parameters_read_back_as_set(
     assert controller == [fmu_info.enumeration_items("controller")["classical"]]
     assert instance.get_real("funnel.u_max") == 44.0
     assert instance.fmu.getString([fmu_info.vr("mission_file")]) == [b""]
+
+
+def test_each_instance_reads_the_defaults_from_its_own_resources(
+    fmu_info: FmuInfo, tmp_path: Path, make_instance: Callable[..., Instance]
+) -> None:
+    """Two extractions in one process, one with a heavier vehicle in resources/gains/funnel.json: no instance
+    may see the other's defaults (nothing is cached per process)."""
+    heavy_info = copy_unzipped(fmu_info, tmp_path / "heavy")
+    gains_path = heavy_info.unzip_dir / "resources" / "gains" / "funnel.json"
+    gains = json.loads(gains_path.read_text(encoding="utf-8"))
+    gains["vehicle"]["mass"] = 3.0
+    gains_path.write_text(json.dumps(gains), encoding="utf-8")
+    nominal, heavy, nominal_again = (
+        make_instance(),
+        make_instance(info=heavy_info),
+        make_instance(),
+    )
+    for inst in (nominal, heavy, nominal_again):
+        inst.initialize()
+    assert [i.get_real("vehicle.mass") for i in (nominal, heavy, nominal_again)] == [
+        2.025,
+        3.0,
+        2.025,
+    ]
+    col = fmu_info.column("u.thrust")
+    thrust = [run_steps(i, 5)[-1, col] for i in (nominal, heavy, nominal_again)]
+    assert thrust[1] > thrust[0] + 5.0 and thrust[2] == thrust[0], (
+        f"u.thrust per instance: {thrust}"
+    )
