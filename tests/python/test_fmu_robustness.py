@@ -175,6 +175,95 @@ def test_instantiate_with_null_or_missing_arguments_never_crashes(
             )
 
 
+def _null_argument_probe(fmu_path: str, unzip_dir: str) -> None:
+    """Child process: a live instance, then calls with NULL arrays, NULL strings and short buffers."""
+    from fmu_harness import load_fmu_info
+
+    info = load_fmu_info(Path(fmu_path), Path(unzip_dir), extract=False)
+    inst = Instance(info)
+    inst.initialize()
+    run_steps(inst, 3)
+    c = ctypes.c_void_p(inst.fmu.component)
+    lib = ctypes.CDLL(
+        str(info.library_path)
+    )  # fresh function objects: fmpy's carry strict argtypes
+    null = ctypes.c_void_p(None)
+    vr = (ctypes.c_uint * 1)(info.vr("pos.x"))
+    svr = (ctypes.c_uint * 1)(info.vr("gains_file"))
+    one = (ctypes.c_double * 1)(0.0)
+    state = ctypes.c_void_p()
+    lib.fmi2GetFMUstate(c, ctypes.byref(state))
+    size = ctypes.c_size_t()
+    lib.fmi2SerializedFMUstateSize(c, state, ctypes.byref(size))
+    short = ctypes.create_string_buffer(max(size.value // 2, 1))
+    calls = {
+        "fmi2GetReal(vr = NULL, nvr = 5)": lambda: lib.fmi2GetReal(
+            c, null, ctypes.c_size_t(5), one
+        ),
+        "fmi2GetReal(value = NULL)": lambda: lib.fmi2GetReal(
+            c, vr, ctypes.c_size_t(1), null
+        ),
+        "fmi2SetReal(value = NULL)": lambda: lib.fmi2SetReal(
+            c, vr, ctypes.c_size_t(1), null
+        ),
+        "fmi2GetString(value = NULL)": lambda: lib.fmi2GetString(
+            c, svr, ctypes.c_size_t(1), null
+        ),
+        "fmi2GetFMUstate(NULL)": lambda: lib.fmi2GetFMUstate(c, null),
+        "fmi2SetFMUstate(NULL)": lambda: lib.fmi2SetFMUstate(c, null),
+        "fmi2SerializedFMUstateSize(size = NULL)": lambda: (
+            lib.fmi2SerializedFMUstateSize(c, state, null)
+        ),
+        "fmi2SerializeFMUstate(short buffer)": lambda: lib.fmi2SerializeFMUstate(
+            c, state, short, ctypes.c_size_t(len(short))
+        ),
+        "fmi2DeSerializeFMUstate(bytes = NULL)": lambda: lib.fmi2DeSerializeFMUstate(
+            c, null, ctypes.c_size_t(16), ctypes.byref(ctypes.c_void_p())
+        ),
+        "fmi2SetDebugLogging(categories = NULL, n = 2)": lambda: (
+            lib.fmi2SetDebugLogging(c, 1, ctypes.c_size_t(2), null)
+        ),
+    }
+    results: dict[str, int] = {}
+    for label, call in calls.items():
+        results[label] = int(call())
+        inst.reset()  # whatever state the refusal left, start clean for the next one
+        inst.initialize()
+    lib.fmi2FreeFMUstate(c, ctypes.byref(state))
+    rows = run_steps(inst, 3)
+    results["usable afterwards"] = int(bool(np.isfinite(rows).all()))
+    inst.free()
+    print(json.dumps(results))
+
+
+def test_null_arrays_and_short_buffers_are_errors_never_a_crash(
+    fmu_info: FmuInfo,
+) -> None:
+    code = (
+        "import test_fmu_robustness as t; "
+        f"t._null_argument_probe({str(fmu_info.fmu_path)!r}, {str(fmu_info.unzip_dir)!r})"
+    )
+    child = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=Path(__file__).parent,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert child.returncode == 0, (
+        f"NULL arguments killed the process (exit {child.returncode}):\n{child.stderr[-3000:]}"
+    )
+    results = json.loads(child.stdout.strip().splitlines()[-1])
+    assert results.pop("usable afterwards") == 1, (
+        "the instance was not usable after the refused calls"
+    )
+    wrong = {
+        label: status for label, status in results.items() if status != Status.ERROR
+    }
+    assert not wrong, f"calls that did not return fmi2Error: {wrong}"
+
+
 def test_resources_in_a_directory_with_spaces_and_percent_signs(
     fmu_info: FmuInfo, tmp_path: Path, make_instance: Callable[..., Instance]
 ) -> None:
