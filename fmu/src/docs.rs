@@ -138,7 +138,9 @@ fn blocks() -> Vec<Block> {
              state), parameters only before fmi2ExitInitializationMode."
                 .to_string(),
             "fmi2DoStep needs h > 0 and a communication point equal to the end of the previous step \
-             (relative tolerance 1e-9); the step size may vary. When the funnel constraint H drops to 0 \
+             (relative tolerance 1e-9); the step size may vary. A step longer than 5 ms is split into \
+             ⌈h / 5 ms⌉ equal controller ticks with the inputs held, and the outputs are those of the last \
+             tick (the internal forward-Euler dynamics are only stable for short ticks). When the funnel constraint H drops to 0 \
              or below, fmi2DoStep returns fmi2Warning and logs it once per run."
                 .to_string(),
             "Any fmi2Error puts the instance into the error state (FMI 2.0.5 §2.1.3): only Get*, the \

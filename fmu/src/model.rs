@@ -5,7 +5,8 @@
 //!
 //! Semantics the modelDescription cannot say:
 //! * Outputs after `fmi2DoStep(t, h)` are the controller's tick at `t` (computed from the inputs set before
-//!   the call), i.e. the motor thrusts to apply over `[t, t + h]`. Before the first step (initialization
+//!   the call), i.e. the motor thrusts to apply over `[t, t + h]`. A step longer than [`MAX_TICK`] is split
+//!   into ⌈h / MAX_TICK⌉ equal ticks with the inputs held, and the outputs are those of the last tick. Before the first step (initialization
 //!   mode and right after `fmi2ExitInitializationMode`) they are that same tick evaluated without advancing
 //!   the controller state, so the first step returns the same values if the inputs are unchanged.
 //! * A parameter overrides the gains file only if the master set it. After `fmi2ExitInitializationMode`
@@ -329,6 +330,19 @@ pub const DEFAULT_MISSION_RESOURCE: &str = "missions/lemniscate.json";
 /// Relative communication-time tolerance of fmi2DoStep (libcosim rounds times to integer nanoseconds).
 const TIME_RELATIVE_TOLERANCE: f64 = 1e-9;
 const TIME_ABSOLUTE_TOLERANCE: f64 = 1e-12;
+
+/// The longest forward-Euler tick the controller takes: its design rate. Longer communication steps are
+/// split, because the internal dynamics are only Euler-stable for short ticks (the rate reference model
+/// alone needs h < 2/K_P,ωref ≈ 0.044 s, the adaptive laws less).
+pub const MAX_TICK: f64 = DEFAULT_STEP_SIZE;
+
+/// Ticks for a communication step h: ⌈h / MAX_TICK⌉, with the time tolerance so that h = 0.005 s off by
+/// rounding (libcosim's nanoseconds) stays one tick.
+fn sub_ticks(h: f64) -> usize {
+    let ratio = h / MAX_TICK;
+    let ticks = (ratio * (1.0 - TIME_RELATIVE_TOLERANCE)).ceil();
+    (ticks as usize).max(1)
+}
 
 fn times_match(a: f64, b: f64) -> bool {
     (a - b).abs() <= TIME_RELATIVE_TOLERANCE * a.abs().max(b.abs()) + TIME_ABSOLUTE_TOLERANCE
@@ -718,7 +732,9 @@ impl Model {
             self.logger.warning(&format!(
                 "funnel constraint violated at t = {} s: H = {h} <= 0 (error eᵀMe = {}, diameter = {}); \
                  reported once per run",
-                self.data.time, out.diagnostics.weighted_error, out.diagnostics.diameter
+                self.data.start_time + out.diagnostics.time,
+                out.diagnostics.weighted_error,
+                out.diagnostics.diameter
             ));
             return Status::Warning;
         }
@@ -748,16 +764,31 @@ impl Model {
         }
         let measurement = self.data.inputs.measurement();
         let reference = self.reference_input();
-        let controller = self
+        let ticks = sub_ticks(h);
+        let dt = h / ticks as f64;
+        let mut controller = self
             .controller
-            .as_mut()
+            .take()
             .expect("stepComplete implies a configured controller");
-        let result = controller.step(&measurement, &reference, h);
-        let output = result.map_err(|e| self.step_failure("fmi2DoStep", &e))?;
-        self.data.output = Some(output);
+        let saved = controller.state().clone();
+        let mut status = Status::Ok;
+        for _ in 0..ticks {
+            match controller.step(&measurement, &reference, dt) {
+                Ok(output) => self.data.output = Some(output),
+                Err(e) => {
+                    // The inputs are the same for every tick, so this is the first one; restoring keeps a
+                    // refused step free of side effects regardless.
+                    controller.set_state(saved);
+                    self.controller = Some(controller);
+                    return Err(self.step_failure("fmi2DoStep", &e));
+                }
+            }
+            status = status.max(self.check_constraint());
+        }
+        self.controller = Some(controller);
         // Adopting the master's clock keeps the time-match check free of accumulated rounding.
         self.data.time = tc + h;
-        Ok(self.check_constraint())
+        Ok(status)
     }
 
     // ---------------------------------------------------------------------------------------------

@@ -647,3 +647,27 @@ fn parameters_read_back_the_values_of_a_custom_gains_file() {
     assert!(fmu.exit() <= WARNING);
     assert_eq!(fmu.get_real("funnel.delta1"), 0.12);
 }
+
+#[test]
+fn a_long_communication_step_is_split_into_controller_ticks() {
+    let hold = measurement(0);
+    let mut fine = Fmu::new();
+    fine.initialize(|_| {});
+    for _ in 0..10 {
+        assert_eq!(fine.do_step(H), OK);
+    }
+    let mut coarse = Fmu::new();
+    coarse.initialize(|f| assert_eq!(f.set_reals(&MEASUREMENT, &hold), OK));
+    assert_eq!(coarse.do_step(10.0 * H), OK);
+    for (a, b) in fine.outputs().iter().zip(coarse.outputs()) {
+        assert!((a - b).abs() <= 1e-9 * a.abs().max(1.0), "{a} vs {b}");
+    }
+    // A step a hundred times the design rate stays bounded (one Euler step of 0.5 s would diverge).
+    let mut long = Fmu::new();
+    long.initialize(|_| {});
+    for _ in 0..4 {
+        assert!(long.do_step(0.5) <= WARNING);
+    }
+    assert!(long.outputs().iter().all(|x| x.is_finite()));
+    assert!(long.get_real("ref.pos.x").abs() < 10.0);
+}
