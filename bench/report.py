@@ -105,6 +105,25 @@ def rows(doc: Mapping[str, Any], checks: Sequence[Check]) -> list[Row]:
                 by_name.get(f"C-ABI step ({kind})"),
             )
         )
+    counts = doc.get("instructions_per_tick") or {}
+    for kind in ("funnel", "classical"):
+        c = counts.get(kind)
+        if isinstance(c, dict):
+            for key, label in (
+                ("core_step", "core"),
+                ("c_abi_tick", "C-ABI"),
+                ("fmi2GetReal", "fmi2GetReal"),
+            ):
+                n = float(c[key])
+                out.append(
+                    Row(
+                        f"instructions/tick {label} {kind} (callgrind)",
+                        "instr",
+                        n,
+                        n,
+                        n,
+                    )
+                )
     out.append(
         _summary_row("fmpy step (master's ctypes path)", "µs", doc.get("fmpy_step_us"))
     )

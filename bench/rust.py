@@ -120,6 +120,7 @@ def c_abi_step_ns(
     samples: int = 30,
     warmup: int = 2,
     profile: str = "release",
+    ticks: int | None = None,
 ) -> CAbiResult:
     """Times whole recorded missions through the C ABI; also dumps the replayed inputs for the fmpy bench."""
     exe = build_harness(profile)
@@ -134,6 +135,7 @@ def c_abi_step_ns(
             str(warmup),
             "--dump-measurements",
             str(measurements_dir),
+            *([] if ticks is None else ["--ticks", str(ticks)]),
         ],
         "the C-ABI harness",
     )

@@ -108,13 +108,22 @@ pub fn reference_controller(kind: ControllerKind) -> Controller {
     Controller::new(&Gains::reference(kind), Some(&mission)).expect("the reference gains are valid")
 }
 
+/// Ticks of the whole mission.
+pub fn mission_ticks() -> usize {
+    (HORIZON / STEP).round() as usize
+}
+
 /// Flies the lemniscate once under `kind` and returns the measurement seen at each of its ticks.
 ///
 /// Panics if the flight fails: a benchmark of a controller that cannot fly its mission means nothing.
 pub fn record(kind: ControllerKind) -> Vec<Measurement> {
+    record_ticks(kind, mission_ticks())
+}
+
+/// The first `ticks` ticks of the recorded flight (a short replay for smoke tests and instruction counts).
+pub fn record_ticks(kind: ControllerKind, ticks: usize) -> Vec<Measurement> {
     let mut controller = reference_controller(kind);
     let mut plant = RigidX8::new();
-    let ticks = (HORIZON / STEP).round() as usize;
     let mut out = Vec::with_capacity(ticks);
     for k in 0..ticks {
         let m = plant.measurement();

@@ -41,7 +41,7 @@ const THRUSTS: [&str; 8] = [
 ];
 
 const USAGE: &str = "usage: c-abi-bench --fmu-dir <extracted FMU> [--samples N] [--warmup N] \
-[--kinds funnel,classical] [--dump-measurements <dir>]
+[--kinds funnel,classical] [--dump-measurements <dir>] [--ticks N]
 
 Times fmi2SetReal + fmi2DoStep + fmi2GetReal/GetInteger per 5 ms tick over whole recorded missions and prints
 JSON: {\"kinds\": {\"funnel\": {\"ns_per_step\": [...], ...}, ...}}. --dump-measurements writes <dir>/<kind>.csv
@@ -53,6 +53,8 @@ struct Args {
     warmup: usize,
     kinds: Vec<ControllerKind>,
     dump: Option<PathBuf>,
+    /// Ticks replayed per sample: the whole mission unless shortened for a smoke test.
+    ticks: usize,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -61,6 +63,7 @@ fn parse_args() -> Result<Args, String> {
     let mut warmup = 2;
     let mut kinds = vec![ControllerKind::Funnel, ControllerKind::Classical];
     let mut dump = None;
+    let mut ticks = flight::mission_ticks();
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let mut value = || {
@@ -85,6 +88,15 @@ fn parse_args() -> Result<Args, String> {
                     .collect::<Result<_, _>>()?
             }
             "--dump-measurements" => dump = Some(PathBuf::from(value()?)),
+            "--ticks" => {
+                ticks = count(&flag, &value()?, 1)?;
+                if ticks > flight::mission_ticks() {
+                    return Err(format!(
+                        "--ticks: at most {} (the whole mission)",
+                        flight::mission_ticks()
+                    ));
+                }
+            }
             "-h" | "--help" => return Err(USAGE.to_owned()),
             other => return Err(format!("unknown argument `{other}`\n\n{USAGE}")),
         }
@@ -96,6 +108,7 @@ fn parse_args() -> Result<Args, String> {
         warmup,
         kinds,
         dump,
+        ticks,
     })
 }
 
@@ -253,7 +266,7 @@ fn bench_kind(
     args: &Args,
     first_run: &mut bool,
 ) -> Result<KindReport, String> {
-    let ticks = flight::record(kind);
+    let ticks = flight::record_ticks(kind, args.ticks);
     if let Some(dir) = &args.dump {
         dump(dir, kind, &ticks)?;
     }
@@ -382,7 +395,7 @@ fn run(args: &Args) -> Result<Report, String> {
             sorted[0],
             sorted[sorted.len() - 1],
             sorted.len(),
-            (flight::HORIZON / flight::STEP).round(),
+            args.ticks,
             report.max_thrust_diff_vs_core
         );
         kinds.insert(kind.name().to_owned(), report);
@@ -390,7 +403,7 @@ fn run(args: &Args) -> Result<Report, String> {
     Ok(Report {
         library: library.display().to_string(),
         guid: md.guid.clone(),
-        steps_per_sample: (flight::HORIZON / flight::STEP).round() as usize,
+        steps_per_sample: args.ticks,
         warmup_samples: args.warmup,
         real_outputs_per_step: io.reals.len(),
         integer_outputs_per_step: io.integers.len(),
