@@ -161,7 +161,8 @@ fn blocks() -> Vec<Block> {
         Heading("Log categories"),
         Paragraph(
             "Errors and fatal errors are always logged; the other categories follow loggingOn and \
-             fmi2SetDebugLogging."
+             fmi2SetDebugLogging: no categories switches all of them, (on, list) outputs only the listed \
+             ones, (off, list) silences the listed ones; logAll stands for every category."
                 .to_string(),
         ),
         Bullets(categories),

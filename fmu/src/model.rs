@@ -76,11 +76,10 @@ impl Logger {
     }
 
     /// Errors and fatal errors always reach the master (it must learn why a call failed); warnings and
-    /// events only when their category or logAll is enabled.
+    /// events only when their category is enabled.
     pub fn log(&self, status: Status, category: LogCategory, message: &str) {
         let always = matches!(category, LogCategory::StatusError | LogCategory::StatusFatal);
-        let on = always || self.enabled[category.index()] || self.enabled[LogCategory::All.index()];
-        if let (true, Some(sink)) = (on, &self.sink) {
+        if let (true, Some(sink)) = (always || self.enabled[category.index()], &self.sink) {
             sink.log(status, category, message);
         }
     }
@@ -93,16 +92,19 @@ impl Logger {
         self.log(Status::Warning, LogCategory::StatusWarning, message);
     }
 
-    /// fmi2SetDebugLogging: no categories = all of them.
+    /// fmi2SetDebugLogging (FMI 2.0.5 §2.1.5): no categories switches all of them; `on` with categories
+    /// outputs *only* those; `off` with categories stops those and keeps the rest. `logAll` names every
+    /// category.
     pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> FmiResult {
         if categories.is_empty() {
             self.enabled = [on; LogCategory::ALL.len()];
             return Ok(Status::Ok);
         }
-        let mut parsed = Vec::with_capacity(categories.len());
+        let mut named = [false; LogCategory::ALL.len()];
         for name in categories {
             match LogCategory::from_name(name) {
-                Some(c) => parsed.push(c),
+                Some(LogCategory::All) => named = [true; LogCategory::ALL.len()],
+                Some(c) => named[c.index()] = true,
                 None => {
                     let known: Vec<_> = LogCategory::ALL.iter().map(|c| c.name()).collect();
                     return Err(Failure::error(format!(
@@ -112,8 +114,12 @@ impl Logger {
                 }
             }
         }
-        for c in parsed {
-            self.enabled[c.index()] = on;
+        for (enabled, named) in self.enabled.iter_mut().zip(named) {
+            if on {
+                *enabled = named;
+            } else if named {
+                *enabled = false;
+            }
         }
         Ok(Status::Ok)
     }
@@ -1111,4 +1117,70 @@ pub fn enumeration_summary() -> String {
 /// Used by `Model::resolve_file` and the FFI layer.
 pub fn resources_from_uri(uri: &str) -> Option<PathBuf> {
     crate::uri::file_uri_to_path(uri).filter(|p: &PathBuf| Path::new(p).is_absolute())
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::{Arc, Mutex};
+
+    use super::*;
+
+    struct Capture(Arc<Mutex<Vec<LogCategory>>>);
+
+    impl LogSink for Capture {
+        fn log(&self, _status: Status, category: LogCategory, _message: &str) {
+            self.0.lock().unwrap().push(category);
+        }
+    }
+
+    /// Which categories get through after `set_debug_logging(on, names)` on a logger created with
+    /// `logging_on`, when one message of every category is logged.
+    fn passed(logging_on: bool, on: bool, names: &[&str]) -> Vec<LogCategory> {
+        let seen = Arc::new(Mutex::new(Vec::new()));
+        let mut logger = Logger::new(Some(Box::new(Capture(seen.clone()))), logging_on);
+        logger.set_debug_logging(on, names).unwrap();
+        for c in [
+            LogCategory::Events,
+            LogCategory::StatusWarning,
+            LogCategory::StatusError,
+            LogCategory::StatusFatal,
+        ] {
+            logger.log(Status::Ok, c, "m");
+        }
+        let out = seen.lock().unwrap().clone();
+        out
+    }
+
+    #[test]
+    fn set_debug_logging_follows_fmi_2_0_5_section_2_1_5() {
+        use LogCategory::*;
+        assert_eq!(
+            passed(true, true, &[]),
+            [Events, StatusWarning, StatusError, StatusFatal]
+        );
+        assert_eq!(
+            passed(true, false, &[]),
+            [StatusError, StatusFatal],
+            "errors always pass"
+        );
+        assert_eq!(
+            passed(true, true, &["logEvents"]),
+            [Events, StatusError, StatusFatal]
+        );
+        assert_eq!(
+            passed(false, true, &["logStatusWarning"]),
+            [StatusWarning, StatusError, StatusFatal]
+        );
+        assert_eq!(
+            passed(true, false, &["logEvents"]),
+            [StatusWarning, StatusError, StatusFatal]
+        );
+        assert_eq!(
+            passed(false, true, &["logAll"]),
+            [Events, StatusWarning, StatusError, StatusFatal]
+        );
+        assert_eq!(passed(true, false, &["logAll"]), [StatusError, StatusFatal]);
+        let mut logger = Logger::new(None, true);
+        assert!(logger.set_debug_logging(true, &["logNope"]).is_err());
+    }
 }
