@@ -79,8 +79,9 @@ def test_variable_communication_step_size(
 
 def _fly_to_one_metre(
     inst: Instance, h: float, duration: float = 4.0
-) -> tuple[list[float], str | None]:
-    """External command 1 m north, vehicle held at the origin: x_ref's state after ``duration``, or the refusal."""
+) -> tuple[np.ndarray, str | None]:
+    """External command 1 m north, vehicle held at the origin: all Real outputs after ``duration``, or the
+    refusal's log."""
 
     def in_init(i: Instance) -> None:
         set_origin(i)
@@ -96,29 +97,30 @@ def _fly_to_one_metre(
             assert e.status == Status.ERROR, (
                 f"doStep(h = {h}) returned {Status(e.status).name}"
             )
-            return [], "\n".join(r.message for r in inst.errors())
+            return np.empty(0), "\n".join(r.message for r in inst.errors())
         t += h
-    return inst.get_reals(["ref.pos.x", "ref.vel.x"]), None
+    return inst.outputs(), None
 
 
 @pytest.mark.parametrize("h", [0.02, 0.1, 0.5])
 def test_a_long_communication_step_is_integrated_stably_or_refused(
-    make_instance: Callable[..., Instance], h: float
+    make_instance: Callable[..., Instance], fmu_info: FmuInfo, h: float
 ) -> None:
-    """canHandleVariableCommunicationStepSize: a step longer than the 5 ms controller period must either give
-    (about) the same reference-model trajectory as 5 ms steps, or be refused with fmi2Error saying why —
-    never a silently diverging forward-Euler step (the reference model has a pole at −7.3 rad/s)."""
-    (ref_pos, ref_vel), _ = _fly_to_one_metre(make_instance(), STEP_SIZE)
+    """canHandleVariableCommunicationStepSize: a step of n controller periods (inputs held) must give the same
+    result as n steps of 5 ms, or be refused with fmi2Error saying why — never one forward-Euler step of
+    length h, which diverges (the reference model has a pole at −7.3 rad/s)."""
+    expected, _ = _fly_to_one_metre(make_instance(), STEP_SIZE)
     got, refused = _fly_to_one_metre(make_instance(), h)
     if refused is not None:
         assert "step" in refused.lower(), (
             f"doStep(h = {h}) refused without naming the step size: {refused}"
         )
         return
-    assert np.isfinite(got).all()
-    assert abs(got[0] - ref_pos) < 0.05 * abs(ref_pos), (
-        f"ref.pos.x after 4 s: {got[0]} m with h = {h} s, {ref_pos} m with h = {STEP_SIZE} s"
-    )
-    assert abs(got[1] - ref_vel) < 0.05 + 0.05 * abs(ref_vel), (
-        f"ref.vel.x after 4 s: {got[1]} m/s with h = {h} s, {ref_vel} m/s with h = {STEP_SIZE} s"
+    far = np.flatnonzero(~np.isclose(got, expected, rtol=1e-9, atol=1e-12))
+    assert far.size == 0, "after 4 s with h = {} s: {}".format(
+        h,
+        ", ".join(
+            f"{fmu_info.real_output_names[i]} {got[i]} vs {expected[i]}"
+            for i in far[:6]
+        ),
     )
