@@ -142,6 +142,33 @@ def test_exports_exactly_the_34_fmi2_functions(fmu_info: FmuInfo) -> None:
     )
 
 
+# The C runtime every Linux host has; anything else would have to be shipped inside the FMU.
+SYSTEM_LIBRARIES = {
+    "libc.so.6",
+    "libm.so.6",
+    "libgcc_s.so.1",
+    "ld-linux-x86-64.so.2",
+    "libpthread.so.0",
+    "libdl.so.2",
+    "librt.so.1",
+}
+
+
+def test_library_needs_only_the_system_c_runtime(fmu_info: FmuInfo) -> None:
+    assert shutil.which("readelf"), (
+        "readelf is missing: install binutils (apt-get install -y binutils)"
+    )
+    dynamic = _run("readelf", "-d", str(fmu_info.library_path))
+    assert dynamic.returncode == 0, dynamic.stderr
+    needed = set(
+        re.findall(r"\(NEEDED\)\s+Shared library: \[([^\]]+)\]", dynamic.stdout)
+    )
+    assert needed, f"no NEEDED entries parsed from readelf -d:\n{dynamic.stdout}"
+    assert needed <= SYSTEM_LIBRARIES, (
+        f"the FMU's library needs non-system libraries: {sorted(needed - SYSTEM_LIBRARIES)}"
+    )
+
+
 def test_value_references_are_unique_per_base_type(fmu_info: FmuInfo) -> None:
     # Enumerations are read and written with fmi2Get/SetInteger: they share the Integer space.
     space = {
