@@ -47,7 +47,7 @@ def test_eight_instances_in_eight_threads_match_a_single_instance(
         try:
             start.wait()  # all threads step at the same time
             results[i] = run_steps(instances[i], N_STEPS, seed=i)
-        except BaseException as e:  # noqa: BLE001 - re-raised in the main thread
+        except BaseException as e:
             failures.append(e)
 
     threads = [
