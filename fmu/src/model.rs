@@ -126,7 +126,7 @@ impl Logger {
 }
 
 /// Number of Real inputs.
-pub const N_INPUTS: usize = 22;
+pub const N_INPUTS: usize = 23;
 
 impl Input {
     /// Position in [`InputValues`].
@@ -139,7 +139,7 @@ impl Input {
             Input::CmdPos(a) => 13 + a as usize,
             Input::CmdVel(a) => 16 + a as usize,
             Input::CmdAcc(a) => 19 + a as usize,
-            Input::CmdYaw => 22 - 1,
+            Input::CmdYaw => 22,
         }
     }
 }
@@ -1149,6 +1149,19 @@ mod tests {
         }
         let out = seen.lock().unwrap().clone();
         out
+    }
+
+    #[test]
+    fn every_input_has_its_own_slot() {
+        let mut slots: Vec<usize> = vars::variables()
+            .iter()
+            .filter_map(|v| match v.role {
+                Role::Input(input) => Some(input.slot()),
+                _ => None,
+            })
+            .collect();
+        slots.sort();
+        assert_eq!(slots, (0..N_INPUTS).collect::<Vec<_>>());
     }
 
     #[test]

@@ -454,7 +454,13 @@ fn external_reference_follows_the_cmd_inputs() {
             OK
         );
     });
+    assert_eq!(fmu.set_reals(&["cmd.acc.z", "cmd.yaw"], &[-0.25, 0.1]), OK);
     fmu.run(0, 10);
+    assert_eq!(
+        fmu.get_real("cmd.acc.z"),
+        -0.25,
+        "every input keeps its own value"
+    );
     assert_eq!(fmu.get_real("user.pos.x"), 0.3);
     assert_eq!(fmu.get_real("user.pos.z"), -1.0);
     assert_eq!(fmu.get_real("user.vel.y"), 0.2);
