@@ -537,10 +537,12 @@ impl Model {
         match path {
             Some(path) => {
                 let gains = Gains::from_file(&path).map_err(|e| {
+                    // The core prefixes the field with the path, which this message already names.
+                    let prefix = format!("{}: ", path.display());
+                    let field = e.field.strip_prefix(&prefix).unwrap_or(&e.field);
                     Failure::error(format!(
-                        "gains file {} (parameter gains_file) is invalid: {}: {}",
+                        "gains file {} (parameter gains_file) is invalid: `{field}`: {}",
                         path.display(),
-                        e.field,
                         e.rule
                     ))
                 })?;
