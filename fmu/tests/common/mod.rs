@@ -179,6 +179,7 @@ impl Fmu {
         // The callback struct, name, GUID and URI die at the end of this function: the FMU must have
         // copied what it needs.
         if c.is_null() {
+            let _ = std::fs::remove_dir_all(resources.parent().unwrap());
             return Err(log.lock().unwrap().clone());
         }
         Ok(Self {
