@@ -134,8 +134,8 @@ fn blocks() -> Vec<Block> {
              the parameter and the rule it breaks (e.g. `funnel.delta3` must be > `funnel.delta2`)."
                 .to_string(),
             "fmi2SetReal rejects NaN/Inf (fmi2Error naming the variable; nothing is stored). Inputs can be set \
-             in every state before fmi2Terminate (fmpy sets input start values already in the instantiated \
-             state), parameters only before fmi2ExitInitializationMode."
+             in the instantiated state (fmpy sets input start values there), in initialization mode and \
+             between steps; parameters only before fmi2ExitInitializationMode."
                 .to_string(),
             "fmi2DoStep needs h > 0 and a communication point equal to the end of the previous step \
              (relative tolerance 1e-9); the step size may vary. A step longer than 5 ms is split into \
@@ -145,7 +145,8 @@ fn blocks() -> Vec<Block> {
                 .to_string(),
             "Any fmi2Error puts the instance into the error state (FMI 2.0.5 §2.1.3): only Get*, the \
              FMU-state functions, fmi2Reset and fmi2FreeInstance are then legal. fmi2Reset returns to the \
-             instantiated state with every start value. A panic inside the FMU becomes fmi2Fatal."
+             instantiated state with every start value; fmi2SetFMUstate with a state saved earlier also \
+             recovers the instance. A panic inside the FMU becomes fmi2Fatal."
                 .to_string(),
             "FMU state: fmi2GetFMUstate/fmi2SetFMUstate and (de)serialization save everything (controller \
              state, inputs, parameters, time, state machine, the H warning latch); a restored state \
