@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 CARGO ?= cargo
 FMU := build/FunnelMRAC.fmu
 # Debian packages the Python wheels need at run time; installed only when missing (CI runs as root).
-DEBS :=
+DEBS := libgl1 # exudyn's wheel links libGL.so.1 (-> libGLX, libX11) even when nothing is drawn
 
 .PHONY: all debs venv fmu sim test rust-test rust-lint fmu-check py-test py-lint bench clean
 

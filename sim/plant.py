@@ -1,0 +1,711 @@
+"""The X8 (+ optional rope-slung ball) as an exudyn multibody model, stepped by a co-simulation master.
+
+**Frames.** The model is built directly in NED with gravity (0, 0, +g), so no frame conversion happens at the
+interface: positions and velocities are NED, body rates and loads are FRD, quaternions are (w, x, y, z) body → NED.
+p and v are those of the tracking (Pixhawk) marker, not of the COM (reference §1).
+
+**Loads.** One rigid body (2.025 kg, full §2.1 inertia tensor). The 8 thrusts act along −z_body at the motors'
+physical (x, y) positions; for a rigid body that is exactly one body-fixed force −ΣT and one body-fixed torque
+Σ r_i × (0, 0, −T_i) + (0, 0, −s_i·0.0353 m·T_i) at the COM, so exudyn gets 2 load updates per step, not 17.
+Inputs are zero-order-hold: the thrusts given to `step` are held over the whole communication step (and all its
+substeps). The quadratic drag −k_d‖v_b‖(v_bx, v_by, 0) is held the same way, from the start-of-step state the
+controller saw: at flight speeds (≤ 3 m/s, ≈ 0.4 N) it changes far less over 5 ms than the thrusts do, and an
+in-solver drag would need a Python callback in every Newton iteration.
+
+**Payload.** ANCF cable (`ObjectANCFCable`, `exudyn.beams.GenerateBeamElementsAlongLine`), first node pinned to A,
+last node pinned to the ball top and its tangent clamped to the ball's vertical axis by a user coordinate constraint
+(rigid markers are not allowed on slope nodes). The rope starts pre-stretched to its static hanging strain, so the
+stiff rope does not ring at its ≈ 300 Hz axial mode, and the solver's initial accelerations include the first thrust
+(`initial_thrust`, or the first `step`).
+
+**Stepping.** Implicit generalized-α (ρ∞ = 0.9; 1.0 diverged with a stiff rope; explicit integrators reject the
+rope's joints and would need h ≲ 1e-6 s). Two drivers, same results (to 1e-7 m, tested):
+
+* `step(thrusts)`: the master owns the loop, as an FMI co-simulation master does, one communication step per call.
+  One persistent `MainSolverImplicitSecondOrder`, `SolveSteps` up to (k+1)·h on each call ("bump"). This is the
+  API the master uses. `adaptiveStep` stays on: with it off, repeated `SolveSteps` calls are silently wrong; with
+  it on, a Newton failure is retried with a cut step (counted in `reduced_steps`) instead of aborting.
+* `run(n, controller)`: exudyn owns the loop through a pre-step callback and keeps its Jacobian between steps.
+  2–3× cheaper in exudyn, but only for a controller that can be a Python callback, and without step cutting
+  (`adaptiveStep` off, for exactly one callback per step): a Newton failure ends the run.
+
+  `SolveSteps` refactorises the Jacobian on every call, which is what `step` pays for; in absolute terms a 21.5 s
+  mission at 10 elements costs ≈ 1.5–3 s of plant time either way, so the simpler, master-owned `step` is the
+  default. Measured on the 2-core dev box (loaded by parallel builds, so ±30 %), µs per 5 ms step:
+
+  | plant | `step`, hover | `run`, hover | `step`, flying a PD stand-in through a 1 m step + lemniscate |
+  |---|---|---|---|
+  | X8 alone | 77 | 73 | 115 |
+  | rope 4 elements + ball | 303 | 137 | 366 |
+  | rope 10 elements + ball | 355 | 101 | 749 |
+  | rope 20 elements + ball | 630 | 158 | 1080 |
+  | rope 40 elements + ball | 1108 | 171 | 1824 |
+
+**Reference rope at h = 5 ms.** The reference rope (Ø 14 mm, E = 2 GPa: EA = 3.08e5 N, EI = 3.77 N m²) is the
+default: with 4, 10, 20 and 40 elements it flew 10 s of hover, a 1 m lateral reference step and a lemniscate at
+2.6 m/s (PD stand-in controller, tension 2.2–15.8 N, strain ≤ 5e-5) with no step cut. What did fail, at 20 and
+40 elements, was exudyn's default Newton tolerance (relative 1e-8): at 20+ elements (EI/l³ ≈ 1e8 N/m) the residual
+floors at round-off, Newton stalls, and the run failed at t ≈ 2.3–3.7 s, at h = 5 ms and with 2 substeps alike
+(`step` survived only by cutting 143 of 700 steps, at 0.5 s each). A relative tolerance of 1e-6 (1e-7 still failed
+at 40 elements) removes that and moves a 10-element flight by < 3 µm (tension < 0.03 N): `newton_tolerance`.
+The stiffness-proportional damping (1e-3 s) only damps the axial ringing.
+
+**Input lag.** Generalized-α carries its algorithmic acceleration across a load jump: about one step after a jump
+still feels part of the old load, i.e. the held thrust acts ≈ h/2 late. More `substeps` shrink it.
+
+**Divergence** raises `PlantDivergence` naming the time and the cause: a thrust that is NaN, negative or absurd
+(`PlantInputError`, refused before stepping, so nothing is lost), a failed solve, a non-finite state, or a rope
+strain beyond `max_rope_strain`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import exudyn as exu
+import exudyn.itemInterface as eii
+import numpy as np
+from exudyn import beams
+from exudyn.rigidBodyUtilities import InertiaSphere, RigidBodyInertia
+
+from sim.vehicle import PayloadParams, VehicleParams
+
+_OV = exu.OutputVariableType
+_DEFAULT_VEHICLE = VehicleParams()
+_ZERO3 = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class PlantState:
+    """Snapshot handed to the controller and the master's log; arrays are fresh copies, safe to keep."""
+
+    time: float
+    """s since the start."""
+    position: np.ndarray
+    """NED, m, of the tracking marker (what the controller tracks, §1), not of the COM."""
+    velocity: np.ndarray
+    """NED, m/s, of the tracking marker."""
+    quaternion: np.ndarray
+    """(w, x, y, z), body FRD → NED; w ≥ 0 not enforced (it stays near +1 in normal flight)."""
+    omega: np.ndarray
+    """rad/s, body rates in FRD."""
+    com_position: np.ndarray
+    """NED, m, of the UAV's COM (the rigid body's reference point); for diagnostics and drag."""
+    ball_position: np.ndarray | None
+    """NED, m, ball centre; None without payload."""
+    rope_tension: float | None
+    """N, axial force of the first rope element at the UAV end; negative means compression (slack rope)."""
+    rope_stretch: float | None
+    """End-to-end distance over the unstretched length (1.0 = nominal; < 1 when bowed)."""
+
+
+class PlantDivergence(RuntimeError):
+    """The plant cannot be trusted beyond `time`; `cause` says why, in a short machine-friendly word."""
+
+    SOLVER = "solver_failure"
+    NON_FINITE = "non_finite_state"
+    ROPE_STRETCH = "rope_overstretch"
+
+    INVALID_THRUST = "invalid_thrust"
+
+    def __init__(self, message: str, *, time: float, cause: str) -> None:
+        super().__init__(message)
+        self.time = time
+        self.cause = cause
+
+
+class PlantInputError(PlantDivergence, ValueError):
+    """Thrusts the plant refuses to apply (NaN, negative, absurdly large), raised before the step is taken.
+
+    A PlantDivergence, so a co-simulation master that stops on divergence keeps its log up to this step; also a
+    ValueError, because the fault is in the input, not in the plant.
+    """
+
+
+def _clamp_constraint(
+    mbs: exu.MainSystem,
+    t: float,
+    itemNumber: int,
+    q: Sequence[float],
+    q_t: Sequence[float],
+    velocityLevel: bool,
+) -> list[float]:
+    """Rope end tangent ∥ ball z axis: g = [e_x·s, e_y·s] = 0.
+
+    q = ball (position, Euler parameters e0..e3) then end node (position, slope s), absolute values. e_x, e_y are the
+    first two columns of the ball's rotation matrix. Written on plain floats: exudyn calls this (and the Jacobian)
+    at every residual evaluation, so numpy's per-call overhead would dominate the rope's cost.
+    """
+    e0, e1, e2, e3 = q[3:7]
+    s0, s1, s2 = q[10:13]
+    return [
+        (e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3) * s0
+        + 2.0 * ((e1 * e2 + e0 * e3) * s1 + (e1 * e3 - e0 * e2) * s2),
+        2.0 * ((e1 * e2 - e0 * e3) * s0 + (e2 * e3 + e0 * e1) * s2)
+        + (e0 * e0 - e1 * e1 + e2 * e2 - e3 * e3) * s1,
+    ]
+
+
+def _clamp_jacobian(
+    mbs: exu.MainSystem,
+    t: float,
+    itemNumber: int,
+    q: Sequence[float],
+    q_t: Sequence[float],
+    velocityLevel: bool,
+) -> list[list[float]]:
+    """Analytic 2 × 13 derivative of `_clamp_constraint` (exudyn needs it also for the reaction forces)."""
+    e0, e1, e2, e3 = q[3:7]
+    s0, s1, s2 = q[10:13]
+    a = 2.0 * (e0 * s0 + e3 * s1 - e2 * s2)
+    b = 2.0 * (e1 * s0 + e2 * s1 + e3 * s2)
+    c = 2.0 * (-e2 * s0 + e1 * s1 - e0 * s2)
+    d = 2.0 * (-e3 * s0 + e0 * s1 + e1 * s2)
+    ex = [
+        e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3,
+        2.0 * (e1 * e2 + e0 * e3),
+        2.0 * (e1 * e3 - e0 * e2),
+    ]
+    ey = [
+        2.0 * (e1 * e2 - e0 * e3),
+        e0 * e0 - e1 * e1 + e2 * e2 - e3 * e3,
+        2.0 * (e2 * e3 + e0 * e1),
+    ]
+    return [
+        [0.0, 0.0, 0.0, a, b, c, d, 0.0, 0.0, 0.0, *ex],
+        [0.0, 0.0, 0.0, d, -c, b, -a, 0.0, 0.0, 0.0, *ey],
+    ]
+
+
+class X8Plant:
+    """X8 rigid body (+ ANCF rope and ball) advanced in fixed communication steps with held inputs.
+
+    Two ways to drive it, with identical results: `step` (the master owns the loop; one persistent exudyn solver,
+    `SolveSteps` per call) and `run` (exudyn owns the loop through a pre-step callback; faster because exudyn keeps
+    its Jacobian between steps).
+    """
+
+    def __init__(
+        self,
+        vehicle: VehicleParams = _DEFAULT_VEHICLE,
+        payload: PayloadParams | None = None,
+        step: float = 0.005,
+        initial_thrust: Sequence[float] | None = None,
+        substeps: int = 1,
+        *,
+        spectral_radius: float = 0.9,
+        max_rope_strain: float = 0.05,
+        max_motor_thrust: float = 100.0,
+        newton_tolerance: float = 1e-6,
+        hold_uav: bool = False,
+    ) -> None:
+        """Build and assemble the model at rest, level, yaw 0, with the tracking marker at its start position.
+
+        initial_thrust: the thrust the controller outputs at t = 0. exudyn computes the initial accelerations when the
+          solver is initialised, so they must already include it; otherwise the stiff rope starts with a jolt and
+          rings. None defers initialisation to the first `step`/`run`, which then uses that first thrust.
+        substeps: solver steps per communication step, all with the same held input; more of them reduce the
+          generalized-α lag behind input jumps (≈ h/2) and help a stiffer or slacker rope.
+        spectral_radius: generalized-α ρ∞; < 1 damps the unresolved rope modes (1.0 diverged with a stiff rope).
+        max_rope_strain: end-to-end rope strain beyond which the run is declared diverged (a real rope would have
+          failed long before, and the ANCF solution is meaningless there).
+        max_motor_thrust: N per motor; a thrust outside [0, max_motor_thrust] (or NaN) is refused with a
+          PlantInputError before stepping. The default is ≈ 10× the X8's 10.625 N saturation: beyond it the input
+          comes from a broken controller, not from a flight.
+        newton_tolerance: exudyn's relative Newton tolerance (residual reduction per step). exudyn's 1e-8 sits at
+          the round-off floor of the stiff reference rope once it has 20 or more elements (EI/l³ ≈ 1e8 N/m): Newton
+          then stalls and the step fails, at any step size (see the module docstring). 1e-6 changes a 10-element
+          flight by < 3 µm.
+        hold_uav: clamp the UAV to the ground (all 6 DOF) to study the payload alone; a test and diagnostic aid.
+        """
+        if not (isinstance(step, float | int) and math.isfinite(step) and step > 0.0):
+            raise ValueError(f"step must be a finite number > 0 s, got {step!r}")
+        if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+            raise ValueError(f"substeps must be an integer >= 1, got {substeps!r}")
+        if not (math.isfinite(spectral_radius) and 0.0 <= spectral_radius <= 1.0):
+            raise ValueError(
+                f"spectral_radius must lie in [0, 1], got {spectral_radius!r}"
+            )
+        if not (math.isfinite(max_rope_strain) and max_rope_strain > 0.0):
+            raise ValueError(
+                f"max_rope_strain must be a finite number > 0, got {max_rope_strain!r}"
+            )
+        if not (math.isfinite(max_motor_thrust) and max_motor_thrust > 0.0):
+            raise ValueError(
+                f"max_motor_thrust must be a finite number > 0 N, got {max_motor_thrust!r}"
+            )
+        self.max_motor_thrust = float(max_motor_thrust)
+        if not (math.isfinite(newton_tolerance) and 0.0 < newton_tolerance < 1.0):
+            raise ValueError(
+                f"newton_tolerance must lie in (0, 1), got {newton_tolerance!r}"
+            )
+        self.reduced_steps = 0
+        """Communication steps in which exudyn had to cut the step (Newton failed at the full step); `step` only."""
+        self.vehicle = vehicle
+        self.payload = payload
+        self.h = float(step)
+        self.substeps = substeps
+        self.max_rope_strain = float(max_rope_strain)
+        self._k = 0  # communication steps taken
+        self._solver: exu.MainSolverImplicitSecondOrder | None = None
+        self._ran = False
+
+        # Thrust vector T (8) → body wrench: F_z = -ΣT; M = Σ r_i × (0, 0, -T_i) + (0, 0, -s_i c T_i).
+        xy = np.array(vehicle.motor_positions)
+        spin = np.array(vehicle.spin, dtype=float)
+        self._moment_map = np.vstack(
+            [-xy[:, 1], xy[:, 0], -spin * vehicle.reaction_arm]
+        )
+        self._marker_offset = np.array(vehicle.marker_offset)
+        self._kd = vehicle.drag_coefficient
+        self._force_body = np.zeros(3)
+
+        self._build(spectral_radius, float(newton_tolerance), hold_uav)
+        self._state = self._read_state()
+        if initial_thrust is not None:
+            self._initialize_solver(self._checked_thrusts(initial_thrust))
+
+    # ----------------------------------------------------------------------------------------------------------------
+    # model
+    def _build(
+        self, spectral_radius: float, newton_tolerance: float, hold_uav: bool
+    ) -> None:
+        v, p = self.vehicle, self.payload
+        gvec = [0.0, 0.0, v.gravity]
+        self._sc = exu.SystemContainer()
+        mbs = self._mbs = self._sc.AddSystem()
+        ground = mbs.CreateGround()
+        com0 = v.initial_com_position
+        uav = mbs.CreateRigidBody(
+            inertia=RigidBodyInertia(v.mass, inertiaTensor=v.inertia_matrix),
+            referencePosition=com0,
+            gravity=gvec,
+            nodeType=exu.NodeType.RotationEulerParameters,
+            returnDict=True,
+        )
+        self._uav_body, self._uav_node = uav["bodyNumber"], uav["nodeNumber"]
+        m_com = mbs.AddMarker(
+            eii.MarkerBodyRigid(bodyNumber=self._uav_body, localPosition=list(_ZERO3))
+        )
+        # Thrust and drag combine into one body-fixed force and one body-fixed torque at the COM: for a rigid body that
+        # is exactly the 8 forces at the motor positions, at 2 instead of 17 load updates per step.
+        self._load_force = mbs.AddLoad(
+            eii.LoadForceVector(
+                markerNumber=m_com, loadVector=list(_ZERO3), bodyFixed=True
+            )
+        )
+        self._load_torque = mbs.AddLoad(
+            eii.LoadTorqueVector(
+                markerNumber=m_com, loadVector=list(_ZERO3), bodyFixed=True
+            )
+        )
+        self._load_dist_uav = mbs.AddLoad(
+            eii.LoadForceVector(markerNumber=m_com, loadVector=list(_ZERO3))
+        )
+        if hold_uav:
+            m_g = mbs.AddMarker(
+                eii.MarkerBodyRigid(bodyNumber=ground, localPosition=list(com0))
+            )
+            mbs.AddObject(
+                eii.ObjectJointGeneric(
+                    markerNumbers=[m_g, m_com], constrainedAxes=[1] * 6
+                )
+            )
+
+        self._ball_node = self._ball_body = None
+        self._rope_nodes: list[int] = []
+        self._rope_first_element = None
+        self._load_dist_ball = None
+        if p is not None:
+            self._build_payload(mbs, p, com0, gvec)
+
+        ss = self._settings = exu.SimulationSettings()
+        ti = ss.timeIntegration
+        ti.verboseMode = 0
+        ti.generalizedAlpha.spectralRadius = spectral_radius
+        ti.newton.relativeTolerance = newton_tolerance
+        ti.generalizedAlpha.computeInitialAccelerations = True
+        ti.endTime = self.h
+        ti.numberOfSteps = self.substeps
+        # Repeated SolveSteps on one persistent solver are only correct with adaptiveStep on (exudyn notes);
+        # it never reduces the step unless Newton fails, which is then a better outcome than an abort.
+        ti.adaptiveStep = True
+        ss.solution.file.write = False
+        ss.solution.sensors.active = False
+        ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+        ss.show.computationTime = False
+        ss.show.statistics = False
+        ss.show.globalTimers = False
+        ss.parallel.numberOfThreads = 1
+        mbs.Assemble()
+
+    def _build_payload(
+        self, mbs: exu.MainSystem, p: PayloadParams, com0: np.ndarray, gvec: list[float]
+    ) -> None:
+        v = self.vehicle
+        attach0 = com0 + np.array(v.rope_attachment_offset)
+        ea, ei, mu, length, g = (
+            p.axial_stiffness,
+            p.bending_stiffness,
+            p.mass_per_length,
+            p.length,
+            v.gravity,
+        )
+        template = eii.ObjectANCFCable(
+            massPerLength=mu,
+            axialStiffness=ea,
+            bendingStiffness=ei,
+            axialDamping=p.damping * ea,
+            bendingDamping=p.damping * ei,
+        )
+        rope = beams.GenerateBeamElementsAlongLine(
+            mbs,
+            attach0,
+            attach0 + np.array([0.0, 0.0, length]),
+            p.elements,
+            template,
+            gravity=gvec,
+        )
+        self._rope_nodes = list(rope["nodes"])
+        self._rope_first_element = rope["elements"][0]
+
+        # Clean start: pre-stretch each node to the static hanging strain eps(s) = (m_ball + mu (L - s)) g / EA and
+        # the displacement u(s) = ∫ eps, so the undamped-ish rope does not ring at its ≈ 300 Hz axial mode.
+        def strain(s: float) -> float:
+            return (p.ball_mass + mu * (length - s)) * g / ea
+
+        def stretch(s: float) -> float:
+            return (p.ball_mass * s + mu * (length * s - 0.5 * s * s)) * g / ea
+
+        for i, node in enumerate(self._rope_nodes):
+            s = length * i / p.elements
+            mbs.SetNodeParameter(
+                node, "initialCoordinates", [0.0, 0.0, stretch(s), 0.0, 0.0, strain(s)]
+            )
+
+        ball_centre0 = attach0 + np.array(
+            [0.0, 0.0, length + stretch(length) + p.ball_radius]
+        )
+        ball = mbs.CreateRigidBody(
+            inertia=InertiaSphere(p.ball_mass, p.ball_radius),
+            referencePosition=ball_centre0,
+            gravity=gvec,
+            nodeType=exu.NodeType.RotationEulerParameters,
+            returnDict=True,
+        )
+        self._ball_body, self._ball_node = ball["bodyNumber"], ball["nodeNumber"]
+
+        m_attach = mbs.AddMarker(
+            eii.MarkerBodyPosition(
+                bodyNumber=self._uav_body, localPosition=list(v.rope_attachment_offset)
+            )
+        )
+        m_first = mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=self._rope_nodes[0]))
+        mbs.AddObject(
+            eii.SphericalJoint(
+                markerNumbers=[m_attach, m_first], constrainedAxes=[1, 1, 1]
+            )
+        )
+        m_last = mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=self._rope_nodes[-1]))
+        m_ball_top = mbs.AddMarker(
+            eii.MarkerBodyPosition(
+                bodyNumber=self._ball_body, localPosition=[0.0, 0.0, -p.ball_radius]
+            )
+        )
+        mbs.AddObject(
+            eii.SphericalJoint(
+                markerNumbers=[m_last, m_ball_top], constrainedAxes=[1, 1, 1]
+            )
+        )
+        if p.clamped:
+            # Rigid markers are not allowed on slope nodes, so the clamp is a coordinate-level user constraint.
+            mq_ball = mbs.AddMarker(
+                eii.MarkerNodeCoordinates(nodeNumber=self._ball_node)
+            )
+            mq_end = mbs.AddMarker(
+                eii.MarkerNodeCoordinates(nodeNumber=self._rope_nodes[-1])
+            )
+            mbs.AddObject(
+                eii.ObjectConnectorCoordinateVector(
+                    markerNumbers=[mq_ball, mq_end],
+                    scalingMarker0=np.zeros((2, 7)),
+                    scalingMarker1=np.zeros((2, 6)),
+                    constraintUserFunction=_clamp_constraint,
+                    jacobianUserFunction=_clamp_jacobian,
+                )
+            )
+        m_ball = mbs.AddMarker(
+            eii.MarkerBodyPosition(
+                bodyNumber=self._ball_body, localPosition=list(_ZERO3)
+            )
+        )
+        self._load_dist_ball = mbs.AddLoad(
+            eii.LoadForceVector(markerNumber=m_ball, loadVector=list(_ZERO3))
+        )
+
+    # ----------------------------------------------------------------------------------------------------------------
+    # public API
+    @property
+    def time(self) -> float:
+        """s; counted in whole communication steps so that it never drifts from k·h."""
+        return self._k * self.h
+
+    def state(self) -> PlantState:
+        """The state at `time` (start of the next step), as the controller should see it."""
+        return self._state
+
+    def set_disturbance(
+        self, uav_force: Sequence[float] = _ZERO3, ball_force: Sequence[float] = _ZERO3
+    ) -> None:
+        """Hold external NED forces (N) on the UAV COM and on the ball centre from the next step on (gusts, pushes).
+
+        They stay until changed; a ball force without payload is an error rather than silently dropped.
+        """
+        fu = self._checked_vector("uav_force", uav_force)
+        fb = self._checked_vector("ball_force", ball_force)
+        self._mbs.SetLoadParameter(self._load_dist_uav, "loadVector", fu)
+        if self._load_dist_ball is None:
+            if any(fb):
+                raise ValueError("ball_force needs a payload; this plant has none")
+        else:
+            self._mbs.SetLoadParameter(self._load_dist_ball, "loadVector", fb)
+
+    def step(self, thrusts: Sequence[float]) -> PlantState:
+        """Hold the 8 motor thrusts (N, simulator numbering, along -z_body) for one step and advance by `step` s."""
+        if self._ran:
+            raise RuntimeError(
+                "X8Plant.run() has consumed this plant; build a new one to step it"
+            )
+        t = self._checked_thrusts(thrusts)
+        if self._solver is None:
+            self._initialize_solver(t)
+        else:
+            self._apply_loads(t)
+        solver = self._solver
+        assert solver is not None
+        t_end = (self._k + 1) * self.h
+        solver.it.endTime = t_end
+        try:
+            ok = solver.SolveSteps(self._mbs, self._settings)
+        except Exception as exc:  # exudyn raises ModelError/InternalError/RuntimeError on a failed solve
+            raise self._divergence(
+                PlantDivergence.SOLVER, self.time, f"exudyn raised {exc!r}"
+            ) from exc
+        if not ok:
+            raise self._divergence(
+                PlantDivergence.SOLVER,
+                self.time,
+                "SolveSteps returned False (Newton failed)",
+            )
+        # exudyn restarts its step index at 1 on every SolveSteps call: more than `substeps` steps = a cut step.
+        if solver.it.currentStepIndex - 1 > self.substeps:
+            self.reduced_steps += 1
+        self._k += 1
+        self._state = self._read_state()
+        self._check(self._state)
+        return self._state
+
+    def run(
+        self, n_steps: int, controller: Callable[[PlantState], Sequence[float]]
+    ) -> None:
+        """Fly `n_steps` communication steps with `controller` in the loop, exudyn owning the loop.
+
+        Same semantics as calling `step(controller(plant.state()))` n times (the controller sees the start-of-step
+        state), ≈ 2× cheaper in the plant, but only from a fresh plant and only once: exudyn's SolveDynamic
+        restarts from the initial configuration.
+        """
+        if self._ran or self._k != 0:
+            raise RuntimeError(
+                "X8Plant.run() needs a fresh plant (no step() or run() before)"
+            )
+        if isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 0:
+            raise ValueError(f"n_steps must be an integer >= 0, got {n_steps!r}")
+        if n_steps == 0:
+            return
+        self._ran = True
+        mbs, n_sub = self._mbs, self.substeps
+        # The controller's own t = 0 output sets the initial accelerations (any constructor initial_thrust is
+        # superseded: SolveDynamic starts a fresh solver from the loads present now).
+        t0 = self._checked_thrusts(controller(self._state))
+        self._apply_loads(t0)
+        pending: list[BaseException] = []
+        first = [True]
+
+        def prestep(mbs_: exu.MainSystem, t: float) -> bool:
+            # t is the END time of the (sub)step about to be computed; the state is the start-of-step state.
+            i = round(t * n_sub / self.h) - 1  # 0-based substep index
+            if i % n_sub:
+                return True
+            try:
+                if first[0]:
+                    first[0] = False
+                    thr = t0
+                else:
+                    self._k = i // n_sub
+                    self._state = self._read_state()
+                    self._check(self._state)
+                    thr = self._checked_thrusts(controller(self._state))
+                self._apply_loads(thr)
+            except BaseException as exc:  # re-raised once SolveDynamic has returned
+                pending.append(exc)
+                return False
+            return True
+
+        ss = exu.SimulationSettings()
+        ss.SetDictionary(self._settings.GetDictionary())
+        ss.timeIntegration.endTime = n_steps * self.h
+        ss.timeIntegration.numberOfSteps = n_steps * n_sub
+        ss.timeIntegration.adaptiveStep = False  # exactly one callback per substep
+        mbs.SetPreStepUserFunction(prestep)
+        try:
+            ok = mbs.SolveDynamic(ss)
+        except Exception as exc:
+            if pending:
+                raise pending[0] from None
+            raise self._divergence(
+                PlantDivergence.SOLVER, self.time, f"exudyn raised {exc!r}"
+            ) from exc
+        finally:
+            mbs.SetPreStepUserFunction(0)
+        if pending:
+            raise pending[0]
+        if not ok:
+            raise self._divergence(
+                PlantDivergence.SOLVER,
+                self.time,
+                "SolveDynamic returned False (Newton failed)",
+            )
+        self._k = n_steps
+        self._state = self._read_state()
+        self._check(self._state)
+
+    # ----------------------------------------------------------------------------------------------------------------
+    # internals
+    def _initialize_solver(self, thrusts: np.ndarray) -> None:
+        self._apply_loads(thrusts)
+        solver = exu.MainSolverImplicitSecondOrder()
+        try:
+            solver.InitializeSolver(self._mbs, self._settings)
+        except Exception as exc:
+            raise self._divergence(
+                PlantDivergence.SOLVER,
+                self.time,
+                f"solver initialisation failed: {exc!r}",
+            ) from exc
+        self._solver = solver
+
+    def _apply_loads(self, thrusts: np.ndarray) -> None:
+        """Set the held wrench; drag from the last read (start-of-step) COM velocity."""
+        f = self._force_body
+        f[2] = -thrusts.sum()
+        if self._kd > 0.0:
+            vb = self._v_com @ self._rot  # = Rᵀ v
+            c = -self._kd * math.sqrt(vb @ vb)
+            f[0], f[1] = c * vb[0], c * vb[1]
+        self._mbs.SetLoadParameter(self._load_force, "loadVector", f)
+        self._mbs.SetLoadParameter(
+            self._load_torque, "loadVector", self._moment_map @ thrusts
+        )
+
+    def _read_state(self) -> PlantState:
+        mbs, node = self._mbs, self._uav_node
+        com = mbs.GetNodeOutput(node, _OV.Position)
+        v_com = mbs.GetNodeOutput(node, _OV.Velocity)
+        r = mbs.GetNodeOutput(node, _OV.RotationMatrix).reshape(3, 3)
+        omega = mbs.GetNodeOutput(node, _OV.AngularVelocityLocal)
+        quat = mbs.GetNodeOutput(node, _OV.Coordinates)[3:7]
+        quat[0] += (
+            1.0  # Euler-parameter displacements are relative to the reference (1, 0, 0, 0)
+        )
+        self._rot, self._v_com = r, v_com
+        off = self._marker_offset
+        pos = com + r @ off
+        vel = v_com + r @ np.cross(omega, off)
+        ball = tension = stretch = None
+        if self.payload is not None:
+            ball = mbs.GetNodeOutput(self._ball_node, _OV.Position)
+            tension = float(
+                mbs.GetObjectOutputBody(
+                    self._rope_first_element,
+                    _OV.ForceLocal,
+                    localPosition=[0.0, 0.0, 0.0],
+                )
+            )
+            d = mbs.GetNodeOutput(
+                self._rope_nodes[-1], _OV.Position
+            ) - mbs.GetNodeOutput(self._rope_nodes[0], _OV.Position)
+            stretch = math.sqrt(d @ d) / self.payload.length
+        return PlantState(self.time, pos, vel, quat, omega, com, ball, tension, stretch)
+
+    def _check(self, s: PlantState) -> None:
+        finite = (
+            np.isfinite(s.position).all()
+            and np.isfinite(s.velocity).all()
+            and np.isfinite(s.quaternion).all()
+            and np.isfinite(s.omega).all()
+        )
+        if s.ball_position is not None:
+            finite = (
+                finite
+                and np.isfinite(s.ball_position).all()
+                and math.isfinite(s.rope_tension)
+            )
+        if not finite:
+            raise self._divergence(
+                PlantDivergence.NON_FINITE, s.time, "the state is no longer finite"
+            )
+        if s.rope_stretch is not None and not (
+            s.rope_stretch - 1.0 <= self.max_rope_strain
+        ):
+            raise self._divergence(
+                PlantDivergence.ROPE_STRETCH,
+                s.time,
+                f"rope end-to-end strain {s.rope_stretch - 1.0:.4g} exceeds {self.max_rope_strain:g}",
+            )
+
+    def _divergence(self, cause: str, t: float, what: str) -> PlantDivergence:
+        hint = "a smaller step or more substeps"
+        if self.payload is not None:
+            hint += ", or a softer/more damped rope (PayloadParams.youngs_modulus, .damping)"
+        return PlantDivergence(
+            f"plant diverged at t = {t:.6g} s: {what}; try {hint}", time=t, cause=cause
+        )
+
+    def _checked_thrusts(self, thrusts: Sequence[float]) -> np.ndarray:
+        t_now = self.time
+        try:
+            t = np.array(thrusts, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"X8Plant at t = {t_now:.6g} s: thrusts must be 8 numbers (N, motors 1..8), got {thrusts!r}"
+            ) from None
+        if t.shape != (8,):
+            raise ValueError(
+                f"X8Plant at t = {t_now:.6g} s: thrusts must be 8 numbers (N, motors 1..8), got shape {t.shape}"
+            )
+        bad = np.flatnonzero(
+            ~(np.isfinite(t) & (t >= 0.0) & (t <= self.max_motor_thrust))
+        )
+        if bad.size:
+            listed = ", ".join(f"motor {i + 1} = {t[i]!r} N" for i in bad)
+            raise PlantInputError(
+                f"plant refused the thrusts at t = {t_now:.6g} s, before stepping: {listed}; each must be finite and "
+                f"in [0, {self.max_motor_thrust:g}] N (the controller has diverged or mis-scaled its output)",
+                time=t_now,
+                cause=PlantDivergence.INVALID_THRUST,
+            )
+        return t
+
+    @staticmethod
+    def _checked_vector(name: str, value: Sequence[float]) -> np.ndarray:
+        try:
+            f = np.array(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"{name} must be 3 finite numbers (N, NED), got {value!r}"
+            ) from None
+        if f.shape != (3,) or not np.isfinite(f).all():
+            raise ValueError(f"{name} must be 3 finite numbers (N, NED), got {value!r}")
+        return f

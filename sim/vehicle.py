@@ -1,0 +1,278 @@
+"""Physical parameters of the X8 and of the optional rope-slung ball (reference spec §2, §11, §14).
+
+The parameters are frozen dataclasses so that a plant, once built, cannot drift away from the numbers that were logged
+with it, and so that a bad number fails loudly at construction instead of as a solver divergence seconds later.
+All vectors are in the vehicle's FRD body axes (x forward, y right, z down) unless a name says NED.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+Vec3 = tuple[float, float, float]
+
+# §2.1: inertia about the COM in FRD (SolidWorks values rotated into FRD by the reference).
+_X8_INERTIA: tuple[Vec3, Vec3, Vec3] = (
+    (0.0227199, -6.557e-6, -1.003498e-3),
+    (-6.557e-6, 0.0220205, 5.658e-6),
+    (-1.003498e-3, 5.658e-6, 0.0161469),
+)
+
+# §2.2: physical motor positions (x fwd, y right) in simulator numbering 1..8; 5..8 sit coaxially below 1..4.
+# §14 #17: taken relative to the COM. The table is point-symmetric, so equal thrusts give no moment.
+_X8_MOTOR_XY: tuple[tuple[float, float], ...] = (
+    (-0.087606, -0.108592),
+    (+0.088127, -0.108345),
+    (+0.087606, +0.108592),
+    (-0.088127, +0.108345),
+    (-0.087606, -0.108592),
+    (+0.088127, -0.108345),
+    (+0.087606, +0.108592),
+    (-0.088127, +0.108345),
+)
+
+_X8_SPIN: tuple[int, ...] = (1, -1, 1, -1, -1, 1, -1, 1)
+
+# §2.1 table at t = 0 (level, yaw 0): composite COM at NED (0.0063, 0, 0.0573), tracking marker at
+# NED (0.0293, 0, -0.04925), rope attachment A at NED (0.0078, 0, 0.0437). Offsets are those differences.
+_COM0_NED: Vec3 = (0.0063, 0.0, 0.0573)
+_MARKER0_NED: Vec3 = (0.0293, 0.0, -0.04925)
+_ATTACH0_NED: Vec3 = (0.0078, 0.0, 0.0437)
+
+
+def _offset(a: Vec3, b: Vec3) -> Vec3:
+    return (round(a[0] - b[0], 10), round(a[1] - b[1], 10), round(a[2] - b[2], 10))
+
+
+_MARKER_OFFSET: Vec3 = _offset(_MARKER0_NED, _COM0_NED)
+_ATTACH_OFFSET: Vec3 = _offset(_ATTACH0_NED, _COM0_NED)
+
+
+def _fail(cls: str, name: str, rule: str, value: object) -> ValueError:
+    return ValueError(f"{cls}.{name} {rule}, got {value!r}")
+
+
+def _positive(cls: str, name: str, value: float) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and v > 0.0):
+        raise _fail(cls, name, "must be a finite number > 0", value)
+    return v
+
+
+def _non_negative(cls: str, name: str, value: float) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and v >= 0.0):
+        raise _fail(cls, name, "must be a finite number >= 0", value)
+    return v
+
+
+def _vector(cls: str, name: str, value: Sequence[float], n: int) -> tuple[float, ...]:
+    try:
+        out = tuple(float(x) for x in value)
+    except (TypeError, ValueError):
+        raise _fail(cls, name, f"must be {n} finite numbers", value) from None
+    if len(out) != n or not all(math.isfinite(x) for x in out):
+        raise _fail(cls, name, f"must be {n} finite numbers", value)
+    return out
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """Rigid-body X8 as flown by the plant (§14 #4: 2.025 kg with the §2.1 inertia).
+
+    Motor thrusts act along -z_body at `motor_positions` (relative to the COM, FRD). The thrust-plane height is
+    left out on purpose: a force along z_body applied anywhere on the body z line produces the same moment.
+    """
+
+    mass: float = 2.025
+    """kg; the controller's m̂ too, so a payload-free hover is trimmed exactly."""
+    inertia: tuple[Vec3, Vec3, Vec3] = _X8_INERTIA
+    """kg m², about the COM, FRD, full 3×3 (the 1e-3 product of inertia couples roll and yaw)."""
+    motor_positions: tuple[tuple[float, float], ...] = _X8_MOTOR_XY
+    """(x, y) in m from the COM, FRD, motors 1..8 in simulator numbering."""
+    spin: tuple[int, ...] = _X8_SPIN
+    """+1 = CCW; sets the sign of each motor's reaction torque tau_z = -s * reaction_arm * T."""
+    reaction_arm: float = 0.03529
+    """m; K_tau / K_omega (§2.4). Deliberately not the mixer's 0.01 (§14 #16)."""
+    drag_coefficient: float = 0.05488
+    """kg/m; k_d in F_b = -k_d |v_b| (v_bx, v_by, 0) at the COM (§2.5, intended axes per §14 #2)."""
+    gravity: float = 9.80665
+    """m/s², along +z NED."""
+    initial_marker_position: Vec3 = _MARKER0_NED
+    """NED, m; where the tracking marker starts (level, yaw 0, at rest; §14 #18)."""
+    marker_offset: Vec3 = _MARKER_OFFSET
+    """FRD, m, from the COM to the tracking (Pixhawk) marker whose p, v the controller sees."""
+    rope_attachment_offset: Vec3 = _ATTACH_OFFSET
+    """FRD, m, from the COM to the rope attachment A (15 mm below the frame COM, i.e. above the composite COM)."""
+    n_motors: ClassVar[int] = 8
+
+    def __post_init__(self) -> None:
+        cls = "VehicleParams"
+        object.__setattr__(self, "mass", _positive(cls, "mass", self.mass))
+        try:
+            j = np.array(self.inertia, dtype=float)
+        except (TypeError, ValueError):
+            raise _fail(
+                cls, "inertia", "must be a 3x3 matrix of finite numbers", self.inertia
+            ) from None
+        if j.shape != (3, 3) or not np.all(np.isfinite(j)):
+            raise _fail(
+                cls, "inertia", "must be a 3x3 matrix of finite numbers", self.inertia
+            )
+        if not np.allclose(
+            j, j.T, rtol=0.0, atol=1e-12 * max(1.0, float(np.abs(j).max()))
+        ):
+            raise _fail(cls, "inertia", "must be symmetric", self.inertia)
+        ev = np.linalg.eigvalsh(j)
+        if ev[0] <= 0.0:
+            raise _fail(cls, "inertia", "must be positive definite", self.inertia)
+        if ev[0] + ev[1] < ev[2] * (1.0 - 1e-9):
+            raise _fail(
+                cls,
+                "inertia",
+                "must satisfy the triangle inequality of principal moments",
+                self.inertia,
+            )
+        object.__setattr__(
+            self, "inertia", tuple(tuple(float(x) for x in row) for row in j)
+        )
+        if len(self.motor_positions) != self.n_motors:
+            raise _fail(
+                cls,
+                "motor_positions",
+                f"must hold {self.n_motors} (x, y) pairs",
+                self.motor_positions,
+            )
+        object.__setattr__(
+            self,
+            "motor_positions",
+            tuple(
+                _vector(cls, f"motor_positions[{i}]", p, 2)
+                for i, p in enumerate(self.motor_positions)
+            ),
+        )
+        spin = tuple(self.spin)
+        if len(spin) != self.n_motors or any(s not in (1, -1) for s in spin):
+            raise _fail(
+                cls, "spin", f"must be {self.n_motors} values, each +1 or -1", self.spin
+            )
+        object.__setattr__(self, "spin", tuple(int(s) for s in spin))
+        object.__setattr__(
+            self, "reaction_arm", _non_negative(cls, "reaction_arm", self.reaction_arm)
+        )
+        object.__setattr__(
+            self,
+            "drag_coefficient",
+            _non_negative(cls, "drag_coefficient", self.drag_coefficient),
+        )
+        object.__setattr__(self, "gravity", _positive(cls, "gravity", self.gravity))
+        for name in (
+            "initial_marker_position",
+            "marker_offset",
+            "rope_attachment_offset",
+        ):
+            object.__setattr__(self, name, _vector(cls, name, getattr(self, name), 3))
+
+    @property
+    def initial_com_position(self) -> np.ndarray:
+        """NED start of the COM, the rigid body's reference point (level start, so FRD offsets map 1:1)."""
+        return np.asarray(self.initial_marker_position) - np.asarray(self.marker_offset)
+
+    @property
+    def inertia_matrix(self) -> np.ndarray:
+        return np.array(self.inertia, dtype=float)
+
+    @property
+    def weight(self) -> float:
+        """N; what the motors must carry to hover without payload."""
+        return self.mass * self.gravity
+
+
+@dataclass(frozen=True)
+class PayloadParams:
+    """Off-nominal payload: ANCF cable rope hanging from A with a steel ball at its end (§11, §14 #3).
+
+    The reference rope is bending-stiff for its length (EI ≈ 3.8 N m² over 0.115 m) and axially very stiff
+    (EA ≈ 3.1e5 N), so the assembly swings almost as a rigid 0.142 m compound pendulum about A.
+    """
+
+    elements: int = 10
+    """ANCF cable elements; the reference uses 10. Keep >= 8 if the rope may go slack (exudyn notes)."""
+    length: float = 0.115
+    """m, unstretched, from A to the top of the ball."""
+    diameter: float = 0.014
+    """m, solid circular section (sets mass, EA and EI)."""
+    youngs_modulus: float = 2e9
+    """Pa."""
+    density: float = 1150.0
+    """kg/m³; gives a rope mass of ≈ 0.0204 kg."""
+    damping: float = 1e-3
+    """s; stiffness-proportional coefficient alpha (axialDamping = alpha EA, bendingDamping = alpha EI, zeta = alpha
+    omega / 2). The reference rope is effectively undamped (Chrono never reads its Rayleigh value); 1e-3 s damps the
+    ≈ 300 Hz axial ringing (zeta ≈ 1) while leaving the 1.3 Hz pendulum swing untouched (it is not elastic)."""
+    ball_mass: float = 0.530
+    """kg; the paper's figure (§14 #3), not the 0.5388 kg of the reference code."""
+    ball_radius: float = 0.0254
+    """m; the rope end is pinned to the top of the ball, so the ball centre hangs length + radius below A."""
+    clamped: bool = True
+    """Also clamp the rope's end tangent to the ball's vertical axis (as the reference does); False pins only."""
+
+    def __post_init__(self) -> None:
+        cls = "PayloadParams"
+        if (
+            isinstance(self.elements, bool)
+            or not isinstance(self.elements, int | np.integer)
+            or self.elements < 1
+        ):
+            raise _fail(cls, "elements", "must be an integer >= 1", self.elements)
+        object.__setattr__(self, "elements", int(self.elements))
+        for name in (
+            "length",
+            "diameter",
+            "youngs_modulus",
+            "density",
+            "ball_mass",
+            "ball_radius",
+        ):
+            object.__setattr__(self, name, _positive(cls, name, getattr(self, name)))
+        object.__setattr__(self, "damping", _non_negative(cls, "damping", self.damping))
+        if not isinstance(self.clamped, bool | np.bool_):
+            raise _fail(cls, "clamped", "must be a bool", self.clamped)
+        object.__setattr__(self, "clamped", bool(self.clamped))
+
+    @property
+    def area(self) -> float:
+        return math.pi * self.diameter**2 / 4.0
+
+    @property
+    def mass_per_length(self) -> float:
+        return self.density * self.area
+
+    @property
+    def rope_mass(self) -> float:
+        return self.mass_per_length * self.length
+
+    @property
+    def axial_stiffness(self) -> float:
+        """EA, N."""
+        return self.youngs_modulus * self.area
+
+    @property
+    def bending_stiffness(self) -> float:
+        """EI, N m²."""
+        return self.youngs_modulus * math.pi * self.diameter**4 / 64.0
+
+    @property
+    def ball_inertia(self) -> float:
+        """kg m², solid sphere about its centre."""
+        return 0.4 * self.ball_mass * self.ball_radius**2
+
+    @property
+    def total_mass(self) -> float:
+        """kg, ball plus rope: what the attachment carries when everything hangs still."""
+        return self.ball_mass + self.rope_mass

@@ -1,0 +1,279 @@
+"""The exudyn X8 plant alone: hover, rope statics, pendulum period, motor geometry, drag, divergence.
+
+Expected values come from the reference geometry (reference §2, §11) and from first principles, never from the
+plant's own tables, so a sign or lever-arm slip in sim/plant.py or sim/vehicle.py fails here.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sim.plant import PlantDivergence, PlantInputError, PlantState, X8Plant
+from sim.vehicle import PayloadParams, VehicleParams
+
+G = 9.80665
+H = 0.005
+VEHICLE = VehicleParams()
+HOVER = np.full(8, VEHICLE.mass * G / 8.0)
+
+# Reference §2.2, simulator numbering: the sign of each motor's contribution to roll (u2), pitch (u3), yaw (u4).
+ROLL_SIGN = (+1, +1, -1, -1, +1, +1, -1, -1)
+PITCH_SIGN = (-1, +1, +1, -1, -1, +1, +1, -1)
+YAW_SIGN = (-1, +1, -1, +1, +1, -1, +1, -1)
+L_X, L_Y = (
+    0.0881269,
+    0.1083450,
+)  # mixer arms, m; the physical arms differ from them by < 0.6 %
+REACTION_ARM = 5e-8 / 1.4166615e-6  # K_tau / K_omega, m (§2.4)
+
+
+def steps(plant: X8Plant, thrusts: np.ndarray, n: int) -> PlantState:
+    state = plant.state()
+    for _ in range(n):
+        state = plant.step(thrusts)
+    return state
+
+
+def test_initial_state_is_the_reference_start() -> None:
+    plant = X8Plant(payload=PayloadParams(elements=4))
+    s = plant.state()
+    assert s.time == 0.0
+    np.testing.assert_allclose(s.position, [0.0293, 0.0, -0.04925], atol=1e-12)
+    np.testing.assert_allclose(s.velocity, 0.0, atol=1e-12)
+    np.testing.assert_allclose(s.quaternion, [1.0, 0.0, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(s.omega, 0.0, atol=1e-12)
+    # Ball centre 0.115 m + 0.0254 m below A = (0.0078, 0, 0.0437), rope hanging straight (§2.1 table: z 0.1841).
+    assert s.ball_position is not None
+    np.testing.assert_allclose(
+        s.ball_position, [0.0078, 0.0, 0.0437 + 0.115 + 0.0254], atol=1e-4
+    )
+
+
+def test_hover_thrust_keeps_the_uav_still() -> None:
+    plant = X8Plant()
+    s0 = plant.state()
+    s = steps(plant, HOVER, 200)
+    assert s.time == pytest.approx(1.0)
+    assert np.abs(s.position - s0.position).max() < 1e-6
+    assert np.abs(s.velocity).max() < 1e-6
+    assert np.abs(s.omega).max() < 1e-9
+    np.testing.assert_allclose(s.quaternion, [1.0, 0.0, 0.0, 0.0], atol=1e-9)
+
+
+def test_hanging_payload_tension_equals_ball_and_rope_weight() -> None:
+    payload = PayloadParams()  # the reference rope: 10 elements, EA ≈ 3.1e5 N
+    plant = X8Plant(payload=payload, hold_uav=True)
+    s0 = plant.state()
+    s = steps(plant, HOVER, 40)
+    weight = (0.530 + 1150.0 * math.pi * 0.007**2 * 0.115) * G
+    assert s.rope_tension == pytest.approx(weight, rel=0.02)
+    assert s0.rope_tension == pytest.approx(
+        weight, rel=0.02
+    )  # pre-stretched: no start-up jolt
+    assert s.ball_position is not None and s0.ball_position is not None
+    assert np.abs(s.ball_position - s0.ball_position).max() < 1e-6
+
+
+def _compound_pendulum_period(p: PayloadParams) -> float:
+    """Small-swing period of rope (uniform rod) + ball rigidly clamped to its end, about a fixed pivot at A.
+
+    The reference rope is bending-stiff (EI ≈ 3.8 N m² over 0.115 m), so rope and ball swing as one rigid body.
+    """
+    mu = 1150.0 * math.pi * 0.007**2
+    length, r, m_ball = 0.115, 0.0254, 0.530
+    m_rope = mu * length
+    inertia = (
+        m_rope * length**2 / 3.0 + m_ball * (length + r) ** 2 + 0.4 * m_ball * r**2
+    )
+    moment = (m_rope * length / 2.0 + m_ball * (length + r)) * G
+    return 2.0 * math.pi * math.sqrt(inertia / moment)
+
+
+def test_lateral_push_swings_the_ball_with_the_compound_pendulum_period() -> None:
+    # The UAV is held fixed: the reference's ≈ 1.32 Hz is the swing about a fixed attachment; a free UAV would recoil
+    # and tilt, which shortens the period and mixes in the (uncontrolled) attitude dynamics.
+    payload = PayloadParams()
+    plant = X8Plant(payload=payload, hold_uav=True)
+    expected = _compound_pendulum_period(payload)
+    assert 1.0 / expected == pytest.approx(
+        1.32, abs=0.02
+    )  # the reference's own figure (§11)
+    y0 = plant.state().ball_position[1]  # type: ignore[index]
+    plant.set_disturbance(ball_force=(0.0, 1.0, 0.0))
+    ys = [steps(plant, HOVER, 4).ball_position[1] - y0]  # type: ignore[index]
+    plant.set_disturbance()
+    for _ in range(520):
+        ys.append(plant.step(HOVER).ball_position[1] - y0)  # type: ignore[index]
+    y = np.array(ys)
+    t = 4 * H + H * np.arange(len(y))
+    assert (
+        0.002 < np.abs(y).max() < 0.02
+    )  # a small swing (≈ 1–8°), so the linear period applies
+    down = np.flatnonzero((y[:-1] > 0.0) & (y[1:] <= 0.0))
+    crossings = t[down] + H * y[down] / (y[down] - y[down + 1])
+    assert len(crossings) >= 3
+    period = float(np.mean(np.diff(crossings)))
+    assert period == pytest.approx(expected, rel=0.05)
+
+
+@pytest.mark.parametrize("motor", range(8))
+def test_single_motor_moment_signs_and_yaw_reaction(motor: int) -> None:
+    delta, n = 0.5, 4
+    thrusts = HOVER.copy()
+    thrusts[motor] += delta
+    plant = X8Plant()
+    z0 = plant.state().com_position[2]
+    s = steps(plant, thrusts, n)
+    # Small rates: the angular momentum change J ω is the applied moment times the elapsed time.
+    moment = VEHICLE.inertia_matrix @ s.omega / (n * H)
+    assert np.sign(moment[0]) == ROLL_SIGN[motor]
+    assert np.sign(moment[1]) == PITCH_SIGN[motor]
+    assert np.sign(moment[2]) == YAW_SIGN[motor]
+    assert abs(moment[0]) == pytest.approx(L_Y * delta, rel=0.01)
+    assert abs(moment[1]) == pytest.approx(L_X * delta, rel=0.01)
+    assert abs(moment[2]) == pytest.approx(
+        REACTION_ARM * delta, rel=0.01
+    )  # 0.0353 m, not the mixer's 0.01 m
+    # The extra thrust points up (−z NED) through −z_body (the COM: the marker also moves with the rotation).
+    assert s.com_position[2] - z0 == pytest.approx(
+        -0.5 * delta / VEHICLE.mass * (n * H) ** 2, rel=0.01
+    )
+
+
+def test_equal_thrust_on_a_diagonal_pair_gives_pure_yaw() -> None:
+    # Motors 1 and 3 sit point-symmetric about the COM and spin the same way: no roll/pitch, yaw −2·0.0353·δ.
+    delta, n = 0.5, 4
+    thrusts = HOVER.copy()
+    thrusts[[0, 2]] += delta
+    s = steps(X8Plant(), thrusts, n)
+    moment = VEHICLE.inertia_matrix @ s.omega / (n * H)
+    assert (
+        abs(moment[0]) < 1e-6 and abs(moment[1]) < 1e-6
+    )  # only the tiny gyroscopic coupling of J's products
+    assert moment[2] == pytest.approx(-2.0 * REACTION_ARM * delta, rel=0.01)
+
+
+def test_drag_opposes_velocity_with_the_quadratic_law() -> None:
+    plant = X8Plant()
+    push = np.array([3.0, -2.0, 0.0])
+    plant.set_disturbance(uav_force=push)
+    s_push = steps(plant, HOVER, 100)
+    plant.set_disturbance()
+    # Generalized-α carries its algorithmic acceleration across the load jump for about one step (the ≈ h/2 input
+    # lag in the module docstring), so the coast is measured from the second step after the release.
+    v0 = steps(plant, HOVER, 2).velocity
+    assert np.linalg.norm(s_push.velocity[:2]) > 0.6
+    s = steps(plant, HOVER, 40)
+    accel = (s.velocity - v0) / (40 * H)
+    v_mid = 0.5 * (s.velocity + v0)
+    cos = (
+        accel[:2] @ v_mid[:2] / (np.linalg.norm(accel[:2]) * np.linalg.norm(v_mid[:2]))
+    )
+    assert cos < -0.9999  # antiparallel to the horizontal velocity
+    # k_d = ½ ρ S C_D = ½·1.225·0.07·1.28 (§2.5); |a| = k_d |v|² / m, horizontal only (body level).
+    kd = 0.5 * 1.225 * 0.07 * 1.28
+    assert np.linalg.norm(accel[:2]) == pytest.approx(
+        kd * (v_mid[:2] @ v_mid[:2]) / VEHICLE.mass, rel=0.02
+    )
+    assert abs(accel[2]) < 1e-9
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -1.0, 1e6])
+def test_invalid_thrust_is_refused_before_stepping_with_the_time(bad: float) -> None:
+    plant = X8Plant()
+    steps(plant, HOVER, 2)
+    before = plant.state()
+    thrusts = HOVER.copy()
+    thrusts[5] = bad
+    with pytest.raises(PlantDivergence, match=r"t = 0\.01 s.*motor 6") as info:
+        plant.step(thrusts)
+    assert isinstance(info.value, PlantInputError) and isinstance(
+        info.value, ValueError
+    )
+    assert info.value.time == pytest.approx(0.01)
+    assert info.value.cause == PlantDivergence.INVALID_THRUST
+    # Nothing was lost: the plant is where it was and steps on normally.
+    assert plant.state() is before
+    assert plant.step(HOVER).time == pytest.approx(0.015)
+
+
+def test_wrong_thrust_shape_is_a_clear_value_error() -> None:
+    with pytest.raises(ValueError, match="8 numbers"):
+        X8Plant().step([1.0] * 7)
+
+
+def test_rope_overstretch_raises_divergence_with_time_and_cause() -> None:
+    # A soft rope (EA ≈ 770 N) hangs at 0.7 % strain; a 100 N downward pull on the ball from t = 0.05 s stretches it
+    # past the 5 % bound.
+    plant = X8Plant(
+        payload=PayloadParams(elements=4, youngs_modulus=5e6), hold_uav=True
+    )
+    steps(plant, HOVER, 10)
+    plant.set_disturbance(ball_force=(0.0, 0.0, 100.0))
+    with pytest.raises(
+        PlantDivergence, match=r"diverged at t = 0\.0[5-9]\d* s: rope end-to-end strain"
+    ) as info:
+        steps(plant, HOVER, 40)
+    assert info.value.cause == PlantDivergence.ROPE_STRETCH
+    assert 0.05 < info.value.time < 0.1
+
+
+def test_step_and_run_agree() -> None:
+    payload = PayloadParams(elements=4)
+
+    def controller(s: PlantState) -> np.ndarray:
+        # A little roll command so that the rope and ball actually move.
+        t = np.full(8, (VEHICLE.mass + payload.total_mass) * G / 8.0)
+        t[[0, 1, 4, 5]] += 0.05 * math.cos(8.0 * s.time)
+        return t
+
+    a = X8Plant(payload=payload)
+    for _ in range(60):
+        a.step(controller(a.state()))
+    b = X8Plant(payload=payload)
+    b.run(60, controller)
+    sa, sb = a.state(), b.state()
+    assert sa.time == sb.time == pytest.approx(0.3)
+    assert np.abs(sa.omega).max() > 0.05
+    np.testing.assert_allclose(sa.position, sb.position, atol=1e-7)
+    np.testing.assert_allclose(sa.omega, sb.omega, atol=1e-6)
+    np.testing.assert_allclose(sa.ball_position, sb.ball_position, atol=1e-7)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"step": 0.0}, "step must be"),
+        ({"substeps": 0}, "substeps must be"),
+        ({"spectral_radius": 1.5}, "spectral_radius must"),
+        ({"max_motor_thrust": -1.0}, "max_motor_thrust must"),
+    ],
+)
+def test_bad_plant_settings_name_the_setting(
+    kwargs: dict[str, float], message: str
+) -> None:
+    with pytest.raises(ValueError, match=message):
+        X8Plant(**kwargs)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"elements": 0}, r"PayloadParams\.elements must be an integer >= 1"),
+        ({"ball_mass": -0.5}, r"PayloadParams\.ball_mass must be a finite number > 0"),
+        ({"youngs_modulus": math.nan}, r"PayloadParams\.youngs_modulus"),
+    ],
+)
+def test_bad_payload_parameters_name_the_field(
+    kwargs: dict[str, float], message: str
+) -> None:
+    with pytest.raises(ValueError, match=message):
+        PayloadParams(**kwargs)  # type: ignore[arg-type]
+
+
+def test_bad_inertia_is_refused() -> None:
+    with pytest.raises(ValueError, match=r"VehicleParams\.inertia must be symmetric"):
+        VehicleParams(inertia=((1.0, 0.1, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)))
