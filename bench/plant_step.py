@@ -116,14 +116,3 @@ def plant_step_us(
     for name, n in configs:
         step_us[name], mean_us[name] = time_plant(n, steps, warmup, repeats, loop)
     return PlantResult(step_us, mean_us)
-
-
-def log_log_slope(xs: Sequence[float], ys: Sequence[float]) -> float:
-    """Least-squares slope of log y against log x: 1 = linear growth, 2 = quadratic."""
-    if len(xs) != len(ys) or len(xs) < 2:
-        raise ValueError("a slope needs at least two (x, y) pairs")
-    lx = [math.log(x) for x in xs]
-    ly = [math.log(y) for y in ys]
-    mx, my = sum(lx) / len(lx), sum(ly) / len(ly)
-    sxx = sum((a - mx) ** 2 for a in lx)
-    return sum((a - mx) * (b - my) for a, b in zip(lx, ly, strict=True)) / sxx

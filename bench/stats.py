@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import statistics
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 
@@ -42,3 +42,14 @@ class Summary:
 
     def text(self, fmt: str = ".3g") -> str:
         return f"{self.median:{fmt}} [{self.min:{fmt}}, {self.max:{fmt}}]"
+
+
+def log_log_slope(xs: Sequence[float], ys: Sequence[float]) -> float:
+    """Least-squares slope of log y against log x: 1 = linear growth, 2 = quadratic."""
+    if len(xs) != len(ys) or len(xs) < 2:
+        raise ValueError("a slope needs at least two (x, y) pairs")
+    lx = [math.log(x) for x in xs]
+    ly = [math.log(y) for y in ys]
+    mx, my = sum(lx) / len(lx), sum(ly) / len(ly)
+    sxx = sum((a - mx) ** 2 for a in lx)
+    return sum((a - mx) * (b - my) for a, b in zip(lx, ly, strict=True)) / sxx

@@ -8,7 +8,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from bench.plant_step import log_log_slope
+from bench.stats import log_log_slope
 
 C_ABI_STEP_NS_MAX = 2000.0
 OFFNOMINAL_RTF_MIN = 10.0

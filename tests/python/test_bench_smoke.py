@@ -51,6 +51,12 @@ def test_quick_bench_writes_every_figure(tmp_path: Path) -> None:
         assert _positive_summary(doc["c_abi_step_ns"][kind])
         # The C ABI must compute what the core computes, or its timing means nothing.
         assert doc["c_abi_detail"]["max_thrust_diff_vs_core_N"][kind] < 1e-9
+    counts = doc["instructions_per_tick"]
+    if "skipped" not in counts:
+        for kind in ("funnel", "classical"):
+            c = counts[kind]
+            # The C-ABI tick wraps one core step, so it must count more instructions than the step alone.
+            assert 0 < c["core_step"] < c["fmi2DoStep"] < c["c_abi_tick"], (kind, c)
     assert _positive_summary(doc["fmpy_step_us"])
     assert all(_positive_summary(s) for s in doc["plant_step_us"].values())
     for run_id, m in doc["missions"].items():
