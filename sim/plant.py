@@ -242,6 +242,7 @@ class X8Plant:
                 f"newton_tolerance must lie in (0, 1), got {newton_tolerance!r}"
             )
         self.reduced_steps = 0
+        self._failure: PlantDivergence | None = None
         """Communication steps in which exudyn had to cut the step (Newton failed at the full step); `step` only."""
         self.vehicle = vehicle
         self.payload = payload
@@ -478,7 +479,19 @@ class X8Plant:
             raise RuntimeError(
                 "X8Plant.run() has consumed this plant; build a new one to step it"
             )
+        if self._failure is not None:
+            # After a failed solve exudyn's solver state is undefined; stepping on would report fiction.
+            raise RuntimeError(
+                f"X8Plant cannot step on after diverging ({self._failure}); build a new plant"
+            )
         t = self._checked_thrusts(thrusts)
+        try:
+            return self._advance(t)
+        except PlantDivergence as exc:
+            self._failure = exc
+            raise
+
+    def _advance(self, t: np.ndarray) -> PlantState:
         if self._solver is None:
             self._initialize_solver(t)
         else:
@@ -491,13 +504,16 @@ class X8Plant:
             ok = solver.SolveSteps(self._mbs, self._settings)
         except Exception as exc:  # exudyn raises ModelError/InternalError/RuntimeError on a failed solve
             raise self._divergence(
-                PlantDivergence.SOLVER, self.time, f"exudyn raised {exc!r}"
+                PlantDivergence.SOLVER,
+                self.time,
+                f"the step to t = {t_end:.6g} s failed, exudyn raised {exc!r}",
             ) from exc
         if not ok:
             raise self._divergence(
                 PlantDivergence.SOLVER,
                 self.time,
-                "SolveSteps returned False (Newton failed)",
+                f"the step to t = {t_end:.6g} s failed (Newton did not converge "
+                "even with a cut step)",
             )
         # exudyn restarts its step index at 1 on every SolveSteps call: more than `substeps` steps = a cut step.
         if solver.it.currentStepIndex - 1 > self.substeps:

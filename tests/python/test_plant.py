@@ -277,3 +277,43 @@ def test_bad_payload_parameters_name_the_field(
 def test_bad_inertia_is_refused() -> None:
     with pytest.raises(ValueError, match=r"VehicleParams\.inertia must be symmetric"):
         VehicleParams(inertia=((1.0, 0.1, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)))
+
+
+def _rolling_thrust(payload: PayloadParams) -> np.ndarray:
+    t = np.full(8, (VEHICLE.mass + payload.total_mass) * G / 8.0)
+    t[[0, 1, 4, 5]] += 0.3  # left motors: a steady roll that swings the ball
+    return t
+
+
+def test_solver_failure_in_step_raises_divergence_and_keeps_the_last_good_state() -> (
+    None
+):
+    # A 0.2 s communication step cannot follow the stiff rope: Newton fails even with cut steps (at t = 1.4 s here).
+    payload = PayloadParams()
+    plant = X8Plant(payload=payload, step=0.2)
+    thrusts = _rolling_thrust(payload)
+    with pytest.raises(
+        PlantDivergence, match=r"diverged at t = [\d.]+ s: the step to t"
+    ) as info:
+        for _ in range(15):
+            plant.step(thrusts)
+    err = info.value
+    assert err.cause == PlantDivergence.SOLVER
+    assert f"t = {err.time:.6g} s" in str(err)
+    last = plant.state()
+    assert last.time == pytest.approx(err.time)
+    # The last state handed out passed the plant's own checks (finite, rope within its strain bound).
+    assert np.isfinite(last.position).all() and last.rope_stretch is not None
+    assert abs(last.rope_stretch - 1.0) < 0.05
+    with pytest.raises(RuntimeError, match="cannot step on after diverging"):
+        plant.step(thrusts)
+
+
+def test_solver_failure_in_run_raises_divergence() -> None:
+    payload = PayloadParams()
+    plant = X8Plant(payload=payload, step=0.1)
+    thrusts = _rolling_thrust(payload)
+    with pytest.raises(PlantDivergence, match=r"diverged at t = [\d.]+ s") as info:
+        plant.run(10, lambda s: thrusts)
+    assert info.value.cause == PlantDivergence.SOLVER
+    assert 0.0 < info.value.time < 1.0
