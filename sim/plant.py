@@ -47,7 +47,9 @@ default: with 4, 10, 20 and 40 elements it flew 10 s of hover, a 1 m lateral ref
 40 elements, was exudyn's default Newton tolerance (relative 1e-8): at 20+ elements (EI/l³ ≈ 1e8 N/m) the residual
 floors at round-off, Newton stalls, and the run failed at t ≈ 2.3–3.7 s, at h = 5 ms and with 2 substeps alike
 (`step` survived only by cutting 143 of 700 steps, at 0.5 s each). A relative tolerance of 1e-6 (1e-7 still failed
-at 40 elements) removes that and moves a 10-element flight by < 3 µm (tension < 0.03 N): `newton_tolerance`.
+at 40 elements) removes that and moves a 10-element flight by < 3 µm (tension < 0.03 N). So `newton_tolerance`
+defaults to exudyn's 1e-8 while the rope's element bending stiffness EI/l_e³ stays ≤ 5e6 N/m (the reference rope
+at 10 elements: 2.5e6, passed; at 20: 2.0e7, failed) and to 1e-6 above it.
 The stiffness-proportional damping (1e-3 s) only damps the axial ringing.
 
 **Input lag.** Generalized-α carries its algorithmic acceleration across a load jump: about one step after a jump
@@ -179,6 +181,17 @@ def _clamp_jacobian(
     ]
 
 
+_STIFF_ELEMENT = 5e6
+"""N/m, EI/l_e³ above which exudyn's default Newton tolerance stalls at round-off (module docstring)."""
+
+
+def _default_newton_tolerance(payload: PayloadParams | None) -> float:
+    if payload is None:
+        return 1e-8
+    element = payload.length / payload.elements
+    return 1e-6 if payload.bending_stiffness / element**3 > _STIFF_ELEMENT else 1e-8
+
+
 class X8Plant:
     """X8 rigid body (+ ANCF rope and ball) advanced in fixed communication steps with held inputs.
 
@@ -198,7 +211,7 @@ class X8Plant:
         spectral_radius: float = 0.9,
         max_rope_strain: float = 0.05,
         max_motor_thrust: float = 100.0,
-        newton_tolerance: float = 1e-6,
+        newton_tolerance: float | None = None,
         hold_uav: bool = False,
     ) -> None:
         """Build and assemble the model at rest, level, yaw 0, with the tracking marker at its start position.
@@ -214,10 +227,10 @@ class X8Plant:
         max_motor_thrust: N per motor; a thrust outside [0, max_motor_thrust] (or NaN) is refused with a
           PlantInputError before stepping. The default is ≈ 10× the X8's 10.625 N saturation: beyond it the input
           comes from a broken controller, not from a flight.
-        newton_tolerance: exudyn's relative Newton tolerance (residual reduction per step). exudyn's 1e-8 sits at
-          the round-off floor of the stiff reference rope once it has 20 or more elements (EI/l³ ≈ 1e8 N/m): Newton
-          then stalls and the step fails, at any step size (see the module docstring). 1e-6 changes a 10-element
-          flight by < 3 µm.
+        newton_tolerance: exudyn's relative Newton tolerance (residual reduction per step); None: 1e-8 (exudyn's
+          default), or 1e-6 for a rope whose element bending stiffness EI/l_e³ exceeds 5e6 N/m. With such a rope
+          (the reference rope from 20 elements on) 1e-8 lies below the round-off floor of the residual: Newton
+          stalls and the step fails at any step size (module docstring). 1e-6 moves a flight by < 3 µm.
         hold_uav: clamp the UAV to the ground (all 6 DOF) to study the payload alone; a test and diagnostic aid.
         """
         if not (isinstance(step, float | int) and math.isfinite(step) and step > 0.0):
@@ -237,13 +250,16 @@ class X8Plant:
                 f"max_motor_thrust must be a finite number > 0 N, got {max_motor_thrust!r}"
             )
         self.max_motor_thrust = float(max_motor_thrust)
+        if newton_tolerance is None:
+            newton_tolerance = _default_newton_tolerance(payload)
         if not (math.isfinite(newton_tolerance) and 0.0 < newton_tolerance < 1.0):
             raise ValueError(
                 f"newton_tolerance must lie in (0, 1), got {newton_tolerance!r}"
             )
+        self.newton_tolerance = float(newton_tolerance)
         self.reduced_steps = 0
-        self._failure: PlantDivergence | None = None
         """Communication steps in which exudyn had to cut the step (Newton failed at the full step); `step` only."""
+        self._failure: PlantDivergence | None = None
         self.vehicle = vehicle
         self.payload = payload
         self.h = float(step)

@@ -288,14 +288,15 @@ def _rolling_thrust(payload: PayloadParams) -> np.ndarray:
 def test_solver_failure_in_step_raises_divergence_and_keeps_the_last_good_state() -> (
     None
 ):
-    # A 0.2 s communication step cannot follow the stiff rope: Newton fails even with cut steps (at t = 1.4 s here).
+    # A 0.1 s communication step cannot follow the stiff rope through a roll: Newton fails even with cut steps
+    # (at t = 1.9 s with exudyn 1.13.6).
     payload = PayloadParams()
-    plant = X8Plant(payload=payload, step=0.2)
+    plant = X8Plant(payload=payload, step=0.1)
     thrusts = _rolling_thrust(payload)
     with pytest.raises(
         PlantDivergence, match=r"diverged at t = [\d.]+ s: the step to t"
     ) as info:
-        for _ in range(15):
+        for _ in range(25):
             plant.step(thrusts)
     err = info.value
     assert err.cause == PlantDivergence.SOLVER
@@ -317,3 +318,13 @@ def test_solver_failure_in_run_raises_divergence() -> None:
         plant.run(10, lambda s: thrusts)
     assert info.value.cause == PlantDivergence.SOLVER
     assert 0.0 < info.value.time < 1.0
+
+
+def test_newton_tolerance_is_loosened_only_for_stiff_rope_elements() -> None:
+    # EI/l_e³: reference rope 2.5e6 N/m at 10 elements (exudyn's 1e-8 works), 2.0e7 at 20 (1e-8 stalls).
+    assert X8Plant().newton_tolerance == 1e-8
+    assert X8Plant(payload=PayloadParams(elements=10)).newton_tolerance == 1e-8
+    assert X8Plant(payload=PayloadParams(elements=20)).newton_tolerance == 1e-6
+    soft = PayloadParams(elements=40, youngs_modulus=2e7)
+    assert X8Plant(payload=soft).newton_tolerance == 1e-8
+    assert X8Plant(newton_tolerance=1e-5).newton_tolerance == 1e-5
