@@ -26,27 +26,30 @@ rope's joints and would need h ≲ 1e-6 s). Two drivers, same results (to 1e-7 m
   API the master uses. `adaptiveStep` stays on: with it off, repeated `SolveSteps` calls are silently wrong; with
   it on, a Newton failure is retried with a cut step (counted in `reduced_steps`) instead of aborting.
 * `run(n, controller)`: exudyn owns the loop through a pre-step callback and keeps its Jacobian between steps.
-  2–3× cheaper in exudyn, but only for a controller that can be a Python callback, and without step cutting
+  2–4× cheaper in exudyn, but only for a controller that can be a Python callback, and without step cutting
   (`adaptiveStep` off, for exactly one callback per step): a Newton failure ends the run.
 
   `SolveSteps` refactorises the Jacobian on every call, which is what `step` pays for; in absolute terms a 21.5 s
-  mission at 10 elements costs ≈ 1.5–3 s of plant time either way, so the simpler, master-owned `step` is the
-  default. Measured on the 2-core dev box (loaded by parallel builds, so ±30 %), µs per 5 ms step:
+  mission at 10 elements costs ≈ 2–3 s of plant time with `step`, so the simpler, master-owned `step` is the
+  default. Plant time only (the stand-in controller's time excluded), µs per 5 ms step, min / median of 3 runs on
+  the 2-core dev box while parallel builds were running (±30 %); "hover" = free UAV held level by a PD stand-in,
+  "flight" = the same through a 1 m lateral reference step and a 2.6 m/s lemniscate:
 
-  | plant | `step`, hover | `run`, hover | `step`, flying a PD stand-in through a 1 m step + lemniscate |
+  | plant | `step`, hover | `run`, hover | `step`, flight |
   |---|---|---|---|
-  | X8 alone | 77 | 73 | 115 |
-  | rope 4 elements + ball | 303 | 137 | 366 |
-  | rope 10 elements + ball | 355 | 101 | 749 |
-  | rope 20 elements + ball | 630 | 158 | 1080 |
-  | rope 40 elements + ball | 1108 | 171 | 1824 |
+  | X8 alone | 69 / 79 | 57 / 61 | 115 |
+  | rope 4 elements + ball | 245 / 258 | 131 / 138 | 366 |
+  | rope 10 elements + ball | 526 / 634 | 171 / 261 | 749 |
+  | rope 20 elements + ball | 608 / 918 | 206 / 293 | 1110 |
+  | rope 40 elements + ball | 1270 / 1274 | 290 / 303 | 1824 |
 
 **Reference rope at h = 5 ms.** The reference rope (Ø 14 mm, E = 2 GPa: EA = 3.08e5 N, EI = 3.77 N m²) is the
 default: with 4, 10, 20 and 40 elements it flew 10 s of hover, a 1 m lateral reference step and a lemniscate at
 2.6 m/s (PD stand-in controller, tension 2.2–15.8 N, strain ≤ 5e-5) with no step cut. What did fail, at 20 and
-40 elements, was exudyn's default Newton tolerance (relative 1e-8): at 20+ elements (EI/l³ ≈ 1e8 N/m) the residual
+40 elements, was exudyn's default Newton tolerance (relative 1e-8): at 20 and 40 elements (EI/l_e³ = 2e7 and 1.6e8 N/m) the residual
 floors at round-off, Newton stalls, and the run failed at t ≈ 2.3–3.7 s, at h = 5 ms and with 2 substeps alike
-(`step` survived only by cutting 143 of 700 steps, at 0.5 s each). A relative tolerance of 1e-6 (1e-7 still failed
+(`step` at 40 elements got through only by cutting 143 of its first 700 steps, at 0.54 s of wall time per
+step). A relative tolerance of 1e-6 (1e-7 still failed
 at 40 elements) removes that and moves a 10-element flight by < 3 µm (tension < 0.03 N). So `newton_tolerance`
 defaults to exudyn's 1e-8 while the rope's element bending stiffness EI/l_e³ stays ≤ 5e6 N/m (the reference rope
 at 10 elements: 2.5e6, passed; at 20: 2.0e7, failed) and to 1e-6 above it.
@@ -545,7 +548,7 @@ class X8Plant:
         """Fly `n_steps` communication steps with `controller` in the loop, exudyn owning the loop.
 
         Same semantics as calling `step(controller(plant.state()))` n times (the controller sees the start-of-step
-        state), ≈ 2× cheaper in the plant, but only from a fresh plant and only once: exudyn's SolveDynamic
+        state), 2–4× cheaper in the plant, but only from a fresh plant and only once: exudyn's SolveDynamic
         restarts from the initial configuration.
         """
         if self._ran or self._k != 0:
