@@ -46,8 +46,8 @@ rope's joints and would need h ≲ 1e-6 s). Two drivers, same results (to 1e-7 m
 **Reference rope at h = 5 ms.** The reference rope (Ø 14 mm, E = 2 GPa: EA = 3.08e5 N, EI = 3.77 N m²) is the
 default: with 4, 10, 20 and 40 elements it flew 10 s of hover, a 1 m lateral reference step and a lemniscate at
 2.6 m/s (PD stand-in controller, tension 2.2–15.8 N, strain ≤ 5e-5) with no step cut. What did fail, at 20 and
-40 elements, was exudyn's default Newton tolerance (relative 1e-8): at 20 and 40 elements (EI/l_e³ = 2e7 and 1.6e8 N/m) the residual
-floors at round-off, Newton stalls, and the run failed at t ≈ 2.3–3.7 s, at h = 5 ms and with 2 substeps alike
+40 elements, was exudyn's default Newton tolerance (relative 1e-8): there (EI/l_e³ = 2e7 and 1.6e8 N/m) the
+residual floors at round-off, Newton stalls, and the run failed at t ≈ 2.3–3.7 s, at h = 5 ms and with 2 substeps alike
 (`step` at 40 elements got through only by cutting 143 of its first 700 steps, at 0.54 s of wall time per
 step). A relative tolerance of 1e-6 (1e-7 still failed
 at 40 elements) removes that and moves a 10-element flight by < 3 µm (tension < 0.03 N). So `newton_tolerance`
