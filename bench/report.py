@@ -105,6 +105,12 @@ def rows(doc: Mapping[str, Any], checks: Sequence[Check]) -> list[Row]:
                 by_name.get(f"C-ABI step ({kind})"),
             )
         )
+    # The FMU must compute what the core computes, or its timing means nothing: 0 is expected.
+    diffs = (doc.get("c_abi_detail") or {}).get("max_thrust_diff_vs_core_N") or {}
+    for kind in ("funnel", "classical"):
+        if kind in diffs:
+            d = float(diffs[kind])
+            out.append(Row(f"C-ABI thrust vs core max |Δ| {kind}", "N", d, d, d))
     counts = doc.get("instructions_per_tick") or {}
     for kind in ("funnel", "classical"):
         c = counts.get(kind)
