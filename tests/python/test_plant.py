@@ -328,3 +328,27 @@ def test_newton_tolerance_is_loosened_only_for_stiff_rope_elements() -> None:
     soft = PayloadParams(elements=40, youngs_modulus=2e7)
     assert X8Plant(payload=soft).newton_tolerance == 1e-8
     assert X8Plant(newton_tolerance=1e-5).newton_tolerance == 1e-5
+
+
+def test_quaternion_is_body_to_ned_and_marker_velocity_matches_its_motion() -> None:
+    # Extra thrust on the left motors rolls the vehicle right (φ > 0): its body z axis (down) then leans toward −y.
+    thrusts = HOVER.copy()
+    thrusts[[0, 1, 4, 5]] += 0.2
+    plant = X8Plant()
+    states = [plant.state()] + [plant.step(thrusts) for _ in range(40)]
+    s = states[-1]
+    w, x, y, z = s.quaternion
+    assert math.sqrt(w * w + x * x + y * y + z * z) == pytest.approx(1.0, abs=1e-9)
+    assert s.omega[0] > 0.0 and x > 0.0  # roll rate and roll angle agree in sign
+    down_y = 2.0 * (
+        y * z - w * x
+    )  # NED y of the body z axis, row 2 column 3 of R(q), body → NED
+    # Not a pure roll: the J_xz product of inertia adds a little yaw, hence rel=1e-3.
+    assert down_y == pytest.approx(-math.sin(2.0 * math.atan2(x, w)), rel=1e-3)
+    # p, v are those of the tracking marker, offset from the COM: its velocity includes ω × r.
+    p = np.array([st.position for st in states])
+    v = np.array([st.velocity for st in states])
+    np.testing.assert_allclose((p[2:] - p[:-2]) / (2 * H), v[1:-1], atol=2e-4)
+    assert (
+        np.abs(s.velocity - (s.com_position - states[-2].com_position) / H).max() > 1e-3
+    )
