@@ -55,8 +55,11 @@ defaults to exudyn's 1e-8 while the rope's element bending stiffness EI/l_e³ st
 at 10 elements: 2.5e6, passed; at 20: 2.0e7, failed) and to 1e-6 above it.
 The stiffness-proportional damping (1e-3 s) only damps the axial ringing.
 
-**Input lag.** Generalized-α carries its algorithmic acceleration across a load jump: about one step after a jump
-still feels part of the old load, i.e. the held thrust acts ≈ h/2 late. More `substeps` shrink it.
+**Input lag.** Generalized-α carries its algorithmic acceleration across a load jump, so a held thrust acts
+h/(2·substeps) late: a +1 N thrust step on the X8 alone, held 0.5 s, moved it like an exact solution delayed by
+2.49 / 1.25 / 0.63 ms with 1 / 2 / 4 substeps (velocity short by a·h/2 at 1 substep). In `step`, where the
+per-call refactorisation dominates, 4 substeps cost no measurable extra time (X8 alone ≈ 150 µs, 10 elements
+650–840 µs per step for 1, 2 and 4 substeps, within the noise), so a master that cares should ask for them.
 
 **Divergence** raises `PlantDivergence` naming the time and the cause: a thrust that is NaN, negative or absurd
 (`PlantInputError`, refused before stepping, so nothing is lost), a failed solve, a non-finite state, or a rope
