@@ -253,6 +253,9 @@ def main(argv: list[str] | None = None) -> int:
             s.c_abi_ticks,
         )
         doc["c_abi_step_ns"] = {k: v.as_dict() for k, v in r.ns_per_step.items()}
+        doc["c_abi_step_ns_thrusts_only"] = {
+            k: v.as_dict() for k, v in r.ns_per_step_thrusts_only.items()
+        }
         doc["c_abi_detail"] = {
             "per_step": f"fmi2SetReal(13 inputs) + fmi2DoStep + fmi2GetReal({r.real_outputs} outputs)"
             f" + fmi2GetInteger({r.integer_outputs} outputs)",

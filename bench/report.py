@@ -105,6 +105,12 @@ def rows(doc: Mapping[str, Any], checks: Sequence[Check]) -> list[Row]:
                 by_name.get(f"C-ABI step ({kind})"),
             )
         )
+    for kind in ("funnel", "classical"):
+        s = (doc.get("c_abi_step_ns_thrusts_only") or {}).get(kind)
+        if s is not None:
+            out.append(
+                _summary_row(f"C-ABI step {kind}, 8 thrusts read (info)", "ns", s)
+            )
     # The FMU must compute what the core computes, or its timing means nothing: 0 is expected.
     diffs = (doc.get("c_abi_detail") or {}).get("max_thrust_diff_vs_core_N") or {}
     for kind in ("funnel", "classical"):

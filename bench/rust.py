@@ -97,6 +97,7 @@ def extract_fmu(fmu: Path, into: Path) -> Path:
 @dataclass(frozen=True)
 class CAbiResult:
     ns_per_step: dict[str, Summary]
+    ns_per_step_thrusts_only: dict[str, Summary]
     max_thrust_diff_vs_core: dict[str, float]
     breakdown_ns: dict[str, dict[str, float]]
     real_outputs: int
@@ -143,6 +144,9 @@ def c_abi_step_ns(
     kinds = report["kinds"]
     return CAbiResult(
         ns_per_step={k: Summary.of(kinds[k]["ns_per_step"]) for k in KINDS},
+        ns_per_step_thrusts_only={
+            k: Summary.of(kinds[k]["ns_per_step_thrusts_only"]) for k in KINDS
+        },
         max_thrust_diff_vs_core={
             k: float(kinds[k]["max_thrust_diff_vs_core"]) for k in KINDS
         },

@@ -146,6 +146,8 @@ struct Io {
     reals: Vec<c_uint>,
     integers: Vec<c_uint>,
     thrust_slots: Vec<usize>,
+    /// Value references of `motor.thrust[1..8]`: all a flight computer needs to read per tick.
+    thrusts: Vec<c_uint>,
     kind_parameter: Option<(c_uint, model_description::Variable)>,
 }
 
@@ -154,7 +156,7 @@ impl Io {
         let inputs = md.real_refs(&INPUTS).map_err(|e| e.to_string())?;
         let real_outputs = md.outputs(&[BaseType::Real]);
         let reals: Vec<c_uint> = real_outputs.iter().map(|v| v.value_reference).collect();
-        let thrust_slots = THRUSTS
+        let thrust_slots: Vec<usize> = THRUSTS
             .iter()
             .map(|t| {
                 real_outputs
@@ -172,11 +174,13 @@ impl Io {
             .variable("controller")
             .ok()
             .map(|v| (v.value_reference, v.clone()));
+        let thrusts = thrust_slots.iter().map(|i| reals[*i]).collect();
         Ok(Self {
             inputs,
             reals,
             integers,
             thrust_slots,
+            thrusts,
             kind_parameter,
         })
     }
@@ -234,6 +238,8 @@ fn start_run(
 #[derive(Serialize)]
 struct KindReport {
     ns_per_step: Vec<f64>,
+    /// The same tick reading only `motor.thrust[1..8]` (no other outputs, no Integer).
+    ns_per_step_thrusts_only: Vec<f64>,
     /// max |thrust_FMU − thrust_core| over the verification pass, N.
     max_thrust_diff_vs_core: f64,
     /// Mean ns per call over one mission, each call timed on its own.
@@ -294,9 +300,25 @@ fn bench_kind(
     }
 
     let mut ns_per_step = Vec::with_capacity(args.samples);
+    let mut ns_thrusts_only = Vec::with_capacity(args.samples);
+    let inputs: Vec<[f64; 13]> = ticks.iter().map(inputs_of).collect();
+    let mut thrusts = [0.0; 8];
     for sample in 0..args.warmup + args.samples {
+        // The same mission reading only the 8 thrusts, in the same sample so that the two figures share
+        // the machine's conditions.
         start_run(fmu, io, kind, &ticks[0], true)?;
-        let inputs: Vec<[f64; 13]> = ticks.iter().map(inputs_of).collect();
+        let start = Instant::now();
+        for (k, x) in inputs.iter().enumerate() {
+            fmu.set_real(&io.inputs, x).map_err(|e| e.to_string())?;
+            fmu.do_step(k as f64 * flight::STEP, flight::STEP)
+                .map_err(|e| format!("tick {k}: {e}"))?;
+            fmu.get_real(&io.thrusts, &mut thrusts)
+                .map_err(|e| e.to_string())?;
+        }
+        let elapsed_thrusts = start.elapsed();
+        std::hint::black_box(&thrusts);
+
+        start_run(fmu, io, kind, &ticks[0], true)?;
         let start = Instant::now();
         for (k, x) in inputs.iter().enumerate() {
             fmu.set_real(&io.inputs, x).map_err(|e| e.to_string())?;
@@ -310,6 +332,7 @@ fn bench_kind(
         std::hint::black_box((&reals, &ints));
         if sample >= args.warmup {
             ns_per_step.push(elapsed.as_nanos() as f64 / ticks.len() as f64);
+            ns_thrusts_only.push(elapsed_thrusts.as_nanos() as f64 / ticks.len() as f64);
         }
     }
 
@@ -338,6 +361,7 @@ fn bench_kind(
     fmu.terminate().map_err(|e| e.to_string())?;
     Ok(KindReport {
         ns_per_step,
+        ns_per_step_thrusts_only: ns_thrusts_only,
         max_thrust_diff_vs_core: max_diff,
         breakdown_ns: Breakdown {
             set_real: per_tick(parts[0]),
