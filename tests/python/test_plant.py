@@ -352,3 +352,15 @@ def test_quaternion_is_body_to_ned_and_marker_velocity_matches_its_motion() -> N
     assert (
         np.abs(s.velocity - (s.com_position - states[-2].com_position) / H).max() > 1e-3
     )
+
+
+@pytest.mark.parametrize("substeps", [1, 4])
+def test_held_thrust_step_lags_by_half_a_solver_step(substeps: int) -> None:
+    # Generalized-α carries the old acceleration into the first step after a load jump (module docstring).
+    plant = X8Plant(substeps=substeps)
+    steps(plant, HOVER, 20)
+    z0 = plant.state().com_position[2]
+    s = steps(plant, HOVER + 1.0 / 8.0, 100)
+    accel, duration = -1.0 / VEHICLE.mass, 100 * H
+    delay = duration - math.sqrt(2.0 * (s.com_position[2] - z0) / accel)
+    assert delay == pytest.approx(H / (2 * substeps), rel=0.05)
