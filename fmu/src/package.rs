@@ -1,8 +1,14 @@
-//! The files that go into the FMU archive besides the binary, shared by the packager and the tests.
+//! The FMU archive: its entries and the zip writer, shared by the packager binary and the tests.
+use std::io::Write as _;
+use std::path::Path;
+
 use funnel_mrac::config::{DEFAULT_CLASSICAL_GAINS, DEFAULT_FUNNEL_GAINS};
 use funnel_mrac::{ControllerKind, Gains, DEFAULT_MISSION};
+use zip::write::FileOptions;
+use zip::CompressionMethod;
 
 use crate::model::{default_gains_resource, DEFAULT_MISSION_RESOURCE};
+use crate::vars::MODEL_IDENTIFIER;
 use crate::{docs, model_description};
 
 /// `resources/` content: (path inside resources/, bytes). Every controller kind has its default gains file;
@@ -46,4 +52,27 @@ pub fn archive_files() -> Vec<(String, Vec<u8>)> {
         docs::index_html().into_bytes(),
     ));
     files
+}
+
+/// Every archive entry, with the shared library (the release cdylib's bytes) under its FMI name.
+pub fn fmu_entries(library: Vec<u8>) -> Vec<(String, Vec<u8>)> {
+    let mut entries = archive_files();
+    entries.insert(1, (format!("binaries/linux64/{MODEL_IDENTIFIER}.so"), library));
+    entries
+}
+
+/// Writes a deflate zip with forward-slash names (FMI 2.0.5 §2.3), the library executable.
+pub fn write_zip(path: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), String> {
+    let file = std::fs::File::create(path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let options = FileOptions::default().compression_method(CompressionMethod::Deflated);
+    for (name, data) in entries {
+        let mode = if name.ends_with(".so") { 0o755 } else { 0o644 };
+        zip.start_file(name.as_str(), options.unix_permissions(mode))
+            .and_then(|()| zip.write_all(data).map_err(Into::into))
+            .map_err(|e| format!("cannot add {name} to {}: {e}", path.display()))?;
+    }
+    zip.finish()
+        .map_err(|e| format!("cannot finish {}: {e}", path.display()))?;
+    Ok(())
 }

@@ -2,14 +2,11 @@
 //! renamed), resources/ (default gains for every controller kind and the mission) and documentation/.
 //!
 //! Usage: `package-fmu --out build/FunnelMRAC.fmu [--library target/release/libFunnelMRAC.so]`.
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use zip::write::FileOptions;
-use zip::CompressionMethod;
 use FunnelMRAC::model_description;
-use FunnelMRAC::package::archive_files;
+use FunnelMRAC::package::{fmu_entries, write_zip};
 use FunnelMRAC::vars::MODEL_IDENTIFIER;
 
 fn workspace_root() -> PathBuf {
@@ -45,40 +42,15 @@ fn parse_args() -> Result<Args, String> {
     Ok(Args { out, library })
 }
 
-fn entries(library: &Path) -> Result<Vec<(String, Vec<u8>)>, String> {
-    let so = std::fs::read(library).map_err(|e| {
-        format!(
-            "cannot read the shared library {}: {e}; build it first with `cargo build --release -p funnel-mrac-fmu`",
-            library.display()
-        )
-    })?;
-    let mut entries = archive_files();
-    entries.insert(1, (format!("binaries/linux64/{MODEL_IDENTIFIER}.so"), so));
-    Ok(entries)
-}
-
-fn write_zip(path: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), String> {
-    let file = std::fs::File::create(path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
-    let mut zip = zip::ZipWriter::new(file);
-    let options = FileOptions::default().compression_method(CompressionMethod::Deflated);
-    for (name, data) in entries {
-        let options = if name.ends_with(".so") {
-            options.unix_permissions(0o755)
-        } else {
-            options.unix_permissions(0o644)
-        };
-        zip.start_file(name.as_str(), options)
-            .and_then(|()| zip.write_all(data).map_err(Into::into))
-            .map_err(|e| format!("cannot add {name} to {}: {e}", path.display()))?;
-    }
-    zip.finish()
-        .map_err(|e| format!("cannot finish {}: {e}", path.display()))?;
-    Ok(())
-}
-
 fn run() -> Result<(), String> {
     let args = parse_args()?;
-    let entries = entries(&args.library)?;
+    let so = std::fs::read(&args.library).map_err(|e| {
+        format!(
+            "cannot read the shared library {}: {e}; build it first with `cargo build --release -p funnel-mrac-fmu`",
+            args.library.display()
+        )
+    })?;
+    let entries = fmu_entries(so);
     let committed = workspace_root().join(model_description::COMMITTED_PATH);
     let generated = entries
         .iter()
