@@ -2,8 +2,9 @@
 
 Wall-clock figures on a shared machine wander by 2× between runs; callgrind counts the instructions executed,
 the same for the same binary and inputs. One harness run per controller (one timed sample, no warm-up) is
-counted, and the inclusive instruction counts of the C-ABI entry points and of ``Controller::step`` are divided
-by the number of ticks that went through them.
+counted; the inclusive instruction counts of the C-ABI entry points are divided by the number of
+``fmi2DoStep`` calls, and that of ``Controller::step`` by its number of calls, both read from callgrind's call
+records.
 """
 
 from __future__ import annotations
@@ -11,45 +12,56 @@ from __future__ import annotations
 import re
 import shutil
 import subprocess
+from collections import defaultdict
+from dataclasses import dataclass
 from pathlib import Path
 
 MISSION_TICKS = 4300
-# c-abi-bench --samples 1 --warmup 0: the verification pass, one sample and the per-call breakdown pass.
-FMU_PASSES = 3
-# ... and the core crate steps the recording flight and the verification replay itself.
-CORE_PASSES = FMU_PASSES + 2
 C_ABI_FUNCTIONS = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal", "fmi2GetInteger")
 CORE_STEP = "funnel_mrac::controller::Controller::step"
-_LINE = re.compile(r"^\s*([\d,]+)\s+\([^)]*\)\s+\S*?:(\S+)\s")
+_NAMED = re.compile(r"^c?fn=\((\d+)\)(?: (.*))?$")
 
 
 def available() -> bool:
-    return (
-        shutil.which("valgrind") is not None
-        and shutil.which("callgrind_annotate") is not None
-    )
+    return shutil.which("valgrind") is not None
 
 
-def inclusive_counts(callgrind_out: Path) -> dict[str, int]:
-    """Inclusive instruction count of every function in a callgrind output file, by demangled name."""
-    text = subprocess.run(
-        [
-            "callgrind_annotate",
-            "--inclusive=yes",
-            "--threshold=100",
-            str(callgrind_out),
-        ],
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout
-    out: dict[str, int] = {}
-    for line in text.splitlines():
-        m = _LINE.match(line)
+@dataclass(frozen=True)
+class Calls:
+    """Calls made to one function and the instructions executed inside them (callees included)."""
+
+    calls: int
+    inclusive: int
+
+    @property
+    def per_call(self) -> float:
+        return self.inclusive / self.calls
+
+
+def calls_by_function(callgrind_out: Path) -> dict[str, Calls]:
+    """Every called function's call count and inclusive instructions, from callgrind's call records.
+
+    Each ``calls=N …`` line is followed by the inclusive cost of those N calls at that call site; summing them
+    by callee name merges the FMU's and the harness's copies of the same core function.
+    """
+    names: dict[str, str] = {}
+    calls: dict[str, int] = defaultdict(int)
+    inclusive: dict[str, int] = defaultdict(int)
+    callee: str | None = None
+    lines = callgrind_out.read_text().splitlines()
+    for i, line in enumerate(lines):
+        m = _NAMED.match(line)
         if m:
-            name = m.group(2)
-            out[name] = out.get(name, 0) + int(m.group(1).replace(",", ""))
-    return out
+            ident, name = m.group(1), m.group(2)
+            if name:
+                names[ident] = name
+            if line.startswith("cfn="):
+                callee = names.get(ident, f"#{ident}")
+            continue
+        if line.startswith("calls=") and callee is not None and i + 1 < len(lines):
+            calls[callee] += int(line[len("calls=") :].split()[0])
+            inclusive[callee] += int(lines[i + 1].split()[1])
+    return {f: Calls(calls[f], inclusive[f]) for f in calls}
 
 
 def count_kind(
@@ -74,6 +86,8 @@ def count_kind(
             kind,
             "--ticks",
             str(ticks),
+            # One pass more would change the calls per tick the counts are divided by.
+            "--no-thrusts-only",
         ],
         capture_output=True,
         text=True,
@@ -83,13 +97,17 @@ def count_kind(
         raise RuntimeError(
             f"callgrind run of the harness failed: {proc.stderr[-2000:]}"
         )
-    counts = inclusive_counts(out_file)
+    counts = calls_by_function(out_file)
     missing = [f for f in (*C_ABI_FUNCTIONS, CORE_STEP) if f not in counts]
     if missing:
-        raise RuntimeError(f"{out_file}: no inclusive count for {missing}")
-    per_call = {f: counts[f] / (ticks * FMU_PASSES) for f in C_ABI_FUNCTIONS}
+        raise RuntimeError(f"{out_file}: no calls recorded to {missing}")
+    ticks_through_fmu = counts["fmi2DoStep"].calls
+    # fmi2SetReal also feeds the first measurement at each initialization: count it per tick, not per call.
+    per_tick = {f: counts[f].inclusive / ticks_through_fmu for f in C_ABI_FUNCTIONS}
     return {
-        **per_call,
-        "c_abi_tick": sum(per_call.values()),
-        "core_step": counts[CORE_STEP] / (ticks * CORE_PASSES),
+        **per_tick,
+        "c_abi_tick": sum(per_tick.values()),
+        "core_step": counts[CORE_STEP].per_call,
+        "ticks_through_fmu": ticks_through_fmu,
+        "core_steps": counts[CORE_STEP].calls,
     }

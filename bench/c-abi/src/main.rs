@@ -41,7 +41,7 @@ const THRUSTS: [&str; 8] = [
 ];
 
 const USAGE: &str = "usage: c-abi-bench --fmu-dir <extracted FMU> [--samples N] [--warmup N] \
-[--kinds funnel,classical] [--dump-measurements <dir>] [--ticks N]
+[--kinds funnel,classical] [--dump-measurements <dir>] [--ticks N] [--no-thrusts-only]
 
 Times fmi2SetReal + fmi2DoStep + fmi2GetReal/GetInteger per 5 ms tick over whole recorded missions and prints
 JSON: {\"kinds\": {\"funnel\": {\"ns_per_step\": [...], ...}, ...}}. --dump-measurements writes <dir>/<kind>.csv
@@ -55,6 +55,9 @@ struct Args {
     dump: Option<PathBuf>,
     /// Ticks replayed per sample: the whole mission unless shortened for a smoke test.
     ticks: usize,
+    /// Also time each sample reading only the 8 thrusts (off for instruction counting, where every extra
+    /// pass would change the calls per tick).
+    thrusts_only: bool,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -64,6 +67,7 @@ fn parse_args() -> Result<Args, String> {
     let mut kinds = vec![ControllerKind::Funnel, ControllerKind::Classical];
     let mut dump = None;
     let mut ticks = flight::mission_ticks();
+    let mut thrusts_only = true;
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let mut value = || {
@@ -88,6 +92,7 @@ fn parse_args() -> Result<Args, String> {
                     .collect::<Result<_, _>>()?
             }
             "--dump-measurements" => dump = Some(PathBuf::from(value()?)),
+            "--no-thrusts-only" => thrusts_only = false,
             "--ticks" => {
                 ticks = count(&flag, &value()?, 1)?;
                 if ticks > flight::mission_ticks() {
@@ -109,6 +114,7 @@ fn parse_args() -> Result<Args, String> {
         kinds,
         dump,
         ticks,
+        thrusts_only,
     })
 }
 
@@ -306,17 +312,22 @@ fn bench_kind(
     for sample in 0..args.warmup + args.samples {
         // The same mission reading only the 8 thrusts, in the same sample so that the two figures share
         // the machine's conditions.
-        start_run(fmu, io, kind, &ticks[0], true)?;
-        let start = Instant::now();
-        for (k, x) in inputs.iter().enumerate() {
-            fmu.set_real(&io.inputs, x).map_err(|e| e.to_string())?;
-            fmu.do_step(k as f64 * flight::STEP, flight::STEP)
-                .map_err(|e| format!("tick {k}: {e}"))?;
-            fmu.get_real(&io.thrusts, &mut thrusts)
-                .map_err(|e| e.to_string())?;
-        }
-        let elapsed_thrusts = start.elapsed();
-        std::hint::black_box(&thrusts);
+        let elapsed_thrusts = if args.thrusts_only {
+            start_run(fmu, io, kind, &ticks[0], true)?;
+            let start = Instant::now();
+            for (k, x) in inputs.iter().enumerate() {
+                fmu.set_real(&io.inputs, x).map_err(|e| e.to_string())?;
+                fmu.do_step(k as f64 * flight::STEP, flight::STEP)
+                    .map_err(|e| format!("tick {k}: {e}"))?;
+                fmu.get_real(&io.thrusts, &mut thrusts)
+                    .map_err(|e| e.to_string())?;
+            }
+            let elapsed = start.elapsed();
+            std::hint::black_box(&thrusts);
+            Some(elapsed)
+        } else {
+            None
+        };
 
         start_run(fmu, io, kind, &ticks[0], true)?;
         let start = Instant::now();
@@ -332,7 +343,9 @@ fn bench_kind(
         std::hint::black_box((&reals, &ints));
         if sample >= args.warmup {
             ns_per_step.push(elapsed.as_nanos() as f64 / ticks.len() as f64);
-            ns_thrusts_only.push(elapsed_thrusts.as_nanos() as f64 / ticks.len() as f64);
+            if let Some(e) = elapsed_thrusts {
+                ns_thrusts_only.push(e.as_nanos() as f64 / ticks.len() as f64);
+            }
         }
     }
 
