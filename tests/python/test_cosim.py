@@ -230,7 +230,7 @@ def test_a_bad_fmu_parameter_is_refused_with_its_name(
 
 
 def test_unknown_parameter_is_refused_before_flying(fmu: Path, tmp_path: Path) -> None:
-    with pytest.raises(KeyError, match="funnel.nonsense"):
+    with pytest.raises(KeyError, match=r"funnel\.nonsense"):
         _fly(
             fmu,
             tmp_path,
