@@ -207,7 +207,8 @@ impl Funnel {
             LambdaSatForm::Eigenvalue => {
                 let combined = q + self.q_m * c.v_e - (p + self.m * c.v_e) * disturbance;
                 let combined = (combined + combined.transpose()) * 0.5;
-                let value = c.h * (eigenvalues(&combined).min() - self.nu) / denominator;
+                // Eigenvalues only: this runs every tick and the eigenvectors were most of its cost.
+                let value = c.h * (combined.symmetric_eigenvalues().min() - self.nu) / denominator;
                 if value.is_nan() {
                     0.0
                 } else {
