@@ -1,4 +1,4 @@
-"""The two Rust-side figures: the core step (criterion) and the step through the FMU's C ABI (bench/c-abi)."""
+"""The two Rust-side figures: the core step (criterion) and the step through the FMU's C ABI (fmu/c-abi-bench)."""
 
 from __future__ import annotations
 
