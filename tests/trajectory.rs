@@ -1,30 +1,8 @@
 //! Mission loading, minimum-jerk generation (reference §10.2) and the yaw reference (§10.4, §15).
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::{Path, PathBuf};
 
 use funnel_mrac::trajectory::{Mission, Trajectory, TrajectorySample};
 use nalgebra::Vector3;
-
-/// Counts allocations made by the current thread, so `sample` can be shown not to allocate.
-struct CountingAlloc;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for CountingAlloc {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        System.alloc(layout)
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
-    }
-}
-
-#[global_allocator]
-static GLOBAL: CountingAlloc = CountingAlloc;
 
 const DT: f64 = 0.005; // controller tick, 200 Hz
 const END: f64 = 20.16;
@@ -245,17 +223,20 @@ fn yaw_rate_and_acceleration_match_finite_differences() {
 fn sample_does_not_allocate() {
     let (_, traj) = lemniscate();
     let mut held = 0.0;
-    let before = ALLOCATIONS.with(Cell::get);
     let mut acc = 0.0;
-    for k in 0..=4300 {
-        acc += traj.sample(k as f64 * DT, &mut held).pos.z;
-    }
-    let after = ALLOCATIONS.with(Cell::get);
+    // allocation-counter counts this thread's allocations only, so parallel tests do not interfere.
+    let info = allocation_counter::measure(|| {
+        for k in 0..=4300 {
+            acc += traj.sample(k as f64 * DT, &mut held).pos.z;
+        }
+    });
     assert!(acc.is_finite());
-    assert_eq!(after - before, 0, "sample allocated");
+    assert_eq!(info.count_total, 0, "sample allocated");
     // The counter does see allocations on this thread.
-    let boxed = std::hint::black_box(Box::new(1.0f64));
-    assert!(ALLOCATIONS.with(Cell::get) > after && *boxed == 1.0);
+    let seen = allocation_counter::measure(|| {
+        std::hint::black_box(Box::new(1.0f64));
+    });
+    assert!(seen.count_total > 0);
 }
 
 #[test]
