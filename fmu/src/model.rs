@@ -871,12 +871,15 @@ impl Model {
         })
     }
 
+    // The get/set functions run every tick: they check every value reference first (so a bad one changes
+    // nothing) and then look each up again rather than collecting into a Vec — no allocation per call.
+
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> FmiResult {
-        let vars = vrs
-            .iter()
-            .map(|vr| Self::lookup("fmi2GetReal", *vr, BaseType::Real))
-            .collect::<FmiResult<Vec<_>>>()?;
-        for (var, value) in vars.into_iter().zip(values.iter_mut()) {
+        for vr in vrs {
+            Self::lookup("fmi2GetReal", *vr, BaseType::Real)?;
+        }
+        for (vr, value) in vrs.iter().zip(values.iter_mut()) {
+            let var = Self::lookup("fmi2GetReal", *vr, BaseType::Real)?;
             *value = match var.role {
                 Role::Input(input) => self.data.inputs.get(input),
                 Role::Gain(g) => self.data.parameters.gains[g as usize].value,
@@ -888,8 +891,6 @@ impl Model {
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> FmiResult {
-        // All values are checked before any is stored, so a rejected call changes nothing.
-        let mut vars = Vec::with_capacity(vrs.len());
         for (vr, value) in vrs.iter().zip(values) {
             let var = Self::lookup("fmi2SetReal", *vr, BaseType::Real)?;
             self.check_settable("fmi2SetReal", var)?;
@@ -899,19 +900,19 @@ impl Model {
                     var.name
                 )));
             }
-            vars.push((var, *value));
         }
-        for (var, value) in vars {
+        for (vr, value) in vrs.iter().zip(values) {
+            let var = Self::lookup("fmi2SetReal", *vr, BaseType::Real)?;
             match var.role {
                 Role::Input(input) => {
-                    self.data.inputs.0[input.slot()] = value;
+                    self.data.inputs.0[input.slot()] = *value;
                     if self.data.machine == MachineState::InitializationMode {
                         self.data.output = None;
                     }
                 }
                 Role::Gain(g) => {
                     self.data.parameters.gains[g as usize] = Overridable {
-                        value,
+                        value: *value,
                         set_by_master: true,
                     };
                     self.invalidate_configuration();
@@ -923,11 +924,11 @@ impl Model {
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> FmiResult {
-        let vars = vrs
-            .iter()
-            .map(|vr| Self::lookup("fmi2GetInteger", *vr, BaseType::Integer))
-            .collect::<FmiResult<Vec<_>>>()?;
-        for (var, value) in vars.into_iter().zip(values.iter_mut()) {
+        for vr in vrs {
+            Self::lookup("fmi2GetInteger", *vr, BaseType::Integer)?;
+        }
+        for (vr, value) in vrs.iter().zip(values.iter_mut()) {
+            let var = Self::lookup("fmi2GetInteger", *vr, BaseType::Integer)?;
             *value = match var.role {
                 Role::Controller => self.data.parameters.controller.value,
                 Role::Reference => self.data.parameters.reference,

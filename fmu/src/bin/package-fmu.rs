@@ -65,8 +65,11 @@ fn run() -> Result<(), String> {
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     }
-    // Written next to the target and renamed, so a concurrent reader never sees half an archive.
-    let partial = args.out.with_extension("fmu.partial");
+    // Written next to the target under a per-process name and renamed: a concurrent reader never sees half
+    // an archive, and two packagers running at once do not write the same file.
+    let partial = args
+        .out
+        .with_extension(format!("fmu.{}.partial", std::process::id()));
     write_zip(&partial, &entries)?;
     std::fs::rename(&partial, &args.out)
         .map_err(|e| format!("cannot move {} to {}: {e}", partial.display(), args.out.display()))?;
