@@ -1,4 +1,5 @@
-//! A rigid-body X8 (no payload) for closed-loop tests of the pipeline without the exudyn plant.
+//! A rigid-body X8 (no payload) for closed-loop tests and benchmark recordings of the pipeline without the
+//! exudyn plant. The one copy: `benches/support/flight.rs` includes this file by `#[path]`.
 #![allow(dead_code)]
 use funnel_mrac::controller::Measurement;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
@@ -20,6 +21,7 @@ const DRAG: f64 = 0.05488;
 pub struct RigidX8 {
     pub mass: f64,
     pub inertia: Matrix3<f64>,
+    inertia_inv: Matrix3<f64>,
     pub position: Vector3<f64>,
     pub velocity: Vector3<f64>,
     pub attitude: UnitQuaternion<f64>,
@@ -30,20 +32,25 @@ pub struct RigidX8 {
 
 impl RigidX8 {
     pub fn new(mass: f64) -> Self {
+        let inertia = Matrix3::new(
+            0.0227199,
+            -6.557e-6,
+            -1.003498e-3,
+            -6.557e-6,
+            0.0220205,
+            5.658e-6,
+            -1.003498e-3,
+            5.658e-6,
+            0.0161469,
+        );
         Self {
             mass,
-            inertia: Matrix3::new(
-                0.0227199,
-                -6.557e-6,
-                -1.003498e-3,
-                -6.557e-6,
-                0.0220205,
-                5.658e-6,
-                -1.003498e-3,
-                5.658e-6,
-                0.0161469,
-            ),
-            position: Vector3::new(0.0293, 0.0, -0.04925),
+            inertia,
+            inertia_inv: inertia
+                .try_inverse()
+                .expect("the X8 inertia tensor is invertible"),
+            // The reference's start: tracking point at NED (0.0293, 0, −0.049) m.
+            position: Vector3::new(0.0293, 0.0, -0.049),
             velocity: Vector3::zeros(),
             attitude: UnitQuaternion::identity(),
             omega: Vector3::zeros(),
@@ -80,8 +87,7 @@ impl RigidX8 {
                 + self.external_force;
             self.velocity += force / self.mass * dt;
             self.position += self.velocity * dt;
-            let omega_dot = self.inertia.try_inverse().unwrap()
-                * (torque - self.omega.cross(&(self.inertia * self.omega)));
+            let omega_dot = self.inertia_inv * (torque - self.omega.cross(&(self.inertia * self.omega)));
             self.omega += omega_dot * dt;
             self.attitude *= UnitQuaternion::from_scaled_axis(self.omega * dt);
         }
