@@ -6,8 +6,8 @@
 * The FMU's log messages go to Python ``logging`` (logger ``sim.fmu``) through fmpy's native logger proxy, which
   does the printf formatting ctypes cannot; the last messages are kept so an :class:`FmuError` can quote them.
   The proxy stores *one* Python callback in a C global, so every instance shares one process-lifetime callback
-  (:data:`_ROUTER`) that dispatches by ``componentEnvironment``: a callback owned by an instance could be freed
-  while the C global still points at it.
+  (:data:`LOG_ROUTER`, also used by the conformance tests' harness) that dispatches by ``componentEnvironment``:
+  a callback owned by an instance could be freed while the C global still points at it.
 * The hot path (:meth:`set_real` / :meth:`get_real` / :meth:`do_step`) uses value-reference arrays and value
   buffers prepared once (:meth:`real_block`), so one step allocates nothing.
 """
@@ -57,7 +57,7 @@ LogSink = Callable[[int, int, str, str, str], None]
 """(environment id, status, instance name, category, message) → None."""
 
 
-class _LogRouter:
+class LogRouter:
     """The one logger callback handed to fmpy's proxy, dispatching each message to its instance by environment id."""
 
     def __init__(self) -> None:
@@ -96,11 +96,26 @@ class _LogRouter:
         sink(int(env), status, name, cat, text)
 
 
-_ROUTER = _LogRouter()
+LOG_ROUTER = LogRouter()
 # Kept alive for the whole process: fmpy's proxy keeps a pointer to it in a C global.
-_LOGGER_THUNK = fmi2CallbackLoggerTYPE(_ROUTER)
+_LOGGER_THUNK = fmi2CallbackLoggerTYPE(LOG_ROUTER)
 _ALLOCATE = fmi2CallbackAllocateMemoryTYPE(calloc)
 _FREE = fmi2CallbackFreeMemoryTYPE(free)
+
+
+def callbacks_for(env: int) -> fmi2CallbackFunctions:
+    """A callback struct whose logger reaches :data:`LOG_ROUTER` with ``componentEnvironment = env``.
+
+    It also re-points fmpy's process-wide proxy at the router, in case other code pointed it elsewhere. The caller
+    keeps the struct alive for as long as the instance lives: fmi2Instantiate may keep a pointer to it.
+    """
+    cb = fmi2CallbackFunctions()
+    cb.logger = _LOGGER_THUNK
+    cb.allocateMemory = _ALLOCATE
+    cb.freeMemory = _FREE
+    cb.componentEnvironment = ctypes.c_void_p(env)
+    addLoggerProxy(ctypes.byref(cb))
+    return cb
 
 
 class FmuNotFoundError(FileNotFoundError):
@@ -284,14 +299,9 @@ class FmuSlave:
     def instantiate(self, *, logging_on: bool = False) -> None:
         if self._fmu is not None:
             raise RuntimeError("FMU already instantiated")
-        self._env = _ROUTER.register(self._on_log)
-        cb = fmi2CallbackFunctions()
-        cb.logger = _LOGGER_THUNK
-        cb.allocateMemory = _ALLOCATE
-        cb.freeMemory = _FREE
-        cb.componentEnvironment = ctypes.c_void_p(self._env)
-        addLoggerProxy(ctypes.byref(cb))
-        self._callbacks = cb  # fmi2Instantiate may keep a pointer to the struct itself
+        self._env = LOG_ROUTER.register(self._on_log)
+        cb = callbacks_for(self._env)
+        self._callbacks = cb
         fmu = FMU2Slave(
             guid=self.guid,
             unzipDirectory=self._unzip_dir,
@@ -304,7 +314,7 @@ class FmuSlave:
             Exception
         ) as exc:  # fmpy raises a bare Exception when fmi2Instantiate returns NULL
             fmu.freeLibrary()
-            _ROUTER.unregister(self._env)
+            LOG_ROUTER.unregister(self._env)
             raise FmuError("fmi2Instantiate", None, [*self.messages, str(exc)]) from exc
         self._fmu = fmu
 
@@ -358,7 +368,7 @@ class FmuSlave:
                 except Exception:
                     self.log.debug("freeLibrary failed", exc_info=True)
         if self._env is not None:
-            _ROUTER.unregister(self._env)
+            LOG_ROUTER.unregister(self._env)
             self._env = None
         if self._unzip_dir is not None:
             shutil.rmtree(self._unzip_dir, ignore_errors=True)

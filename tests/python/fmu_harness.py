@@ -13,10 +13,9 @@ The variable names are the interface contract of issue 3 (``pos.x`` … ``omega.
 value references always come from the modelDescription.
 
 fmpy's native logger proxy (``fmpy.logging.addLoggerProxy``) keeps *one* process-wide Python logger, so the
-harness installs a single router and dispatches each message by its ``componentEnvironment`` (a per-instance
-id the harness puts into the callback struct). Messages that arrive without a known environment go to
-``ROUTER.orphans``. The proxy is re-pointed at the router before every instantiation, so another module's
-proxy (``sim.fmu_slave`` has its own) only steals messages while both have live instances.
+harness shares the master's router (``sim.fmu_slave.LOG_ROUTER``), which dispatches each message by its
+``componentEnvironment`` (a per-instance id put into the callback struct); each :class:`Instance` registers a sink
+that appends to its own ``log``. Messages that arrive without a known environment go to ``LOG_ROUTER.orphans``.
 """
 
 from __future__ import annotations
@@ -24,6 +23,7 @@ from __future__ import annotations
 import ctypes
 import itertools
 import math
+import os
 import shutil
 import tempfile
 import threading
@@ -37,19 +37,21 @@ from typing import Any, Self
 import numpy as np
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (
-    FMU2Slave,
-    calloc,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-    free,
-)
+from fmpy.fmi2 import FMU2Slave
 from fmpy.logging import addLoggerProxy
 from fmpy.model_description import ModelDescription, ModelVariable
 
+from sim.fmu_slave import LOG_ROUTER, callbacks_for
+
 REPO_ROOT = Path(__file__).resolve().parents[2]
+#: Environment for child-process probes (run from tests/python): the repository root on the import path, as pytest.ini
+#: gives this process.
+CHILD_ENV = {
+    **os.environ,
+    "PYTHONPATH": os.pathsep.join(
+        p for p in (str(REPO_ROOT), os.environ.get("PYTHONPATH", "")) if p
+    ),
+}
 FMU_PATH = REPO_ROOT / "build" / "FunnelMRAC.fmu"
 MODEL_IDENTIFIER = "FunnelMRAC"
 
@@ -186,67 +188,6 @@ class LogRecord:
             else str(self.status)
         )
         return f"[{label}] {self.category}: {self.message}"
-
-
-class LogRouter:
-    """The one Python logger behind fmpy's native proxy; dispatches records by componentEnvironment."""
-
-    def __init__(self) -> None:
-        self._lock = threading.Lock()
-        self._ids = itertools.count(1)
-        self._sinks: dict[int, list[LogRecord]] = {}
-        self.orphans: list[LogRecord] = []
-
-    def register(self) -> tuple[int, list[LogRecord]]:
-        with self._lock:
-            env = next(self._ids)
-            sink: list[LogRecord] = []
-            self._sinks[env] = sink
-            return env, sink
-
-    def unregister(self, env: int) -> None:
-        with self._lock:
-            self._sinks.pop(env, None)
-
-    def __call__(
-        self,
-        env: int | None,
-        instance_name: bytes | None,
-        status: int,
-        category: bytes | None,
-        message: bytes | None,
-    ) -> None:
-        record = LogRecord(
-            status=int(status),
-            category=_decode(category),
-            message=_decode(message),
-            instance=_decode(instance_name),
-        )
-        with self._lock:
-            sink = self._sinks.get(env) if env is not None else None
-            (sink if sink is not None else self.orphans).append(record)
-
-
-def _decode(raw: bytes | None) -> str:
-    return "" if raw is None else raw.decode("utf-8", errors="replace")
-
-
-ROUTER = LogRouter()
-# Kept alive for the whole process: fmpy's proxy stores this pointer in a C global.
-_LOGGER_THUNK = fmi2CallbackLoggerTYPE(ROUTER)
-_ALLOCATE = fmi2CallbackAllocateMemoryTYPE(calloc)
-_FREE = fmi2CallbackFreeMemoryTYPE(free)
-
-
-def make_callbacks(env: int) -> fmi2CallbackFunctions:
-    """A callback struct whose logger reaches :data:`ROUTER` with ``componentEnvironment = env``."""
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = _LOGGER_THUNK
-    callbacks.allocateMemory = _ALLOCATE
-    callbacks.freeMemory = _FREE
-    callbacks.componentEnvironment = ctypes.c_void_p(env)
-    addLoggerProxy(ctypes.byref(callbacks))
-    return callbacks
 
 
 # --------------------------------------------------------------------------------------------------------------
@@ -417,8 +358,9 @@ class Instance:
     ) -> None:
         self.info = info
         self.name = name or f"ctl{next(_instance_numbers)}"
-        self.env, self.log = ROUTER.register()
-        self._callbacks = make_callbacks(self.env)
+        self.log: list[LogRecord] = []
+        self.env = LOG_ROUTER.register(self._record)
+        self._callbacks = callbacks_for(self.env)
         with _chdir_lock:
             self.fmu = FMU2TrackingSlave(
                 guid=guid if guid is not None else info.guid,
@@ -432,6 +374,11 @@ class Instance:
         self.t0 = 0.0
         if instantiate:
             self.instantiate(logging_on=logging_on)
+
+    def _record(
+        self, _env: int, status: int, instance: str, category: str, message: str
+    ) -> None:
+        self.log.append(LogRecord(status, category, message, instance))
 
     # -- lifecycle ---------------------------------------------------------------------------------------------
 
@@ -493,7 +440,7 @@ class Instance:
             elif not self.fmu.saw_fatal:
                 self.fmu.freeLibrary()
         finally:
-            ROUTER.unregister(self.env)
+            LOG_ROUTER.unregister(self.env)
 
     def __enter__(self) -> Self:
         return self
@@ -546,7 +493,7 @@ class Instance:
     def log_text(self) -> str:
         if self.log:
             return "\n".join(str(r) for r in self.log)
-        stray = "\n".join(f"  {r.instance}: {r}" for r in ROUTER.orphans[-10:])
+        stray = "\n".join(f"  {r}" for r in list(LOG_ROUTER.orphans)[-10:])
         return "(nothing logged for this instance's componentEnvironment)" + (
             f"; records without a known componentEnvironment:\n{stray}" if stray else ""
         )

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 from fmu_harness import (
+    CHILD_ENV,
     FMI2_CS_FUNCTIONS,
     FmuInfo,
     Instance,
@@ -46,6 +47,7 @@ def test_null_instance_is_an_error_never_a_crash(fmu_info: FmuInfo) -> None:
     child = subprocess.run(
         [sys.executable, "-c", code],
         cwd=Path(__file__).parent,
+        env=CHILD_ENV,
         capture_output=True,
         text=True,
         timeout=60,
@@ -146,6 +148,7 @@ def test_instantiate_with_null_or_missing_arguments_never_crashes(
     child = subprocess.run(
         [sys.executable, "-c", code],
         cwd=Path(__file__).parent,
+        env=CHILD_ENV,
         capture_output=True,
         text=True,
         timeout=60,
@@ -246,6 +249,7 @@ def test_null_arrays_and_short_buffers_are_errors_never_a_crash(
     child = subprocess.run(
         [sys.executable, "-c", code],
         cwd=Path(__file__).parent,
+        env=CHILD_ENV,
         capture_output=True,
         text=True,
         timeout=60,

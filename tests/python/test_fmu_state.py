@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 from fmpy.fmi1 import FMICallException
 from fmu_harness import (
+    CHILD_ENV,
     FmuInfo,
     Instance,
     Status,
@@ -235,6 +236,7 @@ def test_truncated_and_corrupted_blobs_are_refused(fmu_info: FmuInfo) -> None:
     child = subprocess.run(
         [sys.executable, "-c", code],
         cwd=here,
+        env=CHILD_ENV,
         capture_output=True,
         text=True,
         timeout=120,
