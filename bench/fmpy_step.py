@@ -21,13 +21,8 @@ from fmpy.fmi2 import FMU2Slave
 from numpy.typing import NDArray
 
 from bench.stats import Summary
+from sim.master import INPUT_NAMES
 
-INPUT_NAMES: tuple[str, ...] = (
-    "pos.x", "pos.y", "pos.z",
-    "vel.x", "vel.y", "vel.z",
-    "quat.w", "quat.x", "quat.y", "quat.z",
-    "omega.x", "omega.y", "omega.z",
-)  # fmt: skip
 STEP = 0.005
 
 
