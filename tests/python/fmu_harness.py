@@ -25,6 +25,8 @@ import itertools
 import math
 import os
 import shutil
+import subprocess
+import sys
 import tempfile
 import threading
 import zipfile
@@ -52,6 +54,21 @@ CHILD_ENV = {
         p for p in (str(REPO_ROOT), os.environ.get("PYTHONPATH", "")) if p
     ),
 }
+
+
+def run_probe(code: str, timeout: float = 60) -> subprocess.CompletedProcess[str]:
+    """Runs ``code`` in a fresh Python in tests/python, so a crash inside the FMU fails one test, not the suite."""
+    return subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=Path(__file__).parent,
+        env=CHILD_ENV,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
+    )
+
+
 FMU_PATH = REPO_ROOT / "build" / "FunnelMRAC.fmu"
 MODEL_IDENTIFIER = "FunnelMRAC"
 

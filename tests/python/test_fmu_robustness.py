@@ -4,19 +4,17 @@ from __future__ import annotations
 
 import ctypes
 import json
-import subprocess
-import sys
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 from fmu_harness import (
-    CHILD_ENV,
     FMI2_CS_FUNCTIONS,
     FmuInfo,
     Instance,
     Status,
     copy_unzipped,
+    run_probe,
     run_steps,
 )
 
@@ -44,15 +42,7 @@ def _null_probe(library: str) -> None:
 
 def test_null_instance_is_an_error_never_a_crash(fmu_info: FmuInfo) -> None:
     code = f"import test_fmu_robustness as t; t._null_probe({str(fmu_info.library_path)!r})"
-    child = subprocess.run(
-        [sys.executable, "-c", code],
-        cwd=Path(__file__).parent,
-        env=CHILD_ENV,
-        capture_output=True,
-        text=True,
-        timeout=60,
-        check=False,
-    )
+    child = run_probe(code, timeout=60)
     assert child.returncode == 0, (
         f"calling fmi2* functions with a NULL instance killed the process (exit {child.returncode}):\n"
         f"{child.stderr[-3000:]}"
@@ -145,15 +135,7 @@ def test_instantiate_with_null_or_missing_arguments_never_crashes(
         "import test_fmu_robustness as t; "
         f"t._instantiate_probe({str(fmu_info.library_path)!r}, {fmu_info.guid!r}, {resources!r})"
     )
-    child = subprocess.run(
-        [sys.executable, "-c", code],
-        cwd=Path(__file__).parent,
-        env=CHILD_ENV,
-        capture_output=True,
-        text=True,
-        timeout=60,
-        check=False,
-    )
+    child = run_probe(code, timeout=60)
     assert child.returncode == 0, (
         f"fmi2Instantiate with NULL arguments killed the process (exit {child.returncode}):\n"
         f"{child.stderr[-3000:]}"
@@ -246,15 +228,7 @@ def test_null_arrays_and_short_buffers_are_errors_never_a_crash(
         "import test_fmu_robustness as t; "
         f"t._null_argument_probe({str(fmu_info.fmu_path)!r}, {str(fmu_info.unzip_dir)!r})"
     )
-    child = subprocess.run(
-        [sys.executable, "-c", code],
-        cwd=Path(__file__).parent,
-        env=CHILD_ENV,
-        capture_output=True,
-        text=True,
-        timeout=60,
-        check=False,
-    )
+    child = run_probe(code, timeout=60)
     assert child.returncode == 0, (
         f"NULL arguments killed the process (exit {child.returncode}):\n{child.stderr[-3000:]}"
     )

@@ -5,21 +5,19 @@ from __future__ import annotations
 import ctypes
 import json
 import random
-import subprocess
-import sys
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 from fmpy.fmi1 import FMICallException
 from fmu_harness import (
-    CHILD_ENV,
     FmuInfo,
     Instance,
     Status,
     assert_bit_identical,
     bits,
     load_fmu_info,
+    run_probe,
     run_steps,
 )
 
@@ -231,17 +229,8 @@ def _probe(fmu_path: str, unzip_dir: str) -> None:
 
 
 def test_truncated_and_corrupted_blobs_are_refused(fmu_info: FmuInfo) -> None:
-    here = Path(__file__).parent
     code = f"import test_fmu_state as t; t._probe({str(fmu_info.fmu_path)!r}, {str(fmu_info.unzip_dir)!r})"
-    child = subprocess.run(
-        [sys.executable, "-c", code],
-        cwd=here,
-        env=CHILD_ENV,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
+    child = run_probe(code, timeout=120)
     assert child.returncode == 0, (
         f"the child process died (exit {child.returncode}) while feeding bad blobs to fmi2DeSerializeFMUstate:\n"
         f"{child.stdout[-2000:]}\n{child.stderr[-4000:]}"
