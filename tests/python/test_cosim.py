@@ -67,24 +67,19 @@ def _csv(path: Path) -> dict[str, np.ndarray]:
     return {n: data[:, i] for i, n in enumerate(header)}
 
 
-@pytest.mark.parametrize(
-    ("condition", "controller"),
-    [
-        ("nominal", "funnel"),
-        ("offnominal", "funnel"),
-        ("nominal", "classical"),
-        ("offnominal", "baseline"),
-    ],
-)
-def test_one_second_of_the_mission(
+@pytest.mark.parametrize("controller", ["funnel", "classical", "baseline"])
+@pytest.mark.parametrize("condition", ["nominal", "offnominal"])
+def test_two_seconds_of_the_mission(
     fmu: Path, tmp_path: Path, condition: str, controller: str
 ) -> None:
-    result = _fly(fmu, tmp_path, condition=condition, controller=controller)
+    result = _fly(
+        fmu, tmp_path, condition=condition, controller=controller, duration=2.0
+    )
     assert result.csv_path == tmp_path / condition / f"{controller}.csv"
     cols = _csv(result.csv_path)
     for name in (*PLANT_COLUMNS, *FMU_OUTPUTS):
         assert name in cols, f"column {name} missing from {result.csv_path.name}"
-    n = 200
+    n = 400
     assert cols["time"].size == n
     np.testing.assert_allclose(cols["time"], np.arange(n) * 0.005, atol=1e-12)
 
