@@ -281,15 +281,17 @@ class FmuSlave:
             level, "%s [%s] %s", instance or self.instance_name, category, text
         )
 
+    def _error(self, exc: FMICallException) -> FmuError:
+        """fmpy's FMICallException as an :class:`FmuError` quoting the instance's last log messages."""
+        return FmuError(exc.function, getattr(exc, "status", None), list(self.messages))
+
     def _call(self, function: str, *args: object) -> None:
         """Run ``FMU2Slave.<function>(*args)``, turning fmpy's FMICallException into :class:`FmuError`."""
         fmu = self._require()
         try:
             getattr(fmu, function)(*args)
         except FMICallException as exc:
-            raise FmuError(
-                exc.function, getattr(exc, "status", None), list(self.messages)
-            ) from exc
+            raise self._error(exc) from exc
 
     def _require(self) -> FMU2Slave:
         if self._fmu is None:
@@ -348,9 +350,7 @@ class FmuSlave:
         try:
             fmu.fmi2DoStep(fmu.component, t, h, 1)
         except FMICallException as exc:
-            raise FmuError(
-                exc.function, getattr(exc, "status", None), list(self.messages)
-            ) from exc
+            raise self._error(exc) from exc
 
     def terminate(self) -> None:
         self._call("terminate")
@@ -425,9 +425,7 @@ class FmuSlave:
         try:
             fmu.fmi2SetReal(fmu.component, block._vr, block.n, block._ptr)
         except FMICallException as exc:
-            raise FmuError(
-                exc.function, getattr(exc, "status", None), list(self.messages)
-            ) from exc
+            raise self._error(exc) from exc
 
     def get_real(self, block: RealBlock) -> NDArray[np.float64]:
         """Current values of ``block``'s Real variables; the returned array is the block's buffer (copy to keep)."""
@@ -435,9 +433,7 @@ class FmuSlave:
         try:
             fmu.fmi2GetReal(fmu.component, block._vr, block.n, block._ptr)
         except FMICallException as exc:
-            raise FmuError(
-                exc.function, getattr(exc, "status", None), list(self.messages)
-            ) from exc
+            raise self._error(exc) from exc
         return block.buffer  # type: ignore[return-value]
 
     def get_integer(self, block: RealBlock) -> NDArray[np.int32]:
@@ -445,9 +441,7 @@ class FmuSlave:
         try:
             fmu.fmi2GetInteger(fmu.component, block._vr, block.n, block._ptr)
         except FMICallException as exc:
-            raise FmuError(
-                exc.function, getattr(exc, "status", None), list(self.messages)
-            ) from exc
+            raise self._error(exc) from exc
         return block.buffer  # type: ignore[return-value]
 
     def get_string(self, name: str) -> str:
@@ -455,7 +449,5 @@ class FmuSlave:
         try:
             value = fmu.getString([self.variable(name).vr])[0]
         except FMICallException as exc:
-            raise FmuError(
-                exc.function, getattr(exc, "status", None), list(self.messages)
-            ) from exc
+            raise self._error(exc) from exc
         return value.decode("utf-8") if isinstance(value, bytes) else str(value)
