@@ -1,6 +1,6 @@
 //! The funnel of Theorem IV.1: constraint function H (9), V_e (15), λ_sat (13), σ_nom (12), ξ (18) and the
 //! η switching law (16a–e), with parameters validated against every condition the theorem states.
-use nalgebra::{DMatrix, Matrix6, SymmetricEigen, Vector6};
+use nalgebra::{DMatrix, Matrix6, Vector6};
 
 use crate::config::{Check, FunnelConfig, LambdaSatForm};
 use crate::controller::EtaCase;
@@ -46,8 +46,9 @@ pub struct FunnelConstraint {
     pub v_e: f64,
 }
 
+/// Eigenvalues only: λ_sat needs them every tick, and the eigenvectors were most of the cost.
 fn eigenvalues(m: &Matrix6<f64>) -> Vector6<f64> {
-    SymmetricEigen::new(*m).eigenvalues
+    m.symmetric_eigenvalues()
 }
 
 fn is_symmetric(m: &Matrix6<f64>) -> bool {
@@ -96,14 +97,15 @@ impl Funnel {
         )
         .map_err(|e| ConfigError::new("funnel.q_m", format!("Lyapunov equation (10) for M: {e}")))?;
         let m = Matrix6::from_iterator(m.iter().copied());
-        let lambda_min_m = eigenvalues(&m).min();
+        let eigenvalues_m = eigenvalues(&m);
+        let lambda_min_m = eigenvalues_m.min();
         if lambda_min_m <= 0.0 {
             return Err(ConfigError::new(
                 "funnel.q_m",
                 format!("M of eq. (10) must be positive definite, its smallest eigenvalue is {lambda_min_m}"),
             ));
         }
-        let lambda_max_m = eigenvalues(&m).max();
+        let lambda_max_m = eigenvalues_m.max();
         let lambda_min_q = eigenvalues(q).min();
         let lambda_max_p = eigenvalues(p).max();
         let e_min = match config.e_min {
@@ -207,8 +209,7 @@ impl Funnel {
             LambdaSatForm::Eigenvalue => {
                 let combined = q + self.q_m * c.v_e - (p + self.m * c.v_e) * disturbance;
                 let combined = (combined + combined.transpose()) * 0.5;
-                // Eigenvalues only: this runs every tick and the eigenvectors were most of its cost.
-                let value = c.h * (combined.symmetric_eigenvalues().min() - self.nu) / denominator;
+                let value = c.h * (eigenvalues(&combined).min() - self.nu) / denominator;
                 if value.is_nan() {
                     0.0
                 } else {
