@@ -18,7 +18,8 @@ from tqdm import tqdm
 
 from bench.stats import Summary
 from sim.master import SimulationDiverged, run_mission
-from sim.missions import PAPER_RUNS, MissionConfig
+from sim.runs import PAPER_RUNS
+from sim.runs import RunConfig as MissionConfig
 
 RUN_IDS: tuple[str, ...] = tuple(f"{c}/{k}" for c, k in PAPER_RUNS)
 

@@ -10,7 +10,7 @@ from pyinstrument import Profiler
 from pyinstrument.frame import Frame
 
 from bench.missions import time_run
-from sim.missions import MissionConfig
+from sim.runs import RunConfig as MissionConfig
 
 
 @dataclass(frozen=True)

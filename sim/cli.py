@@ -14,14 +14,14 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from sim.missions import (
+from sim.runs import (
     ALL_RUNS,
     CONDITIONS,
     CONTROLLERS,
     DEFAULT_DURATION,
     DEFAULT_ROPE_ELEMENTS,
     DEFAULT_STEP,
-    MissionConfig,
+    RunConfig,
 )
 
 EXIT_OK = 0
@@ -176,8 +176,8 @@ def _configure_logging(verbose: bool) -> None:
         logging.getLogger(name).setLevel(logging.WARNING)
 
 
-def _config(args: argparse.Namespace, condition: str, controller: str) -> MissionConfig:
-    return MissionConfig(
+def _config(args: argparse.Namespace, condition: str, controller: str) -> RunConfig:
+    return RunConfig(
         condition=condition,  # type: ignore[arg-type]
         controller=controller,  # type: ignore[arg-type]
         duration=args.duration,
@@ -187,11 +187,10 @@ def _config(args: argparse.Namespace, condition: str, controller: str) -> Missio
     )
 
 
-def _fly(args: argparse.Namespace, config: MissionConfig) -> int:
+def _fly(args: argparse.Namespace, config: RunConfig) -> int:
     """One run; returns an exit status. Imports the plant lazily so that ``--help`` stays fast."""
     from sim.fmu_slave import FmuError, FmuNotFoundError
     from sim.master import SimulationDiverged, run_mission
-    from sim.report import SOFTWARE_CAUSES
 
     try:
         result = run_mission(
@@ -204,7 +203,7 @@ def _fly(args: argparse.Namespace, config: MissionConfig) -> int:
         )
     except SimulationDiverged as exc:
         log.warning("%s", exc)
-        return EXIT_SOFTWARE if exc.cause in SOFTWARE_CAUSES else EXIT_DIVERGED
+        return EXIT_SOFTWARE if exc.is_software else EXIT_DIVERGED
     except (FmuNotFoundError, FmuError, OSError) as exc:
         log.error("%s could not be flown: %s", config.run_id, exc)
         return EXIT_SOFTWARE

@@ -31,6 +31,7 @@ import platform
 import subprocess
 import sys
 import time
+import zipfile
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, is_dataclass, replace
 from pathlib import Path
@@ -40,8 +41,8 @@ from numpy.typing import NDArray
 from tqdm import tqdm
 
 from sim.fmu_slave import FmuError, FmuSlave
-from sim.missions import MissionConfig
 from sim.plant import PlantDivergence, PlantState, X8Plant
+from sim.runs import RunConfig
 from sim.vehicle import PayloadParams, VehicleParams
 
 log = logging.getLogger("sim.master")
@@ -85,43 +86,92 @@ PLANT_COLUMNS: tuple[str, ...] = (
 """Plant signals at t_k; ball and rope columns are NaN without payload (same header for every run)."""
 
 
-class SimulationDiverged(RuntimeError):
-    """A run stopped early; the partial CSV is at ``csv_path``."""
-
-    def __init__(
-        self, run_id: str, time: float, cause: str, detail: str, csv_path: Path | None
-    ) -> None:
-        where = f"; partial log {csv_path}" if csv_path is not None else ""
-        super().__init__(
-            f"{run_id} diverged at t = {time:.4f} s: {cause} ({detail}){where}"
-        )
-        self.run_id = run_id
-        self.time = time
-        self.cause = cause
-        self.detail = detail
-        self.csv_path = csv_path
+SOFTWARE_CAUSES: frozenset[str] = frozenset({"fmu_error", "fmu_non_finite_output"})
+"""Divergence causes that are software failures (the FMU failed), a bug to fix: ``python -m sim`` exits non-zero for
+them. Every other cause is a plant that left physics, a finding: the plant's (:class:`sim.plant.PlantDivergence`:
+solver failure, non-finite state, rope overstretch, invalid thrust) and the master's own (``below_floor``,
+``error_bound``)."""
 
 
-@dataclass
-class _Stop(Exception):
-    """Internal: a divergence detected by the master's own checks."""
+@dataclass(frozen=True)
+class Divergence:
+    """Why and when a run stopped early, as recorded in the run's JSON (``"divergence"``)."""
 
     time: float
     cause: str
     detail: str
+
+    @property
+    def is_software(self) -> bool:
+        return self.cause in SOFTWARE_CAUSES
+
+    def text(self) -> str:
+        return f"stopped at t = {self.time:.3f} s: {self.cause} ({self.detail})"
+
+    def to_json(self) -> dict[str, object]:
+        return {"time": self.time, "cause": self.cause, "detail": self.detail}
+
+    @classmethod
+    def from_json(cls, d: object) -> Divergence | None:
+        """The sidecar's ``"divergence"`` (None when the run completed); raises ValueError on a malformed one."""
+        if d is None:
+            return None
+        if not isinstance(d, Mapping) or not {"time", "cause", "detail"} <= d.keys():
+            raise ValueError(
+                f"divergence must be null or {{time, cause, detail}}, got {d!r}"
+            )
+        return cls(float(d["time"]), str(d["cause"]), str(d["detail"]))
+
+
+class SimulationDiverged(RuntimeError):
+    """A run stopped early; the partial CSV is at ``csv_path``."""
+
+    def __init__(
+        self, run_id: str, divergence: Divergence, csv_path: Path | None
+    ) -> None:
+        where = f"; partial log {csv_path}" if csv_path is not None else ""
+        d = divergence
+        super().__init__(
+            f"{run_id} diverged at t = {d.time:.4f} s: {d.cause} ({d.detail}){where}"
+        )
+        self.run_id = run_id
+        self.divergence = divergence
+        self.time = d.time
+        self.cause = d.cause
+        self.detail = d.detail
+        self.csv_path = csv_path
+
+    @property
+    def is_software(self) -> bool:
+        return self.divergence.is_software
+
+
+class _Stop(Exception):
+    """Internal: a divergence detected by the master's own checks."""
+
+    def __init__(self, time: float, cause: str, detail: str) -> None:
+        super().__init__(detail)
+        self.divergence = Divergence(time, cause, detail)
 
 
 def quaternion_to_euler(
     q: Sequence[float] | NDArray[np.float64],
 ) -> tuple[float, float, float]:
     """3-2-1 Euler angles (roll φ, pitch θ, yaw ψ) of a unit quaternion (w, x, y, z), body → NED (reference §1)."""
-    w, x, y, z = (float(c) for c in q)
+    # tolist() gives plain floats at once; iterating an ndarray would box every component as a numpy scalar
+    w, x, y, z = np.asarray(q, dtype=np.float64).tolist()
     n = math.sqrt(w * w + x * x + y * y + z * z) or 1.0
     w, x, y, z = w / n, x / n, y / n, z / n
     roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
     pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
     yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     return roll, pitch, yaw
+
+
+CSV_FLOAT_FORMAT = "%.10g"
+"""printf format of every CSV value (NaN is written ``nan``)."""
+_CSV_BLOCK_ROWS = 1024
+"""Rows per format call: large enough that the per-call cost vanishes, small enough to bound the text in memory."""
 
 
 class RunLog:
@@ -173,16 +223,19 @@ class RunLog:
         return {name: filled[:, i] for i, name in enumerate(self.columns)}
 
     def write_csv(self, path: Path) -> None:
+        """The filled rows as CSV, every value ``%.10g`` (the format of the files before the log was sped up).
+
+        One ``%`` over a block of rows formats in C; ``np.savetxt`` made one Python call per row, which took
+        about as long as the formatting itself."""
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(path.suffix + ".tmp")
-        np.savetxt(
-            tmp,
-            self.data[: self.rows],
-            delimiter=",",
-            header=",".join(self.columns),
-            comments="",
-            fmt="%.10g",
-        )
+        rows = self.data[: self.rows]
+        line = ",".join([CSV_FLOAT_FORMAT] * len(self.columns)) + "\n"
+        with tmp.open("w", encoding="utf-8", newline="\n") as fh:
+            fh.write(",".join(self.columns) + "\n")
+            for start in range(0, rows.shape[0], _CSV_BLOCK_ROWS):
+                block = rows[start : start + _CSV_BLOCK_ROWS]
+                fh.write((line * block.shape[0]) % tuple(block.ravel().tolist()))
         tmp.replace(path)
 
 
@@ -217,7 +270,7 @@ class Timers:
 
 @dataclass
 class RunResult:
-    config: MissionConfig
+    config: RunConfig
     csv_path: Path
     json_path: Path
     metadata: dict[str, object]
@@ -229,10 +282,10 @@ class RunResult:
         return bool(self.metadata.get("diverged"))
 
 
-PlantFactory = Callable[[MissionConfig], X8Plant]
+PlantFactory = Callable[[RunConfig], X8Plant]
 
 
-def build_plant(config: MissionConfig) -> X8Plant:
+def build_plant(config: RunConfig) -> X8Plant:
     """The exudyn plant for ``config``: X8 alone (nominal) or with the rope-slung ball (offnominal).
 
     ``initial_thrust`` is left None on purpose: the plant then initialises its solver with the first thrust it is
@@ -297,6 +350,29 @@ def _sha256(path: Path | str) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+GAINS_DIR = "resources/gains"
+"""Where the FMU ships one gains file per controller (``<controller>.json``, used when ``gains_file`` is empty)."""
+
+
+def gains_used(fmu_path: Path | str, config: RunConfig) -> dict[str, object]:
+    """The gains file the run's FMU instance loaded, as ``{"source", "values"}`` (or ``{"source", "error"}``), so
+    the report can check the shared-gains premise from the run's JSON without opening the FMU.
+
+    ``gains_file`` empty: the shipped ``resources/gains/<controller>.json``; otherwise that path as the FMU resolves
+    it (the working directory, then ``resources/``)."""
+    source = config.gains_file or f"{GAINS_DIR}/{config.controller}.json"
+    inside = f"resources/{config.gains_file}" if config.gains_file else source
+    try:
+        if config.gains_file and Path(source).is_file():
+            values = json.loads(Path(source).read_text())
+        else:
+            with zipfile.ZipFile(fmu_path) as z:
+                values = json.loads(z.read(inside))
+    except (OSError, KeyError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
+        return {"source": source, "error": f"cannot read {source}: {exc}"}
+    return {"source": source, "values": values}
+
+
 def _resolve_parameters(
     slave: FmuSlave, params: Mapping[str, float | int | str | bool]
 ) -> dict[str, float | int | str | bool]:
@@ -315,7 +391,7 @@ def _resolve_parameters(
 
 
 def run_mission(
-    config: MissionConfig,
+    config: RunConfig,
     *,
     fmu_path: Path | str = DEFAULT_FMU,
     out_dir: Path | str = "results",
@@ -350,7 +426,7 @@ def run_mission(
     n, h = config.n_steps, config.step
 
     slave = FmuSlave(fmu_path, instance_name=config.controller)
-    divergence: dict[str, object] | None = None
+    divergence: Divergence | None = None
     initial_thrust: list[float] | None = None
     try:
         inputs = slave.real_block(INPUT_NAMES)
@@ -447,19 +523,11 @@ def run_mission(
                     inside = (timers.fmu - fmu_before) + (timers.logging - log_before)
                     timers.plant += pc() - t0 - inside
         except PlantDivergence as exc:
-            divergence = {
-                "time": float(exc.time),
-                "cause": str(exc.cause),
-                "detail": str(exc),
-            }
+            divergence = Divergence(float(exc.time), str(exc.cause), str(exc))
         except _Stop as exc:
-            divergence = {"time": exc.time, "cause": exc.cause, "detail": exc.detail}
+            divergence = exc.divergence
         except FmuError as exc:
-            divergence = {
-                "time": k_box[0] * h,
-                "cause": "fmu_error",
-                "detail": str(exc),
-            }
+            divergence = Divergence(k_box[0] * h, "fmu_error", str(exc))
         finally:
             bar.close()
         if divergence is None:
@@ -479,7 +547,7 @@ def run_mission(
         "rows": runlog.rows,
         "simulated_time": steps_done * h,
         "diverged": divergence is not None,
-        "divergence": divergence,
+        "divergence": divergence.to_json() if divergence is not None else None,
         "initial_thrust": initial_thrust,
         "initial_thrust_note": "u_0 from doStep(0, h); the plant initialised its solver with it (initial_thrust=None)",
         "plant_loop": plant_loop,
@@ -496,6 +564,7 @@ def run_mission(
             "model_identifier": slave.model_identifier,
             "generation_tool": slave.model_description.generationTool,
             "parameters": {k: v for k, v in params.items()},
+            "gains": gains_used(fmu_path, config),
         },
         "plant": _plant_metadata(plant),
         "versions": _versions(),
@@ -505,13 +574,7 @@ def run_mission(
     json_path.write_text(json.dumps(metadata, indent=2, default=str) + "\n")
     result = RunResult(config, csv_path, json_path, metadata, runlog, timers)
     if divergence is not None:
-        raise SimulationDiverged(
-            config.run_id,
-            float(divergence["time"]),
-            str(divergence["cause"]),
-            str(divergence["detail"]),
-            csv_path,
-        )
+        raise SimulationDiverged(config.run_id, divergence, csv_path)
     return result
 
 

@@ -26,13 +26,11 @@ from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from sim import metrics
-from sim.missions import ALL_RUNS, CONDITIONS, Condition, ControllerName
+from sim.master import SOFTWARE_CAUSES
+from sim.runs import ALL_RUNS, CONDITIONS, Condition, ControllerName
 
 FloatArray = NDArray[np.float64]
 
-#: Software failures, as opposed to a plant that left physics: a run that stopped for one of these is a bug to
-#: fix, and ``python -m sim all`` exits non-zero for it.
-SOFTWARE_CAUSES = frozenset({"fmu_error", "fmu_non_finite_output"})
 
 STYLE: Mapping[str, Mapping[str, object]] = {
     "funnel": {"color": "tab:blue", "label": "funnel MRAC (Thm. IV.1)", "lw": 1.3},

@@ -22,7 +22,7 @@ from sim.master import (
     run_mission,
 )
 from sim.metrics import THRUST_MAX, THRUST_MIN
-from sim.missions import MissionConfig
+from sim.runs import RunConfig
 from sim.vehicle import PayloadParams, VehicleParams
 
 REPO = Path(__file__).resolve().parents[2]
@@ -55,7 +55,7 @@ def fmu() -> Path:
 
 
 def _fly(fmu: Path, out: Path, plant_loop: str = "run", **config: object) -> RunResult:
-    cfg = MissionConfig(**{"duration": 1.0, **config})  # type: ignore[arg-type]
+    cfg = RunConfig(**{"duration": 1.0, **config})  # type: ignore[arg-type]
     return run_mission(
         cfg, fmu_path=fmu, out_dir=out, progress=False, plant_loop=plant_loop
     )
@@ -131,14 +131,14 @@ def test_two_seconds_of_the_mission(
 
 def test_both_plant_loops_give_the_same_run(fmu: Path, tmp_path: Path) -> None:
     a = run_mission(
-        MissionConfig("offnominal", "funnel", duration=0.5),
+        RunConfig("offnominal", "funnel", duration=0.5),
         fmu_path=fmu,
         out_dir=tmp_path / "step",
         progress=False,
         plant_loop="step",
     )
     b = run_mission(
-        MissionConfig("offnominal", "funnel", duration=0.5),
+        RunConfig("offnominal", "funnel", duration=0.5),
         fmu_path=fmu,
         out_dir=tmp_path / "run",
         progress=False,

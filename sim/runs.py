@@ -1,6 +1,6 @@
 """Run configurations of the paper's experiment (§V): which condition, which controller, how long, how fine.
 
-A :class:`MissionConfig` is everything the co-simulation master needs to fly one run: the plant to build (nominal =
+A :class:`RunConfig` is everything the co-simulation master needs to fly one run: the plant to build (nominal =
 X8 alone, offnominal = X8 plus the rope-slung ball the controller knows nothing about), the FMU parameters to set,
 the horizon and the communication step, and the divergence bounds that stop a run that has left physics.
 """
@@ -54,7 +54,7 @@ def _check_choice(name: str, value: str, allowed: tuple[str, ...]) -> None:
 
 
 @dataclass(frozen=True)
-class MissionConfig:
+class RunConfig:
     """One co-simulation run. ``fmu_parameters`` overrides/extends what :meth:`parameters` sets on the FMU."""
 
     condition: Condition
@@ -145,8 +145,3 @@ class MissionConfig:
             },
             "fmu_parameters": self.parameters(),
         }
-
-
-def all_runs(**kwargs: object) -> list[MissionConfig]:
-    """The six runs of ``python -m sim all`` (four paper runs, then the two baselines)."""
-    return [MissionConfig(condition=c, controller=k, **kwargs) for c, k in ALL_RUNS]  # type: ignore[arg-type]
