@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from sim.runs import (
@@ -21,6 +21,8 @@ from sim.runs import (
     DEFAULT_DURATION,
     DEFAULT_ROPE_ELEMENTS,
     DEFAULT_STEP,
+    Condition,
+    ControllerName,
     RunConfig,
 )
 
@@ -32,7 +34,7 @@ EXIT_DIVERGED = 3
 log = logging.getLogger("sim")
 
 
-def _positive_float(name: str) -> type:
+def _positive_float(name: str) -> Callable[[str], float]:
     def parse(text: str) -> float:
         try:
             value = float(text)
@@ -47,10 +49,10 @@ def _positive_float(name: str) -> type:
         return value
 
     parse.__name__ = name  # argparse names the type in its messages
-    return parse  # type: ignore[return-value]
+    return parse
 
 
-def _positive_int(name: str) -> type:
+def _positive_int(name: str) -> Callable[[str], int]:
     def parse(text: str) -> int:
         try:
             value = int(text)
@@ -63,7 +65,7 @@ def _positive_int(name: str) -> type:
         return value
 
     parse.__name__ = name
-    return parse  # type: ignore[return-value]
+    return parse
 
 
 def _add_run_options(p: argparse.ArgumentParser) -> None:
@@ -176,10 +178,12 @@ def _configure_logging(verbose: bool) -> None:
         logging.getLogger(name).setLevel(logging.WARNING)
 
 
-def _config(args: argparse.Namespace, condition: str, controller: str) -> RunConfig:
+def _config(
+    args: argparse.Namespace, condition: Condition, controller: ControllerName
+) -> RunConfig:
     return RunConfig(
-        condition=condition,  # type: ignore[arg-type]
-        controller=controller,  # type: ignore[arg-type]
+        condition=condition,
+        controller=controller,
         duration=args.duration,
         step=args.step,
         rope_elements=args.rope_elements,
@@ -207,31 +211,31 @@ def _fly(args: argparse.Namespace, config: RunConfig) -> int:
     except (FmuNotFoundError, FmuError, OSError) as exc:
         log.error("%s could not be flown: %s", config.run_id, exc)
         return EXIT_SOFTWARE
-    w = result.metadata["wall_time"]
+    rec = result.record
     log.info(
         "%s: %d steps, wall %.2f s (real-time factor %.1f) -> %s",
         config.run_id,
-        result.metadata["steps_completed"],
-        w["total"],  # type: ignore[index]
-        result.metadata["real_time_factor"],
+        rec.steps_completed,
+        result.timers.total,
+        rec.real_time_factor,
         result.csv_path,
     )
     return EXIT_OK
 
 
 def _report(out: Path) -> int:
-    from sim.report import ReportError, build_report
+    from sim.report import build_report
+    from sim.results import ReportError
 
     try:
         rep = build_report(out)
     except (ReportError, OSError) as exc:
         log.error("report failed: %s", exc)
         return EXIT_SOFTWARE
-    claims = rep.summary["claims"]
     verdicts = ", ".join(
-        f"{k} {'holds' if v.get('holds') else 'does NOT hold'}"
-        for k, v in claims.items()
-    )  # type: ignore[union-attr]
+        f"{k} {'holds' if c.holds else 'does NOT hold'}"
+        for k, c in rep.summary.claims.items()
+    )
     print(f"summary: {rep.summary_json} and {rep.summary_md}")
     print(
         f"figures: {rep.figures[0].parent}/ ({', '.join(p.name for p in rep.figures)})"

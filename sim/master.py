@@ -35,6 +35,7 @@ import zipfile
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, is_dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,6 +43,7 @@ from tqdm import tqdm
 
 from sim.fmu_slave import FmuError, FmuSlave
 from sim.plant import PlantDivergence, PlantState, X8Plant
+from sim.run_record import Divergence, FmuRecord, GainsRecord, RunRecord
 from sim.runs import RunConfig
 from sim.vehicle import PayloadParams, VehicleParams
 
@@ -84,43 +86,6 @@ PLANT_COLUMNS: tuple[str, ...] = (
     "plant.rope.tension", "plant.rope.stretch",
 )  # fmt: skip
 """Plant signals at t_k; ball and rope columns are NaN without payload (same header for every run)."""
-
-
-SOFTWARE_CAUSES: frozenset[str] = frozenset({"fmu_error", "fmu_non_finite_output"})
-"""Divergence causes that are software failures (the FMU failed), a bug to fix: ``python -m sim`` exits non-zero for
-them. Every other cause is a plant that left physics, a finding: the plant's (:class:`sim.plant.PlantDivergence`:
-solver failure, non-finite state, rope overstretch, invalid thrust) and the master's own (``below_floor``,
-``error_bound``)."""
-
-
-@dataclass(frozen=True)
-class Divergence:
-    """Why and when a run stopped early, as recorded in the run's JSON (``"divergence"``)."""
-
-    time: float
-    cause: str
-    detail: str
-
-    @property
-    def is_software(self) -> bool:
-        return self.cause in SOFTWARE_CAUSES
-
-    def text(self) -> str:
-        return f"stopped at t = {self.time:.3f} s: {self.cause} ({self.detail})"
-
-    def to_json(self) -> dict[str, object]:
-        return {"time": self.time, "cause": self.cause, "detail": self.detail}
-
-    @classmethod
-    def from_json(cls, d: object) -> Divergence | None:
-        """The sidecar's ``"divergence"`` (None when the run completed); raises ValueError on a malformed one."""
-        if d is None:
-            return None
-        if not isinstance(d, Mapping) or not {"time", "cause", "detail"} <= d.keys():
-            raise ValueError(
-                f"divergence must be null or {{time, cause, detail}}, got {d!r}"
-            )
-        return cls(float(d["time"]), str(d["cause"]), str(d["detail"]))
 
 
 class SimulationDiverged(RuntimeError):
@@ -273,13 +238,18 @@ class RunResult:
     config: RunConfig
     csv_path: Path
     json_path: Path
-    metadata: dict[str, object]
+    record: RunRecord
     log: RunLog
     timers: Timers = field(default_factory=Timers)
 
     @property
+    def metadata(self) -> dict[str, object]:
+        """The run's JSON sidecar as written."""
+        return self.record.to_json()
+
+    @property
     def diverged(self) -> bool:
-        return bool(self.metadata.get("diverged"))
+        return self.record.diverged
 
 
 PlantFactory = Callable[[RunConfig], X8Plant]
@@ -292,10 +262,9 @@ def build_plant(config: RunConfig) -> X8Plant:
     stepped with, which is u_0 from ``doStep(0, h)`` (see the module docstring)."""
     payload = None
     if config.has_payload:
-        payload = replace(
-            PayloadParams(elements=config.rope_elements),
-            **dict(config.payload_overrides),
-        )
+        # field names come from the caller's config; replace() rejects unknown ones with a TypeError naming them
+        overrides: dict[str, Any] = dict(config.payload_overrides)
+        payload = replace(PayloadParams(elements=config.rope_elements), **overrides)
     return X8Plant(
         vehicle=VehicleParams(),
         payload=payload,
@@ -354,8 +323,8 @@ GAINS_DIR = "resources/gains"
 """Where the FMU ships one gains file per controller (``<controller>.json``, used when ``gains_file`` is empty)."""
 
 
-def gains_used(fmu_path: Path | str, config: RunConfig) -> dict[str, object]:
-    """The gains file the run's FMU instance loaded, as ``{"source", "values"}`` (or ``{"source", "error"}``), so
+def gains_used(fmu_path: Path | str, config: RunConfig) -> GainsRecord:
+    """The gains file the run's FMU instance loaded, with its parsed content (or why it could not be read), so
     the report can check the shared-gains premise from the run's JSON without opening the FMU.
 
     ``gains_file`` empty: the shipped ``resources/gains/<controller>.json``; otherwise that path as the FMU resolves
@@ -369,8 +338,10 @@ def gains_used(fmu_path: Path | str, config: RunConfig) -> dict[str, object]:
             with zipfile.ZipFile(fmu_path) as z:
                 values = json.loads(z.read(inside))
     except (OSError, KeyError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
-        return {"source": source, "error": f"cannot read {source}: {exc}"}
-    return {"source": source, "values": values}
+        return GainsRecord(source, error=f"cannot read {source}: {exc}")
+    if not isinstance(values, dict):
+        return GainsRecord(source, error=f"{source} is not a JSON object")
+    return GainsRecord(source, values=values)
 
 
 def _resolve_parameters(
@@ -469,7 +440,7 @@ def run_mission(
         )
         k_box = [0]
 
-        def tick(state: PlantState) -> NDArray[np.float64]:
+        def tick(state: PlantState) -> list[float]:
             """Log the state at t_k, step the FMU, log its outputs, return the thrusts to hold over [t_k, t_k+h]."""
             nonlocal initial_thrust
             k = k_box[0]
@@ -485,11 +456,10 @@ def run_mission(
             iv = slave.get_integer(ints) if ints is not None else None
             t2 = pc()
             runlog.record_fmu(k, reals, iv)
-            thrusts = reals[thrust_idx].copy()
-            if not np.isfinite(thrusts).all():
-                raise _Stop(
-                    t_k, "fmu_non_finite_output", f"motor.thrust = {thrusts.tolist()}"
-                )
+            applied: NDArray[np.float64] = reals[thrust_idx]
+            thrusts: list[float] = applied.tolist()  # a copy the plant may keep
+            if not np.isfinite(applied).all():
+                raise _Stop(t_k, "fmu_non_finite_output", f"motor.thrust = {thrusts}")
             if err_idx is not None and not (reals[err_idx] <= max_err):
                 raise _Stop(
                     t_k,
@@ -497,7 +467,7 @@ def run_mission(
                     f"error.norm = {reals[err_idx]:.4g} > {max_err:g}",
                 )
             if k == 0:
-                initial_thrust = thrusts.tolist()
+                initial_thrust = thrusts
             k_box[0] = k + 1
             if k % 20 == 0:
                 bar.update(20 if k + 20 <= n else n - k)
@@ -540,39 +510,37 @@ def run_mission(
     timers.write = time.perf_counter() - t_w
     timers.total = time.perf_counter() - t_start
     steps_done = k_box[0]
-    metadata: dict[str, object] = {
-        "run": config.run_id,
-        **config.metadata(),
-        "steps_completed": steps_done,
-        "rows": runlog.rows,
-        "simulated_time": steps_done * h,
-        "diverged": divergence is not None,
-        "divergence": divergence.to_json() if divergence is not None else None,
-        "initial_thrust": initial_thrust,
-        "initial_thrust_note": "u_0 from doStep(0, h); the plant initialised its solver with it (initial_thrust=None)",
-        "plant_loop": plant_loop,
-        "csv": str(csv_path),
-        "columns": len(runlog.columns),
-        "wall_time": timers.as_dict(),
-        "real_time_factor": (steps_done * h) / timers.total
+    record = RunRecord(
+        run=config.run_id,
+        config=config.metadata(),
+        steps_completed=steps_done,
+        rows=runlog.rows,
+        simulated_time=steps_done * h,
+        divergence=divergence,
+        initial_thrust=initial_thrust,
+        plant_loop=plant_loop,
+        csv=str(csv_path),
+        columns=len(runlog.columns),
+        wall_time=timers.as_dict(),
+        real_time_factor=(steps_done * h) / timers.total
         if timers.total > 0
         else math.nan,
-        "fmu": {
-            "path": str(fmu_path),
-            "sha256": _sha256(fmu_path),
-            "guid": slave.guid,
-            "model_identifier": slave.model_identifier,
-            "generation_tool": slave.model_description.generationTool,
-            "parameters": {k: v for k, v in params.items()},
-            "gains": gains_used(fmu_path, config),
-        },
-        "plant": _plant_metadata(plant),
-        "versions": _versions(),
-        "git_commit": _git_commit(),
-        "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-    }
-    json_path.write_text(json.dumps(metadata, indent=2, default=str) + "\n")
-    result = RunResult(config, csv_path, json_path, metadata, runlog, timers)
+        fmu=FmuRecord(
+            path=str(fmu_path),
+            sha256=_sha256(fmu_path),
+            guid=slave.guid,
+            model_identifier=slave.model_identifier,
+            generation_tool=slave.model_description.generationTool,
+            parameters=dict(params),
+            gains=gains_used(fmu_path, config),
+        ),
+        plant=_plant_metadata(plant),
+        versions=_versions(),
+        git_commit=_git_commit(),
+        created=time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    )
+    json_path.write_text(json.dumps(record.to_json(), indent=2, default=str) + "\n")
+    result = RunResult(config, csv_path, json_path, record, runlog, timers)
     if divergence is not None:
         raise SimulationDiverged(config.run_id, divergence, csv_path)
     return result

@@ -145,3 +145,12 @@ class RunConfig:
             },
             "fmu_parameters": self.parameters(),
         }
+
+
+def parse_run_id(run_id: str) -> tuple[Condition, ControllerName]:
+    """``"<condition>/<controller>"`` → its parts; raises ValueError naming the valid ids."""
+    for condition, controller in ALL_RUNS:
+        if run_id == f"{condition}/{controller}":
+            return condition, controller
+    valid = ", ".join(f"{c}/{k}" for c, k in ALL_RUNS)
+    raise ValueError(f"unknown run id {run_id!r}; one of {valid}")

@@ -6,6 +6,8 @@ import json
 import math
 import subprocess
 import sys
+import zipfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +15,10 @@ import pytest
 
 from sim import cli, metrics
 from sim.master import PLANT_COLUMNS
+from sim.results import RunData
+from sim.run_record import FmuRecord, GainsRecord, RunRecord
+from sim.runs import parse_run_id
+from sim.summary import shared_gains_check
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -240,11 +246,10 @@ def test_report_names_a_corrupt_csv(
     assert str(path) in caplog.text
 
 
-def _fake_fmu(path: Path, classical_kp: float) -> Path:
-    import zipfile
-
+def _gains(classical_kp: float) -> dict[str, dict[str, object]]:
+    """Gains files of two controllers that share all but ``classical_kp`` (and their own blocks)."""
     common = {"outer": {"k_p": [5.0, 5.0, 6.0]}, "mixer": {"thrust_max": 10.625}}
-    files = {
+    return {
         "funnel": {"controller": "funnel", **common, "funnel": {"eta_max": 0.5}},
         "classical": {
             "controller": "classical",
@@ -252,31 +257,60 @@ def _fake_fmu(path: Path, classical_kp: float) -> Path:
             "mixer": common["mixer"],
         },
     }
-    with zipfile.ZipFile(path, "w") as z:
-        for name, content in files.items():
+
+
+def _run_with_gains(rid: str, gains: GainsRecord | None) -> RunData:
+    condition, controller = parse_run_id(rid)
+    record = RunRecord.from_json({"run": rid})
+    fmu = FmuRecord("F.fmu", "abc", None, None, None, {}, gains)
+    return RunData(condition, controller, {}, replace(record, fmu=fmu), Path("x.csv"))
+
+
+def test_the_master_records_the_gains_the_fmu_ships_for_the_controller(
+    tmp_path: Path,
+) -> None:
+    from sim.master import gains_used
+    from sim.runs import RunConfig
+
+    fmu = tmp_path / "F.fmu"
+    with zipfile.ZipFile(fmu, "w") as z:
+        for name, content in _gains(5.5).items():
             z.writestr(f"resources/gains/{name}.json", json.dumps(content))
-    return path
+    got = gains_used(fmu, RunConfig("nominal", "classical"))
+    assert got == GainsRecord(
+        "resources/gains/classical.json", values=_gains(5.5)["classical"]
+    )
+    missing = gains_used(fmu, RunConfig("nominal", "baseline"))
+    assert missing.values is None and missing.error is not None
+    assert "resources/gains/baseline.json" in missing.error
 
 
 @pytest.mark.parametrize(("kp", "identical"), [(5.0, True), (5.5, False)])
-def test_shared_gains_are_checked_in_the_flown_fmu(
-    tmp_path: Path, kp: float, identical: bool
+def test_shared_gains_are_checked_on_the_recorded_gains(
+    kp: float, identical: bool
 ) -> None:
-    from sim.report import RunData, shared_gains_check
-
-    fmu = _fake_fmu(tmp_path / "F.fmu", kp)
-    meta = {
-        "fmu": {
-            "path": str(fmu),
-            "sha256": "abc",
-            "parameters": {"controller": "funnel"},
-        }
-    }
     runs = {
-        rid: RunData(rid.split("/")[0], rid.split("/")[1], {}, meta, tmp_path / "x.csv")  # type: ignore[arg-type]
-        for rid in ("nominal/funnel", "nominal/classical")
+        rid: _run_with_gains(
+            rid,
+            GainsRecord(
+                f"resources/gains/{rid.split('/')[1]}.json",
+                values=_gains(kp)[rid.split("/")[1]],
+            ),
+        )
+        for rid in ("nominal/funnel", "nominal/classical", "offnominal/funnel")
     }
     check = shared_gains_check(runs)
-    assert check["same_fmu"] is True
-    assert check["identical"] is identical
-    assert check["differences"] == ([] if identical else ["/outer/k_p"])
+    assert check.same_fmu is True
+    assert check.identical is identical
+    assert check.files == [
+        "resources/gains/classical.json",
+        "resources/gains/funnel.json",
+    ]
+    assert check.differences == ([] if identical else ["/outer/k_p"])
+
+
+def test_shared_gains_of_runs_that_recorded_none_are_undecided() -> None:
+    runs = {"nominal/funnel": _run_with_gains("nominal/funnel", None)}
+    check = shared_gains_check(runs)
+    assert check.identical is None
+    assert check.reason is not None and "rerun" in check.reason

@@ -22,7 +22,7 @@ from sim.master import (
     run_mission,
 )
 from sim.metrics import THRUST_MAX, THRUST_MIN
-from sim.runs import RunConfig
+from sim.runs import Condition, ControllerName, RunConfig
 from sim.vehicle import PayloadParams, VehicleParams
 
 REPO = Path(__file__).resolve().parents[2]
@@ -54,10 +54,9 @@ def fmu() -> Path:
     return FMU
 
 
-def _fly(fmu: Path, out: Path, plant_loop: str = "run", **config: object) -> RunResult:
-    cfg = RunConfig(**{"duration": 1.0, **config})  # type: ignore[arg-type]
+def _fly(fmu: Path, out: Path, config: RunConfig, plant_loop: str = "run") -> RunResult:
     return run_mission(
-        cfg, fmu_path=fmu, out_dir=out, progress=False, plant_loop=plant_loop
+        config, fmu_path=fmu, out_dir=out, progress=False, plant_loop=plant_loop
     )
 
 
@@ -70,11 +69,9 @@ def _csv(path: Path) -> dict[str, np.ndarray]:
 @pytest.mark.parametrize("controller", ["funnel", "classical", "baseline"])
 @pytest.mark.parametrize("condition", ["nominal", "offnominal"])
 def test_two_seconds_of_the_mission(
-    fmu: Path, tmp_path: Path, condition: str, controller: str
+    fmu: Path, tmp_path: Path, condition: Condition, controller: ControllerName
 ) -> None:
-    result = _fly(
-        fmu, tmp_path, condition=condition, controller=controller, duration=2.0
-    )
+    result = _fly(fmu, tmp_path, RunConfig(condition, controller, duration=2.0))
     assert result.csv_path == tmp_path / condition / f"{controller}.csv"
     cols = _csv(result.csv_path)
     for name in (*PLANT_COLUMNS, *FMU_OUTPUTS):
@@ -157,10 +154,8 @@ def test_error_bound_stops_the_run_naming_time_and_cause(
         _fly(
             fmu,
             tmp_path,
+            RunConfig("nominal", "funnel", duration=1.0, max_error_norm=0.05),
             plant_loop,
-            condition="nominal",
-            controller="funnel",
-            max_error_norm=0.05,
         )
     err = exc.value
     assert err.cause == "error_bound"
@@ -186,10 +181,8 @@ def test_plant_divergence_keeps_the_partial_log(
         _fly(
             fmu,
             tmp_path,
+            RunConfig("offnominal", "classical", duration=1.0, max_rope_strain=1e-7),
             plant_loop,
-            condition="offnominal",
-            controller="classical",
-            max_rope_strain=1e-7,
         )
     err = exc.value
     assert err.cause == "rope_overstretch"
@@ -210,9 +203,12 @@ def test_a_bad_fmu_parameter_is_refused_with_its_name(
         _fly(
             fmu,
             tmp_path,
-            condition="nominal",
-            controller="funnel",
-            fmu_parameters={"funnel.delta1": -1.0},
+            RunConfig(
+                "nominal",
+                "funnel",
+                duration=1.0,
+                fmu_parameters={"funnel.delta1": -1.0},
+            ),
         )
     assert "delta1" in str(exc.value)
     # the FMU's own log message reached Python logging
@@ -229,9 +225,12 @@ def test_unknown_parameter_is_refused_before_flying(fmu: Path, tmp_path: Path) -
         _fly(
             fmu,
             tmp_path,
-            condition="nominal",
-            controller="funnel",
-            fmu_parameters={"funnel.nonsense": 1.0},
+            RunConfig(
+                "nominal",
+                "funnel",
+                duration=1.0,
+                fmu_parameters={"funnel.nonsense": 1.0},
+            ),
         )
 
 

@@ -3,14 +3,34 @@
 from __future__ import annotations
 
 import math
+from typing import TypeVar
 
 import numpy as np
 import pytest
 
 from sim import metrics
-from sim.metrics import RunSummary, evaluate_claims
+from sim.claims import (
+    Claim,
+    FunnelBeatsClassical,
+    FunnelConstraint,
+    NotDecided,
+    OffnominalBeatsNominal,
+    RequestedThrustInBand,
+    RunSummary,
+    evaluate_claims,
+)
 
 H = 0.005
+
+
+C = TypeVar("C", bound=Claim)
+
+
+def _kind(claims: dict[str, Claim], cid: str, kind: type[C]) -> C:
+    """The claim, asserted to be of the kind its outcome implies (decided on numbers, or not decided and why)."""
+    c = claims[cid]
+    assert isinstance(c, kind), f"{cid} is {c!r}"
+    return c
 
 
 def _t(duration: float = 4.0) -> np.ndarray:
@@ -62,23 +82,23 @@ def test_band_fraction_counts_steps_with_any_motor_outside() -> None:
     r = _requested(t, [1, 2])
     r[2, 5] = 0.1  # same step, second motor: one step, two motor samples
     stats = metrics.thrust_band_stats(t, r)
-    assert stats["samples"] == 10
-    assert stats["violating_steps"] == 2
-    assert stats["violating_motor_samples"] == 3
-    assert stats["saturated_fraction"] == pytest.approx(0.2)
-    assert stats["within_band"] is False
-    assert stats["requested_max"] == 12.0 and stats["requested_min"] == 0.1
-    assert stats["first_violation_time"] == pytest.approx(t[1])
-    assert stats["last_violation_time"] == pytest.approx(t[2])
+    assert stats.samples == 10
+    assert stats.violating_steps == 2
+    assert stats.violating_motor_samples == 3
+    assert stats.saturated_fraction == pytest.approx(0.2)
+    assert stats.within_band is False
+    assert stats.requested_max == 12.0 and stats.requested_min == 0.1
+    assert stats.first_violation_time == pytest.approx(t[1])
+    assert stats.last_violation_time == pytest.approx(t[2])
     after = metrics.thrust_band_stats(t, r, t_from=0.015)
-    assert after["samples"] == 7 and after["within_band"] is True
-    assert after["saturated_fraction"] == 0.0
-    assert after["first_violation_time"] is None
+    assert after.samples == 7 and after.within_band is True
+    assert after.saturated_fraction == 0.0
+    assert after.first_violation_time is None
 
 
 def test_band_edges_are_inside() -> None:
     r = np.array([[metrics.THRUST_MIN] * 4 + [metrics.THRUST_MAX] * 4])
-    assert metrics.thrust_band_stats([0.0], r)["within_band"] is True
+    assert metrics.thrust_band_stats([0.0], r).within_band is True
 
 
 def synthetic_log(
@@ -120,23 +140,20 @@ def synthetic_log(
 def test_run_metrics_of_a_known_run() -> None:
     log = synthetic_log(error=0.05, bad_thrust_steps=(3, 4))
     m = metrics.run_metrics(log, wall_time=1.5)
-    assert m["samples"] == 801 and m["t_end"] == pytest.approx(4.0)
-    err = m["error"]
-    assert err["rms"] == pytest.approx(0.05) and err["max"] == pytest.approx(0.05)
-    assert err["l2"] == pytest.approx(0.05 * 2.0)
-    assert err["l2_after_cut"] == pytest.approx(0.05 * math.sqrt(2.0))
-    assert m["user_error"]["rms"] == pytest.approx(0.1)
-    th = m["thrust"]
-    assert th["applied_max"] == metrics.THRUST_MAX and th["requested_max"] == 12.0
-    assert (
-        th["whole_run"]["violating_steps"] == 2
-        and th["whole_run"]["within_band"] is False
-    )
-    assert th["after_transient"]["within_band"] is True  # steps 3, 4 are before 0.5 s
-    assert th["total_min"] == pytest.approx(19.86)
-    assert m["min_H"] == pytest.approx(0.5 - 0.0025)
-    assert m["funnel_margin"]["violations"] == 0
-    assert m["wall_time"] == 1.5
+    assert m.samples == 801 and m.t_end == pytest.approx(4.0)
+    err = m.error
+    assert err.rms == pytest.approx(0.05) and err.max == pytest.approx(0.05)
+    assert err.l2 == pytest.approx(0.05 * 2.0)
+    assert err.l2_after_cut == pytest.approx(0.05 * math.sqrt(2.0))
+    assert m.user_error.rms == pytest.approx(0.1)
+    th = m.thrust
+    assert th.applied_max == metrics.THRUST_MAX and th.requested_max == 12.0
+    assert th.whole_run.violating_steps == 2 and th.whole_run.within_band is False
+    assert th.after_transient.within_band is True  # steps 3, 4 are before 0.5 s
+    assert th.total_min == pytest.approx(19.86)
+    assert m.min_H == pytest.approx(0.5 - 0.0025)
+    assert m.funnel_margin is not None and m.funnel_margin.violations == 0
+    assert m.wall_time == 1.5
 
 
 def test_run_metrics_drop_a_trailing_nan_row() -> None:
@@ -148,16 +165,17 @@ def test_run_metrics_drop_a_trailing_nan_row() -> None:
                 math.nan
             )  # the row of a divergence: plant logged, FMU outputs missing
     m = metrics.run_metrics(log)
-    assert m["samples"] == log["time"].size - 1
-    assert math.isfinite(m["error"]["l2"])
+    assert m.samples == log["time"].size - 1
+    assert math.isfinite(m.error.l2)
 
 
 def test_funnel_margin_reports_the_violation() -> None:
     m = metrics.run_metrics(synthetic_log(margin_dip=0.01))
-    fm = m["funnel_margin"]
-    assert fm["violations"] == 1
-    assert fm["min"] == pytest.approx(-0.01)
-    assert fm["time_of_min"] == pytest.approx(2.0)
+    fm = m.funnel_margin
+    assert fm is not None
+    assert fm.violations == 1
+    assert fm.min == pytest.approx(-0.01)
+    assert fm.time_of_min == pytest.approx(2.0)
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -186,26 +204,29 @@ def paper_runs(**override: RunSummary) -> dict[str, RunSummary]:
 
 def test_all_claims_hold_on_a_good_experiment() -> None:
     claims = evaluate_claims(paper_runs())
-    assert {k: c["holds"] for k, c in claims.items()} == dict.fromkeys(
+    assert {k: c.holds for k, c in claims.items()} == dict.fromkeys(
         ("C1", "C2", "C3", "C4", "C5"), True
     )
-    assert claims["C1"]["rms"] == {
+    assert _kind(claims, "C1", FunnelBeatsClassical).rms.to_json() == {
         "funnel": pytest.approx(0.02),
         "classical": pytest.approx(0.04),
         "holds": True,
     }
-    assert claims["C3"]["cut"] == metrics.L2_TRANSIENT_CUT
-    assert claims["C3"]["curve_reading"]["below_at_every_t_after_cut"] is True
-    assert claims["C4"]["transient_cut"] == metrics.THRUST_TRANSIENT_CUT
-    assert claims["C5"]["min_margin"] == pytest.approx(0.5 - 0.03**2)
+    c3 = _kind(claims, "C3", OffnominalBeatsNominal)
+    assert c3.cut == metrics.L2_TRANSIENT_CUT
+    assert c3.curve_reading.below_at_every_t_after_cut is True
+    c4 = _kind(claims, "C4", RequestedThrustInBand)
+    assert c4.transient_cut == metrics.THRUST_TRANSIENT_CUT
+    c5 = _kind(claims, "C5", FunnelConstraint)
+    assert c5.min_margin == pytest.approx(0.5 - 0.03**2)
 
 
 def test_c1_fails_when_the_funnel_error_is_larger() -> None:
     runs = paper_runs(**{"nominal/funnel": _summary(synthetic_log(error=0.05))})
-    c1 = evaluate_claims(runs)["C1"]
-    assert c1["holds"] is False
-    assert c1["rms"]["holds"] is False and c1["l2"]["holds"] is False
-    assert c1["user_error"]["funnel_smaller_on_both"] is False
+    c1 = _kind(evaluate_claims(runs), "C1", FunnelBeatsClassical)
+    assert c1.holds is False
+    assert c1.rms.holds is False and c1.l2.holds is False
+    assert c1.user_error.funnel_smaller_on_both is False
 
 
 def test_c1_needs_both_rms_and_l2() -> None:
@@ -213,9 +234,10 @@ def test_c1_needs_both_rms_and_l2() -> None:
     short_classical = _summary(
         synthetic_log(duration=0.5, error=0.04, with_funnel=False)
     )
-    c1 = evaluate_claims(paper_runs(**{"nominal/classical": short_classical}))["C1"]
-    assert c1["rms"]["holds"] is True and c1["l2"]["holds"] is False
-    assert c1["holds"] is False
+    claims = evaluate_claims(paper_runs(**{"nominal/classical": short_classical}))
+    c1 = _kind(claims, "C1", FunnelBeatsClassical)
+    assert c1.rms.holds is True and c1.l2.holds is False
+    assert c1.holds is False
 
 
 def test_a_diverged_run_voids_its_claims_with_the_reason() -> None:
@@ -228,17 +250,14 @@ def test_a_diverged_run_voids_its_claims_with_the_reason() -> None:
         }
     )
     claims = evaluate_claims(runs)
-    assert claims["C2"]["holds"] is False and why in claims["C2"]["reason"]
-    assert (
-        claims["C4"]["holds"] is False
-        and "offnominal/classical" in claims["C4"]["reason"]
-    )
+    c2 = _kind(claims, "C2", NotDecided)
+    assert c2.holds is False and why in c2.reason
+    c4 = _kind(claims, "C4", NotDecided)
+    assert c4.holds is False and "offnominal/classical" in c4.reason
     # claims that do not involve the diverged run are still decided on the numbers
-    assert (
-        claims["C1"]["holds"] is True
-        and claims["C3"]["holds"] is True
-        and claims["C5"]["holds"] is True
-    )
+    assert _kind(claims, "C1", FunnelBeatsClassical).holds is True
+    assert _kind(claims, "C3", OffnominalBeatsNominal).holds is True
+    assert _kind(claims, "C5", FunnelConstraint).holds is True
 
 
 def test_a_missing_run_is_named() -> None:
@@ -246,9 +265,10 @@ def test_a_missing_run_is_named() -> None:
     del runs["offnominal/funnel"]
     claims = evaluate_claims(runs)
     for cid in ("C2", "C3", "C4", "C5"):
-        assert claims[cid]["holds"] is False
-        assert "missing runs: offnominal/funnel" in claims[cid]["reason"]
-    assert claims["C1"]["holds"] is True
+        c = _kind(claims, cid, NotDecided)
+        assert c.holds is False
+        assert "missing runs: offnominal/funnel" in c.reason
+    assert claims["C1"].holds is True
 
 
 def test_c3_compares_the_l2_after_the_cut() -> None:
@@ -256,22 +276,19 @@ def test_c3_compares_the_l2_after_the_cut() -> None:
     log = synthetic_log(error=0.03)
     log["error.norm"] = np.where(log["time"] < 1.0, 0.5, 0.03)
     runs = paper_runs(**{"offnominal/funnel": _summary(log)})
-    c3 = evaluate_claims(runs)["C3"]
-    assert c3["holds"] is True  # after 2 s: 0.03 < 0.04
-    assert (
-        c3["l2_whole_run"]["offnominal/funnel"]
-        > c3["l2_whole_run"]["nominal/classical"]
-    )
-    cr = c3["curve_reading"]
-    assert (
-        cr["below_at_every_t_after_cut"] is False
-    )  # the L2-from-0 curve still carries the take-off
-    assert 0.0 <= cr["fraction_of_time_below"] < 1.0
+    c3 = _kind(evaluate_claims(runs), "C3", OffnominalBeatsNominal)
+    assert c3.holds is True  # after 2 s: 0.03 < 0.04
+    assert c3.l2_whole_run["offnominal/funnel"] > c3.l2_whole_run["nominal/classical"]
+    cr = c3.curve_reading
+    # the L2-from-0 curve still carries the take-off
+    assert cr.below_at_every_t_after_cut is False
+    assert cr.fraction_of_time_below is not None
+    assert 0.0 <= cr.fraction_of_time_below < 1.0
 
 
 def test_c3_fails_when_the_offnominal_funnel_is_worse() -> None:
     runs = paper_runs(**{"offnominal/funnel": _summary(synthetic_log(error=0.06))})
-    assert evaluate_claims(runs)["C3"]["holds"] is False
+    assert _kind(evaluate_claims(runs), "C3", OffnominalBeatsNominal).holds is False
 
 
 def test_c4_separates_the_whole_run_from_after_the_transient() -> None:
@@ -282,43 +299,44 @@ def test_c4_separates_the_whole_run_from_after_the_transient() -> None:
             )
         }
     )
-    c4 = evaluate_claims(runs)["C4"]
-    assert c4["holds"] is False
-    assert c4["holds_after_transient"] is True
-    whole = c4["runs"]["nominal/funnel"]["whole_run"]
-    assert whole["violating_steps"] == 3
-    assert whole["saturated_fraction"] == pytest.approx(3 / 801)
+    c4 = _kind(evaluate_claims(runs), "C4", RequestedThrustInBand)
+    assert c4.holds is False
+    assert c4.holds_after_transient is True
+    whole = c4.runs["nominal/funnel"].whole_run
+    assert whole.violating_steps == 3
+    assert whole.saturated_fraction == pytest.approx(3 / 801)
 
 
 def test_c4_fails_after_the_transient_too_when_a_late_request_leaves_the_band() -> None:
     late = synthetic_log(error=0.02, bad_thrust_steps=(600,))
-    c4 = evaluate_claims(paper_runs(**{"offnominal/funnel": _summary(late)}))["C4"]
-    assert c4["holds"] is False and c4["holds_after_transient"] is False
+    claims = evaluate_claims(paper_runs(**{"offnominal/funnel": _summary(late)}))
+    c4 = _kind(claims, "C4", RequestedThrustInBand)
+    assert c4.holds is False and c4.holds_after_transient is False
 
 
 def test_c5_fails_on_a_single_step_outside_the_funnel() -> None:
     runs = paper_runs(
         **{"offnominal/funnel": _summary(synthetic_log(error=0.03, margin_dip=1e-4))}
     )
-    c5 = evaluate_claims(runs)["C5"]
-    assert c5["holds"] is False
-    assert c5["runs"]["offnominal/funnel"]["violations"] == 1
-    assert c5["runs"]["nominal/funnel"]["holds"] is True
+    c5 = _kind(evaluate_claims(runs), "C5", FunnelConstraint)
+    assert c5.holds is False
+    assert c5.runs["offnominal/funnel"].violations == 1
+    assert c5.runs["nominal/funnel"].holds is True
 
 
 def test_c5_needs_the_funnel_columns() -> None:
     runs = paper_runs(
         **{"nominal/funnel": _summary(synthetic_log(error=0.02, with_funnel=False))}
     )
-    c5 = evaluate_claims(runs)["C5"]
-    assert c5["holds"] is False and "funnel.weighted_error" in c5["reason"]
+    c5 = _kind(evaluate_claims(runs), "C5", NotDecided)
+    assert c5.holds is False and "funnel.weighted_error" in c5.reason
 
 
 def test_eta_case_shares() -> None:
     log = synthetic_log(duration=0.995)  # 200 samples
     log["funnel.case"] = np.repeat([2.0, 4.0], [150, 50])
     m = metrics.run_metrics(log)
-    assert m["eta_case_fraction"] == {"2": 0.75, "4": 0.25}
+    assert m.eta_case_fraction == {"2": 0.75, "4": 0.25}
 
 
 def test_c3_is_undecided_when_a_run_ends_before_the_cut() -> None:
@@ -329,5 +347,5 @@ def test_c3_is_undecided_when_a_run_ends_before_the_cut() -> None:
             )
         }
     )
-    c3 = evaluate_claims(runs)["C3"]
-    assert c3["holds"] is False and "ends before" in c3["reason"]
+    c3 = _kind(evaluate_claims(runs), "C3", NotDecided)
+    assert c3.holds is False and "ends before" in c3.reason

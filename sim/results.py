@@ -1,0 +1,116 @@
+"""The runs as the master wrote them (``<out>/<condition>/<controller>.csv`` + ``.json``), read back for the report.
+
+Missing runs are None, never invented; a file that cannot be read is a :class:`ReportError` naming it.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sim.metrics import ERROR
+from sim.run_record import Divergence, RunRecord
+from sim.runs import ALL_RUNS, Condition, ControllerName
+
+FloatArray = NDArray[np.float64]
+
+
+class ReportError(RuntimeError):
+    """The results directory cannot be reported on (nothing there, or a file that cannot be read)."""
+
+
+@dataclass
+class RunData:
+    """One run as written by the master: its columns and its JSON sidecar."""
+
+    condition: Condition
+    controller: ControllerName
+    columns: dict[str, FloatArray]
+    record: RunRecord
+    csv_path: Path
+
+    @property
+    def run_id(self) -> str:
+        return f"{self.condition}/{self.controller}"
+
+    @property
+    def diverged(self) -> bool:
+        return self.record.diverged
+
+    @property
+    def divergence(self) -> Divergence | None:
+        return self.record.divergence
+
+    @property
+    def failure_is_software(self) -> bool:
+        d = self.record.divergence
+        return d is not None and d.is_software
+
+    def col(self, name: str) -> FloatArray:
+        return self.columns[name]
+
+    def has(self, name: str) -> bool:
+        return name in self.columns
+
+    @property
+    def time(self) -> FloatArray:
+        return self.columns["time"]
+
+    def valid_error(self) -> tuple[FloatArray, FloatArray]:
+        """(t, ‖e‖) without the rows where either is NaN (a diverged last row)."""
+        t, e = self.time, self.col(ERROR)
+        ok = np.isfinite(t) & np.isfinite(e)
+        return t[ok], e[ok]
+
+
+def read_csv(path: Path) -> dict[str, FloatArray]:
+    """Columns of a master CSV by header name. Raises :class:`ReportError` naming the file on a bad file."""
+    try:
+        with path.open() as fh:
+            header = fh.readline().strip()
+            if not header:
+                raise ReportError(f"{path} is empty (no header line); rerun the run")
+            names = header.split(",")
+            data = np.loadtxt(fh, delimiter=",", ndmin=2)
+    except (OSError, ValueError) as exc:
+        raise ReportError(f"cannot read {path}: {exc}; rerun the run") from exc
+    if data.size and data.shape[1] != len(names):
+        raise ReportError(
+            f"{path}: {data.shape[1]} values per row but {len(names)} header names; rerun the run"
+        )
+    if not data.size:
+        data = np.zeros((0, len(names)))
+    return {n: data[:, i] for i, n in enumerate(names)}
+
+
+def load_run(
+    out_dir: Path, condition: Condition, controller: ControllerName
+) -> RunData | None:
+    """The run's CSV + sidecar, or None when it was not run."""
+    csv_path = out_dir / condition / f"{controller}.csv"
+    json_path = csv_path.with_suffix(".json")
+    if not csv_path.is_file():
+        return None
+    if not json_path.is_file():
+        raise ReportError(f"{csv_path} has no sidecar {json_path.name}; rerun the run")
+    try:
+        raw = json.loads(json_path.read_text())
+        if not isinstance(raw, dict):
+            raise ValueError("not a JSON object")
+        record = RunRecord.from_json(raw)
+    except (OSError, ValueError) as exc:  # json.JSONDecodeError is a ValueError
+        raise ReportError(f"cannot read {json_path}: {exc}; rerun the run") from exc
+    return RunData(condition, controller, read_csv(csv_path), record, csv_path)
+
+
+def load_runs(out_dir: Path) -> dict[str, RunData]:
+    runs: dict[str, RunData] = {}
+    for condition, controller in ALL_RUNS:
+        run = load_run(out_dir, condition, controller)
+        if run is not None:
+            runs[run.run_id] = run
+    return runs
