@@ -8,7 +8,7 @@ FMU := build/FunnelMRAC.fmu
 # Debian packages the Python wheels need at run time; installed only when missing (CI runs as root).
 DEBS := libgl1 # exudyn's wheel links libGL.so.1 (-> libGLX, libX11) even when nothing is drawn
 
-.PHONY: all debs venv fmu sim test rust-test rust-lint fmu-check py-test py-lint bench clean
+.PHONY: all debs venv fmu sim test rust-test rust-lint fmu-check py-test py-lint py-typecheck bench clean
 
 all: fmu
 
@@ -20,10 +20,12 @@ debs:
 	  else sudo apt-get update -qq && sudo apt-get install -y -qq $$missing; fi; \
 	fi
 
+# The pins (requirements.txt), then this checkout as an editable package (pyproject.toml): `python -m sim` and the
+# console script `funnel-sim` both run the working tree.
 venv: debs $(VENV)/.installed
-$(VENV)/.installed: sim/requirements.txt
+$(VENV)/.installed: sim/requirements.txt pyproject.toml
 	python3 -m venv $(VENV)
-	$(VENV)/bin/pip install --disable-pip-version-check -q -r sim/requirements.txt
+	$(VENV)/bin/pip install --disable-pip-version-check -q -r sim/requirements.txt -e .
 	touch $@
 
 # Release build of the cdylib, then the packager (fmu/src/bin/package-fmu.rs) zips modelDescription.xml,
@@ -48,10 +50,14 @@ py-lint: venv
 	$(VENV)/bin/ruff check sim bench tests/python
 	$(VENV)/bin/ruff format --check sim bench tests/python
 
+# mypy's configuration (strictness, the files it checks) is in pyproject.toml.
+py-typecheck: venv
+	$(VENV)/bin/mypy
+
 py-test: venv fmu
 	$(PY) -m pytest -q tests/python
 
-test: rust-lint rust-test fmu-check py-lint py-test
+test: rust-lint rust-test fmu-check py-lint py-typecheck py-test
 
 sim: venv fmu
 	$(PY) -m sim all
