@@ -126,8 +126,10 @@ def _add_common(p: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    # the console script names itself; everything else (python -m sim, tests) is the module
+    prog = "funnel-sim" if Path(sys.argv[0]).name == "funnel-sim" else "python -m sim"
     parser = argparse.ArgumentParser(
-        prog="python -m sim",
+        prog=prog,
         description="Fly the FunnelMRAC FMU on the exudyn X8 plant and report the paper's experiment.",
         epilog="Exit status: 0 done (failing claims are findings), 1 software failure, 2 bad input, "
         "3 (run) the run diverged.",

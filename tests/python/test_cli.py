@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 import math
 import subprocess
 import sys
+import tomllib
 import zipfile
 from dataclasses import replace
 from pathlib import Path
@@ -50,6 +52,12 @@ def test_module_entry_point() -> None:
     )
     assert proc.returncode == 0, proc.stderr
     assert "{run,all,report}" in proc.stdout
+
+
+def test_the_console_script_is_the_command_line() -> None:
+    project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
+    module, _, attr = project["scripts"]["funnel-sim"].partition(":")
+    assert getattr(importlib.import_module(module), attr) is cli.main
 
 
 @pytest.mark.parametrize(
