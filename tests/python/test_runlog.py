@@ -1,0 +1,79 @@
+"""The master's per-step log: rows land where the header says, and the CSV has the bytes ``np.savetxt`` wrote."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from sim.master import PLANT_COLUMNS, RunLog
+from sim.plant import PlantState
+
+
+def _awkward_values(rng: np.random.Generator, shape: tuple[int, int]) -> np.ndarray:
+    """Every kind of value %.10g formats differently: signs, zeros, NaN/Inf, integers, tiny, huge, round-offs."""
+    mags = 10.0 ** rng.integers(-20, 20, size=shape)
+    data = rng.standard_normal(shape) * mags
+    specials = [0.0, -0.0, np.nan, np.inf, -np.inf, 1.0, 3.0, 1e10, 9999999999.5]
+    specials += [
+        0.1 + 0.2,
+        1e-5,
+        123456789012.0,
+        1e-300,
+        5e-324,
+        1.7976931348623157e308,
+    ]
+    flat = data.ravel()
+    flat[: len(specials)] = specials
+    flat[len(specials) :: 7] = np.round(flat[len(specials) :: 7])
+    return data
+
+
+def test_the_csv_has_the_bytes_of_savetxt(tmp_path: Path) -> None:
+    names = [f"out{i}" for i in range(12)]
+    log = RunLog(2500, names, ["case"])  # more rows than one write block
+    data = _awkward_values(np.random.default_rng(7), log.data.shape)
+    log.data[:] = data
+    log.rows = 2345  # a diverged run: only the filled rows are written
+    ours, theirs = tmp_path / "a.csv", tmp_path / "b.csv"
+    log.write_csv(ours)
+    np.savetxt(
+        theirs,
+        data[: log.rows],
+        delimiter=",",
+        header=",".join(log.columns),
+        comments="",
+        fmt="%.10g",
+    )
+    assert ours.read_bytes() == theirs.read_bytes()
+    assert not ours.with_suffix(".csv.tmp").exists()
+
+
+def test_an_empty_log_is_the_header_alone(tmp_path: Path) -> None:
+    log = RunLog(10, ["a"])
+    log.write_csv(tmp_path / "x.csv")
+    assert (tmp_path / "x.csv").read_text() == ",".join(log.columns) + "\n"
+
+
+def test_a_row_holds_the_state_then_the_outputs() -> None:
+    log = RunLog(3, ["r1", "r2"], ["i1"])
+    state = PlantState(
+        time=0.01,
+        position=np.array([1.0, 2.0, 3.0]),
+        velocity=np.array([4.0, 5.0, 6.0]),
+        quaternion=np.array([1.0, 0.0, 0.0, 0.0]),
+        omega=np.array([7.0, 8.0, 9.0]),
+        com_position=np.array([1.5, 2.5, 3.5]),
+        ball_position=None,
+        rope_tension=None,
+        rope_stretch=None,
+    )
+    log.record_plant(1, state)
+    log.record_fmu(1, np.array([0.5, 0.25]), np.array([3], dtype=np.int32))
+    assert log.rows == 2
+    row = dict(zip(log.columns, log.data[1].tolist(), strict=True))
+    assert row["time"] == 0.01 and row["plant.pos.z"] == 3.0
+    assert row["plant.euler.roll"] == 0.0 and row["plant.omega.x"] == 7.0
+    assert np.isnan(row["plant.ball.x"]) and np.isnan(row["plant.rope.tension"])
+    assert row["r2"] == 0.25 and row["i1"] == 3.0
+    assert len(PLANT_COLUMNS) == log.columns.index("r1")
