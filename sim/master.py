@@ -32,7 +32,7 @@ import subprocess
 import sys
 import time
 import zipfile
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, is_dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -44,6 +44,7 @@ from tqdm import tqdm
 from sim.fmu_slave import FmuError, FmuSlave
 from sim.plant import PlantDivergence, PlantState, X8Plant
 from sim.run_record import Divergence, FmuRecord, GainsRecord, RunRecord
+from sim.runlog import RunLog
 from sim.runs import RunConfig
 from sim.vehicle import PayloadParams, VehicleParams
 
@@ -73,19 +74,6 @@ FMU_LOG_CATEGORIES: Mapping[str, tuple[str, ...] | None] = {
     "off": None,
 }
 """fmu_logging choice → fmi2SetDebugLogging categories (None: instantiate with loggingOn = false)."""
-
-PLANT_COLUMNS: tuple[str, ...] = (
-    "time",
-    "plant.pos.x", "plant.pos.y", "plant.pos.z",
-    "plant.vel.x", "plant.vel.y", "plant.vel.z",
-    "plant.quat.w", "plant.quat.x", "plant.quat.y", "plant.quat.z",
-    "plant.euler.roll", "plant.euler.pitch", "plant.euler.yaw",
-    "plant.omega.x", "plant.omega.y", "plant.omega.z",
-    "plant.com.x", "plant.com.y", "plant.com.z",
-    "plant.ball.x", "plant.ball.y", "plant.ball.z",
-    "plant.rope.tension", "plant.rope.stretch",
-)  # fmt: skip
-"""Plant signals at t_k; ball and rope columns are NaN without payload (same header for every run)."""
 
 
 class SimulationDiverged(RuntimeError):
@@ -117,91 +105,6 @@ class _Stop(Exception):
     def __init__(self, time: float, cause: str, detail: str) -> None:
         super().__init__(detail)
         self.divergence = Divergence(time, cause, detail)
-
-
-def quaternion_to_euler(
-    q: Sequence[float] | NDArray[np.float64],
-) -> tuple[float, float, float]:
-    """3-2-1 Euler angles (roll φ, pitch θ, yaw ψ) of a unit quaternion (w, x, y, z), body → NED (reference §1)."""
-    # tolist() gives plain floats at once; iterating an ndarray would box every component as a numpy scalar
-    w, x, y, z = np.asarray(q, dtype=np.float64).tolist()
-    n = math.sqrt(w * w + x * x + y * y + z * z) or 1.0
-    w, x, y, z = w / n, x / n, y / n, z / n
-    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
-    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return roll, pitch, yaw
-
-
-CSV_FLOAT_FORMAT = "%.10g"
-"""printf format of every CSV value (NaN is written ``nan``)."""
-_CSV_BLOCK_ROWS = 1024
-"""Rows per format call: large enough that the per-call cost vanishes, small enough to bound the text in memory."""
-
-
-class RunLog:
-    """Preallocated per-step log: plant columns then every FMU Real output then every Integer output."""
-
-    def __init__(
-        self, n_rows: int, real_names: Sequence[str], integer_names: Sequence[str] = ()
-    ) -> None:
-        self.columns: list[str] = [*PLANT_COLUMNS, *real_names, *integer_names]
-        if len(set(self.columns)) != len(self.columns):
-            dup = sorted({c for c in self.columns if self.columns.count(c) > 1})
-            raise ValueError(f"duplicate log columns: {dup}")
-        self.data: NDArray[np.float64] = np.full((n_rows, len(self.columns)), np.nan)
-        self.rows = 0
-        self._n_plant = len(PLANT_COLUMNS)
-        self._real = slice(self._n_plant, self._n_plant + len(real_names))
-        self._int = slice(self._real.stop, self._real.stop + len(integer_names))
-
-    def record_plant(self, k: int, state: PlantState) -> None:
-        row = self.data[k]
-        row[0] = state.time
-        row[1:4] = state.position
-        row[4:7] = state.velocity
-        q = state.quaternion
-        row[7:11] = q
-        row[11:14] = quaternion_to_euler(q)
-        row[14:17] = state.omega
-        row[17:20] = state.com_position
-        ball = state.ball_position
-        if ball is not None:
-            row[20:23] = ball
-            row[23] = state.rope_tension
-            row[24] = state.rope_stretch
-        self.rows = max(self.rows, k + 1)
-
-    def record_fmu(
-        self, k: int, reals: NDArray[np.float64], integers: NDArray[np.int32] | None
-    ) -> None:
-        row = self.data[k]
-        row[self._real] = reals
-        if integers is not None:
-            row[self._int] = integers
-
-    def column(self, name: str) -> NDArray[np.float64]:
-        return self.data[: self.rows, self.columns.index(name)]
-
-    def as_dict(self) -> dict[str, NDArray[np.float64]]:
-        filled = self.data[: self.rows]
-        return {name: filled[:, i] for i, name in enumerate(self.columns)}
-
-    def write_csv(self, path: Path) -> None:
-        """The filled rows as CSV, every value ``%.10g`` (the format of the files before the log was sped up).
-
-        One ``%`` over a block of rows formats in C; ``np.savetxt`` made one Python call per row, which took
-        about as long as the formatting itself."""
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(path.suffix + ".tmp")
-        rows = self.data[: self.rows]
-        line = ",".join([CSV_FLOAT_FORMAT] * len(self.columns)) + "\n"
-        with tmp.open("w", encoding="utf-8", newline="\n") as fh:
-            fh.write(",".join(self.columns) + "\n")
-            for start in range(0, rows.shape[0], _CSV_BLOCK_ROWS):
-                block = rows[start : start + _CSV_BLOCK_ROWS]
-                fh.write((line * block.shape[0]) % tuple(block.ravel().tolist()))
-        tmp.replace(path)
 
 
 @dataclass

@@ -308,3 +308,61 @@ def funnel_margin_stats(t: ArrayLike, margin: ArrayLike) -> MarginStats:
         violations=int(np.sum(m <= 0.0)),
         nan_samples=int(nan.sum()),
     )
+
+
+@dataclass(frozen=True)
+class CurveReading(JsonRecord):
+    """Fig. 6 read literally: is curve a (L2 from t = 0) below curve b at every t ≥ the cut?"""
+
+    OPTIONAL: ClassVar[frozenset[str]] = frozenset(
+        {
+            "reason",
+            "below_at_every_t_after_cut",
+            "fraction_of_time_below",
+            "below_from",
+            "final_l2",
+        }
+    )
+
+    available: bool
+    reason: str | None = None
+    below_at_every_t_after_cut: bool | None = None
+    fraction_of_time_below: float | None = None
+    below_from: float | None = None
+    final_l2: dict[str, float] | None = None
+
+
+def l2_curve_comparison(
+    a: tuple[FloatArray, FloatArray] | None,
+    b: tuple[FloatArray, FloatArray] | None,
+    t_cut: float,
+    labels: tuple[str, str] = ("a", "b"),
+) -> CurveReading:
+    """Fig. 6 read literally: is curve ``a`` (L2 from t = 0) below curve ``b`` at every t ≥ ``t_cut``?
+
+    Reported beside C3, not deciding it: the cumulative-from-0 curves still carry the take-off burst, which the
+    paper's "after the transient" sets aside. ``b`` is interpolated onto ``a``'s times."""
+    if a is None or b is None:
+        return CurveReading(available=False)
+    ta, la = np.asarray(a[0], dtype=float), np.asarray(a[1], dtype=float)
+    tb, lb = np.asarray(b[0], dtype=float), np.asarray(b[1], dtype=float)
+    t_end = min(float(ta[-1]), float(tb[-1])) if ta.size and tb.size else math.nan
+    keep = (ta >= t_cut - 1e-12) & (ta <= t_end + 1e-12)
+    if not keep.any():
+        return CurveReading(False, reason=f"no common samples after {t_cut} s")
+    t = ta[keep]
+    below = la[keep] < np.interp(t, tb, lb)
+    crossing = math.nan
+    if not below.all() and below[-1]:
+        # the last time the ordering flipped to "a below b" (a curve that dips below and stays there)
+        crossing = float(t[np.flatnonzero(~below)[-1] + 1])
+    return CurveReading(
+        available=True,
+        below_at_every_t_after_cut=bool(below.all()),
+        fraction_of_time_below=float(below.mean()),
+        below_from=float(t[0]) if below.all() else crossing,
+        final_l2={
+            labels[0]: float(la[keep][-1]),
+            labels[1]: float(np.interp(t[-1], tb, lb)),
+        },
+    )

@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 
 from sim import cli, metrics
-from sim.master import PLANT_COLUMNS
 from sim.results import RunData
 from sim.run_record import FmuRecord, GainsRecord, RunRecord
+from sim.runlog import PLANT_COLUMNS
 from sim.runs import parse_run_id
 from sim.summary import shared_gains_check
 

@@ -15,13 +15,13 @@ import pytest
 from sim.fmu_slave import FmuError
 from sim.master import (
     INPUT_NAMES,
-    PLANT_COLUMNS,
     THRUST_NAMES,
     RunResult,
     SimulationDiverged,
     run_mission,
 )
 from sim.metrics import THRUST_MAX, THRUST_MIN
+from sim.runlog import PLANT_COLUMNS
 from sim.runs import Condition, ControllerName, RunConfig
 from sim.vehicle import PayloadParams, VehicleParams
 

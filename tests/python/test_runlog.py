@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.master import PLANT_COLUMNS, RunLog
 from sim.plant import PlantState
+from sim.runlog import PLANT_COLUMNS, RunLog
 
 
 def _awkward_values(rng: np.random.Generator, shape: tuple[int, int]) -> np.ndarray:
