@@ -43,7 +43,13 @@ from tqdm import tqdm
 
 from sim.fmu_slave import FmuError, FmuSlave
 from sim.plant import PlantDivergence, PlantState, X8Plant
-from sim.run_record import Divergence, FmuRecord, GainsRecord, RunRecord
+from sim.run_record import (
+    Divergence,
+    FmuRecord,
+    GainsRecord,
+    MasterCause,
+    RunRecord,
+)
 from sim.runlog import RunLog
 from sim.runs import RunConfig
 from sim.vehicle import PayloadParams, VehicleParams
@@ -362,11 +368,13 @@ def run_mission(
             applied: NDArray[np.float64] = reals[thrust_idx]
             thrusts: list[float] = applied.tolist()  # a copy the plant may keep
             if not np.isfinite(applied).all():
-                raise _Stop(t_k, "fmu_non_finite_output", f"motor.thrust = {thrusts}")
+                raise _Stop(
+                    t_k, MasterCause.FMU_NON_FINITE, f"motor.thrust = {thrusts}"
+                )
             if err_idx is not None and not (reals[err_idx] <= max_err):
                 raise _Stop(
                     t_k,
-                    "error_bound",
+                    MasterCause.ERROR_BOUND,
                     f"error.norm = {reals[err_idx]:.4g} > {max_err:g}",
                 )
             if k == 0:
@@ -400,7 +408,7 @@ def run_mission(
         except _Stop as exc:
             divergence = exc.divergence
         except FmuError as exc:
-            divergence = Divergence(k_box[0] * h, "fmu_error", str(exc))
+            divergence = Divergence(k_box[0] * h, MasterCause.FMU_ERROR, str(exc))
         finally:
             bar.close()
         if divergence is None:
@@ -469,11 +477,15 @@ def _check_state(state: PlantState, floor_z: float, payload: bool) -> None:
         z = float(state.ball_position[2])
         if not (z <= floor_z):
             raise _Stop(
-                t, "below_floor", f"ball centre z_ned = {z:.4f} m > floor {floor_z:g} m"
+                t,
+                MasterCause.BELOW_FLOOR,
+                f"ball centre z_ned = {z:.4f} m > floor {floor_z:g} m",
             )
     else:
         z = float(state.com_position[2])
         if not (z <= floor_z):
             raise _Stop(
-                t, "below_floor", f"COM z_ned = {z:.4f} m > floor {floor_z:g} m"
+                t,
+                MasterCause.BELOW_FLOOR,
+                f"COM z_ned = {z:.4f} m > floor {floor_z:g} m",
             )

@@ -10,15 +10,31 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from enum import StrEnum
 from typing import ClassVar
 
 from sim.records import JsonRecord
 
-SOFTWARE_CAUSES: frozenset[str] = frozenset({"fmu_error", "fmu_non_finite_output"})
+
+class MasterCause(StrEnum):
+    """Why the master itself stopped a run (the plant's own causes are :class:`sim.plant.PlantDivergence`'s:
+    solver failure, non-finite state, rope overstretch, invalid thrust)."""
+
+    BELOW_FLOOR = "below_floor"
+    """The ball centre (offnominal) or the COM (nominal) went below the floor: the vehicle fell."""
+    ERROR_BOUND = "error_bound"
+    """‖e‖ beyond the run's bound: the vehicle flew away."""
+    FMU_NON_FINITE = "fmu_non_finite_output"
+    """The FMU returned a non-finite thrust."""
+    FMU_ERROR = "fmu_error"
+    """An FMU call failed."""
+
+
+SOFTWARE_CAUSES: frozenset[str] = frozenset(
+    {MasterCause.FMU_ERROR, MasterCause.FMU_NON_FINITE}
+)
 """Divergence causes that are software failures (the FMU failed), a bug to fix: ``python -m sim`` exits non-zero for
-them. Every other cause is a plant that left physics, a finding: the plant's (:class:`sim.plant.PlantDivergence`:
-solver failure, non-finite state, rope overstretch, invalid thrust) and the master's own (``below_floor``,
-``error_bound``)."""
+them. Every other cause is a plant that left physics, a finding."""
 
 
 @dataclass(frozen=True)
