@@ -7,7 +7,8 @@ Per step k = 0..N−1 (reference §3, "FMU mapping"):
 3. read ``motor.thrust[1..8]`` (after saturation) and every other Real/Integer output;
 4. ``plant.step(thrusts)``: the thrusts are held (ZOH) over [t_k, t_k + h].
 
-Row k of the log is (t_k, plant state at t_k, FMU outputs of doStep(t_k)): the error at t_k beside the u_k it caused.
+Row k of the log (:mod:`sim.runlog`) is (t_k, plant state at t_k, FMU outputs of doStep(t_k)): the error at t_k
+beside the u_k it caused.
 
 **t = 0 thrust.** The plant defers its solver initialisation (and thus its initial accelerations) to its first step
 and then uses the first thrust it is given; the master builds it with ``initial_thrust=None``, so the solver starts
@@ -17,8 +18,9 @@ initialization mode) is needed, and nothing can make the plant's initial thrust 
 **Divergence.** A :class:`sim.plant.PlantDivergence` (solver failure, non-finite state, rope strain beyond
 ``max_rope_strain``), a non-finite FMU output, the ball centre (offnominal) or the COM (nominal) below the floor
 (NED z > ``floor_z_ned``), ‖e‖ > ``max_error_norm``, or an FMU call failing stops the run. The CSV up to and including
-the last logged row is still written, the sidecar says ``"diverged": true`` with the time and cause, and
-:class:`SimulationDiverged` is raised.
+the last logged row is still written, the sidecar (:class:`sim.run_record.RunRecord`) says ``"diverged": true`` with
+the time and cause, and :class:`SimulationDiverged` is raised. The master's causes are
+:class:`sim.run_record.MasterCause`; those that are software failures rather than findings, ``SOFTWARE_CAUSES``.
 """
 
 from __future__ import annotations

@@ -194,7 +194,7 @@ class RunRecord(JsonRecord):
 
         thrust = d.get("initial_thrust")
         versions = mapping("versions")
-        fields = set(cls.__dataclass_fields__) | {"diverged", "initial_thrust_note"}
+        known = set(cls.__dataclass_fields__) | {"diverged", "initial_thrust_note"}
         diverged = d.get("diverged")
         divergence = Divergence.from_json(d.get("divergence"))
         if isinstance(diverged, bool) and diverged != (divergence is not None):
@@ -203,7 +203,7 @@ class RunRecord(JsonRecord):
             )
         return cls(
             run=str(d["run"]),
-            config={k: v for k, v in d.items() if k not in fields},
+            config={k: v for k, v in d.items() if k not in known},
             steps_completed=integer("steps_completed"),
             rows=integer("rows"),
             simulated_time=_float(d, "simulated_time"),
