@@ -7,7 +7,8 @@ Per step k = 0..N−1 (reference §3, "FMU mapping"):
 3. read ``motor.thrust[1..8]`` (after saturation) and every other Real/Integer output;
 4. ``plant.step(thrusts)``: the thrusts are held (ZOH) over [t_k, t_k + h].
 
-Row k of the log is (t_k, plant state at t_k, FMU outputs of doStep(t_k)): the error at t_k beside the u_k it caused.
+Row k of the log (:mod:`sim.runlog`) is (t_k, plant state at t_k, FMU outputs of doStep(t_k)): the error at t_k
+beside the u_k it caused.
 
 **t = 0 thrust.** The plant defers its solver initialisation (and thus its initial accelerations) to its first step
 and then uses the first thrust it is given; the master builds it with ``initial_thrust=None``, so the solver starts
@@ -17,8 +18,9 @@ initialization mode) is needed, and nothing can make the plant's initial thrust 
 **Divergence.** A :class:`sim.plant.PlantDivergence` (solver failure, non-finite state, rope strain beyond
 ``max_rope_strain``), a non-finite FMU output, the ball centre (offnominal) or the COM (nominal) below the floor
 (NED z > ``floor_z_ned``), ‖e‖ > ``max_error_norm``, or an FMU call failing stops the run. The CSV up to and including
-the last logged row is still written, the sidecar says ``"diverged": true`` with the time and cause, and
-:class:`SimulationDiverged` is raised.
+the last logged row is still written, the sidecar (:class:`sim.run_record.RunRecord`) says ``"diverged": true`` with
+the time and cause, and :class:`SimulationDiverged` is raised. The master's causes are
+:class:`sim.run_record.MasterCause`; those that are software failures rather than findings, ``SOFTWARE_CAUSES``.
 """
 
 from __future__ import annotations
@@ -31,17 +33,27 @@ import platform
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Mapping, Sequence
+import zipfile
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, is_dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 from tqdm import tqdm
 
 from sim.fmu_slave import FmuError, FmuSlave
-from sim.missions import MissionConfig
 from sim.plant import PlantDivergence, PlantState, X8Plant
+from sim.run_record import (
+    Divergence,
+    FmuRecord,
+    GainsRecord,
+    MasterCause,
+    RunRecord,
+)
+from sim.runlog import RunLog
+from sim.runs import RunConfig
 from sim.vehicle import PayloadParams, VehicleParams
 
 log = logging.getLogger("sim.master")
@@ -71,119 +83,36 @@ FMU_LOG_CATEGORIES: Mapping[str, tuple[str, ...] | None] = {
 }
 """fmu_logging choice → fmi2SetDebugLogging categories (None: instantiate with loggingOn = false)."""
 
-PLANT_COLUMNS: tuple[str, ...] = (
-    "time",
-    "plant.pos.x", "plant.pos.y", "plant.pos.z",
-    "plant.vel.x", "plant.vel.y", "plant.vel.z",
-    "plant.quat.w", "plant.quat.x", "plant.quat.y", "plant.quat.z",
-    "plant.euler.roll", "plant.euler.pitch", "plant.euler.yaw",
-    "plant.omega.x", "plant.omega.y", "plant.omega.z",
-    "plant.com.x", "plant.com.y", "plant.com.z",
-    "plant.ball.x", "plant.ball.y", "plant.ball.z",
-    "plant.rope.tension", "plant.rope.stretch",
-)  # fmt: skip
-"""Plant signals at t_k; ball and rope columns are NaN without payload (same header for every run)."""
-
 
 class SimulationDiverged(RuntimeError):
     """A run stopped early; the partial CSV is at ``csv_path``."""
 
     def __init__(
-        self, run_id: str, time: float, cause: str, detail: str, csv_path: Path | None
+        self, run_id: str, divergence: Divergence, csv_path: Path | None
     ) -> None:
         where = f"; partial log {csv_path}" if csv_path is not None else ""
+        d = divergence
         super().__init__(
-            f"{run_id} diverged at t = {time:.4f} s: {cause} ({detail}){where}"
+            f"{run_id} diverged at t = {d.time:.4f} s: {d.cause} ({d.detail}){where}"
         )
         self.run_id = run_id
-        self.time = time
-        self.cause = cause
-        self.detail = detail
+        self.divergence = divergence
+        self.time = d.time
+        self.cause = d.cause
+        self.detail = d.detail
         self.csv_path = csv_path
 
+    @property
+    def is_software(self) -> bool:
+        return self.divergence.is_software
 
-@dataclass
+
 class _Stop(Exception):
     """Internal: a divergence detected by the master's own checks."""
 
-    time: float
-    cause: str
-    detail: str
-
-
-def quaternion_to_euler(
-    q: Sequence[float] | NDArray[np.float64],
-) -> tuple[float, float, float]:
-    """3-2-1 Euler angles (roll φ, pitch θ, yaw ψ) of a unit quaternion (w, x, y, z), body → NED (reference §1)."""
-    w, x, y, z = (float(c) for c in q)
-    n = math.sqrt(w * w + x * x + y * y + z * z) or 1.0
-    w, x, y, z = w / n, x / n, y / n, z / n
-    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
-    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return roll, pitch, yaw
-
-
-class RunLog:
-    """Preallocated per-step log: plant columns then every FMU Real output then every Integer output."""
-
-    def __init__(
-        self, n_rows: int, real_names: Sequence[str], integer_names: Sequence[str] = ()
-    ) -> None:
-        self.columns: list[str] = [*PLANT_COLUMNS, *real_names, *integer_names]
-        if len(set(self.columns)) != len(self.columns):
-            dup = sorted({c for c in self.columns if self.columns.count(c) > 1})
-            raise ValueError(f"duplicate log columns: {dup}")
-        self.data: NDArray[np.float64] = np.full((n_rows, len(self.columns)), np.nan)
-        self.rows = 0
-        self._n_plant = len(PLANT_COLUMNS)
-        self._real = slice(self._n_plant, self._n_plant + len(real_names))
-        self._int = slice(self._real.stop, self._real.stop + len(integer_names))
-
-    def record_plant(self, k: int, state: PlantState) -> None:
-        row = self.data[k]
-        row[0] = state.time
-        row[1:4] = state.position
-        row[4:7] = state.velocity
-        q = state.quaternion
-        row[7:11] = q
-        row[11:14] = quaternion_to_euler(q)
-        row[14:17] = state.omega
-        row[17:20] = state.com_position
-        ball = state.ball_position
-        if ball is not None:
-            row[20:23] = ball
-            row[23] = state.rope_tension
-            row[24] = state.rope_stretch
-        self.rows = max(self.rows, k + 1)
-
-    def record_fmu(
-        self, k: int, reals: NDArray[np.float64], integers: NDArray[np.int32] | None
-    ) -> None:
-        row = self.data[k]
-        row[self._real] = reals
-        if integers is not None:
-            row[self._int] = integers
-
-    def column(self, name: str) -> NDArray[np.float64]:
-        return self.data[: self.rows, self.columns.index(name)]
-
-    def as_dict(self) -> dict[str, NDArray[np.float64]]:
-        filled = self.data[: self.rows]
-        return {name: filled[:, i] for i, name in enumerate(self.columns)}
-
-    def write_csv(self, path: Path) -> None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(path.suffix + ".tmp")
-        np.savetxt(
-            tmp,
-            self.data[: self.rows],
-            delimiter=",",
-            header=",".join(self.columns),
-            comments="",
-            fmt="%.10g",
-        )
-        tmp.replace(path)
+    def __init__(self, time: float, cause: str, detail: str) -> None:
+        super().__init__(detail)
+        self.divergence = Divergence(time, cause, detail)
 
 
 @dataclass
@@ -217,32 +146,36 @@ class Timers:
 
 @dataclass
 class RunResult:
-    config: MissionConfig
+    config: RunConfig
     csv_path: Path
     json_path: Path
-    metadata: dict[str, object]
+    record: RunRecord
     log: RunLog
     timers: Timers = field(default_factory=Timers)
 
     @property
+    def metadata(self) -> dict[str, object]:
+        """The run's JSON sidecar as written."""
+        return self.record.to_json()
+
+    @property
     def diverged(self) -> bool:
-        return bool(self.metadata.get("diverged"))
+        return self.record.diverged
 
 
-PlantFactory = Callable[[MissionConfig], X8Plant]
+PlantFactory = Callable[[RunConfig], X8Plant]
 
 
-def build_plant(config: MissionConfig) -> X8Plant:
+def build_plant(config: RunConfig) -> X8Plant:
     """The exudyn plant for ``config``: X8 alone (nominal) or with the rope-slung ball (offnominal).
 
     ``initial_thrust`` is left None on purpose: the plant then initialises its solver with the first thrust it is
     stepped with, which is u_0 from ``doStep(0, h)`` (see the module docstring)."""
     payload = None
     if config.has_payload:
-        payload = replace(
-            PayloadParams(elements=config.rope_elements),
-            **dict(config.payload_overrides),
-        )
+        # field names come from the caller's config; replace() rejects unknown ones with a TypeError naming them
+        overrides: dict[str, Any] = dict(config.payload_overrides)
+        payload = replace(PayloadParams(elements=config.rope_elements), **overrides)
     return X8Plant(
         vehicle=VehicleParams(),
         payload=payload,
@@ -297,6 +230,31 @@ def _sha256(path: Path | str) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+GAINS_DIR = "resources/gains"
+"""Where the FMU ships one gains file per controller (``<controller>.json``, used when ``gains_file`` is empty)."""
+
+
+def gains_used(fmu_path: Path | str, config: RunConfig) -> GainsRecord:
+    """The gains file the run's FMU instance loaded, with its parsed content (or why it could not be read), so
+    the report can check the shared-gains premise from the run's JSON without opening the FMU.
+
+    ``gains_file`` empty: the shipped ``resources/gains/<controller>.json``; otherwise that path as the FMU resolves
+    it (the working directory, then ``resources/``)."""
+    source = config.gains_file or f"{GAINS_DIR}/{config.controller}.json"
+    inside = f"resources/{config.gains_file}" if config.gains_file else source
+    try:
+        if config.gains_file and Path(source).is_file():
+            values = json.loads(Path(source).read_text())
+        else:
+            with zipfile.ZipFile(fmu_path) as z:
+                values = json.loads(z.read(inside))
+    except (OSError, KeyError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
+        return GainsRecord(source, error=f"cannot read {source}: {exc}")
+    if not isinstance(values, dict):
+        return GainsRecord(source, error=f"{source} is not a JSON object")
+    return GainsRecord(source, values=values)
+
+
 def _resolve_parameters(
     slave: FmuSlave, params: Mapping[str, float | int | str | bool]
 ) -> dict[str, float | int | str | bool]:
@@ -315,7 +273,7 @@ def _resolve_parameters(
 
 
 def run_mission(
-    config: MissionConfig,
+    config: RunConfig,
     *,
     fmu_path: Path | str = DEFAULT_FMU,
     out_dir: Path | str = "results",
@@ -350,7 +308,7 @@ def run_mission(
     n, h = config.n_steps, config.step
 
     slave = FmuSlave(fmu_path, instance_name=config.controller)
-    divergence: dict[str, object] | None = None
+    divergence: Divergence | None = None
     initial_thrust: list[float] | None = None
     try:
         inputs = slave.real_block(INPUT_NAMES)
@@ -393,7 +351,7 @@ def run_mission(
         )
         k_box = [0]
 
-        def tick(state: PlantState) -> NDArray[np.float64]:
+        def tick(state: PlantState) -> list[float]:
             """Log the state at t_k, step the FMU, log its outputs, return the thrusts to hold over [t_k, t_k+h]."""
             nonlocal initial_thrust
             k = k_box[0]
@@ -409,19 +367,20 @@ def run_mission(
             iv = slave.get_integer(ints) if ints is not None else None
             t2 = pc()
             runlog.record_fmu(k, reals, iv)
-            thrusts = reals[thrust_idx].copy()
-            if not np.isfinite(thrusts).all():
+            applied: NDArray[np.float64] = reals[thrust_idx]
+            thrusts: list[float] = applied.tolist()  # a copy the plant may keep
+            if not np.isfinite(applied).all():
                 raise _Stop(
-                    t_k, "fmu_non_finite_output", f"motor.thrust = {thrusts.tolist()}"
+                    t_k, MasterCause.FMU_NON_FINITE, f"motor.thrust = {thrusts}"
                 )
             if err_idx is not None and not (reals[err_idx] <= max_err):
                 raise _Stop(
                     t_k,
-                    "error_bound",
+                    MasterCause.ERROR_BOUND,
                     f"error.norm = {reals[err_idx]:.4g} > {max_err:g}",
                 )
             if k == 0:
-                initial_thrust = thrusts.tolist()
+                initial_thrust = thrusts
             k_box[0] = k + 1
             if k % 20 == 0:
                 bar.update(20 if k + 20 <= n else n - k)
@@ -447,19 +406,11 @@ def run_mission(
                     inside = (timers.fmu - fmu_before) + (timers.logging - log_before)
                     timers.plant += pc() - t0 - inside
         except PlantDivergence as exc:
-            divergence = {
-                "time": float(exc.time),
-                "cause": str(exc.cause),
-                "detail": str(exc),
-            }
+            divergence = Divergence(float(exc.time), str(exc.cause), str(exc))
         except _Stop as exc:
-            divergence = {"time": exc.time, "cause": exc.cause, "detail": exc.detail}
+            divergence = exc.divergence
         except FmuError as exc:
-            divergence = {
-                "time": k_box[0] * h,
-                "cause": "fmu_error",
-                "detail": str(exc),
-            }
+            divergence = Divergence(k_box[0] * h, MasterCause.FMU_ERROR, str(exc))
         finally:
             bar.close()
         if divergence is None:
@@ -472,46 +423,39 @@ def run_mission(
     timers.write = time.perf_counter() - t_w
     timers.total = time.perf_counter() - t_start
     steps_done = k_box[0]
-    metadata: dict[str, object] = {
-        "run": config.run_id,
-        **config.metadata(),
-        "steps_completed": steps_done,
-        "rows": runlog.rows,
-        "simulated_time": steps_done * h,
-        "diverged": divergence is not None,
-        "divergence": divergence,
-        "initial_thrust": initial_thrust,
-        "initial_thrust_note": "u_0 from doStep(0, h); the plant initialised its solver with it (initial_thrust=None)",
-        "plant_loop": plant_loop,
-        "csv": str(csv_path),
-        "columns": len(runlog.columns),
-        "wall_time": timers.as_dict(),
-        "real_time_factor": (steps_done * h) / timers.total
+    record = RunRecord(
+        run=config.run_id,
+        config=config.metadata(),
+        steps_completed=steps_done,
+        rows=runlog.rows,
+        simulated_time=steps_done * h,
+        divergence=divergence,
+        initial_thrust=initial_thrust,
+        plant_loop=plant_loop,
+        csv=str(csv_path),
+        columns=len(runlog.columns),
+        wall_time=timers.as_dict(),
+        real_time_factor=(steps_done * h) / timers.total
         if timers.total > 0
         else math.nan,
-        "fmu": {
-            "path": str(fmu_path),
-            "sha256": _sha256(fmu_path),
-            "guid": slave.guid,
-            "model_identifier": slave.model_identifier,
-            "generation_tool": slave.model_description.generationTool,
-            "parameters": {k: v for k, v in params.items()},
-        },
-        "plant": _plant_metadata(plant),
-        "versions": _versions(),
-        "git_commit": _git_commit(),
-        "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-    }
-    json_path.write_text(json.dumps(metadata, indent=2, default=str) + "\n")
-    result = RunResult(config, csv_path, json_path, metadata, runlog, timers)
+        fmu=FmuRecord(
+            path=str(fmu_path),
+            sha256=_sha256(fmu_path),
+            guid=slave.guid,
+            model_identifier=slave.model_identifier,
+            generation_tool=slave.model_description.generationTool,
+            parameters=dict(params),
+            gains=gains_used(fmu_path, config),
+        ),
+        plant=_plant_metadata(plant),
+        versions=_versions(),
+        git_commit=_git_commit(),
+        created=time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    )
+    json_path.write_text(json.dumps(record.to_json(), indent=2, default=str) + "\n")
+    result = RunResult(config, csv_path, json_path, record, runlog, timers)
     if divergence is not None:
-        raise SimulationDiverged(
-            config.run_id,
-            float(divergence["time"]),
-            str(divergence["cause"]),
-            str(divergence["detail"]),
-            csv_path,
-        )
+        raise SimulationDiverged(config.run_id, divergence, csv_path)
     return result
 
 
@@ -535,11 +479,15 @@ def _check_state(state: PlantState, floor_z: float, payload: bool) -> None:
         z = float(state.ball_position[2])
         if not (z <= floor_z):
             raise _Stop(
-                t, "below_floor", f"ball centre z_ned = {z:.4f} m > floor {floor_z:g} m"
+                t,
+                MasterCause.BELOW_FLOOR,
+                f"ball centre z_ned = {z:.4f} m > floor {floor_z:g} m",
             )
     else:
         z = float(state.com_position[2])
         if not (z <= floor_z):
             raise _Stop(
-                t, "below_floor", f"COM z_ned = {z:.4f} m > floor {floor_z:g} m"
+                t,
+                MasterCause.BELOW_FLOOR,
+                f"COM z_ned = {z:.4f} m > floor {floor_z:g} m",
             )
