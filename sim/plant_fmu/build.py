@@ -1,0 +1,107 @@
+"""``python -m sim.plant_fmu.build``: package the exudyn plant as ``build/X8Plant.fmu`` with pythonfmu.
+
+The FMU carries the slave script and a copy of the plant's modules (``sim/plant.py``, ``sim/vehicle.py``) in
+resources/; pythonfmu's ``binaries/linux64/X8Plant.so`` runs them in the Python of the process that loads the FMU
+(see the README, "Use it in your FMI toolchain"). pythonfmu writes no units, so they are added to the
+modelDescription afterwards from the slave's variable table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+from pythonfmu.builder import FmuBuilder
+
+HERE = Path(__file__).resolve().parent
+SIM = HERE.parent
+SLAVE = HERE / "x8plant_slave.py"
+PLANT_MODULES = ("__init__.py", "plant.py", "vehicle.py")
+DEFAULT_OUT = Path("build/X8Plant.fmu")
+
+
+def complete_model_description(
+    model_description: bytes, units: dict[str, str]
+) -> bytes:
+    """pythonfmu's modelDescription plus what it does not write: ``unit`` on every Real that has one, the
+    UnitDefinitions, and ModelStructure/InitialUnknowns (every output; FMI 2.0 requires them for
+    initial = calculated outputs)."""
+    root = ET.fromstring(model_description)
+    used = sorted({u for u in units.values() if u})
+    unit_defs = ET.Element("UnitDefinitions")
+    for u in used:
+        ET.SubElement(unit_defs, "Unit", name=u)
+    # FMI 2.0 schema order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, ...
+    cs_index = list(root).index(root.find("CoSimulation"))
+    root.insert(cs_index + 1, unit_defs)
+    for sv in root.iter("ScalarVariable"):
+        unit = units.get(sv.get("name", ""), "")
+        real = sv.find("Real")
+        if unit and real is not None:
+            real.set("unit", unit)
+    structure = root.find("ModelStructure")
+    outputs = structure.find("Outputs") if structure is not None else None
+    if outputs is not None and structure.find("InitialUnknowns") is None:
+        initial = ET.Element("InitialUnknowns")
+        for unknown in outputs:
+            ET.SubElement(initial, "Unknown", index=unknown.get("index", ""))
+        structure.insert(list(structure).index(outputs) + 1, initial)
+    return ET.tostring(root, encoding="utf-8", xml_declaration=True)
+
+
+def build(out: Path = DEFAULT_OUT) -> Path:
+    """Write the FMU to ``out`` and return its path."""
+    sys.path.insert(0, str(HERE))
+    try:
+        from x8plant_slave import UNITS  # the same table the slave registers
+    finally:
+        sys.path.remove(str(HERE))
+    out = out.resolve()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="x8plant_fmu_") as tmp:
+        stage = Path(tmp) / "sim"
+        stage.mkdir()
+        for name in PLANT_MODULES:
+            shutil.copy2(SIM / name, stage / name)
+        raw = Path(tmp) / "raw.fmu"
+        FmuBuilder.build_FMU(
+            SLAVE,
+            dest=raw,
+            project_files=[stage],
+            canGetAndSetFMUstate=False,
+            needsExecutionTool=True,
+        )
+        tmp_out = out.with_suffix(".fmu.tmp")
+        with (
+            zipfile.ZipFile(raw) as src,
+            zipfile.ZipFile(tmp_out, "w", zipfile.ZIP_DEFLATED) as dst,
+        ):
+            for info in src.infolist():
+                # pythonfmu also ships a Windows binary; only linux64 is built and tested here.
+                if info.filename.startswith("binaries/win64/"):
+                    continue
+                data = src.read(info)
+                if info.filename == "modelDescription.xml":
+                    data = complete_model_description(data, UNITS)
+                dst.writestr(info.filename, data)
+        tmp_out.replace(out)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m sim.plant_fmu.build", description=__doc__.splitlines()[0]
+    )
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    args = parser.parse_args(argv)
+    print(build(args.out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

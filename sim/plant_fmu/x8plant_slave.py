@@ -1,0 +1,369 @@
+"""pythonfmu slave: the exudyn X8 plant (sim.plant.X8Plant) behind the FMI 2.0 Co-Simulation interface.
+
+One fmi2DoStep(t, h) = one ``X8Plant.step(thrusts)`` with the thrusts the master set before the call, held over
+[t, t + h]; the outputs are then the plant state at t + h. Before the first step (initialization mode and right
+after it) the outputs are the state at t = 0, so a master can hand the controller its first measurement.
+
+The plant is built in fmi2ExitInitializationMode from the parameters; its solver is initialised at the first
+fmi2DoStep with that step's thrusts (``initial_thrust=None``), exactly as sim/master.py does it.
+
+Errors become fmi2Error through pythonfmu (it logs the exception text): a parameter outside its range (in
+fmi2ExitInitializationMode, naming the variable), a parameter set after initialization, a step size other than the
+``step`` parameter, a communication point that skips or repeats time, and a diverging solve (naming the time and
+the cause). This file runs inside the FMU (resources/), so it imports only the plant, never the master.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, fields
+
+import numpy as np
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
+from pythonfmu.enums import Fmi2Status
+from pythonfmu.variables import Boolean, Integer, Real, ScalarVariable
+
+from sim.plant import PlantDivergence, PlantState, X8Plant as _Plant
+from sim.vehicle import PayloadParams
+
+THRUST_NAMES = tuple(f"motor.thrust[{i}]" for i in range(1, 9))
+_HOVER_THRUST = 2.025 * 9.80665 / 8.0
+"""N; the X8's hover share per motor, the thrust inputs' start value (an engine that never sets them hovers)."""
+
+
+@dataclass(frozen=True)
+class Signal:
+    """One output: name, unit ("" = dimensionless), description, and how to read it from a PlantState."""
+
+    name: str
+    unit: str
+    description: str
+    read: Callable[[PlantState], float]
+
+
+def _vec(attr: str, i: int) -> Callable[[PlantState], float]:
+    def read(s: PlantState) -> float:
+        v = getattr(s, attr)
+        return 0.0 if v is None else float(v[i])
+
+    return read
+
+
+def _scalar(attr: str) -> Callable[[PlantState], float]:
+    def read(s: PlantState) -> float:
+        v = getattr(s, attr)
+        return 0.0 if v is None else float(v)
+
+    return read
+
+
+_XYZ = ("x", "y", "z")
+OUTPUTS: tuple[Signal, ...] = (
+    *(
+        Signal(f"pos.{a}", "m", f"tracking-marker position, NED {a}", _vec("position", i))
+        for i, a in enumerate(_XYZ)
+    ),
+    *(
+        Signal(f"vel.{a}", "m/s", f"tracking-marker velocity, NED {a}", _vec("velocity", i))
+        for i, a in enumerate(_XYZ)
+    ),
+    *(
+        Signal(
+            f"quat.{a}",
+            "",
+            f"attitude quaternion body FRD → NED, component {a}",
+            _vec("quaternion", i),
+        )
+        for i, a in enumerate(("w", "x", "y", "z"))
+    ),
+    *(
+        Signal(f"omega.{a}", "rad/s", f"body rate, FRD {a}", _vec("omega", i))
+        for i, a in enumerate(_XYZ)
+    ),
+    *(
+        Signal(f"com.{a}", "m", f"UAV centre of mass, NED {a}", _vec("com_position", i))
+        for i, a in enumerate(_XYZ)
+    ),
+    *(
+        Signal(
+            f"ball.{a}",
+            "m",
+            f"ball centre, NED {a} (0 without payload)",
+            _vec("ball_position", i),
+        )
+        for i, a in enumerate(_XYZ)
+    ),
+    Signal(
+        "rope.tension",
+        "N",
+        "axial force of the first rope element at the UAV end; < 0 = compression (0 without payload)",
+        _scalar("rope_tension"),
+    ),
+    Signal(
+        "rope.stretch",
+        "",
+        "rope end-to-end distance over its unstretched length (0 without payload)",
+        _scalar("rope_stretch"),
+    ),
+)
+MEASUREMENT_NAMES: tuple[str, ...] = tuple(s.name for s in OUTPUTS[:13])
+"""The outputs the controller FMU takes as its measurement inputs (same names)."""
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One parameter: FMI name, type, unit, start value, description."""
+
+    name: str
+    kind: type[ScalarVariable]
+    unit: str
+    start: float | int | bool
+    description: str
+
+
+_PAYLOAD_DEFAULT = PayloadParams()
+_PAYLOAD_DOCS = {
+    "elements": ("", "ANCF cable elements of the rope (>= 1; the reference uses 10)"),
+    "length": ("m", "unstretched rope length, attachment A to the top of the ball"),
+    "diameter": ("m", "rope diameter, solid circular section (sets its mass, EA, EI)"),
+    "youngs_modulus": ("Pa", "rope Young's modulus (the rope stiffness)"),
+    "density": ("kg/m3", "rope density"),
+    "damping": ("s", "stiffness-proportional rope damping coefficient (>= 0)"),
+    "ball_mass": ("kg", "ball mass"),
+    "ball_radius": ("m", "ball radius"),
+    "clamped": ("", "clamp the rope end tangent to the ball's axis (false: pinned only)"),
+}
+
+
+def _payload_kind(value: object) -> type[ScalarVariable]:
+    if isinstance(value, bool):
+        return Boolean
+    return Integer if isinstance(value, int) else Real
+
+
+PARAMETERS: tuple[Parameter, ...] = (
+    Parameter(
+        "payload", Boolean, "", False, "off-nominal: hang the rope and ball from the UAV"
+    ),
+    *(
+        Parameter(
+            f"payload.{f.name}",
+            _payload_kind(getattr(_PAYLOAD_DEFAULT, f.name)),
+            _PAYLOAD_DOCS[f.name][0],
+            getattr(_PAYLOAD_DEFAULT, f.name),
+            _PAYLOAD_DOCS[f.name][1] + " (used only with payload = true)",
+        )
+        for f in fields(PayloadParams)
+    ),
+    Parameter(
+        "step", Real, "s", 0.005, "communication step; every fmi2DoStep must use it"
+    ),
+    Parameter(
+        "substeps", Integer, "", 1, "solver steps per communication step, thrust held"
+    ),
+    Parameter(
+        "max_rope_strain",
+        Real,
+        "",
+        0.05,
+        "rope end-to-end strain beyond which the solve is declared diverged",
+    ),
+    Parameter(
+        "max_motor_thrust",
+        Real,
+        "N",
+        100.0,
+        "a thrust input outside [0, this] is refused (fmi2Error) before stepping",
+    ),
+    Parameter(
+        "newton_tolerance",
+        Real,
+        "",
+        0.0,
+        "exudyn's relative Newton tolerance; 0 = automatic (1e-8, or 1e-6 for a stiff rope element)",
+    ),
+    Parameter(
+        "spectral_radius", Real, "", 0.9, "generalized-α ρ∞ of the solver, in [0, 1]"
+    ),
+)
+
+UNITS: dict[str, str] = {
+    **{n: "N" for n in THRUST_NAMES},
+    **{s.name: s.unit for s in OUTPUTS},
+    **{p.name: p.unit for p in PARAMETERS},
+}
+"""Variable → unit, for the packager (pythonfmu writes no units; ``build`` adds them to the modelDescription)."""
+
+
+class X8Plant(Fmi2Slave):
+    author = "funnel-mrac project"
+    description = (
+        "exudyn multibody plant of the X8 octocopter (optionally with a rope-slung ball) for the FunnelMRAC "
+        "controller FMU: thrust inputs, measurement outputs with the same names as its inputs"
+    )
+
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__(**kwargs)
+        self._plant: _Plant | None = None
+        self._initialized = False  # after fmi2ExitInitializationMode: parameters are frozen
+        self._failure: str | None = None
+        self._thrust = np.full(8, _HOVER_THRUST)
+        self._params: dict[str, float | int | bool] = {
+            p.name: p.start for p in PARAMETERS
+        }
+        self._state: PlantState | None = None
+        self._out = np.zeros(len(OUTPUTS))
+        for i, name in enumerate(THRUST_NAMES):
+            self.register_variable(
+                Real(
+                    name,
+                    start=_HOVER_THRUST,
+                    causality=Fmi2Causality.input,
+                    variability=Fmi2Variability.continuous,
+                    description=f"motor {i + 1} thrust along −z body, held over the step",
+                    getter=self._thrust_getter(i),
+                    setter=self._thrust_setter(i),
+                )
+            )
+        for i, sig in enumerate(OUTPUTS):
+            self.register_variable(
+                Real(
+                    sig.name,
+                    causality=Fmi2Causality.output,
+                    variability=Fmi2Variability.continuous,
+                    description=sig.description,
+                    getter=self._output_getter(i),
+                )
+            )
+        self.register_variable(
+            Integer(
+                "solver.reduced_steps",
+                causality=Fmi2Causality.output,
+                variability=Fmi2Variability.discrete,
+                description="communication steps in which the solver had to cut its step (Newton retry)",
+                getter=lambda: 0 if self._plant is None else self._plant.reduced_steps,
+            )
+        )
+        for p in PARAMETERS:
+            self.register_variable(
+                p.kind(
+                    p.name,
+                    start=p.start,
+                    causality=Fmi2Causality.parameter,
+                    variability=Fmi2Variability.fixed,
+                    description=p.description,
+                    getter=self._param_getter(p.name),
+                    setter=self._param_setter(p.name),
+                )
+            )
+
+    # pythonfmu calls these per value reference; closures keep the variable table the one place names live.
+    def _thrust_getter(self, i: int) -> Callable[[], float]:
+        return lambda: float(self._thrust[i])
+
+    def _thrust_setter(self, i: int) -> Callable[[float], None]:
+        def setter(value: float) -> None:
+            self._thrust[i] = value
+
+        return setter
+
+    def _output_getter(self, i: int) -> Callable[[], float]:
+        def getter() -> float:
+            if self._plant is None:  # before the first step: the t = 0 state of the parameters set so far
+                self._build()
+            return float(self._out[i])
+
+        return getter
+
+    def _param_getter(self, name: str) -> Callable[[], float | int | bool]:
+        return lambda: self._params[name]
+
+    def _param_setter(self, name: str) -> Callable[[float | int | bool], None]:
+        def setter(value: float | int | bool) -> None:
+            if self._initialized:
+                raise ValueError(
+                    f"X8Plant: parameter {name} cannot change after fmi2ExitInitializationMode "
+                    "(the plant is built); set it before, or fmi2Reset"
+                )
+            self._params[name] = value
+            self._plant = None  # rebuilt from the new parameters when next needed
+
+        return setter
+
+    # ---------------------------------------------------------------------------------------------------------------
+    def exit_initialization_mode(self) -> None:
+        if self._plant is None:
+            self._build()
+        self._initialized = True
+
+    def _build(self) -> None:
+        p = self._params
+        step = float(p["step"])
+        if not (math.isfinite(step) and step > 0.0):
+            raise ValueError(
+                f"X8Plant: parameter step must be a finite number > 0 s, got {step!r}"
+            )
+        payload = None
+        if p["payload"]:
+            try:
+                payload = PayloadParams(
+                    **{f.name: p[f"payload.{f.name}"] for f in fields(PayloadParams)}
+                )
+            except ValueError as exc:
+                raise ValueError(
+                    "X8Plant: invalid parameter "
+                    + str(exc).replace("PayloadParams.", "payload.")
+                ) from None
+        tol = float(p["newton_tolerance"])
+        try:
+            plant = _Plant(
+                payload=payload,
+                step=step,
+                initial_thrust=None,
+                substeps=int(p["substeps"]),
+                spectral_radius=float(p["spectral_radius"]),
+                max_rope_strain=float(p["max_rope_strain"]),
+                max_motor_thrust=float(p["max_motor_thrust"]),
+                newton_tolerance=None if tol == 0.0 else tol,
+            )
+        except ValueError as exc:
+            raise ValueError(f"X8Plant: invalid parameter {exc}") from None
+        self._plant = plant
+        self._publish(plant.state())
+
+    def _publish(self, state: PlantState) -> None:
+        self._state = state
+        for i, sig in enumerate(OUTPUTS):
+            self._out[i] = sig.read(state)
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        plant = self._plant
+        if plant is None:
+            raise RuntimeError("X8Plant: fmi2DoStep before fmi2ExitInitializationMode")
+        h = plant.h
+        if abs(step_size - h) > 1e-9 * h:
+            raise ValueError(
+                f"X8Plant at t = {current_time:.6g} s: step size {step_size!r} s differs from the step "
+                f"parameter {h!r} s; set step to the master's communication step"
+            )
+        if abs(current_time - plant.time) > 1e-9 * max(1.0, plant.time):
+            raise ValueError(
+                f"X8Plant: communication point {current_time!r} s is not the end of the previous step "
+                f"({plant.time!r} s); the plant cannot go back or skip time"
+            )
+        if self._failure is not None:
+            self.log(self._failure, Fmi2Status.error)
+            return False
+        try:
+            state = plant.step(self._thrust)
+        except PlantDivergence as exc:
+            # pythonfmu turns any Python exception into fmi2Fatal; a diverged plant is fmi2Discard (the master
+            # reads fmi2LastSuccessfulTime = t and may still get the last outputs) with the cause logged as an error.
+            self._failure = (
+                f"X8Plant diverged at t = {exc.time:.6g} s, cause {exc.cause}: {exc}"
+            )
+            self.log(self._failure, Fmi2Status.error)
+            return False
+        self._publish(state)
+        return True
