@@ -24,7 +24,8 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
 from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, ScalarVariable
 
-from sim.plant import PlantDivergence, PlantState, X8Plant as _Plant
+from sim.plant import PlantDivergence, PlantState
+from sim.plant import X8Plant as _Plant
 from sim.vehicle import PayloadParams
 
 THRUST_NAMES = tuple(f"motor.thrust[{i}]" for i in range(1, 9))
@@ -61,11 +62,15 @@ def _scalar(attr: str) -> Callable[[PlantState], float]:
 _XYZ = ("x", "y", "z")
 OUTPUTS: tuple[Signal, ...] = (
     *(
-        Signal(f"pos.{a}", "m", f"tracking-marker position, NED {a}", _vec("position", i))
+        Signal(
+            f"pos.{a}", "m", f"tracking-marker position, NED {a}", _vec("position", i)
+        )
         for i, a in enumerate(_XYZ)
     ),
     *(
-        Signal(f"vel.{a}", "m/s", f"tracking-marker velocity, NED {a}", _vec("velocity", i))
+        Signal(
+            f"vel.{a}", "m/s", f"tracking-marker velocity, NED {a}", _vec("velocity", i)
+        )
         for i, a in enumerate(_XYZ)
     ),
     *(
@@ -132,7 +137,10 @@ _PAYLOAD_DOCS = {
     "damping": ("s", "stiffness-proportional rope damping coefficient (>= 0)"),
     "ball_mass": ("kg", "ball mass"),
     "ball_radius": ("m", "ball radius"),
-    "clamped": ("", "clamp the rope end tangent to the ball's axis (false: pinned only)"),
+    "clamped": (
+        "",
+        "clamp the rope end tangent to the ball's axis (false: pinned only)",
+    ),
 }
 
 
@@ -144,7 +152,11 @@ def _payload_kind(value: object) -> type[ScalarVariable]:
 
 PARAMETERS: tuple[Parameter, ...] = (
     Parameter(
-        "payload", Boolean, "", False, "off-nominal: hang the rope and ball from the UAV"
+        "payload",
+        Boolean,
+        "",
+        False,
+        "off-nominal: hang the rope and ball from the UAV",
     ),
     *(
         Parameter(
@@ -206,7 +218,9 @@ class X8Plant(Fmi2Slave):
     def __init__(self, **kwargs: object) -> None:
         super().__init__(**kwargs)
         self._plant: _Plant | None = None
-        self._initialized = False  # after fmi2ExitInitializationMode: parameters are frozen
+        self._initialized = (
+            False  # after fmi2ExitInitializationMode: parameters are frozen
+        )
         self._failure: str | None = None
         self._thrust = np.full(8, _HOVER_THRUST)
         self._params: dict[str, float | int | bool] = {
@@ -270,7 +284,9 @@ class X8Plant(Fmi2Slave):
 
     def _output_getter(self, i: int) -> Callable[[], float]:
         def getter() -> float:
-            if self._plant is None:  # before the first step: the t = 0 state of the parameters set so far
+            if (
+                self._plant is None
+            ):  # before the first step: the t = 0 state of the parameters set so far
                 self._build()
             return float(self._out[i])
 
