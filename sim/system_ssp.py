@@ -1,0 +1,257 @@
+"""The closed loop as an SSP 1.0 package: ``build/FunnelMRAC-X8.ssp`` (``make ssp``), written with pyssp-standard.
+
+Contents: both FMUs in resources/, and one SSD per paper run (condition × controller). ``SystemStructure.ssd`` is
+the default run (nominal, funnel); ``<condition>-<controller>.ssd`` are the run variants (SSP 1.0 §4: an archive may
+hold further SSDs as variants of the system). Every SSD has the same components and connections; only the inline
+ParameterBindings of the two components differ.
+
+Why variants and not one SSD with several ParameterSets: neither engine lets the user pick a parameter set.
+fmpy 0.3.x ``simulate_ssp`` reads only SystemStructure.ssd and applies only the ParameterSet it is handed;
+libcosimpy 0.0.6's ``from_ssp_file`` has no parameter-set argument. A run is therefore selected by promoting its
+variant to SystemStructure.ssd (:func:`run_ssp`), which both engines then read unchanged.
+
+The controller is selected twice, because each engine can set only one of the two ways: ``controller`` (an FMI
+Enumeration, written as ssv:Integer 1/2: fmpy sets it with fmi2SetInteger; libcosim 0.0.6 ignores Enumeration
+variables) and ``gains_file`` = ``gains/<controller>.json`` (a String: libcosim sets it, fmpy.ssp cannot set
+Strings; the FMU's gains file names the controller, and the FMU resolves the path in its resources/).
+"""
+
+from __future__ import annotations
+
+import zipfile
+from collections.abc import Iterable
+from pathlib import Path
+
+import xmlschema
+from pyssp_standard.common_content_ssc import TypeBoolean, TypeInteger, TypeReal
+from pyssp_standard.parameter_types import ParameterType
+from pyssp_standard.ssd import (
+    SSD,
+    Component,
+    Connection,
+    Connector,
+    DefaultExperiment,
+    ParameterBinding,
+    System,
+)
+from pyssp_standard.ssp import SSP
+from pyssp_standard.ssv import SSVElem
+from pyssp_standard.standard import ModelicaStandard
+
+from sim.master import CONTROLLER_CODES, INPUT_NAMES, THRUST_NAMES
+from sim.missions import PAPER_RUNS, MissionConfig
+
+DEFAULT_SSP = Path("build/FunnelMRAC-X8.ssp")
+CONTROLLER_FMU = Path("build/FunnelMRAC.fmu")
+PLANT_FMU = Path("build/X8Plant.fmu")
+CONTROLLER = "controller"
+PLANT = "plant"
+
+PLANT_LOGGED: tuple[str, ...] = (
+    *(f"com.{a}" for a in "xyz"),
+    *(f"ball.{a}" for a in "xyz"),
+    "rope.tension",
+    "rope.stretch",
+)
+"""Plant outputs beyond the measurement that the SSD declares (engines record only declared connectors)."""
+CONTROLLER_LOGGED: tuple[str, ...] = ("error.user_norm", "funnel.H")
+UNITS: dict[str, str] = {
+    **{n: "N" for n in THRUST_NAMES},
+    "pos.x": "m", "pos.y": "m", "pos.z": "m",
+    "vel.x": "m/s", "vel.y": "m/s", "vel.z": "m/s",
+    "omega.x": "rad/s", "omega.y": "rad/s", "omega.z": "rad/s",
+    "com.x": "m", "com.y": "m", "com.z": "m",
+    "ball.x": "m", "ball.y": "m", "ball.z": "m",
+    "rope.tension": "N",
+}  # fmt: skip
+
+
+def variant_name(condition: str, controller: str) -> str:
+    return f"{condition}-{controller}"
+
+
+def controller_parameters(config: MissionConfig) -> dict[str, int | str]:
+    """FunnelMRAC.fmu parameters of a run (see the module docstring for why the controller appears twice)."""
+    return {
+        "controller": CONTROLLER_CODES[config.controller],
+        "gains_file": config.gains_file or f"gains/{config.controller}.json",
+    }
+
+
+def plant_parameters(config: MissionConfig) -> dict[str, float | int | bool]:
+    """X8Plant.fmu parameters of a run: what sim.master.build_plant takes from the MissionConfig."""
+    params: dict[str, float | int | bool] = {
+        "payload": config.has_payload,
+        "step": config.step,
+        "substeps": config.substeps,
+        "max_rope_strain": config.max_rope_strain,
+    }
+    if config.has_payload:
+        params["payload.elements"] = config.rope_elements
+        params.update({f"payload.{k}": v for k, v in config.payload_overrides.items()})
+    return params
+
+
+def _ssv_type(value: float | int | bool | str) -> str:
+    if isinstance(value, bool):
+        return "Boolean"
+    if isinstance(value, int):
+        return "Integer"
+    return "String" if isinstance(value, str) else "Real"
+
+
+def _binding(name: str, params: dict[str, float | int | bool | str]) -> ParameterBinding:
+    ssv = SSVElem(name=name)
+    for pname, value in params.items():
+        kind = _ssv_type(value)
+        text = str(value).lower() if kind == "Boolean" else repr(value)
+        if kind == "String":
+            text = value  # type: ignore[assignment]
+        attrs: dict[str, str] = {"value": text}
+        if kind == "Real" and UNITS.get(pname):
+            attrs["unit"] = UNITS[pname]
+        ptype = ParameterType(kind, attrs)
+        # pyssp-standard keeps absent optional attributes as None, which lxml cannot write
+        ptype.parameter = {k: v for k, v in ptype.parameter.items() if v is not None}
+        ssv.parameters.append({"name": pname, "type_name": kind, "type_value": ptype})
+    return ParameterBinding(ssv=ssv)
+
+
+def _connectors(
+    inputs: Iterable[str], outputs: Iterable[str], integer_outputs: Iterable[str] = ()
+) -> list[Connector]:
+    out = [Connector(name=n, kind="input", type_=TypeReal(UNITS.get(n))) for n in inputs]
+    out += [
+        Connector(name=n, kind="output", type_=TypeReal(UNITS.get(n))) for n in outputs
+    ]
+    out += [
+        Connector(name=n, kind="output", type_=TypeInteger()) for n in integer_outputs
+    ]
+    return out
+
+
+def _system(config: MissionConfig) -> System:
+    system = System(name="FunnelMRAC_X8")
+    ctl = Component()
+    ctl.name, ctl.component_type = CONTROLLER, "application/x-fmu-sharedlibrary"
+    ctl.source = f"resources/{CONTROLLER_FMU.name}"
+    ctl.connectors = _connectors(INPUT_NAMES, (*THRUST_NAMES, *CONTROLLER_LOGGED))
+    ctl.parameter_bindings = [_binding("controller", controller_parameters(config))]
+    plant = Component()
+    plant.name, plant.component_type = PLANT, "application/x-fmu-sharedlibrary"
+    plant.source = f"resources/{PLANT_FMU.name}"
+    plant.connectors = _connectors(THRUST_NAMES, (*INPUT_NAMES, *PLANT_LOGGED))
+    plant.parameter_bindings = [_binding("plant", plant_parameters(config))]
+    system.elements = [ctl, plant]
+    system.connections = [
+        *(
+            Connection(
+                start_element=CONTROLLER,
+                start_connector=n,
+                end_element=PLANT,
+                end_connector=n,
+            )
+            for n in THRUST_NAMES
+        ),
+        *(
+            Connection(
+                start_element=PLANT,
+                start_connector=n,
+                end_element=CONTROLLER,
+                end_connector=n,
+            )
+            for n in INPUT_NAMES
+        ),
+    ]
+    return system
+
+
+def _fill_ssd(ssd: SSD, config: MissionConfig) -> None:
+    ssd.name = f"FunnelMRAC-X8 {config.run_id}"
+    ssd.version = "1.0"
+    ssd.system = _system(config)
+    exp = DefaultExperiment()
+    exp.start_time, exp.stop_time = 0.0, config.stop_time
+    ssd.default_experiment = exp
+
+
+def paper_configs(duration: float | None = None) -> list[MissionConfig]:
+    kwargs = {} if duration is None else {"duration": duration}
+    return [MissionConfig(condition=c, controller=k, **kwargs) for c, k in PAPER_RUNS]  # type: ignore[arg-type]
+
+
+def write_ssp(
+    out: Path = DEFAULT_SSP,
+    configs: Iterable[MissionConfig] | None = None,
+    controller_fmu: Path = CONTROLLER_FMU,
+    plant_fmu: Path = PLANT_FMU,
+) -> Path:
+    """Write the SSP (default: the four paper runs, the first one as SystemStructure.ssd) and validate it."""
+    runs = list(configs) if configs is not None else paper_configs()
+    for fmu in (controller_fmu, plant_fmu):
+        if not fmu.is_file():
+            raise FileNotFoundError(
+                f"{fmu} is missing: run `make fmu plant-fmu` (or `make ssp`) first"
+            )
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.unlink(missing_ok=True)
+    with SSP(out, mode="w") as ssp:
+        ssp.add_resource(controller_fmu)
+        ssp.add_resource(plant_fmu)
+        with ssp.system_structure as ssd:
+            _fill_ssd(ssd, runs[0])
+        for config in runs:
+            with ssp.variants[variant_name(config.condition, config.controller)] as ssd:
+                _fill_ssd(ssd, config)
+    validate_ssp(out)
+    return out
+
+
+def validate_ssp(path: Path) -> list[str]:
+    """Validate every SSD in the archive against the SSP 1.0 schema shipped with pyssp-standard; return their names.
+
+    Raises xmlschema.XMLSchemaValidationError naming the file and the offending element."""
+    schema = xmlschema.XMLSchema10(ModelicaStandard.schemas["ssd"])
+    names: list[str] = []
+    with zipfile.ZipFile(path) as zf:
+        for name in zf.namelist():
+            if name.endswith(".ssd"):
+                with zf.open(name) as f:
+                    try:
+                        schema.validate(f)
+                    except xmlschema.XMLSchemaValidationError as exc:
+                        raise xmlschema.XMLSchemaValidationError(
+                            exc.validator, exc.obj, f"{path}:{name}: {exc.reason}"
+                        ) from exc
+                names.append(name)
+    return names
+
+
+def run_ssp(ssp: Path, condition: str, controller: str, workdir: Path) -> Path:
+    """A copy of ``ssp`` whose SystemStructure.ssd is the variant of the run (what both engines read)."""
+    variant = f"{variant_name(condition, controller)}.ssd"
+    out = workdir / f"{variant_name(condition, controller)}.ssp"
+    with zipfile.ZipFile(ssp) as src:
+        if variant not in src.namelist():
+            have = sorted(n[:-4] for n in src.namelist() if n.endswith(".ssd"))
+            raise KeyError(
+                f"{ssp} has no run {condition}/{controller} (no {variant}); it has {', '.join(have)}"
+            )
+        with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:
+            for info in src.infolist():
+                if info.filename != "SystemStructure.ssd":
+                    dst.writestr(info, src.read(info))
+            dst.writestr("SystemStructure.ssd", src.read(variant))
+    return out
+
+
+def main() -> int:
+    path = write_ssp()
+    print(f"{path}: {', '.join(validate_ssp(path))} valid against SSP 1.0")
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main())
