@@ -23,7 +23,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 import xmlschema
-from pyssp_standard.common_content_ssc import TypeBoolean, TypeInteger, TypeReal
+from pyssp_standard.common_content_ssc import TypeInteger, TypeReal
 from pyssp_standard.parameter_types import ParameterType
 from pyssp_standard.ssd import (
     SSD,
@@ -238,10 +238,9 @@ def run_ssp(ssp: Path, condition: str, controller: str, workdir: Path) -> Path:
                 f"{ssp} has no run {condition}/{controller} (no {variant}); it has {', '.join(have)}"
             )
         with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:
-            for info in src.infolist():
-                if info.filename != "SystemStructure.ssd":
-                    dst.writestr(info, src.read(info))
-            dst.writestr("SystemStructure.ssd", src.read(variant))
+            for name in src.namelist():
+                data = src.read(variant if name == "SystemStructure.ssd" else name)
+                dst.writestr(name, data)
     return out
 
 

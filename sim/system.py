@@ -1,0 +1,388 @@
+"""``python -m sim system``: fly the SSP (build/FunnelMRAC-X8.ssp) in a co-simulation engine, compare with sim.master.
+
+Engines (5-ms step, the run's SSD variant promoted to SystemStructure.ssd, see :mod:`sim.system_ssp`):
+
+* ``libcosim``: libcosimpy 0.0.6, ``CosimExecution.from_ssp_file``, its fixed-step algorithm.
+* ``fmpy``: fmpy 0.3.x's SSP support (``fmpy.ssp``: ``read_ssd``, ``instantiate_fmu``, ``do_step``), driven by the
+  loop of ``fmpy.ssp.simulation.simulate_ssp`` with one fix: simulate_ssp starts every connector at 0.0, so the
+  controller's first step sees the quaternion (0, 0, 0, 0) and fails (fmi2Error "quat has norm 0"). Here the input
+  connectors start at the FMU start values and the outputs at t = 0 are propagated before the first step.
+* ``fmpy-gs``: the same with Gauss-Seidel exchange (controller steps, its thrusts go to the plant, the plant steps):
+  the exchange order of sim/master.py, to show that the engines' difference is their exchange order alone.
+
+**Exchange semantics.** sim/master.py is Gauss-Seidel: u_k = C(y_k), then the plant flies [t_k, t_k + h] with
+u_k. libcosim and fmpy.ssp are Jacobi: every FMU steps from the values exchanged after the previous step, so the
+plant flies [t_k, t_k + h] with u_{k−1} (u_0 for the first two steps): a one-step (5 ms) input delay in the loop.
+The comparison reports it; it is the engines' documented semantics, not a bug of either FMU.
+
+Stock libcosimpy 0.0.6 ignores FMI Enumeration variables ("Enumeration variable type not supported"), so
+the SSD's ``controller`` parameter is dropped by libcosim with a warning and the controller comes from the String
+parameter ``gains_file`` (the FMU's gains file names it). fmpy.ssp cannot set String parameters, so for fmpy the
+String bindings are left out and ``controller`` (Integer code) selects it. Both bind the same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shutil
+import tempfile
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sim.missions import (
+    CONDITIONS,
+    DEFAULT_DURATION,
+    PAPER_RUNS,
+    MissionConfig,
+)
+from sim.system_ssp import CONTROLLER, DEFAULT_SSP, PLANT, run_ssp
+
+ENGINES = ("libcosim", "fmpy", "fmpy-gs")
+POSITION = ("pos.x", "pos.y", "pos.z")
+NS = 1_000_000_000
+
+
+@dataclass
+class EngineRun:
+    """Plant positions at t_k (k = 0..steps) from one engine, and how the run ended."""
+
+    engine: str
+    condition: str
+    controller: str
+    times: NDArray[np.float64]
+    positions: NDArray[np.float64]
+    completed: bool
+    wall_time: float
+    failure: str | None = None
+    extra: dict[str, NDArray[np.float64]] = field(default_factory=dict)
+
+
+class EngineError(RuntimeError):
+    """The engine could not load or run the SSP (not a divergence of the flight)."""
+
+
+def _fly_libcosim(ssp: Path, config: MissionConfig) -> EngineRun:
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimObserver import CosimObserver
+
+    h_ns = round(config.step * NS)
+    t0 = time.perf_counter()
+    execution = CosimExecution.from_ssp_file(str(ssp), step_size=h_ns)
+    if execution is None or execution.num_slaves() != 2:
+        raise EngineError(f"libcosim could not load {ssp} (its log is on stderr)")
+    slaves = {s.name.decode(): s.index for s in execution.slave_infos()}
+    plant = slaves[PLANT]
+    vrs = {v.name.decode(): v.reference for v in execution.slave_variables(plant)}
+    pos_vrs = [vrs[n] for n in POSITION]
+    last = CosimObserver.create_last_value()
+    execution.add_observer(observer=last)
+    n = config.n_steps
+    pos = np.full((n + 1, 3), np.nan)
+    failure = None
+    k = 0
+    for k in range(n):
+        if not execution.step(1):
+            failure = f"libcosim step {k} (t = {k * config.step:.3f} s) failed (its log is on stderr)"
+            break
+        pos[k + 1] = last.last_real_values(plant, pos_vrs)
+    else:
+        k = n
+    wall = time.perf_counter() - t0
+    # The observer has no sample before the first step; the plant starts at rest at the vehicle's start point.
+    pos[0] = _initial_position(config)
+    times = np.arange(n + 1) * config.step
+    return EngineRun(
+        "libcosim",
+        config.condition,
+        config.controller,
+        times[: k + 1],
+        pos[: k + 1],
+        failure is None,
+        wall,
+        failure,
+    )
+
+
+def _initial_position(config: MissionConfig) -> NDArray[np.float64]:
+    from sim.vehicle import VehicleParams
+
+    return np.asarray(VehicleParams().initial_marker_position, dtype=float)
+
+
+def _fly_fmpy(ssp: Path, config: MissionConfig, gauss_seidel: bool) -> EngineRun:
+    from fmpy import extract
+    from fmpy.ssp.simulation import (
+        add_path,
+        do_step,
+        get_value,
+        instantiate_fmu,
+        set_value,
+    )
+    from fmpy.ssp.ssd import (
+        ParameterSet,
+        find_components,
+        get_connections,
+        read_ssd,
+    )
+
+    t0 = time.perf_counter()
+    ssd = read_ssd(str(ssp))
+    add_path(ssd.system)
+    components = find_components(ssd.system)
+    connections = get_connections(ssd.system)
+    params = ParameterSet(name=config.run_id)
+    for comp in components:
+        for binding in comp.parameterBindings:
+            for pset in binding.parameterValues:
+                for p in pset.parameters:
+                    if p.type == "String":
+                        continue  # fmpy.ssp's set_value handles no Strings (module docstring)
+                    p.name = f"{comp.name}.{p.name}"
+                    if p.type == "Boolean":
+                        p.value = 1.0 if p.value in ("true", "1") else 0.0
+                    params.parameters.append(p)
+    unzipdir = extract(str(ssp))
+    by_name = {c.name: c for c in components}
+    order = [by_name[CONTROLLER], by_name[PLANT]]
+    n = config.n_steps
+    h = config.step
+    pos = np.full((n + 1, 3), np.nan)
+    failure = None
+    k = 0
+    try:
+        for comp in order:
+            instantiate_fmu(comp, unzipdir, 0.0, config.stop_time, params)
+        # simulate_ssp starts every connector at 0.0; start the inputs at their FMU start values instead and
+        # propagate the t = 0 outputs (twice: the controller's outputs depend on the plant's).
+        for comp in order:
+            for conn in comp.connectors:
+                v = comp.variables[conn.name]
+                conn.value = float(v.start) if v.start is not None else 0.0
+        for _ in range(2):
+            for comp in order:
+                for conn in comp.connectors:
+                    if conn.kind == "input":
+                        set_value(comp, conn.name, conn.value)
+                for conn in comp.connectors:
+                    if conn.kind == "output":
+                        conn.value = get_value(comp, conn.name)
+            for a, b in connections:
+                b.value = a.value
+        plant = by_name[PLANT]
+        pos_conns = [
+            next(c for c in plant.connectors if c.name == name) for name in POSITION
+        ]
+        pos[0] = [c.value for c in pos_conns]
+        for k in range(n):
+            t = k * h
+            for comp in order:
+                try:
+                    do_step(comp, t, h)
+                except Exception as exc:  # fmpy raises FMICallException on Discard/Error
+                    failure = f"{comp.name} fmi2DoStep at t = {t:.3f} s: {exc}"
+                    break
+                if gauss_seidel:
+                    for a, b in connections:
+                        b.value = a.value
+            if failure is not None:
+                break
+            if not gauss_seidel:
+                for a, b in connections:
+                    b.value = a.value
+            pos[k + 1] = [c.value for c in pos_conns]
+        else:
+            k = n
+    finally:
+        for comp in order:
+            fmu = getattr(comp, "fmu", None)
+            if fmu is not None:
+                try:
+                    fmu.terminate()
+                except Exception:  # an FMU in the error state may refuse; freeing is what matters
+                    pass
+                fmu.freeInstance()
+        shutil.rmtree(unzipdir, ignore_errors=True)
+    wall = time.perf_counter() - t0
+    times = np.arange(n + 1) * h
+    return EngineRun(
+        "fmpy-gs" if gauss_seidel else "fmpy",
+        config.condition,
+        config.controller,
+        times[: k + 1],
+        pos[: k + 1],
+        failure is None,
+        wall,
+        failure,
+    )
+
+
+def fly(engine: str, ssp: Path, config: MissionConfig, workdir: Path) -> EngineRun:
+    """Fly ``config``'s run of ``ssp`` in ``engine``."""
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if not ssp.is_file():
+        raise FileNotFoundError(f"{ssp} is missing: run `make ssp` first")
+    variant = run_ssp(ssp, config.condition, config.controller, workdir)
+    if engine == "libcosim":
+        return _fly_libcosim(variant, config)
+    return _fly_fmpy(variant, config, gauss_seidel=engine == "fmpy-gs")
+
+
+@dataclass
+class MasterRun:
+    times: NDArray[np.float64]
+    positions: NDArray[np.float64]
+    completed: bool
+    wall_time: float
+
+
+def fly_master(config: MissionConfig, out_dir: Path) -> MasterRun:
+    """sim/master.py's run of the same configuration (plant positions at t_k)."""
+    from sim.master import SimulationDiverged, run_mission
+
+    t0 = time.perf_counter()
+    try:
+        result = run_mission(config, out_dir=out_dir, progress=False)
+        log = result.log
+    except SimulationDiverged as exc:
+        # the partial log up to the divergence (genfromtxt drops the dots from the column names)
+        data = np.genfromtxt(exc.csv_path, delimiter=",", names=True)
+        times = np.atleast_1d(data["time"])
+        pos = np.column_stack([np.atleast_1d(data[f"plantpos{a}"]) for a in "xyz"])
+        return MasterRun(times, pos, False, time.perf_counter() - t0)
+    times = log.column("time").copy()
+    pos = np.column_stack([log.column(f"plant.pos.{a}") for a in "xyz"])
+    return MasterRun(times, pos, True, time.perf_counter() - t0)
+
+
+def max_position_difference(run: EngineRun, master: MasterRun) -> float:
+    """max_k ‖p_engine(t_k) − p_master(t_k)‖ over the steps both have (m)."""
+    n = min(len(run.times), len(master.times))
+    if n == 0:
+        return math.nan
+    if not np.allclose(run.times[:n], master.times[:n], atol=1e-9):
+        raise ValueError("engine and master sample different times")
+    d = np.linalg.norm(run.positions[:n] - master.positions[:n], axis=1)
+    return float(np.nanmax(d))
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m sim system",
+        description="Fly build/FunnelMRAC-X8.ssp in a co-simulation engine and compare with sim/master.py.",
+    )
+    add_arguments(p)
+    return p
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--engine",
+        choices=(*ENGINES, "all"),
+        default="all",
+        help="libcosim, fmpy (Jacobi, like simulate_ssp), fmpy-gs (Gauss-Seidel, like sim/master.py), or all",
+    )
+    p.add_argument("--condition", choices=(*CONDITIONS, "paper"), default="paper")
+    p.add_argument(
+        "--controller",
+        choices=("funnel", "classical", "paper"),
+        default="paper",
+        help="funnel or classical (the SSP carries the paper runs); 'paper' = the four paper runs",
+    )
+    p.add_argument("--duration", type=float, default=DEFAULT_DURATION)
+    p.add_argument("--ssp", type=Path, default=DEFAULT_SSP)
+    p.add_argument("--out", type=Path, default=Path("results"))
+    p.add_argument(
+        "--no-compare", action="store_true", help="do not fly sim/master.py alongside"
+    )
+
+
+def _runs(args: argparse.Namespace) -> list[MissionConfig]:
+    runs = [
+        (c, k)
+        for c, k in PAPER_RUNS
+        if args.condition in ("paper", c) and args.controller in ("paper", k)
+    ]
+    return [
+        MissionConfig(condition=c, controller=k, duration=args.duration)  # type: ignore[arg-type]
+        for c, k in runs
+    ]
+
+
+def run(args: argparse.Namespace) -> int:
+    """The ``system`` subcommand: fly, compare, print and write the engine × run table; returns an exit status."""
+    engines = list(ENGINES) if args.engine == "all" else [args.engine]
+    rows: list[dict[str, object]] = []
+    out = Path(args.out) / "system"
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="sim_system_") as tmp:
+        for config in _runs(args):
+            master = None if args.no_compare else fly_master(config, Path(tmp) / "master")
+            if master is not None:
+                rows.append(_row("master", config, master.completed, master.wall_time, 0.0, None))
+            for engine in engines:
+                r = fly(engine, args.ssp, config, Path(tmp))
+                diff = math.nan if master is None else max_position_difference(r, master)
+                rows.append(_row(engine, config, r.completed, r.wall_time, diff, r.failure))
+                print(_format(rows[-1]), flush=True)
+    (out / "table.json").write_text(json.dumps(rows, indent=2) + "\n")
+    (out / "table.md").write_text(table_markdown(rows))
+    print(table_markdown(rows))
+    return 0 if all(r["completed"] for r in rows) else 3
+
+
+def _row(
+    engine: str,
+    config: MissionConfig,
+    completed: bool,
+    wall: float,
+    diff: float,
+    failure: str | None,
+) -> dict[str, object]:
+    return {
+        "engine": engine,
+        "run": config.run_id,
+        "duration": config.stop_time,
+        "completed": completed,
+        "max_position_difference_m": diff,
+        "wall_time_s": wall,
+        "failure": failure,
+    }
+
+
+def _format(row: dict[str, object]) -> str:
+    return (
+        f"{row['engine']:9s} {row['run']:22s} completed={row['completed']} "
+        f"max|Δp|={row['max_position_difference_m']:.3g} m wall={row['wall_time_s']:.1f} s"
+        + (f" ({row['failure']})" if row["failure"] else "")
+    )
+
+
+def table_markdown(rows: Sequence[dict[str, object]]) -> str:
+    lines = [
+        "| engine | run | completed | max position difference vs sim/master.py (m) | wall time (s) |",
+        "|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['engine']} | {r['run']} | {'yes' if r['completed'] else 'no: ' + str(r['failure'])} "
+            f"| {r['max_position_difference_m']:.3g} | {r['wall_time_s']:.1f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    return run(_parser().parse_args(argv))
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main())
