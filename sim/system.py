@@ -44,7 +44,7 @@ from sim.missions import (
 )
 from sim.system_ssp import CONTROLLER, DEFAULT_SSP, PLANT, run_ssp
 
-ENGINES = ("libcosim", "fmpy", "fmpy-gs")
+ENGINES = ("fmpy", "libcosim", "fmpy-gs")
 POSITION = ("pos.x", "pos.y", "pos.z")
 NS = 1_000_000_000
 
@@ -118,13 +118,7 @@ def _initial_position(config: MissionConfig) -> NDArray[np.float64]:
 
 def _fly_fmpy(ssp: Path, config: MissionConfig, gauss_seidel: bool) -> EngineRun:
     from fmpy import extract
-    from fmpy.ssp.simulation import (
-        add_path,
-        do_step,
-        get_value,
-        instantiate_fmu,
-        set_value,
-    )
+    from fmpy.ssp.simulation import add_path, do_step, get_value, set_value
     from fmpy.ssp.ssd import (
         ParameterSet,
         find_components,
@@ -158,9 +152,10 @@ def _fly_fmpy(ssp: Path, config: MissionConfig, gauss_seidel: bool) -> EngineRun
     k = 0
     try:
         for comp in order:
-            instantiate_fmu(comp, unzipdir, 0.0, config.stop_time, params)
-        # simulate_ssp starts every connector at 0.0; start the inputs at their FMU start values instead and
-        # propagate the t = 0 outputs (twice: the controller's outputs depend on the plant's).
+            _instantiate(comp, unzipdir, config.stop_time, params)
+        # simulate_ssp starts every connector at 0.0 and leaves initialization mode before any exchange; here the
+        # inputs start at their FMU start values and the t = 0 outputs are exchanged in initialization mode (twice:
+        # the controller's outputs depend on the plant's), as libcosim does.
         for comp in order:
             for conn in comp.connectors:
                 v = comp.variables[conn.name]
@@ -175,6 +170,8 @@ def _fly_fmpy(ssp: Path, config: MissionConfig, gauss_seidel: bool) -> EngineRun
                         conn.value = get_value(comp, conn.name)
             for a, b in connections:
                 b.value = a.value
+        for comp in order:
+            comp.fmu.exitInitializationMode()
         plant = by_name[PLANT]
         pos_conns = [
             next(c for c in plant.connectors if c.name == name) for name in POSITION
@@ -185,7 +182,9 @@ def _fly_fmpy(ssp: Path, config: MissionConfig, gauss_seidel: bool) -> EngineRun
             for comp in order:
                 try:
                     do_step(comp, t, h)
-                except Exception as exc:  # fmpy raises FMICallException on Discard/Error
+                except (
+                    Exception
+                ) as exc:  # fmpy raises FMICallException on Discard/Error
                     failure = f"{comp.name} fmi2DoStep at t = {t:.3f} s: {exc}"
                     break
                 if gauss_seidel:
@@ -205,9 +204,12 @@ def _fly_fmpy(ssp: Path, config: MissionConfig, gauss_seidel: bool) -> EngineRun
             if fmu is not None:
                 try:
                     fmu.terminate()
-                except Exception:  # an FMU in the error state may refuse; freeing is what matters
+                except (
+                    Exception
+                ):  # an FMU in the error state may refuse; freeing is what matters
                     pass
                 fmu.freeInstance()
+            shutil.rmtree(getattr(comp, "unzipdir", ""), ignore_errors=True)
         shutil.rmtree(unzipdir, ignore_errors=True)
     wall = time.perf_counter() - t0
     times = np.arange(n + 1) * h
@@ -221,6 +223,29 @@ def _fly_fmpy(ssp: Path, config: MissionConfig, gauss_seidel: bool) -> EngineRun
         wall,
         failure,
     )
+
+
+def _instantiate(comp: object, unzipdir: str, stop_time: float, params: object) -> None:
+    """fmpy.ssp's instantiate_fmu up to (not including) fmi2ExitInitializationMode, so that the master can exchange
+    the t = 0 values in initialization mode."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    from fmpy.ssp.simulation import set_parameters
+
+    fmu_file = str(Path(unzipdir) / comp.source)  # type: ignore[attr-defined]
+    comp.unzipdir = extract(fmu_file)  # type: ignore[attr-defined]
+    md = read_model_description(fmu_file, validate=False)
+    comp.variables = {v.name: v for v in md.modelVariables}  # type: ignore[attr-defined]
+    comp.fmu = FMU2Slave(  # type: ignore[attr-defined]
+        guid=md.guid,
+        unzipDirectory=comp.unzipdir,  # type: ignore[attr-defined]
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName=comp.name,  # type: ignore[attr-defined]
+    )
+    comp.fmu.instantiate()  # type: ignore[attr-defined]
+    comp.fmu.setupExperiment(startTime=0.0, stopTime=stop_time)  # type: ignore[attr-defined]
+    set_parameters(comp, params)
+    comp.fmu.enterInitializationMode()  # type: ignore[attr-defined]
 
 
 def fly(engine: str, ssp: Path, config: MissionConfig, workdir: Path) -> EngineRun:
@@ -262,7 +287,7 @@ def fly_master(config: MissionConfig, out_dir: Path) -> MasterRun:
     return MasterRun(times, pos, True, time.perf_counter() - t0)
 
 
-def max_position_difference(run: EngineRun, master: MasterRun) -> float:
+def max_position_difference(run: EngineRun, master: MasterRun | EngineRun) -> float:
     """max_k ‖p_engine(t_k) − p_master(t_k)‖ over the steps both have (m)."""
     n = min(len(run.times), len(master.times))
     if n == 0:
@@ -324,14 +349,26 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="sim_system_") as tmp:
         for config in _runs(args):
-            master = None if args.no_compare else fly_master(config, Path(tmp) / "master")
-            if master is not None:
-                rows.append(_row("master", config, master.completed, master.wall_time, 0.0, None))
-            for engine in engines:
-                r = fly(engine, args.ssp, config, Path(tmp))
-                diff = math.nan if master is None else max_position_difference(r, master)
-                rows.append(_row(engine, config, r.completed, r.wall_time, diff, r.failure))
+            master = None
+            if not args.no_compare:
+                master = fly_master(config, Path(tmp) / "master")
+                rows.append(_row("master", config, master.completed, master.wall_time))
+                rows[-1]["max_position_difference_m"] = 0.0
                 print(_format(rows[-1]), flush=True)
+            flown: dict[str, EngineRun] = {}
+            for engine in engines:
+                r = flown[engine] = fly(engine, args.ssp, config, Path(tmp))
+                row = _row(engine, config, r.completed, r.wall_time, r.failure)
+                if master is not None:
+                    row["max_position_difference_m"] = max_position_difference(
+                        r, master
+                    )
+                if engine == "libcosim" and "fmpy" in flown:
+                    row["max_position_difference_vs_fmpy_m"] = max_position_difference(
+                        r, flown["fmpy"]
+                    )
+                rows.append(row)
+                print(_format(row), flush=True)
     (out / "table.json").write_text(json.dumps(rows, indent=2) + "\n")
     (out / "table.md").write_text(table_markdown(rows))
     print(table_markdown(rows))
@@ -343,15 +380,15 @@ def _row(
     config: MissionConfig,
     completed: bool,
     wall: float,
-    diff: float,
-    failure: str | None,
+    failure: str | None = None,
 ) -> dict[str, object]:
     return {
         "engine": engine,
         "run": config.run_id,
         "duration": config.stop_time,
         "completed": completed,
-        "max_position_difference_m": diff,
+        "max_position_difference_m": math.nan,
+        "max_position_difference_vs_fmpy_m": math.nan,
         "wall_time_s": wall,
         "failure": failure,
     }
@@ -360,20 +397,26 @@ def _row(
 def _format(row: dict[str, object]) -> str:
     return (
         f"{row['engine']:9s} {row['run']:22s} completed={row['completed']} "
-        f"max|Δp|={row['max_position_difference_m']:.3g} m wall={row['wall_time_s']:.1f} s"
+        f"max|Δp| vs master={row['max_position_difference_m']:.3g} m, "
+        f"vs fmpy={row['max_position_difference_vs_fmpy_m']:.3g} m, wall={row['wall_time_s']:.1f} s"
         + (f" ({row['failure']})" if row["failure"] else "")
     )
 
 
+def _num(x: object) -> str:
+    return "—" if isinstance(x, float) and math.isnan(x) else f"{x:.3g}"
+
+
 def table_markdown(rows: Sequence[dict[str, object]]) -> str:
     lines = [
-        "| engine | run | completed | max position difference vs sim/master.py (m) | wall time (s) |",
-        "|---|---|---|---|---|",
+        "| engine | run | completed | max ‖Δp‖ vs sim/master.py (m) | max ‖Δp‖ vs fmpy, Jacobi (m) | wall time (s) |",
+        "|---|---|---|---|---|---|",
     ]
     for r in rows:
+        done = "yes" if r["completed"] else f"no: {r['failure']}"
         lines.append(
-            f"| {r['engine']} | {r['run']} | {'yes' if r['completed'] else 'no: ' + str(r['failure'])} "
-            f"| {r['max_position_difference_m']:.3g} | {r['wall_time_s']:.1f} |"
+            f"| {r['engine']} | {r['run']} | {done} | {_num(r['max_position_difference_m'])} "
+            f"| {_num(r['max_position_difference_vs_fmpy_m'])} | {r['wall_time_s']:.1f} |"
         )
     return "\n".join(lines) + "\n"
 

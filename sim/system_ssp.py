@@ -100,7 +100,9 @@ def _ssv_type(value: float | int | bool | str) -> str:
     return "String" if isinstance(value, str) else "Real"
 
 
-def _binding(name: str, params: dict[str, float | int | bool | str]) -> ParameterBinding:
+def _binding(
+    name: str, params: dict[str, float | int | bool | str]
+) -> ParameterBinding:
     ssv = SSVElem(name=name)
     for pname, value in params.items():
         kind = _ssv_type(value)
@@ -120,7 +122,9 @@ def _binding(name: str, params: dict[str, float | int | bool | str]) -> Paramete
 def _connectors(
     inputs: Iterable[str], outputs: Iterable[str], integer_outputs: Iterable[str] = ()
 ) -> list[Connector]:
-    out = [Connector(name=n, kind="input", type_=TypeReal(UNITS.get(n))) for n in inputs]
+    out = [
+        Connector(name=n, kind="input", type_=TypeReal(UNITS.get(n))) for n in inputs
+    ]
     out += [
         Connector(name=n, kind="output", type_=TypeReal(UNITS.get(n))) for n in outputs
     ]
