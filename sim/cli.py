@@ -163,6 +163,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Recompute metrics and claims from <out>/*/*.csv; write figures and summary.",
     )
     _add_common(rep)
+    from sim.system_args import add_system_parser  # issue 13: the SSP in FMI engines
+
+    add_system_parser(sub)
     return parser
 
 
@@ -247,6 +250,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     _configure_logging(args.verbose)
     if args.command == "report":
         return _report(args.out)
+    if args.command == "system":
+        from sim.system import run as run_system
+
+        return run_system(args)
     try:
         if args.command == "run":
             configs = [_config(args, args.condition, args.controller)]

@@ -36,17 +36,14 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from sim.missions import (
-    CONDITIONS,
-    DEFAULT_DURATION,
-    PAPER_RUNS,
-    MissionConfig,
-)
-from sim.system_ssp import CONTROLLER, DEFAULT_SSP, PLANT, run_ssp
+from sim.missions import PAPER_RUNS, MissionConfig
+from sim.system_args import ENGINES, SYSTEM_DESCRIPTION, add_arguments
+from sim.system_ssp import CONTROLLER, PLANT, run_ssp
 
-ENGINES = ("fmpy", "libcosim", "fmpy-gs")
 POSITION = ("pos.x", "pos.y", "pos.z")
 NS = 1_000_000_000
+TOLERANCE = 1e-6
+"""m; an engine "matches" sim/master.py when max_k ‖Δp(t_k)‖ stays below this (fmpy-gs: ≈ 1e-10 m over 21.5 s)."""
 
 
 @dataclass
@@ -287,46 +284,38 @@ def fly_master(config: MissionConfig, out_dir: Path) -> MasterRun:
     return MasterRun(times, pos, True, time.perf_counter() - t0)
 
 
-def max_position_difference(run: EngineRun, master: MasterRun | EngineRun) -> float:
-    """max_k ‖p_engine(t_k) − p_master(t_k)‖ over the steps both have (m)."""
-    n = min(len(run.times), len(master.times))
-    if n == 0:
-        return math.nan
-    if not np.allclose(run.times[:n], master.times[:n], atol=1e-9):
-        raise ValueError("engine and master sample different times")
-    d = np.linalg.norm(run.positions[:n] - master.positions[:n], axis=1)
-    return float(np.nanmax(d))
+def position_difference(
+    run: EngineRun, reference: MasterRun | EngineRun
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(t_k, ‖p_run(t_k) − p_reference(t_k)‖) over the steps both have."""
+    n = min(len(run.times), len(reference.times))
+    if not np.allclose(run.times[:n], reference.times[:n], atol=1e-9):
+        raise ValueError("the two runs sample different times")
+    d = np.linalg.norm(run.positions[:n] - reference.positions[:n], axis=1)
+    return run.times[:n], d
+
+
+def max_position_difference(run: EngineRun, reference: MasterRun | EngineRun) -> float:
+    """max_k ‖p_run(t_k) − p_reference(t_k)‖ (m)."""
+    _, d = position_difference(run, reference)
+    return float(np.nanmax(d)) if d.size else math.nan
+
+
+def first_departure(
+    run: EngineRun, reference: MasterRun | EngineRun, tolerance: float
+) -> float:
+    """The first t_k at which ‖Δp‖ exceeds ``tolerance`` (NaN if never)."""
+    t, d = position_difference(run, reference)
+    over = np.flatnonzero(d > tolerance)
+    return float(t[over[0]]) if over.size else math.nan
 
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
-        prog="python -m sim system",
-        description="Fly build/FunnelMRAC-X8.ssp in a co-simulation engine and compare with sim/master.py.",
+        prog="python -m sim.system", description=SYSTEM_DESCRIPTION
     )
     add_arguments(p)
     return p
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--engine",
-        choices=(*ENGINES, "all"),
-        default="all",
-        help="libcosim, fmpy (Jacobi, like simulate_ssp), fmpy-gs (Gauss-Seidel, like sim/master.py), or all",
-    )
-    p.add_argument("--condition", choices=(*CONDITIONS, "paper"), default="paper")
-    p.add_argument(
-        "--controller",
-        choices=("funnel", "classical", "paper"),
-        default="paper",
-        help="funnel or classical (the SSP carries the paper runs); 'paper' = the four paper runs",
-    )
-    p.add_argument("--duration", type=float, default=DEFAULT_DURATION)
-    p.add_argument("--ssp", type=Path, default=DEFAULT_SSP)
-    p.add_argument("--out", type=Path, default=Path("results"))
-    p.add_argument(
-        "--no-compare", action="store_true", help="do not fly sim/master.py alongside"
-    )
 
 
 def _runs(args: argparse.Namespace) -> list[MissionConfig]:
@@ -363,6 +352,9 @@ def run(args: argparse.Namespace) -> int:
                     row["max_position_difference_m"] = max_position_difference(
                         r, master
                     )
+                    row["departs_from_master_at_s"] = first_departure(
+                        r, master, TOLERANCE
+                    )
                 if engine == "libcosim" and "fmpy" in flown:
                     row["max_position_difference_vs_fmpy_m"] = max_position_difference(
                         r, flown["fmpy"]
@@ -389,6 +381,7 @@ def _row(
         "completed": completed,
         "max_position_difference_m": math.nan,
         "max_position_difference_vs_fmpy_m": math.nan,
+        "departs_from_master_at_s": math.nan,
         "wall_time_s": wall,
         "failure": failure,
     }
@@ -397,7 +390,8 @@ def _row(
 def _format(row: dict[str, object]) -> str:
     return (
         f"{row['engine']:9s} {row['run']:22s} completed={row['completed']} "
-        f"max|Δp| vs master={row['max_position_difference_m']:.3g} m, "
+        f"max|Δp| vs master={row['max_position_difference_m']:.3g} m "
+        f"(> 1 µm from t = {row['departs_from_master_at_s']:.3f} s), "
         f"vs fmpy={row['max_position_difference_vs_fmpy_m']:.3g} m, wall={row['wall_time_s']:.1f} s"
         + (f" ({row['failure']})" if row["failure"] else "")
     )
@@ -409,13 +403,15 @@ def _num(x: object) -> str:
 
 def table_markdown(rows: Sequence[dict[str, object]]) -> str:
     lines = [
-        "| engine | run | completed | max ‖Δp‖ vs sim/master.py (m) | max ‖Δp‖ vs fmpy, Jacobi (m) | wall time (s) |",
-        "|---|---|---|---|---|---|",
+        "| engine | run | completed | max ‖Δp‖ vs sim/master.py (m) | ‖Δp‖ > 1 µm from t = (s) "
+        "| max ‖Δp‖ vs fmpy, Jacobi (m) | wall time (s) |",
+        "|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         done = "yes" if r["completed"] else f"no: {r['failure']}"
         lines.append(
             f"| {r['engine']} | {r['run']} | {done} | {_num(r['max_position_difference_m'])} "
+            f"| {_num(r['departs_from_master_at_s'])} "
             f"| {_num(r['max_position_difference_vs_fmpy_m'])} | {r['wall_time_s']:.1f} |"
         )
     return "\n".join(lines) + "\n"

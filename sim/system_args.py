@@ -1,0 +1,67 @@
+"""Command-line options of ``python -m sim system`` (argparse only, so that ``python -m sim --help`` stays fast)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from sim.missions import CONDITIONS, DEFAULT_DURATION
+
+ENGINES = ("fmpy", "libcosim", "fmpy-gs")
+"""fmpy first: libcosim's trajectory is cross-checked against it (both exchange Jacobi-style)."""
+SYSTEM_DESCRIPTION = (
+    "Fly build/FunnelMRAC-X8.ssp (both FMUs, `make ssp`) in a co-simulation engine and compare the plant "
+    "trajectory with sim/master.py's run; writes <out>/system/table.md and table.json."
+)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--engine",
+        choices=(*ENGINES, "all"),
+        default="all",
+        help="libcosim (libcosimpy), fmpy (fmpy.ssp, Jacobi exchange like libcosim), fmpy-gs (Gauss-Seidel, "
+        "the exchange order of sim/master.py), or all (default)",
+    )
+    p.add_argument(
+        "--condition",
+        choices=(*CONDITIONS, "paper"),
+        default="paper",
+        help="nominal or offnominal; paper (default) = both",
+    )
+    p.add_argument(
+        "--controller",
+        choices=("funnel", "classical", "paper"),
+        default="paper",
+        help="funnel or classical (the SSP's runs); paper (default) = both",
+    )
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=DEFAULT_DURATION,
+        help=f"simulated seconds (default {DEFAULT_DURATION})",
+    )
+    p.add_argument(
+        "--ssp",
+        type=Path,
+        default=Path("build/FunnelMRAC-X8.ssp"),
+        help="the SSP (default build/FunnelMRAC-X8.ssp, `make ssp`)",
+    )
+    p.add_argument(
+        "--out", type=Path, default=Path("results"), help="results directory"
+    )
+    p.add_argument(
+        "--no-compare",
+        action="store_true",
+        help="do not fly sim/master.py alongside (no differences reported)",
+    )
+
+
+def add_system_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Register ``system`` on the ``python -m sim`` subparsers."""
+    p = sub.add_parser(
+        "system",
+        help="fly the SSP in libcosim / fmpy and compare with the master",
+        description=SYSTEM_DESCRIPTION,
+    )
+    add_arguments(p)
