@@ -5,6 +5,8 @@ VENV := .venv
 PY := $(VENV)/bin/python
 CARGO ?= cargo
 FMU := build/FunnelMRAC.fmu
+PLANT_FMU := build/X8Plant.fmu
+SSP := build/FunnelMRAC-X8.ssp
 # Debian packages the Python wheels need at run time; installed only when missing (CI runs as root).
 DEBS := libgl1 # exudyn's wheel links libGL.so.1 (-> libGLX, libX11) even when nothing is drawn
 
@@ -32,6 +34,16 @@ fmu:
 	$(CARGO) build --release -p funnel-mrac-fmu
 	$(CARGO) run --release -q -p funnel-mrac-fmu --bin package-fmu -- --out $(FMU)
 
+# The exudyn plant as an FMU (pythonfmu; sim/plant_fmu/), then the closed loop as an SSP with both FMUs and one
+# SSD variant per paper run (sim/system_ssp.py); `python -m sim system` flies it in libcosim and fmpy.
+.PHONY: plant-fmu ssp
+plant-fmu: venv
+	$(PY) -m sim.plant_fmu.build --out $(PLANT_FMU)
+	$(VENV)/bin/fmpy validate $(PLANT_FMU)
+
+ssp: venv fmu plant-fmu
+	$(PY) -m sim.system_ssp
+
 rust-lint:
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
@@ -48,7 +60,7 @@ py-lint: venv
 	$(VENV)/bin/ruff check sim bench tests/python
 	$(VENV)/bin/ruff format --check sim bench tests/python
 
-py-test: venv fmu
+py-test: venv fmu ssp
 	$(PY) -m pytest -q tests/python
 
 test: rust-lint rust-test fmu-check py-lint py-test

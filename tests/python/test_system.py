@@ -1,0 +1,80 @@
+"""build/FunnelMRAC-X8.ssp (``make ssp``): it validates, loads in libcosim and fmpy and flies 0.5 s in both."""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from sim.missions import MissionConfig
+from sim.system import (
+    first_departure,
+    fly,
+    fly_master,
+    max_position_difference,
+)
+from sim.system_ssp import DEFAULT_SSP, validate_ssp
+
+SSP = DEFAULT_SSP
+
+
+@pytest.fixture(scope="module")
+def ssp() -> Path:
+    if not SSP.is_file():
+        pytest.fail(f"{SSP} is missing: run `make ssp`", pytrace=False)
+    return SSP
+
+
+def test_ssp_validates_and_holds_both_fmus_and_every_paper_run(ssp: Path) -> None:
+    ssds = validate_ssp(ssp)
+    assert sorted(ssds) == sorted(
+        [
+            "SystemStructure.ssd",
+            "nominal-funnel.ssd",
+            "nominal-classical.ssd",
+            "offnominal-funnel.ssd",
+            "offnominal-classical.ssd",
+        ]
+    )
+    names = zipfile.ZipFile(ssp).namelist()
+    assert "resources/FunnelMRAC.fmu" in names and "resources/X8Plant.fmu" in names
+    text = zipfile.ZipFile(ssp).read("offnominal-classical.ssd").decode()
+    assert text.count("<ssd:Connection ") == 8 + 13
+    assert 'name="payload"' in text and "gains/classical.json" in text
+
+
+def test_fmpy_gauss_seidel_matches_the_master_for_half_a_second(
+    ssp: Path, tmp_path: Path
+) -> None:
+    config = MissionConfig(condition="nominal", controller="funnel", duration=0.5)
+    master = fly_master(config, tmp_path / "master")
+    run = fly("fmpy-gs", ssp, config, tmp_path)
+    assert run.completed and len(run.times) == config.n_steps + 1
+    assert max_position_difference(run, master) < 1e-6
+
+
+def test_libcosim_flies_the_classical_offnominal_run_like_fmpy(
+    ssp: Path, tmp_path: Path
+) -> None:
+    """libcosim takes the controller from the String gains_file, fmpy from the Integer controller parameter: the
+    same trajectory shows that both applied the run's parameters (funnel would fly differently)."""
+    config = MissionConfig(condition="offnominal", controller="classical", duration=0.5)
+    cosim = fly("libcosim", ssp, config, tmp_path)
+    jacobi = fly("fmpy", ssp, config, tmp_path)
+    assert cosim.completed and jacobi.completed
+    assert len(cosim.times) == config.n_steps + 1
+    assert max_position_difference(cosim, jacobi) < 1e-9
+    funnel = MissionConfig(condition="offnominal", controller="funnel", duration=0.5)
+    other = fly("fmpy", ssp, funnel, tmp_path)
+    assert max_position_difference(other, jacobi) > 1e-6
+
+
+def test_the_jacobi_engines_are_one_step_late_against_the_master(
+    ssp: Path, tmp_path: Path
+) -> None:
+    """libcosim and fmpy exchange after every FMU has stepped: the plant flies [t_k, t_k + h] with u_(k-1)."""
+    config = MissionConfig(condition="nominal", controller="funnel", duration=0.5)
+    master = fly_master(config, tmp_path / "master")
+    cosim = fly("libcosim", ssp, config, tmp_path)
+    assert first_departure(cosim, master, 1e-9) <= 0.02
