@@ -18,6 +18,7 @@ Strings; the FMU's gains file names the controller, and the FMU resolves the pat
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Iterable
 from pathlib import Path
@@ -212,22 +213,29 @@ def write_ssp(
 
 
 def validate_ssp(path: Path) -> list[str]:
-    """Validate every SSD in the archive against the SSP 1.0 schema shipped with pyssp-standard; return their names.
-
-    Raises xmlschema.XMLSchemaValidationError naming the file and the offending element."""
-    schema = xmlschema.XMLSchema10(ModelicaStandard.schemas["ssd"])
+    """Validate every SSD in the archive against the SSP 1.0 schemas shipped with pyssp-standard (the SSD schema,
+    and the SSV schema for each inline ParameterSet, which the SSD schema admits as any element); return the
+    SSD names. Raises xmlschema.XMLSchemaValidationError naming the file and the offending element."""
+    ssd_schema = xmlschema.XMLSchema10(ModelicaStandard.schemas["ssd"])
+    ssv_schema = xmlschema.XMLSchema10(ModelicaStandard.schemas["ssv"])
+    ssv_tag = f"{{{ModelicaStandard.namespaces['ssv']}}}ParameterSet"
     names: list[str] = []
     with zipfile.ZipFile(path) as zf:
         for name in zf.namelist():
-            if name.endswith(".ssd"):
-                with zf.open(name) as f:
-                    try:
-                        schema.validate(f)
-                    except xmlschema.XMLSchemaValidationError as exc:
-                        raise xmlschema.XMLSchemaValidationError(
-                            exc.validator, exc.obj, f"{path}:{name}: {exc.reason}"
-                        ) from exc
-                names.append(name)
+            if not name.endswith(".ssd"):
+                continue
+            root = ET.fromstring(zf.read(name))
+            for schema, elem in [
+                (ssd_schema, root),
+                *((ssv_schema, e) for e in root.iter(ssv_tag)),
+            ]:
+                try:
+                    schema.validate(elem)
+                except xmlschema.XMLSchemaValidationError as exc:
+                    raise xmlschema.XMLSchemaValidationError(
+                        exc.validator, exc.obj, f"{path}:{name}: {exc.reason}"
+                    ) from exc
+            names.append(name)
     return names
 
 
