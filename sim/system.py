@@ -78,10 +78,17 @@ def _fly_libcosim(ssp: Path, config: MissionConfig) -> EngineRun:
     plant = slaves[PLANT]
     vrs = {v.name.decode(): v.reference for v in execution.slave_variables(plant)}
     pos_vrs = [vrs[n] for n in POSITION]
+    floor_vr = vrs[_floor_signal(config)]
+    ctl = slaves[CONTROLLER]
+    err_vr = {v.name.decode(): v.reference for v in execution.slave_variables(ctl)}[
+        "error.norm"
+    ]
     last = CosimObserver.create_last_value()
     execution.add_observer(observer=last)
     n = config.n_steps
     pos = np.full((n + 1, 3), np.nan)
+    floor_z = np.full(n + 1, np.nan)
+    err = np.full(n + 1, np.nan)
     failure = None
     k = 0
     for k in range(n):
@@ -89,6 +96,8 @@ def _fly_libcosim(ssp: Path, config: MissionConfig) -> EngineRun:
             failure = f"libcosim step {k} (t = {k * config.step:.3f} s) failed (its log is on stderr)"
             break
         pos[k + 1] = last.last_real_values(plant, pos_vrs)
+        floor_z[k + 1] = last.last_real_values(plant, [floor_vr])[0]
+        err[k] = last.last_real_values(ctl, [err_vr])[0]
     else:
         k = n
     wall = time.perf_counter() - t0
@@ -104,7 +113,35 @@ def _fly_libcosim(ssp: Path, config: MissionConfig) -> EngineRun:
         failure is None,
         wall,
         failure,
+        {"error.norm": err[: k + 1], "floor.z": floor_z[: k + 1]},
     )
+
+
+def _floor_signal(config: MissionConfig) -> str:
+    """What sim/master.py checks against the floor: the ball centre (offnominal) or the COM (nominal)."""
+    return "ball.z" if config.has_payload else "com.z"
+
+
+def flight_divergence(run: EngineRun, config: MissionConfig) -> str | None:
+    """Where sim/master.py's own checks would have stopped this flight (its error bound and floor), or None.
+
+    The engines fly on regardless; this says whether the trajectory they return is still a flight."""
+    err = run.extra.get("error.norm", np.array([]))
+    z = run.extra.get("floor.z", np.array([]))
+    hits: list[tuple[float, str]] = []
+    over = np.flatnonzero(err > config.max_error_norm)
+    if over.size:
+        hits.append(
+            (float(run.times[over[0]]), f"error.norm > {config.max_error_norm:g}")
+        )
+    low = np.flatnonzero(z > config.floor_z_ned)
+    if low.size:
+        what = "ball centre" if config.has_payload else "COM"
+        hits.append((float(run.times[low[0]]), f"{what} below the floor"))
+    if not hits:
+        return None
+    t, cause = min(hits)
+    return f"{cause} at t = {t:.3f} s"
 
 
 def _initial_position(config: MissionConfig) -> NDArray[np.float64]:
@@ -145,6 +182,8 @@ def _fly_fmpy(ssp: Path, config: MissionConfig, gauss_seidel: bool) -> EngineRun
     n = config.n_steps
     h = config.step
     pos = np.full((n + 1, 3), np.nan)
+    floor_z = np.full(n + 1, np.nan)
+    err = np.full(n + 1, np.nan)
     failure = None
     k = 0
     try:
@@ -174,6 +213,13 @@ def _fly_fmpy(ssp: Path, config: MissionConfig, gauss_seidel: bool) -> EngineRun
             next(c for c in plant.connectors if c.name == name) for name in POSITION
         ]
         pos[0] = [c.value for c in pos_conns]
+        floor_conn = next(
+            c for c in plant.connectors if c.name == _floor_signal(config)
+        )
+        err_conn = next(
+            c for c in by_name[CONTROLLER].connectors if c.name == "error.norm"
+        )
+        floor_z[0] = floor_conn.value
         for k in range(n):
             t = k * h
             for comp in order:
@@ -193,6 +239,8 @@ def _fly_fmpy(ssp: Path, config: MissionConfig, gauss_seidel: bool) -> EngineRun
                 for a, b in connections:
                     b.value = a.value
             pos[k + 1] = [c.value for c in pos_conns]
+            floor_z[k + 1] = floor_conn.value
+            err[k] = err_conn.value
         else:
             k = n
     finally:
@@ -219,6 +267,7 @@ def _fly_fmpy(ssp: Path, config: MissionConfig, gauss_seidel: bool) -> EngineRun
         failure is None,
         wall,
         failure,
+        {"error.norm": err[: k + 1], "floor.z": floor_z[: k + 1]},
     )
 
 
@@ -348,6 +397,7 @@ def run(args: argparse.Namespace) -> int:
             for engine in engines:
                 r = flown[engine] = fly(engine, args.ssp, config, Path(tmp))
                 row = _row(engine, config, r.completed, r.wall_time, r.failure)
+                row["flight_diverged"] = flight_divergence(r, config)
                 if master is not None:
                     row["max_position_difference_m"] = max_position_difference(
                         r, master
@@ -384,6 +434,7 @@ def _row(
         "departs_from_master_at_s": math.nan,
         "wall_time_s": wall,
         "failure": failure,
+        "flight_diverged": None,
     }
 
 
@@ -394,6 +445,11 @@ def _format(row: dict[str, object]) -> str:
         f"(> 1 µm from t = {row['departs_from_master_at_s']:.3f} s), "
         f"vs fmpy={row['max_position_difference_vs_fmpy_m']:.3g} m, wall={row['wall_time_s']:.1f} s"
         + (f" ({row['failure']})" if row["failure"] else "")
+        + (
+            f"; the master would have stopped it: {row['flight_diverged']}"
+            if row["flight_diverged"]
+            else ""
+        )
     )
 
 
@@ -403,14 +459,15 @@ def _num(x: object) -> str:
 
 def table_markdown(rows: Sequence[dict[str, object]]) -> str:
     lines = [
-        "| engine | run | completed | max ‖Δp‖ vs sim/master.py (m) | ‖Δp‖ > 1 µm from t = (s) "
-        "| max ‖Δp‖ vs fmpy, Jacobi (m) | wall time (s) |",
-        "|---|---|---|---|---|---|---|",
+        "| engine | run | completed | still a flight (master's checks) | max ‖Δp‖ vs sim/master.py (m) "
+        "| ‖Δp‖ > 1 µm from t = (s) | max ‖Δp‖ vs fmpy, Jacobi (m) | wall time (s) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         done = "yes" if r["completed"] else f"no: {r['failure']}"
+        flight = f"no: {r['flight_diverged']}" if r["flight_diverged"] else "yes"
         lines.append(
-            f"| {r['engine']} | {r['run']} | {done} | {_num(r['max_position_difference_m'])} "
+            f"| {r['engine']} | {r['run']} | {done} | {flight} | {_num(r['max_position_difference_m'])} "
             f"| {_num(r['departs_from_master_at_s'])} "
             f"| {_num(r['max_position_difference_vs_fmpy_m'])} | {r['wall_time_s']:.1f} |"
         )

@@ -50,6 +50,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--out", type=Path, default=Path("results"), help="results directory"
     )
+    p.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     p.add_argument(
         "--no-compare",
         action="store_true",

@@ -55,7 +55,7 @@ PLANT_LOGGED: tuple[str, ...] = (
     "rope.stretch",
 )
 """Plant outputs beyond the measurement that the SSD declares (engines record only declared connectors)."""
-CONTROLLER_LOGGED: tuple[str, ...] = ("error.user_norm", "funnel.H")
+CONTROLLER_LOGGED: tuple[str, ...] = ("error.norm", "error.user_norm", "funnel.H")
 UNITS: dict[str, str] = {
     **{n: "N" for n in THRUST_NAMES},
     "pos.x": "m", "pos.y": "m", "pos.z": "m",
