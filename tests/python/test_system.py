@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+import json
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from sim import cli
 from sim.missions import MissionConfig
 from sim.system import (
+    EngineRun,
     first_departure,
+    flight_divergence,
     fly,
     fly_master,
     max_position_difference,
@@ -78,3 +83,42 @@ def test_the_jacobi_engines_are_one_step_late_against_the_master(
     master = fly_master(config, tmp_path / "master")
     cosim = fly("libcosim", ssp, config, tmp_path)
     assert first_departure(cosim, master, 1e-9) <= 0.02
+
+
+def test_an_engine_flight_past_the_masters_bounds_is_flagged() -> None:
+    config = MissionConfig(condition="nominal", controller="funnel", duration=0.02)
+    times = np.arange(5) * config.step
+    ok = {"error.norm": np.zeros(5), "floor.z": np.zeros(5)}
+    run = EngineRun(
+        "x", "nominal", "funnel", times, np.zeros((5, 3)), True, 0.0, None, ok
+    )
+    assert flight_divergence(run, config) is None
+    run.extra["error.norm"] = np.array([0.0, 0.0, 60.0, 0.0, 0.0])
+    run.extra["floor.z"] = np.array([0.0, 0.0, 0.0, 0.3, 0.3])
+    assert flight_divergence(run, config) == "error.norm > 50 at t = 0.010 s"
+
+
+def test_the_system_subcommand_writes_the_table(ssp: Path, tmp_path: Path) -> None:
+    status = cli.main(
+        [
+            "system",
+            "--engine",
+            "libcosim",
+            "--condition",
+            "nominal",
+            "--controller",
+            "funnel",
+            "--duration",
+            "0.05",
+            "--out",
+            str(tmp_path),
+        ]
+    )
+    assert status == 0
+    rows = json.loads((tmp_path / "system" / "table.json").read_text())
+    assert [r["engine"] for r in rows] == ["master", "libcosim"]
+    assert all(r["completed"] for r in rows)
+    assert (
+        "| libcosim | nominal/funnel | yes | yes |"
+        in (tmp_path / "system" / "table.md").read_text()
+    )
