@@ -103,7 +103,7 @@ def _fly_libcosim(ssp: Path, config: MissionConfig) -> EngineRun:
     wall = time.perf_counter() - t0
     # The observer has no sample before the first step; the plant starts at rest at the vehicle's start point.
     pos[0] = _initial_position(config)
-    times = np.arange(n + 1) * config.step
+    times = np.arange(n + 1, dtype=np.float64) * config.step
     return EngineRun(
         "libcosim",
         config.condition,
@@ -257,7 +257,7 @@ def _fly_fmpy(ssp: Path, config: MissionConfig, gauss_seidel: bool) -> EngineRun
             shutil.rmtree(getattr(comp, "unzipdir", ""), ignore_errors=True)
         shutil.rmtree(unzipdir, ignore_errors=True)
     wall = time.perf_counter() - t0
-    times = np.arange(n + 1) * h
+    times = np.arange(n + 1, dtype=np.float64) * h
     return EngineRun(
         "fmpy-gs" if gauss_seidel else "fmpy",
         config.condition,
@@ -324,6 +324,8 @@ def fly_master(config: MissionConfig, out_dir: Path) -> MasterRun:
         log = result.log
     except SimulationDiverged as exc:
         # the partial log up to the divergence (genfromtxt drops the dots from the column names)
+        if exc.csv_path is None:
+            raise
         data = np.genfromtxt(exc.csv_path, delimiter=",", names=True)
         times = np.atleast_1d(data["time"])
         pos = np.column_stack([np.atleast_1d(data[f"plantpos{a}"]) for a in "xyz"])

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 import zipfile
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 import xmlschema
@@ -102,7 +102,7 @@ def _ssv_type(value: float | int | bool | str) -> str:
 
 
 def _binding(
-    name: str, params: dict[str, float | int | bool | str]
+    name: str, params: Mapping[str, float | int | bool | str]
 ) -> ParameterBinding:
     ssv = SSVElem(name=name)
     for pname, value in params.items():

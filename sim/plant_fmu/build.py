@@ -37,7 +37,10 @@ def complete_model_description(
     for u in used:
         ET.SubElement(unit_defs, "Unit", name=u)
     # FMI 2.0 schema order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, ...
-    cs_index = list(root).index(root.find("CoSimulation"))
+    cs = root.find("CoSimulation")
+    if cs is None:
+        raise ValueError("pythonfmu wrote no CoSimulation element")
+    cs_index = list(root).index(cs)
     root.insert(cs_index + 1, unit_defs)
     for sv in root.iter("ScalarVariable"):
         unit = units.get(sv.get("name", ""), "")
@@ -45,7 +48,9 @@ def complete_model_description(
         if unit and real is not None:
             real.set("unit", unit)
     structure = root.find("ModelStructure")
-    outputs = structure.find("Outputs") if structure is not None else None
+    if structure is None:
+        raise ValueError("pythonfmu wrote no ModelStructure element")
+    outputs = structure.find("Outputs")
     if outputs is not None and structure.find("InitialUnknowns") is None:
         initial = ET.Element("InitialUnknowns")
         for unknown in outputs:

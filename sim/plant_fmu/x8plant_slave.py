@@ -324,7 +324,7 @@ class X8Plant(Fmi2Slave):
         if p["payload"]:
             try:
                 payload = PayloadParams(
-                    **{f.name: p[f"payload.{f.name}"] for f in fields(PayloadParams)}
+                    **{f.name: p[f"payload.{f.name}"] for f in fields(PayloadParams)}  # type: ignore[arg-type]
                 )
             except ValueError as exc:
                 raise ValueError(
@@ -372,7 +372,7 @@ class X8Plant(Fmi2Slave):
             self.log(self._failure, Fmi2Status.error)
             return False
         try:
-            state = plant.step(self._thrust)
+            state = plant.step(self._thrust.tolist())
         except PlantDivergence as exc:
             # pythonfmu turns any Python exception into fmi2Fatal; a diverged plant is fmi2Discard (the master
             # reads fmi2LastSuccessfulTime = t and may still get the last outputs) with the cause logged as an error.
