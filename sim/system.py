@@ -411,6 +411,9 @@ def run(args: argparse.Namespace) -> int:
                     row["max_position_difference_vs_fmpy_m"] = max_position_difference(
                         r, flown["fmpy"]
                     )
+                    row["departs_from_fmpy_at_s"] = first_departure(
+                        r, flown["fmpy"], TOLERANCE
+                    )
                 rows.append(row)
                 print(_format(row), flush=True)
     (out / "table.json").write_text(json.dumps(rows, indent=2) + "\n")
@@ -434,6 +437,7 @@ def _row(
         "max_position_difference_m": math.nan,
         "max_position_difference_vs_fmpy_m": math.nan,
         "departs_from_master_at_s": math.nan,
+        "departs_from_fmpy_at_s": math.nan,
         "wall_time_s": wall,
         "failure": failure,
         "flight_diverged": None,
@@ -462,8 +466,9 @@ def _num(x: object) -> str:
 def table_markdown(rows: Sequence[dict[str, object]]) -> str:
     lines = [
         "| engine | run | completed | still a flight (master's checks) | max ‖Δp‖ vs sim/master.py (m) "
-        "| ‖Δp‖ > 1 µm from t = (s) | max ‖Δp‖ vs fmpy, Jacobi (m) | wall time (s) |",
-        "|---|---|---|---|---|---|---|---|",
+        "| ‖Δp‖ > 1 µm from t = (s) | max ‖Δp‖ vs fmpy, Jacobi (m) | ‖Δp‖ vs fmpy > 1 µm from t = (s) "
+        "| wall time (s) |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         done = "yes" if r["completed"] else f"no: {r['failure']}"
@@ -471,7 +476,8 @@ def table_markdown(rows: Sequence[dict[str, object]]) -> str:
         lines.append(
             f"| {r['engine']} | {r['run']} | {done} | {flight} | {_num(r['max_position_difference_m'])} "
             f"| {_num(r['departs_from_master_at_s'])} "
-            f"| {_num(r['max_position_difference_vs_fmpy_m'])} | {r['wall_time_s']:.1f} |"
+            f"| {_num(r['max_position_difference_vs_fmpy_m'])} | {_num(r['departs_from_fmpy_at_s'])} "
+            f"| {r['wall_time_s']:.1f} |"
         )
     return "\n".join(lines) + "\n"
 
