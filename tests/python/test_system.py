@@ -122,3 +122,14 @@ def test_the_system_subcommand_writes_the_table(ssp: Path, tmp_path: Path) -> No
         "| libcosim | nominal/funnel | yes | yes |"
         in (tmp_path / "system" / "table.md").read_text()
     )
+
+
+def test_stock_fmpy_simulate_ssp_cannot_start_this_loop(ssp: Path) -> None:
+    """Why sim.system drives fmpy.ssp's primitives itself: simulate_ssp starts every connector at 0.0, so the
+    controller's first fmi2DoStep sees the quaternion (0, 0, 0, 0) and returns fmi2Error. If a later fmpy fixes
+    this, this test fails and sim.system can fall back to simulate_ssp."""
+    from fmpy.fmi1 import FMICallException
+    from fmpy.ssp.simulation import simulate_ssp
+
+    with pytest.raises(FMICallException, match="fmi2DoStep"):
+        simulate_ssp(str(ssp), stop_time=0.01, step_size=0.005)
