@@ -3,10 +3,11 @@
 Engines (5-ms step, the run's SSD variant promoted to SystemStructure.ssd, see :mod:`sim.system_ssp`):
 
 * ``libcosim``: libcosimpy 0.0.6, ``CosimExecution.from_ssp_file``, its fixed-step algorithm.
-* ``fmpy``: fmpy 0.3.x's SSP support (``fmpy.ssp``: ``read_ssd``, ``instantiate_fmu``, ``do_step``), driven by the
-  loop of ``fmpy.ssp.simulation.simulate_ssp`` with one fix: simulate_ssp starts every connector at 0.0, so the
-  controller's first step sees the quaternion (0, 0, 0, 0) and fails (fmi2Error "quat has norm 0"). Here the input
-  connectors start at the FMU start values and the outputs at t = 0 are propagated before the first step.
+* ``fmpy``: fmpy 0.3.x's SSP support (``fmpy.ssp``: ``read_ssd``, ``set_parameters``, ``do_step``) in the loop of
+  ``fmpy.ssp.simulation.simulate_ssp``, with one change: simulate_ssp starts every connector at 0.0 and leaves
+  initialization mode before any exchange, so the controller's first step sees the quaternion (0, 0, 0, 0) and
+  fails (fmi2Error "quat has norm 0"). Here the inputs start at their FMU start values and the t = 0 outputs are
+  exchanged in initialization mode, as libcosim does.
 * ``fmpy-gs``: the same with Gauss-Seidel exchange (controller steps, its thrusts go to the plant, the plant steps):
   the exchange order of sim/master.py, to show that the engines' difference is their exchange order alone.
 

@@ -1,9 +1,9 @@
 """The closed loop as an SSP 1.0 package: ``build/FunnelMRAC-X8.ssp`` (``make ssp``), written with pyssp-standard.
 
 Contents: both FMUs in resources/, and one SSD per paper run (condition × controller). ``SystemStructure.ssd`` is
-the default run (nominal, funnel); ``<condition>-<controller>.ssd`` are the run variants (SSP 1.0 §4: an archive may
-hold further SSDs as variants of the system). Every SSD has the same components and connections; only the inline
-ParameterBindings of the two components differ.
+the default run (nominal, funnel); ``<condition>-<controller>.ssd`` are the run variants (an SSP archive may hold
+further SSDs besides SystemStructure.ssd as variants of the system). Every SSD has the same components and
+connections; only the inline ParameterBindings of the two components differ.
 
 Why variants and not one SSD with several ParameterSets: neither engine lets the user pick a parameter set.
 fmpy 0.3.x ``simulate_ssp`` reads only SystemStructure.ssd and applies only the ParameterSet it is handed;
