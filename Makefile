@@ -42,7 +42,7 @@ plant-fmu: venv
 	$(VENV)/bin/fmpy validate $(PLANT_FMU)
 
 ssp: venv fmu plant-fmu
-	$(PY) -m sim.system_ssp
+	$(PY) -m sim.system_ssp --out $(SSP)
 
 rust-lint:
 	$(CARGO) fmt --all -- --check

@@ -256,8 +256,16 @@ def run_ssp(ssp: Path, condition: str, controller: str, workdir: Path) -> Path:
     return out
 
 
-def main() -> int:
-    path = write_ssp()
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+
+    parser = argparse.ArgumentParser(
+        prog="python -m sim.system_ssp",
+        description="Write and validate build/FunnelMRAC-X8.ssp from build/FunnelMRAC.fmu and build/X8Plant.fmu.",
+    )
+    parser.add_argument("--out", type=Path, default=DEFAULT_SSP)
+    args = parser.parse_args(argv)
+    path = write_ssp(args.out)
     print(f"{path}: {', '.join(validate_ssp(path))} valid against SSP 1.0")
     return 0
 
