@@ -3,11 +3,35 @@
 //! K̂ = [K̂x; K̂r; Θ̂] multiplies π = [x; r; −Φ], so with g = eᵀ(P + V_e M)B / H (a row of length m) the law
 //! K̂̇ = Proj(K̂, −Γ μ(‖e‖) π g) splits into K̂x̂̇ = −Γx μ x g, K̂ṙ = −Γr μ r g and Θ̂̇ = +ΓΘ μ Φ g.
 use nalgebra::{SMatrix, SVector};
+use serde::{Deserialize, Serialize};
 
 use crate::config::{Check, DeadZoneConfig, EModificationConfig, ProjectionConfig};
-use crate::controller::{AdaptiveGains, GainNorms, ProjectionFlags};
 use crate::error::ConfigError;
 use crate::projection::EllipsoidProjection;
+
+/// Adaptive gains of one MRAC loop: K̂x (n×m), K̂r (m×m), Θ̂ (N×m).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AdaptiveGains<Kx, Kr, Th> {
+    pub kx: Kx,
+    pub kr: Kr,
+    pub theta: Th,
+}
+
+/// Which projection operators changed the adaptive-law derivative this tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct ProjectionFlags {
+    pub kx: bool,
+    pub kr: bool,
+    pub theta: bool,
+}
+
+/// Frobenius norms of the adaptive gain blocks.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct GainNorms {
+    pub kx: f64,
+    pub kr: f64,
+    pub theta: f64,
+}
 
 /// Ramp dead zone μ of eq. (21).
 #[derive(Debug, Clone, Copy, PartialEq)]

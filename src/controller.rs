@@ -7,6 +7,10 @@
 use nalgebra::{DMatrix, Matrix3, Matrix6, Matrix6x3, SMatrix, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
+pub use crate::adaptive::{AdaptiveGains, GainNorms, ProjectionFlags};
+pub use crate::differentiator::DifferentiatorState;
+pub use crate::funnel::EtaCase;
+
 use crate::adaptive::AdaptiveLaw;
 use crate::attitude::{
     euler_from_rotation, euler_rate_matrix, euler_rate_matrix_derivative, rotation_from_quaternion,
@@ -15,10 +19,11 @@ use crate::attitude::{
 use crate::config::{Check, ControllerKind, Gains};
 use crate::differentiator::Differentiator;
 use crate::error::ConfigError;
-use crate::funnel::Funnel;
+use crate::funnel::{Funnel, FunnelConstraint};
 use crate::lyapunov::{max_real_eigenvalue, solve_continuous_lyapunov};
 use crate::mixer::{normalized_command, Mixer};
 use crate::safety::SafetyMechanism;
+use crate::symmetric::is_symmetric;
 use crate::trajectory::{Mission, Trajectory, TrajectorySample};
 
 /// What the vehicle's estimator reports at the start of a tick.
@@ -50,39 +55,6 @@ pub enum ReferenceInput {
     /// Sample the mission trajectory the controller was built with at its internal time.
     Mission,
     External(ExternalReference),
-}
-
-/// Which case of the η law (16a–e) fired; `Inactive` for the classical and baseline laws.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-pub enum EtaCase {
-    #[default]
-    Inactive = 0,
-    /// (16a): H ≤ δ2, the funnel may only widen as fast as the error approaches it.
-    NearBoundary = 1,
-    /// (16b): η̇ = σ_nom.
-    Nominal = 2,
-    /// (16c): η at its lower bound √δ1.
-    AtLowerBound = 3,
-    /// (16d): η at its upper bound √(η_max − δ3).
-    AtUpperBound = 4,
-    /// (16e): ‖e‖ ≤ e_min, η frozen.
-    Frozen = 5,
-}
-
-/// Which projection operators changed the adaptive-law derivative this tick.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct ProjectionFlags {
-    pub kx: bool,
-    pub kr: bool,
-    pub theta: bool,
-}
-
-/// Frobenius norms of the adaptive gain blocks.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct GainNorms {
-    pub kx: f64,
-    pub kr: f64,
-    pub theta: f64,
 }
 
 /// Everything a user wants to plot or check about one tick.
@@ -152,14 +124,6 @@ pub struct StepOutput {
     pub diagnostics: Diagnostics,
 }
 
-/// Adaptive gains of one MRAC loop: K̂x (n×m), K̂r (m×m), Θ̂ (N×m).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct AdaptiveGains<Kx, Kr, Th> {
-    pub kx: Kx,
-    pub kr: Kr,
-    pub theta: Th,
-}
-
 /// Outer-loop state.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OuterState {
@@ -184,13 +148,6 @@ pub struct InnerState {
     /// ∫e_rot dt of the rate baseline.
     pub rate_error_integral: Vector3<f64>,
     pub gains: AdaptiveGains<Matrix3<f64>, Matrix3<f64>, nalgebra::Matrix6x3<f64>>,
-}
-
-/// State of the 2nd-order differentiator 225s/(s² + 15s + 225).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct DifferentiatorState {
-    pub x1: f64,
-    pub x2: f64,
 }
 
 /// The whole controller state, advanced once per tick.
@@ -219,6 +176,58 @@ pub enum StepError {
     BadStep { h: f64 },
     #[error("reference = mission, but the controller was built without a mission")]
     NoMission,
+}
+
+/// What the outer loop gives the rest of the tick.
+struct OuterLoop {
+    e: Vector6<f64>,
+    e_dot: Vector6<f64>,
+    mu_pd: Vector3<f64>,
+    mu_ad: Vector3<f64>,
+    mu_raw: Vector3<f64>,
+    constraint: FunnelConstraint,
+    dead_zone: f64,
+    projection: ProjectionFlags,
+    next: OuterState,
+}
+
+/// The safety-scaled force and the thrust and tilt references extracted from it.
+struct Extraction {
+    safety_scale: f64,
+    mu: Vector3<f64>,
+    thrust: f64,
+    roll_ref: f64,
+    pitch_ref: f64,
+}
+
+/// One tick of the η law.
+struct FunnelUpdate {
+    eta: f64,
+    eta_dot: f64,
+    case: EtaCase,
+    xi: f64,
+    lambda_sat: f64,
+    sigma_nom: f64,
+    diameter: f64,
+    next_eta: f64,
+}
+
+/// The inner loop's moment, what it plots, and its next state (with the reference differentiators').
+struct InnerLoop {
+    moment: Vector3<f64>,
+    attitude: Vector3<f64>,
+    attitude_ref: Vector3<f64>,
+    projection: ProjectionFlags,
+    next: InnerState,
+    next_roll_ref_differentiator: DifferentiatorState,
+    next_pitch_ref_differentiator: DifferentiatorState,
+}
+
+/// Per-motor thrusts requested by the mixer, after saturation, and as normalized commands.
+struct Allocation {
+    requested: [f64; 8],
+    thrust: [f64; 8],
+    command: [f64; 8],
 }
 
 /// How far a measured quaternion's norm may be from 1 before the tick is refused; within it, it is normalized.
@@ -296,7 +305,7 @@ fn symmetric_positive_definite(field: &str, m: &DMatrix<f64>, semi: bool) -> Res
     if m.iter().any(|v| !v.is_finite()) {
         return Err(ConfigError::new(field, "must contain only finite numbers"));
     }
-    if (m - m.transpose()).abs().max() > 1e-12 * m.abs().max().max(1.0) {
+    if !is_symmetric(m) {
         return Err(ConfigError::new(field, "must be symmetric"));
     }
     let lambda_min = m.clone().symmetric_eigen().eigenvalues.min();
@@ -568,29 +577,92 @@ impl Controller {
             return Err(StepError::BadStep { h });
         }
         let quaternion = measurement.validated_quaternion()?;
-        let mut next = self.state.clone();
+        let mut held_yaw = self.state.held_yaw;
         let user = match reference {
             ReferenceInput::Mission => {
                 let trajectory = self.trajectory.as_ref().ok_or(StepError::NoMission)?;
-                trajectory.sample(self.state.time, &mut next.held_yaw)
+                trajectory.sample(self.state.time, &mut held_yaw)
             }
             ReferenceInput::External(external) => {
                 external.validate()?;
                 external.sample()
             }
         };
-        let mut diag = Diagnostics {
-            time: self.state.time,
-            user,
-            ..Diagnostics::default()
-        };
         let rotation = rotation_from_quaternion(&quaternion);
-        let (p, v, omega) = (measurement.position, measurement.velocity, measurement.omega);
-        let adapt = self.kind != ControllerKind::Baseline;
+        let outer = self.outer_loop(measurement, &rotation, &user, h);
+        let extraction = self.extract_thrust_and_tilt(&outer.mu_raw, user.yaw);
+        let funnel = self.funnel_update(&outer, extraction.thrust, h);
+        let inner = self.inner_loop(measurement.omega, &rotation, &extraction, &user, h);
+        let allocation = self.allocate(extraction.thrust, &inner.moment);
 
-        // ---- Outer loop (reference §5, eqs. (2), (19), (20)).
+        let state = &self.state.outer;
+        let (p, v) = (measurement.position, measurement.velocity);
+        let user_x = Vector6::new(
+            user.pos.x, user.pos.y, user.pos.z, user.vel.x, user.vel.y, user.vel.z,
+        );
+        let diag = Diagnostics {
+            time: self.state.time,
+            x_ref: state.x_ref,
+            user,
+            error: outer.e,
+            error_norm: outer.e.norm(),
+            user_error_norm: (Vector6::new(p.x, p.y, p.z, v.x, v.y, v.z) - user_x).norm(),
+            weighted_error: outer.constraint.weighted_error,
+            diameter: funnel.as_ref().map_or(1.0, |f| f.diameter),
+            eta: funnel.as_ref().map_or(0.0, |f| f.eta),
+            eta_dot: funnel.as_ref().map_or(0.0, |f| f.eta_dot),
+            eta_case: funnel.as_ref().map_or(EtaCase::Inactive, |f| f.case),
+            xi: funnel.as_ref().map_or(0.0, |f| f.xi),
+            lambda_sat: funnel.as_ref().map_or(0.0, |f| f.lambda_sat),
+            sigma_nom: funnel.as_ref().map_or(0.0, |f| f.sigma_nom),
+            constraint: outer.constraint.h,
+            v_e: outer.constraint.v_e,
+            dead_zone: outer.dead_zone,
+            outer_projection: outer.projection,
+            inner_projection: inner.projection,
+            outer_gain_norms: AdaptiveLaw::<6, 3, 6>::norms(&state.gains),
+            inner_gain_norms: AdaptiveLaw::<3, 3, 6>::norms(&self.state.inner.gains),
+            mu_pd: outer.mu_pd,
+            mu_ad: outer.mu_ad,
+            mu_raw: outer.mu_raw,
+            mu: extraction.mu,
+            safety_scale: extraction.safety_scale,
+            attitude: inner.attitude,
+            attitude_ref: inner.attitude_ref,
+            rate_ref: self.state.inner.rate_ref,
+        };
+        let next = ControllerState {
+            time: self.state.time + h,
+            outer: outer.next,
+            eta: funnel.as_ref().map(|f| f.next_eta),
+            inner: inner.next,
+            roll_ref_differentiator: inner.next_roll_ref_differentiator,
+            pitch_ref_differentiator: inner.next_pitch_ref_differentiator,
+            held_yaw,
+        };
+        let output = StepOutput {
+            motor_thrust: allocation.thrust,
+            motor_requested: allocation.requested,
+            motor_command: allocation.command,
+            thrust: extraction.thrust,
+            moment: inner.moment,
+            diagnostics: diag,
+        };
+        Ok((output, next))
+    }
+
+    /// Outer MRAC loop (reference §5, eqs. (2), (19), (20)): reference model, μ = μ_PD + μ_ad, the funnel's
+    /// constraint H and V_e at this error, and the adapted gains.
+    fn outer_loop(
+        &self,
+        measurement: &Measurement,
+        rotation: &Matrix3<f64>,
+        user: &TrajectorySample,
+        h: f64,
+    ) -> OuterLoop {
         let outer = &self.outer;
         let state = &self.state.outer;
+        let (p, v) = (measurement.position, measurement.velocity);
         let x = Vector6::new(p.x, p.y, p.z, v.x, v.y, v.z);
         let p_ref = state.x_ref.fixed_rows::<3>(0).into_owned();
         let v_ref = state.x_ref.fixed_rows::<3>(3).into_owned();
@@ -617,11 +689,10 @@ impl Controller {
             drag_regressor.z,
         );
         let mu_ad = AdaptiveLaw::<6, 3, 6>::control(&state.gains, &x, &r, &phi);
-        let mu_raw = mu_pd + mu_ad;
 
         let constraint = match (&self.funnel, self.state.eta) {
             (Some(funnel), Some(eta)) => funnel.constraint(eta, &e, &outer.p),
-            _ => crate::funnel::FunnelConstraint {
+            _ => FunnelConstraint {
                 h: 1.0,
                 weighted_error: 0.0,
                 v_e: (e.transpose() * outer.p * e)[0],
@@ -634,55 +705,83 @@ impl Controller {
         // g = eᵀ(P + V_e M)B / H with B = [0; I].
         let g: SMatrix<f64, 1, 3> = (e.transpose() * weighting).fixed_columns::<3>(3) / constraint.h;
         let dead_zone = outer.law.dead_zone.factor(e.norm());
-        if adapt {
+        let mut gains = state.gains.clone();
+        let mut projection = ProjectionFlags::default();
+        if self.kind != ControllerKind::Baseline {
             let rates = outer.law.rates(&state.gains, &x, &r, &phi, &g, dead_zone);
-            outer.law.integrate(&mut next.outer.gains, &rates.rates, h);
-            diag.outer_projection = rates.projection;
+            outer.law.integrate(&mut gains, &rates.rates, h);
+            projection = rates.projection;
         }
+        OuterLoop {
+            e,
+            e_dot,
+            mu_pd,
+            mu_ad,
+            mu_raw: mu_pd + mu_ad,
+            constraint,
+            dead_zone,
+            projection,
+            next: OuterState {
+                x_ref: state.x_ref + x_ref_dot * h,
+                command_integral: state.command_integral + (p_ref - user.pos) * h,
+                gains,
+                previous_error: Some(e),
+            },
+        }
+    }
 
-        // ---- Safety mechanism and thrust/attitude extraction (reference §4, §7).
+    /// Safety mechanism and thrust/attitude extraction (reference §4, §7).
+    fn extract_thrust_and_tilt(&self, mu_raw: &Vector3<f64>, yaw: f64) -> Extraction {
         let weight = self.mass * self.gravity;
-        let safety_scale = self.safety.as_ref().map_or(1.0, |s| s.scale(&mu_raw, weight));
+        let safety_scale = self.safety.as_ref().map_or(1.0, |s| s.scale(mu_raw, weight));
         let mu = mu_raw * safety_scale;
-        let (thrust, roll_ref, pitch_ref) = thrust_and_tilt_reference(&mu, weight, user.yaw);
-
-        // ---- Funnel: ξ, λ_sat, σ_nom and η̇ (eqs. (12), (13), (16), (18)).
-        if let (Some(funnel), Some(eta)) = (&self.funnel, self.state.eta) {
-            let xi = funnel.xi(thrust);
-            let lambda_sat = funnel.lambda_sat(eta, &e, &constraint, &outer.p, &outer.q);
-            let sigma_nom = (eta * xi).min(lambda_sat);
-            let (eta_dot, case) = funnel.eta_rate(eta, &e, &e_dot, constraint.h, sigma_nom);
-            next.eta = Some(funnel.advance_eta(eta, eta_dot, h));
-            diag.eta = eta;
-            diag.eta_dot = eta_dot;
-            diag.eta_case = case;
-            diag.xi = xi;
-            diag.lambda_sat = lambda_sat;
-            diag.sigma_nom = sigma_nom;
-            diag.diameter = funnel.diameter(eta);
-        } else {
-            diag.diameter = 1.0;
+        let (thrust, roll_ref, pitch_ref) = thrust_and_tilt_reference(&mu, weight, yaw);
+        Extraction {
+            safety_scale,
+            mu,
+            thrust,
+            roll_ref,
+            pitch_ref,
         }
-        next.outer.x_ref += x_ref_dot * h;
-        next.outer.command_integral += (p_ref - user.pos) * h;
-        next.outer.previous_error = Some(e);
+    }
 
-        // ---- Reference differentiators for φ_ref, θ_ref.
-        let roll_d = self
-            .differentiator
-            .evaluate(&self.state.roll_ref_differentiator, roll_ref);
-        let pitch_d = self
-            .differentiator
-            .evaluate(&self.state.pitch_ref_differentiator, pitch_ref);
-        next.roll_ref_differentiator.x1 += roll_d.state_dot.x1 * h;
-        next.roll_ref_differentiator.x2 += roll_d.state_dot.x2 * h;
-        next.pitch_ref_differentiator.x1 += pitch_d.state_dot.x1 * h;
-        next.pitch_ref_differentiator.x2 += pitch_d.state_dot.x2 * h;
+    /// The funnel's ξ, λ_sat, σ_nom and η̇, and the next η (eqs. (12), (13), (16), (18)); `None` without funnel.
+    fn funnel_update(&self, outer: &OuterLoop, thrust: f64, h: f64) -> Option<FunnelUpdate> {
+        let (funnel, eta) = (self.funnel.as_ref()?, self.state.eta?);
+        let xi = funnel.xi(thrust);
+        let lambda_sat = funnel.lambda_sat(eta, &outer.e, &outer.constraint, &self.outer.p, &self.outer.q);
+        let sigma_nom = (eta * xi).min(lambda_sat);
+        let (eta_dot, case) = funnel.eta_rate(eta, &outer.e, &outer.e_dot, outer.constraint.h, sigma_nom);
+        Some(FunnelUpdate {
+            eta,
+            eta_dot,
+            case,
+            xi,
+            lambda_sat,
+            sigma_nom,
+            diameter: funnel.diameter(eta),
+            next_eta: funnel.advance_eta(eta, eta_dot, h),
+        })
+    }
 
-        // ---- Inner loop (reference §8).
+    /// Reference differentiators for φ_ref, θ_ref and the inner angle/rate MRAC loop (reference §8).
+    fn inner_loop(
+        &self,
+        omega: Vector3<f64>,
+        rotation: &Matrix3<f64>,
+        extraction: &Extraction,
+        user: &TrajectorySample,
+        h: f64,
+    ) -> InnerLoop {
+        let (roll_ref, pitch_ref) = (extraction.roll_ref, extraction.pitch_ref);
+        let roll_state = &self.state.roll_ref_differentiator;
+        let pitch_state = &self.state.pitch_ref_differentiator;
+        let roll_d = self.differentiator.evaluate(roll_state, roll_ref);
+        let pitch_d = self.differentiator.evaluate(pitch_state, pitch_ref);
+
         let inner = &self.inner;
         let istate = &self.state.inner;
-        let attitude = euler_from_rotation(&rotation);
+        let attitude = euler_from_rotation(rotation);
         let attitude_ref = Vector3::new(roll_ref, pitch_ref, user.yaw);
         let attitude_ref_rate = Vector3::new(roll_d.rate, pitch_d.rate, user.yaw_rate);
         let attitude_ref_acc = Vector3::new(roll_d.acceleration, pitch_d.acceleration, user.yaw_acc);
@@ -723,57 +822,47 @@ impl Controller {
         );
         let moment_ad = AdaptiveLaw::<3, 3, 6>::control(&istate.gains, &omega, &r_rot, &phi_rot);
         let moment = moment_pi + omega.cross(&(self.inertia * omega)) + moment_ad;
-        if adapt {
+        let mut gains = istate.gains.clone();
+        let mut projection = ProjectionFlags::default();
+        if self.kind != ControllerKind::Baseline {
             let g_rot: SMatrix<f64, 1, 3> = e_rot.transpose() * inner.p;
             let dz = inner.law.dead_zone.factor(e_rot.norm());
             let rates = inner
                 .law
                 .rates(&istate.gains, &omega, &r_rot, &phi_rot, &g_rot, dz);
-            inner.law.integrate(&mut next.inner.gains, &rates.rates, h);
-            diag.inner_projection = rates.projection;
+            inner.law.integrate(&mut gains, &rates.rates, h);
+            projection = rates.projection;
         }
-        next.inner.angle_error_integral += angle_error * h;
-        next.inner.rate_ref += rate_ref_dot * h;
-        next.inner.rate_ref_integral += (istate.rate_ref - rate_command) * h;
-        next.inner.rate_error_integral += e_rot * h;
-        next.time = self.state.time + h;
-
-        // ---- Allocation and saturation.
-        let motor_requested = self.mixer.allocate([thrust, moment.x, moment.y, moment.z]);
-        let motor_thrust = self.mixer.saturate(&motor_requested);
-        let motor_command = motor_thrust.map(normalized_command);
-
-        diag.x_ref = state.x_ref;
-        diag.error = e;
-        diag.error_norm = e.norm();
-        let user_x = Vector6::new(
-            user.pos.x, user.pos.y, user.pos.z, user.vel.x, user.vel.y, user.vel.z,
-        );
-        diag.user_error_norm = (x - user_x).norm();
-        diag.weighted_error = constraint.weighted_error;
-        diag.constraint = constraint.h;
-        diag.v_e = constraint.v_e;
-        diag.dead_zone = dead_zone;
-        diag.outer_gain_norms = AdaptiveLaw::<6, 3, 6>::norms(&state.gains);
-        diag.inner_gain_norms = AdaptiveLaw::<3, 3, 6>::norms(&istate.gains);
-        diag.mu_pd = mu_pd;
-        diag.mu_ad = mu_ad;
-        diag.mu_raw = mu_raw;
-        diag.mu = mu;
-        diag.safety_scale = safety_scale;
-        diag.attitude = attitude;
-        diag.attitude_ref = attitude_ref;
-        diag.rate_ref = istate.rate_ref;
-
-        let output = StepOutput {
-            motor_thrust,
-            motor_requested,
-            motor_command,
-            thrust,
-            moment,
-            diagnostics: diag,
+        let euler_step = |s: &DifferentiatorState, d: &DifferentiatorState| DifferentiatorState {
+            x1: s.x1 + d.x1 * h,
+            x2: s.x2 + d.x2 * h,
         };
-        Ok((output, next))
+        InnerLoop {
+            moment,
+            attitude,
+            attitude_ref,
+            projection,
+            next: InnerState {
+                angle_error_integral: istate.angle_error_integral + angle_error * h,
+                rate_ref: istate.rate_ref + rate_ref_dot * h,
+                rate_ref_integral: istate.rate_ref_integral + (istate.rate_ref - rate_command) * h,
+                rate_error_integral: istate.rate_error_integral + e_rot * h,
+                gains,
+            },
+            next_roll_ref_differentiator: euler_step(roll_state, &roll_d.state_dot),
+            next_pitch_ref_differentiator: euler_step(pitch_state, &pitch_d.state_dot),
+        }
+    }
+
+    /// Allocation to the eight motors, saturation and the normalized commands.
+    fn allocate(&self, thrust: f64, moment: &Vector3<f64>) -> Allocation {
+        let requested = self.mixer.allocate([thrust, moment.x, moment.y, moment.z]);
+        let saturated = self.mixer.saturate(&requested);
+        Allocation {
+            requested,
+            command: saturated.map(normalized_command),
+            thrust: saturated,
+        }
     }
 
     /// Computes the tick's output from (state, measurement) and advances the state by h.

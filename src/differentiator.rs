@@ -1,7 +1,15 @@
 //! The 2nd-order differentiator ω_n² s/(s² + 2ζω_n s + ω_n²) applied to φ_ref and θ_ref (reference §4).
+use serde::{Deserialize, Serialize};
+
 use crate::config::{Check, DifferentiatorConfig};
-use crate::controller::DifferentiatorState;
 use crate::error::ConfigError;
+
+/// State of the 2nd-order differentiator 225s/(s² + 15s + 225).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct DifferentiatorState {
+    pub x1: f64,
+    pub x2: f64,
+}
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Differentiator {

@@ -1,11 +1,29 @@
 //! The funnel of Theorem IV.1: constraint function H (9), V_e (15), λ_sat (13), σ_nom (12), ξ (18) and the
 //! η switching law (16a–e), with parameters validated against every condition the theorem states.
 use nalgebra::{DMatrix, Matrix6, Vector6};
+use serde::{Deserialize, Serialize};
 
 use crate::config::{Check, FunnelConfig, LambdaSatForm};
-use crate::controller::EtaCase;
 use crate::error::ConfigError;
 use crate::lyapunov::solve_continuous_lyapunov;
+use crate::symmetric::is_symmetric;
+
+/// Which case of the η law (16a–e) fired; `Inactive` for the classical and baseline laws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum EtaCase {
+    #[default]
+    Inactive = 0,
+    /// (16a): H ≤ δ2, the funnel may only widen as fast as the error approaches it.
+    NearBoundary = 1,
+    /// (16b): η̇ = σ_nom.
+    Nominal = 2,
+    /// (16c): η at its lower bound √δ1.
+    AtLowerBound = 3,
+    /// (16d): η at its upper bound √(η_max − δ3).
+    AtUpperBound = 4,
+    /// (16e): ‖e‖ ≤ e_min, η frozen.
+    Frozen = 5,
+}
 
 /// Added to ‖e‖ in the 2ξ̄_d/‖e‖ term of λ_sat, as the reference does, so that e = 0 gives a finite value.
 const ERROR_NORM_FLOOR: f64 = 1e-15;
@@ -49,10 +67,6 @@ pub struct FunnelConstraint {
 /// Eigenvalues only: λ_sat needs them every tick, and the eigenvectors were most of the cost.
 fn eigenvalues(m: &Matrix6<f64>) -> Vector6<f64> {
     m.symmetric_eigenvalues()
-}
-
-fn is_symmetric(m: &Matrix6<f64>) -> bool {
-    (m - m.transpose()).abs().max() <= 1e-12 * m.abs().max().max(1.0)
 }
 
 impl Funnel {

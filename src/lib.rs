@@ -12,6 +12,7 @@ pub mod lyapunov;
 pub mod mixer;
 pub mod projection;
 pub mod safety;
+pub mod symmetric;
 pub mod trajectory;
 
 pub use config::{ControllerKind, Gains};

@@ -19,6 +19,8 @@
 //! n up to about 10–20; it runs once at configuration time, never inside the control loop.
 use nalgebra::{DMatrix, DVector, Schur};
 
+use crate::symmetric::is_symmetric;
+
 /// Relative tolerance on the residual: a solution is accepted when
 /// ‖AᵀX + XA + Q‖_F ≤ `RESIDUAL_RTOL` · max(1, ‖Q‖_F).
 pub const RESIDUAL_RTOL: f64 = 1e-9;
@@ -151,10 +153,4 @@ pub fn max_real_eigenvalue(a: &DMatrix<f64>) -> f64 {
             .fold(f64::NEG_INFINITY, f64::max),
         None => f64::NAN,
     }
-}
-
-/// Whether Q equals its transpose up to rounding (relative 1e-12 in the Frobenius norm).
-fn is_symmetric(q: &DMatrix<f64>) -> bool {
-    let asym = (q - q.transpose()).norm();
-    asym <= 1e-12 * q.norm().max(f64::MIN_POSITIVE)
 }

@@ -110,11 +110,8 @@ fn random_ticks(kind: ControllerKind, seed: u64, ticks: usize) -> Digest {
     let mut stream = Stream(seed);
     let mut digest = Digest::new();
     for k in 0..ticks {
-        let attitude = UnitQuaternion::from_euler_angles(
-            stream.uniform(0.4),
-            stream.uniform(0.4),
-            stream.uniform(3.0),
-        );
+        let attitude =
+            UnitQuaternion::from_euler_angles(stream.uniform(0.4), stream.uniform(0.4), stream.uniform(3.0));
         let q = attitude.quaternion();
         let m = Measurement {
             position: stream.vector(1.5),

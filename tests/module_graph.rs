@@ -1,0 +1,99 @@
+//! The core's modules form an acyclic graph: no module of `src/` reaches itself through `crate::` paths.
+//!
+//! Read from the sources (every `crate::<module>` mention, in `use` lines or inline paths, counts), so the
+//! check also covers modules added later. The crate root only declares and re-exports and is left out.
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+/// Module → the sibling modules its file mentions as `crate::<name>`.
+fn graph(src: &Path) -> BTreeMap<String, BTreeSet<String>> {
+    let mut graph = BTreeMap::new();
+    for entry in std::fs::read_dir(src).expect("src/ is readable") {
+        let path = entry.expect("directory entry").path();
+        let name = match path.file_stem().and_then(|s| s.to_str()) {
+            Some(name) if path.extension().is_some_and(|e| e == "rs") && name != "lib" => name.to_string(),
+            _ => continue,
+        };
+        let text = std::fs::read_to_string(&path).expect("source is readable");
+        let mut deps = BTreeSet::new();
+        for (at, _) in text.match_indices("crate::") {
+            let tail = &text[at + "crate::".len()..];
+            let end = tail
+                .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+                .unwrap_or(tail.len());
+            let dep = &tail[..end];
+            if !dep.is_empty() && dep != name {
+                deps.insert(dep.to_string());
+            }
+        }
+        // `crate::{a, b}` groups would hide names from the scan above: refuse them rather than miss an edge.
+        assert!(
+            !text.contains("crate::{"),
+            "{}: write one `use crate::module::…` per module so the cycle check can read it",
+            path.display()
+        );
+        graph.insert(name, deps);
+    }
+    graph
+}
+
+/// A cycle as a path of module names, if there is one (depth-first search with an explicit stack).
+fn find_cycle(graph: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>> {
+    fn visit(
+        node: &str,
+        graph: &BTreeMap<String, BTreeSet<String>>,
+        path: &mut Vec<String>,
+        done: &mut BTreeSet<String>,
+    ) -> Option<Vec<String>> {
+        if let Some(start) = path.iter().position(|n| n == node) {
+            let mut cycle = path[start..].to_vec();
+            cycle.push(node.to_string());
+            return Some(cycle);
+        }
+        if done.contains(node) {
+            return None;
+        }
+        path.push(node.to_string());
+        for dep in graph.get(node).into_iter().flatten() {
+            if let Some(cycle) = visit(dep, graph, path, done) {
+                return Some(cycle);
+            }
+        }
+        path.pop();
+        done.insert(node.to_string());
+        None
+    }
+    let mut done = BTreeSet::new();
+    graph
+        .keys()
+        .find_map(|node| visit(node, graph, &mut Vec::new(), &mut done))
+}
+
+#[test]
+fn core_modules_import_no_module_that_imports_them_back() {
+    let graph = graph(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src"));
+    assert!(graph.contains_key("controller") && graph.contains_key("funnel"));
+    assert!(
+        graph["controller"].contains("funnel"),
+        "the scan must see controller → funnel"
+    );
+    if let Some(cycle) = find_cycle(&graph) {
+        panic!("import cycle in src/: {}", cycle.join(" → "));
+    }
+}
+
+#[test]
+fn the_cycle_check_finds_a_cycle() {
+    let graph: BTreeMap<String, BTreeSet<String>> = [
+        ("a", &["b"][..]),
+        ("b", &["c"][..]),
+        ("c", &["a"][..]),
+        ("d", &[][..]),
+    ]
+    .into_iter()
+    .map(|(n, d)| (n.to_string(), d.iter().map(|s| s.to_string()).collect()))
+    .collect();
+    let cycle = find_cycle(&graph).expect("a → b → c → a is a cycle");
+    assert_eq!(cycle.first(), cycle.last());
+    assert_eq!(cycle.len(), 4);
+}
