@@ -5,8 +5,11 @@ VENV := .venv
 PY := $(VENV)/bin/python
 CARGO ?= cargo
 FMU := build/FunnelMRAC.fmu
-# Debian packages the Python wheels need at run time; installed only when missing (CI runs as root).
-DEBS := libgl1 # exudyn's wheel links libGL.so.1 (-> libGLX, libX11) even when nothing is drawn
+# Debian packages the build needs; installed only when missing (CI runs as root). libgl1: exudyn's wheel links
+# libGL.so.1 (-> libGLX, libX11) even when nothing is drawn. libclang-dev: the fmi crate (the Rust importer of
+# bench/c-abi and tests/fmu-import) runs bindgen on the official FMI headers. valgrind: make bench's
+# instruction counts per tick (callgrind).
+DEBS := libgl1 libclang-dev valgrind
 
 .PHONY: all debs venv fmu sim test rust-test rust-lint fmu-check py-test py-lint bench clean
 

@@ -243,9 +243,10 @@ def main(argv: list[str] | None = None) -> int:
             "path": str(fmu),
             "sha256": hashlib.sha256(fmu.read_bytes()).hexdigest(),
         }
+        # The harness imports the .fmu itself; the extracted copy is for the fmpy bench.
         extract_fmu(fmu, fmu_dir)
         r = c_abi_step_ns(
-            fmu_dir,
+            fmu,
             measurements,
             s.c_abi_samples,
             s.c_abi_warmup,
@@ -269,10 +270,6 @@ def main(argv: list[str] | None = None) -> int:
         from bench import instructions as ins
         from bench.rust import build_harness
 
-        if not state.get("c_abi_done"):
-            raise RuntimeError(
-                "instruction counts need the extracted FMU: run with --only c_abi,instructions"
-            )
         if not ins.available():
             doc["instructions_per_tick"] = {
                 "skipped": "valgrind/callgrind_annotate not installed"
@@ -281,7 +278,9 @@ def main(argv: list[str] | None = None) -> int:
         harness = build_harness(s.cargo_profile_release)
         ticks = s.c_abi_ticks or ins.MISSION_TICKS
         doc["instructions_per_tick"] = {
-            k: ins.count_kind(harness, fmu_dir, k, work / "callgrind", ticks)
+            k: ins.count_kind(
+                harness, require_fmu(args.fmu), k, work / "callgrind", ticks
+            )
             for k in ("funnel", "classical")
         }
 

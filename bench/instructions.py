@@ -65,7 +65,7 @@ def calls_by_function(callgrind_out: Path) -> dict[str, Calls]:
 
 
 def count_kind(
-    harness: Path, fmu_dir: Path, kind: str, work: Path, ticks: int = MISSION_TICKS
+    harness: Path, fmu: Path, kind: str, work: Path, ticks: int = MISSION_TICKS
 ) -> dict[str, float]:
     """Instructions per tick: each C-ABI call, their sum, and the core ``Controller::step``."""
     work.mkdir(parents=True, exist_ok=True)
@@ -76,8 +76,8 @@ def count_kind(
             "--tool=callgrind",
             f"--callgrind-out-file={out_file}",
             str(harness),
-            "--fmu-dir",
-            str(fmu_dir),
+            "--fmu",
+            str(fmu),
             "--samples",
             "1",
             "--warmup",

@@ -1,4 +1,5 @@
-"""The two Rust-side figures: the core step (criterion) and the step through the FMU's C ABI (fmu/c-abi-bench)."""
+"""The two Rust-side figures: the core step (criterion, bench/criterion) and the step through the FMU's C ABI
+(bench/c-abi, which imports the FMU with the `fmi` crate)."""
 
 from __future__ import annotations
 
@@ -116,7 +117,7 @@ def build_harness(profile: str = "release") -> Path:
 
 
 def c_abi_step_ns(
-    fmu_dir: Path,
+    fmu: Path,
     measurements_dir: Path,
     samples: int = 30,
     warmup: int = 2,
@@ -128,8 +129,8 @@ def c_abi_step_ns(
     out = _run(
         [
             str(exe),
-            "--fmu-dir",
-            str(fmu_dir),
+            "--fmu",
+            str(fmu),
             "--samples",
             str(samples),
             "--warmup",

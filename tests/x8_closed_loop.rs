@@ -1,5 +1,4 @@
 //! The whole pipeline flying the lemniscate on a rigid-body X8: a check of signs and frames end to end.
-mod support;
 
 use funnel_mrac::controller::{EtaCase, ReferenceInput};
 use funnel_mrac::{Controller, ControllerKind, Gains, Mission, DEFAULT_MISSION};

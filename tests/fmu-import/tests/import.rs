@@ -1,22 +1,22 @@
-//! An independent Rust importer (fmu-runner 0.4.4 over libfmi's FMI 2.0 bindings) loads
+//! The workspace's Rust importer, the `fmi` crate (the official FMI 2.0 headers through bindgen), loads
 //! `build/FunnelMRAC.fmu`, flies one second of hover and checks what comes out.
 //!
 //! The FMU is built by `make fmu`; `make rust-test` depends on it. A missing FMU is a failure, not a skip,
 //! so a green `cargo test` always means the importer really ran.
 //!
-//! fmu-runner treats every status but fmi2OK as an error, and the FMU rightly answers fmi2Warning when the
-//! funnel constraint is violated. Nothing here closes the loop (the measurement does not respond to the
-//! thrust), so the runs use `reference = external` near the origin, where the reference model starts:
-//! there the error stays small and every call must return fmi2OK.
+//! Nothing here closes the loop (the measurement does not respond to the thrust), so the runs use
+//! `reference = external` near the origin, where the reference model starts: there the error stays small
+//! and every call must return fmi2OK (the FMU rightly answers fmi2Warning when the funnel constraint is
+//! violated, which would hide a real regression here).
 
-use std::collections::HashMap;
-use std::io::Read;
 use std::path::PathBuf;
 use std::sync::{Mutex, OnceLock};
 
-use fmu_runner::model_description::{Causality, ScalarVariable, SignalType};
-use fmu_runner::{fmi2Type, Fmu, FmuError, FmuInstance, FmuLibrary};
-use libfmi::fmi2Status;
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::fmi2::{Fmi2Error, Fmi2Res};
+use fmi::schema::fmi2::{Causality, ScalarVariable, ScalarVariableElement};
+use fmi::traits::{FmiImport, FmiStatus};
 
 const STEP: f64 = 0.005;
 /// The controller's mass estimate times gravity: the total thrust a hover needs, N.
@@ -96,46 +96,26 @@ fn fmu_path() -> PathBuf {
     path
 }
 
-fn load() -> FmuLibrary {
-    Fmu::unpack(fmu_path())
-        .unwrap_or_else(|e| panic!("fmu-runner cannot unpack build/FunnelMRAC.fmu: {e} ({e:?})"))
-        .load(fmi2Type::fmi2CoSimulation)
-        .unwrap_or_else(|e| panic!("fmu-runner cannot load binaries/linux64/FunnelMRAC.so: {e} ({e:?})"))
+fn load() -> Fmi2Import {
+    fmi::import::from_path(fmu_path())
+        .unwrap_or_else(|e| panic!("fmi cannot import build/FunnelMRAC.fmu: {e} ({e:?})"))
 }
 
-/// The value of Enumeration item `item` of variable `variable`, read from the packaged modelDescription
-/// (fmu-runner parses Enumeration variables but not their item lists).
-fn enumeration_value(variable: &str, item: &str) -> i32 {
-    let file = std::fs::File::open(fmu_path()).expect("open build/FunnelMRAC.fmu");
-    let mut archive = zip::ZipArchive::new(file).expect("build/FunnelMRAC.fmu is a zip archive");
-    let mut xml = String::new();
-    archive
-        .by_name("modelDescription.xml")
-        .expect("modelDescription.xml at the archive root")
-        .read_to_string(&mut xml)
-        .expect("modelDescription.xml is UTF-8");
-    let doc = roxmltree::Document::parse(&xml).expect("modelDescription.xml is well-formed XML");
-    let declared = doc
-        .descendants()
-        .find(|n| n.has_tag_name("ScalarVariable") && n.attribute("name") == Some(variable))
-        .and_then(|v| v.children().find(|c| c.has_tag_name("Enumeration")))
-        .and_then(|e| e.attribute("declaredType"))
-        .unwrap_or_else(|| panic!("{variable} is not an Enumeration with a declaredType"));
-    let value = doc
-        .descendants()
-        .find(|n| n.has_tag_name("SimpleType") && n.attribute("name") == Some(declared))
-        .and_then(|t| {
-            t.descendants()
-                .find(|i| i.has_tag_name("Item") && i.attribute("name") == Some(item))
-        })
-        .and_then(|i| i.attribute("value"))
-        .unwrap_or_else(|| panic!("type {declared} has no item {item:?}"));
-    value
-        .parse()
-        .unwrap_or_else(|e| panic!("item {item} value {value:?}: {e}"))
+/// `reference = external`: item 2 of the FMU's `ReferenceSource` enumeration. fmi 0.8's schema drops
+/// Enumeration item lists, so the value is written here; the hover test's zero tracking error shows that
+/// the FMU really follows the (zero) external command rather than the mission.
+const REFERENCE_EXTERNAL: i32 = 2;
+
+/// An fmi2OK status, or a panic naming the call: fmi2Warning is a failure here (see the module comment).
+fn ok(what: &str, status: Result<Fmi2Res, Fmi2Error>) {
+    match status {
+        Ok(Fmi2Res::OK) => {}
+        other => panic!("{what} returned {other:?}, expected fmi2OK"),
+    }
 }
 
-/// Every log record the FMU sends through libfmi's logger (which forwards to the `log` crate).
+/// Every log record the FMU sends through fmi's logger (a C shim formats the variadic message, then it
+/// goes to the `log` crate with the instance name as target).
 #[derive(Default)]
 struct Capture(Mutex<Vec<(log::Level, String, String)>>);
 
@@ -164,55 +144,72 @@ fn capture() -> &'static Capture {
     })
 }
 
-fn var<'a>(vars: &'a HashMap<String, ScalarVariable>, name: &str) -> &'a ScalarVariable {
-    vars.get(name)
-        .unwrap_or_else(|| panic!("the modelDescription has no variable {name:?}"))
+fn var<'a>(import: &'a Fmi2Import, name: &str) -> &'a ScalarVariable {
+    import
+        .model_description()
+        .model_variable_by_name(name)
+        .unwrap_or_else(|e| panic!("the modelDescription has no variable {name:?}: {e}"))
 }
 
-fn set_measurement(inst: &FmuInstance<&FmuLibrary>, m: &Measurement) {
-    let vars = inst.lib.variables();
-    let values: HashMap<&ScalarVariable, f64> = m.named().iter().map(|&(n, v)| (var(vars, n), v)).collect();
-    inst.set_reals(&values).expect("fmi2SetReal of the measurement");
+fn set_measurement(import: &Fmi2Import, inst: &mut InstanceCS, m: &Measurement) {
+    let (vrs, values): (Vec<u32>, Vec<f64>) = m
+        .named()
+        .iter()
+        .map(|&(n, v)| (var(import, n).value_reference, v))
+        .unzip();
+    ok("fmi2SetReal of the measurement", inst.set_real(&vrs, &values));
 }
 
-/// Instantiated and initialized with `reference = external` and the command at the origin (its start value).
-fn initialized(lib: &FmuLibrary) -> FmuInstance<&FmuLibrary> {
-    let inst = FmuInstance::instantiate(lib, true).expect("fmi2Instantiate returned NULL");
-    let reference = var(lib.variables(), "reference");
-    let external = enumeration_value("reference", "external");
-    inst.set_integers(&HashMap::from([(reference, external)]))
-        .expect("fmi2SetInteger(reference = external)");
-    inst.setup_experiment(0.0, Some(21.5), None)
-        .expect("fmi2SetupExperiment");
-    inst.enter_initialization_mode()
-        .expect("fmi2EnterInitializationMode");
-    set_measurement(&inst, &Measurement::HOVER);
-    inst.exit_initialization_mode()
-        .expect("fmi2ExitInitializationMode");
+/// Instantiated as `name` (the tests run in parallel and share one logger, so each filters its records by
+/// name) and initialized with `reference = external` and the command at the origin (its start value).
+fn initialized(import: &Fmi2Import, name: &str) -> InstanceCS {
+    let mut inst = import
+        .instantiate_cs(name, false, true)
+        .unwrap_or_else(|e| panic!("fmi2Instantiate: {e}"));
+    let reference = var(import, "reference").value_reference;
+    ok(
+        "fmi2SetInteger(reference = external)",
+        inst.set_integer(&[reference], &[REFERENCE_EXTERNAL]),
+    );
+    ok(
+        "fmi2SetupExperiment",
+        Common::setup_experiment(&mut inst, None, 0.0, Some(21.5)),
+    );
+    ok(
+        "fmi2EnterInitializationMode",
+        Common::enter_initialization_mode(&mut inst),
+    );
+    set_measurement(import, &mut inst, &Measurement::HOVER);
+    ok(
+        "fmi2ExitInitializationMode",
+        Common::exit_initialization_mode(&mut inst),
+    );
     inst
 }
 
 /// Every Real output, sorted by name, after steps `from..from + steps` with `measurement(k)` at tick k.
 fn fly(
-    inst: &FmuInstance<&FmuLibrary>,
+    import: &Fmi2Import,
+    inst: &mut InstanceCS,
     from: usize,
     steps: usize,
     measurement: fn(usize) -> Measurement,
 ) -> Vec<(String, f64)> {
-    let vars = inst.lib.variables();
-    let mut outputs: Vec<&ScalarVariable> = vars
-        .values()
-        .filter(|v| matches!(v.causality, Causality::Output) && matches!(v.signal_type, SignalType::Real(_)))
+    let mut outputs: Vec<&ScalarVariable> = import
+        .model_description()
+        .get_model_variables()
+        .filter(|v| v.causality == Causality::Output && matches!(v.elem, ScalarVariableElement::Real(_)))
         .collect();
     outputs.sort_by(|a, b| a.name.cmp(&b.name));
     for k in from..from + steps {
-        set_measurement(inst, &measurement(k));
+        set_measurement(import, inst, &measurement(k));
         let t = k as f64 * STEP;
-        inst.do_step(t, STEP, true)
-            .unwrap_or_else(|e| panic!("fmi2DoStep at t = {t} s: {e:?}"));
+        ok(&format!("fmi2DoStep at t = {t} s"), inst.do_step(t, STEP, true));
     }
-    let values = inst.get_reals(&outputs).expect("fmi2GetReal of the outputs");
-    outputs.iter().map(|v| (v.name.clone(), values[v])).collect()
+    let vrs: Vec<u32> = outputs.iter().map(|v| v.value_reference).collect();
+    let mut values = vec![f64::NAN; vrs.len()];
+    ok("fmi2GetReal of the outputs", inst.get_real(&vrs, &mut values));
+    outputs.iter().map(|v| v.name.clone()).zip(values).collect()
 }
 
 fn value(outputs: &[(String, f64)], name: &str) -> f64 {
@@ -226,16 +223,17 @@ fn value(outputs: &[(String, f64)], name: &str) -> f64 {
 #[test]
 fn one_second_of_hover_gives_finite_outputs_and_the_weight_in_thrust() {
     capture();
-    let lib = load();
-    let identifier = lib
-        .model_description
+    let import = load();
+    let identifier = import
+        .model_description()
         .co_simulation
         .as_ref()
         .map(|c| c.model_identifier.as_str());
     assert_eq!(identifier, Some("FunnelMRAC"));
-    let inst = initialized(&lib);
+    let mut inst = initialized(&import, "hover");
     assert_eq!(inst.get_types_platform(), "default");
-    let outputs = fly(&inst, 0, 200, |_| Measurement::HOVER);
+    assert_eq!(Common::get_version(&inst), "2.0");
+    let outputs = fly(&import, &mut inst, 0, 200, |_| Measurement::HOVER);
     // 24 motor + 4 u + 6 ref + 7 user + 2 error + 6 funnel + 3 adapt: the Real outputs of issue 3.
     assert_eq!(
         outputs.len(),
@@ -282,29 +280,31 @@ fn one_second_of_hover_gives_finite_outputs_and_the_weight_in_thrust() {
 }
 
 #[test]
-fn serialized_state_restores_bit_identically_through_fmu_runner() {
+fn serialized_state_restores_bit_identically_through_fmi() {
     capture();
-    let lib = load();
-    let inst = initialized(&lib);
-    fly(&inst, 0, 60, Measurement::wobble);
-    let getset = inst
-        .get_set_state_capability()
-        .expect("canGetAndSetFMUstate is false");
-    let ser = inst
-        .serialize_state_capability()
-        .expect("canSerializeFMUstate is false");
-    let saved = getset.get_state().expect("fmi2GetFMUstate");
-    let blob = ser.serialize_state(&saved).expect("fmi2SerializeFMUstate");
-    drop(saved);
-    let first = fly(&inst, 60, 100, Measurement::wobble);
+    let import = load();
+    let cs = import
+        .model_description()
+        .co_simulation
+        .as_ref()
+        .expect("a Co-Simulation FMU");
+    assert_eq!(cs.can_get_and_set_fmu_state, Some(true), "canGetAndSetFMUstate");
+    assert_eq!(cs.can_serialize_fmu_state, Some(true), "canSerializeFMUstate");
+    let mut inst = initialized(&import, "restore");
+    fly(&import, &mut inst, 0, 60, Measurement::wobble);
+    let saved = inst.get_fmu_state().expect("fmi2GetFMUstate");
+    let blob = inst.serialize_fmu_state(&saved).expect("fmi2SerializeFMUstate");
+    let first = fly(&import, &mut inst, 60, 100, Measurement::wobble);
     assert!(
         value(&first, "error.norm") > 1e-4,
         "the wobble must move the state away from trivial"
     );
 
-    let state = ser.deserialize_state(&blob).expect("fmi2DeSerializeFMUstate");
-    getset.set_state(state).expect("fmi2SetFMUstate");
-    let again = fly(&inst, 60, 100, Measurement::wobble);
+    let state = inst
+        .deserialize_fmu_state(&blob)
+        .expect("fmi2DeSerializeFMUstate");
+    ok("fmi2SetFMUstate", inst.set_fmu_state(&state).ok());
+    let again = fly(&import, &mut inst, 60, 100, Measurement::wobble);
     for ((name, a), (_, b)) in first.iter().zip(&again) {
         assert_eq!(
             a.to_bits(),
@@ -312,28 +312,29 @@ fn serialized_state_restores_bit_identically_through_fmu_runner() {
             "{name}: {a} before, {b} after the restore"
         );
     }
-    let truncated = ser.deserialize_state(&blob[..blob.len() / 2]);
+    let truncated = inst.deserialize_fmu_state(&blob[..blob.len() / 2]);
     assert!(truncated.is_err(), "a truncated blob must be refused");
 }
 
 #[test]
 fn a_step_at_the_wrong_time_is_an_error_with_a_log_message() {
     let capture = capture();
-    let lib = load();
-    let inst = initialized(&lib);
-    fly(&inst, 0, 3, |_| Measurement::HOVER);
+    let import = load();
+    let mut inst = initialized(&import, "wrong-time");
+    fly(&import, &mut inst, 0, 3, |_| Measurement::HOVER);
     let before = capture.0.lock().expect("log capture poisoned").len();
     let result = inst.do_step(1.0, STEP, true); // the FMU is at t = 0.015 s
     assert!(
-        matches!(result, Err(FmuError::BadFunctionCall(fmi2Status::fmi2Error))),
+        matches!(result, Err(Fmi2Error::Error)),
         "fmi2DoStep at a wrong communication point returned {result:?}, expected fmi2Error"
     );
     let records = capture.0.lock().expect("log capture poisoned");
+    let mine: Vec<_> = records[before..]
+        .iter()
+        .filter(|(_, target, _)| target == "wrong-time")
+        .collect();
     assert!(
-        records[before..]
-            .iter()
-            .any(|(level, _, _)| *level == log::Level::Error),
-        "fmi2DoStep returned fmi2Error without logging an error; records: {:?}",
-        &records[before..]
+        mine.iter().any(|(level, _, _)| *level == log::Level::Error),
+        "fmi2DoStep returned fmi2Error without logging an error; records: {mine:?}"
     );
 }

@@ -1,6 +1,5 @@
 //! A rigid-body X8 (no payload) for closed-loop tests and benchmark recordings of the pipeline without the
-//! exudyn plant. The one copy: `benches/support/flight.rs` includes this file by `#[path]`.
-#![allow(dead_code)]
+//! exudyn plant.
 use funnel_mrac::controller::Measurement;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 

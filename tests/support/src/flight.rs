@@ -3,22 +3,18 @@
 //! Timing a step on one frozen measurement would let the adaptive gains and η drift into states a real
 //! flight never visits (projection pinned on, η at a bound) and measure the wrong branch mix. So the
 //! benchmarks replay what the controller saw while flying the lemniscate on a rigid-body X8 under its own
-//! control; the same file is included (by `#[path]`) by the criterion bench and the C-ABI harness so both
-//! time exactly the same sequence of ticks.
-#![allow(dead_code)]
+//! control; the criterion bench and the C-ABI harness both replay it, so both time exactly the same sequence of
+//! ticks.
 
 use funnel_mrac::controller::ReferenceInput;
 use funnel_mrac::{Controller, ControllerKind, Gains, Measurement, Mission, DEFAULT_MISSION};
+
+use crate::RigidX8;
 
 /// Controller and communication step of the paper's setup, s.
 pub const STEP: f64 = 0.005;
 /// The lemniscate mission's horizon, s.
 pub const HORIZON: f64 = 21.5;
-
-/// The rigid-body X8 of the closed-loop tests: one copy for tests and benchmarks.
-#[path = "../../tests/support/mod.rs"]
-mod rigid_x8;
-use rigid_x8::RigidX8;
 
 const MASS: f64 = 2.025;
 /// Semi-implicit Euler substeps per controller step: enough for a smooth, stable rigid-body flight.

@@ -1,6 +1,6 @@
 //! One controller tick (outer + inner loop, h = 5 ms) through the core crate, funnel and classical.
 //!
-//! Each sample replays the recorded lemniscate flight (`support/flight.rs`) tick by tick; at the end of the
+//! Each sample replays the recorded lemniscate flight (`support::flight`, tests/support) tick by tick; at the end of the
 //! flight the controller is reset (untimed) and the replay starts over, so every timed tick sees a
 //! measurement and a controller state from a real flight. Python's `bench` package reads criterion's
 //! per-sample files (`target/criterion/core_step/<kind>/new/sample.json`) for median/min/max.
@@ -10,9 +10,7 @@ use std::time::{Duration, Instant};
 use criterion::{criterion_group, criterion_main, Criterion};
 use funnel_mrac::controller::ReferenceInput;
 use funnel_mrac::ControllerKind;
-
-#[path = "support/flight.rs"]
-mod flight;
+use support::flight;
 
 fn core_step(c: &mut Criterion) {
     let mut group = c.benchmark_group("core_step");

@@ -1,29 +1,29 @@
 //! `c-abi-bench`: the controller tick through the FMU's exported C ABI, in-process.
 //!
-//! Loads `<fmu-dir>/binaries/linux64/<modelIdentifier>.so` (an extracted `build/FunnelMRAC.fmu`), and per
-//! timed tick does what a master does: `fmi2SetReal` of the 13 measurement inputs, `fmi2DoStep(t, 5 ms)`,
-//! `fmi2GetReal` of every Real output and `fmi2GetInteger` of every Integer/Enumeration output. The inputs are
-//! the recorded lemniscate flight that the criterion core bench replays (`benches/support/flight.rs`), so the
-//! two figures time the same ticks. One sample = one whole 21.5 s mission (4300 ticks) after an untimed
-//! `fmi2Reset` + initialization; the report is ns per tick for each sample, as JSON on stdout.
+//! Imports `build/FunnelMRAC.fmu` with the `fmi` crate (it unpacks the archive, parses modelDescription.xml,
+//! loads `binaries/linux64/FunnelMRAC.so` and passes the resource URI and a logger), and per timed tick does
+//! what a master does: `fmi2SetReal` of the 13 measurement inputs, `fmi2DoStep(t, 5 ms)`, `fmi2GetReal` of
+//! every Real output and `fmi2GetInteger` of every Integer/Enumeration output. The inputs are the recorded
+//! lemniscate flight that the criterion core bench replays (`support::flight`), so the two figures time the
+//! same ticks. One sample = one whole 21.5 s mission (4300 ticks) after an untimed `fmi2Reset` +
+//! initialization; the report is ns per tick for each sample, as JSON on stdout.
 //!
 //! Before timing, an untimed pass checks that the FMU's `motor.thrust[1..8]` equal the core crate's for the
 //! same ticks: a fast FMU that computes something else would make the figure meaningless.
-use std::ffi::{c_int, c_uint};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
+use clap::{Parser, ValueEnum};
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::schema::fmi2::{Causality, Fmi2ModelDescription, ScalarVariableElement};
+use fmi::traits::FmiImport;
 use funnel_mrac::controller::ReferenceInput;
 use funnel_mrac::{ControllerKind, Measurement};
-use model_description::{BaseType, ModelDescription};
 use serde::Serialize;
-
-mod fmi;
-mod model_description;
-
-#[path = "../../../benches/support/flight.rs"]
-mod flight;
+use support::flight;
 
 const INPUTS: [&str; 13] = [
     "pos.x", "pos.y", "pos.z", "vel.x", "vel.y", "vel.z", "quat.w", "quat.x", "quat.y", "quat.z", "omega.x",
@@ -40,103 +40,60 @@ const THRUSTS: [&str; 8] = [
     "motor.thrust[8]",
 ];
 
-const USAGE: &str = "usage: c-abi-bench --fmu-dir <extracted FMU> [--samples N] [--warmup N] \
-[--kinds funnel,classical] [--dump-measurements <dir>] [--ticks N] [--no-thrusts-only]
-
-Times fmi2SetReal + fmi2DoStep + fmi2GetReal/GetInteger per 5 ms tick over whole recorded missions and prints
-JSON: {\"kinds\": {\"funnel\": {\"ns_per_step\": [...], ...}, ...}}. --dump-measurements writes <dir>/<kind>.csv
-with the replayed inputs (one tick per row) for the Python fmpy benchmark.";
-
+/// Times fmi2SetReal + fmi2DoStep + fmi2GetReal/GetInteger per 5 ms tick over whole recorded missions and
+/// prints JSON: {"kinds": {"funnel": {"ns_per_step": [...], ...}, ...}}.
+#[derive(Parser)]
+#[command(name = "c-abi-bench")]
 struct Args {
-    fmu_dir: PathBuf,
-    samples: usize,
-    warmup: usize,
-    kinds: Vec<ControllerKind>,
-    dump: Option<PathBuf>,
+    /// The FMU archive (build/FunnelMRAC.fmu).
+    #[arg(long)]
+    fmu: PathBuf,
+    /// Timed samples (whole missions) per controller.
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..))]
+    samples: u32,
+    /// Untimed samples before them.
+    #[arg(long, default_value_t = 2)]
+    warmup: u32,
+    /// Controllers to time, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "funnel,classical")]
+    kinds: Vec<Kind>,
+    /// Writes <dir>/<kind>.csv with the replayed inputs (one tick per row) for the Python fmpy benchmark.
+    #[arg(long)]
+    dump_measurements: Option<PathBuf>,
     /// Ticks replayed per sample: the whole mission unless shortened for a smoke test.
-    ticks: usize,
-    /// Also time each sample reading only the 8 thrusts (off for instruction counting, where every extra
-    /// pass would change the calls per tick).
-    thrusts_only: bool,
+    #[arg(long, value_parser = ticks)]
+    ticks: Option<usize>,
+    /// Skip the second pass per sample that reads only the 8 thrusts (for instruction counting, where every
+    /// extra pass would change the calls per tick).
+    #[arg(long)]
+    no_thrusts_only: bool,
 }
 
-fn parse_args() -> Result<Args, String> {
-    let mut fmu_dir = None;
-    let mut samples = 30;
-    let mut warmup = 2;
-    let mut kinds = vec![ControllerKind::Funnel, ControllerKind::Classical];
-    let mut dump = None;
-    let mut ticks = flight::mission_ticks();
-    let mut thrusts_only = true;
-    let mut it = std::env::args().skip(1);
-    while let Some(flag) = it.next() {
-        let mut value = || {
-            it.next()
-                .ok_or_else(|| format!("{flag} needs a value\n\n{USAGE}"))
-        };
-        match flag.as_str() {
-            "--fmu-dir" => fmu_dir = Some(PathBuf::from(value()?)),
-            "--samples" => samples = count(&flag, &value()?, 1)?,
-            "--warmup" => warmup = count(&flag, &value()?, 0)?,
-            "--kinds" => {
-                kinds = value()?
-                    .split(',')
-                    .map(|k| match k {
-                        "funnel" => Ok(ControllerKind::Funnel),
-                        "classical" => Ok(ControllerKind::Classical),
-                        "baseline" => Ok(ControllerKind::Baseline),
-                        other => Err(format!(
-                            "--kinds: unknown controller `{other}` (funnel, classical, baseline)"
-                        )),
-                    })
-                    .collect::<Result<_, _>>()?
-            }
-            "--dump-measurements" => dump = Some(PathBuf::from(value()?)),
-            "--no-thrusts-only" => thrusts_only = false,
-            "--ticks" => {
-                ticks = count(&flag, &value()?, 1)?;
-                if ticks > flight::mission_ticks() {
-                    return Err(format!(
-                        "--ticks: at most {} (the whole mission)",
-                        flight::mission_ticks()
-                    ));
-                }
-            }
-            "-h" | "--help" => return Err(USAGE.to_owned()),
-            other => return Err(format!("unknown argument `{other}`\n\n{USAGE}")),
+#[derive(Clone, Copy, ValueEnum)]
+enum Kind {
+    Funnel,
+    Classical,
+    Baseline,
+}
+
+impl From<Kind> for ControllerKind {
+    fn from(k: Kind) -> Self {
+        match k {
+            Kind::Funnel => ControllerKind::Funnel,
+            Kind::Classical => ControllerKind::Classical,
+            Kind::Baseline => ControllerKind::Baseline,
         }
     }
-    let fmu_dir = fmu_dir.ok_or_else(|| format!("--fmu-dir is required\n\n{USAGE}"))?;
-    Ok(Args {
-        fmu_dir,
-        samples,
-        warmup,
-        kinds,
-        dump,
-        ticks,
-        thrusts_only,
-    })
 }
 
-fn count(flag: &str, text: &str, min: usize) -> Result<usize, String> {
+fn ticks(text: &str) -> Result<usize, String> {
+    let max = flight::mission_ticks();
     match text.parse::<usize>() {
-        Ok(n) if n >= min => Ok(n),
-        _ => Err(format!("{flag} needs an integer ≥ {min}, got `{text}`")),
+        Ok(n) if (1..=max).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "an integer from 1 to {max} (the whole mission), got `{text}`"
+        )),
     }
-}
-
-/// `file://` URI of a directory, percent-encoding what RFC 3986 does not allow in a path.
-fn file_uri(dir: &Path) -> String {
-    let mut uri = String::from("file://");
-    for b in dir.to_string_lossy().bytes() {
-        if b.is_ascii_alphanumeric() || b"/-._~".contains(&b) {
-            uri.push(b as char);
-        } else {
-            uri.push_str(&format!("%{b:02X}"));
-        }
-    }
-    uri.push('/');
-    uri
 }
 
 fn inputs_of(m: &Measurement) -> [f64; 13] {
@@ -148,20 +105,36 @@ fn inputs_of(m: &Measurement) -> [f64; 13] {
 
 /// Value references and buffers of one tick.
 struct Io {
-    inputs: Vec<c_uint>,
-    reals: Vec<c_uint>,
-    integers: Vec<c_uint>,
+    inputs: Vec<u32>,
+    reals: Vec<u32>,
+    integers: Vec<u32>,
     thrust_slots: Vec<usize>,
     /// Value references of `motor.thrust[1..8]`: all a flight computer needs to read per tick.
-    thrusts: Vec<c_uint>,
-    kind_parameter: Option<(c_uint, model_description::Variable)>,
+    thrusts: Vec<u32>,
+    /// Value reference of the `controller` parameter, if the FMU has one.
+    kind_parameter: Option<u32>,
 }
 
 impl Io {
-    fn new(md: &ModelDescription) -> Result<Self, String> {
-        let inputs = md.real_refs(&INPUTS).map_err(|e| e.to_string())?;
-        let real_outputs = md.outputs(&[BaseType::Real]);
-        let reals: Vec<c_uint> = real_outputs.iter().map(|v| v.value_reference).collect();
+    fn new(md: &Fmi2ModelDescription) -> Result<Self, String> {
+        let inputs = INPUTS
+            .iter()
+            .map(|name| {
+                let v = md.model_variable_by_name(name).map_err(|e| e.to_string())?;
+                match v.elem {
+                    ScalarVariableElement::Real(_) => Ok(v.value_reference),
+                    _ => Err(format!("input `{name}` is not a Real")),
+                }
+            })
+            .collect::<Result<_, String>>()?;
+        let outputs = || {
+            md.get_model_variables()
+                .filter(|v| v.causality == Causality::Output)
+        };
+        let real_outputs: Vec<_> = outputs()
+            .filter(|v| matches!(v.elem, ScalarVariableElement::Real(_)))
+            .collect();
+        let reals: Vec<u32> = real_outputs.iter().map(|v| v.value_reference).collect();
         let thrust_slots: Vec<usize> = THRUSTS
             .iter()
             .map(|t| {
@@ -171,15 +144,25 @@ impl Io {
                     .ok_or_else(|| format!("the FMU declares no Real output `{t}`"))
             })
             .collect::<Result<_, _>>()?;
-        let integers = md
-            .outputs(&[BaseType::Integer, BaseType::Enumeration])
-            .iter()
+        let integers = outputs()
+            .filter(|v| {
+                matches!(
+                    v.elem,
+                    ScalarVariableElement::Integer(_) | ScalarVariableElement::Enumeration
+                )
+            })
             .map(|v| v.value_reference)
             .collect();
-        let kind_parameter = md
-            .variable("controller")
-            .ok()
-            .map(|v| (v.value_reference, v.clone()));
+        let kind_parameter = match md.model_variable_by_name("controller") {
+            Ok(v) if matches!(v.elem, ScalarVariableElement::Enumeration) => Some(v.value_reference),
+            Ok(v) => {
+                return Err(format!(
+                    "parameter `controller` is {:?}, expected Enumeration",
+                    v.elem
+                ))
+            }
+            Err(_) => None,
+        };
         let thrusts = thrust_slots.iter().map(|i| reals[*i]).collect();
         Ok(Self {
             inputs,
@@ -190,55 +173,44 @@ impl Io {
             kind_parameter,
         })
     }
+}
 
-    /// The value of the `controller` parameter for `kind`: the enumeration item, or the master's 1/2/3 codes.
-    fn kind_value(&self, kind: ControllerKind) -> Result<Option<(c_uint, c_int)>, String> {
-        let Some((vr, v)) = &self.kind_parameter else {
-            return Ok(None);
-        };
-        let value = match v.base_type {
-            BaseType::Enumeration => *v.items.get(kind.name()).ok_or_else(|| {
-                format!(
-                    "parameter `controller` has no item `{}` (items: {:?})",
-                    kind.name(),
-                    v.items
-                )
-            })?,
-            BaseType::Integer => match kind {
-                ControllerKind::Funnel => 1,
-                ControllerKind::Classical => 2,
-                ControllerKind::Baseline => 3,
-            },
-            other => {
-                return Err(format!(
-                    "parameter `controller` is {other:?}, expected Enumeration"
-                ))
-            }
-        };
-        Ok(Some((*vr, value)))
+/// The `ControllerKind` enumeration item of `kind` as the FMU declares it (funnel = 1, classical = 2,
+/// baseline = 3). fmi 0.8's schema drops Enumeration item lists, so the values are written here; the
+/// verification pass against the core (max |Δthrust|) is what shows that the FMU flew the same controller.
+fn kind_value(kind: ControllerKind) -> i32 {
+    match kind {
+        ControllerKind::Funnel => 1,
+        ControllerKind::Classical => 2,
+        ControllerKind::Baseline => 3,
     }
 }
 
 /// Brings the instance to the start of a run of `kind`, fed with the first tick's measurement.
 fn start_run(
-    fmu: &mut fmi::Instance,
+    fmu: &mut InstanceCS,
     io: &Io,
     kind: ControllerKind,
     first: &Measurement,
     reset: bool,
 ) -> Result<(), String> {
+    fn fail(what: &'static str) -> impl Fn(fmi::fmi2::Fmi2Error) -> String {
+        move |e| format!("{what}: {e}")
+    }
     if reset {
-        fmu.reset().map_err(|e| e.to_string())?;
+        fmu.reset().map_err(fail("fmi2Reset"))?;
     }
-    if let Some((vr, value)) = io.kind_value(kind)? {
-        fmu.set_integer(&[vr], &[value]).map_err(|e| e.to_string())?;
+    if let Some(vr) = io.kind_parameter {
+        fmu.set_integer(&[vr], &[kind_value(kind)])
+            .map_err(fail("fmi2SetInteger(controller)"))?;
     }
-    fmu.setup_experiment(0.0, flight::HORIZON)
-        .map_err(|e| e.to_string())?;
-    fmu.enter_initialization_mode().map_err(|e| e.to_string())?;
+    Common::setup_experiment(fmu, None, 0.0, Some(flight::HORIZON)).map_err(fail("fmi2SetupExperiment"))?;
+    Common::enter_initialization_mode(fmu).map_err(fail("fmi2EnterInitializationMode"))?;
     fmu.set_real(&io.inputs, &inputs_of(first))
-        .map_err(|e| e.to_string())?;
-    fmu.exit_initialization_mode().map_err(|e| e.to_string())
+        .map_err(fail("fmi2SetReal"))?;
+    Common::exit_initialization_mode(fmu)
+        .map(|_| ())
+        .map_err(fail("fmi2ExitInitializationMode"))
 }
 
 #[derive(Serialize)]
@@ -272,18 +244,19 @@ struct Report {
 }
 
 fn bench_kind(
-    fmu: &mut fmi::Instance,
+    fmu: &mut InstanceCS,
     io: &Io,
     kind: ControllerKind,
     args: &Args,
+    n_ticks: usize,
     first_run: &mut bool,
 ) -> Result<KindReport, String> {
-    let ticks = flight::record_ticks(kind, args.ticks);
-    if let Some(dir) = &args.dump {
+    let ticks = flight::record_ticks(kind, n_ticks);
+    if let Some(dir) = &args.dump_measurements {
         dump(dir, kind, &ticks)?;
     }
     let mut reals = vec![0.0; io.reals.len()];
-    let mut ints: Vec<c_int> = vec![0; io.integers.len()];
+    let mut ints: Vec<i32> = vec![0; io.integers.len()];
 
     // Verification pass (untimed): the FMU must fly the same numbers as the core crate.
     let mut core = flight::reference_controller(kind);
@@ -297,7 +270,7 @@ fn bench_kind(
             .motor_thrust;
         fmu.set_real(&io.inputs, &inputs_of(m))
             .map_err(|e| e.to_string())?;
-        fmu.do_step(k as f64 * flight::STEP, flight::STEP)
+        fmu.do_step(k as f64 * flight::STEP, flight::STEP, true)
             .map_err(|e| format!("tick {k}: {e}"))?;
         fmu.get_real(&io.reals, &mut reals).map_err(|e| e.to_string())?;
         for (slot, want) in io.thrust_slots.iter().zip(expected.iter()) {
@@ -305,19 +278,19 @@ fn bench_kind(
         }
     }
 
-    let mut ns_per_step = Vec::with_capacity(args.samples);
-    let mut ns_thrusts_only = Vec::with_capacity(args.samples);
+    let mut ns_per_step = Vec::with_capacity(args.samples as usize);
+    let mut ns_thrusts_only = Vec::with_capacity(args.samples as usize);
     let inputs: Vec<[f64; 13]> = ticks.iter().map(inputs_of).collect();
     let mut thrusts = [0.0; 8];
     for sample in 0..args.warmup + args.samples {
         // The same mission reading only the 8 thrusts, in the same sample so that the two figures share
         // the machine's conditions.
-        let elapsed_thrusts = if args.thrusts_only {
+        let elapsed_thrusts = if !args.no_thrusts_only {
             start_run(fmu, io, kind, &ticks[0], true)?;
             let start = Instant::now();
             for (k, x) in inputs.iter().enumerate() {
                 fmu.set_real(&io.inputs, x).map_err(|e| e.to_string())?;
-                fmu.do_step(k as f64 * flight::STEP, flight::STEP)
+                fmu.do_step(k as f64 * flight::STEP, flight::STEP, true)
                     .map_err(|e| format!("tick {k}: {e}"))?;
                 fmu.get_real(&io.thrusts, &mut thrusts)
                     .map_err(|e| e.to_string())?;
@@ -333,7 +306,7 @@ fn bench_kind(
         let start = Instant::now();
         for (k, x) in inputs.iter().enumerate() {
             fmu.set_real(&io.inputs, x).map_err(|e| e.to_string())?;
-            fmu.do_step(k as f64 * flight::STEP, flight::STEP)
+            fmu.do_step(k as f64 * flight::STEP, flight::STEP, true)
                 .map_err(|e| format!("tick {k}: {e}"))?;
             fmu.get_real(&io.reals, &mut reals).map_err(|e| e.to_string())?;
             fmu.get_integer(&io.integers, &mut ints)
@@ -358,7 +331,7 @@ fn bench_kind(
         let t0 = Instant::now();
         fmu.set_real(&io.inputs, &x).map_err(|e| e.to_string())?;
         let t1 = Instant::now();
-        fmu.do_step(k as f64 * flight::STEP, flight::STEP)
+        fmu.do_step(k as f64 * flight::STEP, flight::STEP, true)
             .map_err(|e| format!("tick {k}: {e}"))?;
         let t2 = Instant::now();
         fmu.get_real(&io.reals, &mut reals).map_err(|e| e.to_string())?;
@@ -371,7 +344,7 @@ fn bench_kind(
         }
     }
     let per_tick = |total: u128| total as f64 / ticks.len() as f64;
-    fmu.terminate().map_err(|e| e.to_string())?;
+    Common::terminate(fmu).map_err(|e| e.to_string())?;
     Ok(KindReport {
         ns_per_step,
         ns_per_step_thrusts_only: ns_thrusts_only,
@@ -399,29 +372,27 @@ fn dump(dir: &Path, kind: ControllerKind, ticks: &[Measurement]) -> Result<(), S
 }
 
 fn run(args: &Args) -> Result<Report, String> {
-    let md =
-        ModelDescription::from_file(&args.fmu_dir.join("modelDescription.xml")).map_err(|e| e.to_string())?;
-    let library = args
-        .fmu_dir
-        .join("binaries")
-        .join("linux64")
-        .join(format!("{}.so", md.model_identifier));
-    let dir = args
-        .fmu_dir
-        .canonicalize()
-        .map_err(|e| format!("cannot resolve {}: {e}", args.fmu_dir.display()))?;
-    let io = Io::new(&md)?;
-    let mut fmu = fmi::Instance::new(
-        &library,
-        "c-abi-bench",
-        &md.guid,
-        &file_uri(&dir.join("resources")),
-    )
-    .map_err(|e| e.to_string())?;
+    let ticks = args.ticks.unwrap_or_else(flight::mission_ticks);
+    let import: Fmi2Import = fmi::import::from_path(&args.fmu)
+        .map_err(|e| format!("cannot import {}: {e}", args.fmu.display()))?;
+    let md = import.model_description();
+    let identifier = md
+        .co_simulation
+        .as_ref()
+        .map(|cs| cs.model_identifier.clone())
+        .ok_or_else(|| format!("{} is not a Co-Simulation FMU", args.fmu.display()))?;
+    let library = import
+        .archive_path()
+        .join(import.shared_lib_path(&identifier).map_err(|e| e.to_string())?);
+    let io = Io::new(md)?;
+    // Logging off: what the FMU still reports (warnings, errors) reaches stderr through env_logger.
+    let mut fmu = import
+        .instantiate_cs("c-abi-bench", false, false)
+        .map_err(|e| format!("fmi2Instantiate: {e}"))?;
     let mut first_run = true;
-    let mut kinds = std::collections::BTreeMap::new();
-    for kind in &args.kinds {
-        let report = bench_kind(&mut fmu, &io, *kind, args, &mut first_run)?;
+    let mut kinds = BTreeMap::new();
+    for kind in args.kinds.iter().map(|k| ControllerKind::from(*k)) {
+        let report = bench_kind(&mut fmu, &io, kind, args, ticks, &mut first_run)?;
         let mut sorted = report.ns_per_step.clone();
         sorted.sort_by(f64::total_cmp);
         eprintln!(
@@ -432,7 +403,7 @@ fn run(args: &Args) -> Result<Report, String> {
             sorted[0],
             sorted[sorted.len() - 1],
             sorted.len(),
-            args.ticks,
+            ticks,
             report.max_thrust_diff_vs_core
         );
         kinds.insert(kind.name().to_owned(), report);
@@ -440,8 +411,8 @@ fn run(args: &Args) -> Result<Report, String> {
     Ok(Report {
         library: library.display().to_string(),
         guid: md.guid.clone(),
-        steps_per_sample: args.ticks,
-        warmup_samples: args.warmup,
+        steps_per_sample: ticks,
+        warmup_samples: args.warmup as usize,
         real_outputs_per_step: io.reals.len(),
         integer_outputs_per_step: io.integers.len(),
         kinds,
@@ -449,13 +420,10 @@ fn run(args: &Args) -> Result<Report, String> {
 }
 
 fn main() -> ExitCode {
-    let args = match parse_args() {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("{e}");
-            return ExitCode::from(2);
-        }
-    };
+    env_logger::Builder::new()
+        .filter_level(log::LevelFilter::Warn)
+        .init();
+    let args = Args::parse();
     match run(&args) {
         Ok(report) => {
             println!(
@@ -476,8 +444,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn file_uri_is_absolute_and_percent_encoded() {
-        assert_eq!(file_uri(Path::new("/tmp/a b/res")), "file:///tmp/a%20b/res/");
+    fn arguments_out_of_range_are_refused_with_the_range() {
+        let too_many = Args::try_parse_from(["c-abi-bench", "--fmu", "x.fmu", "--ticks", "4301"]);
+        let message = too_many.err().expect("4301 ticks must be refused").to_string();
+        assert!(message.contains("from 1 to 4300"), "{message}");
+        assert!(Args::try_parse_from(["c-abi-bench", "--fmu", "x.fmu", "--samples", "0"]).is_err());
+        assert!(Args::try_parse_from(["c-abi-bench", "--fmu", "x.fmu", "--kinds", "pid"]).is_err());
+        let ok = Args::try_parse_from(["c-abi-bench", "--fmu", "x.fmu", "--kinds", "funnel,baseline"])
+            .expect("two known controllers");
+        assert_eq!(ok.kinds.len(), 2);
     }
 
     #[test]
