@@ -19,6 +19,7 @@ from typing import Any
 from bench.paths import FMU, REPO, WORK, require_fmu
 from bench.report import finish
 from bench.rust import QUICK_CRITERION, CriterionSettings
+from bench.stats import Summary
 
 PHASES: tuple[str, ...] = (
     "core",
@@ -331,16 +332,48 @@ def main(argv: list[str] | None = None) -> int:
         )
 
     def missions() -> None:
-        from bench.missions import default_plant_loop, mission_figures
+        from bench.missions import (
+            Sample,
+            config_of,
+            default_plant_loop,
+            mission_figures,
+        )
+        from bench.plant_replay import (
+            REPLAYED_RUN,
+            ReplayFigures,
+            recorded_thrusts,
+            replay_wall_s,
+        )
+
+        runs = work / "runs"
+        loop = default_plant_loop()
+        replay = ReplayFigures(REPLAYED_RUN, loop)
+        config = config_of(REPLAYED_RUN, s.mission_duration)
+
+        def replay_after(run_id: str, sample: Sample) -> None:
+            # Right after its mission, in the same process: the pair shares the machine's conditions.
+            if run_id == REPLAYED_RUN:
+                thrusts = recorded_thrusts(
+                    runs / config.condition / f"{config.controller}.csv"
+                )
+                replay.add(
+                    sample.wall_s,
+                    replay_wall_s(config, thrusts, loop),
+                    sample.simulated_s,
+                )
 
         figures = mission_figures(
             require_fmu(args.fmu),
-            work / "runs",
+            runs,
             s.mission_repetitions,
             s.mission_duration,
+            on_sample=replay_after,
         )
         doc["missions"] = {k: v.as_dict() for k, v in figures.items()}
-        doc["missions_plant_loop"] = default_plant_loop()
+        doc["missions_plant_loop"] = loop
+        doc["plant_replay"] = replay.as_dict()
+        if replay.ratios:
+            doc["mission_over_bare_plant"] = Summary.of(replay.ratios).median
 
     def missions_other_loop() -> None:
         """The same runs on the master's other plant loop (`--plant-loop`), for comparison; no target."""
@@ -387,6 +420,15 @@ def main(argv: list[str] | None = None) -> int:
     phase("missions_other_loop", missions_other_loop)
     phase("profile", profile)
     doc["total_seconds"] = round(time.perf_counter() - t_all, 1)
+    core_ns, c_abi_ns = doc.get("core_step_ns") or {}, doc.get("c_abi_step_ns") or {}
+    # What the FMU glue and the C call cost on top of the core's own tick (1 = nothing).
+    ratios = {
+        k: c_abi_ns[k]["median"] / core_ns[k]["median"]
+        for k in ("funnel", "classical")
+        if k in core_ns and k in c_abi_ns
+    }
+    if ratios:
+        doc["c_abi_over_core"] = ratios
     doc["machine"]["load_average_at_end"] = (
         list(os.getloadavg()) if hasattr(os, "getloadavg") else None
     )

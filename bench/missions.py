@@ -85,6 +85,13 @@ def default_plant_loop() -> str:
     return str(inspect.signature(run_mission).parameters["plant_loop"].default)
 
 
+def config_of(run_id: str, duration: float | None = None) -> MissionConfig:
+    """The configuration of paper run ``condition/controller``, optionally shortened to ``duration`` s."""
+    condition, controller = run_id.split("/")
+    kwargs = {} if duration is None else {"duration": duration}
+    return MissionConfig(condition=condition, controller=controller, **kwargs)  # type: ignore[arg-type]
+
+
 def time_run(
     config: MissionConfig, fmu: Path, out_dir: Path, plant_loop: str | None = None
 ) -> Sample:
@@ -122,9 +129,7 @@ def mission_figures(
     figures = {r: MissionFigures() for r in runs}
     todo = [(rep, r) for rep in range(repetitions) for r in runs]
     for _, run_id in tqdm(todo, desc="missions", unit="run"):
-        condition, controller = run_id.split("/")
-        kwargs = {} if duration is None else {"duration": duration}
-        config = MissionConfig(condition=condition, controller=controller, **kwargs)  # type: ignore[arg-type]
+        config = config_of(run_id, duration)
         try:
             sample = time_run(config, fmu, out_dir, plant_loop)
         except SimulationDiverged as exc:

@@ -111,6 +111,8 @@ def rows(doc: Mapping[str, Any], checks: Sequence[Check]) -> list[Row]:
             out.append(
                 _summary_row(f"C-ABI step {kind}, 8 thrusts read (info)", "ns", s)
             )
+    for kind, r in (doc.get("c_abi_over_core") or {}).items():
+        out.append(Row(f"C-ABI ÷ core step {kind} (medians)", "×", r, r, r))
     # The FMU must compute what the core computes, or its timing means nothing: 0 is expected.
     diffs = (doc.get("c_abi_detail") or {}).get("max_thrust_diff_vs_core_N") or {}
     for kind in ("funnel", "classical"):
@@ -118,6 +120,14 @@ def rows(doc: Mapping[str, Any], checks: Sequence[Check]) -> list[Row]:
             d = float(diffs[kind])
             out.append(Row(f"C-ABI thrust vs core max |Δ| {kind}", "N", d, d, d))
     counts = doc.get("instructions_per_tick") or {}
+    instruction_checks = {
+        (key, kind): by_name.get(f"{label} ({kind})")
+        for key, label in (
+            ("c_abi_tick", "instructions/tick C-ABI"),
+            ("fmi2GetReal", "instructions fmi2GetReal (all Reals)"),
+        )
+        for kind in ("funnel", "classical")
+    }
     for kind in ("funnel", "classical"):
         c = counts.get(kind)
         if isinstance(c, dict):
@@ -134,6 +144,7 @@ def rows(doc: Mapping[str, Any], checks: Sequence[Check]) -> list[Row]:
                         n,
                         n,
                         n,
+                        instruction_checks.get((key, kind)),
                     )
                 )
     out.append(
@@ -188,12 +199,34 @@ def rows(doc: Mapping[str, Any], checks: Sequence[Check]) -> list[Row]:
         for part in ("fmu", "plant", "logging"):
             s = shares.get(part)
             pct = None if s is None else {k: 100 * s[k] for k in SUMMARY_KEYS}
-            check = by_name.get(f"FMU+fmpy share {run_id}") if part == "fmu" else None
+            check = {
+                "fmu": by_name.get(f"FMU+fmpy share {run_id}"),
+                "logging": by_name.get(f"logging share {run_id}"),
+            }.get(part)
             out.append(_summary_row(f"{run_id} share {part}", "%", pct, check))
         if m.get("diverged"):
             out.append(
                 Row(f"{run_id} DIVERGED ×{len(m['diverged'])}", "", None, None, None)
             )
+    replay = doc.get("plant_replay") or {}
+    if "wall_s" in replay:
+        run_id = replay["run_id"]
+        out.append(
+            _summary_row(
+                f"{run_id} bare plant replay wall ({replay['plant_loop']} loop)",
+                "s",
+                replay["wall_s"],
+            )
+        )
+        out.append(_summary_row(f"{run_id} bare plant replay RTF", "×", replay["rtf"]))
+        out.append(
+            _summary_row(
+                f"{run_id} mission ÷ bare plant",
+                "×",
+                replay["mission_over_bare_plant"],
+                by_name.get(f"mission ÷ bare plant ({run_id})"),
+            )
+        )
     # Informative only: the targets are checked on the master's default loop, the one `make sim` flies.
     other = doc.get("missions_other_loop") or {}
     loop = other.get("plant_loop", "other")

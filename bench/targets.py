@@ -10,9 +10,13 @@ from typing import Any
 
 from bench.stats import log_log_slope
 
-C_ABI_STEP_NS_MAX = 2000.0
-OFFNOMINAL_RTF_MIN = 10.0
+C_ABI_STEP_NS_MAX = 1500.0
+OFFNOMINAL_RTF_MIN = 20.0
 FMU_SHARE_MAX = 0.25
+C_ABI_INSTRUCTIONS_MAX = 12_000.0
+GET_REAL_INSTRUCTIONS_MAX = 1_000.0
+LOGGING_SHARE_MAX = 0.05
+MISSION_OVER_BARE_PLANT_MAX = 1.25
 PLANT_SLOPE_MAX = 1.1
 """Linear growth is slope 1; the 0.1 is for timing noise (about ±5 % per median over a doubling of elements)."""
 
@@ -109,6 +113,49 @@ def evaluate(doc: Mapping[str, Any]) -> list[Check]:
                 "—" if share is None else f"{100 * share:.1f} %",
                 f"≤ {100 * FMU_SHARE_MAX:.0f} %",
                 ok,
+            )
+        )
+    for run_id in (
+        "nominal/funnel",
+        "nominal/classical",
+        "offnominal/funnel",
+        "offnominal/classical",
+    ):
+        share = (missions.get(run_id) or {}).get("share_logging")
+        if share is not None and math.isfinite(share):
+            checks.append(
+                Check(
+                    f"logging share {run_id}",
+                    f"{100 * share:.1f} %",
+                    f"≤ {100 * LOGGING_SHARE_MAX:.0f} %",
+                    share <= LOGGING_SHARE_MAX,
+                )
+            )
+    counts = doc.get("instructions_per_tick") or {}
+    for kind in ("funnel", "classical"):
+        c = counts.get(kind)
+        if not isinstance(c, Mapping):
+            continue  # callgrind not installed: no figure, no check
+        for key, label, limit in (
+            ("c_abi_tick", "instructions/tick C-ABI", C_ABI_INSTRUCTIONS_MAX),
+            (
+                "fmi2GetReal",
+                "instructions fmi2GetReal (all Reals)",
+                GET_REAL_INSTRUCTIONS_MAX,
+            ),
+        ):
+            n = float(c[key])
+            checks.append(
+                Check(f"{label} ({kind})", f"{n:.0f}", f"≤ {limit:.0f}", n <= limit)
+            )
+    ratio = doc.get("mission_over_bare_plant")
+    if ratio is not None or "plant_replay" in doc:
+        checks.append(
+            Check(
+                "mission ÷ bare plant (offnominal/funnel)",
+                "—" if ratio is None else f"{ratio:.3f}",
+                f"≤ {MISSION_OVER_BARE_PLANT_MAX:g}",
+                None if ratio is None else ratio <= MISSION_OVER_BARE_PLANT_MAX,
             )
         )
     loops = doc.get("plant_loop") or {}

@@ -1,0 +1,105 @@
+"""The limit of a mission: the same off-nominal plant alone, replaying the thrusts the funnel mission recorded.
+
+A mission's wall time is the plant's plus everything around it (FMU, fmpy, logging, the CSV write, setup). Flying
+the plant alone with the same step, rope, substeps and plant loop, fed the motor thrusts the mission's controller
+output tick by tick (read back from the mission's CSV), gives the floor that master-side work can at best reach:
+``mission_over_bare_plant`` = mission wall ÷ replay wall. Each replay follows its mission directly, in the same
+process, so the two share the machine's conditions; the figure is the median of the per-pair ratios.
+
+Only the plant's public API is used (``sim.master.build_plant``, ``X8Plant.run``/``step``), so this works with any
+plant implementation behind it. The replay's wall time includes building the plant, as the mission's includes it.
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from bench.stats import Summary
+from sim.master import build_plant
+from sim.missions import MissionConfig
+from sim.plant import PlantState
+
+REPLAYED_RUN = "offnominal/funnel"
+THRUST_COLUMNS: tuple[str, ...] = tuple(f"motor.thrust[{i}]" for i in range(1, 9))
+
+
+def recorded_thrusts(csv_path: Path) -> NDArray[np.float64]:
+    """The (ticks, 8) motor thrusts a mission's controller output, from the CSV ``run_mission`` wrote."""
+    with csv_path.open(newline="") as f:
+        header = next(csv.reader(f))
+    missing = [c for c in THRUST_COLUMNS if c not in header]
+    if missing:
+        raise KeyError(
+            f"{csv_path}: no column {missing[0]!r}; the replay needs the 8 motor thrusts"
+        )
+    cols = [header.index(c) for c in THRUST_COLUMNS]
+    data = np.loadtxt(csv_path, delimiter=",", skiprows=1, usecols=cols, ndmin=2)
+    if not np.isfinite(data).all():
+        raise ValueError(f"{csv_path}: non-finite recorded thrusts")
+    return data
+
+
+def replay_wall_s(
+    config: MissionConfig, thrusts: NDArray[np.float64], plant_loop: str
+) -> float:
+    """Seconds to build the plant of ``config`` and fly it through ``thrusts`` with ``plant_loop``."""
+    rows = [row for row in thrusts]
+    t0 = time.perf_counter()
+    plant = build_plant(config)
+    if plant_loop == "run":
+        k = [0]
+
+        def hold(_: PlantState) -> NDArray[np.float64]:
+            thrust = rows[k[0]]
+            k[0] += 1
+            return thrust
+
+        plant.run(len(rows), hold)
+    elif plant_loop == "step":
+        for thrust in rows:
+            plant.step(thrust)
+    else:
+        raise ValueError(f"plant_loop must be 'run' or 'step', got {plant_loop!r}")
+    return time.perf_counter() - t0
+
+
+@dataclass
+class ReplayFigures:
+    run_id: str
+    plant_loop: str
+    simulated_s: float = 0.0
+    mission_wall_s: list[float] = field(default_factory=list)
+    replay_wall_s: list[float] = field(default_factory=list)
+
+    def add(self, mission_wall: float, replay_wall: float, simulated: float) -> None:
+        self.mission_wall_s.append(mission_wall)
+        self.replay_wall_s.append(replay_wall)
+        self.simulated_s = simulated
+
+    @property
+    def ratios(self) -> list[float]:
+        return [
+            m / r for m, r in zip(self.mission_wall_s, self.replay_wall_s, strict=True)
+        ]
+
+    def as_dict(self) -> dict[str, object]:
+        if not self.replay_wall_s:
+            return {"run_id": self.run_id, "repetitions": 0}
+        return {
+            "run_id": self.run_id,
+            "plant_loop": self.plant_loop,
+            "simulated_s": self.simulated_s,
+            "wall_s": Summary.of(self.replay_wall_s).as_dict(),
+            "rtf": Summary.of(
+                self.simulated_s / w for w in self.replay_wall_s
+            ).as_dict(),
+            "mission_wall_s": Summary.of(self.mission_wall_s).as_dict(),
+            "mission_over_bare_plant": Summary.of(self.ratios).as_dict(),
+            "repetitions": len(self.replay_wall_s),
+        }
