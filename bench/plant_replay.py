@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import csv
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -46,24 +47,34 @@ def recorded_thrusts(csv_path: Path) -> NDArray[np.float64]:
 
 
 def replay_wall_s(
-    config: MissionConfig, thrusts: NDArray[np.float64], plant_loop: str
+    config: MissionConfig,
+    thrusts: NDArray[np.float64],
+    plant_loop: str,
+    on_state: Callable[[PlantState], None] | None = None,
 ) -> float:
-    """Seconds to build the plant of ``config`` and fly it through ``thrusts`` with ``plant_loop``."""
+    """Seconds to build the plant of ``config`` and fly it through ``thrusts`` with ``plant_loop``.
+
+    on_state: sees the state at the start of each step (as the mission's controller did); for tests, not timing.
+    """
     rows = [row for row in thrusts]
+    see = on_state or (lambda _: None)
     t0 = time.perf_counter()
     plant = build_plant(config)
     if plant_loop == "run":
         k = [0]
 
-        def hold(_: PlantState) -> NDArray[np.float64]:
+        def hold(state: PlantState) -> NDArray[np.float64]:
+            see(state)
             thrust = rows[k[0]]
             k[0] += 1
             return thrust
 
         plant.run(len(rows), hold)
     elif plant_loop == "step":
+        state = plant.state()
         for thrust in rows:
-            plant.step(thrust)
+            see(state)
+            state = plant.step(thrust)
     else:
         raise ValueError(f"plant_loop must be 'run' or 'step', got {plant_loop!r}")
     return time.perf_counter() - t0

@@ -64,6 +64,13 @@ def test_quick_bench_writes_every_figure(tmp_path: Path) -> None:
         assert _positive_summary(m["wall_s"]) and _positive_summary(m["rtf"])
         parts = m["share_fmu"] + m["share_plant"] + m["share_logging"]
         assert 0.0 < parts <= 1.0 + 1e-9, (run_id, parts)
+    replay = doc["plant_replay"]
+    assert replay["repetitions"] >= 1 and _positive_summary(replay["wall_s"])
+    assert doc["mission_over_bare_plant"] == replay["mission_over_bare_plant"]["median"]
+    # The mission contains the plant's whole work and more: the ratio cannot fall below 1 by much.
+    assert doc["mission_over_bare_plant"] > 0.5
+    for kind in ("funnel", "classical"):
+        assert doc["c_abi_over_core"][kind] > 0.0
     assert doc["profile"]["top_self_time"], "the profile ranked no function"
     # The table names every target with a verdict.
     verdicts = {t["name"]: t["verdict"] for t in doc["targets"]}
