@@ -240,7 +240,7 @@ struct Report {
     warmup_samples: usize,
     real_outputs_per_step: usize,
     integer_outputs_per_step: usize,
-    kinds: std::collections::BTreeMap<String, KindReport>,
+    kinds: BTreeMap<String, KindReport>,
 }
 
 fn bench_kind(
