@@ -429,6 +429,16 @@ def main(argv: list[str] | None = None) -> int:
     }
     if ratios:
         doc["c_abi_over_core"] = ratios
+    # The same ratio in callgrind instructions: what the load cannot move (the wall ratio above can even drop
+    # below 1 when the core bench happens to run in a busier moment than the C-ABI one).
+    counts = doc.get("instructions_per_tick") or {}
+    by_count = {
+        k: counts[k]["c_abi_tick"] / counts[k]["core_step"]
+        for k in ("funnel", "classical")
+        if isinstance(counts.get(k), dict)
+    }
+    if by_count:
+        doc["c_abi_over_core_instructions"] = by_count
     doc["machine"]["load_average_at_end"] = (
         list(os.getloadavg()) if hasattr(os, "getloadavg") else None
     )

@@ -113,6 +113,8 @@ def rows(doc: Mapping[str, Any], checks: Sequence[Check]) -> list[Row]:
             )
     for kind, r in (doc.get("c_abi_over_core") or {}).items():
         out.append(Row(f"C-ABI ÷ core step {kind} (medians)", "×", r, r, r))
+    for kind, r in (doc.get("c_abi_over_core_instructions") or {}).items():
+        out.append(Row(f"C-ABI ÷ core step {kind} (callgrind)", "×", r, r, r))
     # The FMU must compute what the core computes, or its timing means nothing: 0 is expected.
     diffs = (doc.get("c_abi_detail") or {}).get("max_thrust_diff_vs_core_N") or {}
     for kind in ("funnel", "classical"):
