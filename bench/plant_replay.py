@@ -14,9 +14,10 @@ from __future__ import annotations
 
 import csv
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -56,14 +57,15 @@ def replay_wall_s(
 
     on_state: sees the state at the start of each step (as the mission's controller did); for tests, not timing.
     """
-    rows = [row for row in thrusts]
+    # ndarray rows, as the master passes them (the plant converts sequences itself; the cast only types them).
+    rows = [cast(Sequence[float], row) for row in thrusts]
     see = on_state or (lambda _: None)
     t0 = time.perf_counter()
     plant = build_plant(config)
     if plant_loop == "run":
         k = [0]
 
-        def hold(state: PlantState) -> NDArray[np.float64]:
+        def hold(state: PlantState) -> Sequence[float]:
             see(state)
             thrust = rows[k[0]]
             k[0] += 1
