@@ -341,13 +341,14 @@ def main(argv: list[str] | None = None) -> int:
         from bench.plant_replay import (
             REPLAYED_RUN,
             ReplayFigures,
+            Timing,
             recorded_thrusts,
-            replay_wall_s,
+            replay,
         )
 
         runs = work / "runs"
         loop = default_plant_loop()
-        replay = ReplayFigures(REPLAYED_RUN, loop)
+        pairs = ReplayFigures(REPLAYED_RUN, loop)
         config = config_of(REPLAYED_RUN, s.mission_duration)
 
         def replay_after(run_id: str, sample: Sample) -> None:
@@ -356,9 +357,9 @@ def main(argv: list[str] | None = None) -> int:
                 thrusts = recorded_thrusts(
                     runs / config.condition / f"{config.controller}.csv"
                 )
-                replay.add(
-                    sample.wall_s,
-                    replay_wall_s(config, thrusts, loop),
+                pairs.add(
+                    Timing(sample.wall_s, sample.cpu_s),
+                    replay(config, thrusts, loop),
                     sample.simulated_s,
                 )
 
@@ -371,9 +372,9 @@ def main(argv: list[str] | None = None) -> int:
         )
         doc["missions"] = {k: v.as_dict() for k, v in figures.items()}
         doc["missions_plant_loop"] = loop
-        doc["plant_replay"] = replay.as_dict()
-        if replay.ratios:
-            doc["mission_over_bare_plant"] = Summary.of(replay.ratios).median
+        doc["plant_replay"] = pairs.as_dict()
+        if pairs.ratios:
+            doc["mission_over_bare_plant"] = Summary.of(pairs.ratios).median
 
     def missions_other_loop() -> None:
         """The same runs on the master's other plant loop (`--plant-loop`), for comparison; no target."""

@@ -47,20 +47,27 @@ def recorded_thrusts(csv_path: Path) -> NDArray[np.float64]:
     return data
 
 
-def replay_wall_s(
+@dataclass(frozen=True)
+class Timing:
+    wall_s: float
+    cpu_s: float
+    """Process CPU time: less moved by other processes on the core than wall time (informative)."""
+
+
+def replay(
     config: MissionConfig,
     thrusts: NDArray[np.float64],
     plant_loop: str,
     on_state: Callable[[PlantState], None] | None = None,
-) -> float:
-    """Seconds to build the plant of ``config`` and fly it through ``thrusts`` with ``plant_loop``.
+) -> Timing:
+    """Time to build the plant of ``config`` and fly it through ``thrusts`` with ``plant_loop``.
 
     on_state: sees the state at the start of each step (as the mission's controller did); for tests, not timing.
     """
     # ndarray rows, as the master passes them (the plant converts sequences itself; the cast only types them).
     rows = [cast(Sequence[float], row) for row in thrusts]
     see = on_state or (lambda _: None)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     plant = build_plant(config)
     if plant_loop == "run":
         k = [0]
@@ -79,7 +86,7 @@ def replay_wall_s(
             state = plant.step(thrust)
     else:
         raise ValueError(f"plant_loop must be 'run' or 'step', got {plant_loop!r}")
-    return time.perf_counter() - t0
+    return Timing(time.perf_counter() - t0, time.process_time() - c0)
 
 
 @dataclass
@@ -87,32 +94,39 @@ class ReplayFigures:
     run_id: str
     plant_loop: str
     simulated_s: float = 0.0
-    mission_wall_s: list[float] = field(default_factory=list)
-    replay_wall_s: list[float] = field(default_factory=list)
+    mission: list[Timing] = field(default_factory=list)
+    bare: list[Timing] = field(default_factory=list)
 
-    def add(self, mission_wall: float, replay_wall: float, simulated: float) -> None:
-        self.mission_wall_s.append(mission_wall)
-        self.replay_wall_s.append(replay_wall)
+    def add(self, mission: Timing, bare: Timing, simulated: float) -> None:
+        self.mission.append(mission)
+        self.bare.append(bare)
         self.simulated_s = simulated
 
     @property
     def ratios(self) -> list[float]:
+        """Mission wall ÷ replay wall, per pair."""
         return [
-            m / r for m, r in zip(self.mission_wall_s, self.replay_wall_s, strict=True)
+            m.wall_s / b.wall_s for m, b in zip(self.mission, self.bare, strict=True)
         ]
 
+    @property
+    def cpu_ratios(self) -> list[float]:
+        return [m.cpu_s / b.cpu_s for m, b in zip(self.mission, self.bare, strict=True)]
+
     def as_dict(self) -> dict[str, object]:
-        if not self.replay_wall_s:
+        if not self.bare:
             return {"run_id": self.run_id, "repetitions": 0}
+        walls = [b.wall_s for b in self.bare]
         return {
             "run_id": self.run_id,
             "plant_loop": self.plant_loop,
             "simulated_s": self.simulated_s,
-            "wall_s": Summary.of(self.replay_wall_s).as_dict(),
-            "rtf": Summary.of(
-                self.simulated_s / w for w in self.replay_wall_s
-            ).as_dict(),
-            "mission_wall_s": Summary.of(self.mission_wall_s).as_dict(),
+            "wall_s": Summary.of(walls).as_dict(),
+            "rtf": Summary.of(self.simulated_s / w for w in walls).as_dict(),
+            "cpu_s": Summary.of(b.cpu_s for b in self.bare).as_dict(),
+            "mission_wall_s": Summary.of(m.wall_s for m in self.mission).as_dict(),
             "mission_over_bare_plant": Summary.of(self.ratios).as_dict(),
-            "repetitions": len(self.replay_wall_s),
+            # The same ratio on process CPU time: informative, for a machine too loaded for wall times.
+            "mission_over_bare_plant_cpu": Summary.of(self.cpu_ratios).as_dict(),
+            "repetitions": len(self.bare),
         }

@@ -229,6 +229,13 @@ def rows(doc: Mapping[str, Any], checks: Sequence[Check]) -> list[Row]:
                 by_name.get(f"mission ÷ bare plant ({run_id})"),
             )
         )
+        out.append(
+            _summary_row(
+                f"{run_id} mission ÷ bare plant on CPU time (info)",
+                "×",
+                replay["mission_over_bare_plant_cpu"],
+            )
+        )
     # Informative only: the targets are checked on the master's default loop, the one `make sim` flies.
     other = doc.get("missions_other_loop") or {}
     loop = other.get("plant_loop", "other")

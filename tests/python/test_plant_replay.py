@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from bench.missions import config_of, default_plant_loop
-from bench.plant_replay import recorded_thrusts, replay_wall_s
+from bench.plant_replay import recorded_thrusts, replay
 from bench.targets import evaluate
 from sim.master import run_mission
 from sim.plant import PlantState
@@ -39,8 +39,8 @@ def test_replaying_the_recorded_thrusts_flies_the_missions_flight(
     def keep(state: PlantState) -> None:
         seen.append(state.position.copy())
 
-    wall = replay_wall_s(config, thrusts, loop, on_state=keep)
-    assert wall > 0.0
+    timing = replay(config, thrusts, loop, on_state=keep)
+    assert timing.wall_s > 0.0 and timing.cpu_s > 0.0
     # The CSV holds the thrusts to 10 significant digits: the replay may differ by that, not by a flight.
     deviation = np.abs(np.array(seen) - flown).max()
     assert deviation < 1e-6, (
