@@ -19,6 +19,7 @@ from typing import Any
 from bench.paths import FMU, REPO, WORK, require_fmu
 from bench.report import finish
 from bench.rust import QUICK_CRITERION, CriterionSettings
+from bench.stats import Summary
 
 PHASES: tuple[str, ...] = (
     "core",
@@ -243,9 +244,10 @@ def main(argv: list[str] | None = None) -> int:
             "path": str(fmu),
             "sha256": hashlib.sha256(fmu.read_bytes()).hexdigest(),
         }
+        # The harness imports the .fmu itself; the extracted copy is for the fmpy bench.
         extract_fmu(fmu, fmu_dir)
         r = c_abi_step_ns(
-            fmu_dir,
+            fmu,
             measurements,
             s.c_abi_samples,
             s.c_abi_warmup,
@@ -269,10 +271,6 @@ def main(argv: list[str] | None = None) -> int:
         from bench import instructions as ins
         from bench.rust import build_harness
 
-        if not state.get("c_abi_done"):
-            raise RuntimeError(
-                "instruction counts need the extracted FMU: run with --only c_abi,instructions"
-            )
         if not ins.available():
             doc["instructions_per_tick"] = {
                 "skipped": "valgrind/callgrind_annotate not installed"
@@ -281,7 +279,9 @@ def main(argv: list[str] | None = None) -> int:
         harness = build_harness(s.cargo_profile_release)
         ticks = s.c_abi_ticks or ins.MISSION_TICKS
         doc["instructions_per_tick"] = {
-            k: ins.count_kind(harness, fmu_dir, k, work / "callgrind", ticks)
+            k: ins.count_kind(
+                harness, require_fmu(args.fmu), k, work / "callgrind", ticks
+            )
             for k in ("funnel", "classical")
         }
 
@@ -332,16 +332,49 @@ def main(argv: list[str] | None = None) -> int:
         )
 
     def missions() -> None:
-        from bench.missions import default_plant_loop, mission_figures
+        from bench.missions import (
+            Sample,
+            config_of,
+            default_plant_loop,
+            mission_figures,
+        )
+        from bench.plant_replay import (
+            REPLAYED_RUN,
+            ReplayFigures,
+            Timing,
+            recorded_thrusts,
+            replay,
+        )
+
+        runs = work / "runs"
+        loop = default_plant_loop()
+        pairs = ReplayFigures(REPLAYED_RUN, loop)
+        config = config_of(REPLAYED_RUN, s.mission_duration)
+
+        def replay_after(run_id: str, sample: Sample) -> None:
+            # Right after its mission, in the same process: the pair shares the machine's conditions.
+            if run_id == REPLAYED_RUN:
+                thrusts = recorded_thrusts(
+                    runs / config.condition / f"{config.controller}.csv"
+                )
+                pairs.add(
+                    Timing(sample.wall_s, sample.cpu_s),
+                    replay(config, thrusts, loop),
+                    sample.simulated_s,
+                )
 
         figures = mission_figures(
             require_fmu(args.fmu),
-            work / "runs",
+            runs,
             s.mission_repetitions,
             s.mission_duration,
+            on_sample=replay_after,
         )
         doc["missions"] = {k: v.as_dict() for k, v in figures.items()}
-        doc["missions_plant_loop"] = default_plant_loop()
+        doc["missions_plant_loop"] = loop
+        doc["plant_replay"] = pairs.as_dict()
+        if pairs.ratios:
+            doc["mission_over_bare_plant"] = Summary.of(pairs.ratios).median
 
     def missions_other_loop() -> None:
         """The same runs on the master's other plant loop (`--plant-loop`), for comparison; no target."""
@@ -388,6 +421,25 @@ def main(argv: list[str] | None = None) -> int:
     phase("missions_other_loop", missions_other_loop)
     phase("profile", profile)
     doc["total_seconds"] = round(time.perf_counter() - t_all, 1)
+    core_ns, c_abi_ns = doc.get("core_step_ns") or {}, doc.get("c_abi_step_ns") or {}
+    # What the FMU glue and the C call cost on top of the core's own tick (1 = nothing).
+    ratios = {
+        k: c_abi_ns[k]["median"] / core_ns[k]["median"]
+        for k in ("funnel", "classical")
+        if k in core_ns and k in c_abi_ns
+    }
+    if ratios:
+        doc["c_abi_over_core"] = ratios
+    # The same ratio in callgrind instructions: what the load cannot move (the wall ratio above can even drop
+    # below 1 when the core bench happens to run in a busier moment than the C-ABI one).
+    counts = doc.get("instructions_per_tick") or {}
+    by_count = {
+        k: counts[k]["c_abi_tick"] / counts[k]["core_step"]
+        for k in ("funnel", "classical")
+        if isinstance(counts.get(k), dict)
+    }
+    if by_count:
+        doc["c_abi_over_core_instructions"] = by_count
     doc["machine"]["load_average_at_end"] = (
         list(os.getloadavg()) if hasattr(os, "getloadavg") else None
     )

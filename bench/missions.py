@@ -18,8 +18,7 @@ from tqdm import tqdm
 
 from bench.stats import Summary
 from sim.master import SimulationDiverged, run_mission
-from sim.runs import PAPER_RUNS
-from sim.runs import RunConfig as MissionConfig
+from sim.runs import PAPER_RUNS, RunConfig
 
 RUN_IDS: tuple[str, ...] = tuple(f"{c}/{k}" for c, k in PAPER_RUNS)
 
@@ -86,8 +85,16 @@ def default_plant_loop() -> str:
     return str(inspect.signature(run_mission).parameters["plant_loop"].default)
 
 
+def config_of(run_id: str, duration: float | None = None) -> RunConfig:
+    """The configuration of paper run ``condition/controller``, optionally shortened to ``duration`` s."""
+    condition, controller = parse_run_id(run_id)
+    if duration is None:
+        return RunConfig(condition=condition, controller=controller)
+    return RunConfig(condition=condition, controller=controller, duration=duration)
+
+
 def time_run(
-    config: MissionConfig, fmu: Path, out_dir: Path, plant_loop: str | None = None
+    config: RunConfig, fmu: Path, out_dir: Path, plant_loop: str | None = None
 ) -> Sample:
     cpu0 = time.process_time()
     result = run_mission(
@@ -123,9 +130,7 @@ def mission_figures(
     figures = {r: MissionFigures() for r in runs}
     todo = [(rep, r) for rep in range(repetitions) for r in runs]
     for _, run_id in tqdm(todo, desc="missions", unit="run"):
-        condition, controller = run_id.split("/")
-        kwargs = {} if duration is None else {"duration": duration}
-        config = MissionConfig(condition=condition, controller=controller, **kwargs)  # type: ignore[arg-type]
+        config = config_of(run_id, duration)
         try:
             sample = time_run(config, fmu, out_dir, plant_loop)
         except SimulationDiverged as exc:

@@ -10,7 +10,7 @@ from pyinstrument import Profiler
 from pyinstrument.frame import Frame
 
 from bench.missions import time_run
-from sim.runs import RunConfig as MissionConfig
+from sim.runs import RunConfig
 
 
 @dataclass(frozen=True)
@@ -52,7 +52,7 @@ def profile_run(
     """Flies ``run_id`` once under pyinstrument; writes a text and an HTML report; returns the top self times."""
     condition, controller = run_id.split("/")
     kwargs = {} if duration is None else {"duration": duration}
-    config = MissionConfig(condition=condition, controller=controller, **kwargs)  # type: ignore[arg-type]
+    config = RunConfig(condition=condition, controller=controller, **kwargs)  # type: ignore[arg-type]
     profiler = Profiler(interval=0.0005)
     profiler.start()
     sample = time_run(config, fmu, out_dir / "runs")

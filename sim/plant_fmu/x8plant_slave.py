@@ -11,7 +11,8 @@ Refusals end the call with fmi2Fatal, because pythonfmu 0.7.0 maps every Python 
 exception text): a parameter outside its range (in fmi2ExitInitializationMode, naming the variable), a parameter set
 after initialization, a step size other than the ``step`` parameter, a communication point that skips or repeats
 time. A diverging solve returns fmi2Discard with an error-level log naming the time and the cause (fmi2Error is not
-reachable through pythonfmu's wrapper). This file runs inside the FMU (resources/), so it imports only the plant, never the master.
+reachable through pythonfmu's wrapper). This file runs inside the FMU (resources/), so it imports only the plant,
+never the master.
 """
 
 from __future__ import annotations
