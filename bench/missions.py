@@ -18,7 +18,7 @@ from tqdm import tqdm
 
 from bench.stats import Summary
 from sim.master import SimulationDiverged, run_mission
-from sim.runs import PAPER_RUNS, RunConfig
+from sim.runs import PAPER_RUNS, RunConfig, parse_run_id
 
 RUN_IDS: tuple[str, ...] = tuple(f"{c}/{k}" for c, k in PAPER_RUNS)
 
