@@ -158,6 +158,8 @@ pub struct ControllerState {
     pub outer: OuterState,
     /// η of the funnel; `None` for the classical and baseline laws.
     pub eta: Option<f64>,
+    /// Eigenvector of λ_sat's λ_min at the last tick, the warm start of the next (`None`: full solve).
+    pub lambda_sat_eigenvector: Option<Vector6<f64>>,
     pub inner: InnerState,
     pub roll_ref_differentiator: DifferentiatorState,
     pub pitch_ref_differentiator: DifferentiatorState,
@@ -207,6 +209,7 @@ struct FunnelUpdate {
     case: EtaCase,
     xi: f64,
     lambda_sat: f64,
+    eigenvector: Option<Vector6<f64>>,
     sigma_nom: f64,
     diameter: f64,
     next_eta: f64,
@@ -635,6 +638,7 @@ impl Controller {
             time: self.state.time + h,
             outer: outer.next,
             eta: funnel.as_ref().map(|f| f.next_eta),
+            lambda_sat_eigenvector: funnel.as_ref().and_then(|f| f.eigenvector),
             inner: inner.next,
             roll_ref_differentiator: inner.next_roll_ref_differentiator,
             pitch_ref_differentiator: inner.next_pitch_ref_differentiator,
@@ -749,15 +753,23 @@ impl Controller {
     fn funnel_update(&self, outer: &OuterLoop, thrust: f64, h: f64) -> Option<FunnelUpdate> {
         let (funnel, eta) = (self.funnel.as_ref()?, self.state.eta?);
         let xi = funnel.xi(thrust);
-        let lambda_sat = funnel.lambda_sat(eta, &outer.e, &outer.constraint, &self.outer.p, &self.outer.q);
-        let sigma_nom = (eta * xi).min(lambda_sat);
+        let lambda_sat = funnel.lambda_sat(
+            eta,
+            &outer.e,
+            &outer.constraint,
+            &self.outer.p,
+            &self.outer.q,
+            self.state.lambda_sat_eigenvector.as_ref(),
+        );
+        let sigma_nom = (eta * xi).min(lambda_sat.value);
         let (eta_dot, case) = funnel.eta_rate(eta, &outer.e, &outer.e_dot, outer.constraint.h, sigma_nom);
         Some(FunnelUpdate {
             eta,
             eta_dot,
             case,
             xi,
-            lambda_sat,
+            lambda_sat: lambda_sat.value,
+            eigenvector: lambda_sat.eigenvector,
             sigma_nom,
             diameter: funnel.diameter(eta),
             next_eta: funnel.advance_eta(eta, eta_dot, h),
@@ -889,6 +901,7 @@ impl ControllerState {
                 previous_error: None,
             },
             eta,
+            lambda_sat_eigenvector: None,
             inner: InnerState {
                 angle_error_integral: Vector3::zeros(),
                 rate_ref: Vector3::zeros(),

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::{Check, FunnelConfig, LambdaSatForm};
 use crate::error::ConfigError;
 use crate::lyapunov::solve_continuous_lyapunov;
-use crate::symmetric::is_symmetric;
+use crate::symmetric::{is_symmetric, smallest_eigenpair};
 
 /// Which case of the η law (16a–e) fired; `Inactive` for the classical and baseline laws.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -54,6 +54,13 @@ pub struct Funnel {
     lambda_max_p: f64,
     lambda_min_q_m: f64,
     lambda_max_m: f64,
+}
+
+/// λ_sat and the eigenvector of the eigenvalue form's λ_min (the next tick's warm start).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LambdaSat {
+    pub value: f64,
+    pub eigenvector: Option<Vector6<f64>>,
 }
 
 /// H, eᵀMe and V_e at one (η, e).
@@ -208,6 +215,10 @@ impl Funnel {
 
     /// λ_sat of eq. (13) in the selected form. The eigenvalue form is clamped at 0 and maps NaN to 0, as the
     /// reference does; the conservative form is the paper's expression as written.
+    ///
+    /// The eigenvalue form needs λ_min of a symmetric 6×6 matrix that moves little from tick to tick: `warm`
+    /// is last tick's eigenvector ([`LambdaSat::eigenvector`]), from which [`smallest_eigenpair`] certifies
+    /// λ_min to 1e-12·‖·‖_F without a full eigen-solve (`None`: the full solve).
     pub fn lambda_sat(
         &self,
         eta: f64,
@@ -215,28 +226,47 @@ impl Funnel {
         c: &FunnelConstraint,
         p: &Matrix6<f64>,
         q: &Matrix6<f64>,
-    ) -> f64 {
+        warm: Option<&Vector6<f64>>,
+    ) -> LambdaSat {
         let e_norm = e.norm() + ERROR_NORM_FLOOR;
         let disturbance = 2.0 * self.xi_bar_d / e_norm;
         let denominator = 2.0 * self.lambda_max_p * eta;
         match self.lambda_sat_form {
             LambdaSatForm::Eigenvalue => {
-                let combined = q + self.q_m * c.v_e - (p + self.m * c.v_e) * disturbance;
-                let combined = (combined + combined.transpose()) * 0.5;
-                let value = c.h * (eigenvalues(&combined).min() - self.nu) / denominator;
-                if value.is_nan() {
-                    0.0
-                } else {
-                    value.max(0.0)
+                let smallest = smallest_eigenpair(&self.lambda_sat_matrix(e, c, p, q), warm);
+                let value = c.h * (smallest.value - self.nu) / denominator;
+                LambdaSat {
+                    value: if value.is_nan() { 0.0 } else { value.max(0.0) },
+                    eigenvector: smallest
+                        .vector
+                        .iter()
+                        .all(|x| x.is_finite())
+                        .then_some(smallest.vector),
                 }
             }
-            LambdaSatForm::Conservative => {
-                c.h * (self.lambda_min_q + c.v_e * self.lambda_min_q_m
-                    - self.nu
-                    - disturbance * (self.lambda_max_p + c.v_e * self.lambda_max_m))
-                    / denominator
-            }
+            LambdaSatForm::Conservative => LambdaSat {
+                value: c.h
+                    * (self.lambda_min_q + c.v_e * self.lambda_min_q_m
+                        - self.nu
+                        - disturbance * (self.lambda_max_p + c.v_e * self.lambda_max_m))
+                    / denominator,
+                eigenvector: None,
+            },
         }
+    }
+
+    /// Q + V_e Q_M − (P + V_e M)·2ξ̄_d/‖e‖, symmetrized: the matrix whose λ_min the eigenvalue form of
+    /// eq. (13) takes.
+    pub fn lambda_sat_matrix(
+        &self,
+        e: &Vector6<f64>,
+        c: &FunnelConstraint,
+        p: &Matrix6<f64>,
+        q: &Matrix6<f64>,
+    ) -> Matrix6<f64> {
+        let disturbance = 2.0 * self.xi_bar_d / (e.norm() + ERROR_NORM_FLOOR);
+        let combined = q + self.q_m * c.v_e - (p + self.m * c.v_e) * disturbance;
+        (combined + combined.transpose()) * 0.5
     }
 
     /// η̇ by the code form of (16a–e) (quirk 9: H ≤ δ2 rather than H = δ2, which never holds in discrete time).
