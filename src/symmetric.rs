@@ -38,13 +38,13 @@ pub const SMALLEST_EIGENVALUE_RTOL: f64 = 1e-12;
 /// ‖ΔC‖₂ ≤ γ₇·tr|C| ≲ 7.8e-16·6·2‖A‖_F ≈ 1e-14‖A‖_F for 6×6 and ‖C‖ ≤ 2‖A‖_F (Higham, Thm 10.3); doubled.
 pub const CHOLESKY_ROUNDING_RTOL: f64 = 2e-14;
 
-/// Rayleigh-quotient iterations tried from the warm start before falling back to the full solve: each
-/// converges cubically, so two suffice for a start from a neighbouring matrix; more means the start was poor.
-const MAX_RAYLEIGH_ITERATIONS: usize = 3;
+/// Inverse-iteration steps tried from the warm start before falling back to the full solve. Each step
+/// shrinks the residual by about 3‖r‖/gap, so a start from a neighbouring matrix needs one to three.
+const MAX_INVERSE_ITERATIONS: usize = 4;
 
-/// Residual ‖Ax − ρx‖ (relative to ‖A‖_F) below which the certificate is worth trying: by Kato–Temple
-/// ρ − λ_min ≤ ‖r‖²/gap, so for any spectral gap above 1e-4‖A‖_F ρ is then within the tolerance.
-const TRY_CERTIFICATE_RTOL: f64 = 1e-8;
+/// Residual ‖Ax − ρx‖ (relative to ‖A‖_F) below which the certificate is tried: by Kato–Temple
+/// ρ − λ_min ≤ ‖r‖²/gap, so for a spectral gap above 1e-2‖A‖_F ρ is then within the tolerance.
+const CERTIFY_RESIDUAL_RTOL: f64 = 1e-7;
 
 /// The smallest eigenvalue of a symmetric matrix and a unit eigenvector for it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,15 +57,18 @@ pub struct SmallestEigenpair {
 
 /// λ_min of the symmetric 6×6 `a`, from a warm-start vector (last tick's eigenvector) when one is given.
 ///
-/// Fast path: Rayleigh-quotient iteration from the warm start gives a unit x and ρ = xᵀAx, an upper bound of
-/// λ_min (Rayleigh). The answer is certified by a lower bound: if the Cholesky factorization of
-/// A − σI with σ = ρ − `SMALLEST_EIGENVALUE_RTOL`·‖A‖_F completes, A − σI is positive definite up to the
-/// factorization's rounding, so λ_min > σ − `CHOLESKY_ROUNDING_RTOL`·‖A‖_F. Hence
-/// |ρ − λ_min| ≤ (1e-12 + 2e-14)·‖A‖_F plus the rounding of ρ itself (≈ 6u‖A‖_F) — the same order as the
-/// full solve's own backward error. No assumption on the spectral gap or on the warm start is needed: a bad
-/// start only fails the certificate, and then (or for a non-finite `a`) the full symmetric eigen-solve runs.
-/// The same factorization gives one step of inverse iteration with a shift within 1e-12‖A‖ of λ_min,
-/// which makes the returned vector an excellent warm start for the next, slightly different matrix.
+/// Fast path: for a unit x, ρ = xᵀAx is an upper bound of λ_min (Rayleigh). The answer is certified by a
+/// lower bound: if the Cholesky factorization of A − σI with σ = ρ − `SMALLEST_EIGENVALUE_RTOL`·‖A‖_F
+/// completes, A − σI is positive definite up to the factorization's rounding, so
+/// λ_min > σ − `CHOLESKY_ROUNDING_RTOL`·‖A‖_F. Hence |ρ − λ_min| ≤ (1e-12 + 2e-14)·‖A‖_F plus the rounding
+/// of ρ itself (≈ 6u‖A‖_F, the order of the full solve's own backward error). Nothing is assumed about the
+/// spectral gap or the warm start: a bad start only fails the certificate, and then (or for a non-finite
+/// `a`) the full symmetric eigen-solve runs.
+///
+/// Until ρ is that close, x is improved by inverse iteration with a shift σ = ρ − 2‖Ax − ρx‖ just below
+/// λ_min (by Weinstein's bound an eigenvalue lies within ‖Ax − ρx‖ of ρ; when the Cholesky factorization of
+/// A − σI fails, that eigenvalue is not the smallest and the start is given up). Positive-definite shifts
+/// keep every solve a Cholesky one, which is far cheaper than the LU of a Rayleigh-quotient step.
 pub fn smallest_eigenpair(a: &Matrix6<f64>, warm: Option<&Vector6<f64>>) -> SmallestEigenpair {
     warm.and_then(|x| certified_from_warm_start(a, x))
         .unwrap_or_else(|| full_solve(a))
@@ -73,43 +76,62 @@ pub fn smallest_eigenpair(a: &Matrix6<f64>, warm: Option<&Vector6<f64>>) -> Smal
 
 fn certified_from_warm_start(a: &Matrix6<f64>, warm: &Vector6<f64>) -> Option<SmallestEigenpair> {
     let scale = a.norm();
-    let warm_norm = warm.norm();
-    if !(scale.is_finite() && scale > 0.0 && warm_norm.is_finite() && warm_norm > 0.0) {
+    if !(scale.is_finite() && scale > 0.0) {
         return None;
     }
-    let mut x = warm / warm_norm;
-    for _ in 0..=MAX_RAYLEIGH_ITERATIONS {
+    let tolerance = SMALLEST_EIGENVALUE_RTOL * scale;
+    let mut x = unit(warm)?;
+    for _ in 0..=MAX_INVERSE_ITERATIONS {
         let ax = a * x;
         let rho = x.dot(&ax);
         let residual = (ax - x * rho).norm();
-        if residual <= TRY_CERTIFICATE_RTOL * scale {
-            let sigma = rho - SMALLEST_EIGENVALUE_RTOL * scale;
-            let shifted = a - Matrix6::from_diagonal_element(sigma);
-            if let Some(cholesky) = shifted.cholesky() {
-                let next = cholesky.solve(&x);
-                let next_norm = next.norm();
-                let vector = if next_norm.is_finite() && next_norm > 0.0 {
-                    next / next_norm
-                } else {
-                    x
-                };
-                return Some(SmallestEigenpair {
-                    value: rho,
-                    vector,
-                    certified: true,
-                });
+        let certifying = residual <= CERTIFY_RESIDUAL_RTOL * scale;
+        let shift = if certifying {
+            rho - tolerance
+        } else {
+            rho - 2.0 * residual - CHOLESKY_ROUNDING_RTOL * scale
+        };
+        let Some(cholesky) = (a - Matrix6::from_diagonal_element(shift)).cholesky() else {
+            if certifying {
+                // ρ is not yet within the tolerance (a small spectral gap): iterate with a lower shift.
+                let shift = rho - 2.0 * residual - CHOLESKY_ROUNDING_RTOL * scale;
+                x = unit(&(a - Matrix6::from_diagonal_element(shift)).cholesky()?.solve(&x))?;
+                continue;
             }
-        }
-        // Rayleigh-quotient step: (A − ρI) y = x. A singular A − ρI means ρ is an eigenvalue to working
-        // precision, which the certificate above will have settled unless ρ is not the smallest one.
-        let y = (a - Matrix6::from_diagonal_element(rho)).lu().solve(&x)?;
-        let y_norm = y.norm();
-        if !(y_norm.is_finite() && y_norm > 0.0) {
             return None;
+        };
+        let next = unit(&cholesky.solve(&x));
+        if certifying {
+            // λ_min ∈ (shift − rounding, ρ] is proven. The step just taken, with a shift that close to λ_min,
+            // has converged by a factor ~1e-12/gap, so its Rayleigh quotient is λ_min to rounding; it is
+            // taken when it lies in the proven interval (it always should), ρ otherwise.
+            let (value, vector) = match next {
+                Some(v) => {
+                    let refined = v.dot(&(a * v));
+                    let value = if refined >= shift && refined <= rho {
+                        refined
+                    } else {
+                        rho
+                    };
+                    (value, v)
+                }
+                None => (rho, x),
+            };
+            return Some(SmallestEigenpair {
+                value,
+                vector,
+                certified: true,
+            });
         }
-        x = y / y_norm;
+        x = next?;
     }
     None
+}
+
+/// `v / ‖v‖`, or `None` for a zero or non-finite `v`.
+fn unit(v: &Vector6<f64>) -> Option<Vector6<f64>> {
+    let norm = v.norm();
+    (norm.is_finite() && norm > 0.0).then(|| v / norm)
 }
 
 fn full_solve(a: &Matrix6<f64>) -> SmallestEigenpair {
