@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::{Check, FunnelConfig, LambdaSatForm};
 use crate::error::ConfigError;
 use crate::lyapunov::solve_continuous_lyapunov;
-use crate::symmetric::{is_symmetric, smallest_eigenpair};
+use crate::symmetric::{is_symmetric, rayleigh_quotient, smallest_eigenpair};
 
 /// Which case of the η law (16a–e) fired; `Inactive` for the classical and baseline laws.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -233,7 +233,21 @@ impl Funnel {
         let denominator = 2.0 * self.lambda_max_p * eta;
         match self.lambda_sat_form {
             LambdaSatForm::Eigenvalue => {
-                let smallest = smallest_eigenpair(&self.lambda_sat_matrix(e, c, p, q), warm);
+                let a = self.lambda_sat_matrix(e, c, p, q);
+                // With H > 0 (and the denominator > 0), λ_min < ν means λ_sat is clamped to 0. Any unit
+                // vector's Rayleigh quotient bounds λ_min from above, so last tick's eigenvector settles that
+                // case exactly, without solving (most ticks of a nominal flight are in it).
+                if c.h > 0.0 {
+                    if let Some((rho, x)) = warm.and_then(|x| rayleigh_quotient(&a, x)) {
+                        if rho < self.nu {
+                            return LambdaSat {
+                                value: 0.0,
+                                eigenvector: Some(x),
+                            };
+                        }
+                    }
+                }
+                let smallest = smallest_eigenpair(&a, warm);
                 let value = c.h * (smallest.value - self.nu) / denominator;
                 LambdaSat {
                     value: if value.is_nan() { 0.0 } else { value.max(0.0) },

@@ -128,6 +128,13 @@ fn certified_from_warm_start(a: &Matrix6<f64>, warm: &Vector6<f64>) -> Option<Sm
     None
 }
 
+/// The Rayleigh quotient xᵀAx of x normalized, and that unit x: an upper bound of λ_min(A) for any
+/// non-zero x, so it can settle "λ_min < threshold" without a solve. `None` for a zero or non-finite x.
+pub fn rayleigh_quotient(a: &Matrix6<f64>, x: &Vector6<f64>) -> Option<(f64, Vector6<f64>)> {
+    let x = unit(x)?;
+    Some((x.dot(&(a * x)), x))
+}
+
 /// `v / ‖v‖`, or `None` for a zero or non-finite `v`.
 fn unit(v: &Vector6<f64>) -> Option<Vector6<f64>> {
     let norm = v.norm();

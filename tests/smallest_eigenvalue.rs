@@ -164,3 +164,50 @@ fn recorded_funnel_flights_agree_tick_by_tick() {
         );
     }
 }
+
+/// The controller's λ_sat (warm-started from its state, with the clamp shortcut) against λ_sat from the full
+/// solve on the same tick's inputs, over the recorded flights: within the proven bound mapped through
+/// λ_sat = H(λ_min − ν)/(2λmax(P)η).
+#[test]
+fn controller_lambda_sat_matches_the_full_solve_in_flight() {
+    for extra_mass in [0.0, 0.6] {
+        let mission = Mission::from_json_str(DEFAULT_MISSION).unwrap();
+        let mut controller =
+            Controller::new(&Gains::reference(ControllerKind::Funnel), Some(&mission)).unwrap();
+        let mut plant = RigidX8::new(2.025);
+        plant.external_force.z = extra_mass * 9.80665;
+        let lambda_max_p = controller.outer_params().p.symmetric_eigenvalues().max();
+        let (mut worst, mut clamped, mut positive) = (0.0f64, 0, 0);
+        for k in 0..4300 {
+            let out = controller
+                .step(&plant.measurement(), &ReferenceInput::Mission, 0.005)
+                .unwrap();
+            let d = &out.diagnostics;
+            let constraint = FunnelConstraint {
+                h: d.constraint,
+                weighted_error: d.weighted_error,
+                v_e: d.v_e,
+            };
+            let (funnel, params) = (controller.funnel().unwrap(), controller.outer_params());
+            let full = funnel.lambda_sat(d.eta, &d.error, &constraint, &params.p, &params.q, None);
+            let a = funnel.lambda_sat_matrix(&d.error, &constraint, &params.p, &params.q);
+            let bound = BOUND_RTOL * a.norm() * d.constraint.abs() / (2.0 * lambda_max_p * d.eta);
+            let diff = (d.lambda_sat - full.value).abs();
+            assert!(
+                diff <= bound,
+                "payload {extra_mass} kg, tick {k}: λ_sat {} vs full solve {} (bound {bound:e})",
+                d.lambda_sat,
+                full.value
+            );
+            worst = worst.max(diff);
+            if full.value == 0.0 {
+                clamped += 1;
+            } else {
+                positive += 1;
+            }
+            plant.advance(&out.motor_thrust, 0.005, 5);
+        }
+        eprintln!("controller λ_sat (payload {extra_mass} kg): worst |Δ| {worst:e}, clamped {clamped}, positive {positive}");
+        assert!(positive > 0, "the flight must exercise λ_sat > 0 too");
+    }
+}
