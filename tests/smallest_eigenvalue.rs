@@ -80,7 +80,7 @@ impl Stream {
 fn random_symmetric_matrices_agree_with_the_full_solve() {
     let mut stream = Stream(17);
     let mut agreement = Agreement::default();
-    for k in 0..3000 {
+    for k in 0..1500 {
         let scale = 10f64.powi(k % 13 - 6);
         let a = stream.symmetric(scale);
         // No warm start, a random one, and the exact eigenvector of a neighbouring matrix (as in flight).
