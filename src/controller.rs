@@ -353,6 +353,8 @@ impl OuterParams {
             .copy_from(&(Matrix3::identity() / mass));
         let q = Matrix6::from_fn(|i, j| cfg.q[i][j]);
         symmetric_positive_definite("outer.q", &DMatrix::from_column_slice(6, 6, q.as_slice()), false)?;
+        // Exactly symmetric from here on (a no-op for a symmetric file), so P and λ_sat's matrix are too.
+        let q = (q + q.transpose()) * 0.5;
         let p = lyapunov6("outer.q", &a_ref, &q)?;
         let law = AdaptiveLaw::new(
             "outer",

@@ -105,6 +105,8 @@ impl Funnel {
         if !is_symmetric(&q_m) {
             return Err(ConfigError::new("funnel.q_m", "must be symmetric"));
         }
+        // Exactly symmetric from here on (a no-op for a symmetric file), so M and the per-tick λ_sat matrix are too.
+        let q_m = (q_m + q_m.transpose()) * 0.5;
         let lambda_min_q_m = eigenvalues(&q_m).min();
         if lambda_min_q_m < -1e-12 {
             return Err(ConfigError::new(
@@ -269,8 +271,9 @@ impl Funnel {
         }
     }
 
-    /// Q + V_e Q_M − (P + V_e M)·2ξ̄_d/‖e‖, symmetrized: the matrix whose λ_min the eigenvalue form of
-    /// eq. (13) takes.
+    /// Q + V_e Q_M − (P + V_e M)·2ξ̄_d/‖e‖: the matrix whose λ_min the eigenvalue form of eq. (13) takes.
+    /// Exactly symmetric when `p` and `q` are, as the controller's `OuterParams` are (Q and Q_M are
+    /// symmetrized at construction, P and M by the Lyapunov solver): the solvers read only its lower triangle.
     pub fn lambda_sat_matrix(
         &self,
         e: &Vector6<f64>,
@@ -279,8 +282,7 @@ impl Funnel {
         q: &Matrix6<f64>,
     ) -> Matrix6<f64> {
         let disturbance = 2.0 * self.xi_bar_d / (e.norm() + ERROR_NORM_FLOOR);
-        let combined = q + self.q_m * c.v_e - (p + self.m * c.v_e) * disturbance;
-        (combined + combined.transpose()) * 0.5
+        q + self.q_m * c.v_e - (p + self.m * c.v_e) * disturbance
     }
 
     /// η̇ by the code form of (16a–e) (quirk 9: H ≤ δ2 rather than H = δ2, which never holds in discrete time).
