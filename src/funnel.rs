@@ -238,7 +238,7 @@ impl Funnel {
                 let a = self.lambda_sat_matrix(e, c, p, q);
                 // With H > 0 (and the denominator > 0), λ_min < ν means λ_sat is clamped to 0. Any unit
                 // vector's Rayleigh quotient bounds λ_min from above, so last tick's eigenvector settles that
-                // case exactly, without solving (most ticks of a nominal flight are in it).
+                // case without solving, exact up to the rounding of ρ (most ticks of a nominal flight are in it).
                 if c.h > 0.0 {
                     if let Some((rho, x)) = warm.and_then(|x| rayleigh_quotient(&a, x)) {
                         if rho < self.nu {
