@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- Generated from fmu/src/vars.rs by the write-model-description binary of funnel-mrac-fmu; do not edit. -->
-<fmiModelDescription fmiVersion="2.0" modelName="FunnelMRAC" guid="{2837b26e-087b-49fb-d7fd-0a83874ef595}" description="Robust multi-constraint funnel MRAC flight controller for the X8 octocopter (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<!-- Generated from fmu/src/table.rs by the write-model-description binary of funnel-mrac-fmu; do not edit. -->
+<fmiModelDescription fmiVersion="2.0" modelName="FunnelMRAC" guid="{1b2383f9-2fc5-5df8-a512-4e32323bb362}" description="Robust multi-constraint funnel MRAC flight controller for the X8 octocopter (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FunnelMRAC"
     needsExecutionTool="false"
     canHandleVariableCommunicationStepSize="true"

@@ -29,8 +29,9 @@ const NC: usize = POLY_ORDER + 1;
 #[serde(deny_unknown_fields)]
 pub struct Mission {
     pub name: String,
-    /// Optional free-text description (not used by the controller).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Optional free-text description (not used by the controller). Always serialized (as `null` when
+    /// absent): the FMU's non-self-describing state encoding cannot skip a field.
+    #[serde(default)]
     pub description: Option<String>,
     /// Waypoints `[x, y, z]`, NED, metres, relative to the start position.
     pub waypoints: Vec<[f64; 3]>,

@@ -12,8 +12,10 @@
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
+use crate::logging::{Failure, FmiResult, LogSink, Logger, Status};
 use crate::machine::{Func, MachineState};
-use crate::model::{self, Failure, FmiResult, LogSink, Logger, Model, Snapshot, Status};
+use crate::model::{Model, Snapshot};
+use crate::resources::resources_from_uri;
 use crate::snapshot;
 use crate::vars::{self, LogCategory};
 
@@ -70,7 +72,7 @@ impl LogSink for CLogSink {
     fn log(&self, status: Status, category: LogCategory, message: &str) {
         // `#` starts a value-reference escape in FMI messages; a literal one is written `##`.
         let message = c_string(&message.replace('#', "##"));
-        let category = c_string(category.name());
+        let category = c_string(category.into());
         // SAFETY: the logger is the master's callback; "%s" with one C string argument matches the
         // printf contract, so no `%` in the text is ever interpreted.
         unsafe {
@@ -205,6 +207,22 @@ unsafe fn string_arg(ptr: *const c_char, what: &str, function: &str) -> FmiResul
         .map_err(|_| Failure::error(format!("{function}: {what} is not valid UTF-8")))
 }
 
+/// An exported function that takes an instance: its name is written once and reaches the guard (and the
+/// body, as `$name`) through `stringify!`.
+macro_rules! export {
+    ($(#[$doc:meta])* fn $f:ident($c:ident $(, $arg:ident: $ty:ty)* $(,)?) as $func:ident,
+     |$inst:pat_param, $name:ident| $body:expr) => {
+        $(#[$doc])*
+        #[no_mangle]
+        pub extern "C" fn $f($c: Fmi2Component $(, $arg: $ty)*) -> Fmi2Status {
+            guarded($c, stringify!($f), Func::$func, |$inst| {
+                let $name = stringify!($f);
+                $body
+            })
+        }
+    };
+}
+
 // -------------------------------------------------------------------------------------------------
 // Inquiry
 
@@ -282,7 +300,7 @@ fn instantiate(
     // SAFETY: as above.
     let resources = match unsafe { string_arg(resource_location, "fmuResourceLocation", "fmi2Instantiate") } {
         Ok(uri) => {
-            let path = model::resources_from_uri(&uri);
+            let path = resources_from_uri(&uri);
             if path.is_none() {
                 warnings.push(format!(
                     "fmuResourceLocation \"{uri}\" is not a local file: URI; the built-in default files will be used"
@@ -350,231 +368,86 @@ pub extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
     }
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2SetDebugLogging(
-    c: Fmi2Component,
-    logging_on: Fmi2Boolean,
-    n_categories: usize,
-    categories: *const *const c_char,
-) -> Fmi2Status {
-    guarded(c, "fmi2SetDebugLogging", Func::SetDebugLogging, |inst| {
-        // SAFETY: the master passes `n_categories` category strings.
-        let ptrs = unsafe { slice(categories, n_categories, "categories", "fmi2SetDebugLogging") }?;
-        let names = ptrs
-            .iter()
-            // SAFETY: each entry is a NUL-terminated string.
-            .map(|p| unsafe { string_arg(*p, "a category", "fmi2SetDebugLogging") })
-            .collect::<FmiResult<Vec<_>>>()?;
-        let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-        inst.model
-            .logger
-            .set_debug_logging(logging_on == FMI2_TRUE, &refs)
-    })
-}
+export!(fn fmi2SetDebugLogging(c, logging_on: Fmi2Boolean, n: usize, categories: *const *const c_char)
+    as SetDebugLogging, |inst, name| {
+    // SAFETY: the master passes `n` category strings, each NUL-terminated.
+    let ptrs = unsafe { slice(categories, n, "categories", name) }?;
+    let names = ptrs
+        .iter()
+        .map(|p| unsafe { string_arg(*p, "a category", name) })
+        .collect::<FmiResult<Vec<_>>>()?;
+    let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+    inst.model.logger.set_debug_logging(logging_on == FMI2_TRUE, &refs)
+});
 
-#[no_mangle]
-pub extern "C" fn fmi2SetupExperiment(
-    c: Fmi2Component,
-    _tolerance_defined: Fmi2Boolean,
-    _tolerance: f64,
-    start_time: f64,
-    stop_time_defined: Fmi2Boolean,
-    stop_time: f64,
-) -> Fmi2Status {
-    guarded(c, "fmi2SetupExperiment", Func::SetupExperiment, |inst| {
-        let stop = (stop_time_defined == FMI2_TRUE).then_some(stop_time);
-        inst.model.setup_experiment(start_time, stop)
-    })
-}
+export!(fn fmi2SetupExperiment(c, _tolerance_defined: Fmi2Boolean, _tolerance: f64, start_time: f64,
+    stop_time_defined: Fmi2Boolean, stop_time: f64) as SetupExperiment, |inst, _name| {
+    let stop = (stop_time_defined == FMI2_TRUE).then_some(stop_time);
+    inst.model.setup_experiment(start_time, stop)
+});
 
-#[no_mangle]
-pub extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2Status {
-    guarded(
-        c,
-        "fmi2EnterInitializationMode",
-        Func::EnterInitializationMode,
-        |inst| inst.model.enter_initialization_mode(),
-    )
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Status {
-    guarded(
-        c,
-        "fmi2ExitInitializationMode",
-        Func::ExitInitializationMode,
-        |inst| inst.model.exit_initialization_mode(),
-    )
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2Terminate(c: Fmi2Component) -> Fmi2Status {
-    guarded(c, "fmi2Terminate", Func::Terminate, |inst| inst.model.terminate())
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2Reset(c: Fmi2Component) -> Fmi2Status {
-    guarded(c, "fmi2Reset", Func::Reset, |inst| inst.model.reset())
-}
+export!(fn fmi2EnterInitializationMode(c) as EnterInitializationMode,
+    |inst, _name| inst.model.enter_initialization_mode());
+export!(fn fmi2ExitInitializationMode(c) as ExitInitializationMode,
+    |inst, _name| inst.model.exit_initialization_mode());
+export!(fn fmi2Terminate(c) as Terminate, |inst, _name| inst.model.terminate());
+export!(fn fmi2Reset(c) as Reset, |inst, _name| inst.model.reset());
 
 // -------------------------------------------------------------------------------------------------
 // Get / Set
 
-#[no_mangle]
-pub extern "C" fn fmi2GetReal(
-    c: Fmi2Component,
-    vr: *const Fmi2ValueReference,
-    nvr: usize,
-    value: *mut f64,
-) -> Fmi2Status {
-    guarded(c, "fmi2GetReal", Func::GetValues, |inst| {
-        // SAFETY: the master passes arrays of `nvr` elements.
-        let (vrs, values) = unsafe {
-            (
-                slice(vr, nvr, "vr", "fmi2GetReal")?,
-                slice_mut(value, nvr, "value", "fmi2GetReal")?,
-            )
-        };
-        inst.model.get_real(vrs, values)
-    })
+/// fmi2Get{Real,Integer} and fmi2Set{Real,Integer}: two arrays of `nvr` elements and one model call.
+macro_rules! values {
+    ($f:ident, $func:ident, $ptr:ty, $slice:ident, $method:ident) => {
+        export!(fn $f(c, vr: *const Fmi2ValueReference, nvr: usize, value: $ptr) as $func, |inst, name| {
+            // SAFETY: the master passes arrays of `nvr` elements.
+            let (vrs, values) = unsafe { (slice(vr, nvr, "vr", name)?, $slice(value, nvr, "value", name)?) };
+            inst.model.$method(vrs, values)
+        });
+    };
 }
+values!(fmi2GetReal, GetValues, *mut f64, slice_mut, get_real);
+values!(fmi2GetInteger, GetValues, *mut c_int, slice_mut, get_integer);
+values!(fmi2SetReal, SetValues, *const f64, slice, set_real);
+values!(fmi2SetInteger, SetValues, *const c_int, slice, set_integer);
 
-#[no_mangle]
-pub extern "C" fn fmi2GetInteger(
-    c: Fmi2Component,
-    vr: *const Fmi2ValueReference,
-    nvr: usize,
-    value: *mut c_int,
-) -> Fmi2Status {
-    guarded(c, "fmi2GetInteger", Func::GetValues, |inst| {
-        // SAFETY: the master passes arrays of `nvr` elements.
-        let (vrs, values) = unsafe {
-            (
-                slice(vr, nvr, "vr", "fmi2GetInteger")?,
-                slice_mut(value, nvr, "value", "fmi2GetInteger")?,
-            )
-        };
-        inst.model.get_integer(vrs, values)
-    })
-}
+export!(fn fmi2GetBoolean(c, vr: *const Fmi2ValueReference, nvr: usize, _value: *mut Fmi2Boolean)
+    as GetValues, |inst, name| {
+    // SAFETY: the master passes an array of `nvr` elements.
+    let vrs = unsafe { slice(vr, nvr, "vr", name)? };
+    inst.model.check_boolean(name, vrs)
+});
 
-#[no_mangle]
-pub extern "C" fn fmi2GetBoolean(
-    c: Fmi2Component,
-    vr: *const Fmi2ValueReference,
-    nvr: usize,
-    _value: *mut Fmi2Boolean,
-) -> Fmi2Status {
-    guarded(c, "fmi2GetBoolean", Func::GetValues, |inst| {
-        // SAFETY: the master passes an array of `nvr` elements.
-        let vrs = unsafe { slice(vr, nvr, "vr", "fmi2GetBoolean")? };
-        inst.model.check_boolean("fmi2GetBoolean", vrs)
-    })
-}
+export!(fn fmi2SetBoolean(c, vr: *const Fmi2ValueReference, nvr: usize, _value: *const Fmi2Boolean)
+    as SetValues, |inst, name| {
+    // SAFETY: the master passes an array of `nvr` elements.
+    let vrs = unsafe { slice(vr, nvr, "vr", name)? };
+    inst.model.check_boolean(name, vrs)
+});
 
-#[no_mangle]
-pub extern "C" fn fmi2GetString(
-    c: Fmi2Component,
-    vr: *const Fmi2ValueReference,
-    nvr: usize,
-    value: *mut *const c_char,
-) -> Fmi2Status {
-    guarded(c, "fmi2GetString", Func::GetValues, |inst| {
-        // SAFETY: the master passes arrays of `nvr` elements.
-        let (vrs, values) = unsafe {
-            (
-                slice(vr, nvr, "vr", "fmi2GetString")?,
-                slice_mut(value, nvr, "value", "fmi2GetString")?,
-            )
-        };
-        let strings = inst.model.get_string(vrs)?;
-        inst.string_buffer = strings.iter().map(|s| c_string(s)).collect();
-        for (out, s) in values.iter_mut().zip(&inst.string_buffer) {
-            *out = s.as_ptr();
-        }
-        Ok(Status::Ok)
-    })
-}
+export!(fn fmi2GetString(c, vr: *const Fmi2ValueReference, nvr: usize, value: *mut *const c_char)
+    as GetValues, |inst, name| {
+    // SAFETY: the master passes arrays of `nvr` elements.
+    let (vrs, values) = unsafe { (slice(vr, nvr, "vr", name)?, slice_mut(value, nvr, "value", name)?) };
+    let strings = inst.model.get_string(vrs)?;
+    inst.string_buffer = strings.iter().map(|s| c_string(s)).collect();
+    for (out, s) in values.iter_mut().zip(&inst.string_buffer) {
+        *out = s.as_ptr();
+    }
+    Ok(Status::Ok)
+});
 
-#[no_mangle]
-pub extern "C" fn fmi2SetReal(
-    c: Fmi2Component,
-    vr: *const Fmi2ValueReference,
-    nvr: usize,
-    value: *const f64,
-) -> Fmi2Status {
-    guarded(c, "fmi2SetReal", Func::SetValues, |inst| {
-        // SAFETY: the master passes arrays of `nvr` elements.
-        let (vrs, values) = unsafe {
-            (
-                slice(vr, nvr, "vr", "fmi2SetReal")?,
-                slice(value, nvr, "value", "fmi2SetReal")?,
-            )
-        };
-        inst.model.set_real(vrs, values)
-    })
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2SetInteger(
-    c: Fmi2Component,
-    vr: *const Fmi2ValueReference,
-    nvr: usize,
-    value: *const c_int,
-) -> Fmi2Status {
-    guarded(c, "fmi2SetInteger", Func::SetValues, |inst| {
-        // SAFETY: the master passes arrays of `nvr` elements.
-        let (vrs, values) = unsafe {
-            (
-                slice(vr, nvr, "vr", "fmi2SetInteger")?,
-                slice(value, nvr, "value", "fmi2SetInteger")?,
-            )
-        };
-        inst.model.set_integer(vrs, values)
-    })
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2SetBoolean(
-    c: Fmi2Component,
-    vr: *const Fmi2ValueReference,
-    nvr: usize,
-    _value: *const Fmi2Boolean,
-) -> Fmi2Status {
-    guarded(c, "fmi2SetBoolean", Func::SetValues, |inst| {
-        // SAFETY: the master passes an array of `nvr` elements.
-        let vrs = unsafe { slice(vr, nvr, "vr", "fmi2SetBoolean")? };
-        inst.model.check_boolean("fmi2SetBoolean", vrs)
-    })
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2SetString(
-    c: Fmi2Component,
-    vr: *const Fmi2ValueReference,
-    nvr: usize,
-    value: *const *const c_char,
-) -> Fmi2Status {
-    guarded(c, "fmi2SetString", Func::SetValues, |inst| {
-        // SAFETY: the master passes arrays of `nvr` elements, each a NUL-terminated string.
-        let (vrs, ptrs) = unsafe {
-            (
-                slice(vr, nvr, "vr", "fmi2SetString")?,
-                slice(value, nvr, "value", "fmi2SetString")?,
-            )
-        };
-        let values = ptrs
-            .iter()
-            .zip(vrs)
-            .map(|(p, vr)| {
-                let what = format!("the value for value reference {vr}");
-                // SAFETY: as above.
-                unsafe { string_arg(*p, &what, "fmi2SetString") }
-            })
-            .collect::<FmiResult<Vec<_>>>()?;
-        inst.model.set_string(vrs, &values)
-    })
-}
+export!(fn fmi2SetString(c, vr: *const Fmi2ValueReference, nvr: usize, value: *const *const c_char)
+    as SetValues, |inst, name| {
+    // SAFETY: the master passes arrays of `nvr` elements, each a NUL-terminated string.
+    let (vrs, ptrs) = unsafe { (slice(vr, nvr, "vr", name)?, slice(value, nvr, "value", name)?) };
+    let values = ptrs
+        .iter()
+        .zip(vrs)
+        .map(|(p, vr)| unsafe { string_arg(*p, &format!("the value for value reference {vr}"), name) })
+        .collect::<FmiResult<Vec<_>>>()?;
+    inst.model.set_string(vrs, &values)
+});
 
 // -------------------------------------------------------------------------------------------------
 // FMU state
@@ -591,147 +464,102 @@ unsafe fn state_ref<'a>(state: Fmi2FmuState, function: &str) -> FmiResult<&'a St
     Ok(&*ptr)
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
-    guarded(c, "fmi2GetFMUstate", Func::FmuState, |inst| {
-        if state.is_null() {
-            return Err(Failure::error("fmi2GetFMUstate: the FMUstate pointer is NULL"));
-        }
-        let snapshot = inst.model.snapshot();
-        // SAFETY: `state` points to the master's fmi2FMUstate variable.
-        let existing = unsafe { *state } as *mut StateBox;
-        if existing.is_null() {
-            let boxed = Box::new(StateBox {
-                magic: STATE_MAGIC,
-                snapshot,
-            });
-            // SAFETY: as above.
-            unsafe { *state = Box::into_raw(boxed) as Fmi2FmuState };
-        } else {
-            // A non-NULL state is one we returned earlier: FMI says to overwrite it in place.
-            // SAFETY: checked by state_ref; exclusive because the master hands it back to us.
-            unsafe {
-                state_ref(existing as Fmi2FmuState, "fmi2GetFMUstate")?;
-                (*existing).snapshot = snapshot;
-            }
-        }
-        inst.model
-            .logger
-            .event(&format!("FMU state saved at t = {} s", inst.model.time()));
-        Ok(Status::Ok)
-    })
+fn new_state(snapshot: Snapshot) -> Fmi2FmuState {
+    Box::into_raw(Box::new(StateBox {
+        magic: STATE_MAGIC,
+        snapshot,
+    })) as Fmi2FmuState
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
-    guarded(c, "fmi2SetFMUstate", Func::FmuState, |inst| {
-        // SAFETY: the master passes a state it got from this FMU.
-        let saved = unsafe { state_ref(state, "fmi2SetFMUstate") }?;
-        inst.model.restore(&saved.snapshot)
-    })
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
-    guarded(c, "fmi2FreeFMUstate", Func::FmuState, |_inst| {
-        if state.is_null() {
-            return Ok(Status::Ok);
-        }
-        // SAFETY: `state` points to the master's fmi2FMUstate variable.
-        let ptr = unsafe { *state };
-        if ptr.is_null() {
-            return Ok(Status::Ok);
-        }
-        // SAFETY: checked by state_ref; the box came from Box::into_raw here.
+export!(fn fmi2GetFMUstate(c, state: *mut Fmi2FmuState) as FmuState, |inst, name| {
+    if state.is_null() {
+        return Err(Failure::error(format!("{name}: the FMUstate pointer is NULL")));
+    }
+    let snapshot = inst.model.snapshot();
+    // SAFETY: `state` points to the master's fmi2FMUstate variable.
+    let existing = unsafe { *state };
+    if existing.is_null() {
+        // SAFETY: as above.
+        unsafe { *state = new_state(snapshot) };
+    } else {
+        // A non-NULL state is one we returned earlier: FMI says to overwrite it in place.
+        // SAFETY: checked by state_ref; exclusive because the master hands it back to us.
         unsafe {
-            state_ref(ptr, "fmi2FreeFMUstate")?;
-            let boxed = ptr as *mut StateBox;
-            (*boxed).magic = 0;
-            drop(Box::from_raw(boxed));
-            *state = std::ptr::null_mut();
+            state_ref(existing, name)?;
+            (*(existing as *mut StateBox)).snapshot = snapshot;
         }
-        Ok(Status::Ok)
-    })
-}
+    }
+    inst.model.logger.event(&format!("FMU state saved at t = {} s", inst.model.time()));
+    Ok(Status::Ok)
+});
 
-#[no_mangle]
-pub extern "C" fn fmi2SerializedFMUstateSize(
-    c: Fmi2Component,
-    state: Fmi2FmuState,
-    size: *mut usize,
-) -> Fmi2Status {
-    guarded(c, "fmi2SerializedFMUstateSize", Func::FmuState, |_inst| {
-        // SAFETY: the master passes a state it got from this FMU.
-        let saved = unsafe { state_ref(state, "fmi2SerializedFMUstateSize") }?;
-        if size.is_null() {
-            return Err(Failure::error("fmi2SerializedFMUstateSize: size is NULL"));
-        }
-        let n = snapshot::encode(&saved.snapshot).len();
-        // SAFETY: `size` points to the master's size_t.
-        unsafe { *size = n };
-        Ok(Status::Ok)
-    })
-}
+export!(fn fmi2SetFMUstate(c, state: Fmi2FmuState) as FmuState, |inst, name| {
+    // SAFETY: the master passes a state it got from this FMU.
+    let saved = unsafe { state_ref(state, name) }?;
+    inst.model.restore(&saved.snapshot)
+});
 
-#[no_mangle]
-pub extern "C" fn fmi2SerializeFMUstate(
-    c: Fmi2Component,
-    state: Fmi2FmuState,
-    bytes: *mut u8,
-    size: usize,
-) -> Fmi2Status {
-    guarded(c, "fmi2SerializeFMUstate", Func::FmuState, |_inst| {
-        // SAFETY: the master passes a state it got from this FMU.
-        let saved = unsafe { state_ref(state, "fmi2SerializeFMUstate") }?;
-        let blob = snapshot::encode(&saved.snapshot);
-        if size != blob.len() {
-            return Err(Failure::error(format!(
-                "fmi2SerializeFMUstate: the buffer has {size} bytes, the state needs exactly {} (ask fmi2SerializedFMUstateSize)",
-                blob.len()
-            )));
-        }
-        // SAFETY: the master passes a buffer of `size` bytes.
-        let out = unsafe { slice_mut(bytes, size, "serializedState", "fmi2SerializeFMUstate") }?;
-        out.copy_from_slice(&blob);
-        Ok(Status::Ok)
-    })
-}
+export!(fn fmi2FreeFMUstate(c, state: *mut Fmi2FmuState) as FmuState, |_inst, name| {
+    // SAFETY: a non-NULL `state` points to the master's fmi2FMUstate variable.
+    let ptr = if state.is_null() { std::ptr::null_mut() } else { unsafe { *state } };
+    if ptr.is_null() {
+        return Ok(Status::Ok);
+    }
+    // SAFETY: checked by state_ref; the box came from Box::into_raw here.
+    unsafe {
+        state_ref(ptr, name)?;
+        let boxed = ptr as *mut StateBox;
+        (*boxed).magic = 0;
+        drop(Box::from_raw(boxed));
+        *state = std::ptr::null_mut();
+    }
+    Ok(Status::Ok)
+});
 
-#[no_mangle]
-pub extern "C" fn fmi2DeSerializeFMUstate(
-    c: Fmi2Component,
-    bytes: *const u8,
-    size: usize,
-    state: *mut Fmi2FmuState,
-) -> Fmi2Status {
-    guarded(c, "fmi2DeSerializeFMUstate", Func::FmuState, |inst| {
-        if state.is_null() {
-            return Err(Failure::error(
-                "fmi2DeSerializeFMUstate: the FMUstate pointer is NULL",
-            ));
-        }
-        // SAFETY: the master passes a buffer of `size` bytes.
-        let blob = unsafe { slice(bytes, size, "serializedState", "fmi2DeSerializeFMUstate") }?;
-        let snapshot = snapshot::decode(blob).map_err(|e| {
-            Failure::error(format!(
-                "fmi2DeSerializeFMUstate: the {size}-byte state was rejected: {}",
-                e.0
-            ))
-        })?;
-        // A fresh state every time: the incoming value may be uninitialized.
-        let boxed = Box::new(StateBox {
-            magic: STATE_MAGIC,
-            snapshot,
-        });
-        // SAFETY: `state` points to the master's fmi2FMUstate variable.
-        unsafe { *state = Box::into_raw(boxed) as Fmi2FmuState };
-        inst.model.logger.event("FMU state deserialized");
-        Ok(Status::Ok)
-    })
-}
+export!(fn fmi2SerializedFMUstateSize(c, state: Fmi2FmuState, size: *mut usize) as FmuState, |_inst, name| {
+    // SAFETY: the master passes a state it got from this FMU.
+    let saved = unsafe { state_ref(state, name) }?;
+    if size.is_null() {
+        return Err(Failure::error(format!("{name}: size is NULL")));
+    }
+    // SAFETY: `size` points to the master's size_t.
+    unsafe { *size = snapshot::encode(&saved.snapshot).len() };
+    Ok(Status::Ok)
+});
+
+export!(fn fmi2SerializeFMUstate(c, state: Fmi2FmuState, bytes: *mut u8, size: usize) as FmuState, |_inst, name| {
+    // SAFETY: the master passes a state it got from this FMU.
+    let saved = unsafe { state_ref(state, name) }?;
+    let blob = snapshot::encode(&saved.snapshot);
+    if size != blob.len() {
+        return Err(Failure::error(format!(
+            "{name}: the buffer has {size} bytes, the state needs exactly {} (ask fmi2SerializedFMUstateSize)",
+            blob.len()
+        )));
+    }
+    // SAFETY: the master passes a buffer of `size` bytes.
+    let out = unsafe { slice_mut(bytes, size, "serializedState", name) }?;
+    out.copy_from_slice(&blob);
+    Ok(Status::Ok)
+});
+
+export!(fn fmi2DeSerializeFMUstate(c, bytes: *const u8, size: usize, state: *mut Fmi2FmuState) as FmuState, |inst, name| {
+    if state.is_null() {
+        return Err(Failure::error(format!("{name}: the FMUstate pointer is NULL")));
+    }
+    // SAFETY: the master passes a buffer of `size` bytes.
+    let blob = unsafe { slice(bytes, size, "serializedState", name) }?;
+    let snapshot = snapshot::decode(blob)
+        .map_err(|e| Failure::error(format!("{name}: the {size}-byte state was rejected: {}", e.0)))?;
+    // A fresh state every time: the incoming value may be uninitialized.
+    // SAFETY: `state` points to the master's fmi2FMUstate variable.
+    unsafe { *state = new_state(snapshot) };
+    inst.model.logger.event("FMU state deserialized");
+    Ok(Status::Ok)
+});
 
 // -------------------------------------------------------------------------------------------------
-// Unsupported optional functions
+// Unsupported optional functions and status inquiry
 
 fn unsupported(function: &str, why: &str) -> FmiResult {
     Err(Failure::error(format!(
@@ -739,83 +567,21 @@ fn unsupported(function: &str, why: &str) -> FmiResult {
     )))
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetDirectionalDerivative(
-    c: Fmi2Component,
-    _v_unknown: *const Fmi2ValueReference,
-    _n_unknown: usize,
-    _v_known: *const Fmi2ValueReference,
-    _n_known: usize,
-    _dv_known: *const f64,
-    _dv_unknown: *mut f64,
-) -> Fmi2Status {
-    guarded(
-        c,
-        "fmi2GetDirectionalDerivative",
-        Func::GetDirectionalDerivative,
-        |_| {
-            unsupported(
-                "fmi2GetDirectionalDerivative",
-                "providesDirectionalDerivative = false",
-            )
-        },
-    )
-}
+export!(fn fmi2GetDirectionalDerivative(c, _v_unknown: *const Fmi2ValueReference, _n_unknown: usize,
+    _v_known: *const Fmi2ValueReference, _n_known: usize, _dv_known: *const f64, _dv_unknown: *mut f64)
+    as GetDirectionalDerivative, |_, name| unsupported(name, "providesDirectionalDerivative = false"));
 
-#[no_mangle]
-pub extern "C" fn fmi2SetRealInputDerivatives(
-    c: Fmi2Component,
-    _vr: *const Fmi2ValueReference,
-    _nvr: usize,
-    _order: *const c_int,
-    _value: *const f64,
-) -> Fmi2Status {
-    guarded(
-        c,
-        "fmi2SetRealInputDerivatives",
-        Func::SetRealInputDerivatives,
-        |_| unsupported("fmi2SetRealInputDerivatives", "canInterpolateInputs = false"),
-    )
-}
+export!(fn fmi2SetRealInputDerivatives(c, _vr: *const Fmi2ValueReference, _nvr: usize, _order: *const c_int,
+    _value: *const f64) as SetRealInputDerivatives, |_, name| unsupported(name, "canInterpolateInputs = false"));
 
-#[no_mangle]
-pub extern "C" fn fmi2GetRealOutputDerivatives(
-    c: Fmi2Component,
-    _vr: *const Fmi2ValueReference,
-    _nvr: usize,
-    _order: *const c_int,
-    _value: *mut f64,
-) -> Fmi2Status {
-    guarded(
-        c,
-        "fmi2GetRealOutputDerivatives",
-        Func::GetRealOutputDerivatives,
-        |_| unsupported("fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder = 0"),
-    )
-}
+export!(fn fmi2GetRealOutputDerivatives(c, _vr: *const Fmi2ValueReference, _nvr: usize, _order: *const c_int,
+    _value: *mut f64) as GetRealOutputDerivatives, |_, name| unsupported(name, "maxOutputDerivativeOrder = 0"));
 
-// -------------------------------------------------------------------------------------------------
-// Co-Simulation stepping and status
+export!(fn fmi2DoStep(c, current_communication_point: f64, communication_step_size: f64,
+    _no_set_fmu_state_prior_to_current_point: Fmi2Boolean) as DoStep,
+    |inst, _name| inst.model.do_step(current_communication_point, communication_step_size));
 
-#[no_mangle]
-pub extern "C" fn fmi2DoStep(
-    c: Fmi2Component,
-    current_communication_point: f64,
-    communication_step_size: f64,
-    _no_set_fmu_state_prior_to_current_point: Fmi2Boolean,
-) -> Fmi2Status {
-    guarded(c, "fmi2DoStep", Func::DoStep, |inst| {
-        inst.model
-            .do_step(current_communication_point, communication_step_size)
-    })
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Fmi2Status {
-    guarded(c, "fmi2CancelStep", Func::CancelStep, |_| {
-        unsupported("fmi2CancelStep", "steps are never asynchronous")
-    })
-}
+export!(fn fmi2CancelStep(c) as CancelStep, |_, name| unsupported(name, "steps are never asynchronous"));
 
 fn discard(function: &str, kind: c_int) -> FmiResult {
     Err(Failure {
@@ -826,61 +592,35 @@ fn discard(function: &str, kind: c_int) -> FmiResult {
     })
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetStatus(c: Fmi2Component, kind: c_int, _value: *mut Fmi2Status) -> Fmi2Status {
-    guarded(c, "fmi2GetStatus", Func::GetStatus, |_| {
-        discard("fmi2GetStatus", kind)
-    })
-}
+export!(fn fmi2GetStatus(c, kind: c_int, _value: *mut Fmi2Status) as GetStatus, |_, name| discard(name, kind));
+export!(fn fmi2GetIntegerStatus(c, kind: c_int, _value: *mut c_int) as GetStatus, |_, name| discard(name, kind));
+export!(fn fmi2GetStringStatus(c, kind: c_int, _value: *mut *const c_char) as GetStatus,
+    |_, name| discard(name, kind));
 
-#[no_mangle]
-pub extern "C" fn fmi2GetRealStatus(c: Fmi2Component, kind: c_int, value: *mut f64) -> Fmi2Status {
-    guarded(c, "fmi2GetRealStatus", Func::GetStatus, |inst| {
-        if kind != STATUS_KIND_LAST_SUCCESSFUL_TIME {
-            return discard("fmi2GetRealStatus", kind);
-        }
-        if value.is_null() {
-            return Err(Failure::error("fmi2GetRealStatus: value is NULL"));
-        }
-        // SAFETY: `value` points to the master's fmi2Real.
-        unsafe { *value = inst.model.time() };
-        Ok(Status::Ok)
-    })
-}
+export!(fn fmi2GetRealStatus(c, kind: c_int, value: *mut f64) as GetStatus, |inst, name| {
+    if kind != STATUS_KIND_LAST_SUCCESSFUL_TIME {
+        return discard(name, kind);
+    }
+    if value.is_null() {
+        return Err(Failure::error(format!("{name}: value is NULL")));
+    }
+    // SAFETY: `value` points to the master's fmi2Real.
+    unsafe { *value = inst.model.time() };
+    Ok(Status::Ok)
+});
 
-#[no_mangle]
-pub extern "C" fn fmi2GetIntegerStatus(c: Fmi2Component, kind: c_int, _value: *mut c_int) -> Fmi2Status {
-    guarded(c, "fmi2GetIntegerStatus", Func::GetStatus, |_| {
-        discard("fmi2GetIntegerStatus", kind)
-    })
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2GetBooleanStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Boolean) -> Fmi2Status {
-    guarded(c, "fmi2GetBooleanStatus", Func::GetStatus, |_| {
-        if kind != STATUS_KIND_TERMINATED {
-            return discard("fmi2GetBooleanStatus", kind);
-        }
-        if value.is_null() {
-            return Err(Failure::error("fmi2GetBooleanStatus: value is NULL"));
-        }
-        // The slave never ends the simulation on its own.
-        // SAFETY: `value` points to the master's fmi2Boolean.
-        unsafe { *value = 0 };
-        Ok(Status::Ok)
-    })
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2GetStringStatus(
-    c: Fmi2Component,
-    kind: c_int,
-    _value: *mut *const c_char,
-) -> Fmi2Status {
-    guarded(c, "fmi2GetStringStatus", Func::GetStatus, |_| {
-        discard("fmi2GetStringStatus", kind)
-    })
-}
+export!(fn fmi2GetBooleanStatus(c, kind: c_int, value: *mut Fmi2Boolean) as GetStatus, |_, name| {
+    if kind != STATUS_KIND_TERMINATED {
+        return discard(name, kind);
+    }
+    if value.is_null() {
+        return Err(Failure::error(format!("{name}: value is NULL")));
+    }
+    // The slave never ends the simulation on its own.
+    // SAFETY: `value` points to the master's fmi2Boolean.
+    unsafe { *value = 0 };
+    Ok(Status::Ok)
+});
 
 /// The state of an instance, for tests.
 #[doc(hidden)]

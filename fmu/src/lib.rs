@@ -1,19 +1,29 @@
-//! FMI 2.0 Co-Simulation FMU of the funnel MRAC controller (`FunnelMRAC`).
+//! FMI 2.0 Co-Simulation FMU of the funnel MRAC controller (`FunnelMRAC`). What it does is documented in
+//! fmu/README.md; the modules:
 //!
-//! * [`vars`]: the variable table that drives get/set, the modelDescription, the docs and the GUID;
-//! * [`model`]: one instance as safe Rust (parameters, configuration, controller, state machine);
+//! * [`table`], [`vars`]: the variable table (data) and its vocabulary; it drives get/set, the
+//!   modelDescription, the docs and the GUID;
+//! * [`model`], [`access`], [`values`]: one instance as safe Rust (state machine, stepping, get/set,
+//!   snapshots; the stored values);
+//! * [`resources`]: resource location, gains and mission files, core errors in the FMU's terms;
+//! * [`logging`]: fmi2Status, failures and the category-filtered logger;
 //! * [`ffi`]: the 34 exported `fmi2*` functions, the only place with `unsafe`;
-//! * [`snapshot`]: the serialized FMU state format;
-//! * [`model_description`], [`docs`]: generators for modelDescription.xml, README and index.html.
+//! * [`machine`]: the FMI state machine; [`snapshot`]: the serialized FMU state format;
+//! * [`model_description`], [`docs`], [`package`], [`uri`]: generated files, the archive, `file:` URIs.
 // The crate name is fixed by FMI: the library must be called <modelIdentifier>.so.
 #![allow(non_snake_case)]
 
+pub mod access;
 pub mod docs;
 pub mod ffi;
+pub mod logging;
 pub mod machine;
 pub mod model;
 pub mod model_description;
 pub mod package;
+pub mod resources;
 pub mod snapshot;
+pub mod table;
 pub mod uri;
+pub mod values;
 pub mod vars;

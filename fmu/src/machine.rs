@@ -3,9 +3,11 @@
 //! `stepInProgress`, `stepFailed` and `stepCanceled` are not modelled: this FMU never returns
 //! fmi2Pending or fmi2Discard from fmi2DoStep, so those states cannot be entered.
 use serde::{Deserialize, Serialize};
+use strum::Display;
 
-/// The state of one instance.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// The state of one instance; it displays as the standard's name for it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Display)]
+#[strum(serialize_all = "camelCase")]
 pub enum MachineState {
     Instantiated,
     InitializationMode,
@@ -20,17 +22,6 @@ pub enum MachineState {
 impl MachineState {
     fn bit(self) -> u8 {
         1 << (self as u8)
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Instantiated => "instantiated",
-            Self::InitializationMode => "initializationMode",
-            Self::StepComplete => "stepComplete",
-            Self::Terminated => "terminated",
-            Self::Error => "error",
-            Self::Fatal => "fatal",
-        }
     }
 }
 

@@ -1,287 +1,26 @@
-//! One FMU instance as safe Rust: variable values, configuration, the controller and the state machine.
+//! One FMU instance as safe Rust: the model data, the state machine, configuration, stepping, get/set and
+//! snapshots. What the calls mean is documented once, in fmu/README.md ("Semantics").
 //!
 //! The FFI layer (`ffi.rs`) only converts pointers to slices and strings and calls in here, so the whole
 //! behaviour is testable without C.
-//!
-//! Semantics the modelDescription cannot say:
-//! * Outputs after `fmi2DoStep(t, h)` are the controller's tick at `t` (computed from the inputs set before
-//!   the call), i.e. the motor thrusts to apply over `[t, t + h]`. A step longer than [`MAX_TICK`] is split
-//!   into ⌈h / MAX_TICK⌉ equal ticks with the inputs held, and the outputs are those of the last tick. Before the first step (initialization
-//!   mode and right after `fmi2ExitInitializationMode`) they are that same tick evaluated without advancing
-//!   the controller state, so the first step returns the same values if the inputs are unchanged.
-//! * A parameter overrides the gains file only if the master set it. After `fmi2ExitInitializationMode`
-//!   every parameter reads back the value in force (e.g. `funnel.delta1` from a custom gains file).
-//! * The mission is sampled at the time since `startTime`.
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use funnel_mrac::controller::{ControllerState, Measurement, StepOutput};
-use funnel_mrac::{
-    ConfigError, Controller, ControllerKind, ExternalReference, Gains, Mission, ReferenceInput, StepError,
-};
-use nalgebra::Vector3;
+use funnel_mrac::controller::{ControllerState, StepOutput};
+use funnel_mrac::{Controller, ControllerKind, Gains, Mission, ReferenceInput};
 use serde::{Deserialize, Serialize};
+use strum::VariantArray;
 
+use crate::logging::{Failure, FmiResult, Logger, Status};
 use crate::machine::{allowed, Func, MachineState};
-use crate::vars::{
-    self, controller_kind_from_value, controller_kind_value, Axis, BaseType, Causality, FileParameter,
-    GainParameter, Input, LogCategory, Output, QuatComponent, ReferenceSource, Role, Start, Var, VarType,
-    CONTROLLER_KIND_TYPE, DEFAULT_STEP_SIZE, REFERENCE_SOURCE_TYPE,
-};
-
-/// fmi2Status.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Status {
-    Ok = 0,
-    Warning = 1,
-    Discard = 2,
-    Error = 3,
-    Fatal = 4,
-}
-
-/// Why a call failed: the status to return and the message to log (under logStatusError/logStatusFatal).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Failure {
-    pub status: Status,
-    pub message: String,
-}
-
-impl Failure {
-    pub fn error(message: impl Into<String>) -> Self {
-        Self {
-            status: Status::Error,
-            message: message.into(),
-        }
-    }
-}
-
-pub type FmiResult<T = Status> = Result<T, Failure>;
-
-/// Where log messages go. The FFI layer wraps the master's callback; tests capture into a vector.
-pub trait LogSink: Send {
-    fn log(&self, status: Status, category: LogCategory, message: &str);
-}
-
-/// The logger plus the categories the master enabled.
-pub struct Logger {
-    sink: Option<Box<dyn LogSink>>,
-    enabled: [bool; LogCategory::ALL.len()],
-}
-
-impl Logger {
-    pub fn new(sink: Option<Box<dyn LogSink>>, logging_on: bool) -> Self {
-        Self {
-            sink,
-            enabled: [logging_on; LogCategory::ALL.len()],
-        }
-    }
-
-    /// Errors and fatal errors always reach the master (it must learn why a call failed); warnings and
-    /// events only when their category is enabled.
-    pub fn log(&self, status: Status, category: LogCategory, message: &str) {
-        let always = matches!(category, LogCategory::StatusError | LogCategory::StatusFatal);
-        if let (true, Some(sink)) = (always || self.enabled[category.index()], &self.sink) {
-            sink.log(status, category, message);
-        }
-    }
-
-    pub fn event(&self, message: &str) {
-        self.log(Status::Ok, LogCategory::Events, message);
-    }
-
-    pub fn warning(&self, message: &str) {
-        self.log(Status::Warning, LogCategory::StatusWarning, message);
-    }
-
-    /// fmi2SetDebugLogging (FMI 2.0.5 §2.1.5): no categories switches all of them; `on` with categories
-    /// outputs *only* those; `off` with categories stops those and keeps the rest. `logAll` names every
-    /// category.
-    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> FmiResult {
-        if categories.is_empty() {
-            self.enabled = [on; LogCategory::ALL.len()];
-            return Ok(Status::Ok);
-        }
-        let mut named = [false; LogCategory::ALL.len()];
-        for name in categories {
-            match LogCategory::from_name(name) {
-                Some(LogCategory::All) => named = [true; LogCategory::ALL.len()],
-                Some(c) => named[c.index()] = true,
-                None => {
-                    let known: Vec<_> = LogCategory::ALL.iter().map(|c| c.name()).collect();
-                    return Err(Failure::error(format!(
-                        "fmi2SetDebugLogging: unknown log category \"{name}\"; the declared categories are {}",
-                        known.join(", ")
-                    )));
-                }
-            }
-        }
-        for (enabled, named) in self.enabled.iter_mut().zip(named) {
-            if on {
-                *enabled = named;
-            } else if named {
-                *enabled = false;
-            }
-        }
-        Ok(Status::Ok)
-    }
-}
-
-/// Number of Real inputs.
-pub const N_INPUTS: usize = 23;
-
-impl Input {
-    /// Position in [`InputValues`].
-    fn slot(self) -> usize {
-        match self {
-            Input::Pos(a) => a as usize,
-            Input::Vel(a) => 3 + a as usize,
-            Input::Quat(c) => 6 + c as usize,
-            Input::Omega(a) => 10 + a as usize,
-            Input::CmdPos(a) => 13 + a as usize,
-            Input::CmdVel(a) => 16 + a as usize,
-            Input::CmdAcc(a) => 19 + a as usize,
-            Input::CmdYaw => 22,
-        }
-    }
-}
-
-/// The Real inputs, stored by [`Input::slot`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct InputValues([f64; N_INPUTS]);
-
-impl InputValues {
-    fn start() -> Self {
-        let mut values = [0.0; N_INPUTS];
-        for v in vars::variables() {
-            if let (Role::Input(input), Some(Start::Real(x))) = (v.role, &v.start) {
-                values[input.slot()] = *x;
-            }
-        }
-        Self(values)
-    }
-
-    fn get(&self, input: Input) -> f64 {
-        self.0[input.slot()]
-    }
-
-    fn vector(&self, f: fn(Axis) -> Input) -> Vector3<f64> {
-        Vector3::new(self.get(f(Axis::X)), self.get(f(Axis::Y)), self.get(f(Axis::Z)))
-    }
-
-    fn measurement(&self) -> Measurement {
-        Measurement {
-            position: self.vector(Input::Pos),
-            velocity: self.vector(Input::Vel),
-            quaternion: QuatComponent::ALL.map(|c| self.get(Input::Quat(c))),
-            omega: self.vector(Input::Omega),
-        }
-    }
-
-    fn external_reference(&self) -> ExternalReference {
-        ExternalReference {
-            position: self.vector(Input::CmdPos),
-            velocity: self.vector(Input::CmdVel),
-            acceleration: self.vector(Input::CmdAcc),
-            yaw: self.get(Input::CmdYaw),
-        }
-    }
-}
-
-/// One Real parameter's value and whether the master set it.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Overridable<T> {
-    pub value: T,
-    pub set_by_master: bool,
-}
-
-/// The parameters.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Parameters {
-    pub controller: Overridable<i32>,
-    pub reference: i32,
-    pub gains_file: String,
-    pub mission_file: String,
-    /// Indexed by `GainParameter as usize`.
-    pub gains: [Overridable<f64>; GainParameter::ALL.len()],
-}
-
-impl Parameters {
-    fn start() -> Self {
-        let real = |p: GainParameter| match vars::by_role(Role::Gain(p)).start {
-            Some(Start::Real(x)) => x,
-            _ => unreachable!("gain parameters have a Real start"),
-        };
-        let int = |role| match vars::by_role(role).start {
-            Some(Start::Integer(x)) => x,
-            _ => unreachable!("enumeration parameters have an Integer start"),
-        };
-        let string = |role| match vars::by_role(role).start {
-            Some(Start::String(s)) => s.to_string(),
-            _ => unreachable!("file parameters have a String start"),
-        };
-        Self {
-            controller: Overridable {
-                value: int(Role::Controller),
-                set_by_master: false,
-            },
-            reference: int(Role::Reference),
-            gains_file: string(Role::File(FileParameter::Gains)),
-            mission_file: string(Role::File(FileParameter::Mission)),
-            gains: GainParameter::ALL.map(|p| Overridable {
-                value: real(p),
-                set_by_master: false,
-            }),
-        }
-    }
-
-    fn reference_source(&self) -> ReferenceSource {
-        ReferenceSource::from_value(self.reference).expect("validated by fmi2SetInteger")
-    }
-
-    fn controller_kind(&self) -> ControllerKind {
-        controller_kind_from_value(self.controller.value).expect("validated by fmi2SetInteger")
-    }
-}
-
-/// A copy of [`Mission`] whose layout suits the non-self-describing snapshot encoding (the core's type
-/// skips `description` when it is `None`, which bincode cannot read back).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct MissionRecord {
-    pub name: String,
-    pub description: Option<String>,
-    pub waypoints: Vec<[f64; 3]>,
-    pub times: Vec<f64>,
-    pub horizon: f64,
-}
-
-impl From<&Mission> for MissionRecord {
-    fn from(m: &Mission) -> Self {
-        Self {
-            name: m.name.clone(),
-            description: m.description.clone(),
-            waypoints: m.waypoints.clone(),
-            times: m.times.clone(),
-            horizon: m.horizon,
-        }
-    }
-}
-
-impl From<&MissionRecord> for Mission {
-    fn from(m: &MissionRecord) -> Self {
-        Self {
-            name: m.name.clone(),
-            description: m.description.clone(),
-            waypoints: m.waypoints.clone(),
-            times: m.times.clone(),
-            horizon: m.horizon,
-        }
-    }
-}
+use crate::resources::{config_failure, step_failure, Resources};
+use crate::values::{InputValues, Parameters};
+use crate::vars::{controller_kind_value, GainParameter, ReferenceSource, DEFAULT_STEP_SIZE};
 
 /// The configuration in force: what the controller was built from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Configuration {
     pub gains: Gains,
-    pub mission: Option<MissionRecord>,
+    pub mission: Option<Mission>,
     pub reference: ReferenceSource,
 }
 
@@ -327,12 +66,6 @@ pub struct Snapshot {
     pub data: ModelData,
 }
 
-/// Default files inside `resources/`.
-pub fn default_gains_resource(kind: ControllerKind) -> String {
-    format!("gains/{}.json", kind.name())
-}
-pub const DEFAULT_MISSION_RESOURCE: &str = "missions/lemniscate.json";
-
 /// Relative communication-time tolerance of fmi2DoStep (libcosim rounds times to integer nanoseconds).
 const TIME_RELATIVE_TOLERANCE: f64 = 1e-9;
 const TIME_ABSOLUTE_TOLERANCE: f64 = 1e-12;
@@ -357,7 +90,7 @@ fn times_match(a: f64, b: f64) -> bool {
 /// One FMU instance.
 pub struct Model {
     pub instance_name: String,
-    pub resources: Option<PathBuf>,
+    pub resources: Resources,
     pub logger: Logger,
     pub data: ModelData,
     controller: Option<Controller>,
@@ -367,7 +100,7 @@ impl Model {
     pub fn new(instance_name: String, resources: Option<PathBuf>, logger: Logger) -> Self {
         Self {
             instance_name,
-            resources,
+            resources: Resources { dir: resources },
             logger,
             data: ModelData::start(),
             controller: None,
@@ -401,7 +134,7 @@ impl Model {
         } else {
             Err(Failure::error(format!(
                 "{name}: illegal call sequence: not allowed in state {}",
-                self.data.machine.name()
+                self.data.machine
             )))
         }
     }
@@ -442,10 +175,7 @@ impl Model {
         self.logger.event(&format!(
             "initialized: controller = {}, reference = {}, start time {} s",
             c.gains.controller.name(),
-            match c.reference {
-                ReferenceSource::Mission => "mission",
-                ReferenceSource::External => "external",
-            },
+            c.reference,
             self.data.start_time
         ));
         Ok(status)
@@ -468,147 +198,6 @@ impl Model {
     // ---------------------------------------------------------------------------------------------
     // Configuration
 
-    fn resolve_file(&self, parameter: &str, value: &str) -> FmiResult<PathBuf> {
-        let path = match value.strip_prefix("file:") {
-            Some(_) => crate::uri::file_uri_to_path(value).ok_or_else(|| {
-                Failure::error(format!(
-                    "parameter {parameter} = \"{value}\" is not a valid file URI; give a path or file:///absolute/path"
-                ))
-            })?,
-            None => PathBuf::from(value),
-        };
-        if path.is_absolute() {
-            return if path.is_file() {
-                Ok(path)
-            } else {
-                Err(Failure::error(format!(
-                    "parameter {parameter} = \"{value}\": no such file {}",
-                    path.display()
-                )))
-            };
-        }
-        let mut tried = Vec::new();
-        if let Ok(cwd) = std::env::current_dir() {
-            let candidate = cwd.join(&path);
-            if candidate.is_file() {
-                return Ok(candidate);
-            }
-            tried.push(candidate);
-        }
-        if let Some(resources) = &self.resources {
-            let candidate = resources.join(&path);
-            if candidate.is_file() {
-                return Ok(candidate);
-            }
-            tried.push(candidate);
-        }
-        let tried: Vec<_> = tried.iter().map(|p| p.display().to_string()).collect();
-        Err(Failure::error(format!(
-            "parameter {parameter} = \"{value}\": no such file (tried {}); give an absolute path",
-            tried.join(" and ")
-        )))
-    }
-
-    /// A default file from resources/, or `None` (with a warning) when the master gave no usable resource
-    /// location; the caller then uses the copy compiled into the library, which is the same file.
-    fn default_resource(&self, relative: &str) -> Option<PathBuf> {
-        let path = self.resources.as_ref().map(|r| r.join(relative));
-        match path {
-            Some(p) if p.is_file() => Some(p),
-            other => {
-                let where_ = other.map_or("no fmuResourceLocation was given".to_string(), |p| {
-                    format!("{} does not exist", p.display())
-                });
-                self.logger.warning(&format!(
-                    "default resource {relative}: {where_}; using the copy built into the library"
-                ));
-                None
-            }
-        }
-    }
-
-    fn load_gains(&self, kind: ControllerKind) -> FmiResult<(Gains, String)> {
-        let p = &self.data.parameters;
-        let path = if p.gains_file.is_empty() {
-            self.default_resource(&default_gains_resource(kind))
-        } else {
-            Some(self.resolve_file("gains_file", &p.gains_file)?)
-        };
-        match path {
-            Some(path) => {
-                let gains = Gains::from_file(&path).map_err(|e| {
-                    // The core prefixes the field with the path, which this message already names.
-                    let prefix = format!("{}: ", path.display());
-                    let field = e.field.strip_prefix(&prefix).unwrap_or(&e.field);
-                    Failure::error(format!(
-                        "gains file {} (parameter gains_file) is invalid: `{field}`: {}",
-                        path.display(),
-                        e.rule
-                    ))
-                })?;
-                Ok((gains, path.display().to_string()))
-            }
-            None => Ok((Gains::reference(kind), "the built-in default gains".to_string())),
-        }
-    }
-
-    fn load_mission(&self) -> FmiResult<Mission> {
-        let p = &self.data.parameters;
-        let path = if p.mission_file.is_empty() {
-            self.default_resource(DEFAULT_MISSION_RESOURCE)
-        } else {
-            Some(self.resolve_file("mission_file", &p.mission_file)?)
-        };
-        match path {
-            Some(path) => Mission::from_file(&path).map_err(|e| {
-                Failure::error(format!(
-                    "mission file {} (parameter mission_file) is invalid: `{}`: {}",
-                    path.display(),
-                    e.field,
-                    e.rule
-                ))
-            }),
-            None => {
-                Ok(Mission::from_json_str(funnel_mrac::DEFAULT_MISSION)
-                    .expect("the built-in mission is valid"))
-            }
-        }
-    }
-
-    /// Explains a validation failure in terms of the FMU's parameters.
-    fn config_failure(&self, e: &ConfigError, gains_source: &str) -> Failure {
-        let p = &self.data.parameters;
-        let set: Vec<String> = GainParameter::ALL
-            .iter()
-            .filter(|g| p.gains[**g as usize].set_by_master)
-            .map(|g| format!("{} = {}", g.name(), p.gains[*g as usize].value))
-            .collect();
-        let set_note = if set.is_empty() {
-            String::new()
-        } else {
-            format!(" (parameters set by the master: {})", set.join(", "))
-        };
-        let message = match GainParameter::ALL.iter().find(|g| g.name() == e.field) {
-            Some(g) if p.gains[*g as usize].set_by_master => format!(
-                "fmi2ExitInitializationMode: parameter {} = {} is invalid: {}{set_note}; set a valid value before fmi2ExitInitializationMode",
-                g.name(),
-                p.gains[*g as usize].value,
-                e.rule
-            ),
-            Some(g) => format!(
-                "fmi2ExitInitializationMode: {} from {gains_source} is invalid: {}{set_note}; fix the file or set the parameter {}",
-                g.name(),
-                e.rule,
-                g.name()
-            ),
-            None => format!(
-                "fmi2ExitInitializationMode: `{}` from {gains_source} is invalid: {}{set_note}",
-                e.field, e.rule
-            ),
-        };
-        Failure::error(message)
-    }
-
     /// Builds the controller from the parameters and files, once per set of parameter values.
     fn ensure_configured(&mut self) -> FmiResult {
         if self.controller.is_some() {
@@ -617,11 +206,11 @@ impl Model {
         let mut status = Status::Ok;
         let p = self.data.parameters.clone();
         let kind = p.controller_kind();
-        let (mut gains, source) = self.load_gains(kind)?;
+        let (mut gains, source) = self.resources.load_gains(&p, kind, &self.logger)?;
         if p.controller.set_by_master {
             gains.controller = kind;
         }
-        for g in GainParameter::ALL {
+        for g in GainParameter::VARIANTS.iter().copied() {
             let o = p.gains[g as usize];
             if !o.set_by_master {
                 continue;
@@ -630,7 +219,7 @@ impl Model {
             if !(applies && g.write(&mut gains, o.value)) {
                 self.logger.warning(&format!(
                     "parameter {} = {} is ignored: controller = {} has no funnel",
-                    g.name(),
+                    g,
                     o.value,
                     gains.controller.name()
                 ));
@@ -639,7 +228,7 @@ impl Model {
         }
         let reference = p.reference_source();
         let mission = match reference {
-            ReferenceSource::Mission => Some(self.load_mission()?),
+            ReferenceSource::Mission => Some(self.resources.load_mission(&p, &self.logger)?),
             ReferenceSource::External => {
                 if !p.mission_file.is_empty() {
                     self.logger.warning(&format!(
@@ -652,14 +241,14 @@ impl Model {
             }
         };
         let controller =
-            Controller::new(&gains, mission.as_ref()).map_err(|e| self.config_failure(&e, &source))?;
+            Controller::new(&gains, mission.as_ref()).map_err(|e| config_failure(&p, &e, &source))?;
         self.logger.event(&format!(
             "configured controller = {} from {source}",
             gains.controller.name()
         ));
         self.data.configuration = Some(Configuration {
             gains,
-            mission: mission.as_ref().map(MissionRecord::from),
+            mission,
             reference,
         });
         self.controller = Some(controller);
@@ -672,7 +261,7 @@ impl Model {
         let gains = &self.data.configuration.as_ref().expect("configured").gains;
         let params = &mut self.data.parameters;
         params.controller.value = controller_kind_value(gains.controller);
-        for g in GainParameter::ALL {
+        for g in GainParameter::VARIANTS.iter().copied() {
             if let Some(x) = g.read(gains) {
                 params.gains[g as usize].value = x;
             }
@@ -684,30 +273,6 @@ impl Model {
             ReferenceSource::Mission => ReferenceInput::Mission,
             ReferenceSource::External => ReferenceInput::External(self.data.inputs.external_reference()),
         }
-    }
-
-    fn step_failure(&self, function: &str, e: &StepError) -> Failure {
-        let what = match e {
-            StepError::NonFinite { field, value } => {
-                let var = match *field {
-                    "quaternion" => "quat.*",
-                    "reference.position" => "cmd.pos.*",
-                    "reference.velocity" => "cmd.vel.*",
-                    "reference.acceleration" => "cmd.acc.*",
-                    "reference.yaw" => "cmd.yaw",
-                    "position" => "pos.*",
-                    "velocity" => "vel.*",
-                    "omega" => "omega.*",
-                    other => other,
-                };
-                format!("input {var} is not finite ({value})")
-            }
-            StepError::BadQuaternion { norm } => format!(
-                "inputs quat.w/x/y/z have norm {norm}; set a unit quaternion (w, x, y, z), body FRD → NED"
-            ),
-            other => other.to_string(),
-        };
-        Failure::error(format!("{function}: {what}"))
     }
 
     /// In initialization mode (and at its exit) the outputs are the first tick evaluated in place.
@@ -724,7 +289,7 @@ impl Model {
                 &self.reference_input(),
                 DEFAULT_STEP_SIZE,
             )
-            .map_err(|e| self.step_failure("initial outputs", &e))?;
+            .map_err(|e| step_failure("initial outputs", &e))?;
         self.data.output = Some(output);
         Ok(())
     }
@@ -788,7 +353,7 @@ impl Model {
                     // refused step free of side effects regardless.
                     controller.set_state(saved);
                     self.controller = Some(controller);
-                    return Err(self.step_failure("fmi2DoStep", &e));
+                    return Err(step_failure("fmi2DoStep", &e));
                 }
             }
             status = status.max(self.check_constraint());
@@ -799,224 +364,24 @@ impl Model {
         Ok(status)
     }
 
-    // ---------------------------------------------------------------------------------------------
-    // Get / Set
-
-    fn lookup(function: &str, vr: u32, base: BaseType) -> FmiResult<&'static Var> {
-        let var = vars::by_vr(vr).ok_or_else(|| {
-            Failure::error(format!(
-                "{function}: unknown value reference {vr} (the modelDescription defines 0..{})",
-                vars::variables().len() - 1
-            ))
-        })?;
-        if var.ty.base() != base {
-            return Err(Failure::error(format!(
-                "{function}: value reference {vr} is `{}`, a {} variable; use fmi2Get/Set{}",
-                var.name,
-                var.ty.base().name(),
-                var.ty.base().name()
-            )));
-        }
-        Ok(var)
-    }
-
-    /// Per-variable set rules (FMI 2.0.5 §4.2.4 notes 1, 3, 6).
-    fn check_settable(&self, function: &str, var: &Var) -> FmiResult<()> {
-        let state = self.data.machine;
-        let ok = match var.causality {
-            Causality::Output => {
-                return Err(Failure::error(format!(
-                    "{function}: `{}` is an output and cannot be set",
-                    var.name
-                )))
-            }
-            // FMI 2.0.5 note 1 reads as "not in instantiated" for inputs (they have no `initial`), but
-            // fmpy's simulate_fmu sets input start values there, and accepting them loses nothing.
-            Causality::Input => matches!(
-                state,
-                MachineState::Instantiated | MachineState::InitializationMode | MachineState::StepComplete
-            ),
-            Causality::Parameter => matches!(
-                state,
-                MachineState::Instantiated | MachineState::InitializationMode
-            ),
-        };
-        if ok {
-            return Ok(());
-        }
-        Err(Failure::error(format!(
-            "{function}: cannot set `{}` in state {}: fixed parameters can be set only before fmi2ExitInitializationMode",
-            var.name,
-            state.name()
-        )))
-    }
-
     /// A parameter changed: the controller must be rebuilt and the outputs recomputed.
-    fn invalidate_configuration(&mut self) {
+    pub(crate) fn invalidate_configuration(&mut self) {
         self.controller = None;
         self.data.configuration = None;
         self.data.output = None;
     }
 
     /// Outputs need a computed tick; in initialization mode it is computed on demand.
-    fn output_source(&mut self, function: &str) -> FmiResult<&StepOutput> {
+    pub(crate) fn output_source(&mut self, function: &str) -> FmiResult<&StepOutput> {
         if self.data.machine == MachineState::InitializationMode {
             self.ensure_initial_output()?;
         }
         self.data.output.as_ref().ok_or_else(|| {
             Failure::error(format!(
                 "{function}: outputs are not available in state {}: nothing was computed yet",
-                self.data.machine.name()
+                self.data.machine
             ))
         })
-    }
-
-    // The get/set functions run every tick: they check every value reference first (so a bad one changes
-    // nothing) and then look each up again rather than collecting into a Vec — no allocation per call.
-
-    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> FmiResult {
-        for vr in vrs {
-            Self::lookup("fmi2GetReal", *vr, BaseType::Real)?;
-        }
-        for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            let var = Self::lookup("fmi2GetReal", *vr, BaseType::Real)?;
-            *value = match var.role {
-                Role::Input(input) => self.data.inputs.get(input),
-                Role::Gain(g) => self.data.parameters.gains[g as usize].value,
-                Role::Output(o) => real_output(self.output_source("fmi2GetReal")?, o),
-                _ => unreachable!("only Real roles pass the type check"),
-            };
-        }
-        Ok(Status::Ok)
-    }
-
-    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> FmiResult {
-        for (vr, value) in vrs.iter().zip(values) {
-            let var = Self::lookup("fmi2SetReal", *vr, BaseType::Real)?;
-            self.check_settable("fmi2SetReal", var)?;
-            if !value.is_finite() {
-                return Err(Failure::error(format!(
-                    "fmi2SetReal: `{}` = {value} rejected: the value must be finite; nothing was stored",
-                    var.name
-                )));
-            }
-        }
-        for (vr, value) in vrs.iter().zip(values) {
-            let var = Self::lookup("fmi2SetReal", *vr, BaseType::Real)?;
-            match var.role {
-                Role::Input(input) => {
-                    self.data.inputs.0[input.slot()] = *value;
-                    if self.data.machine == MachineState::InitializationMode {
-                        self.data.output = None;
-                    }
-                }
-                Role::Gain(g) => {
-                    self.data.parameters.gains[g as usize] = Overridable {
-                        value: *value,
-                        set_by_master: true,
-                    };
-                    self.invalidate_configuration();
-                }
-                _ => unreachable!("only Real roles pass the type check"),
-            }
-        }
-        Ok(Status::Ok)
-    }
-
-    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> FmiResult {
-        for vr in vrs {
-            Self::lookup("fmi2GetInteger", *vr, BaseType::Integer)?;
-        }
-        for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            let var = Self::lookup("fmi2GetInteger", *vr, BaseType::Integer)?;
-            *value = match var.role {
-                Role::Controller => self.data.parameters.controller.value,
-                Role::Reference => self.data.parameters.reference,
-                Role::Output(Output::EtaCase) => {
-                    self.output_source("fmi2GetInteger")?.diagnostics.eta_case as i32
-                }
-                _ => unreachable!("only Integer roles pass the type check"),
-            };
-        }
-        Ok(Status::Ok)
-    }
-
-    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> FmiResult {
-        let mut vars = Vec::with_capacity(vrs.len());
-        for (vr, value) in vrs.iter().zip(values) {
-            let var = Self::lookup("fmi2SetInteger", *vr, BaseType::Integer)?;
-            self.check_settable("fmi2SetInteger", var)?;
-            if let VarType::Enumeration(ty) = var.ty {
-                if ty.item(*value).is_none() {
-                    let items: Vec<_> = ty
-                        .items
-                        .iter()
-                        .enumerate()
-                        .map(|(i, (n, _))| format!("{} = {n}", i + 1))
-                        .collect();
-                    return Err(Failure::error(format!(
-                        "fmi2SetInteger: `{}` = {value} is not an item of {}: use one of {}; nothing was stored",
-                        var.name,
-                        ty.name,
-                        items.join(", ")
-                    )));
-                }
-            }
-            vars.push((var, *value));
-        }
-        for (var, value) in vars {
-            match var.role {
-                Role::Controller => {
-                    self.data.parameters.controller = Overridable {
-                        value,
-                        set_by_master: true,
-                    }
-                }
-                Role::Reference => self.data.parameters.reference = value,
-                _ => unreachable!("only settable Integer roles pass check_settable"),
-            }
-            self.invalidate_configuration();
-        }
-        Ok(Status::Ok)
-    }
-
-    pub fn get_string(&mut self, vrs: &[u32]) -> FmiResult<Vec<String>> {
-        vrs.iter()
-            .map(|vr| {
-                let var = Self::lookup("fmi2GetString", *vr, BaseType::String)?;
-                Ok(match var.role {
-                    Role::File(FileParameter::Gains) => self.data.parameters.gains_file.clone(),
-                    Role::File(FileParameter::Mission) => self.data.parameters.mission_file.clone(),
-                    _ => unreachable!("only String roles pass the type check"),
-                })
-            })
-            .collect()
-    }
-
-    pub fn set_string(&mut self, vrs: &[u32], values: &[String]) -> FmiResult {
-        let mut vars = Vec::with_capacity(vrs.len());
-        for vr in vrs {
-            let var = Self::lookup("fmi2SetString", *vr, BaseType::String)?;
-            self.check_settable("fmi2SetString", var)?;
-            vars.push(var);
-        }
-        for (var, value) in vars.into_iter().zip(values) {
-            match var.role {
-                Role::File(FileParameter::Gains) => self.data.parameters.gains_file = value.clone(),
-                Role::File(FileParameter::Mission) => self.data.parameters.mission_file = value.clone(),
-                _ => unreachable!("only String roles pass the type check"),
-            }
-            self.invalidate_configuration();
-        }
-        Ok(Status::Ok)
-    }
-
-    /// There are no Boolean variables: any value reference is an error, an empty list is fine.
-    pub fn check_boolean(&self, function: &str, vrs: &[u32]) -> FmiResult {
-        match vrs.first() {
-            None => Ok(Status::Ok),
-            Some(vr) => Self::lookup(function, *vr, BaseType::Boolean).map(|_| Status::Ok),
-        }
     }
 
     // ---------------------------------------------------------------------------------------------
@@ -1038,8 +403,7 @@ impl Model {
                 let mut controller = if reuse {
                     self.controller.take().expect("checked above")
                 } else {
-                    let mission = config.mission.as_ref().map(Mission::from);
-                    Controller::new(&config.gains, mission.as_ref()).map_err(|e| {
+                    Controller::new(&config.gains, config.mission.as_ref()).map_err(|e| {
                         Failure::error(format!(
                             "fmi2SetFMUstate: the saved configuration no longer validates: {e}"
                         ))
@@ -1059,144 +423,12 @@ impl Model {
         self.controller = controller;
         self.logger.event(&format!(
             "FMU state restored: state {}, time {} s",
-            self.data.machine.name(),
-            self.data.time
+            self.data.machine, self.data.time
         ));
         Ok(Status::Ok)
     }
 
     pub fn time(&self) -> f64 {
         self.data.time
-    }
-}
-
-fn real_output(out: &StepOutput, o: Output) -> f64 {
-    let d = &out.diagnostics;
-    match o {
-        Output::MotorThrust(m) => out.motor_thrust[m.0],
-        Output::MotorRequested(m) => out.motor_requested[m.0],
-        Output::MotorCommand(m) => out.motor_command[m.0],
-        Output::Thrust => out.thrust,
-        Output::Moment(a) => out.moment[a as usize],
-        Output::RefPos(a) => d.x_ref[a as usize],
-        Output::RefVel(a) => d.x_ref[3 + a as usize],
-        Output::UserPos(a) => d.user.pos[a as usize],
-        Output::UserVel(a) => d.user.vel[a as usize],
-        Output::UserYaw => d.user.yaw,
-        Output::ErrorNorm => d.error_norm,
-        Output::UserErrorNorm => d.user_error_norm,
-        Output::WeightedError => d.weighted_error,
-        Output::Diameter => d.diameter,
-        Output::Eta => d.eta,
-        Output::Constraint => d.constraint,
-        Output::Xi => d.xi,
-        Output::LambdaSat => d.lambda_sat,
-        Output::NormKx => d.outer_gain_norms.kx,
-        Output::NormKr => d.outer_gain_norms.kr,
-        Output::NormTheta => d.outer_gain_norms.theta,
-        Output::EtaCase => unreachable!("funnel.case is an Integer"),
-    }
-}
-
-/// The enumeration names, for messages and documentation.
-pub fn enumeration_summary() -> String {
-    let list = |ty: &vars::EnumType| {
-        ty.items
-            .iter()
-            .enumerate()
-            .map(|(i, (n, _))| format!("{} = {n}", i + 1))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    format!(
-        "{}: {}; {}: {}",
-        CONTROLLER_KIND_TYPE.name,
-        list(&CONTROLLER_KIND_TYPE),
-        REFERENCE_SOURCE_TYPE.name,
-        list(&REFERENCE_SOURCE_TYPE)
-    )
-}
-
-/// Used by `Model::resolve_file` and the FFI layer.
-pub fn resources_from_uri(uri: &str) -> Option<PathBuf> {
-    crate::uri::file_uri_to_path(uri).filter(|p: &PathBuf| Path::new(p).is_absolute())
-}
-
-#[cfg(test)]
-mod tests {
-    use std::sync::{Arc, Mutex};
-
-    use super::*;
-
-    struct Capture(Arc<Mutex<Vec<LogCategory>>>);
-
-    impl LogSink for Capture {
-        fn log(&self, _status: Status, category: LogCategory, _message: &str) {
-            self.0.lock().unwrap().push(category);
-        }
-    }
-
-    /// Which categories get through after `set_debug_logging(on, names)` on a logger created with
-    /// `logging_on`, when one message of every category is logged.
-    fn passed(logging_on: bool, on: bool, names: &[&str]) -> Vec<LogCategory> {
-        let seen = Arc::new(Mutex::new(Vec::new()));
-        let mut logger = Logger::new(Some(Box::new(Capture(seen.clone()))), logging_on);
-        logger.set_debug_logging(on, names).unwrap();
-        for c in [
-            LogCategory::Events,
-            LogCategory::StatusWarning,
-            LogCategory::StatusError,
-            LogCategory::StatusFatal,
-        ] {
-            logger.log(Status::Ok, c, "m");
-        }
-        let out = seen.lock().unwrap().clone();
-        out
-    }
-
-    #[test]
-    fn every_input_has_its_own_slot() {
-        let mut slots: Vec<usize> = vars::variables()
-            .iter()
-            .filter_map(|v| match v.role {
-                Role::Input(input) => Some(input.slot()),
-                _ => None,
-            })
-            .collect();
-        slots.sort();
-        assert_eq!(slots, (0..N_INPUTS).collect::<Vec<_>>());
-    }
-
-    #[test]
-    fn set_debug_logging_follows_fmi_2_0_5_section_2_1_5() {
-        use LogCategory::*;
-        assert_eq!(
-            passed(true, true, &[]),
-            [Events, StatusWarning, StatusError, StatusFatal]
-        );
-        assert_eq!(
-            passed(true, false, &[]),
-            [StatusError, StatusFatal],
-            "errors always pass"
-        );
-        assert_eq!(
-            passed(true, true, &["logEvents"]),
-            [Events, StatusError, StatusFatal]
-        );
-        assert_eq!(
-            passed(false, true, &["logStatusWarning"]),
-            [StatusWarning, StatusError, StatusFatal]
-        );
-        assert_eq!(
-            passed(true, false, &["logEvents"]),
-            [StatusWarning, StatusError, StatusFatal]
-        );
-        assert_eq!(
-            passed(false, true, &["logAll"]),
-            [Events, StatusWarning, StatusError, StatusFatal]
-        );
-        assert_eq!(passed(true, false, &["logAll"]), [StatusError, StatusFatal]);
-        let mut logger = Logger::new(None, true);
-        assert!(logger.set_debug_logging(true, &["logNope"]).is_err());
     }
 }

@@ -5,6 +5,8 @@
 //! so that the committed copy can be compared byte for byte.
 use std::fmt::Write as _;
 
+use strum::{EnumMessage, VariantArray};
+
 use crate::vars::{
     self, Causality, Initial, LogCategory, Start, Var, VarType, CAPABILITIES, CONTROLLER_KIND_TYPE,
     DEFAULT_START_TIME, DEFAULT_STEP_SIZE, DEFAULT_STOP_TIME, MODEL_DESCRIPTION, MODEL_IDENTIFIER,
@@ -45,19 +47,19 @@ fn scalar_variable(out: &mut String, v: &Var) {
         escape(&v.name),
         v.vr,
         escape(&v.description),
-        v.causality.name(),
-        v.variability.name()
+        v.causality,
+        v.variability
     );
     if let Some(initial) = v.initial {
-        let _ = write!(out, " initial=\"{}\"", initial.name());
+        let _ = write!(out, " initial=\"{initial}\"");
     }
     out.push_str(">\n      <");
-    out.push_str(v.ty.xml_element());
+    let _ = write!(out, "{}", v.ty);
     if let VarType::Enumeration(ty) = v.ty {
         let _ = write!(out, " declaredType=\"{}\"", ty.name);
     }
     if let Some(unit) = v.unit {
-        let _ = write!(out, " unit=\"{}\"", escape(unit.name()));
+        let _ = write!(out, " unit=\"{}\"", escape(unit.into()));
     }
     out.push_str(&start_attribute(&v.start));
     out.push_str("/>\n    </ScalarVariable>\n");
@@ -70,7 +72,7 @@ pub fn generate() -> String {
     out.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     // XML comments may not contain "--", so the command is named, not quoted.
     out.push_str(
-        "<!-- Generated from fmu/src/vars.rs by the write-model-description binary of funnel-mrac-fmu; do not edit. -->\n",
+        "<!-- Generated from fmu/src/table.rs by the write-model-description binary of funnel-mrac-fmu; do not edit. -->\n",
     );
     let _ = writeln!(
         out,
@@ -93,7 +95,7 @@ pub fn generate() -> String {
         let _ = write!(
             out,
             "    <Unit name=\"{}\">\n      <BaseUnit",
-            escape(unit.name())
+            escape(unit.into())
         );
         for (base, exponent) in unit.base_units() {
             let _ = write!(out, " {base}=\"{exponent}\"");
@@ -118,12 +120,12 @@ pub fn generate() -> String {
     out.push_str("  </TypeDefinitions>\n");
 
     out.push_str("  <LogCategories>\n");
-    for c in LogCategory::ALL {
+    for c in LogCategory::VARIANTS {
         let _ = writeln!(
             out,
             "    <Category name=\"{}\" description=\"{}\"/>",
-            c.name(),
-            escape(c.description())
+            c,
+            escape(c.get_message().unwrap_or_default())
         );
     }
     out.push_str("  </LogCategories>\n");

@@ -7,7 +7,7 @@ use funnel_mrac::{ControllerKind, Gains, DEFAULT_MISSION};
 use zip::write::FileOptions;
 use zip::CompressionMethod;
 
-use crate::model::{default_gains_resource, DEFAULT_MISSION_RESOURCE};
+use crate::resources::{default_gains_resource, DEFAULT_MISSION_RESOURCE};
 use crate::vars::MODEL_IDENTIFIER;
 use crate::{docs, model_description};
 

@@ -1,12 +1,11 @@
-//! The FMU's variable table: the one source of the get/set dispatch, the modelDescription, the
-//! documentation and the GUID.
-//!
-//! Every variable carries a typed [`Role`] saying which model quantity it is, so the model code never
-//! works with bare value-reference numbers.
-use std::fmt::Write as _;
+//! The vocabulary of the variable table ([`crate::table`]): roles, units, FMI attributes, enumeration
+//! types, the lookups and the GUID. Names come from strum derives so that each is written once.
 use std::sync::OnceLock;
 
-use funnel_mrac::{ControllerKind, Gains};
+use funnel_mrac::ControllerKind;
+use strum::{Display, EnumMessage, EnumString, IntoStaticStr, VariantArray};
+
+pub use crate::table::variables;
 
 /// The modelIdentifier: the shared library's file name and the model name.
 pub const MODEL_IDENTIFIER: &str = "FunnelMRAC";
@@ -32,80 +31,56 @@ pub const CAPABILITIES: &[(&str, bool)] = &[
 ];
 
 /// Log categories declared in the modelDescription, with what each one carries.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Display, IntoStaticStr, EnumString, EnumMessage, VariantArray,
+)]
 pub enum LogCategory {
+    #[strum(
+        serialize = "logEvents",
+        message = "state-machine transitions, configuration summary, FMU state save/restore"
+    )]
     Events,
+    #[strum(
+        serialize = "logStatusWarning",
+        message = "warnings, e.g. the funnel constraint H reaching 0"
+    )]
     StatusWarning,
+    #[strum(
+        serialize = "logStatusError",
+        message = "errors: illegal calls, bad values, invalid configuration (always logged)"
+    )]
     StatusError,
+    #[strum(
+        serialize = "logStatusFatal",
+        message = "fatal errors: an internal panic (always logged)"
+    )]
     StatusFatal,
+    #[strum(serialize = "logAll", message = "every message")]
     All,
 }
 
-impl LogCategory {
-    pub const ALL: [LogCategory; 5] = [
-        LogCategory::Events,
-        LogCategory::StatusWarning,
-        LogCategory::StatusError,
-        LogCategory::StatusFatal,
-        LogCategory::All,
-    ];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Events => "logEvents",
-            Self::StatusWarning => "logStatusWarning",
-            Self::StatusError => "logStatusError",
-            Self::StatusFatal => "logStatusFatal",
-            Self::All => "logAll",
-        }
-    }
-
-    pub fn description(self) -> &'static str {
-        match self {
-            Self::Events => "state-machine transitions, configuration summary, FMU state save/restore",
-            Self::StatusWarning => "warnings, e.g. the funnel constraint H reaching 0",
-            Self::StatusError => "errors: illegal calls, bad values, invalid configuration (always logged)",
-            Self::StatusFatal => "fatal errors: an internal panic (always logged)",
-            Self::All => "every message",
-        }
-    }
-
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|c| c.name() == name)
-    }
-
-    pub fn index(self) -> usize {
-        self as usize
-    }
-}
-
 /// SI units used by the variables; each is declared in `<UnitDefinitions>` with its base-unit exponents.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Display, IntoStaticStr)]
 pub enum Unit {
+    #[strum(serialize = "m")]
     Metre,
+    #[strum(serialize = "m/s")]
     MetrePerSecond,
+    #[strum(serialize = "m/s2")]
     MetrePerSecondSquared,
+    #[strum(serialize = "rad")]
     Radian,
+    #[strum(serialize = "rad/s")]
     RadianPerSecond,
+    #[strum(serialize = "N")]
     Newton,
+    #[strum(serialize = "N.m")]
     NewtonMetre,
+    #[strum(serialize = "kg")]
     Kilogram,
 }
 
 impl Unit {
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Metre => "m",
-            Self::MetrePerSecond => "m/s",
-            Self::MetrePerSecondSquared => "m/s2",
-            Self::Radian => "rad",
-            Self::RadianPerSecond => "rad/s",
-            Self::Newton => "N",
-            Self::NewtonMetre => "N.m",
-            Self::Kilogram => "kg",
-        }
-    }
-
     /// (base unit, exponent) pairs of `<BaseUnit>`.
     pub fn base_units(self) -> &'static [(&'static str, i32)] {
         match self {
@@ -142,6 +117,15 @@ impl EnumType {
             .and_then(|i| self.items.get(i))
             .map(|(n, _)| *n)
     }
+
+    /// "1 = funnel, 2 = classical, …", for messages and documentation.
+    pub fn listing(&self) -> String {
+        let items: Vec<_> = (1..)
+            .zip(self.items)
+            .map(|(i, (n, _))| format!("{i} = {n}"))
+            .collect();
+        items.join(", ")
+    }
 }
 
 pub static CONTROLLER_KIND_TYPE: EnumType = EnumType {
@@ -161,25 +145,26 @@ pub static REFERENCE_SOURCE_TYPE: EnumType = EnumType {
     ],
 };
 
+const CONTROLLER_KINDS: [ControllerKind; 3] = [
+    ControllerKind::Funnel,
+    ControllerKind::Classical,
+    ControllerKind::Baseline,
+];
+
 pub fn controller_kind_value(kind: ControllerKind) -> i32 {
-    match kind {
-        ControllerKind::Funnel => 1,
-        ControllerKind::Classical => 2,
-        ControllerKind::Baseline => 3,
-    }
+    CONTROLLER_KIND_TYPE
+        .value_of(kind.name())
+        .expect("every controller kind is an item")
 }
 
 pub fn controller_kind_from_value(value: i32) -> Option<ControllerKind> {
-    match value {
-        1 => Some(ControllerKind::Funnel),
-        2 => Some(ControllerKind::Classical),
-        3 => Some(ControllerKind::Baseline),
-        _ => None,
-    }
+    let item = CONTROLLER_KIND_TYPE.item(value)?;
+    CONTROLLER_KINDS.into_iter().find(|k| k.name() == item)
 }
 
-/// Where the user trajectory comes from (parameter `reference`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+/// Where the user trajectory comes from (parameter `reference`); the names are the enumeration items.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, Display, EnumString)]
+#[strum(serialize_all = "lowercase")]
 pub enum ReferenceSource {
     Mission = 1,
     External = 2,
@@ -187,19 +172,17 @@ pub enum ReferenceSource {
 
 impl ReferenceSource {
     pub fn from_value(value: i32) -> Option<Self> {
-        match value {
-            1 => Some(Self::Mission),
-            2 => Some(Self::External),
-            _ => None,
-        }
+        REFERENCE_SOURCE_TYPE.item(value)?.parse().ok()
     }
 }
 
-/// The FMI base type of a variable (Enumeration is read and written as Integer).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The FMI base type of a variable (Enumeration is read and written as Integer); displays as its XML
+/// element.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Display)]
 pub enum VarType {
     Real,
     Integer,
+    #[strum(to_string = "Enumeration")]
     Enumeration(&'static EnumType),
     String,
 }
@@ -212,19 +195,10 @@ impl VarType {
             Self::String => BaseType::String,
         }
     }
-
-    pub fn xml_element(self) -> &'static str {
-        match self {
-            Self::Real => "Real",
-            Self::Integer => "Integer",
-            Self::Enumeration(_) => "Enumeration",
-            Self::String => "String",
-        }
-    }
 }
 
 /// The value spaces of the fmi2Get/Set functions.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Display)]
 pub enum BaseType {
     Real,
     Integer,
@@ -232,64 +206,27 @@ pub enum BaseType {
     String,
 }
 
-impl BaseType {
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Real => "Real",
-            Self::Integer => "Integer",
-            Self::Boolean => "Boolean",
-            Self::String => "String",
-        }
-    }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Display)]
+#[strum(serialize_all = "lowercase")]
 pub enum Causality {
     Parameter,
     Input,
     Output,
 }
 
-impl Causality {
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Parameter => "parameter",
-            Self::Input => "input",
-            Self::Output => "output",
-        }
-    }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Display)]
+#[strum(serialize_all = "lowercase")]
 pub enum Variability {
     Fixed,
     Discrete,
     Continuous,
 }
 
-impl Variability {
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Fixed => "fixed",
-            Self::Discrete => "discrete",
-            Self::Continuous => "continuous",
-        }
-    }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Display)]
+#[strum(serialize_all = "lowercase")]
 pub enum Initial {
     Exact,
     Calculated,
-}
-
-impl Initial {
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Exact => "exact",
-            Self::Calculated => "calculated",
-        }
-    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -300,36 +237,22 @@ pub enum Start {
 }
 
 /// A Cartesian axis of a 3-vector.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Display, VariantArray)]
+#[strum(serialize_all = "lowercase")]
 pub enum Axis {
     X = 0,
     Y = 1,
     Z = 2,
 }
 
-impl Axis {
-    pub const ALL: [Axis; 3] = [Axis::X, Axis::Y, Axis::Z];
-
-    pub fn name(self) -> &'static str {
-        ["x", "y", "z"][self as usize]
-    }
-}
-
 /// A component of the attitude quaternion (w, x, y, z).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Display, VariantArray)]
+#[strum(serialize_all = "lowercase")]
 pub enum QuatComponent {
     W = 0,
     X = 1,
     Y = 2,
     Z = 3,
-}
-
-impl QuatComponent {
-    pub const ALL: [QuatComponent; 4] = [Self::W, Self::X, Self::Y, Self::Z];
-
-    pub fn name(self) -> &'static str {
-        ["w", "x", "y", "z"][self as usize]
-    }
 }
 
 /// One of the eight motors, in the simulator's numbering (1-based in names, 0-based here).
@@ -376,124 +299,64 @@ pub enum Output {
     NormTheta,
 }
 
-/// The Real parameters that override one scalar of the gains file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+/// The Real parameters that override one scalar of the gains file. The name is the variable name and
+/// also the field path of the core's `ConfigError`, so a validation failure parses back into one.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    PartialOrd,
+    Ord,
+    Display,
+    IntoStaticStr,
+    EnumString,
+    EnumMessage,
+    VariantArray,
+)]
 pub enum GainParameter {
+    #[strum(
+        serialize = "funnel.eta_max",
+        message = "η_max of the funnel H = η_max − η² − eᵀMe (eq. 9)"
+    )]
     EtaMax,
+    #[strum(serialize = "funnel.delta1", message = "δ1: lower bound η² ≥ δ1 (eq. 16c)")]
     Delta1,
+    #[strum(
+        serialize = "funnel.delta2",
+        message = "δ2: near-boundary threshold H ≤ δ2 (eq. 16a)"
+    )]
     Delta2,
+    #[strum(
+        serialize = "funnel.delta3",
+        message = "δ3: upper bound η² ≤ η_max − δ3 (eq. 16d); must exceed δ2 and e_min"
+    )]
     Delta3,
+    #[strum(
+        serialize = "funnel.diameter0",
+        message = "initial funnel diameter η_max − η(t0)², in [δ3, η_max − δ1]"
+    )]
     Diameter0,
+    #[strum(
+        serialize = "funnel.e_min",
+        message = "e_min: η is frozen while ‖e‖ ≤ e_min (eq. 16e)"
+    )]
     EMin,
+    #[strum(serialize = "funnel.u_max", message = "u_max of ξ (eq. 18)")]
     UMax,
+    #[strum(serialize = "funnel.u_min", message = "u_min of ξ (eq. 18)")]
     UMin,
+    #[strum(serialize = "funnel.du_min", message = "Δu_min of ξ (eq. 18)")]
     DuMin,
+    #[strum(serialize = "funnel.nu", message = "ν of λ_sat (eq. 13); must be < λmin(Q)")]
     Nu,
+    #[strum(
+        serialize = "vehicle.mass",
+        message = "m̂, the vehicle mass the controller assumes"
+    )]
     VehicleMass,
-}
-
-impl GainParameter {
-    pub const ALL: [GainParameter; 11] = [
-        Self::EtaMax,
-        Self::Delta1,
-        Self::Delta2,
-        Self::Delta3,
-        Self::Diameter0,
-        Self::EMin,
-        Self::UMax,
-        Self::UMin,
-        Self::DuMin,
-        Self::Nu,
-        Self::VehicleMass,
-    ];
-
-    /// The variable name, which is also the field path the core's `ConfigError` uses.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::EtaMax => "funnel.eta_max",
-            Self::Delta1 => "funnel.delta1",
-            Self::Delta2 => "funnel.delta2",
-            Self::Delta3 => "funnel.delta3",
-            Self::Diameter0 => "funnel.diameter0",
-            Self::EMin => "funnel.e_min",
-            Self::UMax => "funnel.u_max",
-            Self::UMin => "funnel.u_min",
-            Self::DuMin => "funnel.du_min",
-            Self::Nu => "funnel.nu",
-            Self::VehicleMass => "vehicle.mass",
-        }
-    }
-
-    fn description(self) -> &'static str {
-        match self {
-            Self::EtaMax => "η_max of the funnel H = η_max − η² − eᵀMe (eq. 9)",
-            Self::Delta1 => "δ1: lower bound η² ≥ δ1 (eq. 16c)",
-            Self::Delta2 => "δ2: near-boundary threshold H ≤ δ2 (eq. 16a)",
-            Self::Delta3 => "δ3: upper bound η² ≤ η_max − δ3 (eq. 16d); must exceed δ2 and e_min",
-            Self::Diameter0 => "initial funnel diameter η_max − η(t0)², in [δ3, η_max − δ1]",
-            Self::EMin => "e_min: η is frozen while ‖e‖ ≤ e_min (eq. 16e)",
-            Self::UMax => "u_max of ξ (eq. 18)",
-            Self::UMin => "u_min of ξ (eq. 18)",
-            Self::DuMin => "Δu_min of ξ (eq. 18)",
-            Self::Nu => "ν of λ_sat (eq. 13); must be < λmin(Q)",
-            Self::VehicleMass => "m̂, the vehicle mass the controller assumes",
-        }
-    }
-
-    fn unit(self) -> Option<Unit> {
-        match self {
-            Self::UMax | Self::UMin | Self::DuMin => Some(Unit::Newton),
-            Self::VehicleMass => Some(Unit::Kilogram),
-            _ => None,
-        }
-    }
-
-    /// The value in `gains` this parameter stands for; `None` when the gains have no funnel section
-    /// (or, for e_min, when the file asks for eq. (11)).
-    pub fn read(self, gains: &Gains) -> Option<f64> {
-        if self == Self::VehicleMass {
-            return Some(gains.vehicle.mass);
-        }
-        let f = gains.funnel.as_ref()?;
-        match self {
-            Self::EtaMax => Some(f.eta_max),
-            Self::Delta1 => Some(f.delta1),
-            Self::Delta2 => Some(f.delta2),
-            Self::Delta3 => Some(f.delta3),
-            Self::Diameter0 => Some(f.diameter0),
-            Self::EMin => f.e_min,
-            Self::UMax => Some(f.u_max),
-            Self::UMin => Some(f.u_min),
-            Self::DuMin => Some(f.du_min),
-            Self::Nu => Some(f.nu),
-            Self::VehicleMass => unreachable!("handled above"),
-        }
-    }
-
-    /// Writes `value` into `gains`; false when the gains have no funnel section to write to.
-    pub fn write(self, gains: &mut Gains, value: f64) -> bool {
-        if self == Self::VehicleMass {
-            gains.vehicle.mass = value;
-            return true;
-        }
-        let Some(f) = gains.funnel.as_mut() else {
-            return false;
-        };
-        match self {
-            Self::EtaMax => f.eta_max = value,
-            Self::Delta1 => f.delta1 = value,
-            Self::Delta2 => f.delta2 = value,
-            Self::Delta3 => f.delta3 = value,
-            Self::Diameter0 => f.diameter0 = value,
-            Self::EMin => f.e_min = Some(value),
-            Self::UMax => f.u_max = value,
-            Self::UMin => f.u_min = value,
-            Self::DuMin => f.du_min = value,
-            Self::Nu => f.nu = value,
-            Self::VehicleMass => unreachable!("handled above"),
-        }
-        true
-    }
 }
 
 /// The String parameters.
@@ -538,361 +401,6 @@ impl Var {
     }
 }
 
-struct TableBuilder {
-    vars: Vec<Var>,
-}
-
-impl TableBuilder {
-    fn push(
-        &mut self,
-        name: String,
-        ty: VarType,
-        role: Role,
-        unit: Option<Unit>,
-        start: Option<Start>,
-        description: String,
-    ) {
-        let (causality, variability, initial) = match role {
-            Role::Input(_) => (Causality::Input, Variability::Continuous, None),
-            Role::Output(_) => {
-                let variability = if ty == VarType::Real {
-                    Variability::Continuous
-                } else {
-                    Variability::Discrete
-                };
-                (Causality::Output, variability, Some(Initial::Calculated))
-            }
-            Role::Gain(_) | Role::Controller | Role::Reference | Role::File(_) => {
-                (Causality::Parameter, Variability::Fixed, Some(Initial::Exact))
-            }
-        };
-        // Value references are the row numbers: unique in every base type by construction, and
-        // `vr + 1` is the ModelStructure index.
-        let vr = self.vars.len() as u32;
-        self.vars.push(Var {
-            name,
-            vr,
-            ty,
-            causality,
-            variability,
-            initial,
-            unit,
-            description,
-            start,
-            role,
-        });
-    }
-
-    fn real_input(
-        &mut self,
-        name: String,
-        input: Input,
-        unit: Option<Unit>,
-        start: f64,
-        description: String,
-    ) {
-        self.push(
-            name,
-            VarType::Real,
-            Role::Input(input),
-            unit,
-            Some(Start::Real(start)),
-            description,
-        );
-    }
-
-    fn output(&mut self, name: String, output: Output, unit: Option<Unit>, description: String) {
-        let ty = if output == Output::EtaCase {
-            VarType::Integer
-        } else {
-            VarType::Real
-        };
-        self.push(name, ty, Role::Output(output), unit, None, description);
-    }
-}
-
-fn build_table() -> Vec<Var> {
-    let mut t = TableBuilder { vars: Vec::new() };
-    let s = |text: &str| text.to_string();
-    use Unit::*;
-
-    for a in Axis::ALL {
-        let n = a.name();
-        t.real_input(
-            format!("pos.{n}"),
-            Input::Pos(a),
-            Some(Metre),
-            0.0,
-            format!("measured position of the tracking point, NED {n}"),
-        );
-    }
-    for a in Axis::ALL {
-        let n = a.name();
-        t.real_input(
-            format!("vel.{n}"),
-            Input::Vel(a),
-            Some(MetrePerSecond),
-            0.0,
-            format!("measured velocity of the tracking point, NED {n}"),
-        );
-    }
-    for c in QuatComponent::ALL {
-        let n = c.name();
-        let start = if c == QuatComponent::W { 1.0 } else { 0.0 };
-        t.real_input(
-            format!("quat.{n}"),
-            Input::Quat(c),
-            None,
-            start,
-            format!("attitude quaternion body FRD → NED, component {n} (unit norm within 1e-3)"),
-        );
-    }
-    for a in Axis::ALL {
-        let n = a.name();
-        t.real_input(
-            format!("omega.{n}"),
-            Input::Omega(a),
-            Some(RadianPerSecond),
-            0.0,
-            format!("measured body rate, FRD {n}"),
-        );
-    }
-    for (prefix, unit, what, make) in [
-        ("cmd.pos", Metre, "position", Input::CmdPos as fn(Axis) -> Input),
-        ("cmd.vel", MetrePerSecond, "velocity", Input::CmdVel),
-        ("cmd.acc", MetrePerSecondSquared, "acceleration", Input::CmdAcc),
-    ] {
-        for a in Axis::ALL {
-            let n = a.name();
-            t.real_input(
-                format!("{prefix}.{n}"),
-                make(a),
-                Some(unit),
-                0.0,
-                format!("external reference {what}, NED {n} (used only when reference = external)"),
-            );
-        }
-    }
-    t.real_input(
-        s("cmd.yaw"),
-        Input::CmdYaw,
-        Some(Radian),
-        0.0,
-        s("external reference yaw (used only when reference = external)"),
-    );
-
-    for (prefix, unit, what, make) in [
-        (
-            "motor.thrust",
-            Some(Newton),
-            "thrust after saturation",
-            Output::MotorThrust as fn(Motor) -> Output,
-        ),
-        (
-            "motor.requested",
-            Some(Newton),
-            "thrust the mixer requests, before saturation",
-            Output::MotorRequested,
-        ),
-        (
-            "motor.command",
-            None,
-            "normalized motor command 0–1",
-            Output::MotorCommand,
-        ),
-    ] {
-        for m in 0..8 {
-            t.output(
-                format!("{prefix}[{}]", m + 1),
-                make(Motor(m)),
-                unit,
-                format!("motor {} {what}", m + 1),
-            );
-        }
-    }
-    t.output(
-        s("u.thrust"),
-        Output::Thrust,
-        Some(Newton),
-        s("collective thrust u1"),
-    );
-    for a in Axis::ALL {
-        let n = a.name();
-        t.output(
-            format!("u.moment.{n}"),
-            Output::Moment(a),
-            Some(NewtonMetre),
-            format!("body moment, FRD {n}"),
-        );
-    }
-    for a in Axis::ALL {
-        let n = a.name();
-        t.output(
-            format!("ref.pos.{n}"),
-            Output::RefPos(a),
-            Some(Metre),
-            format!("reference-model position p_ref, NED {n}"),
-        );
-    }
-    for a in Axis::ALL {
-        let n = a.name();
-        t.output(
-            format!("ref.vel.{n}"),
-            Output::RefVel(a),
-            Some(MetrePerSecond),
-            format!("reference-model velocity v_ref, NED {n}"),
-        );
-    }
-    for a in Axis::ALL {
-        let n = a.name();
-        t.output(
-            format!("user.pos.{n}"),
-            Output::UserPos(a),
-            Some(Metre),
-            format!("user trajectory position (mission sample or cmd.pos), NED {n}"),
-        );
-    }
-    for a in Axis::ALL {
-        let n = a.name();
-        t.output(
-            format!("user.vel.{n}"),
-            Output::UserVel(a),
-            Some(MetrePerSecond),
-            format!("user trajectory velocity (mission sample or cmd.vel), NED {n}"),
-        );
-    }
-    t.output(
-        s("user.yaw"),
-        Output::UserYaw,
-        Some(Radian),
-        s("user yaw reference"),
-    );
-    t.output(
-        s("error.norm"),
-        Output::ErrorNorm,
-        None,
-        s("‖x − x_ref‖, x = [p; v]"),
-    );
-    t.output(
-        s("error.user_norm"),
-        Output::UserErrorNorm,
-        None,
-        s("‖[p; v] − [p_user; v_user]‖, the tracking error"),
-    );
-    t.output(
-        s("funnel.weighted_error"),
-        Output::WeightedError,
-        None,
-        s("eᵀMe (0 without funnel)"),
-    );
-    t.output(
-        s("funnel.diameter"),
-        Output::Diameter,
-        None,
-        s("funnel diameter η_max − η² (1 without funnel)"),
-    );
-    t.output(s("funnel.eta"), Output::Eta, None, s("η (0 without funnel)"));
-    t.output(
-        s("funnel.H"),
-        Output::Constraint,
-        None,
-        s("funnel constraint H(t, e) of eq. (9), must stay > 0 (1 without funnel)"),
-    );
-    t.output(
-        s("funnel.xi"),
-        Output::Xi,
-        None,
-        s("ξ of eq. (18) (0 without funnel)"),
-    );
-    t.output(
-        s("funnel.lambda_sat"),
-        Output::LambdaSat,
-        None,
-        s("λ_sat of eq. (13) (0 without funnel)"),
-    );
-    t.output(
-        s("funnel.case"),
-        Output::EtaCase,
-        None,
-        s("η-law case: 0 inactive, 1..5 = (16a)..(16e)"),
-    );
-    t.output(
-        s("adapt.norm.Kx"),
-        Output::NormKx,
-        None,
-        s("Frobenius norm of the outer-loop adaptive gain K̂x"),
-    );
-    t.output(
-        s("adapt.norm.Kr"),
-        Output::NormKr,
-        None,
-        s("Frobenius norm of the outer-loop adaptive gain K̂r"),
-    );
-    t.output(
-        s("adapt.norm.Theta"),
-        Output::NormTheta,
-        None,
-        s("Frobenius norm of the outer-loop adaptive gain Θ̂"),
-    );
-
-    t.push(
-        s("controller"),
-        VarType::Enumeration(&CONTROLLER_KIND_TYPE),
-        Role::Controller,
-        None,
-        Some(Start::Integer(controller_kind_value(ControllerKind::Funnel))),
-        s("control law; when set it overrides the gains file's `controller` field"),
-    );
-    t.push(
-        s("reference"),
-        VarType::Enumeration(&REFERENCE_SOURCE_TYPE),
-        Role::Reference,
-        None,
-        Some(Start::Integer(ReferenceSource::Mission as i32)),
-        s("user trajectory source: the mission file, or the cmd.* inputs"),
-    );
-    t.push(
-        s("gains_file"),
-        VarType::String,
-        Role::File(FileParameter::Gains),
-        None,
-        Some(Start::String("")),
-        s("gains JSON file; empty = resources/gains/<controller>.json; relative paths are tried in the working directory, then in resources/"),
-    );
-    t.push(
-        s("mission_file"),
-        VarType::String,
-        Role::File(FileParameter::Mission),
-        None,
-        Some(Start::String("")),
-        s("mission JSON file; empty = resources/missions/lemniscate.json; relative paths as for gains_file"),
-    );
-    let defaults = Gains::reference(ControllerKind::Funnel);
-    for p in GainParameter::ALL {
-        let start = p
-            .read(&defaults)
-            .expect("the shipped funnel gains set every overridable scalar");
-        t.push(
-            s(p.name()),
-            VarType::Real,
-            Role::Gain(p),
-            p.unit(),
-            Some(Start::Real(start)),
-            format!(
-                "{}; overrides the gains file when set (start = the shipped funnel gains)",
-                p.description()
-            ),
-        );
-    }
-    t.vars
-}
-
-/// The table, built once per process.
-pub fn variables() -> &'static [Var] {
-    static TABLE: OnceLock<Vec<Var>> = OnceLock::new();
-    TABLE.get_or_init(build_table)
-}
-
 /// The variable with value reference `vr`.
 pub fn by_vr(vr: u32) -> Option<&'static Var> {
     variables().get(vr as usize)
@@ -917,67 +425,32 @@ pub fn units_in_use() -> Vec<Unit> {
     units
 }
 
-/// FNV-1a, 128 bit: a stable hash that needs no dependency; it only has to change with the interface.
-struct Fnv128(u128);
-
-impl Fnv128 {
-    const OFFSET: u128 = 0x6c62272e07bb014262b821756295c58d;
-    const PRIME: u128 = 0x0000000001000000000000000000013B;
-
-    fn write(&mut self, bytes: &[u8]) {
-        for b in bytes {
-            self.0 ^= u128::from(*b);
-            self.0 = self.0.wrapping_mul(Self::PRIME);
-        }
-        // A separator, so that ("ab", "c") and ("a", "bc") hash differently.
-        self.0 ^= 0xff;
-        self.0 = self.0.wrapping_mul(Self::PRIME);
-    }
-}
-
-fn compute_guid() -> String {
-    let mut h = Fnv128(Fnv128::OFFSET);
-    h.write(MODEL_IDENTIFIER.as_bytes());
-    h.write(env!("CARGO_PKG_VERSION").as_bytes());
-    for (flag, on) in CAPABILITIES {
-        h.write(flag.as_bytes());
-        h.write(&[u8::from(*on)]);
-    }
+/// Everything the GUID must change with: the identity, the capabilities, the enumerations and every
+/// row's interface attributes, one per line.
+fn interface_text() -> String {
+    let mut lines = vec![
+        MODEL_IDENTIFIER.to_string(),
+        env!("CARGO_PKG_VERSION").to_string(),
+    ];
+    lines.extend(CAPABILITIES.iter().map(|(flag, on)| format!("{flag}={on}")));
     for ty in [&CONTROLLER_KIND_TYPE, &REFERENCE_SOURCE_TYPE] {
-        h.write(ty.name.as_bytes());
-        for (item, _) in ty.items {
-            h.write(item.as_bytes());
-        }
+        lines.push(format!("{}: {}", ty.name, ty.listing()));
     }
-    for v in variables() {
-        let mut row = String::new();
-        let _ = write!(
-            row,
-            "{}|{}|{}|{}|{}|{}|{}|{:?}",
-            v.name,
-            v.vr,
-            v.ty.xml_element(),
-            v.causality.name(),
-            v.variability.name(),
-            v.initial.map_or("", Initial::name),
-            v.unit.map_or("", Unit::name),
-            v.start,
-        );
-        h.write(row.as_bytes());
-    }
-    let x = h.0;
-    format!(
-        "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
-        (x >> 96) as u32,
-        (x >> 80) as u16,
-        (x >> 64) as u16,
-        (x >> 48) as u16,
-        (x & 0xffff_ffff_ffff) as u64
-    )
+    lines.extend(variables().iter().map(|v| {
+        let initial = v.initial.map(|i| i.to_string()).unwrap_or_default();
+        let unit = v.unit.map_or("", <&str>::from);
+        let (vr, ty, c, var) = (v.vr, v.ty, v.causality, v.variability);
+        format!("{}|{vr}|{ty}|{c}|{var}|{initial}|{unit}|{:?}", v.name, v.start)
+    }));
+    lines.join("\n")
 }
 
-/// The GUID written into the modelDescription and checked by fmi2Instantiate.
+/// The GUID written into the modelDescription and checked by fmi2Instantiate: a name-based (v5) UUID
+/// of the interface, so that the binary and the XML cannot disagree.
 pub fn guid() -> &'static str {
     static GUID: OnceLock<String> = OnceLock::new();
-    GUID.get_or_init(compute_guid)
+    GUID.get_or_init(|| {
+        let id = uuid::Uuid::new_v5(&uuid::Uuid::NAMESPACE_OID, interface_text().as_bytes());
+        format!("{{{id}}}")
+    })
 }

@@ -1,4 +1,5 @@
-//! The committed modelDescription.xml and fmu/README.md must be what the variable table generates.
+//! The committed modelDescription.xml and the interface section of fmu/README.md must be what the variable
+//! table generates; documentation/index.html is the README rendered.
 use std::path::Path;
 
 use FunnelMRAC::{docs, model_description, vars};
@@ -22,8 +23,9 @@ fn committed_model_description_is_current() {
 
 #[test]
 fn committed_readme_is_current() {
+    let readme = committed(docs::README_PATH);
     assert!(
-        committed(docs::README_PATH) == docs::readme(),
+        docs::readme(&readme).as_deref() == Ok(readme.as_str()),
         "{} is stale: {REGENERATE}",
         docs::README_PATH
     );
@@ -116,4 +118,22 @@ fn interface_names_are_the_documented_ones() {
     expected.sort();
     actual.sort();
     assert_eq!(actual, expected);
+}
+
+#[test]
+fn index_html_is_the_readme_rendered_with_every_variable() {
+    let html = docs::index_html();
+    assert!(html.starts_with("<!DOCTYPE html>") && html.contains("<table>"));
+    assert!(
+        html.contains("<h2>Semantics</h2>"),
+        "the README's prose is in the HTML"
+    );
+    assert!(html.contains(vars::guid()));
+    for v in vars::variables() {
+        assert!(
+            html.contains(&format!("<td>{}</td>", v.name)),
+            "{} is missing",
+            v.name
+        );
+    }
 }

@@ -1,4 +1,5 @@
-//! Writes modelDescription/modelDescription.xml and fmu/README.md from the variable table.
+//! Writes modelDescription/modelDescription.xml and the interface section of fmu/README.md from the
+//! variable table.
 //!
 //! `--check` only compares and exits 1 when a committed file is stale.
 use std::path::{Path, PathBuf};
@@ -16,9 +17,17 @@ fn workspace_root() -> PathBuf {
 fn main() -> ExitCode {
     let check = std::env::args().skip(1).any(|a| a == "--check");
     let root = workspace_root();
+    let readme = std::fs::read_to_string(root.join(docs::README_PATH)).unwrap_or_default();
+    let readme = match docs::readme(&readme) {
+        Ok(text) => text,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::FAILURE;
+        }
+    };
     let files = [
         (model_description::COMMITTED_PATH, model_description::generate()),
-        (docs::README_PATH, docs::readme()),
+        (docs::README_PATH, readme),
     ];
     let mut stale = false;
     for (relative, text) in files {

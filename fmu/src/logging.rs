@@ -1,0 +1,167 @@
+//! fmi2Status, the failure a call returns, and the logger with the categories the master enabled.
+use strum::VariantArray;
+
+use crate::vars::LogCategory;
+
+/// fmi2Status.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Status {
+    Ok = 0,
+    Warning = 1,
+    Discard = 2,
+    Error = 3,
+    Fatal = 4,
+}
+
+/// Why a call failed: the status to return and the message to log (under logStatusError/logStatusFatal).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Failure {
+    pub status: Status,
+    pub message: String,
+}
+
+impl Failure {
+    pub fn error(message: impl Into<String>) -> Self {
+        Self {
+            status: Status::Error,
+            message: message.into(),
+        }
+    }
+}
+
+pub type FmiResult<T = Status> = Result<T, Failure>;
+
+/// Where log messages go. The FFI layer wraps the master's callback; tests capture into a vector.
+pub trait LogSink: Send {
+    fn log(&self, status: Status, category: LogCategory, message: &str);
+}
+
+/// The logger plus the categories the master enabled.
+pub struct Logger {
+    sink: Option<Box<dyn LogSink>>,
+    enabled: [bool; LogCategory::VARIANTS.len()],
+}
+
+impl Logger {
+    pub fn new(sink: Option<Box<dyn LogSink>>, logging_on: bool) -> Self {
+        Self {
+            sink,
+            enabled: [logging_on; LogCategory::VARIANTS.len()],
+        }
+    }
+
+    /// Errors and fatal errors always reach the master (it must learn why a call failed); warnings and
+    /// events only when their category is enabled.
+    pub fn log(&self, status: Status, category: LogCategory, message: &str) {
+        let always = matches!(category, LogCategory::StatusError | LogCategory::StatusFatal);
+        if let (true, Some(sink)) = (always || self.enabled[category as usize], &self.sink) {
+            sink.log(status, category, message);
+        }
+    }
+
+    pub fn event(&self, message: &str) {
+        self.log(Status::Ok, LogCategory::Events, message);
+    }
+
+    pub fn warning(&self, message: &str) {
+        self.log(Status::Warning, LogCategory::StatusWarning, message);
+    }
+
+    /// fmi2SetDebugLogging (FMI 2.0.5 §2.1.5): no categories switches all of them; `on` with categories
+    /// outputs *only* those; `off` with categories stops those and keeps the rest. `logAll` names every
+    /// category.
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> FmiResult {
+        if categories.is_empty() {
+            self.enabled = [on; LogCategory::VARIANTS.len()];
+            return Ok(Status::Ok);
+        }
+        let mut named = [false; LogCategory::VARIANTS.len()];
+        for name in categories {
+            match name.parse::<LogCategory>().ok() {
+                Some(LogCategory::All) => named = [true; LogCategory::VARIANTS.len()],
+                Some(c) => named[c as usize] = true,
+                None => {
+                    let known: Vec<&str> = LogCategory::VARIANTS.iter().map(|c| c.into()).collect();
+                    return Err(Failure::error(format!(
+                        "fmi2SetDebugLogging: unknown log category \"{name}\"; the declared categories are {}",
+                        known.join(", ")
+                    )));
+                }
+            }
+        }
+        for (enabled, named) in self.enabled.iter_mut().zip(named) {
+            if on {
+                *enabled = named;
+            } else if named {
+                *enabled = false;
+            }
+        }
+        Ok(Status::Ok)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::{Arc, Mutex};
+
+    use super::*;
+
+    struct Capture(Arc<Mutex<Vec<LogCategory>>>);
+
+    impl LogSink for Capture {
+        fn log(&self, _status: Status, category: LogCategory, _message: &str) {
+            self.0.lock().unwrap().push(category);
+        }
+    }
+
+    /// Which categories get through after `set_debug_logging(on, names)` on a logger created with
+    /// `logging_on`, when one message of every category is logged.
+    fn passed(logging_on: bool, on: bool, names: &[&str]) -> Vec<LogCategory> {
+        let seen = Arc::new(Mutex::new(Vec::new()));
+        let mut logger = Logger::new(Some(Box::new(Capture(seen.clone()))), logging_on);
+        logger.set_debug_logging(on, names).unwrap();
+        for c in [
+            LogCategory::Events,
+            LogCategory::StatusWarning,
+            LogCategory::StatusError,
+            LogCategory::StatusFatal,
+        ] {
+            logger.log(Status::Ok, c, "m");
+        }
+        let out = seen.lock().unwrap().clone();
+        out
+    }
+
+    #[test]
+    fn set_debug_logging_follows_fmi_2_0_5_section_2_1_5() {
+        use LogCategory::*;
+        assert_eq!(
+            passed(true, true, &[]),
+            [Events, StatusWarning, StatusError, StatusFatal]
+        );
+        assert_eq!(
+            passed(true, false, &[]),
+            [StatusError, StatusFatal],
+            "errors always pass"
+        );
+        assert_eq!(
+            passed(true, true, &["logEvents"]),
+            [Events, StatusError, StatusFatal]
+        );
+        assert_eq!(
+            passed(false, true, &["logStatusWarning"]),
+            [StatusWarning, StatusError, StatusFatal]
+        );
+        assert_eq!(
+            passed(true, false, &["logEvents"]),
+            [StatusWarning, StatusError, StatusFatal]
+        );
+        assert_eq!(
+            passed(false, true, &["logAll"]),
+            [Events, StatusWarning, StatusError, StatusFatal]
+        );
+        assert_eq!(passed(true, false, &["logAll"]), [StatusError, StatusFatal]);
+        let mut logger = Logger::new(None, true);
+        assert!(logger.set_debug_logging(true, &["logNope"]).is_err());
+    }
+}

@@ -1,0 +1,188 @@
+//! Where the configuration comes from: `fmuResourceLocation`, the gains and mission files, their loading,
+//! and the translation of the core's errors into the FMU's parameter and variable names.
+use std::path::{Path, PathBuf};
+
+use funnel_mrac::{ConfigError, ControllerKind, Gains, Mission, StepError};
+
+use crate::logging::{Failure, FmiResult, Logger};
+use crate::values::Parameters;
+use crate::vars::GainParameter;
+
+/// Default files inside `resources/`.
+pub fn default_gains_resource(kind: ControllerKind) -> String {
+    format!("gains/{}.json", kind.name())
+}
+pub const DEFAULT_MISSION_RESOURCE: &str = "missions/lemniscate.json";
+
+/// The resources directory named by `fmuResourceLocation`, if it is a local absolute `file:` URI.
+pub fn resources_from_uri(uri: &str) -> Option<PathBuf> {
+    crate::uri::file_uri_to_path(uri).filter(|p: &PathBuf| Path::new(p).is_absolute())
+}
+
+/// The instance's resources directory and the file lookups relative to it.
+pub struct Resources {
+    pub dir: Option<PathBuf>,
+}
+
+impl Resources {
+    /// A file parameter's value as a path: absolute, or relative to the working directory, then to
+    /// resources/.
+    fn resolve(&self, parameter: &str, value: &str) -> FmiResult<PathBuf> {
+        let path = match value.strip_prefix("file:") {
+            Some(_) => crate::uri::file_uri_to_path(value).ok_or_else(|| {
+                Failure::error(format!(
+                    "parameter {parameter} = \"{value}\" is not a valid file URI; give a path or file:///absolute/path"
+                ))
+            })?,
+            None => PathBuf::from(value),
+        };
+        if path.is_absolute() {
+            return if path.is_file() {
+                Ok(path)
+            } else {
+                Err(Failure::error(format!(
+                    "parameter {parameter} = \"{value}\": no such file {}",
+                    path.display()
+                )))
+            };
+        }
+        let bases = std::env::current_dir().ok().into_iter().chain(self.dir.clone());
+        let mut tried = Vec::new();
+        for candidate in bases.map(|base| base.join(&path)) {
+            if candidate.is_file() {
+                return Ok(candidate);
+            }
+            tried.push(candidate.display().to_string());
+        }
+        Err(Failure::error(format!(
+            "parameter {parameter} = \"{value}\": no such file (tried {}); give an absolute path",
+            tried.join(" and ")
+        )))
+    }
+
+    /// A default file from resources/, or `None` (with a warning) when the master gave no usable resource
+    /// location; the caller then uses the copy compiled into the library, which is the same file.
+    fn default_file(&self, relative: &str, logger: &Logger) -> Option<PathBuf> {
+        let path = self.dir.as_ref().map(|r| r.join(relative));
+        match path {
+            Some(p) if p.is_file() => Some(p),
+            other => {
+                let where_ = other.map_or("no fmuResourceLocation was given".to_string(), |p| {
+                    format!("{} does not exist", p.display())
+                });
+                logger.warning(&format!(
+                    "default resource {relative}: {where_}; using the copy built into the library"
+                ));
+                None
+            }
+        }
+    }
+
+    /// The gains for `kind` and a description of where they came from (for messages).
+    pub fn load_gains(
+        &self,
+        p: &Parameters,
+        kind: ControllerKind,
+        logger: &Logger,
+    ) -> FmiResult<(Gains, String)> {
+        let path = if p.gains_file.is_empty() {
+            self.default_file(&default_gains_resource(kind), logger)
+        } else {
+            Some(self.resolve("gains_file", &p.gains_file)?)
+        };
+        let Some(path) = path else {
+            return Ok((Gains::reference(kind), "the built-in default gains".to_string()));
+        };
+        let invalid = |field: &str, rule: &str| {
+            Failure::error(format!(
+                "gains file {} (parameter gains_file) is invalid: `{field}`: {rule}",
+                path.display()
+            ))
+        };
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            invalid(
+                &path.display().to_string(),
+                &format!("cannot read the gains file: {e}"),
+            )
+        })?;
+        let gains = Gains::from_json_str(&text).map_err(|e| invalid(&e.field, &e.rule))?;
+        Ok((gains, path.display().to_string()))
+    }
+
+    pub fn load_mission(&self, p: &Parameters, logger: &Logger) -> FmiResult<Mission> {
+        let path = if p.mission_file.is_empty() {
+            self.default_file(DEFAULT_MISSION_RESOURCE, logger)
+        } else {
+            Some(self.resolve("mission_file", &p.mission_file)?)
+        };
+        let Some(path) = path else {
+            return Ok(
+                Mission::from_json_str(funnel_mrac::DEFAULT_MISSION).expect("the built-in mission is valid")
+            );
+        };
+        Mission::from_file(&path).map_err(|e| {
+            Failure::error(format!(
+                "mission file {} (parameter mission_file) is invalid: `{}`: {}",
+                path.display(),
+                e.field,
+                e.rule
+            ))
+        })
+    }
+}
+
+/// Explains a validation failure in terms of the FMU's parameters: the core's field path is a gain
+/// parameter's name when one stands for it.
+pub fn config_failure(p: &Parameters, e: &ConfigError, gains_source: &str) -> Failure {
+    let set: Vec<String> = p.set_gains().map(|(g, value)| format!("{g} = {value}")).collect();
+    let set_note = if set.is_empty() {
+        String::new()
+    } else {
+        format!(" (parameters set by the master: {})", set.join(", "))
+    };
+    let rule = &e.rule;
+    let message = match e.field.parse::<GainParameter>().ok() {
+        Some(g) if p.gain(g).set_by_master => format!(
+            "fmi2ExitInitializationMode: parameter {g} = {} is invalid: {rule}{set_note}; set a valid value before fmi2ExitInitializationMode",
+            p.gain(g).value
+        ),
+        Some(g) => format!(
+            "fmi2ExitInitializationMode: {g} from {gains_source} is invalid: {rule}{set_note}; fix the file or set the parameter {g}"
+        ),
+        None => format!(
+            "fmi2ExitInitializationMode: `{}` from {gains_source} is invalid: {rule}{set_note}",
+            e.field
+        ),
+    };
+    Failure::error(message)
+}
+
+/// The core's measurement and reference fields and the inputs that feed them.
+const INPUT_OF_FIELD: &[(&str, &str)] = &[
+    ("position", "pos.*"),
+    ("velocity", "vel.*"),
+    ("quaternion", "quat.*"),
+    ("omega", "omega.*"),
+    ("reference.position", "cmd.pos.*"),
+    ("reference.velocity", "cmd.vel.*"),
+    ("reference.acceleration", "cmd.acc.*"),
+    ("reference.yaw", "cmd.yaw"),
+];
+
+/// A refused tick, in terms of the inputs.
+pub fn step_failure(function: &str, e: &StepError) -> Failure {
+    let what = match e {
+        StepError::NonFinite { field, value } => {
+            let input = INPUT_OF_FIELD
+                .iter()
+                .find(|(f, _)| f == field)
+                .map_or(*field, |(_, i)| i);
+            format!("input {input} is not finite ({value})")
+        }
+        StepError::BadQuaternion { norm } => format!(
+            "inputs quat.w/x/y/z have norm {norm}; set a unit quaternion (w, x, y, z), body FRD → NED"
+        ),
+        other => other.to_string(),
+    };
+    Failure::error(format!("{function}: {what}"))
+}
