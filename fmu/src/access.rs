@@ -43,10 +43,9 @@ impl Model {
                 state,
                 MachineState::Instantiated | MachineState::InitializationMode | MachineState::StepComplete
             ),
-            Causality::Parameter => matches!(
-                state,
-                MachineState::Instantiated | MachineState::InitializationMode
-            ),
+            Causality::Parameter => {
+                matches!(state, MachineState::Instantiated | MachineState::InitializationMode)
+            }
         };
         if ok {
             return Ok(());
@@ -61,141 +60,139 @@ impl Model {
     // The get/set functions run every tick: they check every value reference first (so a bad one changes
     // nothing) and then look each up again rather than collecting into a Vec — no allocation per call.
 
-    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> FmiResult {
+    fn get_all<T>(
+        &mut self,
+        function: &str,
+        base: BaseType,
+        vrs: &[u32],
+        values: &mut [T],
+        read: impl Fn(&mut Self, &'static Var) -> FmiResult<T>,
+    ) -> FmiResult {
         for vr in vrs {
-            Self::lookup("fmi2GetReal", *vr, BaseType::Real)?;
+            Self::lookup(function, *vr, base)?;
         }
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            let var = Self::lookup("fmi2GetReal", *vr, BaseType::Real)?;
-            *value = match var.role {
-                Role::Input(input) => self.data.inputs.get(input),
-                Role::Gain(g) => self.data.parameters.gains[g as usize].value,
-                Role::Output(o) => real_output(self.output_source("fmi2GetReal")?, o),
-                _ => unreachable!("only Real roles pass the type check"),
-            };
+            *value = read(self, Self::lookup(function, *vr, base)?)?;
         }
         Ok(Status::Ok)
+    }
+
+    fn set_all<T: Copy>(
+        &mut self,
+        function: &str,
+        base: BaseType,
+        vrs: &[u32],
+        values: &[T],
+        check: impl Fn(&Var, T) -> FmiResult<()>,
+        apply: impl Fn(&mut Self, Role, T),
+    ) -> FmiResult {
+        for (vr, value) in vrs.iter().zip(values) {
+            let var = Self::lookup(function, *vr, base)?;
+            self.check_settable(function, var)?;
+            check(var, *value)?;
+        }
+        for (vr, value) in vrs.iter().zip(values) {
+            apply(self, Self::lookup(function, *vr, base)?.role, *value);
+        }
+        Ok(Status::Ok)
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> FmiResult {
+        self.get_all("fmi2GetReal", BaseType::Real, vrs, values, |m, var| {
+            Ok(match var.role {
+                Role::Input(input) => m.data.inputs.get(input),
+                Role::Gain(g) => m.data.parameters.gain(g).value,
+                Role::Output(o) => real_output(m.output_source("fmi2GetReal")?, o),
+                _ => unreachable!("only Real roles pass the type check"),
+            })
+        })
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> FmiResult {
-        for (vr, value) in vrs.iter().zip(values) {
-            let var = Self::lookup("fmi2SetReal", *vr, BaseType::Real)?;
-            self.check_settable("fmi2SetReal", var)?;
-            if !value.is_finite() {
-                return Err(Failure::error(format!(
-                    "fmi2SetReal: `{}` = {value} rejected: the value must be finite; nothing was stored",
-                    var.name
-                )));
-            }
-        }
-        for (vr, value) in vrs.iter().zip(values) {
-            let var = Self::lookup("fmi2SetReal", *vr, BaseType::Real)?;
-            match var.role {
-                Role::Input(input) => {
-                    self.data.inputs.0[input.slot()] = *value;
-                    if self.data.machine == MachineState::InitializationMode {
-                        self.data.output = None;
-                    }
+        let finite = |var: &Var, value: f64| match value.is_finite() {
+            true => Ok(()),
+            false => Err(Failure::error(format!(
+                "fmi2SetReal: `{}` = {value} rejected: the value must be finite; nothing was stored",
+                var.name
+            ))),
+        };
+        self.set_all("fmi2SetReal", BaseType::Real, vrs, values, finite, |m, role, value| match role {
+            Role::Input(input) => {
+                m.data.inputs.0[input.slot()] = value;
+                if m.data.machine == MachineState::InitializationMode {
+                    m.data.output = None;
                 }
-                Role::Gain(g) => {
-                    self.data.parameters.gains[g as usize] = Overridable {
-                        value: *value,
-                        set_by_master: true,
-                    };
-                    self.invalidate_configuration();
-                }
-                _ => unreachable!("only Real roles pass the type check"),
             }
-        }
-        Ok(Status::Ok)
+            Role::Gain(g) => {
+                m.data.parameters.gains[g as usize] = Overridable { value, set_by_master: true };
+                m.invalidate_configuration();
+            }
+            _ => unreachable!("only Real roles pass the type check"),
+        })
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> FmiResult {
-        for vr in vrs {
-            Self::lookup("fmi2GetInteger", *vr, BaseType::Integer)?;
-        }
-        for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            let var = Self::lookup("fmi2GetInteger", *vr, BaseType::Integer)?;
-            *value = match var.role {
-                Role::Controller => self.data.parameters.controller.value,
-                Role::Reference => self.data.parameters.reference,
+        self.get_all("fmi2GetInteger", BaseType::Integer, vrs, values, |m, var| {
+            Ok(match var.role {
+                Role::Controller => m.data.parameters.controller.value,
+                Role::Reference => m.data.parameters.reference,
                 Role::Output(Output::EtaCase) => {
-                    self.output_source("fmi2GetInteger")?.diagnostics.eta_case as i32
+                    m.output_source("fmi2GetInteger")?.diagnostics.eta_case as i32
                 }
                 _ => unreachable!("only Integer roles pass the type check"),
-            };
-        }
-        Ok(Status::Ok)
+            })
+        })
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> FmiResult {
-        let mut vars = Vec::with_capacity(vrs.len());
-        for (vr, value) in vrs.iter().zip(values) {
-            let var = Self::lookup("fmi2SetInteger", *vr, BaseType::Integer)?;
-            self.check_settable("fmi2SetInteger", var)?;
-            if let VarType::Enumeration(ty) = var.ty {
-                if ty.item(*value).is_none() {
-                    let items: Vec<_> = ty
-                        .items
-                        .iter()
-                        .enumerate()
-                        .map(|(i, (n, _))| format!("{} = {n}", i + 1))
-                        .collect();
-                    return Err(Failure::error(format!(
-                        "fmi2SetInteger: `{}` = {value} is not an item of {}: use one of {}; nothing was stored",
-                        var.name,
-                        ty.name,
-                        items.join(", ")
-                    )));
-                }
-            }
-            vars.push((var, *value));
-        }
-        for (var, value) in vars {
-            match var.role {
-                Role::Controller => {
-                    self.data.parameters.controller = Overridable {
-                        value,
-                        set_by_master: true,
-                    }
-                }
-                Role::Reference => self.data.parameters.reference = value,
+        let item = |var: &Var, value: i32| match var.ty {
+            VarType::Enumeration(ty) if ty.item(value).is_none() => Err(Failure::error(format!(
+                "fmi2SetInteger: `{}` = {value} is not an item of {}: use one of {}; nothing was stored",
+                var.name,
+                ty.name,
+                ty.listing()
+            ))),
+            _ => Ok(()),
+        };
+        self.set_all("fmi2SetInteger", BaseType::Integer, vrs, values, item, |m, role, value| {
+            match role {
+                Role::Controller => m.data.parameters.controller = Overridable { value, set_by_master: true },
+                Role::Reference => m.data.parameters.reference = value,
                 _ => unreachable!("only settable Integer roles pass check_settable"),
             }
-            self.invalidate_configuration();
-        }
-        Ok(Status::Ok)
+            m.invalidate_configuration();
+        })
     }
 
     pub fn get_string(&mut self, vrs: &[u32]) -> FmiResult<Vec<String>> {
-        vrs.iter()
-            .map(|vr| {
-                let var = Self::lookup("fmi2GetString", *vr, BaseType::String)?;
-                Ok(match var.role {
-                    Role::File(FileParameter::Gains) => self.data.parameters.gains_file.clone(),
-                    Role::File(FileParameter::Mission) => self.data.parameters.mission_file.clone(),
-                    _ => unreachable!("only String roles pass the type check"),
-                })
-            })
-            .collect()
+        let mut values = vec![String::new(); vrs.len()];
+        self.get_all("fmi2GetString", BaseType::String, vrs, &mut values, |m, var| {
+            Ok(m.file_parameter(var.role).clone())
+        })?;
+        Ok(values)
     }
 
     pub fn set_string(&mut self, vrs: &[u32], values: &[String]) -> FmiResult {
-        let mut vars = Vec::with_capacity(vrs.len());
-        for vr in vrs {
-            let var = Self::lookup("fmi2SetString", *vr, BaseType::String)?;
-            self.check_settable("fmi2SetString", var)?;
-            vars.push(var);
+        let values: Vec<&String> = values.iter().collect();
+        self.set_all(
+            "fmi2SetString",
+            BaseType::String,
+            vrs,
+            &values,
+            |_, _| Ok(()),
+            |m, role, value| {
+                m.file_parameter(role).clone_from(value);
+                m.invalidate_configuration();
+            },
+        )
+    }
+
+    fn file_parameter(&mut self, role: Role) -> &mut String {
+        match role {
+            Role::File(FileParameter::Gains) => &mut self.data.parameters.gains_file,
+            Role::File(FileParameter::Mission) => &mut self.data.parameters.mission_file,
+            _ => unreachable!("only String roles pass the type check"),
         }
-        for (var, value) in vars.into_iter().zip(values) {
-            match var.role {
-                Role::File(FileParameter::Gains) => self.data.parameters.gains_file = value.clone(),
-                Role::File(FileParameter::Mission) => self.data.parameters.mission_file = value.clone(),
-                _ => unreachable!("only String roles pass the type check"),
-            }
-            self.invalidate_configuration();
-        }
-        Ok(Status::Ok)
     }
 
     /// There are no Boolean variables: any value reference is an error, an empty list is fine.

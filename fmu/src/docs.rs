@@ -45,26 +45,15 @@ pub fn interface_markdown() -> String {
     for c in LogCategory::VARIANTS {
         let _ = writeln!(out, "* `{c}`: {}", c.get_message().unwrap_or_default());
     }
-    for (heading, causality) in [
-        ("Inputs", Causality::Input),
-        ("Outputs", Causality::Output),
-        ("Parameters", Causality::Parameter),
-    ] {
-        let _ = write!(
-            out,
-            "\n## {heading}\n\n| name | vr | type | unit | start | description |\n"
-        );
+    for (heading, causality) in
+        [("Inputs", Causality::Input), ("Outputs", Causality::Output), ("Parameters", Causality::Parameter)]
+    {
+        let _ = write!(out, "\n## {heading}\n\n| name | vr | type | unit | start | description |\n");
         out.push_str("|---|---|---|---|---|---|\n");
         for v in vars::variables().iter().filter(|v| v.causality == causality) {
             let unit = v.unit.map_or("—".to_string(), |u| u.to_string());
-            let row = [
-                v.name.clone(),
-                v.vr.to_string(),
-                type_text(v),
-                unit,
-                start_text(v),
-                v.description.clone(),
-            ];
+            let row =
+                [v.name.clone(), v.vr.to_string(), type_text(v), unit, start_text(v), v.description.clone()];
             let cells: Vec<_> = row.iter().map(|c| cell(c)).collect();
             let _ = writeln!(out, "| {} |", cells.join(" | "));
         }
@@ -77,12 +66,7 @@ pub fn readme(current: &str) -> Result<String, String> {
     let missing = || format!("{README_PATH} must contain the lines\n{BEGIN}\n{END}\n(in this order)");
     let begin = current.find(BEGIN).ok_or_else(missing)? + BEGIN.len();
     let end = current[begin..].find(END).ok_or_else(missing)? + begin;
-    Ok(format!(
-        "{}\n\n{}\n{}",
-        &current[..begin],
-        interface_markdown(),
-        &current[end..]
-    ))
+    Ok(format!("{}\n\n{}\n{}", &current[..begin], interface_markdown(), &current[end..]))
 }
 
 /// documentation/index.html: the README (interface regenerated) rendered.

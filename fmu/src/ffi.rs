@@ -174,9 +174,7 @@ unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str, function: &str) -> F
         return Ok(&[]);
     }
     if ptr.is_null() {
-        return Err(Failure::error(format!(
-            "{function}: {what} is NULL but {n} elements were announced"
-        )));
+        return Err(Failure::error(format!("{function}: {what} is NULL but {n} elements were announced")));
     }
     Ok(std::slice::from_raw_parts(ptr, n))
 }
@@ -188,9 +186,7 @@ unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str, function: &str) ->
         return Ok(&mut []);
     }
     if ptr.is_null() {
-        return Err(Failure::error(format!(
-            "{function}: {what} is NULL but {n} elements were announced"
-        )));
+        return Err(Failure::error(format!("{function}: {what} is NULL but {n} elements were announced")));
     }
     Ok(std::slice::from_raw_parts_mut(ptr, n))
 }
@@ -267,12 +263,7 @@ fn instantiate(
     };
     let instance_name = match instance_name {
         Some(n) if !n.is_empty() => n,
-        _ => {
-            return fail(
-                sink,
-                "fmi2Instantiate: instanceName must be a non-empty string".into(),
-            )
-        }
+        _ => return fail(sink, "fmi2Instantiate: instanceName must be a non-empty string".into()),
     };
     if fmu_type != FMI2_COSIMULATION {
         return fail(
@@ -310,19 +301,12 @@ fn instantiate(
         }
         Err(_) => None,
     };
-    let logger = Logger::new(
-        sink.map(|s| Box::new(s) as Box<dyn LogSink>),
-        logging_on == FMI2_TRUE,
-    );
+    let logger = Logger::new(sink.map(|s| Box::new(s) as Box<dyn LogSink>), logging_on == FMI2_TRUE);
     let model = Model::new(instance_name, resources, logger);
     for w in warnings {
         model.logger.warning(&w);
     }
-    Some(Box::new(Instance {
-        magic: INSTANCE_MAGIC,
-        model,
-        string_buffer: Vec::new(),
-    }))
+    Some(Box::new(Instance { magic: INSTANCE_MAGIC, model, string_buffer: Vec::new() }))
 }
 
 #[no_mangle]
@@ -336,14 +320,7 @@ pub extern "C" fn fmi2Instantiate(
     logging_on: Fmi2Boolean,
 ) -> Fmi2Component {
     let made = catch_unwind(AssertUnwindSafe(|| {
-        instantiate(
-            instance_name,
-            fmu_type,
-            fmu_guid,
-            fmu_resource_location,
-            functions,
-            logging_on,
-        )
+        instantiate(instance_name, fmu_type, fmu_guid, fmu_resource_location, functions, logging_on)
     }));
     match made {
         Ok(Some(instance)) => Box::into_raw(instance) as Fmi2Component,
@@ -465,10 +442,7 @@ unsafe fn state_ref<'a>(state: Fmi2FmuState, function: &str) -> FmiResult<&'a St
 }
 
 fn new_state(snapshot: Snapshot) -> Fmi2FmuState {
-    Box::into_raw(Box::new(StateBox {
-        magic: STATE_MAGIC,
-        snapshot,
-    })) as Fmi2FmuState
+    Box::into_raw(Box::new(StateBox { magic: STATE_MAGIC, snapshot })) as Fmi2FmuState
 }
 
 export!(fn fmi2GetFMUstate(c, state: *mut Fmi2FmuState) as FmuState, |inst, name| {
@@ -562,9 +536,7 @@ export!(fn fmi2DeSerializeFMUstate(c, bytes: *const u8, size: usize, state: *mut
 // Unsupported optional functions and status inquiry
 
 fn unsupported(function: &str, why: &str) -> FmiResult {
-    Err(Failure::error(format!(
-        "{function} is not supported by this FMU ({why})"
-    )))
+    Err(Failure::error(format!("{function} is not supported by this FMU ({why})")))
 }
 
 export!(fn fmi2GetDirectionalDerivative(c, _v_unknown: *const Fmi2ValueReference, _n_unknown: usize,

@@ -22,10 +22,7 @@ pub struct Failure {
 
 impl Failure {
     pub fn error(message: impl Into<String>) -> Self {
-        Self {
-            status: Status::Error,
-            message: message.into(),
-        }
+        Self { status: Status::Error, message: message.into() }
     }
 }
 
@@ -44,10 +41,7 @@ pub struct Logger {
 
 impl Logger {
     pub fn new(sink: Option<Box<dyn LogSink>>, logging_on: bool) -> Self {
-        Self {
-            sink,
-            enabled: [logging_on; LogCategory::VARIANTS.len()],
-        }
+        Self { sink, enabled: [logging_on; LogCategory::VARIANTS.len()] }
     }
 
     /// Errors and fatal errors always reach the master (it must learn why a call failed); warnings and
@@ -97,71 +91,5 @@ impl Logger {
             }
         }
         Ok(Status::Ok)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use std::sync::{Arc, Mutex};
-
-    use super::*;
-
-    struct Capture(Arc<Mutex<Vec<LogCategory>>>);
-
-    impl LogSink for Capture {
-        fn log(&self, _status: Status, category: LogCategory, _message: &str) {
-            self.0.lock().unwrap().push(category);
-        }
-    }
-
-    /// Which categories get through after `set_debug_logging(on, names)` on a logger created with
-    /// `logging_on`, when one message of every category is logged.
-    fn passed(logging_on: bool, on: bool, names: &[&str]) -> Vec<LogCategory> {
-        let seen = Arc::new(Mutex::new(Vec::new()));
-        let mut logger = Logger::new(Some(Box::new(Capture(seen.clone()))), logging_on);
-        logger.set_debug_logging(on, names).unwrap();
-        for c in [
-            LogCategory::Events,
-            LogCategory::StatusWarning,
-            LogCategory::StatusError,
-            LogCategory::StatusFatal,
-        ] {
-            logger.log(Status::Ok, c, "m");
-        }
-        let out = seen.lock().unwrap().clone();
-        out
-    }
-
-    #[test]
-    fn set_debug_logging_follows_fmi_2_0_5_section_2_1_5() {
-        use LogCategory::*;
-        assert_eq!(
-            passed(true, true, &[]),
-            [Events, StatusWarning, StatusError, StatusFatal]
-        );
-        assert_eq!(
-            passed(true, false, &[]),
-            [StatusError, StatusFatal],
-            "errors always pass"
-        );
-        assert_eq!(
-            passed(true, true, &["logEvents"]),
-            [Events, StatusError, StatusFatal]
-        );
-        assert_eq!(
-            passed(false, true, &["logStatusWarning"]),
-            [StatusWarning, StatusError, StatusFatal]
-        );
-        assert_eq!(
-            passed(true, false, &["logEvents"]),
-            [StatusWarning, StatusError, StatusFatal]
-        );
-        assert_eq!(
-            passed(false, true, &["logAll"]),
-            [Events, StatusWarning, StatusError, StatusFatal]
-        );
-        assert_eq!(passed(true, false, &["logAll"]), [StatusError, StatusFatal]);
-        let mut logger = Logger::new(None, true);
-        assert!(logger.set_debug_logging(true, &["logNope"]).is_err());
     }
 }

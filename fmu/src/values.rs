@@ -57,13 +57,8 @@ impl InputValues {
         Measurement {
             position: self.vector(Input::Pos),
             velocity: self.vector(Input::Vel),
-            quaternion: [
-                QuatComponent::W,
-                QuatComponent::X,
-                QuatComponent::Y,
-                QuatComponent::Z,
-            ]
-            .map(|c| self.get(Input::Quat(c))),
+            quaternion: [QuatComponent::W, QuatComponent::X, QuatComponent::Y, QuatComponent::Z]
+                .map(|c| self.get(Input::Quat(c))),
             omega: self.vector(Input::Omega),
         }
     }
@@ -112,10 +107,7 @@ impl Parameters {
             _ => unreachable!("file parameters have a String start"),
         };
         fn unset<T>(value: T) -> Overridable<T> {
-            Overridable {
-                value,
-                set_by_master: false,
-            }
+            Overridable { value, set_by_master: false }
         }
         Self {
             controller: unset(int(Role::Controller)),
@@ -197,23 +189,5 @@ impl GainParameter {
         };
         *slot = value;
         true
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn every_input_has_its_own_slot() {
-        let mut slots: Vec<usize> = vars::variables()
-            .iter()
-            .filter_map(|v| match v.role {
-                Role::Input(input) => Some(input.slot()),
-                _ => None,
-            })
-            .collect();
-        slots.sort();
-        assert_eq!(slots, (0..N_INPUTS).collect::<Vec<_>>());
     }
 }

@@ -40,20 +40,14 @@ pub enum LogCategory {
         message = "state-machine transitions, configuration summary, FMU state save/restore"
     )]
     Events,
-    #[strum(
-        serialize = "logStatusWarning",
-        message = "warnings, e.g. the funnel constraint H reaching 0"
-    )]
+    #[strum(serialize = "logStatusWarning", message = "warnings, e.g. the funnel constraint H reaching 0")]
     StatusWarning,
     #[strum(
         serialize = "logStatusError",
         message = "errors: illegal calls, bad values, invalid configuration (always logged)"
     )]
     StatusError,
-    #[strum(
-        serialize = "logStatusFatal",
-        message = "fatal errors: an internal panic (always logged)"
-    )]
+    #[strum(serialize = "logStatusFatal", message = "fatal errors: an internal panic (always logged)")]
     StatusFatal,
     #[strum(serialize = "logAll", message = "every message")]
     All,
@@ -105,25 +99,16 @@ pub struct EnumType {
 
 impl EnumType {
     pub fn value_of(&self, item: &str) -> Option<i32> {
-        self.items
-            .iter()
-            .position(|(n, _)| *n == item)
-            .map(|i| i as i32 + 1)
+        self.items.iter().position(|(n, _)| *n == item).map(|i| i as i32 + 1)
     }
 
     pub fn item(&self, value: i32) -> Option<&'static str> {
-        usize::try_from(value - 1)
-            .ok()
-            .and_then(|i| self.items.get(i))
-            .map(|(n, _)| *n)
+        usize::try_from(value - 1).ok().and_then(|i| self.items.get(i)).map(|(n, _)| *n)
     }
 
     /// "1 = funnel, 2 = classical, …", for messages and documentation.
     pub fn listing(&self) -> String {
-        let items: Vec<_> = (1..)
-            .zip(self.items)
-            .map(|(i, (n, _))| format!("{i} = {n}"))
-            .collect();
+        let items: Vec<_> = (1..).zip(self.items).map(|(i, (n, _))| format!("{i} = {n}")).collect();
         items.join(", ")
     }
 }
@@ -145,16 +130,11 @@ pub static REFERENCE_SOURCE_TYPE: EnumType = EnumType {
     ],
 };
 
-const CONTROLLER_KINDS: [ControllerKind; 3] = [
-    ControllerKind::Funnel,
-    ControllerKind::Classical,
-    ControllerKind::Baseline,
-];
+const CONTROLLER_KINDS: [ControllerKind; 3] =
+    [ControllerKind::Funnel, ControllerKind::Classical, ControllerKind::Baseline];
 
 pub fn controller_kind_value(kind: ControllerKind) -> i32 {
-    CONTROLLER_KIND_TYPE
-        .value_of(kind.name())
-        .expect("every controller kind is an item")
+    CONTROLLER_KIND_TYPE.value_of(kind.name()).expect("every controller kind is an item")
 }
 
 pub fn controller_kind_from_value(value: i32) -> Option<ControllerKind> {
@@ -317,17 +297,11 @@ pub enum Output {
     VariantArray,
 )]
 pub enum GainParameter {
-    #[strum(
-        serialize = "funnel.eta_max",
-        message = "η_max of the funnel H = η_max − η² − eᵀMe (eq. 9)"
-    )]
+    #[strum(serialize = "funnel.eta_max", message = "η_max of the funnel H = η_max − η² − eᵀMe (eq. 9)")]
     EtaMax,
     #[strum(serialize = "funnel.delta1", message = "δ1: lower bound η² ≥ δ1 (eq. 16c)")]
     Delta1,
-    #[strum(
-        serialize = "funnel.delta2",
-        message = "δ2: near-boundary threshold H ≤ δ2 (eq. 16a)"
-    )]
+    #[strum(serialize = "funnel.delta2", message = "δ2: near-boundary threshold H ≤ δ2 (eq. 16a)")]
     Delta2,
     #[strum(
         serialize = "funnel.delta3",
@@ -339,10 +313,7 @@ pub enum GainParameter {
         message = "initial funnel diameter η_max − η(t0)², in [δ3, η_max − δ1]"
     )]
     Diameter0,
-    #[strum(
-        serialize = "funnel.e_min",
-        message = "e_min: η is frozen while ‖e‖ ≤ e_min (eq. 16e)"
-    )]
+    #[strum(serialize = "funnel.e_min", message = "e_min: η is frozen while ‖e‖ ≤ e_min (eq. 16e)")]
     EMin,
     #[strum(serialize = "funnel.u_max", message = "u_max of ξ (eq. 18)")]
     UMax,
@@ -352,10 +323,7 @@ pub enum GainParameter {
     DuMin,
     #[strum(serialize = "funnel.nu", message = "ν of λ_sat (eq. 13); must be < λmin(Q)")]
     Nu,
-    #[strum(
-        serialize = "vehicle.mass",
-        message = "m̂, the vehicle mass the controller assumes"
-    )]
+    #[strum(serialize = "vehicle.mass", message = "m̂, the vehicle mass the controller assumes")]
     VehicleMass,
 }
 
@@ -411,10 +379,7 @@ pub fn by_name(name: &str) -> Option<&'static Var> {
 }
 
 pub fn by_role(role: Role) -> &'static Var {
-    variables()
-        .iter()
-        .find(|v| v.role == role)
-        .expect("every role has a row in the table")
+    variables().iter().find(|v| v.role == role).expect("every role has a row in the table")
 }
 
 /// The units used by any variable, in declaration order.
@@ -428,10 +393,7 @@ pub fn units_in_use() -> Vec<Unit> {
 /// Everything the GUID must change with: the identity, the capabilities, the enumerations and every
 /// row's interface attributes, one per line.
 fn interface_text() -> String {
-    let mut lines = vec![
-        MODEL_IDENTIFIER.to_string(),
-        env!("CARGO_PKG_VERSION").to_string(),
-    ];
+    let mut lines = vec![MODEL_IDENTIFIER.to_string(), env!("CARGO_PKG_VERSION").to_string()];
     lines.extend(CAPABILITIES.iter().map(|(flag, on)| format!("{flag}={on}")));
     for ty in [&CONTROLLER_KIND_TYPE, &REFERENCE_SOURCE_TYPE] {
         lines.push(format!("{}: {}", ty.name, ty.listing()));

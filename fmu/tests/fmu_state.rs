@@ -77,11 +77,7 @@ fn a_saved_state_recovers_an_instance_from_the_error_state() {
     fmu.time = t;
     assert_eq!(fmu.set_real("pos.x", f64::NAN), ERROR);
     assert_eq!(fmu.state(), MachineState::Error);
-    assert_eq!(
-        ffi::fmi2SetFMUstate(fmu.c, state),
-        OK,
-        "FMI 2.0.5 §2.1.3: restore after an error"
-    );
+    assert_eq!(ffi::fmi2SetFMUstate(fmu.c, state), OK, "FMI 2.0.5 §2.1.3: restore after an error");
     assert_eq!(fmu.state(), MachineState::StepComplete);
     assert_eq!(bits(&expected), bits(&fmu.run(60, 30)));
     fmu.free_state(state);
@@ -100,11 +96,7 @@ fn the_funnel_warning_latch_is_part_of_the_state() {
     assert_eq!(ffi::fmi2SetFMUstate(fmu.c, before), OK);
     fmu.time = 0.0;
     fmu.run(0, 400);
-    assert_eq!(
-        count(&fmu),
-        2,
-        "restored to before the violation: it is reported again"
-    );
+    assert_eq!(count(&fmu), 2, "restored to before the violation: it is reported again");
     assert_eq!(ffi::fmi2SetFMUstate(fmu.c, after), OK);
     fmu.time = t_after;
     fmu.run(400, 50);
@@ -171,9 +163,7 @@ fn specific_blob_defects_are_named() {
     check(&b, "checksum");
     // A payload with a valid checksum that is not a state: decoding fails cleanly.
     let mut b = blob[..payload_at - 12].to_vec();
-    let garbage: Vec<u8> = (0..500u32)
-        .map(|i| (i.wrapping_mul(2654435761) >> 13) as u8)
-        .collect();
+    let garbage: Vec<u8> = (0..500u32).map(|i| (i.wrapping_mul(2654435761) >> 13) as u8).collect();
     b.extend_from_slice(&(garbage.len() as u64).to_le_bytes());
     b.extend_from_slice(&crc32fast::hash(&garbage).to_le_bytes());
     b.extend_from_slice(&garbage);
@@ -181,10 +171,7 @@ fn specific_blob_defects_are_named() {
 
     // The serialization buffer must have exactly the announced size.
     let mut small = vec![0u8; blob.len() - 1];
-    assert_eq!(
-        ffi::fmi2SerializeFMUstate(fmu.c, state, small.as_mut_ptr(), small.len()),
-        ERROR
-    );
+    assert_eq!(ffi::fmi2SerializeFMUstate(fmu.c, state, small.as_mut_ptr(), small.len()), ERROR);
     assert!(fmu.last_error().contains("exactly"));
     assert_eq!(ffi::fmi2Reset(fmu.c), OK);
     fmu.free_state(state);
