@@ -1,207 +1,27 @@
-//! The 34 exported `fmi2*` functions of FMI 2.0 Co-Simulation and their C types.
-//!
-//! Every function taking an instance goes through [`guarded`]: instance pointer check, the state-machine
-//! guard, `catch_unwind` (a panic becomes fmi2Fatal and never unwinds into the master), logging of every
-//! failure, and the Error/Fatal state transitions. Pointer-to-slice conversion is the only other unsafe
-//! code; the behaviour lives in [`crate::model`].
+//! The 34 exported `fmi2*` functions of FMI 2.0 Co-Simulation. Each converts its pointers (with
+//! [`crate::abi`]) and calls the model; the behaviour lives in [`crate::model`].
 #![allow(non_snake_case)]
 // The signatures are fixed by fmi2Functions.h: the pointer arguments are the C master's, checked for NULL
 // here, and their validity is the master's FMI obligation. Rust callers (the tests) use them as C does.
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
-use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
+use std::ffi::{c_char, c_int};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
+use crate::abi::{
+    c_string, slice, slice_mut, string_arg, CLogSink, Instance, StateBox, INSTANCE_MAGIC, STATE_MAGIC,
+    STATUS_KIND_LAST_SUCCESSFUL_TIME, STATUS_KIND_TERMINATED,
+};
+pub use crate::abi::{
+    guarded, CallbackFunctions, Fmi2Boolean, Fmi2Component, Fmi2FmuState, Fmi2Status, Fmi2ValueReference,
+    LoggerFn, FMI2_COSIMULATION, FMI2_TRUE,
+};
 use crate::logging::{Failure, FmiResult, LogSink, Logger, Status};
 use crate::machine::{Func, MachineState};
 use crate::model::{Model, Snapshot};
 use crate::resources::resources_from_uri;
 use crate::snapshot;
 use crate::vars::{self, LogCategory};
-
-pub type Fmi2Component = *mut c_void;
-pub type Fmi2FmuState = *mut c_void;
-pub type Fmi2Status = c_int;
-pub type Fmi2Boolean = c_int;
-pub type Fmi2ValueReference = c_uint;
-
-pub const FMI2_TRUE: Fmi2Boolean = 1;
-pub const FMI2_COSIMULATION: c_int = 1;
-
-/// `fmi2CallbackLogger`: variadic, `message` is a printf format.
-pub type LoggerFn = unsafe extern "C" fn(
-    component_environment: *mut c_void,
-    instance_name: *const c_char,
-    status: Fmi2Status,
-    category: *const c_char,
-    message: *const c_char,
-    ...
-);
-
-/// `fmi2CallbackFunctions` (layout fixed by fmi2FunctionTypes.h).
-#[repr(C)]
-pub struct CallbackFunctions {
-    pub logger: Option<LoggerFn>,
-    pub allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
-    pub free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
-    pub step_finished: Option<unsafe extern "C" fn(*mut c_void, Fmi2Status)>,
-    pub component_environment: *mut c_void,
-}
-
-/// The fmi2StatusKind values this FMU answers (DoStepStatus 0 and PendingStatus 1 only concern
-/// asynchronous steps, which it never runs).
-const STATUS_KIND_LAST_SUCCESSFUL_TIME: c_int = 2;
-const STATUS_KIND_TERMINATED: c_int = 3;
-
-/// The master's logger, copied at fmi2Instantiate (the callback struct is only valid during that call).
-struct CLogSink {
-    logger: LoggerFn,
-    environment: *mut c_void,
-    instance_name: CString,
-}
-
-// SAFETY: FMI lets the master call an instance from any thread (one at a time), and the logger callback
-// with its environment pointer is the master's, valid for the instance's lifetime on every such thread.
-unsafe impl Send for CLogSink {}
-
-fn c_string(text: &str) -> CString {
-    CString::new(text.replace('\0', " ")).expect("NUL bytes were replaced")
-}
-
-impl LogSink for CLogSink {
-    fn log(&self, status: Status, category: LogCategory, message: &str) {
-        // `#` starts a value-reference escape in FMI messages; a literal one is written `##`.
-        let message = c_string(&message.replace('#', "##"));
-        let category = c_string(category.into());
-        // SAFETY: the logger is the master's callback; "%s" with one C string argument matches the
-        // printf contract, so no `%` in the text is ever interpreted.
-        unsafe {
-            (self.logger)(
-                self.environment,
-                self.instance_name.as_ptr(),
-                status as Fmi2Status,
-                category.as_ptr(),
-                c"%s".as_ptr(),
-                message.as_ptr(),
-            )
-        }
-    }
-}
-
-const INSTANCE_MAGIC: u64 = 0x464d_5241_4349_4e53; // "FMRACINS"
-const STATE_MAGIC: u64 = 0x464d_5241_4353_5441; // "FMRACSTA"
-
-/// What an `fmi2Component` points to.
-pub struct Instance {
-    magic: u64,
-    pub model: Model,
-    /// Strings returned by fmi2GetString stay valid until the next call on this instance.
-    string_buffer: Vec<CString>,
-}
-
-/// What an `fmi2FMUstate` points to.
-struct StateBox {
-    magic: u64,
-    snapshot: Snapshot,
-}
-
-/// Runs one FMI call on an instance: pointer check, guard, panic barrier, logging, state transitions.
-///
-/// Public (hidden) so that the crate's tests can show that a panicking body becomes fmi2Fatal.
-#[doc(hidden)]
-pub fn guarded(
-    c: Fmi2Component,
-    name: &str,
-    func: Func,
-    body: impl FnOnce(&mut Instance) -> FmiResult,
-) -> Fmi2Status {
-    let ptr = c as *mut Instance;
-    // SAFETY: a non-null component is a pointer returned by fmi2Instantiate and not yet freed (the
-    // master's obligation); the magic number catches pointers that never were an instance.
-    if ptr.is_null() || unsafe { (*ptr).magic } != INSTANCE_MAGIC {
-        return Status::Error as Fmi2Status;
-    }
-    let outcome = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: see above; the master does not call one instance from two threads at once.
-        let inst = unsafe { &mut *ptr };
-        inst.model.guard(func, name)?;
-        body(inst)
-    }));
-    // SAFETY: the instance outlives the call; after a panic its data may be inconsistent, but it is
-    // only read to log and to enter the fatal state.
-    let inst = unsafe { &mut *ptr };
-    let status = match outcome {
-        Ok(Ok(status)) => status,
-        Ok(Err(failure)) => {
-            let category = if failure.status == Status::Fatal {
-                LogCategory::StatusFatal
-            } else if failure.status == Status::Discard {
-                LogCategory::StatusWarning
-            } else {
-                LogCategory::StatusError
-            };
-            let _ = catch_unwind(AssertUnwindSafe(|| {
-                inst.model.logger.log(failure.status, category, &failure.message)
-            }));
-            failure.status
-        }
-        Err(panic) => {
-            let what = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic".to_string());
-            let _ = catch_unwind(AssertUnwindSafe(|| {
-                inst.model.logger.log(
-                    Status::Fatal,
-                    LogCategory::StatusFatal,
-                    &format!("{name}: internal error (panic: {what}); the instance is unusable, free it"),
-                )
-            }));
-            Status::Fatal
-        }
-    };
-    inst.model.after_call(status);
-    status as Fmi2Status
-}
-
-/// A slice from a C array; NULL is fine only when `n == 0`.
-///
-/// # Safety
-/// A non-null `ptr` must point to `n` valid elements that stay alive and unaliased for `'a`.
-unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str, function: &str) -> FmiResult<&'a [T]> {
-    if n == 0 {
-        return Ok(&[]);
-    }
-    if ptr.is_null() {
-        return Err(Failure::error(format!("{function}: {what} is NULL but {n} elements were announced")));
-    }
-    Ok(std::slice::from_raw_parts(ptr, n))
-}
-
-/// # Safety
-/// As for [`slice`], for writing.
-unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str, function: &str) -> FmiResult<&'a mut [T]> {
-    if n == 0 {
-        return Ok(&mut []);
-    }
-    if ptr.is_null() {
-        return Err(Failure::error(format!("{function}: {what} is NULL but {n} elements were announced")));
-    }
-    Ok(std::slice::from_raw_parts_mut(ptr, n))
-}
-
-/// # Safety
-/// A non-null `ptr` must be a NUL-terminated string.
-unsafe fn string_arg(ptr: *const c_char, what: &str, function: &str) -> FmiResult<String> {
-    if ptr.is_null() {
-        return Err(Failure::error(format!("{function}: {what} is NULL")));
-    }
-    CStr::from_ptr(ptr)
-        .to_str()
-        .map(str::to_string)
-        .map_err(|_| Failure::error(format!("{function}: {what} is not valid UTF-8")))
-}
 
 /// An exported function that takes an instance: its name is written once and reaches the guard (and the
 /// body, as `$name`) through `stringify!`.
@@ -243,11 +63,11 @@ fn instantiate(
     functions: *const CallbackFunctions,
     logging_on: Fmi2Boolean,
 ) -> Option<Box<Instance>> {
+    const F: &str = "fmi2Instantiate";
     // SAFETY: a non-null `functions` points to the master's callback struct, valid during this call;
-    // the logger pointer and environment are copied out of it.
-    let callbacks = unsafe { functions.as_ref() };
-    // SAFETY: the master passes NUL-terminated strings (or NULL).
-    let instance_name = unsafe { string_arg(name, "instanceName", "fmi2Instantiate") }.ok();
+    // the logger pointer and environment are copied out of it. The strings are NUL-terminated or NULL.
+    let (callbacks, instance_name) =
+        unsafe { (functions.as_ref(), string_arg(name, "instanceName", F).ok()) };
     let sink = callbacks.and_then(|cb| {
         cb.logger.map(|logger| CLogSink {
             logger,
@@ -256,56 +76,36 @@ fn instantiate(
         })
     });
     let fail = |sink: Option<CLogSink>, message: String| {
-        if let Some(sink) = sink {
-            sink.log(Status::Error, LogCategory::StatusError, &message);
-        }
+        sink.inspect(|sink| sink.log(Status::Error, LogCategory::StatusError, &message));
         None
     };
-    let instance_name = match instance_name {
-        Some(n) if !n.is_empty() => n,
-        _ => return fail(sink, "fmi2Instantiate: instanceName must be a non-empty string".into()),
+    let Some(instance_name) = instance_name.filter(|n| !n.is_empty()) else {
+        return fail(sink, format!("{F}: instanceName must be a non-empty string"));
     };
     if fmu_type != FMI2_COSIMULATION {
-        return fail(
-            sink,
-            format!(
-                "fmi2Instantiate: fmuType {fmu_type} requested; this FMU implements Co-Simulation (1) only"
-            ),
-        );
+        let why = format!("{F}: fmuType {fmu_type} requested; this FMU implements Co-Simulation (1) only");
+        return fail(sink, why);
     }
     // SAFETY: as above.
-    let given = match unsafe { string_arg(guid, "fmuGUID", "fmi2Instantiate") } {
-        Ok(g) => g,
+    match unsafe { string_arg(guid, "fmuGUID", F) } {
         Err(f) => return fail(sink, f.message),
-    };
-    if given != vars::guid() {
-        return fail(
-            sink,
-            format!(
-                "fmi2Instantiate: wrong GUID {given}: this binary implements {}; the modelDescription.xml does not belong to this library",
-                vars::guid()
-            ),
-        );
-    }
-    let mut warnings = Vec::new();
-    // SAFETY: as above.
-    let resources = match unsafe { string_arg(resource_location, "fmuResourceLocation", "fmi2Instantiate") } {
-        Ok(uri) => {
-            let path = resources_from_uri(&uri);
-            if path.is_none() {
-                warnings.push(format!(
-                    "fmuResourceLocation \"{uri}\" is not a local file: URI; the built-in default files will be used"
-                ));
-            }
-            path
+        Ok(given) if given != vars::guid() => {
+            let ours = vars::guid();
+            let why = format!("{F}: wrong GUID {given}: this binary implements {ours}; the modelDescription.xml does not belong to this library");
+            return fail(sink, why);
         }
-        Err(_) => None,
-    };
-    let logger = Logger::new(sink.map(|s| Box::new(s) as Box<dyn LogSink>), logging_on == FMI2_TRUE);
-    let model = Model::new(instance_name, resources, logger);
-    for w in warnings {
-        model.logger.warning(&w);
+        Ok(_) => {}
     }
+    // SAFETY: as above.
+    let uri = unsafe { string_arg(resource_location, "fmuResourceLocation", F) }.ok();
+    let resources = uri.as_deref().and_then(resources_from_uri);
+    let logger = Logger::new(sink.map(|s| Box::new(s) as Box<dyn LogSink>), logging_on == FMI2_TRUE);
+    if let (Some(uri), None) = (&uri, &resources) {
+        logger.warning(&format!(
+            "fmuResourceLocation \"{uri}\" is not a local file: URI; the built-in default files will be used"
+        ));
+    }
+    let model = Model::new(instance_name, resources, logger);
     Some(Box::new(Instance { magic: INSTANCE_MAGIC, model, string_buffer: Vec::new() }))
 }
 

@@ -7,12 +7,13 @@
 //!   snapshots; the stored values);
 //! * [`resources`]: resource location, gains and mission files, core errors in the FMU's terms;
 //! * [`logging`]: fmi2Status, failures and the category-filtered logger;
-//! * [`ffi`]: the 34 exported `fmi2*` functions, the only place with `unsafe`;
+//! * [`ffi`], [`abi`]: the 34 exported `fmi2*` functions and their C side, the only places with `unsafe`;
 //! * [`machine`]: the FMI state machine; [`snapshot`]: the serialized FMU state format;
 //! * [`model_description`], [`docs`], [`package`], [`uri`]: generated files, the archive, `file:` URIs.
 // The crate name is fixed by FMI: the library must be called <modelIdentifier>.so.
 #![allow(non_snake_case)]
 
+pub mod abi;
 pub mod access;
 pub mod docs;
 pub mod ffi;

@@ -6,9 +6,10 @@ use serde::{Deserialize, Serialize};
 use strum::Display;
 
 /// The state of one instance; it displays as the standard's name for it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Display)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, Display)]
 #[strum(serialize_all = "camelCase")]
 pub enum MachineState {
+    #[default]
     Instantiated,
     InitializationMode,
     StepComplete,

@@ -24,8 +24,9 @@ pub struct Configuration {
     pub reference: ReferenceSource,
 }
 
-/// Everything that makes up the instance's model state (and therefore an FMU state snapshot).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// Everything that makes up the instance's model state (and therefore an FMU state snapshot); the
+/// default is the instantiated state with every start value.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct ModelData {
     pub machine: MachineState,
     pub start_time: f64,
@@ -41,23 +42,6 @@ pub struct ModelData {
     pub output: Option<StepOutput>,
     /// Set once the funnel constraint H ≤ 0 warning was given; cleared by fmi2Reset.
     pub constraint_warned: bool,
-}
-
-impl ModelData {
-    fn start() -> Self {
-        Self {
-            machine: MachineState::Instantiated,
-            start_time: 0.0,
-            stop_time: None,
-            time: 0.0,
-            inputs: InputValues::start(),
-            parameters: Parameters::start(),
-            configuration: None,
-            controller_state: None,
-            output: None,
-            constraint_warned: false,
-        }
-    }
 }
 
 /// A saved FMU state: a full copy of the model data, controller state included.
@@ -102,7 +86,7 @@ impl Model {
             instance_name,
             resources: Resources { dir: resources },
             logger,
-            data: ModelData::start(),
+            data: ModelData::default(),
             controller: None,
         }
     }
@@ -189,7 +173,7 @@ impl Model {
 
     /// Back to `instantiated` with every start value; the logging setup is kept.
     pub fn reset(&mut self) -> FmiResult {
-        self.data = ModelData::start();
+        self.data = ModelData::default();
         self.controller = None;
         self.logger.event("reset to the instantiated state");
         Ok(Status::Ok)

@@ -34,8 +34,9 @@ impl Input {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct InputValues(pub [f64; N_INPUTS]);
 
-impl InputValues {
-    pub fn start() -> Self {
+impl Default for InputValues {
+    /// The start values of the table.
+    fn default() -> Self {
         let mut values = [0.0; N_INPUTS];
         for v in vars::variables() {
             if let (Role::Input(input), Some(Start::Real(x))) = (v.role, &v.start) {
@@ -44,7 +45,9 @@ impl InputValues {
         }
         Self(values)
     }
+}
 
+impl InputValues {
     pub fn get(&self, input: Input) -> f64 {
         self.0[input.slot()]
     }
@@ -91,8 +94,9 @@ pub struct Parameters {
     pub gains: [Overridable<f64>; GainParameter::VARIANTS.len()],
 }
 
-impl Parameters {
-    pub fn start() -> Self {
+impl Default for Parameters {
+    /// The start values of the table.
+    fn default() -> Self {
         let start = |role| vars::by_role(role).start.clone();
         let real = |p| match start(Role::Gain(p)) {
             Some(Start::Real(x)) => x,
@@ -117,7 +121,9 @@ impl Parameters {
             gains: std::array::from_fn(|i| unset(real(GainParameter::VARIANTS[i]))),
         }
     }
+}
 
+impl Parameters {
     pub fn gain(&self, g: GainParameter) -> Overridable<f64> {
         self.gains[g as usize]
     }

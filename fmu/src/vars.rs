@@ -31,47 +31,28 @@ pub const CAPABILITIES: &[(&str, bool)] = &[
 ];
 
 /// Log categories declared in the modelDescription, with what each one carries.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Display, IntoStaticStr, EnumString, EnumMessage, VariantArray,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Display, IntoStaticStr, EnumString, EnumMessage, VariantArray)]
+#[rustfmt::skip]
 pub enum LogCategory {
-    #[strum(
-        serialize = "logEvents",
-        message = "state-machine transitions, configuration summary, FMU state save/restore"
-    )]
-    Events,
-    #[strum(serialize = "logStatusWarning", message = "warnings, e.g. the funnel constraint H reaching 0")]
-    StatusWarning,
-    #[strum(
-        serialize = "logStatusError",
-        message = "errors: illegal calls, bad values, invalid configuration (always logged)"
-    )]
-    StatusError,
-    #[strum(serialize = "logStatusFatal", message = "fatal errors: an internal panic (always logged)")]
-    StatusFatal,
-    #[strum(serialize = "logAll", message = "every message")]
-    All,
+    #[strum(serialize = "logEvents", message = "state-machine transitions, configuration summary, FMU state save/restore")] Events,
+    #[strum(serialize = "logStatusWarning", message = "warnings, e.g. the funnel constraint H reaching 0")] StatusWarning,
+    #[strum(serialize = "logStatusError", message = "errors: illegal calls, bad values, invalid configuration (always logged)")] StatusError,
+    #[strum(serialize = "logStatusFatal", message = "fatal errors: an internal panic (always logged)")] StatusFatal,
+    #[strum(serialize = "logAll", message = "every message")] All,
 }
 
 /// SI units used by the variables; each is declared in `<UnitDefinitions>` with its base-unit exponents.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Display, IntoStaticStr)]
+#[rustfmt::skip]
 pub enum Unit {
-    #[strum(serialize = "m")]
-    Metre,
-    #[strum(serialize = "m/s")]
-    MetrePerSecond,
-    #[strum(serialize = "m/s2")]
-    MetrePerSecondSquared,
-    #[strum(serialize = "rad")]
-    Radian,
-    #[strum(serialize = "rad/s")]
-    RadianPerSecond,
-    #[strum(serialize = "N")]
-    Newton,
-    #[strum(serialize = "N.m")]
-    NewtonMetre,
-    #[strum(serialize = "kg")]
-    Kilogram,
+    #[strum(serialize = "m")] Metre,
+    #[strum(serialize = "m/s")] MetrePerSecond,
+    #[strum(serialize = "m/s2")] MetrePerSecondSquared,
+    #[strum(serialize = "rad")] Radian,
+    #[strum(serialize = "rad/s")] RadianPerSecond,
+    #[strum(serialize = "N")] Newton,
+    #[strum(serialize = "N.m")] NewtonMetre,
+    #[strum(serialize = "kg")] Kilogram,
 }
 
 impl Unit {
@@ -281,50 +262,20 @@ pub enum Output {
 
 /// The Real parameters that override one scalar of the gains file. The name is the variable name and
 /// also the field path of the core's `ConfigError`, so a validation failure parses back into one.
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    Hash,
-    PartialOrd,
-    Ord,
-    Display,
-    IntoStaticStr,
-    EnumString,
-    EnumMessage,
-    VariantArray,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Display, EnumString, EnumMessage, VariantArray)]
+#[rustfmt::skip]
 pub enum GainParameter {
-    #[strum(serialize = "funnel.eta_max", message = "η_max of the funnel H = η_max − η² − eᵀMe (eq. 9)")]
-    EtaMax,
-    #[strum(serialize = "funnel.delta1", message = "δ1: lower bound η² ≥ δ1 (eq. 16c)")]
-    Delta1,
-    #[strum(serialize = "funnel.delta2", message = "δ2: near-boundary threshold H ≤ δ2 (eq. 16a)")]
-    Delta2,
-    #[strum(
-        serialize = "funnel.delta3",
-        message = "δ3: upper bound η² ≤ η_max − δ3 (eq. 16d); must exceed δ2 and e_min"
-    )]
-    Delta3,
-    #[strum(
-        serialize = "funnel.diameter0",
-        message = "initial funnel diameter η_max − η(t0)², in [δ3, η_max − δ1]"
-    )]
-    Diameter0,
-    #[strum(serialize = "funnel.e_min", message = "e_min: η is frozen while ‖e‖ ≤ e_min (eq. 16e)")]
-    EMin,
-    #[strum(serialize = "funnel.u_max", message = "u_max of ξ (eq. 18)")]
-    UMax,
-    #[strum(serialize = "funnel.u_min", message = "u_min of ξ (eq. 18)")]
-    UMin,
-    #[strum(serialize = "funnel.du_min", message = "Δu_min of ξ (eq. 18)")]
-    DuMin,
-    #[strum(serialize = "funnel.nu", message = "ν of λ_sat (eq. 13); must be < λmin(Q)")]
-    Nu,
-    #[strum(serialize = "vehicle.mass", message = "m̂, the vehicle mass the controller assumes")]
-    VehicleMass,
+    #[strum(serialize = "funnel.eta_max", message = "η_max of the funnel H = η_max − η² − eᵀMe (eq. 9)")] EtaMax,
+    #[strum(serialize = "funnel.delta1", message = "δ1: lower bound η² ≥ δ1 (eq. 16c)")] Delta1,
+    #[strum(serialize = "funnel.delta2", message = "δ2: near-boundary threshold H ≤ δ2 (eq. 16a)")] Delta2,
+    #[strum(serialize = "funnel.delta3", message = "δ3: upper bound η² ≤ η_max − δ3 (eq. 16d); must exceed δ2 and e_min")] Delta3,
+    #[strum(serialize = "funnel.diameter0", message = "initial funnel diameter η_max − η(t0)², in [δ3, η_max − δ1]")] Diameter0,
+    #[strum(serialize = "funnel.e_min", message = "e_min: η is frozen while ‖e‖ ≤ e_min (eq. 16e)")] EMin,
+    #[strum(serialize = "funnel.u_max", message = "u_max of ξ (eq. 18)")] UMax,
+    #[strum(serialize = "funnel.u_min", message = "u_min of ξ (eq. 18)")] UMin,
+    #[strum(serialize = "funnel.du_min", message = "Δu_min of ξ (eq. 18)")] DuMin,
+    #[strum(serialize = "funnel.nu", message = "ν of λ_sat (eq. 13); must be < λmin(Q)")] Nu,
+    #[strum(serialize = "vehicle.mass", message = "m̂, the vehicle mass the controller assumes")] VehicleMass,
 }
 
 /// The String parameters.
