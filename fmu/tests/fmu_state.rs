@@ -177,3 +177,98 @@ fn specific_blob_defects_are_named() {
     fmu.free_state(state);
     assert_eq!(ffi::fmi2SetFMUstate(fmu.c, std::ptr::null_mut()), ERROR);
 }
+
+/// From tests/python/test_fmu_state.py: fmi2GetFMUstate into a state it returned updates that state; the
+/// same state can be set twice; serializing is deterministic.
+#[test]
+fn a_reused_state_holds_the_new_content_and_serializing_is_deterministic() {
+    let mut fmu = warmed_up();
+    let state = fmu.get_state();
+    fmu.run(60, 40);
+    let mut reused = state;
+    assert_eq!(ffi::fmi2GetFMUstate(fmu.c, &mut reused), OK);
+    assert_eq!(reused, state, "updated in place");
+    let t = fmu.time;
+    let expected = fmu.run(100, 30);
+    for _ in 0..2 {
+        assert_eq!(ffi::fmi2SetFMUstate(fmu.c, state), OK);
+        fmu.time = t;
+        assert_eq!(bits(&expected), bits(&fmu.run(100, 30)), "the reused state is the later one");
+    }
+    let blob = fmu.serialize(state);
+    let (status, again) = fmu.deserialize(&blob);
+    assert_eq!(status, OK);
+    assert_eq!(fmu.serialize(again), blob, "the same state gives the same bytes");
+    fmu.free_state(again);
+    fmu.free_state(state);
+    assert!(fmu.messages(ERROR).is_empty(), "{:?}", fmu.log());
+}
+
+/// From tests/python/test_fmu_state.py: a classical, 2.5 kg state restored into a funnel instance and into
+/// an instantiated one flies as the classical 2.5 kg controller: the configuration travels with the state.
+#[test]
+fn a_restored_state_carries_its_configuration() {
+    let mut source = Fmu::new();
+    source.initialize(|f| {
+        assert_eq!(f.set_integer("controller", 2), OK);
+        assert_eq!(f.set_real("vehicle.mass", 2.5), OK);
+    });
+    source.run(0, 50);
+    let state = source.get_state();
+    let blob = source.serialize(state);
+    source.free_state(state);
+    let expected = source.run(50, 50);
+    let mut configured = Fmu::new();
+    configured.initialize(|_| {});
+    let fresh = Fmu::new();
+    for mut target in [configured, fresh] {
+        let (status, restored) = target.deserialize(&blob);
+        assert_eq!(status, OK);
+        assert_eq!(ffi::fmi2SetFMUstate(target.c, restored), OK, "{}", target.last_error());
+        target.free_state(restored);
+        target.time = source.time - 50.0 * H;
+        assert_eq!(bits(&expected), bits(&target.run(50, 50)));
+        assert_eq!(target.get_real("vehicle.mass"), 2.5);
+        assert_eq!(target.get_integer("controller"), 2);
+    }
+}
+
+/// From tests/python/test_fmu_state.py: whole-blob forgeries are refused with a logged error, and the
+/// instance then restores a good blob and continues bit-identically.
+#[test]
+fn forged_blobs_are_refused_and_a_good_one_still_restores() {
+    let mut fmu = warmed_up();
+    let state = fmu.get_state();
+    let blob = fmu.serialize(state);
+    fmu.free_state(state);
+    let t = fmu.time;
+    let expected = fmu.run(60, 20);
+    let n = blob.len();
+    let mut header_ff = blob.clone();
+    header_ff[..16].fill(0xff);
+    // A fixed xorshift sequence: reproducible "random bytes".
+    let mut x = 0x9e37_79b9_7f4a_7c15u64;
+    let random: Vec<u8> = (0..n)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x as u8
+        })
+        .collect();
+    for (label, bad) in
+        [("header set to 0xFF", header_ff), ("random bytes", random), ("all zeros", vec![0; n])]
+    {
+        fmu.clear_log();
+        let (status, st) = fmu.deserialize(&bad);
+        assert_eq!(status, ERROR, "{label}");
+        assert!(st.is_null() && !fmu.messages(ERROR).is_empty(), "{label}: refused without a log message");
+        assert_eq!(ffi::fmi2Reset(fmu.c), OK);
+        let (status, good) = fmu.deserialize(&blob);
+        assert_eq!(status, OK);
+        assert_eq!(ffi::fmi2SetFMUstate(fmu.c, good), OK);
+        fmu.free_state(good);
+        fmu.time = t;
+        assert_eq!(bits(&expected), bits(&fmu.run(60, 20)), "{label}: no bit-identical continuation");
+    }
+}

@@ -1,0 +1,528 @@
+//! The behaviour contract that tests/python/test_fmu_{illegal,inputs,lifecycle,timing}.py asserted through
+//! fmpy, asserted once here through the exported functions (each test names the Python test it replaces).
+mod common;
+
+use std::ffi::c_int;
+use std::path::PathBuf;
+use std::ptr::null;
+
+use common::*;
+use strum::VariantArray;
+use FunnelMRAC::ffi;
+use FunnelMRAC::vars::{self, LogCategory, Start, CAPABILITIES};
+
+/// The reference's start point (reference §2.1): the tracking marker at rest, level.
+const START_POINT: [f64; 13] = [0.0293, 0.0, -0.04925, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+const ORIGIN: [f64; 13] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+/// Per-motor thrust saturation of the X8 mixer, N (reference §3).
+const THRUST_MIN: f64 = 0.6275;
+const THRUST_MAX: f64 = 10.625;
+
+fn start_of(name: &str) -> f64 {
+    match vars::by_name(name).unwrap().start {
+        Some(Start::Real(x)) => x,
+        ref other => panic!("{name} has start {other:?}"),
+    }
+}
+
+fn repo_file(relative: &str) -> String {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join(relative);
+    path.canonicalize().unwrap().to_str().unwrap().to_string()
+}
+
+/// fmu_harness.assert_usable_after_reset: fmi2Reset, then a fresh run of 20 finite ticks.
+fn assert_usable_after_reset(fmu: &mut Fmu) {
+    assert_eq!(fmu.reset(), OK, "fmi2Reset: {}", fmu.last_error());
+    fmu.initialize(|_| {});
+    assert!(fmu.run(0, 20).iter().flatten().all(|x| x.is_finite()), "non-finite outputs after fmi2Reset");
+}
+
+/// The last error names `what`.
+fn assert_logged_error(fmu: &Fmu, what: &str) {
+    let errors = fmu.messages(ERROR);
+    assert!(errors.iter().any(|m| m.contains(what)), "no error naming {what:?}: {errors:?}");
+}
+
+fn hold(fmu: &Fmu, m: &[f64; 13]) {
+    assert_eq!(fmu.set_reals(&MEASUREMENT, m), OK);
+}
+
+/// test_fmu_illegal.py: do_step before / in initialization and after terminate, enter/exit twice,
+/// setupExperiment after initialization.
+#[test]
+fn illegal_call_sequences_are_logged_errors_and_reset_recovers() {
+    let mut fmu = Fmu::new();
+    assert_eq!(fmu.do_step(H), ERROR);
+    assert_logged_error(&fmu, "fmi2DoStep");
+    assert_usable_after_reset(&mut fmu);
+
+    assert_eq!(fmu.reset(), OK);
+    assert_eq!(fmu.setup(0.0, None), OK);
+    assert_eq!(fmu.enter(), OK);
+    hold(&fmu, &START_POINT);
+    assert_eq!(ffi::fmi2DoStep(fmu.c, 0.0, H, 0), ERROR, "doStep in initialization mode");
+    assert_logged_error(&fmu, "fmi2DoStep");
+    assert_usable_after_reset(&mut fmu);
+
+    fmu.run(20, 3);
+    assert_eq!(ffi::fmi2Terminate(fmu.c), OK);
+    assert_eq!(fmu.do_step(H), ERROR, "doStep after terminate");
+    assert_logged_error(&fmu, "fmi2DoStep");
+    assert_usable_after_reset(&mut fmu);
+
+    assert_eq!(fmu.exit(), ERROR, "exitInitializationMode twice");
+    assert_logged_error(&fmu, "fmi2ExitInitializationMode");
+    assert_usable_after_reset(&mut fmu);
+
+    assert_eq!(fmu.reset(), OK);
+    assert_eq!(fmu.setup(0.0, None), OK);
+    assert_eq!(fmu.enter(), OK);
+    assert_eq!(fmu.enter(), ERROR, "enterInitializationMode twice");
+    assert_logged_error(&fmu, "fmi2EnterInitializationMode");
+    assert_usable_after_reset(&mut fmu);
+
+    assert_eq!(fmu.setup(0.0, None), ERROR, "setupExperiment after initialization");
+    assert_logged_error(&fmu, "fmi2SetupExperiment");
+    assert_usable_after_reset(&mut fmu);
+}
+
+/// test_fmu_illegal.py::test_setting_a_fixed_parameter_after_initialization (every parameter type).
+#[test]
+fn fixed_parameters_are_refused_after_initialization_and_keep_their_value() {
+    let mut fmu = Fmu::new();
+    for name in ["funnel.eta_max", "vehicle.mass", "controller", "gains_file"] {
+        fmu.initialize(|_| {});
+        fmu.run(0, 2);
+        let status = match vars::by_name(name).unwrap().ty {
+            vars::VarType::Real => fmu.set_real(name, 0.5),
+            vars::VarType::Enumeration(_) => fmu.set_integer(name, 2),
+            _ => fmu.set_string(name, "/tmp/other.json"),
+        };
+        assert_eq!(status, ERROR, "{name}");
+        assert_logged_error(&fmu, name);
+        if name != "controller" && name != "gains_file" {
+            assert_eq!(fmu.get_real(name), start_of(name), "the rejected write changed {name}");
+        }
+        assert_usable_after_reset(&mut fmu);
+        assert_eq!(fmu.reset(), OK);
+    }
+}
+
+/// test_fmu_illegal.py: unknown value references, setting an output, outputs readable after an error.
+#[test]
+fn unknown_references_and_outputs_are_refused_and_outputs_stay_readable() {
+    let mut fmu = Fmu::new();
+    let bad = vars::variables().len() as u32;
+    for kind in ["getReal", "setReal", "getInteger", "getString"] {
+        fmu.initialize(|_| {});
+        let (mut x, mut i, mut s) = (0.0, 0, null::<std::ffi::c_char>());
+        let status = match kind {
+            "getReal" => ffi::fmi2GetReal(fmu.c, &bad, 1, &mut x),
+            "setReal" => ffi::fmi2SetReal(fmu.c, &bad, 1, &1.0),
+            "getInteger" => ffi::fmi2GetInteger(fmu.c, &bad, 1, &mut i),
+            _ => ffi::fmi2GetString(fmu.c, &bad, 1, &mut s),
+        };
+        assert_eq!(status, ERROR, "{kind}");
+        assert_logged_error(&fmu, &bad.to_string());
+        assert_usable_after_reset(&mut fmu);
+        assert_eq!(fmu.reset(), OK);
+    }
+
+    fmu.initialize(|_| {});
+    assert_eq!(fmu.set_real("motor.thrust[1]", 1.0), ERROR);
+    assert_logged_error(&fmu, "motor.thrust[1]");
+    assert_usable_after_reset(&mut fmu);
+
+    let before = fmu.run(20, 2).pop().unwrap();
+    assert_eq!(ffi::fmi2DoStep(fmu.c, fmu.time + 1.0, H, 0), ERROR, "a wrong communication point");
+    assert_eq!(bits(&[fmu.outputs()]), bits(&[before]), "a rejected doStep changed the outputs");
+    assert_usable_after_reset(&mut fmu);
+}
+
+/// test_fmu_illegal.py::test_wrong_guid_fails_to_instantiate_with_a_message: a correct GUID in the same
+/// process still works afterwards.
+#[test]
+fn a_wrong_guid_is_refused_and_the_right_one_still_works() {
+    let log = Fmu::instantiate("{00000000-0000-0000-0000-000000000000}", true).err().expect("NULL");
+    assert!(log.iter().any(|r| r.status == ERROR && r.message.contains("GUID")), "{log:?}");
+    let mut good = Fmu::new();
+    good.initialize(|_| {});
+    good.run(0, 3);
+}
+
+/// test_fmu_timing.py: communication points that do not match, step sizes that are not positive and
+/// finite, accumulated round-off, variable step sizes.
+#[test]
+fn communication_points_and_step_sizes_are_checked() {
+    let mut fmu = Fmu::new();
+    for offset in [-H, H, 1.0, -1e-3] {
+        fmu.initialize(|_| {});
+        fmu.run(0, 4);
+        hold(&fmu, &START_POINT);
+        assert_eq!(ffi::fmi2DoStep(fmu.c, fmu.time + offset, H, 0), ERROR, "offset {offset}");
+        assert_logged_error(&fmu, "fmi2DoStep");
+        assert_usable_after_reset(&mut fmu);
+        assert_eq!(fmu.reset(), OK);
+    }
+    for h in [0.0, -H, f64::NAN, f64::INFINITY] {
+        fmu.initialize(|_| {});
+        fmu.run(0, 2);
+        assert_eq!(ffi::fmi2DoStep(fmu.c, fmu.time, h, 0), ERROR, "h = {h}");
+        assert_logged_error(&fmu, "fmi2DoStep");
+        assert_usable_after_reset(&mut fmu);
+        assert_eq!(fmu.reset(), OK);
+    }
+    // Masters that accumulate t += h are a few ulps off k·h.
+    fmu.initialize(|_| {});
+    let mut t = 0.0;
+    for _ in 0..200 {
+        hold(&fmu, &START_POINT);
+        assert!(ffi::fmi2DoStep(fmu.c, t, H, 0) <= WARNING, "{}", fmu.last_error());
+        t += H;
+    }
+    hold(&fmu, &START_POINT);
+    assert!(ffi::fmi2DoStep(fmu.c, t * (1.0 + 1e-14), H * (1.0 - 1e-12), 0) <= WARNING);
+    assert!(fmu.outputs().iter().all(|x| x.is_finite()));
+
+    assert!(CAPABILITIES.contains(&("canHandleVariableCommunicationStepSize", true)));
+    assert_eq!(fmu.reset(), OK);
+    fmu.initialize(|_| {});
+    let mut t = 0.0;
+    for h in [H, 0.0025, 0.01, H, 0.001, 0.02] {
+        hold(&fmu, &START_POINT);
+        assert!(ffi::fmi2DoStep(fmu.c, t, h, 0) <= WARNING, "h = {h}: {}", fmu.last_error());
+        t += h;
+        assert!(fmu.outputs().iter().all(|x| x.is_finite()), "non-finite outputs after a step of {h} s");
+    }
+    hold(&fmu, &START_POINT);
+    assert_eq!(ffi::fmi2DoStep(fmu.c, t - 0.02, H, 0), ERROR, "the FMU tracked the variable steps");
+    fmu.time = 0.0;
+    assert_usable_after_reset(&mut fmu);
+}
+
+/// External command 1 m north, vehicle held at the origin: the Real outputs after 4 s of steps of `h`.
+fn fly_to_one_metre(h: f64) -> Vec<f64> {
+    let mut fmu = Fmu::new();
+    fmu.initialize(|f| {
+        hold(f, &ORIGIN);
+        assert_eq!(f.set_integer("reference", 2), OK);
+        assert_eq!(f.set_real("cmd.pos.x", 1.0), OK);
+    });
+    for _ in 0..(4.0 / h).round() as usize {
+        hold(&fmu, &ORIGIN);
+        assert!(fmu.do_step(h) <= WARNING, "doStep(h = {h}): {}", fmu.last_error());
+    }
+    fmu.outputs()
+}
+
+/// test_fmu_timing.py::test_a_long_communication_step_is_integrated_stably_or_refused: a step of n
+/// controller periods (inputs held) gives the result of n steps of 5 ms.
+#[test]
+fn a_long_communication_step_flies_like_its_controller_periods() {
+    let expected = fly_to_one_metre(H);
+    for h in [0.02, 0.1, 0.5] {
+        let got = fly_to_one_metre(h);
+        for (i, (g, e)) in got.iter().zip(&expected).enumerate() {
+            assert!((g - e).abs() <= 1e-12 + 1e-9 * e.abs(), "h = {h}: output {i} {g} vs {e}");
+        }
+    }
+}
+
+/// test_fmu_inputs.py: a non-finite input is refused naming it (also a cmd.* input in external mode).
+#[test]
+fn non_finite_inputs_are_refused_naming_the_variable() {
+    let mut fmu = Fmu::new();
+    for (name, value) in
+        [("pos.y", f64::NAN), ("vel.z", f64::INFINITY), ("quat.w", f64::NEG_INFINITY), ("omega.x", f64::NAN)]
+            .into_iter()
+            .chain([("pos.x", f64::NEG_INFINITY)])
+    {
+        fmu.initialize(|_| {});
+        fmu.run(0, 5);
+        hold(&fmu, &START_POINT);
+        assert_eq!(fmu.set_real(name, value), ERROR, "{name} = {value}");
+        assert_logged_error(&fmu, name);
+        assert_usable_after_reset(&mut fmu);
+        assert_eq!(fmu.reset(), OK);
+    }
+    fmu.initialize(|f| assert_eq!(f.set_integer("reference", 2), OK));
+    fmu.run(0, 2);
+    assert_eq!(fmu.set_real("cmd.pos.x", f64::NAN), ERROR);
+    assert_logged_error(&fmu, "cmd.pos.x");
+    assert_usable_after_reset(&mut fmu);
+}
+
+/// test_fmu_inputs.py::test_invalid_parameter_fails_initialization_naming_it (every case).
+#[test]
+fn every_invalid_parameter_fails_initialization_naming_it() {
+    let s = start_of;
+    let cases: Vec<(&str, Vec<(&str, f64)>, &str)> = vec![
+        ("delta3 equal to delta2", vec![("funnel.delta3", s("funnel.delta2"))], "funnel.delta3"),
+        ("delta3 below delta2", vec![("funnel.delta3", 0.5 * s("funnel.delta2"))], "funnel.delta3"),
+        ("delta2 not positive", vec![("funnel.delta2", 0.0)], "funnel.delta2"),
+        (
+            "eta_max not above delta1 + delta3",
+            vec![("funnel.eta_max", s("funnel.delta1") + s("funnel.delta3"))],
+            "funnel.eta_max",
+        ),
+        ("delta3 not above e_min", vec![("funnel.e_min", s("funnel.delta3") + 0.01)], "funnel.e_min"),
+        ("nu negative", vec![("funnel.nu", -0.01)], "funnel.nu"),
+        ("diameter0 outside its bounds", vec![("funnel.diameter0", s("funnel.eta_max"))], "funnel.diameter0"),
+        ("mass not positive", vec![("vehicle.mass", -2.0)], "vehicle.mass"),
+        ("eta_max NaN", vec![("funnel.eta_max", f64::NAN)], "funnel.eta_max"),
+        ("u_max infinite", vec![("funnel.u_max", f64::INFINITY)], "funnel.u_max"),
+    ];
+    for (case, values, named) in cases {
+        let mut fmu = Fmu::new();
+        assert_eq!(fmu.setup(0.0, None), OK);
+        // Reported by the setter (non-finite values) or by fmi2ExitInitializationMode.
+        let refused_by_setter = values.iter().any(|(n, v)| fmu.set_real(n, *v) == ERROR);
+        if !refused_by_setter {
+            assert_eq!(fmu.enter(), OK, "{case}");
+            hold(&fmu, &START_POINT);
+            assert_eq!(fmu.exit(), ERROR, "{case}");
+        }
+        assert_logged_error(&fmu, named);
+        assert_usable_after_reset(&mut fmu);
+    }
+}
+
+/// test_fmu_inputs.py::test_valid_parameter_override_changes_the_controller.
+#[test]
+fn a_heavier_vehicle_mass_asks_for_more_thrust() {
+    let mut nominal = Fmu::new();
+    nominal.initialize(|_| {});
+    let mut heavy = Fmu::new();
+    heavy.initialize(|f| assert_eq!(f.set_real("vehicle.mass", 3.0), OK));
+    assert_eq!(heavy.get_real("vehicle.mass"), 3.0);
+    let thrust = vars::by_name("u.thrust").unwrap().vr;
+    let column = real_output_vrs().iter().position(|v| *v == thrust).unwrap();
+    let (a, b) = (nominal.run(0, 20), heavy.run(0, 20));
+    assert!(b[19][column] > a[19][column] + 5.0, "3 kg vs 2.025 kg: {} vs {}", b[19][column], a[19][column]);
+}
+
+fn exit_with_file(name: &str, path: &str) -> Fmu {
+    let fmu = Fmu::new();
+    assert_eq!(fmu.set_string(name, path), OK);
+    assert_eq!(ffi::fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0), OK);
+    assert_eq!(fmu.enter(), OK);
+    hold(&fmu, &START_POINT);
+    assert_eq!(fmu.exit(), ERROR, "{name} = {path}");
+    fmu
+}
+
+/// test_fmu_inputs.py: missing files, broken JSON and a gains file of the wrong shape name the file.
+#[test]
+fn bad_gains_and_mission_files_are_errors_naming_the_file() {
+    let dir = std::env::temp_dir().join(format!("fmu-contract-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let broken = dir.join("broken.json");
+    std::fs::write(&broken, "{\"funnel\": {\"eta_max\": 0.45,").unwrap();
+    let wrong = dir.join("mission-as-gains.json");
+    std::fs::copy(repo_file("config/missions/lemniscate.json"), &wrong).unwrap();
+    for name in ["gains_file", "mission_file"] {
+        for (path, what) in
+            [(dir.join("does-not-exist.json"), "does-not-exist.json"), (broken.clone(), "broken.json")]
+        {
+            let mut fmu = exit_with_file(name, path.to_str().unwrap());
+            assert_logged_error(&fmu, what);
+            assert_usable_after_reset(&mut fmu);
+        }
+    }
+    let mut fmu = exit_with_file("gains_file", wrong.to_str().unwrap());
+    assert_logged_error(&fmu, "mission-as-gains.json");
+    assert_usable_after_reset(&mut fmu);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// test_fmu_inputs.py::test_explicit_default_files_match_the_built_in_defaults.
+#[test]
+fn the_shipped_files_given_by_path_fly_like_the_defaults() {
+    let mut builtin = Fmu::new();
+    builtin.initialize(|_| {});
+    let mut explicit = Fmu::new();
+    explicit.initialize(|f| {
+        assert_eq!(f.set_string("gains_file", &repo_file("config/gains/funnel.json")), OK);
+        assert_eq!(f.set_string("mission_file", &repo_file("config/missions/lemniscate.json")), OK);
+    });
+    assert_eq!(bits(&builtin.run(0, 100)), bits(&explicit.run(0, 100)));
+}
+
+/// test_fmu_lifecycle.py: full run, thrust band, terminate, reset, second run; reset from step mode;
+/// no call worse than Warning and every Warning logged under logStatusWarning.
+#[test]
+fn runs_repeat_bit_identically_after_reset_within_the_thrust_band() {
+    let mut fmu = Fmu::new();
+    fmu.initialize(|_| {});
+    let first = fmu.outputs();
+    assert!(first.iter().all(|x| x.is_finite()));
+    let run1 = fmu.run(0, 200);
+    assert!(run1.iter().flatten().all(|x| x.is_finite()));
+    let motors: Vec<usize> = (1..=8)
+        .map(|m| real_output_vrs().iter().position(|v| *v == vr(&format!("motor.thrust[{m}]"))).unwrap())
+        .collect();
+    for row in &run1 {
+        for &m in &motors {
+            assert!((THRUST_MIN - 1e-12..=THRUST_MAX + 1e-12).contains(&row[m]), "motor thrust {}", row[m]);
+        }
+    }
+    assert_eq!(ffi::fmi2Terminate(fmu.c), OK);
+    assert!(fmu.outputs().iter().all(|x| x.is_finite()), "outputs stay readable after fmi2Terminate");
+    assert_eq!(fmu.reset(), OK);
+    fmu.initialize(|_| {});
+    assert_eq!(bits(&[fmu.outputs()]), bits(&[first]));
+    assert_eq!(bits(&fmu.run(0, 200)), bits(&run1), "second run after fmi2Reset");
+    assert!(fmu.messages(ERROR).is_empty() && fmu.messages(FATAL).is_empty());
+    let warned = fmu.log().iter().filter(|r| r.status == WARNING).all(|r| r.category == "logStatusWarning");
+    assert!(warned, "a warning outside logStatusWarning");
+    // Reset in step mode, without fmi2Terminate.
+    fmu.run(200, 50);
+    assert_eq!(fmu.reset(), OK);
+    fmu.initialize(|_| {});
+    assert_eq!(bits(&fmu.run(0, 50)), bits(&run1[..50]), "run after a reset in step mode");
+}
+
+/// test_fmu_lifecycle.py: reset restores a parameter's start value; free right after instantiate;
+/// inputs and parameters read their start values in initialization mode; startTime ≠ 0.
+#[test]
+fn start_values_reset_and_read_back_in_initialization_mode() {
+    let mut fmu = Fmu::new();
+    let u_max = start_of("funnel.u_max");
+    assert_eq!(fmu.set_real("funnel.u_max", u_max + 5.0), OK);
+    fmu.initialize(|_| {});
+    assert_eq!(fmu.get_real("funnel.u_max"), u_max + 5.0);
+    assert_eq!(fmu.reset(), OK);
+    assert_eq!(fmu.get_real_in_init("funnel.u_max"), u_max, "fmi2Reset restores the start value");
+    for v in vars::variables() {
+        if let (Some(Start::Real(x)), vars::Causality::Input | vars::Causality::Parameter) =
+            (&v.start, v.causality)
+        {
+            assert_eq!(fmu.get_real(&v.name), *x, "{} in initialization mode", v.name);
+        }
+    }
+    let _ = fmu.get_integer("funnel.case");
+
+    let quiet = Fmu::new();
+    assert!(quiet.log().is_empty() || quiet.messages(ERROR).is_empty());
+    drop(quiet); // fmi2FreeInstance right after fmi2Instantiate
+
+    let mut later = Fmu::new();
+    assert_eq!(later.setup(3.0, None), OK);
+    assert_eq!(later.enter(), OK);
+    hold(&later, &START_POINT);
+    assert!(later.exit() <= WARNING);
+    for _ in 0..20 {
+        hold(&later, &START_POINT);
+        assert!(later.do_step(H) <= WARNING);
+        assert!(later.outputs().iter().all(|x| x.is_finite()));
+    }
+    assert!(later.messages(ERROR).is_empty());
+}
+
+/// A run at the start point in mission mode (the funnel is violated at ≈ 0.29 s: a warning), then a
+/// refused step (an error); the categories logged.
+fn categories_logged(fmu: &mut Fmu) -> std::collections::BTreeSet<String> {
+    fmu.clear_log();
+    fmu.initialize(|f| hold(f, &START_POINT));
+    for _ in 0..80 {
+        hold(fmu, &START_POINT);
+        assert!(fmu.do_step(H) <= WARNING);
+    }
+    assert_eq!(ffi::fmi2DoStep(fmu.c, 99.0, H, 0), ERROR);
+    fmu.log().into_iter().map(|r| r.category).collect()
+}
+
+/// test_fmu_lifecycle.py: declared categories, fmi2SetDebugLogging per category and with none, unknown
+/// categories, logging off (at instantiation or later) silences everything below Error, logAll logs,
+/// and (on, list) / (off, list) select exactly the categories of FMI 2.0.5 §2.1.5.
+#[test]
+fn debug_logging_selects_exactly_the_categories_of_the_standard() {
+    let names: Vec<&str> = LogCategory::VARIANTS.iter().map(|c| c.into()).collect();
+    for required in ["logStatusError", "logStatusWarning", "logEvents", "logAll"] {
+        assert!(names.contains(&required), "{required} is not declared");
+    }
+    let fmu = Fmu::new();
+    for name in &names {
+        let c = std::ffi::CString::new(*name).unwrap();
+        assert_eq!(ffi::fmi2SetDebugLogging(fmu.c, 1, 1, &c.as_ptr()), OK, "{name}");
+    }
+    assert_eq!(ffi::fmi2SetDebugLogging(fmu.c, 1, 0, null()), OK);
+    assert_eq!(ffi::fmi2SetDebugLogging(fmu.c, 0, 0, null()), OK);
+    let nope = std::ffi::CString::new("noSuchCategory").unwrap();
+    assert_eq!(ffi::fmi2SetDebugLogging(fmu.c, 1, 1, &nope.as_ptr()), ERROR);
+    assert_logged_error(&fmu, "noSuchCategory");
+
+    for off_at_instantiation in [true, false] {
+        let mut quiet = Fmu::instantiate(vars::guid(), !off_at_instantiation).unwrap();
+        if !off_at_instantiation {
+            assert_eq!(ffi::fmi2SetDebugLogging(quiet.c, 0, 0, null()), OK);
+        }
+        quiet.clear_log();
+        quiet.initialize(|_| {});
+        quiet.run(0, 20);
+        assert_eq!(ffi::fmi2Terminate(quiet.c), OK);
+        assert_eq!(quiet.reset(), OK);
+        let chatty: Vec<_> = quiet.log().into_iter().filter(|r| r.status < ERROR).collect();
+        assert!(chatty.is_empty(), "logging is off, yet the FMU logged {chatty:?}");
+    }
+
+    let all = std::ffi::CString::new("logAll").unwrap();
+    let mut loud = Fmu::new();
+    assert_eq!(ffi::fmi2SetDebugLogging(loud.c, 1, 1, &all.as_ptr()), OK);
+    loud.initialize(|_| {});
+    loud.run(0, 5);
+    assert!(!loud.log().is_empty(), "with logAll on, a full run logged nothing");
+
+    type Case = (bool, &'static [&'static str], &'static [&'static str], &'static [&'static str]);
+    let cases: [Case; 4] = [
+        (true, &["logStatusError"], &["logStatusError"], &["logStatusError"]),
+        (true, &["logEvents"], &["logEvents", "logStatusError"], &["logEvents"]),
+        (true, &[], &["logEvents", "logStatusWarning", "logStatusError"], &["logEvents", "logStatusWarning"]),
+        (false, &["logEvents"], &["logStatusWarning", "logStatusError"], &["logStatusWarning"]),
+    ];
+    for (on, categories, allowed, required) in cases {
+        let mut fmu = Fmu::new();
+        let c: Vec<_> = categories.iter().map(|n| std::ffi::CString::new(*n).unwrap()).collect();
+        let ptrs: Vec<_> = c.iter().map(|c| c.as_ptr()).collect();
+        let p = if ptrs.is_empty() { null() } else { ptrs.as_ptr() };
+        assert_eq!(ffi::fmi2SetDebugLogging(fmu.c, c_int::from(on), ptrs.len(), p), OK);
+        let logged = categories_logged(&mut fmu);
+        assert!(logged.iter().all(|l| allowed.contains(&l.as_str())), "({on}, {categories:?}): {logged:?}");
+        assert!(required.iter().all(|r| logged.contains(*r)), "({on}, {categories:?}): {logged:?}");
+    }
+}
+
+/// test_fmu_lifecycle.py: unsupported optional functions and the status inquiry.
+#[test]
+fn unsupported_functions_and_status_kinds_say_why() {
+    let mut fmu = Fmu::new();
+    fmu.initialize(|_| {});
+    let (out, inp) = (vr("motor.thrust[1]"), vr("pos.x"));
+    let (mut x, order) = (0.0, 1);
+    let calls: [(&str, c_int); 4] = [
+        (
+            "fmi2GetDirectionalDerivative",
+            ffi::fmi2GetDirectionalDerivative(fmu.c, &out, 1, &inp, 1, &1.0, &mut x),
+        ),
+        ("fmi2SetRealInputDerivatives", ffi::fmi2SetRealInputDerivatives(fmu.c, &inp, 1, &order, &0.0)),
+        ("fmi2GetRealOutputDerivatives", ffi::fmi2GetRealOutputDerivatives(fmu.c, &out, 1, &order, &mut x)),
+        ("fmi2CancelStep", ffi::fmi2CancelStep(fmu.c)),
+    ];
+    for (name, status) in calls {
+        assert_eq!(status, ERROR, "{name}");
+        assert_logged_error(&fmu, name);
+    }
+    fmu.time = 0.0;
+    assert_usable_after_reset(&mut fmu);
+    fmu.run(20, 10);
+    let mut last = 0.0;
+    assert_eq!(ffi::fmi2GetRealStatus(fmu.c, 2, &mut last), OK);
+    assert!((last - 30.0 * H).abs() < 1e-12, "{last}");
+    let (mut status, mut i, mut s) = (0, 0, null());
+    fmu.clear_log();
+    assert_eq!(ffi::fmi2GetStatus(fmu.c, 0, &mut status), DISCARD);
+    assert_eq!(ffi::fmi2GetStringStatus(fmu.c, 1, &mut s), DISCARD);
+    assert_eq!(ffi::fmi2GetIntegerStatus(fmu.c, 0, &mut i), DISCARD);
+    assert_eq!(fmu.log().len(), 3, "each Discard says why");
+    fmu.run(30, 2);
+}
