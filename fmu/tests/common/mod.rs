@@ -70,7 +70,7 @@ pub fn resources_dir() -> PathBuf {
     static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let dir = std::env::temp_dir()
-        .join(format!("funnel mrac fmu test {} {n}", std::process::id()))
+        .join(format!("funnel mrac fmu test, 100% odd & ü {} {n}", std::process::id()))
         .join("resources");
     for (path, bytes) in resource_files() {
         let target = dir.join(path);
