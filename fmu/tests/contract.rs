@@ -526,3 +526,129 @@ fn unsupported_functions_and_status_kinds_say_why() {
     assert_eq!(fmu.log().len(), 3, "each Discard says why");
     fmu.run(30, 2);
 }
+
+/// The controller's mass estimate times gravity: the hover thrust, N.
+const HOVER_THRUST: f64 = 2.025 * 9.80665;
+
+fn command(fmu: &Fmu, position: [f64; 3], yaw: f64) {
+    let names = ["cmd.pos.x", "cmd.pos.y", "cmd.pos.z", "cmd.vel.x", "cmd.vel.y", "cmd.vel.z"];
+    let values = [position[0], position[1], position[2], 0.0, 0.0, 0.0];
+    assert_eq!(fmu.set_reals(&names, &values), OK);
+    assert_eq!(fmu.set_reals(&["cmd.acc.x", "cmd.acc.y", "cmd.acc.z", "cmd.yaw"], &[0.0, 0.0, 0.0, yaw]), OK);
+}
+
+/// `n` ticks with the measurement held at `m`; each tick's Real outputs.
+fn held(fmu: &mut Fmu, m: &[f64; 13], n: usize) -> Vec<Vec<f64>> {
+    (0..n)
+        .map(|_| {
+            hold(fmu, m);
+            assert!(fmu.do_step(H) <= WARNING, "{}", fmu.last_error());
+            fmu.outputs()
+        })
+        .collect()
+}
+
+fn columns(names: &[&str]) -> Vec<usize> {
+    let outputs = real_output_vrs();
+    names.iter().map(|n| outputs.iter().position(|v| *v == vr(n)).unwrap()).collect()
+}
+
+fn external(fmu: &mut Fmu, m: [f64; 13], position: [f64; 3], yaw: f64) {
+    fmu.initialize(|f| {
+        assert_eq!(f.set_integer("reference", 2), OK);
+        hold(f, &m);
+        command(f, position, yaw);
+    });
+}
+
+/// From test_fmu_simulate.py: measurement, command and x_ref(0) at the origin give e ≡ 0, so the thrust is
+/// m̂·g shared equally and the moments vanish.
+#[test]
+fn an_external_zero_command_at_the_origin_is_a_hover() {
+    let mut fmu = Fmu::new();
+    external(&mut fmu, ORIGIN, [0.0; 3], 0.0);
+    let rows = held(&mut fmu, &ORIGIN, 400);
+    let user = columns(&[
+        "user.pos.x",
+        "user.pos.y",
+        "user.pos.z",
+        "user.vel.x",
+        "user.vel.y",
+        "user.vel.z",
+        "user.yaw",
+    ]);
+    let motors: Vec<String> = (1..=8).map(|m| format!("motor.thrust[{m}]")).collect();
+    let motors = columns(&motors.iter().map(String::as_str).collect::<Vec<_>>());
+    let [error, thrust] = columns(&["error.norm", "u.thrust"])[..] else { unreachable!() };
+    for row in &rows {
+        assert!(row.iter().all(|x| x.is_finite()));
+        assert!(user.iter().all(|&c| row[c] == 0.0), "user.* must equal cmd.* = 0");
+        assert!(row[error].abs() < 1e-12, "x_ref left the origin");
+        assert!((row[thrust] / HOVER_THRUST - 1.0).abs() < 1e-6, "u.thrust {} N", row[thrust]);
+        assert!(motors.iter().all(|&c| (row[c] / (HOVER_THRUST / 8.0) - 1.0).abs() < 1e-3));
+        assert!(columns(&["u.moment.x", "u.moment.y", "u.moment.z"]).iter().all(|&c| row[c].abs() < 1e-9));
+    }
+}
+
+/// From test_fmu_simulate.py: held at the start point and commanded to stay there, x_ref converges onto
+/// the command, the thrust settles near m̂·g and the mixer keeps the total.
+#[test]
+fn an_external_constant_command_is_approached() {
+    let start = [START_POINT[0], START_POINT[1], START_POINT[2]];
+    let mut fmu = Fmu::new();
+    external(&mut fmu, START_POINT, start, 0.0);
+    let rows = held(&mut fmu, &START_POINT, 800);
+    let user = columns(&[
+        "user.pos.x",
+        "user.pos.y",
+        "user.pos.z",
+        "user.vel.x",
+        "user.vel.y",
+        "user.vel.z",
+        "user.yaw",
+    ]);
+    let want = [start[0], start[1], start[2], 0.0, 0.0, 0.0, 0.0];
+    let requested: Vec<String> = (1..=8).map(|m| format!("motor.requested[{m}]")).collect();
+    let requested = columns(&requested.iter().map(String::as_str).collect::<Vec<_>>());
+    let thrust = columns(&["u.thrust"])[0];
+    for row in &rows {
+        assert!(row.iter().all(|x| x.is_finite()));
+        assert_eq!(user.iter().map(|&c| row[c]).collect::<Vec<_>>(), want, "user.* must equal cmd.*");
+        let total: f64 = requested.iter().map(|&c| row[c]).sum();
+        assert!(
+            (total - row[thrust]).abs() <= 1e-9 + 1e-9 * row[thrust].abs(),
+            "Σ motor.requested ≠ u.thrust"
+        );
+    }
+    let last = rows.last().unwrap();
+    assert!(
+        (last[thrust] - HOVER_THRUST).abs() < 0.1 * HOVER_THRUST,
+        "u.thrust {} N after 4 s",
+        last[thrust]
+    );
+    let reference = columns(&["ref.pos.x", "ref.pos.y", "ref.pos.z"]);
+    let gap = reference.iter().zip(start).map(|(&c, s)| (last[c] - s).powi(2)).sum::<f64>().sqrt();
+    let norm = start.iter().map(|s| s * s).sum::<f64>().sqrt();
+    assert!(gap < 0.5 * norm, "x_ref did not converge toward the command: gap {gap} m");
+}
+
+/// From test_fmu_simulate.py: the command is followed as given, a new one at the next step; with
+/// reference = mission the cmd.* inputs have no effect.
+#[test]
+fn external_commands_are_followed_and_ignored_in_mission_mode() {
+    let mut fmu = Fmu::new();
+    external(&mut fmu, START_POINT, [0.2, -0.1, -0.5], 0.3);
+    let user = columns(&["user.pos.x", "user.pos.y", "user.pos.z", "user.yaw"]);
+    for row in held(&mut fmu, &START_POINT, 100) {
+        assert_eq!(user.iter().map(|&c| row[c]).collect::<Vec<_>>(), [0.2, -0.1, -0.5, 0.3]);
+    }
+    command(&fmu, [0.0, 0.0, -1.0], -0.2);
+    let row = held(&mut fmu, &START_POINT, 1).pop().unwrap();
+    assert_eq!(user.iter().map(|&c| row[c]).collect::<Vec<_>>(), [0.0, 0.0, -1.0, -0.2]);
+
+    let mut plain = Fmu::new();
+    plain.initialize(|_| {});
+    let mut noisy = Fmu::new();
+    noisy.initialize(|f| command(f, [5.0, 5.0, -5.0], 1.0));
+    assert_eq!(bits(&plain.run(0, 50)), bits(&noisy.run(0, 50)));
+}

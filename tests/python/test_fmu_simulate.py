@@ -1,38 +1,22 @@
-"""Whole runs: fmpy.simulate_fmu on the DefaultExperiment, the three controllers, the external reference."""
+"""Whole runs through fmpy: simulate_fmu on the DefaultExperiment and the three controllers, the fmpy CLI."""
 
 from __future__ import annotations
 
 import subprocess
 import sys
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
 from fmu_harness import (
-    CMD_ACCELERATION,
-    CMD_POSITION,
-    CMD_VELOCITY,
-    CMD_YAW,
-    HOVER_THRUST,
     MOTOR_COMMAND,
-    MOTOR_REQUESTED,
     MOTOR_THRUST,
-    ORIGIN,
-    REF_POSITION,
-    START_POSITION,
     STEP_SIZE,
     STOP_TIME,
     THRUST_MAX,
     THRUST_MIN,
-    USER_POSITION,
-    USER_VELOCITY,
-    USER_YAW,
     FmuInfo,
-    Instance,
-    run_steps,
-    set_origin,
 )
 
 
@@ -122,106 +106,6 @@ def test_the_other_controllers_run_the_default_experiment(
         # The inputs stay at their start values (x = 0), so K̂x (driven by x) cannot move; Θ̂ and K̂r do.
         assert result["adapt.norm.Theta"].max() > 0.0, "classical MRAC never adapted Θ̂"
         assert result["adapt.norm.Kr"].max() > 0.0, "classical MRAC never adapted K̂r"
-
-
-def _external(
-    inst: Instance, cmd_position: tuple[float, float, float], yaw: float
-) -> None:
-    values = dict(zip(CMD_POSITION, cmd_position, strict=True))
-    values |= {n: 0.0 for n in CMD_VELOCITY + CMD_ACCELERATION}
-    values[CMD_YAW] = yaw
-    inst.set_reals(values)
-
-
-def test_external_zero_command_at_the_origin_is_a_hover(
-    instance: Instance, fmu_info: FmuInfo
-) -> None:
-    """Measurement, command and x_ref(0) all at the origin: e ≡ 0, so the thrust is m̂·g, shared equally."""
-
-    def in_init(inst: Instance) -> None:
-        set_origin(inst)
-        _external(inst, ORIGIN, 0.0)
-
-    instance.initialize(parameters={"reference": "external"}, in_init=in_init)
-    rows = run_steps(instance, 400, hold=set_origin)  # 2 s
-    assert np.isfinite(rows).all()
-    col = fmu_info.columns
-    user = rows[:, col(USER_POSITION + USER_VELOCITY + (USER_YAW,))]
-    assert (user == 0.0).all(), f"user.* must equal cmd.* = 0; got {user[-1]}"
-    assert np.abs(rows[:, col(("error.norm",))]).max() < 1e-12, "x_ref left the origin"
-    u = rows[:, col(("u.thrust",))[0]]
-    assert np.allclose(u, HOVER_THRUST, rtol=1e-6), (
-        f"u.thrust {u.min()}…{u.max()} N in a perfect hover, m̂·g = {HOVER_THRUST:.4f} N"
-    )
-    thrust = rows[:, col(MOTOR_THRUST)]
-    assert np.allclose(thrust, HOVER_THRUST / 8, rtol=1e-3), (
-        f"per-motor thrusts {thrust[-1]} N in a perfect hover, m̂·g/8 = {HOVER_THRUST / 8:.4f} N each"
-    )
-    moments = rows[:, col(("u.moment.x", "u.moment.y", "u.moment.z"))]
-    assert np.abs(moments).max() < 1e-9, (
-        f"body moments {moments[-1]} N·m in a level hover"
-    )
-
-
-def test_external_constant_command_from_the_start_point(
-    instance: Instance, fmu_info: FmuInfo
-) -> None:
-    """The vehicle held at the start point, commanded to stay there: x_ref converges onto the command."""
-
-    def in_init(inst: Instance) -> None:
-        _external(inst, START_POSITION, 0.0)
-
-    instance.initialize(parameters={"reference": "external"}, in_init=in_init)
-    rows = run_steps(instance, 800)  # 4 s at the start point; cmd stays as set
-    assert np.isfinite(rows).all()
-    col = fmu_info.columns
-    user = rows[:, col(USER_POSITION + USER_VELOCITY + (USER_YAW,))]
-    want = np.array([*START_POSITION, 0.0, 0.0, 0.0, 0.0])
-    assert (user == want).all(), f"user.* must equal cmd.*; got {user[-1]}"
-    u = rows[:, col(("u.thrust",))[0]]
-    assert abs(u[-1] - HOVER_THRUST) < 0.1 * HOVER_THRUST, (
-        f"u.thrust {u[-1]} N after 4 s at the commanded point, m̂·g = {HOVER_THRUST:.2f}"
-    )
-    requested = rows[:, col(MOTOR_REQUESTED)].sum(axis=1)
-    assert np.allclose(requested, u, rtol=1e-9, atol=1e-9), (
-        "Σ motor.requested must equal u.thrust (the mixer keeps the total)"
-    )
-    gap = np.linalg.norm(rows[:, col(REF_POSITION)] - np.array(START_POSITION), axis=1)
-    assert gap[-1] < 0.5 * np.linalg.norm(START_POSITION), (
-        f"x_ref did not converge toward the command: gap {gap[0]} → {gap[-1]} m"
-    )
-
-
-def test_external_command_is_followed_as_given(
-    instance: Instance, fmu_info: FmuInfo
-) -> None:
-    def in_init(inst: Instance) -> None:
-        _external(inst, (0.2, -0.1, -0.5), 0.3)
-
-    instance.initialize(parameters={"reference": "external"}, in_init=in_init)
-    rows = run_steps(instance, 100)
-    assert np.isfinite(rows).all()
-    col = fmu_info.columns
-    assert (rows[:, col(USER_POSITION)] == np.array([0.2, -0.1, -0.5])).all()
-    assert (rows[:, col((USER_YAW,))] == 0.3).all()
-    # A new command mid-run is taken at the next step.
-    _external(instance, (0.0, 0.0, -1.0), -0.2)
-    rows = run_steps(instance, 1)
-    assert (rows[0, col(USER_POSITION)] == np.array([0.0, 0.0, -1.0])).all()
-    assert rows[0, col((USER_YAW,))[0]] == -0.2
-
-
-def test_mission_mode_ignores_the_cmd_inputs(
-    make_instance: Callable[..., Instance],
-) -> None:
-    plain = make_instance()
-    plain.initialize()
-    noisy = make_instance()
-    noisy.initialize(in_init=lambda inst: _external(inst, (5.0, 5.0, -5.0), 1.0))
-    a, b = run_steps(plain, 50, seed=1), run_steps(noisy, 50, seed=1)
-    assert np.array_equal(a, b), (
-        "with reference = mission the cmd.* inputs must have no effect"
-    )
 
 
 def test_simulate_fmu_accepts_start_values_for_inputs(fmu_path: Path) -> None:
