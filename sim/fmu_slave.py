@@ -141,6 +141,16 @@ class FmuError(RuntimeError):
 
 
 @dataclass(frozen=True)
+class LogRecord:
+    """One call of the FMU's logger (the message already printf-formatted by fmpy's proxy)."""
+
+    status: int
+    instance: str
+    category: str
+    message: str
+
+
+@dataclass(frozen=True)
 class Variable:
     name: str
     vr: int
@@ -201,6 +211,7 @@ class FmuSlave:
         self.instance_name = instance_name
         self.log = logging.getLogger(logger_name)
         self.messages: deque[str] = deque(maxlen=keep_messages)
+        self.records: deque[LogRecord] = deque(maxlen=keep_messages)
         self.variables: dict[str, Variable] = {}
         for v in self.model_description.modelVariables:
             items = None
@@ -276,6 +287,7 @@ class FmuSlave:
         self, _env: int, status: int, instance: str, category: str, text: str
     ) -> None:
         self.messages.append(f"[{category}] {text}" if category else text)
+        self.records.append(LogRecord(status, instance, category, text))
         level = _LEVEL[status] if 0 <= status < len(_LEVEL) else logging.ERROR
         self.log.log(
             level, "%s [%s] %s", instance or self.instance_name, category, text
@@ -354,6 +366,10 @@ class FmuSlave:
 
     def terminate(self) -> None:
         self._call("terminate")
+
+    def reset(self) -> None:
+        """``fmi2Reset``: back to the instantiated state with every start value."""
+        self._call("reset")
 
     def close(self) -> None:
         """Free the instance (if any), unload the library and remove the extracted archive. Idempotent."""

@@ -6,10 +6,11 @@ from __future__ import annotations
 import shutil
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
 
 import pytest
-from fmu_harness import FMU_PATH, FmuInfo, Instance, load_fmu_info
+from fmu_harness import FMU_PATH, FmuInfo, load_fmu_info
+
+from sim.fmu_slave import FmuSlave
 
 
 @pytest.fixture(scope="session")
@@ -32,23 +33,18 @@ def fmu_info(
 
 
 @pytest.fixture
-def make_instance(fmu_info: FmuInfo) -> Iterator[Callable[..., Instance]]:
-    """Factory for instances with a capturing logger; every instance is freed at teardown."""
-    made: list[Instance] = []
+def make_instance(fmu_path: Path) -> Iterator[Callable[..., FmuSlave]]:
+    """Factory for instantiated FMUs (logging on, every message kept in ``records``); closed at teardown."""
+    made: list[FmuSlave] = []
 
-    def factory(
-        name: str | None = None, *, info: FmuInfo | None = None, **kwargs: Any
-    ) -> Instance:
-        inst = Instance(info or fmu_info, name, **kwargs)
-        made.append(inst)
-        return inst
+    def factory(name: str = "test") -> FmuSlave:
+        slave = FmuSlave(
+            fmu_path, instance_name=name, validate=False, keep_messages=10_000
+        )
+        made.append(slave)
+        slave.instantiate(logging_on=True)
+        return slave
 
     yield factory
-    for inst in reversed(made):
-        inst.free()
-
-
-@pytest.fixture
-def instance(make_instance: Callable[..., Instance]) -> Instance:
-    """One instantiated instance (logging on), not yet initialized."""
-    return make_instance()
+    for slave in reversed(made):
+        slave.close()

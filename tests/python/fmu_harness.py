@@ -1,74 +1,29 @@
-"""A light harness for driving ``build/FunnelMRAC.fmu`` through fmpy's ``FMU2Slave``.
+"""Helpers for the Python FMU suites, which keep only what third-party importers show (fmpy validate and
+simulate, fmutool, libcosim, instances in threads through ctypes); the behaviour contract is tested once,
+in Rust (fmu/tests).
 
-What it gives the tests:
-
-* :func:`load_fmu_info` extracts the FMU once, reads its modelDescription and maps names to value references
-  (the session fixture ``fmu_info`` in ``conftest.py`` calls it and *fails* when the FMU has not been built);
-* :class:`Instance` wraps one FMU instance with a capturing logger (every ``fmi2CallbackLogger`` call lands
-  in ``Instance.log``) and remembers the status of every FMI call;
-* :func:`set_start_point` sets the reference's start measurement, :func:`run_steps` steps and records all Real
-  outputs.
-
-The variable names are the interface contract of issue 3 (``pos.x`` … ``omega.z``, ``motor.thrust[1]`` …); the
-value references always come from the modelDescription.
-
-fmpy's native logger proxy (``fmpy.logging.addLoggerProxy``) keeps *one* process-wide Python logger, so the
-harness shares the master's router (``sim.fmu_slave.LOG_ROUTER``), which dispatches each message by its
-``componentEnvironment`` (a per-instance id put into the callback struct); each :class:`Instance` registers a sink
-that appends to its own ``log``. Messages that arrive without a known environment go to ``LOG_ROUTER.orphans``.
+* :func:`load_fmu_info` extracts the FMU once and reads its modelDescription (the session fixture ``fmu_info``
+  in ``conftest.py`` calls it and *fails* when the FMU has not been built);
+* instances are the product's one FMU wrapper, :class:`sim.fmu_slave.FmuSlave` (fixture ``make_instance``);
+  :func:`initialize` and :func:`run_steps` drive one through a run.
 """
 
 from __future__ import annotations
 
-import ctypes
-import itertools
 import math
-import os
-import shutil
-import subprocess
-import sys
 import tempfile
-import threading
 import zipfile
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from enum import IntEnum
 from pathlib import Path
-from typing import Any, Self
 
 import numpy as np
 from fmpy import read_model_description
-from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave
-from fmpy.logging import addLoggerProxy
 from fmpy.model_description import ModelDescription, ModelVariable
 
-from sim.fmu_slave import LOG_ROUTER, callbacks_for
+from sim.fmu_slave import FmuSlave
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
-#: Environment for child-process probes (run from tests/python): the repository root on the import path, as pytest.ini
-#: gives this process.
-CHILD_ENV = {
-    **os.environ,
-    "PYTHONPATH": os.pathsep.join(
-        p for p in (str(REPO_ROOT), os.environ.get("PYTHONPATH", "")) if p
-    ),
-}
-
-
-def run_probe(code: str, timeout: float = 60) -> subprocess.CompletedProcess[str]:
-    """Runs ``code`` in a fresh Python in tests/python, so a crash inside the FMU fails one test, not the suite."""
-    return subprocess.run(
-        [sys.executable, "-c", code],
-        cwd=Path(__file__).parent,
-        env=CHILD_ENV,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        check=False,
-    )
-
-
 FMU_PATH = REPO_ROOT / "build" / "FunnelMRAC.fmu"
 MODEL_IDENTIFIER = "FunnelMRAC"
 
@@ -78,17 +33,8 @@ STOP_TIME = 21.5
 #: Per-motor thrust saturation of the X8 mixer, N (reference §3).
 THRUST_MIN = 0.6275
 THRUST_MAX = 10.625
-#: The controller's mass estimate and gravity: hover needs m̂·g ≈ 19.86 N in total.
-VEHICLE_MASS = 2.025
-GRAVITY = 9.80665
-HOVER_THRUST = VEHICLE_MASS * GRAVITY
-
-#: The reference's start point: the tracking marker's NED position at t = 0 (reference §2.1). The reference
-#: model starts at x_ref = 0, so this start has an error e(0) ≈ 5.7 cm and a transient; and since nothing
-#: here closes the loop (the measurement does not respond to the thrust), a mission-mode run drifts far from
-#: hover. A true hover is the origin with ``reference = external`` and a zero command (:func:`set_origin`).
+#: The reference's start point: the tracking marker's NED position at t = 0 (reference §2.1), at rest, level.
 START_POSITION = (0.0293, 0.0, -0.04925)
-ORIGIN = (0.0, 0.0, 0.0)
 HOVER_VELOCITY = (0.0, 0.0, 0.0)
 HOVER_QUATERNION = (1.0, 0.0, 0.0, 0.0)
 HOVER_OMEGA = (0.0, 0.0, 0.0)
@@ -102,36 +48,17 @@ def _motors(prefix: str) -> tuple[str, ...]:
     return tuple(f"{prefix}[{i}]" for i in range(1, 9))
 
 
-# The interface of issue 3, by group.
-POSITION = _xyz("pos")
-VELOCITY = _xyz("vel")
-QUATERNION = ("quat.w", "quat.x", "quat.y", "quat.z")
-OMEGA = _xyz("omega")
-MEASUREMENT = POSITION + VELOCITY + QUATERNION + OMEGA
-CMD_POSITION = _xyz("cmd.pos")
-CMD_VELOCITY = _xyz("cmd.vel")
-CMD_ACCELERATION = _xyz("cmd.acc")
-CMD_YAW = "cmd.yaw"
-MOTOR_THRUST = _motors("motor.thrust")
-MOTOR_REQUESTED = _motors("motor.requested")
-MOTOR_COMMAND = _motors("motor.command")
-USER_POSITION = _xyz("user.pos")
-USER_VELOCITY = _xyz("user.vel")
-USER_YAW = "user.yaw"
-REF_POSITION = _xyz("ref.pos")
-REF_VELOCITY = _xyz("ref.vel")
-FUNNEL_SCALARS = (
-    "funnel.eta_max",
-    "funnel.delta1",
-    "funnel.delta2",
-    "funnel.delta3",
-    "funnel.diameter0",
-    "funnel.e_min",
-    "funnel.u_max",
-    "funnel.u_min",
-    "funnel.du_min",
-    "funnel.nu",
+MEASUREMENT = (
+    *_xyz("pos"),
+    *_xyz("vel"),
+    "quat.w",
+    "quat.x",
+    "quat.y",
+    "quat.z",
+    *_xyz("omega"),
 )
+MOTOR_THRUST = _motors("motor.thrust")
+MOTOR_COMMAND = _motors("motor.command")
 
 #: Every function of the FMI 2.0 Co-Simulation interface (FMI 2.0.5 §2.1, §4.2).
 FMI2_CS_FUNCTIONS: frozenset[str] = frozenset(
@@ -172,43 +99,6 @@ FMI2_CS_FUNCTIONS: frozenset[str] = frozenset(
         "fmi2GetStringStatus",
     }
 )
-
-
-class Status(IntEnum):
-    """fmi2Status."""
-
-    OK = 0
-    WARNING = 1
-    DISCARD = 2
-    ERROR = 3
-    FATAL = 4
-    PENDING = 5
-
-
-# --------------------------------------------------------------------------------------------------------------
-# Logging
-
-
-@dataclass(frozen=True)
-class LogRecord:
-    """One call of the FMU's logger callback (the message is already printf-formatted by fmpy's proxy)."""
-
-    status: int
-    category: str
-    message: str
-    instance: str
-
-    def __str__(self) -> str:
-        label = (
-            Status(self.status).name
-            if self.status in Status._value2member_map_
-            else str(self.status)
-        )
-        return f"[{label}] {self.category}: {self.message}"
-
-
-# --------------------------------------------------------------------------------------------------------------
-# The FMU on disk
 
 
 @dataclass(frozen=True)
@@ -298,10 +188,6 @@ class FmuInfo:
         assert v.declaredType is not None, f"{name} has no declaredType"
         return {str(item.name): int(item.value) for item in v.declaredType.items}
 
-    def unused_value_reference(self) -> int:
-        """A value reference no variable of any type uses."""
-        return max(int(v.valueReference) for v in self.md.modelVariables) + 1000
-
 
 def load_fmu_info(
     fmu_path: Path = FMU_PATH, unzip_dir: Path | None = None, *, extract: bool = True
@@ -317,220 +203,20 @@ def load_fmu_info(
     return FmuInfo(fmu_path=fmu_path, unzip_dir=unzip_dir, md=md, variables=variables)
 
 
-def copy_unzipped(info: FmuInfo, target: Path) -> FmuInfo:
-    """A private copy of the extracted FMU (for tests that write into resources/)."""
-    shutil.copytree(info.unzip_dir, target)
-    return FmuInfo(
-        fmu_path=info.fmu_path, unzip_dir=target, md=info.md, variables=info.variables
-    )
-
-
 # --------------------------------------------------------------------------------------------------------------
-# Instances
+# Runs
 
 
-class FMU2TrackingSlave(FMU2Slave):
-    """``FMU2Slave`` that remembers the status of every FMI call (fmpy raises on status > Warning).
-
-    The name must start with ``FMU2``: fmpy picks the FMI version of the functions it binds from the class name.
-    """
-
-    def __init__(self, **kwargs: Any) -> None:
-        self.calls: list[tuple[str, int]] = []
-        self.saw_fatal = False
-        super().__init__(**kwargs)
-
-    def _call(self, fname: str, *args: Any) -> Any:
-        f = self._functions[fname]
-        if f.restype is not ctypes.c_int:
-            return super()._call(fname, *args)
-        try:
-            res = super()._call(fname, *args)
-        except FMICallException as e:
-            self.calls.append((fname, e.status))
-            self.saw_fatal = self.saw_fatal or e.status == Status.FATAL
-            raise
-        self.calls.append((fname, int(res)))
-        return res
-
-
-ParameterValue = float | int | bool | str
-_instance_numbers = itertools.count(1)
-_chdir_lock = (
-    threading.Lock()
-)  # FMU2Slave.__init__ changes the working directory while it loads the library
-
-
-class Instance:
-    """One FMU instance with a capturing logger. ``inst.fmu`` is the fmpy slave; ``inst.log`` the records."""
-
-    def __init__(
-        self,
-        info: FmuInfo,
-        name: str | None = None,
-        *,
-        logging_on: bool = True,
-        guid: str | None = None,
-        instantiate: bool = True,
-    ) -> None:
-        self.info = info
-        self.name = name or f"ctl{next(_instance_numbers)}"
-        self.log: list[LogRecord] = []
-        self.env = LOG_ROUTER.register(self._record)
-        self._callbacks = callbacks_for(self.env)
-        with _chdir_lock:
-            self.fmu = FMU2TrackingSlave(
-                guid=guid if guid is not None else info.guid,
-                unzipDirectory=str(info.unzip_dir),
-                modelIdentifier=info.model_identifier,
-                instanceName=self.name,
-            )
-        self.instantiated = False
-        self.freed = False
-        self.k = 0  # communication points done since the last initialization
-        self.t0 = 0.0
-        if instantiate:
-            self.instantiate(logging_on=logging_on)
-
-    def _record(
-        self, _env: int, status: int, instance: str, category: str, message: str
-    ) -> None:
-        self.log.append(LogRecord(status, category, message, instance))
-
-    # -- lifecycle ---------------------------------------------------------------------------------------------
-
-    def instantiate(self, *, logging_on: bool = True) -> None:
-        addLoggerProxy(ctypes.byref(self._callbacks))
-        self.fmu.instantiate(
-            visible=False, callbacks=self._callbacks, loggingOn=logging_on
-        )
-        self.instantiated = True
-
-    def initialize(
-        self,
-        *,
-        start_time: float = 0.0,
-        stop_time: float | None = STOP_TIME,
-        hover: bool = True,
-        parameters: Mapping[str, ParameterValue] | None = None,
-        in_init: Callable[[Instance], None] | None = None,
-    ) -> None:
-        """parameters → setupExperiment → enterInitializationMode → (hover inputs, ``in_init``) → exit."""
-        for name, value in (parameters or {}).items():
-            self.set_parameter(name, value)
-        self.fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
-        self.fmu.enterInitializationMode()
-        if hover:
-            set_start_point(self)
-        if in_init is not None:
-            in_init(self)
-        self.fmu.exitInitializationMode()
-        self.k = 0
-        self.t0 = start_time
-
-    @property
-    def time(self) -> float:
-        return self.t0 + self.k * STEP_SIZE
-
-    def step(self) -> None:
-        self.fmu.doStep(
-            currentCommunicationPoint=self.time, communicationStepSize=STEP_SIZE
-        )
-        self.k += 1
-
-    def reset(self) -> None:
-        self.fmu.reset()
-        self.k = 0
-
-    def free(self) -> None:
-        """fmi2FreeInstance (skipped after fmi2Fatal, where no call is allowed), then unload and unregister."""
-        if self.freed:
-            return
-        self.freed = True
-        try:
-            if (
-                self.instantiated
-                and self.fmu.component is not None
-                and not self.fmu.saw_fatal
-            ):
-                self.fmu.freeInstance()
-            elif not self.fmu.saw_fatal:
-                self.fmu.freeLibrary()
-        finally:
-            LOG_ROUTER.unregister(self.env)
-
-    def __enter__(self) -> Self:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.free()
-
-    # -- values ------------------------------------------------------------------------------------------------
-
-    def set_reals(self, values: Mapping[str, float]) -> None:
-        self.fmu.setReal(self.info.vrs(list(values)), list(values.values()))
-
-    def get_reals(self, names: Sequence[str]) -> list[float]:
-        return self.fmu.getReal(self.info.vrs(names))
-
-    def get_real(self, name: str) -> float:
-        return self.get_reals([name])[0]
-
-    def set_parameter(self, name: str, value: ParameterValue) -> None:
-        """Set one variable through the fmi2Set* function of its type (Enumeration items by name)."""
-        v = self.info.var(name)
-        vr = [int(v.valueReference)]
-        if v.type == "Real":
-            self.fmu.setReal(vr, [float(value)])
-        elif v.type == "Integer":
-            self.fmu.setInteger(vr, [int(value)])
-        elif v.type == "Enumeration":
-            items = self.info.enumeration_items(name)
-            code = items[value] if isinstance(value, str) else int(value)
-            self.fmu.setInteger(vr, [code])
-        elif v.type == "Boolean":
-            self.fmu.setBoolean(vr, [bool(value)])
-        elif v.type == "String":
-            self.fmu.setString(vr, [str(value)])
-        else:  # pragma: no cover - the modelDescription has no other types
-            raise TypeError(f"{name} has unsupported type {v.type}")
-
-    def outputs(self) -> np.ndarray:
-        """All Real outputs, in modelDescription order."""
-        return np.array(self.fmu.getReal(self.info.real_output_vrs), dtype=np.float64)
-
-    def thrusts(self) -> np.ndarray:
-        return np.array(self.fmu.getReal(self.info.vrs(MOTOR_THRUST)), dtype=np.float64)
-
-    # -- log ---------------------------------------------------------------------------------------------------
-
-    def errors(self) -> list[LogRecord]:
-        return [r for r in self.log if r.status >= Status.ERROR]
-
-    def log_text(self) -> str:
-        if self.log:
-            return "\n".join(str(r) for r in self.log)
-        stray = "\n".join(f"  {r}" for r in list(LOG_ROUTER.orphans)[-10:])
-        return "(nothing logged for this instance's componentEnvironment)" + (
-            f"; records without a known componentEnvironment:\n{stray}" if stray else ""
-        )
-
-
-def set_start_point(inst: Instance) -> None:
-    """The start measurement: marker at (0.0293, 0, −0.04925) m NED, at rest, level (q = 1)."""
-    set_measurement(
-        inst, [*START_POSITION, *HOVER_VELOCITY, *HOVER_QUATERNION, *HOVER_OMEGA]
-    )
-
-
-def set_origin(inst: Instance) -> None:
-    """At rest and level at the origin, where the reference model starts: e = 0."""
-    set_measurement(inst, [*ORIGIN, *HOVER_VELOCITY, *HOVER_QUATERNION, *HOVER_OMEGA])
-
-
-def set_measurement(inst: Instance, values: Sequence[float]) -> None:
-    """position, velocity, quaternion (w, x, y, z), ω: the 13 measurement inputs in :data:`MEASUREMENT` order."""
-    inst.fmu.setReal(inst.info.vrs(MEASUREMENT), list(values))
+def initialize(
+    slave: FmuSlave, parameters: Mapping[str, float | int | str] | None = None
+) -> None:
+    """setupExperiment(0) → enterInitializationMode → parameters and the start measurement → exit."""
+    slave.setup_experiment(0.0)
+    slave.enter_initialization_mode()
+    slave.set_parameters(parameters or {})
+    start = (*START_POSITION, *HOVER_VELOCITY, *HOVER_QUATERNION, *HOVER_OMEGA)
+    slave.set_real(slave.real_block(MEASUREMENT), start)
+    slave.exit_initialization_mode()
 
 
 def perturbed_measurement(k: int, seed: int = 0) -> list[float]:
@@ -571,92 +257,28 @@ def perturbed_measurement(k: int, seed: int = 0) -> list[float]:
     return [*position, *velocity, *quaternion, *omega]
 
 
-def run_steps(
-    inst: Instance,
-    n: int,
-    *,
-    seed: int | None = None,
-    hold: Callable[[Instance], None] | None = None,
-) -> np.ndarray:
-    """n ticks: set the measurement at t_k, doStep(t_k, h), read all Real outputs. Returns an (n, outputs) array.
-
-    ``seed=None`` holds a fixed measurement (``hold``, by default :func:`set_start_point`); an integer uses
-    :func:`perturbed_measurement`, so two runs from the same state and tick see the same inputs.
-    """
-    vrs = inst.info.vrs(MEASUREMENT)
-    out_vrs = inst.info.real_output_vrs
-    rows = np.empty((n, len(out_vrs)), dtype=np.float64)
-    for i in range(n):
-        if seed is None:
-            (hold or set_start_point)(inst)
-        else:
-            inst.fmu.setReal(vrs, perturbed_measurement(inst.k, seed))
-        inst.step()
-        rows[i] = inst.fmu.getReal(out_vrs)
+def run_steps(slave: FmuSlave, n: int, *, seed: int | None = None) -> np.ndarray:
+    """n ticks from t = 0: set the measurement at t_k, doStep(t_k, h), read all Real outputs (an (n, outputs)
+    array). ``seed=None`` holds the start measurement; an integer uses :func:`perturbed_measurement`."""
+    inputs = slave.real_block(MEASUREMENT)
+    outputs = slave.real_block(slave.names("output", ("Real",)))
+    start = (*START_POSITION, *HOVER_VELOCITY, *HOVER_QUATERNION, *HOVER_OMEGA)
+    rows = np.empty((n, len(outputs)), dtype=np.float64)
+    for k in range(n):
+        slave.set_real(
+            inputs, start if seed is None else perturbed_measurement(k, seed)
+        )
+        slave.do_step(k * STEP_SIZE, STEP_SIZE)
+        rows[k] = slave.get_real(outputs)
     return rows
 
 
-def bits(a: np.ndarray) -> np.ndarray:
-    """The IEEE-754 bit patterns, for bit-exact comparisons (NaN-safe, distinguishes ±0)."""
-    return np.ascontiguousarray(a, dtype=np.float64).view(np.uint64)
-
-
-def assert_bit_identical(
-    a: np.ndarray, b: np.ndarray, info: FmuInfo, what: str
-) -> None:
-    """a and b agree bit for bit; otherwise name the first differing step and output."""
-    assert a.shape == b.shape, f"{what}: shapes {a.shape} and {b.shape}"
-    diff = np.argwhere(bits(a) != bits(b))
-    if diff.size:
-        step, col = (int(x) for x in diff[0])
+def assert_bit_identical(got: np.ndarray, expected: np.ndarray, what: str) -> None:
+    """Equal bit for bit (NaN-safe, distinguishes ±0); names the first differing tick and column."""
+    same = got.view(np.uint64) == expected.view(np.uint64)
+    if not same.all():
+        tick, column = map(int, np.argwhere(~same)[0])
         raise AssertionError(
-            f"{what}: {len(diff)} values differ; first at step {step}, {info.real_output_names[col]}: "
-            f"{a[step, col]!r} vs {b[step, col]!r}"
+            f"{what}: first difference at tick {tick}, column {column}: "
+            f"{got[tick, column]!r} vs {expected[tick, column]!r}"
         )
-
-
-def expect_fmi_error(
-    fn: Callable[..., object], *args: Any, **kwargs: Any
-) -> FMICallException:
-    """Call fn, which must fail with exactly fmi2Error."""
-    try:
-        fn(*args, **kwargs)
-    except FMICallException as e:
-        assert e.status == Status.ERROR, (
-            f"{e.function} returned {Status(e.status).name}, expected ERROR"
-        )
-        return e
-    raise AssertionError(
-        f"{getattr(fn, '__name__', fn)}{args} succeeded, expected fmi2Error"
-    )
-
-
-def error_records(
-    inst: Instance, *needles: str, category: str | None = "logStatusError"
-) -> list[LogRecord]:
-    """The Error records (under ``category``, if given) whose message contains every needle (case-insensitive)."""
-    return [
-        r
-        for r in inst.log
-        if r.status == Status.ERROR
-        and (category is None or r.category == category)
-        and all(n.lower() in r.message.lower() for n in needles)
-    ]
-
-
-def assert_logged_error(
-    inst: Instance, *needles: str, category: str | None = "logStatusError"
-) -> None:
-    assert error_records(inst, *needles, category=category), (
-        f"no fmi2Error record under {category} containing {needles!r}; the log was:\n{inst.log_text()}"
-    )
-
-
-def assert_usable_after_reset(inst: Instance, steps: int = 20) -> None:
-    """fmi2Reset, then a fresh initialization and a few steps succeed with finite outputs."""
-    inst.reset()
-    inst.initialize()
-    rows = run_steps(inst, steps)
-    assert np.isfinite(rows).all(), (
-        "non-finite outputs after fmi2Reset and a new initialization"
-    )

@@ -24,7 +24,7 @@ from fmu_harness import (
     THRUST_MAX,
     THRUST_MIN,
     FmuInfo,
-    Instance,
+    initialize,
     run_steps,
 )
 from libcosimpy.CosimEnums import CosimVariableType
@@ -32,13 +32,15 @@ from libcosimpy.CosimExecution import CosimExecution
 from libcosimpy.CosimObserver import CosimObserver
 from libcosimpy.CosimSlave import CosimLocalSlave
 
+from sim.fmu_slave import FmuSlave
+
 STEP_NS = 5_000_000
 STEPS = 400
 DURATION_NS = STEPS * STEP_NS
 
 
 def test_libcosim_runs_the_fmu_for_two_seconds_like_fmpy(
-    fmu_path: Path, fmu_info: FmuInfo, make_instance: Callable[..., Instance]
+    fmu_path: Path, fmu_info: FmuInfo, make_instance: Callable[..., FmuSlave]
 ) -> None:
     execution = CosimExecution.from_step_size(step_size=STEP_NS)
     index = execution.add_local_slave(
@@ -87,7 +89,7 @@ def test_libcosim_runs_the_fmu_for_two_seconds_like_fmpy(
 
     # The same 2 s through fmpy: the start measurement held, the defaults (funnel, mission).
     reference = make_instance()
-    reference.initialize()
+    initialize(reference)
     rows = run_steps(reference, STEPS)
     fmpy_thrust_1 = rows[:, fmu_info.column(MOTOR_THRUST[0])]
     np.testing.assert_allclose(

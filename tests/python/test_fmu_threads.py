@@ -7,7 +7,9 @@ import threading
 from collections.abc import Callable
 
 import numpy as np
-from fmu_harness import FmuInfo, Instance, assert_bit_identical, run_steps
+from fmu_harness import assert_bit_identical, initialize, run_steps
+
+from sim.fmu_slave import FmuSlave
 
 N_THREADS = 8
 N_STEPS = 300
@@ -23,13 +25,13 @@ def _parameters(i: int) -> dict[str, str | float]:
 
 
 def test_eight_instances_in_eight_threads_match_a_single_instance(
-    make_instance: Callable[..., Instance], fmu_info: FmuInfo
+    make_instance: Callable[..., FmuSlave],
 ) -> None:
     # The reference: one instance, reset between the runs, each run with its own measurement sequence.
     single = make_instance("single")
     expected: list[np.ndarray] = []
     for seed in range(N_THREADS):
-        single.initialize(parameters=_parameters(seed))
+        initialize(single, _parameters(seed))
         expected.append(run_steps(single, N_STEPS, seed=seed))
         single.reset()
     assert not all(np.array_equal(expected[0], e) for e in expected[1:]), (
@@ -38,7 +40,7 @@ def test_eight_instances_in_eight_threads_match_a_single_instance(
 
     instances = [make_instance(f"worker{i}") for i in range(N_THREADS)]
     for i, inst in enumerate(instances):
-        inst.initialize(parameters=_parameters(i))
+        initialize(inst, _parameters(i))
     results: list[np.ndarray | None] = [None] * N_THREADS
     failures: list[BaseException] = []
     start = threading.Barrier(N_THREADS)
@@ -62,9 +64,10 @@ def test_eight_instances_in_eight_threads_match_a_single_instance(
     assert not failures, f"worker failures: {failures!r}"
     for i, got in enumerate(results):
         assert got is not None
-        assert_bit_identical(got, expected[i], fmu_info, f"thread {i}")
+        assert_bit_identical(got, expected[i], f"thread {i}")
     for inst in instances:
-        assert not inst.errors(), inst.log_text()
-        assert all(r.instance == inst.name for r in inst.log), (
+        assert inst.records, "logging is on: each instance logged its run"
+        assert not [r for r in inst.records if r.status >= 3], list(inst.records)
+        assert all(r.instance == inst.instance_name for r in inst.records), (
             "a log record reached the wrong instance"
         )
