@@ -20,10 +20,12 @@ fn warmed_up() -> Fmu {
 #[test]
 fn get_and_set_fmu_state_continue_bit_identically() {
     let mut fmu = warmed_up();
+    let at_save = fmu.outputs();
     let state = fmu.get_state();
     let t = fmu.time;
     let first = fmu.run(60, 200);
     assert_eq!(ffi::fmi2SetFMUstate(fmu.c, state), OK);
+    assert_eq!(bits(&[fmu.outputs()]), bits(&[at_save]), "outputs right after fmi2SetFMUstate");
     fmu.time = t;
     let again = fmu.run(60, 200);
     assert_eq!(bits(&first), bits(&again));
@@ -42,6 +44,7 @@ fn get_and_set_fmu_state_continue_bit_identically() {
 #[test]
 fn serialized_state_continues_bit_identically_here_and_in_a_fresh_instance() {
     let mut fmu = warmed_up();
+    let at_save = fmu.outputs();
     let state = fmu.get_state();
     let blob = fmu.serialize(state);
     fmu.free_state(state);
@@ -61,6 +64,17 @@ fn serialized_state_continues_bit_identically_here_and_in_a_fresh_instance() {
     assert_eq!(status, OK);
     assert_eq!(ffi::fmi2SetFMUstate(other.c, restored), OK);
     other.free_state(restored);
+    // And one with a different history, which the restore overwrites completely.
+    let mut busy = Fmu::new();
+    busy.initialize(|_| {});
+    busy.run(0, 7);
+    let (status, restored) = busy.deserialize(&blob);
+    assert_eq!(status, OK);
+    assert_eq!(ffi::fmi2SetFMUstate(busy.c, restored), OK);
+    busy.free_state(restored);
+    assert_eq!(bits(&[busy.outputs()]), bits(&[at_save]), "outputs right after the restore");
+    busy.time = t;
+    assert_eq!(bits(&first), bits(&busy.run(60, 200)), "deserialized into an instance with a history");
     assert_eq!(other.state(), MachineState::StepComplete);
     assert_eq!(other.get_real("funnel.diameter0"), 0.3);
     other.time = t;
