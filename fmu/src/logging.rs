@@ -61,6 +61,14 @@ impl Logger {
         self.log(Status::Warning, LogCategory::StatusWarning, message);
     }
 
+    /// The reason a call returns fmi2Warning. FMI 2.0.5 §2.1.3 says the logger was called for it, so, like
+    /// an error, it reaches the master whatever loggingOn and the categories say.
+    pub fn status_warning(&self, message: &str) {
+        if let Some(sink) = &self.sink {
+            sink.log(Status::Warning, LogCategory::StatusWarning, message);
+        }
+    }
+
     /// fmi2SetDebugLogging (FMI 2.0.5 §2.1.5): no categories switches all of them; `on` with categories
     /// outputs *only* those; `off` with categories stops those and keeps the rest. `logAll` names every
     /// category.

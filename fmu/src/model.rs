@@ -201,7 +201,7 @@ impl Model {
             }
             let applies = g == GainParameter::VehicleMass || gains.controller == ControllerKind::Funnel;
             if !(applies && g.write(&mut gains, o.value)) {
-                self.logger.warning(&format!(
+                self.logger.status_warning(&format!(
                     "parameter {} = {} is ignored: controller = {} has no funnel",
                     g,
                     o.value,
@@ -215,7 +215,7 @@ impl Model {
             ReferenceSource::Mission => Some(self.resources.load_mission(&p, &self.logger)?),
             ReferenceSource::External => {
                 if !p.mission_file.is_empty() {
-                    self.logger.warning(&format!(
+                    self.logger.status_warning(&format!(
                         "parameter mission_file = \"{}\" is ignored: reference = external",
                         p.mission_file
                     ));
@@ -275,7 +275,7 @@ impl Model {
         let h = out.diagnostics.constraint;
         if h <= 0.0 && !self.data.constraint_warned {
             self.data.constraint_warned = true;
-            self.logger.warning(&format!(
+            self.logger.status_warning(&format!(
                 "funnel constraint violated at t = {} s: H = {h} <= 0 (error eᵀMe = {}, diameter = {}); \
                  reported once per run",
                 self.data.start_time + out.diagnostics.time,

@@ -475,8 +475,9 @@ fn debug_logging_selects_exactly_the_categories_of_the_standard() {
 
     type Case = (bool, &'static [&'static str], &'static [&'static str], &'static [&'static str]);
     let cases: [Case; 4] = [
-        (true, &["logStatusError"], &["logStatusError"], &["logStatusError"]),
-        (true, &["logEvents"], &["logEvents", "logStatusError"], &["logEvents"]),
+        // The funnel warning is a warning *status*: always logged, like errors (issue 11 finding 3).
+        (true, &["logStatusError"], &["logStatusError", "logStatusWarning"], &["logStatusError"]),
+        (true, &["logEvents"], &["logEvents", "logStatusError", "logStatusWarning"], &["logEvents"]),
         (true, &[], &["logEvents", "logStatusWarning", "logStatusError"], &["logEvents", "logStatusWarning"]),
         (false, &["logEvents"], &["logStatusWarning", "logStatusError"], &["logStatusWarning"]),
     ];
@@ -651,4 +652,26 @@ fn external_commands_are_followed_and_ignored_in_mission_mode() {
     let mut noisy = Fmu::new();
     noisy.initialize(|f| command(f, [5.0, 5.0, -5.0], 1.0));
     assert_eq!(bits(&plain.run(0, 50)), bits(&noisy.run(0, 50)));
+}
+
+/// Issue 11 finding 3: FMI 2.0.5 §2.1.3 — a call returning fmi2Warning has called the logger, so a
+/// warning status is logged whatever loggingOn and fmi2SetDebugLogging say (as errors are).
+#[test]
+fn a_warning_status_is_logged_even_with_logging_off() {
+    let mut fmu = Fmu::instantiate(vars::guid(), false).unwrap();
+    fmu.initialize(|f| hold(f, &START_POINT));
+    held(&mut fmu, &START_POINT, 80);
+    let warnings = fmu.messages(WARNING);
+    assert!(
+        warnings.iter().any(|m| m.contains("funnel constraint violated")),
+        "the open-loop run violates the funnel; the fmi2Warning came with no message: {:?}",
+        fmu.log()
+    );
+    let mut ignored = Fmu::instantiate(vars::guid(), false).unwrap();
+    assert_eq!(ignored.set_integer("controller", 2), OK);
+    assert_eq!(ignored.set_real("funnel.nu", 0.1), OK);
+    assert_eq!(ignored.setup(0.0, None), OK);
+    assert_eq!(ignored.enter(), OK);
+    assert_eq!(ignored.exit(), WARNING);
+    assert!(ignored.messages(WARNING).iter().any(|m| m.contains("funnel.nu")), "{:?}", ignored.log());
 }

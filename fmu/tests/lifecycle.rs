@@ -390,8 +390,12 @@ fn a_bad_quaternion_is_reported_by_input_name() {
 fn debug_logging_categories_are_honoured() {
     let mut fmu = Fmu::instantiate(vars::guid(), false).unwrap();
     fmu.initialize(|_| {});
-    fmu.run(0, 400); // the open-loop run violates the funnel: a warning, but logging is off
-    assert!(fmu.log().is_empty(), "{:?}", fmu.log());
+    // The open-loop run violates the funnel: logging is off, yet the warning status says why (FMI 2.0.5
+    // §2.1.3, issue 11 finding 3) and nothing else is logged.
+    fmu.run(0, 400);
+    let log = fmu.log();
+    assert!(log.len() == 1 && log[0].status == WARNING && log[0].message.contains("H = "), "{log:?}");
+    fmu.clear_log();
     let cat = CString::new("logStatusWarning").unwrap();
     let cats = [cat.as_ptr()];
     assert_eq!(ffi::fmi2SetDebugLogging(fmu.c, 1, 1, cats.as_ptr()), OK);
