@@ -231,3 +231,30 @@ fn real_output(out: &StepOutput, o: Output) -> f64 {
         Output::EtaCase => unreachable!("funnel.case is an Integer"),
     }
 }
+
+/// The order a tick computes its outputs in: reference, errors, funnel, adaptive gains, control, motors.
+fn chain_rank(o: Output) -> u8 {
+    use Output::*;
+    match o {
+        RefPos(_) | RefVel(_) | UserPos(_) | UserVel(_) | UserYaw => 0,
+        ErrorNorm | UserErrorNorm => 1,
+        WeightedError | Diameter | Eta | Constraint | Xi | LambdaSat | EtaCase => 2,
+        NormKx | NormKr | NormTheta => 3,
+        Thrust | Moment(_) => 4,
+        MotorRequested(_) | MotorThrust(_) | MotorCommand(_) => 5,
+    }
+}
+
+/// The first non-finite Real output of a tick, in the order the tick computes them (no allocation: it runs
+/// every tick).
+pub fn first_non_finite(out: &StepOutput) -> Option<(&'static str, f64)> {
+    (0..=5).find_map(|rank| {
+        vars::variables().iter().find_map(|v| match v.role {
+            Role::Output(o) if v.ty == VarType::Real && chain_rank(o) == rank => {
+                let x = real_output(out, o);
+                (!x.is_finite()).then_some((v.name.as_str(), x))
+            }
+            _ => None,
+        })
+    })
+}

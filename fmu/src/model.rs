@@ -10,6 +10,7 @@ use funnel_mrac::{Controller, ControllerKind, Gains, Mission, ReferenceInput};
 use serde::{Deserialize, Serialize};
 use strum::VariantArray;
 
+use crate::access::first_non_finite;
 use crate::logging::{Failure, FmiResult, Logger, Status};
 use crate::machine::{allowed, Func, MachineState};
 use crate::resources::{config_failure, step_failure, Resources};
@@ -263,6 +264,11 @@ impl Model {
         let (output, _) = controller
             .evaluate(&self.data.inputs.measurement(), &self.reference_input(), DEFAULT_STEP_SIZE)
             .map_err(|e| step_failure("initial outputs", &e))?;
+        if let Some((name, x)) = first_non_finite(&output) {
+            return Err(Failure::error(format!(
+                "initial outputs: the first tick computes a non-finite `{name}` ({x}) from the inputs set"
+            )));
+        }
         self.data.output = Some(output);
         Ok(())
     }
@@ -314,17 +320,29 @@ impl Model {
         let dt = h / ticks as f64;
         let mut controller = self.controller.take().expect("stepComplete implies a configured controller");
         let saved = controller.state().clone();
+        let (output_before, warned_before) = (self.data.output, self.data.constraint_warned);
         let mut status = Status::Ok;
-        for _ in 0..ticks {
-            match controller.step(&measurement, &reference, dt) {
-                Ok(output) => self.data.output = Some(output),
-                Err(e) => {
-                    // The inputs are the same for every tick, so this is the first one; restoring keeps a
-                    // refused step free of side effects regardless.
-                    controller.set_state(saved);
-                    self.controller = Some(controller);
-                    return Err(step_failure("fmi2DoStep", &e));
-                }
+        for tick in 0..ticks {
+            // A refused step has no side effects: state, outputs and the warning latch are as before it.
+            let failure = match controller.step(&measurement, &reference, dt) {
+                Ok(output) => first_non_finite(&output).map(|(name, x)| {
+                    let t = tc + tick as f64 * dt;
+                    Failure::error(format!(
+                        "fmi2DoStep: the tick at t = {t} s computes a non-finite `{name}` ({x}); the step is refused \
+                         and the outputs keep their last finite values (are the inputs far outside any flight?)"
+                    ))
+                })
+                .or_else(|| {
+                    self.data.output = Some(output);
+                    None
+                }),
+                Err(e) => Some(step_failure("fmi2DoStep", &e)),
+            };
+            if let Some(failure) = failure {
+                controller.set_state(saved);
+                self.controller = Some(controller);
+                (self.data.output, self.data.constraint_warned) = (output_before, warned_before);
+                return Err(failure);
             }
             status = status.max(self.check_constraint());
         }

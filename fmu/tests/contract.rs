@@ -675,3 +675,30 @@ fn a_warning_status_is_logged_even_with_logging_off() {
     assert_eq!(ignored.exit(), WARNING);
     assert!(ignored.messages(WARNING).iter().any(|m| m.contains("funnel.nu")), "{:?}", ignored.log());
 }
+
+/// Issue 11 finding 6: a finite but absurd measurement (pos.x = 1e155) must never give non-finite motor
+/// commands with a success status: the tick is refused with fmi2Error naming the first non-finite quantity,
+/// and the outputs keep their last finite values.
+#[test]
+fn a_tick_with_non_finite_outputs_is_an_error_and_the_outputs_stay_finite() {
+    let mut fmu = Fmu::new();
+    fmu.initialize(|_| {});
+    fmu.run(0, 3);
+    let mut last = fmu.outputs();
+    let mut absurd = measurement(3);
+    absurd[0] = 1e155;
+    for k in 0..5 {
+        assert_eq!(fmu.set_reals(&MEASUREMENT, &absurd), OK);
+        let status = fmu.do_step(H);
+        let outputs = fmu.outputs();
+        if status == ERROR {
+            let msg = fmu.last_error();
+            assert!(msg.contains("non-finite") && msg.contains('`'), "{msg}");
+            assert_eq!(bits(&[outputs]), bits(&[last]), "the outputs keep their last finite values");
+            return;
+        }
+        assert!(status <= WARNING);
+        assert!(outputs.iter().all(|x| x.is_finite()), "step {k} returned {status} with non-finite outputs");
+        last = outputs;
+    }
+}
