@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from fmu/src/table.rs by the write-model-description binary of funnel-mrac-fmu; do not edit. -->
-<fmiModelDescription fmiVersion="2.0" modelName="FunnelMRAC" guid="{1b2383f9-2fc5-5df8-a512-4e32323bb362}" description="Robust multi-constraint funnel MRAC flight controller for the X8 octocopter (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FunnelMRAC" guid="{5904107e-cf6e-5b08-a51b-795d8bcb308f}" description="Robust multi-constraint funnel MRAC flight controller for the X8 octocopter (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FunnelMRAC"
     needsExecutionTool="false"
     canHandleVariableCommunicationStepSize="true"
@@ -424,6 +424,10 @@
     <!-- index 91 -->
     <ScalarVariable name="vehicle.mass" valueReference="90" description="m̂, the vehicle mass the controller assumes; overrides the gains file when set (start = the shipped funnel gains)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg" start="2.025"/>
+    </ScalarVariable>
+    <!-- index 92 -->
+    <ScalarVariable name="funnel.warn_on_violation" valueReference="91" description="true: a funnel violation (H ≤ 0) makes fmi2DoStep return fmi2Warning; false: it is logged as an event (logEvents) and the step returns fmi2OK, for masters that stop at the first warning" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -195,12 +195,23 @@ impl Model {
         }
     }
 
-    /// There are no Boolean variables: any value reference is an error, an empty list is fine.
-    pub fn check_boolean(&self, function: &str, vrs: &[u32]) -> FmiResult {
-        match vrs.first() {
-            None => Ok(Status::Ok),
-            Some(vr) => Self::lookup(function, *vr, BaseType::Boolean).map(|_| Status::Ok),
-        }
+    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> FmiResult {
+        self.get_all("fmi2GetBoolean", BaseType::Boolean, vrs, values, |m, _| {
+            Ok(i32::from(m.data.parameters.warn_on_violation))
+        })
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> FmiResult {
+        self.set_all(
+            "fmi2SetBoolean",
+            BaseType::Boolean,
+            vrs,
+            values,
+            |_, _| Ok(()),
+            |m, _, value| {
+                m.data.parameters.warn_on_violation = value != 0;
+            },
+        )
     }
 }
 

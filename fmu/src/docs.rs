@@ -22,6 +22,7 @@ fn start_text(v: &Var) -> String {
         }
         (Some(Start::Real(x)), _) => x.to_string(),
         (Some(Start::Integer(i)), _) => i.to_string(),
+        (Some(Start::Boolean(b)), _) => b.to_string(),
         (Some(Start::String("")), _) => "\"\" (default)".to_string(),
         (Some(Start::String(s)), _) => format!("\"{s}\""),
     }

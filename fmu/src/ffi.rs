@@ -188,19 +188,8 @@ values!(fmi2GetInteger, GetValues, *mut c_int, slice_mut, get_integer);
 values!(fmi2SetReal, SetValues, *const f64, slice, set_real);
 values!(fmi2SetInteger, SetValues, *const c_int, slice, set_integer);
 
-export!(fn fmi2GetBoolean(c, vr: *const Fmi2ValueReference, nvr: usize, _value: *mut Fmi2Boolean)
-    as GetValues, |inst, name| {
-    // SAFETY: the master passes an array of `nvr` elements.
-    let vrs = unsafe { slice(vr, nvr, "vr", name)? };
-    inst.model.check_boolean(name, vrs)
-});
-
-export!(fn fmi2SetBoolean(c, vr: *const Fmi2ValueReference, nvr: usize, _value: *const Fmi2Boolean)
-    as SetValues, |inst, name| {
-    // SAFETY: the master passes an array of `nvr` elements.
-    let vrs = unsafe { slice(vr, nvr, "vr", name)? };
-    inst.model.check_boolean(name, vrs)
-});
+values!(fmi2GetBoolean, GetValues, *mut Fmi2Boolean, slice_mut, get_boolean);
+values!(fmi2SetBoolean, SetValues, *const Fmi2Boolean, slice, set_boolean);
 
 export!(fn fmi2GetString(c, vr: *const Fmi2ValueReference, nvr: usize, value: *mut *const c_char)
     as GetValues, |inst, name| {

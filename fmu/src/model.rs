@@ -281,13 +281,19 @@ impl Model {
         let h = out.diagnostics.constraint;
         if h <= 0.0 && !self.data.constraint_warned {
             self.data.constraint_warned = true;
-            self.logger.status_warning(&format!(
+            let warn = self.data.parameters.warn_on_violation;
+            let message = format!(
                 "funnel constraint violated at t = {} s: H = {h} <= 0 (error eᵀMe = {}, diameter = {}); \
                  reported once per run",
                 self.data.start_time + out.diagnostics.time,
                 out.diagnostics.weighted_error,
                 out.diagnostics.diameter
-            ));
+            );
+            if !warn {
+                self.logger.event(&message);
+                return Status::Ok;
+            }
+            self.logger.status_warning(&message);
             return Status::Warning;
         }
         Status::Ok

@@ -36,6 +36,7 @@ fn start_attribute(start: &Option<Start>) -> String {
         None => String::new(),
         Some(Start::Real(x)) => format!(" start=\"{x}\""),
         Some(Start::Integer(i)) => format!(" start=\"{i}\""),
+        Some(Start::Boolean(b)) => format!(" start=\"{b}\""),
         Some(Start::String(s)) => format!(" start=\"{}\"", escape(s)),
     }
 }

@@ -101,6 +101,11 @@ static GROUPS: &[Group] = &[
     g("mission_file", One, VarType::String, |_| Role::File(FileParameter::Mission), None, &[Start::String("")], "mission JSON file; empty = resources/missions/lemniscate.json; relative paths as for gains_file"),
 ];
 
+#[rustfmt::skip]
+static LATER_GROUPS: &[Group] = &[
+    g("funnel.warn_on_violation", One, VarType::Boolean, |_| Role::WarnOnViolation, None, &[Start::Boolean(true)], "true: a funnel violation (H ≤ 0) makes fmi2DoStep return fmi2Warning; false: it is logged as an event (logEvents) and the step returns fmi2OK, for masters that stop at the first warning"),
+];
+
 impl GainParameter {
     fn unit(self) -> Option<Unit> {
         match self {
@@ -139,9 +144,8 @@ fn push(
     vars.push(Var { name, vr, ty, causality, variability, initial, unit, description, start, role });
 }
 
-fn build() -> Vec<Var> {
-    let mut vars = Vec::new();
-    for group in GROUPS {
+fn expand(vars: &mut Vec<Var>, groups: &[Group]) {
+    for group in groups {
         let members: Vec<(String, String)> = match group.expand {
             One => vec![(group.name.to_string(), String::new())],
             Axes => Axis::VARIANTS.iter().map(|a| (format!("{}.{a}", group.name), a.to_string())).collect(),
@@ -154,9 +158,14 @@ fn build() -> Vec<Var> {
         for (i, (name, member)) in members.into_iter().enumerate() {
             let start = group.start.get(i).or(group.start.first()).cloned();
             let description = group.description.replace("{}", &member);
-            push(&mut vars, name, group.ty, (group.role)(i), group.unit, start, description);
+            push(vars, name, group.ty, (group.role)(i), group.unit, start, description);
         }
     }
+}
+
+fn build() -> Vec<Var> {
+    let mut vars = Vec::new();
+    expand(&mut vars, GROUPS);
     // The gain parameters start at the shipped funnel gains, so their rows come from the core's data.
     let defaults = Gains::reference(ControllerKind::Funnel);
     for p in GainParameter::VARIANTS.iter().copied() {
@@ -166,6 +175,8 @@ fn build() -> Vec<Var> {
             format!("{what}; overrides the gains file when set (start = the shipped funnel gains)");
         push(&mut vars, p.to_string(), Real, Role::Gain(p), p.unit(), Some(Start::Real(start)), description);
     }
+    // Added after the first release: at the end, so that no earlier value reference moves.
+    expand(&mut vars, LATER_GROUPS);
     vars
 }
 

@@ -90,6 +90,7 @@ pub struct Parameters {
     pub reference: i32,
     pub gains_file: String,
     pub mission_file: String,
+    pub warn_on_violation: bool,
     /// Indexed by `GainParameter as usize`.
     pub gains: [Overridable<f64>; GainParameter::VARIANTS.len()],
 }
@@ -118,6 +119,7 @@ impl Default for Parameters {
             reference: int(Role::Reference),
             gains_file: string(Role::File(FileParameter::Gains)),
             mission_file: string(Role::File(FileParameter::Mission)),
+            warn_on_violation: matches!(start(Role::WarnOnViolation), Some(Start::Boolean(true))),
             gains: std::array::from_fn(|i| unset(real(GainParameter::VARIANTS[i]))),
         }
     }

@@ -145,6 +145,7 @@ pub enum VarType {
     Integer,
     #[strum(to_string = "Enumeration")]
     Enumeration(&'static EnumType),
+    Boolean,
     String,
 }
 
@@ -153,6 +154,7 @@ impl VarType {
         match self {
             Self::Real => BaseType::Real,
             Self::Integer | Self::Enumeration(_) => BaseType::Integer,
+            Self::Boolean => BaseType::Boolean,
             Self::String => BaseType::String,
         }
     }
@@ -194,6 +196,7 @@ pub enum Initial {
 pub enum Start {
     Real(f64),
     Integer(i32),
+    Boolean(bool),
     String(&'static str),
 }
 
@@ -294,6 +297,8 @@ pub enum Role {
     Controller,
     Reference,
     File(FileParameter),
+    /// Whether a funnel violation makes fmi2DoStep return fmi2Warning (else it is a logged event).
+    WarnOnViolation,
 }
 
 /// One row of the table.

@@ -702,3 +702,42 @@ fn a_tick_with_non_finite_outputs_is_an_error_and_the_outputs_stay_finite() {
         last = outputs;
     }
 }
+
+fn first_violation_status(warn_on_violation: Option<bool>) -> (Vec<c_int>, Fmu) {
+    let mut fmu = Fmu::new();
+    fmu.initialize(|f| {
+        hold(f, &START_POINT);
+        if let Some(on) = warn_on_violation {
+            let vr = vr("funnel.warn_on_violation");
+            assert_eq!(ffi::fmi2SetBoolean(f.c, &vr, 1, &c_int::from(on)), OK);
+        }
+    });
+    let statuses = (0..80)
+        .map(|_| {
+            hold(&fmu, &START_POINT);
+            fmu.do_step(H)
+        })
+        .collect();
+    (statuses, fmu)
+}
+
+/// Issue 11 finding 4: `funnel.warn_on_violation = false` reports the violation as a logged event and
+/// returns fmi2OK (for masters that stop at the first fmi2Warning); the default keeps fmi2Warning.
+#[test]
+fn warn_on_violation_false_turns_the_funnel_warning_into_an_event() {
+    let (default, fmu) = first_violation_status(None);
+    assert_eq!(default.iter().filter(|s| **s == WARNING).count(), 1, "{default:?}");
+    let vr = vr("funnel.warn_on_violation");
+    let mut on = 7;
+    assert_eq!(ffi::fmi2GetBoolean(fmu.c, &vr, 1, &mut on), OK);
+    assert_eq!(on, 1, "the default is true");
+
+    let (quiet, fmu) = first_violation_status(Some(false));
+    assert!(quiet.iter().all(|s| *s == OK), "{quiet:?}");
+    let events: Vec<_> =
+        fmu.log().into_iter().filter(|r| r.message.contains("funnel constraint violated")).collect();
+    assert!(events.len() == 1 && events[0].category == "logEvents" && events[0].status == OK, "{events:?}");
+    assert_eq!(ffi::fmi2GetBoolean(fmu.c, &vr, 1, &mut on), OK);
+    assert_eq!(on, 0);
+    assert_eq!(ffi::fmi2SetBoolean(fmu.c, &vr, 1, &1), ERROR, "a fixed parameter after initialization");
+}

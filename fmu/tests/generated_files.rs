@@ -101,6 +101,7 @@ fn interface_names_are_the_documented_ones() {
             "funnel.du_min",
             "funnel.nu",
             "vehicle.mass",
+            "funnel.warn_on_violation",
         ]
         .map(String::from),
     );
