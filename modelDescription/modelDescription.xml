@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from fmu/src/table.rs by the write-model-description binary of funnel-mrac-fmu; do not edit. -->
-<fmiModelDescription fmiVersion="2.0" modelName="FunnelMRAC" guid="{5904107e-cf6e-5b08-a51b-795d8bcb308f}" description="Robust multi-constraint funnel MRAC flight controller for the X8 octocopter (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FunnelMRAC" guid="{833a64b2-c898-55e3-ae39-bb9337a340de}" description="Robust multi-constraint funnel MRAC flight controller for the X8 octocopter (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FunnelMRAC"
     needsExecutionTool="false"
     canHandleVariableCommunicationStepSize="true"
@@ -63,27 +63,27 @@
   <ModelVariables>
     <!-- index 1 -->
     <ScalarVariable name="pos.x" valueReference="0" description="measured position of the tracking point, NED x" causality="input" variability="continuous">
-      <Real unit="m" start="0"/>
+      <Real unit="m" min="-1e5" max="1e5" start="0"/>
     </ScalarVariable>
     <!-- index 2 -->
     <ScalarVariable name="pos.y" valueReference="1" description="measured position of the tracking point, NED y" causality="input" variability="continuous">
-      <Real unit="m" start="0"/>
+      <Real unit="m" min="-1e5" max="1e5" start="0"/>
     </ScalarVariable>
     <!-- index 3 -->
     <ScalarVariable name="pos.z" valueReference="2" description="measured position of the tracking point, NED z" causality="input" variability="continuous">
-      <Real unit="m" start="0"/>
+      <Real unit="m" min="-1e5" max="1e5" start="0"/>
     </ScalarVariable>
     <!-- index 4 -->
     <ScalarVariable name="vel.x" valueReference="3" description="measured velocity of the tracking point, NED x" causality="input" variability="continuous">
-      <Real unit="m/s" start="0"/>
+      <Real unit="m/s" min="-1e3" max="1e3" start="0"/>
     </ScalarVariable>
     <!-- index 5 -->
     <ScalarVariable name="vel.y" valueReference="4" description="measured velocity of the tracking point, NED y" causality="input" variability="continuous">
-      <Real unit="m/s" start="0"/>
+      <Real unit="m/s" min="-1e3" max="1e3" start="0"/>
     </ScalarVariable>
     <!-- index 6 -->
     <ScalarVariable name="vel.z" valueReference="5" description="measured velocity of the tracking point, NED z" causality="input" variability="continuous">
-      <Real unit="m/s" start="0"/>
+      <Real unit="m/s" min="-1e3" max="1e3" start="0"/>
     </ScalarVariable>
     <!-- index 7 -->
     <ScalarVariable name="quat.w" valueReference="6" description="attitude quaternion body FRD → NED, component w (unit norm within 1e-3)" causality="input" variability="continuous">
@@ -103,55 +103,55 @@
     </ScalarVariable>
     <!-- index 11 -->
     <ScalarVariable name="omega.x" valueReference="10" description="measured body rate, FRD x" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0"/>
+      <Real unit="rad/s" min="-1e3" max="1e3" start="0"/>
     </ScalarVariable>
     <!-- index 12 -->
     <ScalarVariable name="omega.y" valueReference="11" description="measured body rate, FRD y" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0"/>
+      <Real unit="rad/s" min="-1e3" max="1e3" start="0"/>
     </ScalarVariable>
     <!-- index 13 -->
     <ScalarVariable name="omega.z" valueReference="12" description="measured body rate, FRD z" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0"/>
+      <Real unit="rad/s" min="-1e3" max="1e3" start="0"/>
     </ScalarVariable>
     <!-- index 14 -->
     <ScalarVariable name="cmd.pos.x" valueReference="13" description="external reference position, NED x (used only when reference = external)" causality="input" variability="continuous">
-      <Real unit="m" start="0"/>
+      <Real unit="m" min="-1e5" max="1e5" start="0"/>
     </ScalarVariable>
     <!-- index 15 -->
     <ScalarVariable name="cmd.pos.y" valueReference="14" description="external reference position, NED y (used only when reference = external)" causality="input" variability="continuous">
-      <Real unit="m" start="0"/>
+      <Real unit="m" min="-1e5" max="1e5" start="0"/>
     </ScalarVariable>
     <!-- index 16 -->
     <ScalarVariable name="cmd.pos.z" valueReference="15" description="external reference position, NED z (used only when reference = external)" causality="input" variability="continuous">
-      <Real unit="m" start="0"/>
+      <Real unit="m" min="-1e5" max="1e5" start="0"/>
     </ScalarVariable>
     <!-- index 17 -->
     <ScalarVariable name="cmd.vel.x" valueReference="16" description="external reference velocity, NED x (used only when reference = external)" causality="input" variability="continuous">
-      <Real unit="m/s" start="0"/>
+      <Real unit="m/s" min="-1e3" max="1e3" start="0"/>
     </ScalarVariable>
     <!-- index 18 -->
     <ScalarVariable name="cmd.vel.y" valueReference="17" description="external reference velocity, NED y (used only when reference = external)" causality="input" variability="continuous">
-      <Real unit="m/s" start="0"/>
+      <Real unit="m/s" min="-1e3" max="1e3" start="0"/>
     </ScalarVariable>
     <!-- index 19 -->
     <ScalarVariable name="cmd.vel.z" valueReference="18" description="external reference velocity, NED z (used only when reference = external)" causality="input" variability="continuous">
-      <Real unit="m/s" start="0"/>
+      <Real unit="m/s" min="-1e3" max="1e3" start="0"/>
     </ScalarVariable>
     <!-- index 20 -->
     <ScalarVariable name="cmd.acc.x" valueReference="19" description="external reference acceleration, NED x (used only when reference = external)" causality="input" variability="continuous">
-      <Real unit="m/s2" start="0"/>
+      <Real unit="m/s2" min="-1e4" max="1e4" start="0"/>
     </ScalarVariable>
     <!-- index 21 -->
     <ScalarVariable name="cmd.acc.y" valueReference="20" description="external reference acceleration, NED y (used only when reference = external)" causality="input" variability="continuous">
-      <Real unit="m/s2" start="0"/>
+      <Real unit="m/s2" min="-1e4" max="1e4" start="0"/>
     </ScalarVariable>
     <!-- index 22 -->
     <ScalarVariable name="cmd.acc.z" valueReference="21" description="external reference acceleration, NED z (used only when reference = external)" causality="input" variability="continuous">
-      <Real unit="m/s2" start="0"/>
+      <Real unit="m/s2" min="-1e4" max="1e4" start="0"/>
     </ScalarVariable>
     <!-- index 23 -->
     <ScalarVariable name="cmd.yaw" valueReference="22" description="external reference yaw (used only when reference = external)" causality="input" variability="continuous">
-      <Real unit="rad" start="0"/>
+      <Real unit="rad" min="-1e6" max="1e6" start="0"/>
     </ScalarVariable>
     <!-- index 24 -->
     <ScalarVariable name="motor.thrust[1]" valueReference="23" description="motor 1 thrust after saturation" causality="output" variability="continuous" initial="calculated">

@@ -109,12 +109,17 @@ impl Model {
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> FmiResult {
-        let finite = |var: &Var, value: f64| match value.is_finite() {
-            true => Ok(()),
-            false => Err(Failure::error(format!(
+        let finite = |var: &Var, value: f64| match (value.is_finite(), var.range) {
+            (false, _) => Err(Failure::error(format!(
                 "fmi2SetReal: `{}` = {value} rejected: the value must be finite; nothing was stored",
                 var.name
             ))),
+            (true, Some((min, max))) if !(min..=max).contains(&value) => Err(Failure::error(format!(
+                "fmi2SetReal: `{}` = {value} rejected: outside the declared [{min:e}, {max:e}], far outside \
+                 any flight; nothing was stored",
+                var.name
+            ))),
+            _ => Ok(()),
         };
         self.set_all("fmi2SetReal", BaseType::Real, vrs, values, finite, |m, role, value| match role {
             Role::Input(input) => {

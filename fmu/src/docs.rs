@@ -49,12 +49,14 @@ pub fn interface_markdown() -> String {
     for (heading, causality) in
         [("Inputs", Causality::Input), ("Outputs", Causality::Output), ("Parameters", Causality::Parameter)]
     {
-        let _ = write!(out, "\n## {heading}\n\n| name | vr | type | unit | start | description |\n");
-        out.push_str("|---|---|---|---|---|---|\n");
+        let _ =
+            write!(out, "\n## {heading}\n\n| name | vr | type | unit | start | min … max | description |\n");
+        out.push_str("|---|---|---|---|---|---|---|\n");
         for v in vars::variables().iter().filter(|v| v.causality == causality) {
             let unit = v.unit.map_or("—".to_string(), |u| u.to_string());
-            let row =
-                [v.name.clone(), v.vr.to_string(), type_text(v), unit, start_text(v), v.description.clone()];
+            let range = v.range.map_or("—".to_string(), |(lo, hi)| format!("{lo:e} … {hi:e}"));
+            let (name, description) = (v.name.clone(), v.description.clone());
+            let row = [name, v.vr.to_string(), type_text(v), unit, start_text(v), range, description];
             let cells: Vec<_> = row.iter().map(|c| cell(c)).collect();
             let _ = writeln!(out, "| {} |", cells.join(" | "));
         }

@@ -62,6 +62,9 @@ fn scalar_variable(out: &mut String, v: &Var) {
     if let Some(unit) = v.unit {
         let _ = write!(out, " unit=\"{}\"", escape(unit.into()));
     }
+    if let Some((min, max)) = v.range {
+        let _ = write!(out, " min=\"{min:e}\" max=\"{max:e}\"");
+    }
     out.push_str(&start_attribute(&v.start));
     out.push_str("/>\n    </ScalarVariable>\n");
 }

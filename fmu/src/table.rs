@@ -34,6 +34,8 @@ struct Group {
     unit: Option<Unit>,
     start: &'static [Start],
     description: &'static str,
+    /// `(min, max)` of a Real input: values far outside any flight are refused naming the variable.
+    range: Option<(f64, f64)>,
 }
 
 const fn g(
@@ -45,7 +47,13 @@ const fn g(
     start: &'static [Start],
     description: &'static str,
 ) -> Group {
-    Group { name, expand, ty, role, unit, start, description }
+    Group { name, expand, ty, role, unit, start, description, range: None }
+}
+
+impl Group {
+    const fn within(self, bound: f64) -> Group {
+        Group { range: Some((-bound, bound)), ..self }
+    }
 }
 
 use Expand::*;
@@ -65,14 +73,14 @@ fn output(o: Output) -> Role {
 
 #[rustfmt::skip]
 static GROUPS: &[Group] = &[
-    g("pos", Axes, Real, |i| input(Input::Pos(axis(i))), Some(Metre), ZERO, "measured position of the tracking point, NED {}"),
-    g("vel", Axes, Real, |i| input(Input::Vel(axis(i))), Some(MetrePerSecond), ZERO, "measured velocity of the tracking point, NED {}"),
+    g("pos", Axes, Real, |i| input(Input::Pos(axis(i))), Some(Metre), ZERO, "measured position of the tracking point, NED {}").within(1e5),
+    g("vel", Axes, Real, |i| input(Input::Vel(axis(i))), Some(MetrePerSecond), ZERO, "measured velocity of the tracking point, NED {}").within(1e3),
     g("quat", Quat, Real, |i| input(Input::Quat(QuatComponent::VARIANTS[i])), None, UNIT_QUATERNION, "attitude quaternion body FRD → NED, component {} (unit norm within 1e-3)"),
-    g("omega", Axes, Real, |i| input(Input::Omega(axis(i))), Some(RadianPerSecond), ZERO, "measured body rate, FRD {}"),
-    g("cmd.pos", Axes, Real, |i| input(Input::CmdPos(axis(i))), Some(Metre), ZERO, "external reference position, NED {} (used only when reference = external)"),
-    g("cmd.vel", Axes, Real, |i| input(Input::CmdVel(axis(i))), Some(MetrePerSecond), ZERO, "external reference velocity, NED {} (used only when reference = external)"),
-    g("cmd.acc", Axes, Real, |i| input(Input::CmdAcc(axis(i))), Some(MetrePerSecondSquared), ZERO, "external reference acceleration, NED {} (used only when reference = external)"),
-    g("cmd.yaw", One, Real, |_| input(Input::CmdYaw), Some(Radian), ZERO, "external reference yaw (used only when reference = external)"),
+    g("omega", Axes, Real, |i| input(Input::Omega(axis(i))), Some(RadianPerSecond), ZERO, "measured body rate, FRD {}").within(1e3),
+    g("cmd.pos", Axes, Real, |i| input(Input::CmdPos(axis(i))), Some(Metre), ZERO, "external reference position, NED {} (used only when reference = external)").within(1e5),
+    g("cmd.vel", Axes, Real, |i| input(Input::CmdVel(axis(i))), Some(MetrePerSecond), ZERO, "external reference velocity, NED {} (used only when reference = external)").within(1e3),
+    g("cmd.acc", Axes, Real, |i| input(Input::CmdAcc(axis(i))), Some(MetrePerSecondSquared), ZERO, "external reference acceleration, NED {} (used only when reference = external)").within(1e4),
+    g("cmd.yaw", One, Real, |_| input(Input::CmdYaw), Some(Radian), ZERO, "external reference yaw (used only when reference = external)").within(1e6),
     g("motor.thrust", Motors, Real, |m| output(Output::MotorThrust(Motor(m))), Some(Newton), NONE, "motor {} thrust after saturation"),
     g("motor.requested", Motors, Real, |m| output(Output::MotorRequested(Motor(m))), Some(Newton), NONE, "motor {} thrust the mixer requests, before saturation"),
     g("motor.command", Motors, Real, |m| output(Output::MotorCommand(Motor(m))), None, NONE, "motor {} normalized motor command 0–1"),
@@ -141,7 +149,19 @@ fn push(
     // Value references are the row numbers: unique in every base type by construction, and `vr + 1` is
     // the ModelStructure index.
     let vr = vars.len() as u32;
-    vars.push(Var { name, vr, ty, causality, variability, initial, unit, description, start, role });
+    vars.push(Var {
+        name,
+        vr,
+        ty,
+        causality,
+        variability,
+        initial,
+        unit,
+        description,
+        start,
+        role,
+        range: None,
+    });
 }
 
 fn expand(vars: &mut Vec<Var>, groups: &[Group]) {
@@ -159,6 +179,7 @@ fn expand(vars: &mut Vec<Var>, groups: &[Group]) {
             let start = group.start.get(i).or(group.start.first()).cloned();
             let description = group.description.replace("{}", &member);
             push(vars, name, group.ty, (group.role)(i), group.unit, start, description);
+            vars.last_mut().expect("pushed").range = group.range;
         }
     }
 }

@@ -316,6 +316,8 @@ pub struct Var {
     /// Required for inputs and parameters, absent for calculated outputs.
     pub start: Option<Start>,
     pub role: Role,
+    /// Declared `min`/`max` (Real inputs only).
+    pub range: Option<(f64, f64)>,
 }
 
 impl Var {
@@ -358,7 +360,7 @@ fn interface_text() -> String {
         let initial = v.initial.map(|i| i.to_string()).unwrap_or_default();
         let unit = v.unit.map_or("", <&str>::from);
         let (vr, ty, c, var) = (v.vr, v.ty, v.causality, v.variability);
-        format!("{}|{vr}|{ty}|{c}|{var}|{initial}|{unit}|{:?}", v.name, v.start)
+        format!("{}|{vr}|{ty}|{c}|{var}|{initial}|{unit}|{:?}|{:?}", v.name, v.start, v.range)
     }));
     lines.join("\n")
 }

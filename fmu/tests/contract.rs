@@ -676,31 +676,54 @@ fn a_warning_status_is_logged_even_with_logging_off() {
     assert!(ignored.messages(WARNING).iter().any(|m| m.contains("funnel.nu")), "{:?}", ignored.log());
 }
 
-/// Issue 11 finding 6: a finite but absurd measurement (pos.x = 1e155) must never give non-finite motor
-/// commands with a success status: the tick is refused with fmi2Error naming the first non-finite quantity,
-/// and the outputs keep their last finite values.
+/// Issue 11 finding 6: a measurement far outside any flight (pos.x = 1e155, finite) is refused by
+/// fmi2SetReal naming the variable and its declared range, and nothing is stored.
+#[test]
+fn measurements_outside_the_declared_range_are_refused_naming_the_variable() {
+    let mut fmu = Fmu::new();
+    fmu.initialize(|_| {});
+    fmu.run(0, 3);
+    let before = fmu.get_real("pos.x");
+    assert_eq!(fmu.set_real("pos.x", 1e155), ERROR);
+    let msg = fmu.last_error();
+    assert!(msg.contains("`pos.x`") && msg.contains("1e5") && msg.contains("nothing was stored"), "{msg}");
+    assert_eq!(fmu.get_real("pos.x").to_bits(), before.to_bits());
+    for (name, v) in [("vel.y", 2e3), ("omega.z", -2e3), ("cmd.pos.x", 1e6), ("cmd.acc.z", 1e5)] {
+        assert!(vars::by_name(name).unwrap().range.is_some_and(|(lo, hi)| !(lo..=hi).contains(&v)));
+    }
+    assert_usable_after_reset(&mut fmu);
+}
+
+/// Issue 11 finding 6: a forged state (valid checksum) whose η is absurd but finite makes the next tick
+/// compute non-finite outputs: the step is refused with fmi2Error naming the first non-finite quantity, and
+/// the outputs keep their last finite values — never a NaN motor command with a success status.
 #[test]
 fn a_tick_with_non_finite_outputs_is_an_error_and_the_outputs_stay_finite() {
     let mut fmu = Fmu::new();
     fmu.initialize(|_| {});
     fmu.run(0, 3);
-    let mut last = fmu.outputs();
-    let mut absurd = measurement(3);
-    absurd[0] = 1e155;
-    for k in 0..5 {
-        assert_eq!(fmu.set_reals(&MEASUREMENT, &absurd), OK);
+    let state = fmu.get_state();
+    let mut snapshot = FunnelMRAC::snapshot::decode(&fmu.serialize(state)).unwrap();
+    fmu.free_state(state);
+    snapshot.data.controller_state.as_mut().unwrap().eta = Some(1e200);
+    let (status, forged) = fmu.deserialize(&FunnelMRAC::snapshot::encode(&snapshot));
+    assert_eq!(status, OK, "the checksum is valid");
+    assert_eq!(ffi::fmi2SetFMUstate(fmu.c, forged), OK, "{}", fmu.last_error());
+    fmu.free_state(forged);
+    let last = fmu.outputs();
+    for k in 3..8 {
+        hold(&fmu, &measurement(k));
         let status = fmu.do_step(H);
         let outputs = fmu.outputs();
         if status == ERROR {
             let msg = fmu.last_error();
-            assert!(msg.contains("non-finite") && msg.contains('`'), "{msg}");
+            assert!(msg.contains("non-finite `"), "{msg}");
             assert_eq!(bits(&[outputs]), bits(&[last]), "the outputs keep their last finite values");
             return;
         }
-        assert!(status <= WARNING);
-        assert!(outputs.iter().all(|x| x.is_finite()), "step {k} returned {status} with non-finite outputs");
-        last = outputs;
+        assert!(outputs.iter().all(|x| x.is_finite()), "tick {k} returned {status} with non-finite outputs");
     }
+    panic!("η = 1e200 flew on: the forgery needs a stronger defect");
 }
 
 fn first_violation_status(warn_on_violation: Option<bool>) -> (Vec<c_int>, Fmu) {
