@@ -4,9 +4,9 @@ use funnel_mrac::controller::StepOutput;
 
 use crate::logging::{Failure, FmiResult, Status};
 use crate::machine::MachineState;
-use crate::model::Model;
+use crate::model::{Model, ModelData};
 use crate::values::Overridable;
-use crate::vars::{self, BaseType, Causality, FileParameter, Output, Role, Var, VarType};
+use crate::vars::{self, BaseType, Causality, FileParameter, Output, ReferenceSource, Role, Var, VarType};
 
 impl Model {
     fn lookup(function: &str, vr: u32, base: BaseType) -> FmiResult<&'static Var> {
@@ -273,4 +273,40 @@ pub fn first_non_finite(out: &StepOutput) -> Option<(&'static str, f64)> {
             _ => None,
         })
     })
+}
+
+/// A restored state is checked like the inputs it carries: finite times, every Real input finite and
+/// within its declared range, known enumeration values and finite outputs. (The controller state's own
+/// invariants are the core's to check.)
+pub fn validate_restored(data: &ModelData) -> FmiResult<()> {
+    let fail = |what: String| Err(Failure::error(format!("fmi2SetFMUstate: the state is refused: {what}")));
+    for (what, t) in [("time", data.time), ("startTime", data.start_time)] {
+        if !t.is_finite() {
+            return fail(format!("its {what} is {t}"));
+        }
+    }
+    if let Some(stop) = data.stop_time.filter(|s| !(s.is_finite() && *s >= data.start_time)) {
+        return fail(format!("its stopTime is {stop}"));
+    }
+    for v in vars::variables() {
+        if let Role::Input(input) = v.role {
+            let x = data.inputs.get(input);
+            if !x.is_finite() || v.range.is_some_and(|(lo, hi)| !(lo..=hi).contains(&x)) {
+                return fail(format!("input `{}` = {x} is not finite or outside its declared range", v.name));
+            }
+        }
+    }
+    let p = &data.parameters;
+    if vars::controller_kind_from_value(p.controller.value).is_none()
+        || ReferenceSource::from_value(p.reference).is_none()
+    {
+        return fail(format!(
+            "controller = {} / reference = {} is not an enumeration item",
+            p.controller.value, p.reference
+        ));
+    }
+    if let Some((name, x)) = data.output.as_ref().and_then(first_non_finite) {
+        return fail(format!("output `{name}` = {x}"));
+    }
+    Ok(())
 }

@@ -10,7 +10,7 @@ use funnel_mrac::{Controller, ControllerKind, Gains, Mission, ReferenceInput};
 use serde::{Deserialize, Serialize};
 use strum::VariantArray;
 
-use crate::access::first_non_finite;
+use crate::access::{first_non_finite, validate_restored};
 use crate::logging::{Failure, FmiResult, Logger, Status};
 use crate::machine::{allowed, Func, MachineState};
 use crate::resources::{config_failure, step_failure, Resources};
@@ -389,6 +389,7 @@ impl Model {
 
     /// Restores a snapshot; the controller is rebuilt only when its configuration differs.
     pub fn restore(&mut self, snapshot: &Snapshot) -> FmiResult {
+        validate_restored(&snapshot.data)?;
         let mut data = snapshot.data.clone();
         let state = data.controller_state.take();
         let controller = match (&data.configuration, state) {

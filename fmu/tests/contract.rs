@@ -764,3 +764,38 @@ fn warn_on_violation_false_turns_the_funnel_warning_into_an_event() {
     assert_eq!(on, 0);
     assert_eq!(ffi::fmi2SetBoolean(fmu.c, &vr, 1, &1), ERROR, "a fixed parameter after initialization");
 }
+
+/// Issue 11 finding 6: a forged state (valid checksum) is validated like an input on fmi2SetFMUstate:
+/// absurd or non-finite inputs, a non-finite time and unknown enumeration values are refused with
+/// fmi2Error (never a panic) naming what is wrong, and the instance restores a good state afterwards.
+#[test]
+fn forged_states_are_validated_like_inputs() {
+    let mut fmu = Fmu::new();
+    fmu.initialize(|_| {});
+    fmu.run(0, 3);
+    let state = fmu.get_state();
+    let good = FunnelMRAC::snapshot::decode(&fmu.serialize(state)).unwrap();
+    let t = fmu.time;
+    let expected = fmu.run(3, 5);
+    type Forge = fn(&mut FunnelMRAC::model::ModelData);
+    let forgeries: [(&str, Forge, &str); 5] = [
+        ("pos.x = 1e155", |d| d.inputs.0[0] = 1e155, "`pos.x`"),
+        ("vel.y = NaN", |d| d.inputs.0[4] = f64::NAN, "`vel.y`"),
+        ("time = NaN", |d| d.time = f64::NAN, "time"),
+        ("reference = 7", |d| d.parameters.reference = 7, "reference = 7"),
+        ("an infinite thrust output", |d| d.output.as_mut().unwrap().thrust = f64::INFINITY, "`u.thrust`"),
+    ];
+    for (label, forge, named) in forgeries {
+        let mut forged = good.clone();
+        forge(&mut forged.data);
+        let (status, st) = fmu.deserialize(&FunnelMRAC::snapshot::encode(&forged));
+        assert_eq!(status, OK, "{label}: the checksum is valid");
+        assert_eq!(ffi::fmi2SetFMUstate(fmu.c, st), ERROR, "{label} was restored");
+        assert_logged_error(&fmu, named);
+        fmu.free_state(st);
+        assert_eq!(ffi::fmi2SetFMUstate(fmu.c, state), OK, "{label}: the good state restores afterwards");
+        fmu.time = t;
+        assert_eq!(bits(&fmu.run(3, 5)), bits(&expected), "{label}");
+    }
+    fmu.free_state(state);
+}
