@@ -8,6 +8,9 @@ fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     // GNU ld and lld both take a version script; other targets are not shipped.
     if std::env::var("CARGO_CFG_TARGET_OS").as_deref() == Ok("linux") {
-        println!("cargo:rustc-cdylib-link-arg=-Wl,--version-script={}", map.display());
+        println!(
+            "cargo:rustc-cdylib-link-arg=-Wl,--version-script={}",
+            map.display()
+        );
     }
 }

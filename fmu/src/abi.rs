@@ -167,7 +167,9 @@ pub unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str, function: &str) 
         return Ok(&[]);
     }
     if ptr.is_null() {
-        return Err(Failure::error(format!("{function}: {what} is NULL but {n} elements were announced")));
+        return Err(Failure::error(format!(
+            "{function}: {what} is NULL but {n} elements were announced"
+        )));
     }
     Ok(std::slice::from_raw_parts(ptr, n))
 }
@@ -179,7 +181,9 @@ pub unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str, function: &str
         return Ok(&mut []);
     }
     if ptr.is_null() {
-        return Err(Failure::error(format!("{function}: {what} is NULL but {n} elements were announced")));
+        return Err(Failure::error(format!(
+            "{function}: {what} is NULL but {n} elements were announced"
+        )));
     }
     Ok(std::slice::from_raw_parts_mut(ptr, n))
 }

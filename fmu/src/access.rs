@@ -44,7 +44,10 @@ impl Model {
                 MachineState::Instantiated | MachineState::InitializationMode | MachineState::StepComplete
             ),
             Causality::Parameter => {
-                matches!(state, MachineState::Instantiated | MachineState::InitializationMode)
+                matches!(
+                    state,
+                    MachineState::Instantiated | MachineState::InitializationMode
+                )
             }
         };
         if ok {
@@ -121,19 +124,29 @@ impl Model {
             ))),
             _ => Ok(()),
         };
-        self.set_all("fmi2SetReal", BaseType::Real, vrs, values, finite, |m, role, value| match role {
-            Role::Input(input) => {
-                m.data.inputs.0[input.slot()] = value;
-                if m.data.machine == MachineState::InitializationMode {
-                    m.data.output = None;
+        self.set_all(
+            "fmi2SetReal",
+            BaseType::Real,
+            vrs,
+            values,
+            finite,
+            |m, role, value| match role {
+                Role::Input(input) => {
+                    m.data.inputs.0[input.slot()] = value;
+                    if m.data.machine == MachineState::InitializationMode {
+                        m.data.output = None;
+                    }
                 }
-            }
-            Role::Gain(g) => {
-                m.data.parameters.gains[g as usize] = Overridable { value, set_by_master: true };
-                m.invalidate_configuration();
-            }
-            _ => unreachable!("only Real roles pass the type check"),
-        })
+                Role::Gain(g) => {
+                    m.data.parameters.gains[g as usize] = Overridable {
+                        value,
+                        set_by_master: true,
+                    };
+                    m.invalidate_configuration();
+                }
+                _ => unreachable!("only Real roles pass the type check"),
+            },
+        )
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> FmiResult {
@@ -159,14 +172,26 @@ impl Model {
             ))),
             _ => Ok(()),
         };
-        self.set_all("fmi2SetInteger", BaseType::Integer, vrs, values, item, |m, role, value| {
-            match role {
-                Role::Controller => m.data.parameters.controller = Overridable { value, set_by_master: true },
-                Role::Reference => m.data.parameters.reference = value,
-                _ => unreachable!("only settable Integer roles pass check_settable"),
-            }
-            m.invalidate_configuration();
-        })
+        self.set_all(
+            "fmi2SetInteger",
+            BaseType::Integer,
+            vrs,
+            values,
+            item,
+            |m, role, value| {
+                match role {
+                    Role::Controller => {
+                        m.data.parameters.controller = Overridable {
+                            value,
+                            set_by_master: true,
+                        }
+                    }
+                    Role::Reference => m.data.parameters.reference = value,
+                    _ => unreachable!("only settable Integer roles pass check_settable"),
+                }
+                m.invalidate_configuration();
+            },
+        )
     }
 
     pub fn get_string(&mut self, vrs: &[u32]) -> FmiResult<Vec<String>> {
@@ -279,20 +304,30 @@ pub fn first_non_finite(out: &StepOutput) -> Option<(&'static str, f64)> {
 /// within its declared range, known enumeration values and finite outputs. (The controller state's own
 /// invariants are the core's to check.)
 pub fn validate_restored(data: &ModelData) -> FmiResult<()> {
-    let fail = |what: String| Err(Failure::error(format!("fmi2SetFMUstate: the state is refused: {what}")));
+    let fail = |what: String| {
+        Err(Failure::error(format!(
+            "fmi2SetFMUstate: the state is refused: {what}"
+        )))
+    };
     for (what, t) in [("time", data.time), ("startTime", data.start_time)] {
         if !t.is_finite() {
             return fail(format!("its {what} is {t}"));
         }
     }
-    if let Some(stop) = data.stop_time.filter(|s| !(s.is_finite() && *s >= data.start_time)) {
+    if let Some(stop) = data
+        .stop_time
+        .filter(|s| !(s.is_finite() && *s >= data.start_time))
+    {
         return fail(format!("its stopTime is {stop}"));
     }
     for v in vars::variables() {
         if let Role::Input(input) = v.role {
             let x = data.inputs.get(input);
             if !x.is_finite() || v.range.is_some_and(|(lo, hi)| !(lo..=hi).contains(&x)) {
-                return fail(format!("input `{}` = {x} is not finite or outside its declared range", v.name));
+                return fail(format!(
+                    "input `{}` = {x} is not finite or outside its declared range",
+                    v.name
+                ));
             }
         }
     }

@@ -46,17 +46,31 @@ pub fn interface_markdown() -> String {
     for c in LogCategory::VARIANTS {
         let _ = writeln!(out, "* `{c}`: {}", c.get_message().unwrap_or_default());
     }
-    for (heading, causality) in
-        [("Inputs", Causality::Input), ("Outputs", Causality::Output), ("Parameters", Causality::Parameter)]
-    {
-        let _ =
-            write!(out, "\n## {heading}\n\n| name | vr | type | unit | start | min … max | description |\n");
+    for (heading, causality) in [
+        ("Inputs", Causality::Input),
+        ("Outputs", Causality::Output),
+        ("Parameters", Causality::Parameter),
+    ] {
+        let _ = write!(
+            out,
+            "\n## {heading}\n\n| name | vr | type | unit | start | min … max | description |\n"
+        );
         out.push_str("|---|---|---|---|---|---|---|\n");
         for v in vars::variables().iter().filter(|v| v.causality == causality) {
             let unit = v.unit.map_or("—".to_string(), |u| u.to_string());
-            let range = v.range.map_or("—".to_string(), |(lo, hi)| format!("{lo:e} … {hi:e}"));
+            let range = v
+                .range
+                .map_or("—".to_string(), |(lo, hi)| format!("{lo:e} … {hi:e}"));
             let (name, description) = (v.name.clone(), v.description.clone());
-            let row = [name, v.vr.to_string(), type_text(v), unit, start_text(v), range, description];
+            let row = [
+                name,
+                v.vr.to_string(),
+                type_text(v),
+                unit,
+                start_text(v),
+                range,
+                description,
+            ];
             let cells: Vec<_> = row.iter().map(|c| cell(c)).collect();
             let _ = writeln!(out, "| {} |", cells.join(" | "));
         }
@@ -69,7 +83,12 @@ pub fn readme(current: &str) -> Result<String, String> {
     let missing = || format!("{README_PATH} must contain the lines\n{BEGIN}\n{END}\n(in this order)");
     let begin = current.find(BEGIN).ok_or_else(missing)? + BEGIN.len();
     let end = current[begin..].find(END).ok_or_else(missing)? + begin;
-    Ok(format!("{}\n\n{}\n{}", &current[..begin], interface_markdown(), &current[end..]))
+    Ok(format!(
+        "{}\n\n{}\n{}",
+        &current[..begin],
+        interface_markdown(),
+        &current[end..]
+    ))
 }
 
 /// documentation/index.html: the README (interface regenerated) rendered.

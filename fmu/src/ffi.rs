@@ -99,14 +99,21 @@ fn instantiate(
     // SAFETY: as above.
     let uri = unsafe { string_arg(resource_location, "fmuResourceLocation", F) }.ok();
     let resources = uri.as_deref().and_then(resources_from_uri);
-    let logger = Logger::new(sink.map(|s| Box::new(s) as Box<dyn LogSink>), logging_on == FMI2_TRUE);
+    let logger = Logger::new(
+        sink.map(|s| Box::new(s) as Box<dyn LogSink>),
+        logging_on == FMI2_TRUE,
+    );
     if let (Some(uri), None) = (&uri, &resources) {
         logger.warning(&format!(
             "fmuResourceLocation \"{uri}\" is not a local file: URI; the built-in default files will be used"
         ));
     }
     let model = Model::new(instance_name, resources, logger);
-    Some(Box::new(Instance { magic: INSTANCE_MAGIC, model, string_buffer: Vec::new() }))
+    Some(Box::new(Instance {
+        magic: INSTANCE_MAGIC,
+        model,
+        string_buffer: Vec::new(),
+    }))
 }
 
 #[no_mangle]
@@ -120,7 +127,14 @@ pub extern "C" fn fmi2Instantiate(
     logging_on: Fmi2Boolean,
 ) -> Fmi2Component {
     let made = catch_unwind(AssertUnwindSafe(|| {
-        instantiate(instance_name, fmu_type, fmu_guid, fmu_resource_location, functions, logging_on)
+        instantiate(
+            instance_name,
+            fmu_type,
+            fmu_guid,
+            fmu_resource_location,
+            functions,
+            logging_on,
+        )
     }));
     match made {
         Ok(Some(instance)) => Box::into_raw(instance) as Fmi2Component,
@@ -188,7 +202,13 @@ values!(fmi2GetInteger, GetValues, *mut c_int, slice_mut, get_integer);
 values!(fmi2SetReal, SetValues, *const f64, slice, set_real);
 values!(fmi2SetInteger, SetValues, *const c_int, slice, set_integer);
 
-values!(fmi2GetBoolean, GetValues, *mut Fmi2Boolean, slice_mut, get_boolean);
+values!(
+    fmi2GetBoolean,
+    GetValues,
+    *mut Fmi2Boolean,
+    slice_mut,
+    get_boolean
+);
 values!(fmi2SetBoolean, SetValues, *const Fmi2Boolean, slice, set_boolean);
 
 export!(fn fmi2GetString(c, vr: *const Fmi2ValueReference, nvr: usize, value: *mut *const c_char)
@@ -231,7 +251,10 @@ unsafe fn state_ref<'a>(state: Fmi2FmuState, function: &str) -> FmiResult<&'a St
 }
 
 fn new_state(snapshot: Snapshot) -> Fmi2FmuState {
-    Box::into_raw(Box::new(StateBox { magic: STATE_MAGIC, snapshot })) as Fmi2FmuState
+    Box::into_raw(Box::new(StateBox {
+        magic: STATE_MAGIC,
+        snapshot,
+    })) as Fmi2FmuState
 }
 
 export!(fn fmi2GetFMUstate(c, state: *mut Fmi2FmuState) as FmuState, |inst, name| {
@@ -325,7 +348,9 @@ export!(fn fmi2DeSerializeFMUstate(c, bytes: *const u8, size: usize, state: *mut
 // Unsupported optional functions and status inquiry
 
 fn unsupported(function: &str, why: &str) -> FmiResult {
-    Err(Failure::error(format!("{function} is not supported by this FMU ({why})")))
+    Err(Failure::error(format!(
+        "{function} is not supported by this FMU ({why})"
+    )))
 }
 
 export!(fn fmi2GetDirectionalDerivative(c, _v_unknown: *const Fmi2ValueReference, _n_unknown: usize,

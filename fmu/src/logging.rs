@@ -22,7 +22,10 @@ pub struct Failure {
 
 impl Failure {
     pub fn error(message: impl Into<String>) -> Self {
-        Self { status: Status::Error, message: message.into() }
+        Self {
+            status: Status::Error,
+            message: message.into(),
+        }
     }
 }
 
@@ -41,7 +44,10 @@ pub struct Logger {
 
 impl Logger {
     pub fn new(sink: Option<Box<dyn LogSink>>, logging_on: bool) -> Self {
-        Self { sink, enabled: [logging_on; LogCategory::VARIANTS.len()] }
+        Self {
+            sink,
+            enabled: [logging_on; LogCategory::VARIANTS.len()],
+        }
     }
 
     /// Errors and fatal errors always reach the master (it must learn why a call failed); warnings and

@@ -72,9 +72,14 @@ use MachineState::*;
 /// The allowed-state table (FMI 2.0.5 §4.2.4, restricted to the reachable states).
 pub fn allowed(func: Func) -> States {
     match func {
-        Func::FreeInstance => {
-            States::of(&[Instantiated, InitializationMode, StepComplete, Terminated, Error, Fatal])
-        }
+        Func::FreeInstance => States::of(&[
+            Instantiated,
+            InitializationMode,
+            StepComplete,
+            Terminated,
+            Error,
+            Fatal,
+        ]),
         Func::SetDebugLogging | Func::Reset | Func::FmuState => {
             States::of(&[Instantiated, InitializationMode, StepComplete, Terminated, Error])
         }

@@ -227,8 +227,15 @@ impl Model {
         };
         let controller =
             Controller::new(&gains, mission.as_ref()).map_err(|e| config_failure(&p, &e, &source))?;
-        self.logger.event(&format!("configured controller = {} from {source}", gains.controller.name()));
-        self.data.configuration = Some(Configuration { gains, mission, reference });
+        self.logger.event(&format!(
+            "configured controller = {} from {source}",
+            gains.controller.name()
+        ));
+        self.data.configuration = Some(Configuration {
+            gains,
+            mission,
+            reference,
+        });
         self.controller = Some(controller);
         Ok(status)
     }
@@ -262,7 +269,11 @@ impl Model {
         let controller = self.controller.as_ref().expect("configured above");
         // h only scales the state increments and the first tick's ė, neither of which is an output.
         let (output, _) = controller
-            .evaluate(&self.data.inputs.measurement(), &self.reference_input(), DEFAULT_STEP_SIZE)
+            .evaluate(
+                &self.data.inputs.measurement(),
+                &self.reference_input(),
+                DEFAULT_STEP_SIZE,
+            )
             .map_err(|e| step_failure("initial outputs", &e))?;
         if let Some((name, x)) = first_non_finite(&output) {
             return Err(Failure::error(format!(
@@ -324,7 +335,10 @@ impl Model {
         let reference = self.reference_input();
         let ticks = sub_ticks(h);
         let dt = h / ticks as f64;
-        let mut controller = self.controller.take().expect("stepComplete implies a configured controller");
+        let mut controller = self
+            .controller
+            .take()
+            .expect("stepComplete implies a configured controller");
         let saved = controller.state().clone();
         let (output_before, warned_before) = (self.data.output, self.data.constraint_warned);
         let mut status = Status::Ok;
@@ -416,8 +430,10 @@ impl Model {
         };
         self.data = data;
         self.controller = controller;
-        self.logger
-            .event(&format!("FMU state restored: state {}, time {} s", self.data.machine, self.data.time));
+        self.logger.event(&format!(
+            "FMU state restored: state {}, time {} s",
+            self.data.machine, self.data.time
+        ));
         Ok(Status::Ok)
     }
 

@@ -96,7 +96,11 @@ pub fn generate() -> String {
 
     out.push_str("  <UnitDefinitions>\n");
     for unit in vars::units_in_use() {
-        let _ = write!(out, "    <Unit name=\"{}\">\n      <BaseUnit", escape(unit.into()));
+        let _ = write!(
+            out,
+            "    <Unit name=\"{}\">\n      <BaseUnit",
+            escape(unit.into())
+        );
         for (base, exponent) in unit.base_units() {
             let _ = write!(out, " {base}=\"{exponent}\"");
         }
@@ -150,8 +154,9 @@ pub fn generate() -> String {
     out.push_str("    </Outputs>\n    <InitialUnknowns>\n");
     // In initialization mode the outputs are computed from the inputs and parameters: the dependency
     // list is left out, which means "depends on all of them".
-    for v in
-        vars.iter().filter(|v| v.causality == Causality::Output && v.initial == Some(Initial::Calculated))
+    for v in vars
+        .iter()
+        .filter(|v| v.causality == Causality::Output && v.initial == Some(Initial::Calculated))
     {
         let _ = writeln!(out, "      <Unknown index=\"{}\"/>", v.index());
     }

@@ -17,18 +17,40 @@ pub fn resource_files() -> Vec<(String, Vec<u8>)> {
     let baseline = serde_json::to_string_pretty(&Gains::reference(ControllerKind::Baseline))
         .expect("gains serialize to JSON");
     vec![
-        (default_gains_resource(ControllerKind::Funnel), DEFAULT_FUNNEL_GAINS.as_bytes().to_vec()),
-        (default_gains_resource(ControllerKind::Classical), DEFAULT_CLASSICAL_GAINS.as_bytes().to_vec()),
-        (default_gains_resource(ControllerKind::Baseline), (baseline + "\n").into_bytes()),
-        (DEFAULT_MISSION_RESOURCE.to_string(), DEFAULT_MISSION.as_bytes().to_vec()),
+        (
+            default_gains_resource(ControllerKind::Funnel),
+            DEFAULT_FUNNEL_GAINS.as_bytes().to_vec(),
+        ),
+        (
+            default_gains_resource(ControllerKind::Classical),
+            DEFAULT_CLASSICAL_GAINS.as_bytes().to_vec(),
+        ),
+        (
+            default_gains_resource(ControllerKind::Baseline),
+            (baseline + "\n").into_bytes(),
+        ),
+        (
+            DEFAULT_MISSION_RESOURCE.to_string(),
+            DEFAULT_MISSION.as_bytes().to_vec(),
+        ),
     ]
 }
 
 /// Every archive entry except the shared library: (archive path, bytes).
 pub fn archive_files() -> Vec<(String, Vec<u8>)> {
-    let mut files = vec![("modelDescription.xml".to_string(), model_description::generate().into_bytes())];
-    files.extend(resource_files().into_iter().map(|(path, bytes)| (format!("resources/{path}"), bytes)));
-    files.push(("documentation/index.html".to_string(), docs::index_html().into_bytes()));
+    let mut files = vec![(
+        "modelDescription.xml".to_string(),
+        model_description::generate().into_bytes(),
+    )];
+    files.extend(
+        resource_files()
+            .into_iter()
+            .map(|(path, bytes)| (format!("resources/{path}"), bytes)),
+    );
+    files.push((
+        "documentation/index.html".to_string(),
+        docs::index_html().into_bytes(),
+    ));
     files
 }
 
@@ -50,6 +72,7 @@ pub fn write_zip(path: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), Strin
             .and_then(|()| zip.write_all(data).map_err(Into::into))
             .map_err(|e| format!("cannot add {name} to {}: {e}", path.display()))?;
     }
-    zip.finish().map_err(|e| format!("cannot finish {}: {e}", path.display()))?;
+    zip.finish()
+        .map_err(|e| format!("cannot finish {}: {e}", path.display()))?;
     Ok(())
 }

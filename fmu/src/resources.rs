@@ -99,8 +99,12 @@ impl Resources {
                 path.display()
             ))
         };
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| invalid(&path.display().to_string(), &format!("cannot read the gains file: {e}")))?;
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            invalid(
+                &path.display().to_string(),
+                &format!("cannot read the gains file: {e}"),
+            )
+        })?;
         let gains = Gains::from_json_str(&text).map_err(|e| invalid(&e.field, &e.rule))?;
         Ok((gains, path.display().to_string()))
     }
@@ -169,7 +173,10 @@ const INPUT_OF_FIELD: &[(&str, &str)] = &[
 pub fn step_failure(function: &str, e: &StepError) -> Failure {
     let what = match e {
         StepError::NonFinite { field, value } => {
-            let input = INPUT_OF_FIELD.iter().find(|(f, _)| f == field).map_or(*field, |(_, i)| i);
+            let input = INPUT_OF_FIELD
+                .iter()
+                .find(|(f, _)| f == field)
+                .map_or(*field, |(_, i)| i);
             format!("input {input} is not finite ({value})")
         }
         StepError::BadQuaternion { norm } => format!(

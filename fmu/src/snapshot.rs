@@ -18,8 +18,9 @@ pub const FORMAT_VERSION: u32 = 3;
 pub struct BlobError(pub String);
 
 pub fn encode(snapshot: &Snapshot) -> Vec<u8> {
-    let payload =
-        bincode::DefaultOptions::new().serialize(snapshot).expect("the snapshot types serialize infallibly");
+    let payload = bincode::DefaultOptions::new()
+        .serialize(snapshot)
+        .expect("the snapshot types serialize infallibly");
     let guid = vars::guid().as_bytes();
     let mut out = Vec::with_capacity(payload.len() + guid.len() + 32);
     out.extend_from_slice(&MAGIC);
@@ -62,11 +63,15 @@ impl<'a> Reader<'a> {
 pub fn decode(bytes: &[u8]) -> Result<Snapshot, BlobError> {
     let mut r = Reader { bytes, at: 0 };
     if r.array::<8>("magic")? != MAGIC {
-        return Err(BlobError("not a FunnelMRAC FMU state (wrong magic bytes)".to_string()));
+        return Err(BlobError(
+            "not a FunnelMRAC FMU state (wrong magic bytes)".to_string(),
+        ));
     }
     let version = u32::from_le_bytes(r.array("format version")?);
     if version != FORMAT_VERSION {
-        return Err(BlobError(format!("format version {version}, this FMU reads version {FORMAT_VERSION}")));
+        return Err(BlobError(format!(
+            "format version {version}, this FMU reads version {FORMAT_VERSION}"
+        )));
     }
     let guid_len = u16::from_le_bytes(r.array("GUID length")?) as usize;
     let guid = r.take(guid_len, "GUID")?;

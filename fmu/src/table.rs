@@ -47,19 +47,36 @@ const fn g(
     start: &'static [Start],
     description: &'static str,
 ) -> Group {
-    Group { name, expand, ty, role, unit, start, description, range: None }
+    Group {
+        name,
+        expand,
+        ty,
+        role,
+        unit,
+        start,
+        description,
+        range: None,
+    }
 }
 
 impl Group {
     const fn within(self, bound: f64) -> Group {
-        Group { range: Some((-bound, bound)), ..self }
+        Group {
+            range: Some((-bound, bound)),
+            ..self
+        }
     }
 }
 
 use Expand::*;
 use VarType::{Integer, Real};
 const ZERO: &[Start] = &[Start::Real(0.0)];
-const UNIT_QUATERNION: &[Start] = &[Start::Real(1.0), Start::Real(0.0), Start::Real(0.0), Start::Real(0.0)];
+const UNIT_QUATERNION: &[Start] = &[
+    Start::Real(1.0),
+    Start::Real(0.0),
+    Start::Real(0.0),
+    Start::Real(0.0),
+];
 const NONE: &[Start] = &[];
 fn axis(i: usize) -> Axis {
     Axis::VARIANTS[i]
@@ -128,10 +145,16 @@ impl GainParameter {
 fn attributes(role: Role, ty: VarType) -> (Causality, Variability, Option<Initial>) {
     match role {
         Role::Input(_) => (Causality::Input, Variability::Continuous, None),
-        Role::Output(_) if ty == Real => {
-            (Causality::Output, Variability::Continuous, Some(Initial::Calculated))
-        }
-        Role::Output(_) => (Causality::Output, Variability::Discrete, Some(Initial::Calculated)),
+        Role::Output(_) if ty == Real => (
+            Causality::Output,
+            Variability::Continuous,
+            Some(Initial::Calculated),
+        ),
+        Role::Output(_) => (
+            Causality::Output,
+            Variability::Discrete,
+            Some(Initial::Calculated),
+        ),
         _ => (Causality::Parameter, Variability::Fixed, Some(Initial::Exact)),
     }
 }
@@ -168,17 +191,30 @@ fn expand(vars: &mut Vec<Var>, groups: &[Group]) {
     for group in groups {
         let members: Vec<(String, String)> = match group.expand {
             One => vec![(group.name.to_string(), String::new())],
-            Axes => Axis::VARIANTS.iter().map(|a| (format!("{}.{a}", group.name), a.to_string())).collect(),
+            Axes => Axis::VARIANTS
+                .iter()
+                .map(|a| (format!("{}.{a}", group.name), a.to_string()))
+                .collect(),
             Quat => QuatComponent::VARIANTS
                 .iter()
                 .map(|c| (format!("{}.{c}", group.name), c.to_string()))
                 .collect(),
-            Motors => (1..=8).map(|m| (format!("{}[{m}]", group.name), m.to_string())).collect(),
+            Motors => (1..=8)
+                .map(|m| (format!("{}[{m}]", group.name), m.to_string()))
+                .collect(),
         };
         for (i, (name, member)) in members.into_iter().enumerate() {
             let start = group.start.get(i).or(group.start.first()).cloned();
             let description = group.description.replace("{}", &member);
-            push(vars, name, group.ty, (group.role)(i), group.unit, start, description);
+            push(
+                vars,
+                name,
+                group.ty,
+                (group.role)(i),
+                group.unit,
+                start,
+                description,
+            );
             vars.last_mut().expect("pushed").range = group.range;
         }
     }
@@ -190,11 +226,21 @@ fn build() -> Vec<Var> {
     // The gain parameters start at the shipped funnel gains, so their rows come from the core's data.
     let defaults = Gains::reference(ControllerKind::Funnel);
     for p in GainParameter::VARIANTS.iter().copied() {
-        let start = p.read(&defaults).expect("the shipped funnel gains set every overridable scalar");
+        let start = p
+            .read(&defaults)
+            .expect("the shipped funnel gains set every overridable scalar");
         let what = p.get_message().unwrap_or_default();
         let description =
             format!("{what}; overrides the gains file when set (start = the shipped funnel gains)");
-        push(&mut vars, p.to_string(), Real, Role::Gain(p), p.unit(), Some(Start::Real(start)), description);
+        push(
+            &mut vars,
+            p.to_string(),
+            Real,
+            Role::Gain(p),
+            p.unit(),
+            Some(Start::Real(start)),
+            description,
+        );
     }
     // Added after the first release: at the end, so that no earlier value reference moves.
     expand(&mut vars, LATER_GROUPS);

@@ -60,8 +60,13 @@ impl InputValues {
         Measurement {
             position: self.vector(Input::Pos),
             velocity: self.vector(Input::Vel),
-            quaternion: [QuatComponent::W, QuatComponent::X, QuatComponent::Y, QuatComponent::Z]
-                .map(|c| self.get(Input::Quat(c))),
+            quaternion: [
+                QuatComponent::W,
+                QuatComponent::X,
+                QuatComponent::Y,
+                QuatComponent::Z,
+            ]
+            .map(|c| self.get(Input::Quat(c))),
             omega: self.vector(Input::Omega),
         }
     }
@@ -112,7 +117,10 @@ impl Default for Parameters {
             _ => unreachable!("file parameters have a String start"),
         };
         fn unset<T>(value: T) -> Overridable<T> {
-            Overridable { value, set_by_master: false }
+            Overridable {
+                value,
+                set_by_master: false,
+            }
         }
         Self {
             controller: unset(int(Role::Controller)),

@@ -80,16 +80,25 @@ pub struct EnumType {
 
 impl EnumType {
     pub fn value_of(&self, item: &str) -> Option<i32> {
-        self.items.iter().position(|(n, _)| *n == item).map(|i| i as i32 + 1)
+        self.items
+            .iter()
+            .position(|(n, _)| *n == item)
+            .map(|i| i as i32 + 1)
     }
 
     pub fn item(&self, value: i32) -> Option<&'static str> {
-        usize::try_from(value - 1).ok().and_then(|i| self.items.get(i)).map(|(n, _)| *n)
+        usize::try_from(value - 1)
+            .ok()
+            .and_then(|i| self.items.get(i))
+            .map(|(n, _)| *n)
     }
 
     /// "1 = funnel, 2 = classical, …", for messages and documentation.
     pub fn listing(&self) -> String {
-        let items: Vec<_> = (1..).zip(self.items).map(|(i, (n, _))| format!("{i} = {n}")).collect();
+        let items: Vec<_> = (1..)
+            .zip(self.items)
+            .map(|(i, (n, _))| format!("{i} = {n}"))
+            .collect();
         items.join(", ")
     }
 }
@@ -111,11 +120,16 @@ pub static REFERENCE_SOURCE_TYPE: EnumType = EnumType {
     ],
 };
 
-const CONTROLLER_KINDS: [ControllerKind; 3] =
-    [ControllerKind::Funnel, ControllerKind::Classical, ControllerKind::Baseline];
+const CONTROLLER_KINDS: [ControllerKind; 3] = [
+    ControllerKind::Funnel,
+    ControllerKind::Classical,
+    ControllerKind::Baseline,
+];
 
 pub fn controller_kind_value(kind: ControllerKind) -> i32 {
-    CONTROLLER_KIND_TYPE.value_of(kind.name()).expect("every controller kind is an item")
+    CONTROLLER_KIND_TYPE
+        .value_of(kind.name())
+        .expect("every controller kind is an item")
 }
 
 pub fn controller_kind_from_value(value: i32) -> Option<ControllerKind> {
@@ -337,7 +351,10 @@ pub fn by_name(name: &str) -> Option<&'static Var> {
 }
 
 pub fn by_role(role: Role) -> &'static Var {
-    variables().iter().find(|v| v.role == role).expect("every role has a row in the table")
+    variables()
+        .iter()
+        .find(|v| v.role == role)
+        .expect("every role has a row in the table")
 }
 
 /// The units used by any variable, in declaration order.
@@ -351,7 +368,10 @@ pub fn units_in_use() -> Vec<Unit> {
 /// Everything the GUID must change with: the identity, the capabilities, the enumerations and every
 /// row's interface attributes, one per line.
 fn interface_text() -> String {
-    let mut lines = vec![MODEL_IDENTIFIER.to_string(), env!("CARGO_PKG_VERSION").to_string()];
+    let mut lines = vec![
+        MODEL_IDENTIFIER.to_string(),
+        env!("CARGO_PKG_VERSION").to_string(),
+    ];
     lines.extend(CAPABILITIES.iter().map(|(flag, on)| format!("{flag}={on}")));
     for ty in [&CONTROLLER_KIND_TYPE, &REFERENCE_SOURCE_TYPE] {
         lines.push(format!("{}: {}", ty.name, ty.listing()));
@@ -360,7 +380,10 @@ fn interface_text() -> String {
         let initial = v.initial.map(|i| i.to_string()).unwrap_or_default();
         let unit = v.unit.map_or("", <&str>::from);
         let (vr, ty, c, var) = (v.vr, v.ty, v.causality, v.variability);
-        format!("{}|{vr}|{ty}|{c}|{var}|{initial}|{unit}|{:?}|{:?}", v.name, v.start, v.range)
+        format!(
+            "{}|{vr}|{ty}|{c}|{var}|{initial}|{unit}|{:?}|{:?}",
+            v.name, v.start, v.range
+        )
     }));
     lines.join("\n")
 }

@@ -12,7 +12,9 @@ use FunnelMRAC::ffi;
 use FunnelMRAC::vars::{self, LogCategory, Start, CAPABILITIES};
 
 /// The reference's start point (reference §2.1): the tracking marker at rest, level.
-const START_POINT: [f64; 13] = [0.0293, 0.0, -0.04925, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+const START_POINT: [f64; 13] = [
+    0.0293, 0.0, -0.04925, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+];
 const ORIGIN: [f64; 13] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
 /// Per-motor thrust saturation of the X8 mixer, N (reference §3).
 const THRUST_MIN: f64 = 0.6275;
@@ -26,7 +28,9 @@ fn start_of(name: &str) -> f64 {
 }
 
 fn repo_file(relative: &str) -> String {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join(relative);
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join(relative);
     path.canonicalize().unwrap().to_str().unwrap().to_string()
 }
 
@@ -34,13 +38,19 @@ fn repo_file(relative: &str) -> String {
 fn assert_usable_after_reset(fmu: &mut Fmu) {
     assert_eq!(fmu.reset(), OK, "fmi2Reset: {}", fmu.last_error());
     fmu.initialize(|_| {});
-    assert!(fmu.run(0, 20).iter().flatten().all(|x| x.is_finite()), "non-finite outputs after fmi2Reset");
+    assert!(
+        fmu.run(0, 20).iter().flatten().all(|x| x.is_finite()),
+        "non-finite outputs after fmi2Reset"
+    );
 }
 
 /// The last error names `what`.
 fn assert_logged_error(fmu: &Fmu, what: &str) {
     let errors = fmu.messages(ERROR);
-    assert!(errors.iter().any(|m| m.contains(what)), "no error naming {what:?}: {errors:?}");
+    assert!(
+        errors.iter().any(|m| m.contains(what)),
+        "no error naming {what:?}: {errors:?}"
+    );
 }
 
 fn hold(fmu: &Fmu, m: &[f64; 13]) {
@@ -60,7 +70,11 @@ fn illegal_call_sequences_are_logged_errors_and_reset_recovers() {
     assert_eq!(fmu.setup(0.0, None), OK);
     assert_eq!(fmu.enter(), OK);
     hold(&fmu, &START_POINT);
-    assert_eq!(ffi::fmi2DoStep(fmu.c, 0.0, H, 0), ERROR, "doStep in initialization mode");
+    assert_eq!(
+        ffi::fmi2DoStep(fmu.c, 0.0, H, 0),
+        ERROR,
+        "doStep in initialization mode"
+    );
     assert_logged_error(&fmu, "fmi2DoStep");
     assert_usable_after_reset(&mut fmu);
 
@@ -81,7 +95,11 @@ fn illegal_call_sequences_are_logged_errors_and_reset_recovers() {
     assert_logged_error(&fmu, "fmi2EnterInitializationMode");
     assert_usable_after_reset(&mut fmu);
 
-    assert_eq!(fmu.setup(0.0, None), ERROR, "setupExperiment after initialization");
+    assert_eq!(
+        fmu.setup(0.0, None),
+        ERROR,
+        "setupExperiment after initialization"
+    );
     assert_logged_error(&fmu, "fmi2SetupExperiment");
     assert_usable_after_reset(&mut fmu);
 }
@@ -101,7 +119,11 @@ fn fixed_parameters_are_refused_after_initialization_and_keep_their_value() {
         assert_eq!(status, ERROR, "{name}");
         assert_logged_error(&fmu, name);
         if name != "controller" && name != "gains_file" {
-            assert_eq!(fmu.get_real(name), start_of(name), "the rejected write changed {name}");
+            assert_eq!(
+                fmu.get_real(name),
+                start_of(name),
+                "the rejected write changed {name}"
+            );
         }
         assert_usable_after_reset(&mut fmu);
         assert_eq!(fmu.reset(), OK);
@@ -134,8 +156,16 @@ fn unknown_references_and_outputs_are_refused_and_outputs_stay_readable() {
     assert_usable_after_reset(&mut fmu);
 
     let before = fmu.run(20, 2).pop().unwrap();
-    assert_eq!(ffi::fmi2DoStep(fmu.c, fmu.time + 1.0, H, 0), ERROR, "a wrong communication point");
-    assert_eq!(bits(&[fmu.outputs()]), bits(&[before]), "a rejected doStep changed the outputs");
+    assert_eq!(
+        ffi::fmi2DoStep(fmu.c, fmu.time + 1.0, H, 0),
+        ERROR,
+        "a wrong communication point"
+    );
+    assert_eq!(
+        bits(&[fmu.outputs()]),
+        bits(&[before]),
+        "a rejected doStep changed the outputs"
+    );
     assert_usable_after_reset(&mut fmu);
 }
 
@@ -143,8 +173,14 @@ fn unknown_references_and_outputs_are_refused_and_outputs_stay_readable() {
 /// process still works afterwards.
 #[test]
 fn a_wrong_guid_is_refused_and_the_right_one_still_works() {
-    let log = Fmu::instantiate("{00000000-0000-0000-0000-000000000000}", true).err().expect("NULL");
-    assert!(log.iter().any(|r| r.status == ERROR && r.message.contains("GUID")), "{log:?}");
+    let log = Fmu::instantiate("{00000000-0000-0000-0000-000000000000}", true)
+        .err()
+        .expect("NULL");
+    assert!(
+        log.iter()
+            .any(|r| r.status == ERROR && r.message.contains("GUID")),
+        "{log:?}"
+    );
     let mut good = Fmu::new();
     good.initialize(|_| {});
     good.run(0, 3);
@@ -159,7 +195,11 @@ fn communication_points_and_step_sizes_are_checked() {
         fmu.initialize(|_| {});
         fmu.run(0, 4);
         hold(&fmu, &START_POINT);
-        assert_eq!(ffi::fmi2DoStep(fmu.c, fmu.time + offset, H, 0), ERROR, "offset {offset}");
+        assert_eq!(
+            ffi::fmi2DoStep(fmu.c, fmu.time + offset, H, 0),
+            ERROR,
+            "offset {offset}"
+        );
         assert_logged_error(&fmu, "fmi2DoStep");
         assert_usable_after_reset(&mut fmu);
         assert_eq!(fmu.reset(), OK);
@@ -190,12 +230,23 @@ fn communication_points_and_step_sizes_are_checked() {
     let mut t = 0.0;
     for h in [H, 0.0025, 0.01, H, 0.001, 0.02] {
         hold(&fmu, &START_POINT);
-        assert!(ffi::fmi2DoStep(fmu.c, t, h, 0) <= WARNING, "h = {h}: {}", fmu.last_error());
+        assert!(
+            ffi::fmi2DoStep(fmu.c, t, h, 0) <= WARNING,
+            "h = {h}: {}",
+            fmu.last_error()
+        );
         t += h;
-        assert!(fmu.outputs().iter().all(|x| x.is_finite()), "non-finite outputs after a step of {h} s");
+        assert!(
+            fmu.outputs().iter().all(|x| x.is_finite()),
+            "non-finite outputs after a step of {h} s"
+        );
     }
     hold(&fmu, &START_POINT);
-    assert_eq!(ffi::fmi2DoStep(fmu.c, t - 0.02, H, 0), ERROR, "the FMU tracked the variable steps");
+    assert_eq!(
+        ffi::fmi2DoStep(fmu.c, t - 0.02, H, 0),
+        ERROR,
+        "the FMU tracked the variable steps"
+    );
     fmu.time = 0.0;
     assert_usable_after_reset(&mut fmu);
 }
@@ -223,7 +274,10 @@ fn a_long_communication_step_flies_like_its_controller_periods() {
     for h in [0.02, 0.1, 0.5] {
         let got = fly_to_one_metre(h);
         for (i, (g, e)) in got.iter().zip(&expected).enumerate() {
-            assert!((g - e).abs() <= 1e-12 + 1e-9 * e.abs(), "h = {h}: output {i} {g} vs {e}");
+            assert!(
+                (g - e).abs() <= 1e-12 + 1e-9 * e.abs(),
+                "h = {h}: output {i} {g} vs {e}"
+            );
         }
     }
 }
@@ -232,10 +286,14 @@ fn a_long_communication_step_flies_like_its_controller_periods() {
 #[test]
 fn non_finite_inputs_are_refused_naming_the_variable() {
     let mut fmu = Fmu::new();
-    for (name, value) in
-        [("pos.y", f64::NAN), ("vel.z", f64::INFINITY), ("quat.w", f64::NEG_INFINITY), ("omega.x", f64::NAN)]
-            .into_iter()
-            .chain([("pos.x", f64::NEG_INFINITY)])
+    for (name, value) in [
+        ("pos.y", f64::NAN),
+        ("vel.z", f64::INFINITY),
+        ("quat.w", f64::NEG_INFINITY),
+        ("omega.x", f64::NAN),
+    ]
+    .into_iter()
+    .chain([("pos.x", f64::NEG_INFINITY)])
     {
         fmu.initialize(|_| {});
         fmu.run(0, 5);
@@ -256,21 +314,50 @@ fn non_finite_inputs_are_refused_naming_the_variable() {
 #[test]
 fn every_invalid_parameter_fails_initialization_naming_it() {
     let s = start_of;
-    let cases: Vec<(&str, Vec<(&str, f64)>, &str)> = vec![
-        ("delta3 equal to delta2", vec![("funnel.delta3", s("funnel.delta2"))], "funnel.delta3"),
-        ("delta3 below delta2", vec![("funnel.delta3", 0.5 * s("funnel.delta2"))], "funnel.delta3"),
-        ("delta2 not positive", vec![("funnel.delta2", 0.0)], "funnel.delta2"),
+    type Case<'a> = (&'a str, Vec<(&'a str, f64)>, &'a str);
+    let cases: Vec<Case> = vec![
+        (
+            "delta3 equal to delta2",
+            vec![("funnel.delta3", s("funnel.delta2"))],
+            "funnel.delta3",
+        ),
+        (
+            "delta3 below delta2",
+            vec![("funnel.delta3", 0.5 * s("funnel.delta2"))],
+            "funnel.delta3",
+        ),
+        (
+            "delta2 not positive",
+            vec![("funnel.delta2", 0.0)],
+            "funnel.delta2",
+        ),
         (
             "eta_max not above delta1 + delta3",
             vec![("funnel.eta_max", s("funnel.delta1") + s("funnel.delta3"))],
             "funnel.eta_max",
         ),
-        ("delta3 not above e_min", vec![("funnel.e_min", s("funnel.delta3") + 0.01)], "funnel.e_min"),
+        (
+            "delta3 not above e_min",
+            vec![("funnel.e_min", s("funnel.delta3") + 0.01)],
+            "funnel.e_min",
+        ),
         ("nu negative", vec![("funnel.nu", -0.01)], "funnel.nu"),
-        ("diameter0 outside its bounds", vec![("funnel.diameter0", s("funnel.eta_max"))], "funnel.diameter0"),
+        (
+            "diameter0 outside its bounds",
+            vec![("funnel.diameter0", s("funnel.eta_max"))],
+            "funnel.diameter0",
+        ),
         ("mass not positive", vec![("vehicle.mass", -2.0)], "vehicle.mass"),
-        ("eta_max NaN", vec![("funnel.eta_max", f64::NAN)], "funnel.eta_max"),
-        ("u_max infinite", vec![("funnel.u_max", f64::INFINITY)], "funnel.u_max"),
+        (
+            "eta_max NaN",
+            vec![("funnel.eta_max", f64::NAN)],
+            "funnel.eta_max",
+        ),
+        (
+            "u_max infinite",
+            vec![("funnel.u_max", f64::INFINITY)],
+            "funnel.u_max",
+        ),
     ];
     for (case, values, named) in cases {
         let mut fmu = Fmu::new();
@@ -298,7 +385,12 @@ fn a_heavier_vehicle_mass_asks_for_more_thrust() {
     let thrust = vars::by_name("u.thrust").unwrap().vr;
     let column = real_output_vrs().iter().position(|v| *v == thrust).unwrap();
     let (a, b) = (nominal.run(0, 20), heavy.run(0, 20));
-    assert!(b[19][column] > a[19][column] + 5.0, "3 kg vs 2.025 kg: {} vs {}", b[19][column], a[19][column]);
+    assert!(
+        b[19][column] > a[19][column] + 5.0,
+        "3 kg vs 2.025 kg: {} vs {}",
+        b[19][column],
+        a[19][column]
+    );
 }
 
 fn exit_with_file(name: &str, path: &str) -> Fmu {
@@ -321,9 +413,10 @@ fn bad_gains_and_mission_files_are_errors_naming_the_file() {
     let wrong = dir.join("mission-as-gains.json");
     std::fs::copy(repo_file("config/missions/lemniscate.json"), &wrong).unwrap();
     for name in ["gains_file", "mission_file"] {
-        for (path, what) in
-            [(dir.join("does-not-exist.json"), "does-not-exist.json"), (broken.clone(), "broken.json")]
-        {
+        for (path, what) in [
+            (dir.join("does-not-exist.json"), "does-not-exist.json"),
+            (broken.clone(), "broken.json"),
+        ] {
             let mut fmu = exit_with_file(name, path.to_str().unwrap());
             assert_logged_error(&fmu, what);
             assert_usable_after_reset(&mut fmu);
@@ -342,8 +435,14 @@ fn the_shipped_files_given_by_path_fly_like_the_defaults() {
     builtin.initialize(|_| {});
     let mut explicit = Fmu::new();
     explicit.initialize(|f| {
-        assert_eq!(f.set_string("gains_file", &repo_file("config/gains/funnel.json")), OK);
-        assert_eq!(f.set_string("mission_file", &repo_file("config/missions/lemniscate.json")), OK);
+        assert_eq!(
+            f.set_string("gains_file", &repo_file("config/gains/funnel.json")),
+            OK
+        );
+        assert_eq!(
+            f.set_string("mission_file", &repo_file("config/missions/lemniscate.json")),
+            OK
+        );
     });
     assert_eq!(bits(&builtin.run(0, 100)), bits(&explicit.run(0, 100)));
 }
@@ -359,27 +458,47 @@ fn runs_repeat_bit_identically_after_reset_within_the_thrust_band() {
     let run1 = fmu.run(0, 200);
     assert!(run1.iter().flatten().all(|x| x.is_finite()));
     let motors: Vec<usize> = (1..=8)
-        .map(|m| real_output_vrs().iter().position(|v| *v == vr(&format!("motor.thrust[{m}]"))).unwrap())
+        .map(|m| {
+            real_output_vrs()
+                .iter()
+                .position(|v| *v == vr(&format!("motor.thrust[{m}]")))
+                .unwrap()
+        })
         .collect();
     for row in &run1 {
         for &m in &motors {
-            assert!((THRUST_MIN - 1e-12..=THRUST_MAX + 1e-12).contains(&row[m]), "motor thrust {}", row[m]);
+            assert!(
+                (THRUST_MIN - 1e-12..=THRUST_MAX + 1e-12).contains(&row[m]),
+                "motor thrust {}",
+                row[m]
+            );
         }
     }
     assert_eq!(ffi::fmi2Terminate(fmu.c), OK);
-    assert!(fmu.outputs().iter().all(|x| x.is_finite()), "outputs stay readable after fmi2Terminate");
+    assert!(
+        fmu.outputs().iter().all(|x| x.is_finite()),
+        "outputs stay readable after fmi2Terminate"
+    );
     assert_eq!(fmu.reset(), OK);
     fmu.initialize(|_| {});
     assert_eq!(bits(&[fmu.outputs()]), bits(&[first]));
     assert_eq!(bits(&fmu.run(0, 200)), bits(&run1), "second run after fmi2Reset");
     assert!(fmu.messages(ERROR).is_empty() && fmu.messages(FATAL).is_empty());
-    let warned = fmu.log().iter().filter(|r| r.status == WARNING).all(|r| r.category == "logStatusWarning");
+    let warned = fmu
+        .log()
+        .iter()
+        .filter(|r| r.status == WARNING)
+        .all(|r| r.category == "logStatusWarning");
     assert!(warned, "a warning outside logStatusWarning");
     // Reset in step mode, without fmi2Terminate.
     fmu.run(200, 50);
     assert_eq!(fmu.reset(), OK);
     fmu.initialize(|_| {});
-    assert_eq!(bits(&fmu.run(0, 50)), bits(&run1[..50]), "run after a reset in step mode");
+    assert_eq!(
+        bits(&fmu.run(0, 50)),
+        bits(&run1[..50]),
+        "run after a reset in step mode"
+    );
 }
 
 /// test_fmu_lifecycle.py: reset restores a parameter's start value; free right after instantiate;
@@ -392,7 +511,11 @@ fn start_values_reset_and_read_back_in_initialization_mode() {
     fmu.initialize(|_| {});
     assert_eq!(fmu.get_real("funnel.u_max"), u_max + 5.0);
     assert_eq!(fmu.reset(), OK);
-    assert_eq!(fmu.get_real_in_init("funnel.u_max"), u_max, "fmi2Reset restores the start value");
+    assert_eq!(
+        fmu.get_real_in_init("funnel.u_max"),
+        u_max,
+        "fmi2Reset restores the start value"
+    );
     for v in vars::variables() {
         if let (Some(Start::Real(x)), vars::Causality::Input | vars::Causality::Parameter) =
             (&v.start, v.causality)
@@ -471,25 +594,65 @@ fn debug_logging_selects_exactly_the_categories_of_the_standard() {
     assert_eq!(ffi::fmi2SetDebugLogging(loud.c, 1, 1, &all.as_ptr()), OK);
     loud.initialize(|_| {});
     loud.run(0, 5);
-    assert!(!loud.log().is_empty(), "with logAll on, a full run logged nothing");
+    assert!(
+        !loud.log().is_empty(),
+        "with logAll on, a full run logged nothing"
+    );
 
-    type Case = (bool, &'static [&'static str], &'static [&'static str], &'static [&'static str]);
+    type Case = (
+        bool,
+        &'static [&'static str],
+        &'static [&'static str],
+        &'static [&'static str],
+    );
     let cases: [Case; 4] = [
         // The funnel warning is a warning *status*: always logged, like errors (issue 11 finding 3).
-        (true, &["logStatusError"], &["logStatusError", "logStatusWarning"], &["logStatusError"]),
-        (true, &["logEvents"], &["logEvents", "logStatusError", "logStatusWarning"], &["logEvents"]),
-        (true, &[], &["logEvents", "logStatusWarning", "logStatusError"], &["logEvents", "logStatusWarning"]),
-        (false, &["logEvents"], &["logStatusWarning", "logStatusError"], &["logStatusWarning"]),
+        (
+            true,
+            &["logStatusError"],
+            &["logStatusError", "logStatusWarning"],
+            &["logStatusError"],
+        ),
+        (
+            true,
+            &["logEvents"],
+            &["logEvents", "logStatusError", "logStatusWarning"],
+            &["logEvents"],
+        ),
+        (
+            true,
+            &[],
+            &["logEvents", "logStatusWarning", "logStatusError"],
+            &["logEvents", "logStatusWarning"],
+        ),
+        (
+            false,
+            &["logEvents"],
+            &["logStatusWarning", "logStatusError"],
+            &["logStatusWarning"],
+        ),
     ];
     for (on, categories, allowed, required) in cases {
         let mut fmu = Fmu::new();
-        let c: Vec<_> = categories.iter().map(|n| std::ffi::CString::new(*n).unwrap()).collect();
+        let c: Vec<_> = categories
+            .iter()
+            .map(|n| std::ffi::CString::new(*n).unwrap())
+            .collect();
         let ptrs: Vec<_> = c.iter().map(|c| c.as_ptr()).collect();
         let p = if ptrs.is_empty() { null() } else { ptrs.as_ptr() };
-        assert_eq!(ffi::fmi2SetDebugLogging(fmu.c, c_int::from(on), ptrs.len(), p), OK);
+        assert_eq!(
+            ffi::fmi2SetDebugLogging(fmu.c, c_int::from(on), ptrs.len(), p),
+            OK
+        );
         let logged = categories_logged(&mut fmu);
-        assert!(logged.iter().all(|l| allowed.contains(&l.as_str())), "({on}, {categories:?}): {logged:?}");
-        assert!(required.iter().all(|r| logged.contains(*r)), "({on}, {categories:?}): {logged:?}");
+        assert!(
+            logged.iter().all(|l| allowed.contains(&l.as_str())),
+            "({on}, {categories:?}): {logged:?}"
+        );
+        assert!(
+            required.iter().all(|r| logged.contains(*r)),
+            "({on}, {categories:?}): {logged:?}"
+        );
     }
 }
 
@@ -505,8 +668,14 @@ fn unsupported_functions_and_status_kinds_say_why() {
             "fmi2GetDirectionalDerivative",
             ffi::fmi2GetDirectionalDerivative(fmu.c, &out, 1, &inp, 1, &1.0, &mut x),
         ),
-        ("fmi2SetRealInputDerivatives", ffi::fmi2SetRealInputDerivatives(fmu.c, &inp, 1, &order, &0.0)),
-        ("fmi2GetRealOutputDerivatives", ffi::fmi2GetRealOutputDerivatives(fmu.c, &out, 1, &order, &mut x)),
+        (
+            "fmi2SetRealInputDerivatives",
+            ffi::fmi2SetRealInputDerivatives(fmu.c, &inp, 1, &order, &0.0),
+        ),
+        (
+            "fmi2GetRealOutputDerivatives",
+            ffi::fmi2GetRealOutputDerivatives(fmu.c, &out, 1, &order, &mut x),
+        ),
         ("fmi2CancelStep", ffi::fmi2CancelStep(fmu.c)),
     ];
     for (name, status) in calls {
@@ -532,10 +701,23 @@ fn unsupported_functions_and_status_kinds_say_why() {
 const HOVER_THRUST: f64 = 2.025 * 9.80665;
 
 fn command(fmu: &Fmu, position: [f64; 3], yaw: f64) {
-    let names = ["cmd.pos.x", "cmd.pos.y", "cmd.pos.z", "cmd.vel.x", "cmd.vel.y", "cmd.vel.z"];
+    let names = [
+        "cmd.pos.x",
+        "cmd.pos.y",
+        "cmd.pos.z",
+        "cmd.vel.x",
+        "cmd.vel.y",
+        "cmd.vel.z",
+    ];
     let values = [position[0], position[1], position[2], 0.0, 0.0, 0.0];
     assert_eq!(fmu.set_reals(&names, &values), OK);
-    assert_eq!(fmu.set_reals(&["cmd.acc.x", "cmd.acc.y", "cmd.acc.z", "cmd.yaw"], &[0.0, 0.0, 0.0, yaw]), OK);
+    assert_eq!(
+        fmu.set_reals(
+            &["cmd.acc.x", "cmd.acc.y", "cmd.acc.z", "cmd.yaw"],
+            &[0.0, 0.0, 0.0, yaw]
+        ),
+        OK
+    );
 }
 
 /// `n` ticks with the measurement held at `m`; each tick's Real outputs.
@@ -551,7 +733,10 @@ fn held(fmu: &mut Fmu, m: &[f64; 13], n: usize) -> Vec<Vec<f64>> {
 
 fn columns(names: &[&str]) -> Vec<usize> {
     let outputs = real_output_vrs();
-    names.iter().map(|n| outputs.iter().position(|v| *v == vr(n)).unwrap()).collect()
+    names
+        .iter()
+        .map(|n| outputs.iter().position(|v| *v == vr(n)).unwrap())
+        .collect()
 }
 
 fn external(fmu: &mut Fmu, m: [f64; 13], position: [f64; 3], yaw: f64) {
@@ -580,14 +765,24 @@ fn an_external_zero_command_at_the_origin_is_a_hover() {
     ]);
     let motors: Vec<String> = (1..=8).map(|m| format!("motor.thrust[{m}]")).collect();
     let motors = columns(&motors.iter().map(String::as_str).collect::<Vec<_>>());
-    let [error, thrust] = columns(&["error.norm", "u.thrust"])[..] else { unreachable!() };
+    let [error, thrust] = columns(&["error.norm", "u.thrust"])[..] else {
+        unreachable!()
+    };
     for row in &rows {
         assert!(row.iter().all(|x| x.is_finite()));
         assert!(user.iter().all(|&c| row[c] == 0.0), "user.* must equal cmd.* = 0");
         assert!(row[error].abs() < 1e-12, "x_ref left the origin");
-        assert!((row[thrust] / HOVER_THRUST - 1.0).abs() < 1e-6, "u.thrust {} N", row[thrust]);
-        assert!(motors.iter().all(|&c| (row[c] / (HOVER_THRUST / 8.0) - 1.0).abs() < 1e-3));
-        assert!(columns(&["u.moment.x", "u.moment.y", "u.moment.z"]).iter().all(|&c| row[c].abs() < 1e-9));
+        assert!(
+            (row[thrust] / HOVER_THRUST - 1.0).abs() < 1e-6,
+            "u.thrust {} N",
+            row[thrust]
+        );
+        assert!(motors
+            .iter()
+            .all(|&c| (row[c] / (HOVER_THRUST / 8.0) - 1.0).abs() < 1e-3));
+        assert!(columns(&["u.moment.x", "u.moment.y", "u.moment.z"])
+            .iter()
+            .all(|&c| row[c].abs() < 1e-9));
     }
 }
 
@@ -614,7 +809,11 @@ fn an_external_constant_command_is_approached() {
     let thrust = columns(&["u.thrust"])[0];
     for row in &rows {
         assert!(row.iter().all(|x| x.is_finite()));
-        assert_eq!(user.iter().map(|&c| row[c]).collect::<Vec<_>>(), want, "user.* must equal cmd.*");
+        assert_eq!(
+            user.iter().map(|&c| row[c]).collect::<Vec<_>>(),
+            want,
+            "user.* must equal cmd.*"
+        );
         let total: f64 = requested.iter().map(|&c| row[c]).sum();
         assert!(
             (total - row[thrust]).abs() <= 1e-9 + 1e-9 * row[thrust].abs(),
@@ -628,9 +827,17 @@ fn an_external_constant_command_is_approached() {
         last[thrust]
     );
     let reference = columns(&["ref.pos.x", "ref.pos.y", "ref.pos.z"]);
-    let gap = reference.iter().zip(start).map(|(&c, s)| (last[c] - s).powi(2)).sum::<f64>().sqrt();
+    let gap = reference
+        .iter()
+        .zip(start)
+        .map(|(&c, s)| (last[c] - s).powi(2))
+        .sum::<f64>()
+        .sqrt();
     let norm = start.iter().map(|s| s * s).sum::<f64>().sqrt();
-    assert!(gap < 0.5 * norm, "x_ref did not converge toward the command: gap {gap} m");
+    assert!(
+        gap < 0.5 * norm,
+        "x_ref did not converge toward the command: gap {gap} m"
+    );
 }
 
 /// From test_fmu_simulate.py: the command is followed as given, a new one at the next step; with
@@ -641,11 +848,17 @@ fn external_commands_are_followed_and_ignored_in_mission_mode() {
     external(&mut fmu, START_POINT, [0.2, -0.1, -0.5], 0.3);
     let user = columns(&["user.pos.x", "user.pos.y", "user.pos.z", "user.yaw"]);
     for row in held(&mut fmu, &START_POINT, 100) {
-        assert_eq!(user.iter().map(|&c| row[c]).collect::<Vec<_>>(), [0.2, -0.1, -0.5, 0.3]);
+        assert_eq!(
+            user.iter().map(|&c| row[c]).collect::<Vec<_>>(),
+            [0.2, -0.1, -0.5, 0.3]
+        );
     }
     command(&fmu, [0.0, 0.0, -1.0], -0.2);
     let row = held(&mut fmu, &START_POINT, 1).pop().unwrap();
-    assert_eq!(user.iter().map(|&c| row[c]).collect::<Vec<_>>(), [0.0, 0.0, -1.0, -0.2]);
+    assert_eq!(
+        user.iter().map(|&c| row[c]).collect::<Vec<_>>(),
+        [0.0, 0.0, -1.0, -0.2]
+    );
 
     let mut plain = Fmu::new();
     plain.initialize(|_| {});
@@ -673,7 +886,11 @@ fn a_warning_status_is_logged_even_with_logging_off() {
     assert_eq!(ignored.setup(0.0, None), OK);
     assert_eq!(ignored.enter(), OK);
     assert_eq!(ignored.exit(), WARNING);
-    assert!(ignored.messages(WARNING).iter().any(|m| m.contains("funnel.nu")), "{:?}", ignored.log());
+    assert!(
+        ignored.messages(WARNING).iter().any(|m| m.contains("funnel.nu")),
+        "{:?}",
+        ignored.log()
+    );
 }
 
 /// Issue 11 finding 6: a measurement far outside any flight (pos.x = 1e155, finite) is refused by
@@ -686,10 +903,21 @@ fn measurements_outside_the_declared_range_are_refused_naming_the_variable() {
     let before = fmu.get_real("pos.x");
     assert_eq!(fmu.set_real("pos.x", 1e155), ERROR);
     let msg = fmu.last_error();
-    assert!(msg.contains("`pos.x`") && msg.contains("1e5") && msg.contains("nothing was stored"), "{msg}");
+    assert!(
+        msg.contains("`pos.x`") && msg.contains("1e5") && msg.contains("nothing was stored"),
+        "{msg}"
+    );
     assert_eq!(fmu.get_real("pos.x").to_bits(), before.to_bits());
-    for (name, v) in [("vel.y", 2e3), ("omega.z", -2e3), ("cmd.pos.x", 1e6), ("cmd.acc.z", 1e5)] {
-        assert!(vars::by_name(name).unwrap().range.is_some_and(|(lo, hi)| !(lo..=hi).contains(&v)));
+    for (name, v) in [
+        ("vel.y", 2e3),
+        ("omega.z", -2e3),
+        ("cmd.pos.x", 1e6),
+        ("cmd.acc.z", 1e5),
+    ] {
+        assert!(vars::by_name(name)
+            .unwrap()
+            .range
+            .is_some_and(|(lo, hi)| !(lo..=hi).contains(&v)));
     }
     assert_usable_after_reset(&mut fmu);
 }
@@ -718,10 +946,17 @@ fn a_tick_with_non_finite_outputs_is_an_error_and_the_outputs_stay_finite() {
         if status == ERROR {
             let msg = fmu.last_error();
             assert!(msg.contains("non-finite `"), "{msg}");
-            assert_eq!(bits(&[outputs]), bits(&[last]), "the outputs keep their last finite values");
+            assert_eq!(
+                bits(&[outputs]),
+                bits(&[last]),
+                "the outputs keep their last finite values"
+            );
             return;
         }
-        assert!(outputs.iter().all(|x| x.is_finite()), "tick {k} returned {status} with non-finite outputs");
+        assert!(
+            outputs.iter().all(|x| x.is_finite()),
+            "tick {k} returned {status} with non-finite outputs"
+        );
     }
     panic!("η = 1e200 flew on: the forgery needs a stronger defect");
 }
@@ -749,7 +984,11 @@ fn first_violation_status(warn_on_violation: Option<bool>) -> (Vec<c_int>, Fmu) 
 #[test]
 fn warn_on_violation_false_turns_the_funnel_warning_into_an_event() {
     let (default, fmu) = first_violation_status(None);
-    assert_eq!(default.iter().filter(|s| **s == WARNING).count(), 1, "{default:?}");
+    assert_eq!(
+        default.iter().filter(|s| **s == WARNING).count(),
+        1,
+        "{default:?}"
+    );
     let vr = vr("funnel.warn_on_violation");
     let mut on = 7;
     assert_eq!(ffi::fmi2GetBoolean(fmu.c, &vr, 1, &mut on), OK);
@@ -757,12 +996,22 @@ fn warn_on_violation_false_turns_the_funnel_warning_into_an_event() {
 
     let (quiet, fmu) = first_violation_status(Some(false));
     assert!(quiet.iter().all(|s| *s == OK), "{quiet:?}");
-    let events: Vec<_> =
-        fmu.log().into_iter().filter(|r| r.message.contains("funnel constraint violated")).collect();
-    assert!(events.len() == 1 && events[0].category == "logEvents" && events[0].status == OK, "{events:?}");
+    let events: Vec<_> = fmu
+        .log()
+        .into_iter()
+        .filter(|r| r.message.contains("funnel constraint violated"))
+        .collect();
+    assert!(
+        events.len() == 1 && events[0].category == "logEvents" && events[0].status == OK,
+        "{events:?}"
+    );
     assert_eq!(ffi::fmi2GetBoolean(fmu.c, &vr, 1, &mut on), OK);
     assert_eq!(on, 0);
-    assert_eq!(ffi::fmi2SetBoolean(fmu.c, &vr, 1, &1), ERROR, "a fixed parameter after initialization");
+    assert_eq!(
+        ffi::fmi2SetBoolean(fmu.c, &vr, 1, &1),
+        ERROR,
+        "a fixed parameter after initialization"
+    );
 }
 
 /// Issue 11 finding 6: a forged state (valid checksum) is validated like an input on fmi2SetFMUstate:
@@ -783,7 +1032,11 @@ fn forged_states_are_validated_like_inputs() {
         ("vel.y = NaN", |d| d.inputs.0[4] = f64::NAN, "`vel.y`"),
         ("time = NaN", |d| d.time = f64::NAN, "time"),
         ("reference = 7", |d| d.parameters.reference = 7, "reference = 7"),
-        ("an infinite thrust output", |d| d.output.as_mut().unwrap().thrust = f64::INFINITY, "`u.thrust`"),
+        (
+            "an infinite thrust output",
+            |d| d.output.as_mut().unwrap().thrust = f64::INFINITY,
+            "`u.thrust`",
+        ),
     ];
     for (label, forge, named) in forgeries {
         let mut forged = good.clone();
@@ -793,7 +1046,11 @@ fn forged_states_are_validated_like_inputs() {
         assert_eq!(ffi::fmi2SetFMUstate(fmu.c, st), ERROR, "{label} was restored");
         assert_logged_error(&fmu, named);
         fmu.free_state(st);
-        assert_eq!(ffi::fmi2SetFMUstate(fmu.c, state), OK, "{label}: the good state restores afterwards");
+        assert_eq!(
+            ffi::fmi2SetFMUstate(fmu.c, state),
+            OK,
+            "{label}: the good state restores afterwards"
+        );
         fmu.time = t;
         assert_eq!(bits(&fmu.run(3, 5)), bits(&expected), "{label}");
     }

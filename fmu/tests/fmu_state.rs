@@ -25,7 +25,11 @@ fn get_and_set_fmu_state_continue_bit_identically() {
     let t = fmu.time;
     let first = fmu.run(60, 200);
     assert_eq!(ffi::fmi2SetFMUstate(fmu.c, state), OK);
-    assert_eq!(bits(&[fmu.outputs()]), bits(&[at_save]), "outputs right after fmi2SetFMUstate");
+    assert_eq!(
+        bits(&[fmu.outputs()]),
+        bits(&[at_save]),
+        "outputs right after fmi2SetFMUstate"
+    );
     fmu.time = t;
     let again = fmu.run(60, 200);
     assert_eq!(bits(&first), bits(&again));
@@ -72,9 +76,17 @@ fn serialized_state_continues_bit_identically_here_and_in_a_fresh_instance() {
     assert_eq!(status, OK);
     assert_eq!(ffi::fmi2SetFMUstate(busy.c, restored), OK);
     busy.free_state(restored);
-    assert_eq!(bits(&[busy.outputs()]), bits(&[at_save]), "outputs right after the restore");
+    assert_eq!(
+        bits(&[busy.outputs()]),
+        bits(&[at_save]),
+        "outputs right after the restore"
+    );
     busy.time = t;
-    assert_eq!(bits(&first), bits(&busy.run(60, 200)), "deserialized into an instance with a history");
+    assert_eq!(
+        bits(&first),
+        bits(&busy.run(60, 200)),
+        "deserialized into an instance with a history"
+    );
     assert_eq!(other.state(), MachineState::StepComplete);
     assert_eq!(other.get_real("funnel.diameter0"), 0.3);
     other.time = t;
@@ -91,7 +103,11 @@ fn a_saved_state_recovers_an_instance_from_the_error_state() {
     fmu.time = t;
     assert_eq!(fmu.set_real("pos.x", f64::NAN), ERROR);
     assert_eq!(fmu.state(), MachineState::Error);
-    assert_eq!(ffi::fmi2SetFMUstate(fmu.c, state), OK, "FMI 2.0.5 §2.1.3: restore after an error");
+    assert_eq!(
+        ffi::fmi2SetFMUstate(fmu.c, state),
+        OK,
+        "FMI 2.0.5 §2.1.3: restore after an error"
+    );
     assert_eq!(fmu.state(), MachineState::StepComplete);
     assert_eq!(bits(&expected), bits(&fmu.run(60, 30)));
     fmu.free_state(state);
@@ -110,7 +126,11 @@ fn the_funnel_warning_latch_is_part_of_the_state() {
     assert_eq!(ffi::fmi2SetFMUstate(fmu.c, before), OK);
     fmu.time = 0.0;
     fmu.run(0, 400);
-    assert_eq!(count(&fmu), 2, "restored to before the violation: it is reported again");
+    assert_eq!(
+        count(&fmu),
+        2,
+        "restored to before the violation: it is reported again"
+    );
     assert_eq!(ffi::fmi2SetFMUstate(fmu.c, after), OK);
     fmu.time = t_after;
     fmu.run(400, 50);
@@ -177,7 +197,9 @@ fn specific_blob_defects_are_named() {
     check(&b, "checksum");
     // A payload with a valid checksum that is not a state: decoding fails cleanly.
     let mut b = blob[..payload_at - 12].to_vec();
-    let garbage: Vec<u8> = (0..500u32).map(|i| (i.wrapping_mul(2654435761) >> 13) as u8).collect();
+    let garbage: Vec<u8> = (0..500u32)
+        .map(|i| (i.wrapping_mul(2654435761) >> 13) as u8)
+        .collect();
     b.extend_from_slice(&(garbage.len() as u64).to_le_bytes());
     b.extend_from_slice(&crc32fast::hash(&garbage).to_le_bytes());
     b.extend_from_slice(&garbage);
@@ -185,7 +207,10 @@ fn specific_blob_defects_are_named() {
 
     // The serialization buffer must have exactly the announced size.
     let mut small = vec![0u8; blob.len() - 1];
-    assert_eq!(ffi::fmi2SerializeFMUstate(fmu.c, state, small.as_mut_ptr(), small.len()), ERROR);
+    assert_eq!(
+        ffi::fmi2SerializeFMUstate(fmu.c, state, small.as_mut_ptr(), small.len()),
+        ERROR
+    );
     assert!(fmu.last_error().contains("exactly"));
     assert_eq!(ffi::fmi2Reset(fmu.c), OK);
     fmu.free_state(state);
@@ -207,7 +232,11 @@ fn a_reused_state_holds_the_new_content_and_serializing_is_deterministic() {
     for _ in 0..2 {
         assert_eq!(ffi::fmi2SetFMUstate(fmu.c, state), OK);
         fmu.time = t;
-        assert_eq!(bits(&expected), bits(&fmu.run(100, 30)), "the reused state is the later one");
+        assert_eq!(
+            bits(&expected),
+            bits(&fmu.run(100, 30)),
+            "the reused state is the later one"
+        );
     }
     let blob = fmu.serialize(state);
     let (status, again) = fmu.deserialize(&blob);
@@ -238,7 +267,12 @@ fn a_restored_state_carries_its_configuration() {
     for mut target in [configured, fresh] {
         let (status, restored) = target.deserialize(&blob);
         assert_eq!(status, OK);
-        assert_eq!(ffi::fmi2SetFMUstate(target.c, restored), OK, "{}", target.last_error());
+        assert_eq!(
+            ffi::fmi2SetFMUstate(target.c, restored),
+            OK,
+            "{}",
+            target.last_error()
+        );
         target.free_state(restored);
         target.time = source.time - 50.0 * H;
         assert_eq!(bits(&expected), bits(&target.run(50, 50)));
@@ -270,19 +304,28 @@ fn forged_blobs_are_refused_and_a_good_one_still_restores() {
             x as u8
         })
         .collect();
-    for (label, bad) in
-        [("header set to 0xFF", header_ff), ("random bytes", random), ("all zeros", vec![0; n])]
-    {
+    for (label, bad) in [
+        ("header set to 0xFF", header_ff),
+        ("random bytes", random),
+        ("all zeros", vec![0; n]),
+    ] {
         fmu.clear_log();
         let (status, st) = fmu.deserialize(&bad);
         assert_eq!(status, ERROR, "{label}");
-        assert!(st.is_null() && !fmu.messages(ERROR).is_empty(), "{label}: refused without a log message");
+        assert!(
+            st.is_null() && !fmu.messages(ERROR).is_empty(),
+            "{label}: refused without a log message"
+        );
         assert_eq!(ffi::fmi2Reset(fmu.c), OK);
         let (status, good) = fmu.deserialize(&blob);
         assert_eq!(status, OK);
         assert_eq!(ffi::fmi2SetFMUstate(fmu.c, good), OK);
         fmu.free_state(good);
         fmu.time = t;
-        assert_eq!(bits(&expected), bits(&fmu.run(60, 20)), "{label}: no bit-identical continuation");
+        assert_eq!(
+            bits(&expected),
+            bits(&fmu.run(60, 20)),
+            "{label}: no bit-identical continuation"
+        );
     }
 }

@@ -39,9 +39,17 @@ fn model_description_carries_the_guid_and_every_variable_once() {
     assert!(xml.contains(&format!("guid=\"{}\"", vars::guid())));
     for v in vars::variables() {
         let needle = format!("<ScalarVariable name=\"{}\" valueReference=\"{}\"", v.name, v.vr);
-        assert_eq!(xml.matches(&needle).count(), 1, "{} must appear exactly once", v.name);
+        assert_eq!(
+            xml.matches(&needle).count(),
+            1,
+            "{} must appear exactly once",
+            v.name
+        );
     }
-    let outputs = vars::variables().iter().filter(|v| v.causality == vars::Causality::Output).count();
+    let outputs = vars::variables()
+        .iter()
+        .filter(|v| v.causality == vars::Causality::Output)
+        .count();
     assert_eq!(xml.matches("dependencies=\"\"").count(), outputs);
 }
 
@@ -49,7 +57,11 @@ fn model_description_carries_the_guid_and_every_variable_once() {
 fn guid_is_a_braced_uuid_shape_and_depends_on_the_table() {
     let guid = vars::guid();
     let groups: Vec<_> = guid.trim_matches(|c| c == '{' || c == '}').split('-').collect();
-    assert_eq!(groups.iter().map(|g| g.len()).collect::<Vec<_>>(), [8, 4, 4, 4, 12], "{guid}");
+    assert_eq!(
+        groups.iter().map(|g| g.len()).collect::<Vec<_>>(),
+        [8, 4, 4, 4, 12],
+        "{guid}"
+    );
     assert!(guid.starts_with('{') && guid.ends_with('}'));
 }
 
@@ -115,10 +127,17 @@ fn interface_names_are_the_documented_ones() {
 fn index_html_is_the_readme_rendered_with_every_variable() {
     let html = docs::index_html();
     assert!(html.starts_with("<!DOCTYPE html>") && html.contains("<table>"));
-    assert!(html.contains("<h2>Semantics</h2>"), "the README's prose is in the HTML");
+    assert!(
+        html.contains("<h2>Semantics</h2>"),
+        "the README's prose is in the HTML"
+    );
     assert!(html.contains(vars::guid()));
     for v in vars::variables() {
-        assert!(html.contains(&format!("<td>{}</td>", v.name)), "{} is missing", v.name);
+        assert!(
+            html.contains(&format!("<td>{}</td>", v.name)),
+            "{} is missing",
+            v.name
+        );
     }
 }
 

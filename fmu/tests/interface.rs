@@ -22,7 +22,11 @@ fn var(name: &str) -> &'static Var {
 }
 
 fn names(causality: Causality) -> BTreeSet<String> {
-    vars::variables().iter().filter(|v| v.causality == causality).map(|v| v.name.clone()).collect()
+    vars::variables()
+        .iter()
+        .filter(|v| v.causality == causality)
+        .map(|v| v.name.clone())
+        .collect()
 }
 
 const FUNNEL_SCALARS: [&str; 10] = [
@@ -39,16 +43,28 @@ const FUNNEL_SCALARS: [&str; 10] = [
 ];
 
 fn real_inputs() -> Vec<String> {
-    let mut n =
-        [xyz("pos"), xyz("vel"), vec![], xyz("omega"), xyz("cmd.pos"), xyz("cmd.vel"), xyz("cmd.acc")]
-            .concat();
+    let mut n = [
+        xyz("pos"),
+        xyz("vel"),
+        vec![],
+        xyz("omega"),
+        xyz("cmd.pos"),
+        xyz("cmd.vel"),
+        xyz("cmd.acc"),
+    ]
+    .concat();
     n.extend(["quat.w", "quat.x", "quat.y", "quat.z", "cmd.yaw"].map(String::from));
     n
 }
 
 fn real_outputs() -> Vec<String> {
-    let mut n = [motors("motor.thrust"), motors("motor.requested"), motors("motor.command"), xyz("u.moment")]
-        .concat();
+    let mut n = [
+        motors("motor.thrust"),
+        motors("motor.requested"),
+        motors("motor.command"),
+        xyz("u.moment"),
+    ]
+    .concat();
     n.extend([xyz("ref.pos"), xyz("ref.vel"), xyz("user.pos"), xyz("user.vel")].concat());
     n.extend(
         [
@@ -87,9 +103,16 @@ fn inputs_are_continuous_reals_with_start_values() {
 #[test]
 fn outputs_are_the_issue_list() {
     for name in real_outputs() {
-        assert_eq!((var(&name).ty, var(&name).causality), (VarType::Real, Causality::Output), "{name}");
+        assert_eq!(
+            (var(&name).ty, var(&name).causality),
+            (VarType::Real, Causality::Output),
+            "{name}"
+        );
     }
-    assert_eq!((var("funnel.case").ty, var("funnel.case").causality), (VarType::Integer, Causality::Output));
+    assert_eq!(
+        (var("funnel.case").ty, var("funnel.case").causality),
+        (VarType::Integer, Causality::Output)
+    );
     let mut expected: BTreeSet<String> = real_outputs().into_iter().collect();
     expected.insert("funnel.case".into());
     assert_eq!(names(Causality::Output), expected);
@@ -105,12 +128,21 @@ fn parameters_are_fixed_with_the_shipped_defaults() {
     for name in FUNNEL_SCALARS.iter().chain(&["vehicle.mass"]) {
         assert_eq!(var(name).ty, VarType::Real, "{name}");
     }
-    for v in vars::variables().iter().filter(|v| v.causality == Causality::Parameter) {
+    for v in vars::variables()
+        .iter()
+        .filter(|v| v.causality == Causality::Parameter)
+    {
         assert_eq!(v.variability, Variability::Fixed, "{}", v.name);
     }
     let items = |ty: &vars::EnumType| ty.items.iter().map(|(n, _)| *n).collect::<BTreeSet<_>>();
-    assert_eq!(items(&CONTROLLER_KIND_TYPE), BTreeSet::from(["funnel", "classical", "baseline"]));
-    assert_eq!(items(&REFERENCE_SOURCE_TYPE), BTreeSet::from(["mission", "external"]));
+    assert_eq!(
+        items(&CONTROLLER_KIND_TYPE),
+        BTreeSet::from(["funnel", "classical", "baseline"])
+    );
+    assert_eq!(
+        items(&REFERENCE_SOURCE_TYPE),
+        BTreeSet::from(["mission", "external"])
+    );
     assert_eq!(
         var("controller").start,
         Some(Start::Integer(CONTROLLER_KIND_TYPE.value_of("funnel").unwrap()))
@@ -123,10 +155,15 @@ fn parameters_are_fixed_with_the_shipped_defaults() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/gains/funnel.json");
     let gains: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     for name in FUNNEL_SCALARS {
-        let want = gains["funnel"][name.trim_start_matches("funnel.")].as_f64().unwrap();
+        let want = gains["funnel"][name.trim_start_matches("funnel.")]
+            .as_f64()
+            .unwrap();
         assert_eq!(var(name).start, Some(Start::Real(want)), "{name}");
     }
-    assert_eq!(var("vehicle.mass").start, Some(Start::Real(gains["vehicle"]["mass"].as_f64().unwrap())));
+    assert_eq!(
+        var("vehicle.mass").start,
+        Some(Start::Real(gains["vehicle"]["mass"].as_f64().unwrap()))
+    );
 }
 
 #[test]
@@ -145,17 +182,26 @@ fn every_variable_is_described_and_units_are_si() {
         ("kg", [1, 0, 0, 0]),
     ]);
     let mut expected: Vec<(String, &str)> = Vec::new();
-    for (group, unit) in
-        [(["pos", "cmd.pos", "ref.pos", "user.pos"], "m"), (["vel", "cmd.vel", "ref.vel", "user.vel"], "m/s")]
-    {
+    for (group, unit) in [
+        (["pos", "cmd.pos", "ref.pos", "user.pos"], "m"),
+        (["vel", "cmd.vel", "ref.vel", "user.vel"], "m/s"),
+    ] {
         expected.extend(group.iter().flat_map(|g| xyz(g)).map(|n| (n, unit)));
     }
     expected.extend(xyz("omega").into_iter().map(|n| (n, "rad/s")));
-    expected
-        .extend([motors("motor.thrust"), motors("motor.requested")].concat().into_iter().map(|n| (n, "N")));
+    expected.extend(
+        [motors("motor.thrust"), motors("motor.requested")]
+            .concat()
+            .into_iter()
+            .map(|n| (n, "N")),
+    );
     expected.push(("u.thrust".into(), "N"));
     expected.extend(xyz("u.moment").into_iter().map(|n| (n, "N.m")));
-    expected.extend([("cmd.yaw".into(), "rad"), ("user.yaw".into(), "rad"), ("vehicle.mass".into(), "kg")]);
+    expected.extend([
+        ("cmd.yaw".into(), "rad"),
+        ("user.yaw".into(), "rad"),
+        ("vehicle.mass".into(), "kg"),
+    ]);
     for (name, want) in expected {
         let unit = var(&name).unit.unwrap_or_else(|| panic!("{name} has no unit"));
         let mut got = [0; 4];
@@ -165,6 +211,8 @@ fn every_variable_is_described_and_units_are_si() {
         assert_eq!(got, si[want], "{name}: unit {unit}, expected {want}");
     }
     let xml = model_description::generate();
-    assert!(vars::units_in_use().iter().all(|u| xml.contains(&format!("<Unit name=\"{u}\">"))));
+    assert!(vars::units_in_use()
+        .iter()
+        .all(|u| xml.contains(&format!("<Unit name=\"{u}\">"))));
     assert!(xml.contains("variableNamingConvention=\"structured\""));
 }

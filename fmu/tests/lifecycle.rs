@@ -14,7 +14,10 @@ fn a_full_run_then_reset_gives_a_second_identical_run() {
     let mut fmu = Fmu::new();
     // SAFETY: static C strings.
     unsafe {
-        assert_eq!(CStr::from_ptr(ffi::fmi2GetTypesPlatform()).to_str(), Ok("default"));
+        assert_eq!(
+            CStr::from_ptr(ffi::fmi2GetTypesPlatform()).to_str(),
+            Ok("default")
+        );
         assert_eq!(CStr::from_ptr(ffi::fmi2GetVersion()).to_str(), Ok("2.0"));
     }
     assert_eq!(fmu.state(), MachineState::Instantiated);
@@ -35,24 +38,42 @@ fn a_full_run_then_reset_gives_a_second_identical_run() {
     assert_eq!(fmu.state(), MachineState::Instantiated);
     fmu.initialize(|_| {});
     let second = fmu.run(0, 100);
-    assert_eq!(bits(&first), bits(&second), "a run after fmi2Reset repeats the first");
+    assert_eq!(
+        bits(&first),
+        bits(&second),
+        "a run after fmi2Reset repeats the first"
+    );
 }
 
 #[test]
 fn illegal_calls_fail_with_a_logged_message_and_reset_recovers() {
     let mut fmu = Fmu::new();
     assert_eq!(fmu.do_step(H), ERROR, "doStep before initialization");
-    assert!(fmu.last_error().contains("fmi2DoStep: illegal call sequence"), "{:?}", fmu.log());
+    assert!(
+        fmu.last_error().contains("fmi2DoStep: illegal call sequence"),
+        "{:?}",
+        fmu.log()
+    );
     assert_eq!(fmu.state(), MachineState::Error);
-    assert_eq!(fmu.enter(), ERROR, "only Get, FMU state, Reset and Free are legal after an error");
+    assert_eq!(
+        fmu.enter(),
+        ERROR,
+        "only Get, FMU state, Reset and Free are legal after an error"
+    );
     assert_eq!(fmu.reset(), OK);
     fmu.initialize(|_| {});
     assert_eq!(fmu.exit(), ERROR, "exitInitializationMode twice");
-    assert!(fmu.last_error().contains("fmi2ExitInitializationMode: illegal call sequence"));
+    assert!(fmu
+        .last_error()
+        .contains("fmi2ExitInitializationMode: illegal call sequence"));
 
     assert_eq!(fmu.reset(), OK);
     fmu.initialize(|_| {});
-    assert_eq!(fmu.set_real("funnel.delta1", 0.2), ERROR, "a fixed parameter after initialization");
+    assert_eq!(
+        fmu.set_real("funnel.delta1", 0.2),
+        ERROR,
+        "a fixed parameter after initialization"
+    );
     assert!(
         fmu.last_error().contains("`funnel.delta1`")
             && fmu.last_error().contains("before fmi2ExitInitializationMode"),
@@ -60,11 +81,19 @@ fn illegal_calls_fail_with_a_logged_message_and_reset_recovers() {
         fmu.last_error()
     );
     assert_eq!(fmu.reset(), OK);
-    assert_eq!(fmu.set_real("pos.x", 1.0), OK, "fmpy sets input start values in instantiated");
+    assert_eq!(
+        fmu.set_real("pos.x", 1.0),
+        OK,
+        "fmpy sets input start values in instantiated"
+    );
     assert_eq!(fmu.get_real_in_init("pos.x"), 1.0);
     assert_eq!(fmu.reset(), OK);
     fmu.initialize(|_| {});
-    assert_eq!(fmu.set_real("motor.thrust[1]", 1.0), ERROR, "outputs are never settable");
+    assert_eq!(
+        fmu.set_real("motor.thrust[1]", 1.0),
+        ERROR,
+        "outputs are never settable"
+    );
     assert!(fmu.last_error().contains("is an output"));
     assert_eq!(fmu.reset(), OK);
     assert_eq!(ffi::fmi2CancelStep(fmu.c), ERROR);
@@ -74,7 +103,9 @@ fn illegal_calls_fail_with_a_logged_message_and_reset_recovers() {
     // Every error was logged under logStatusError with the "%s" format.
     let errors: Vec<_> = fmu.log().into_iter().filter(|r| r.status == ERROR).collect();
     assert!(errors.len() >= 6);
-    assert!(errors.iter().all(|r| r.category == "logStatusError" && r.format == "%s"));
+    assert!(errors
+        .iter()
+        .all(|r| r.category == "logStatusError" && r.format == "%s"));
 }
 
 #[test]
@@ -89,16 +120,32 @@ fn unknown_and_mistyped_value_references_are_errors() {
     let vr = vr("controller");
     let mut x = 0.0;
     assert_eq!(ffi::fmi2GetReal(fmu.c, &vr, 1, &mut x), ERROR);
-    assert!(fmu.last_error().contains("`controller`, a Integer variable"), "{}", fmu.last_error());
+    assert!(
+        fmu.last_error().contains("`controller`, a Integer variable"),
+        "{}",
+        fmu.last_error()
+    );
     assert_eq!(fmu.reset(), OK);
     fmu.initialize(|_| {});
     let mut b = 0;
-    assert_eq!(ffi::fmi2GetBoolean(fmu.c, null(), 0, &mut b), OK, "an empty list is fine");
+    assert_eq!(
+        ffi::fmi2GetBoolean(fmu.c, null(), 0, &mut b),
+        OK,
+        "an empty list is fine"
+    );
     let vr0 = 0u32;
-    assert_eq!(ffi::fmi2GetBoolean(fmu.c, &vr0, 1, &mut b), ERROR, "there are no Booleans");
+    assert_eq!(
+        ffi::fmi2GetBoolean(fmu.c, &vr0, 1, &mut b),
+        ERROR,
+        "there are no Booleans"
+    );
     assert_eq!(fmu.reset(), OK);
     fmu.initialize(|_| {});
-    assert_eq!(ffi::fmi2GetReal(fmu.c, null(), 3, null_mut()), ERROR, "NULL arrays with nvr > 0");
+    assert_eq!(
+        ffi::fmi2GetReal(fmu.c, null(), 3, null_mut()),
+        ERROR,
+        "NULL arrays with nvr > 0"
+    );
     assert!(fmu.last_error().contains("NULL"));
 }
 
@@ -151,8 +198,14 @@ fn instantiate_refuses_a_wrong_guid_and_model_exchange() {
     let log = Fmu::instantiate("{00000000-0000-0000-0000-000000000000}", false)
         .err()
         .expect("a wrong GUID gives NULL");
-    assert!(log.iter().any(|r| r.status == ERROR && r.message.contains("wrong GUID")), "{log:?}");
-    let log = Fmu::instantiate_with(vars::guid(), 0, true).err().expect("Model Exchange gives NULL");
+    assert!(
+        log.iter()
+            .any(|r| r.status == ERROR && r.message.contains("wrong GUID")),
+        "{log:?}"
+    );
+    let log = Fmu::instantiate_with(vars::guid(), 0, true)
+        .err()
+        .expect("Model Exchange gives NULL");
     assert!(log.iter().any(|r| r.message.contains("Co-Simulation")), "{log:?}");
     // No callbacks at all, and no resource location: still usable, with the built-in defaults.
     let name = CString::new("quiet").unwrap();
@@ -184,7 +237,10 @@ fn non_finite_inputs_are_rejected_by_name_and_not_stored() {
         let before = fmu.get_real("vel.y");
         assert_eq!(fmu.set_reals(&["pos.x", "vel.y"], &[0.5, bad]), ERROR);
         let msg = fmu.last_error();
-        assert!(msg.contains("`vel.y`") && msg.contains("nothing was stored"), "{msg}");
+        assert!(
+            msg.contains("`vel.y`") && msg.contains("nothing was stored"),
+            "{msg}"
+        );
         // The whole call was refused: pos.x kept its value too (readable in the error state).
         assert_eq!(fmu.get_real("vel.y").to_bits(), before.to_bits());
         assert_eq!(fmu.get_real("pos.x").to_bits(), measurement(2)[0].to_bits());
@@ -197,7 +253,11 @@ fn do_step_checks_the_step_size_and_the_communication_point() {
     fmu.initialize(|_| {});
     for h in [0.0, -H, f64::NAN] {
         assert_eq!(fmu.do_step(h), ERROR);
-        assert!(fmu.last_error().contains("communicationStepSize"), "{}", fmu.last_error());
+        assert!(
+            fmu.last_error().contains("communicationStepSize"),
+            "{}",
+            fmu.last_error()
+        );
         assert_eq!(fmu.reset(), OK);
         fmu.initialize(|_| {});
     }
@@ -208,8 +268,17 @@ fn do_step_checks_the_step_size_and_the_communication_point() {
     // libcosim-style rounding: the communication point is off by far less than the tolerance.
     let mut t = 0.0;
     for k in 0..50 {
-        let h = if k % 2 == 0 { 0.004999999999999999 } else { 0.0050000000000001 };
-        assert_eq!(ffi::fmi2DoStep(fmu.c, t * (1.0 + 1e-12), h, 0), OK, "{}", fmu.last_error());
+        let h = if k % 2 == 0 {
+            0.004999999999999999
+        } else {
+            0.0050000000000001
+        };
+        assert_eq!(
+            ffi::fmi2DoStep(fmu.c, t * (1.0 + 1e-12), h, 0),
+            OK,
+            "{}",
+            fmu.last_error()
+        );
         t += h;
     }
     let mut last = 0.0;
@@ -219,8 +288,16 @@ fn do_step_checks_the_step_size_and_the_communication_point() {
     assert_eq!(ffi::fmi2GetBooleanStatus(fmu.c, 3, &mut terminated), OK);
     assert_eq!(terminated, 0);
     let mut status = 0;
-    assert_eq!(ffi::fmi2GetStatus(fmu.c, 0, &mut status), DISCARD, "no asynchronous steps");
-    assert_eq!(fmu.state(), MachineState::StepComplete, "Discard does not change the state");
+    assert_eq!(
+        ffi::fmi2GetStatus(fmu.c, 0, &mut status),
+        DISCARD,
+        "no asynchronous steps"
+    );
+    assert_eq!(
+        fmu.state(),
+        MachineState::StepComplete,
+        "Discard does not change the state"
+    );
 }
 
 #[test]
@@ -245,12 +322,19 @@ fn invalid_parameters_fail_exit_initialization_naming_the_parameter_and_rule() {
     ];
     for (name, value, rule) in cases {
         let mut fmu = Fmu::new();
-        assert_eq!(fmu.set_real(name, value), OK, "parameters are settable in instantiated");
+        assert_eq!(
+            fmu.set_real(name, value),
+            OK,
+            "parameters are settable in instantiated"
+        );
         assert_eq!(fmu.setup(0.0, None), OK);
         assert_eq!(fmu.enter(), OK);
         assert_eq!(fmu.exit(), ERROR, "{name} = {value}");
         let msg = fmu.last_error();
-        assert!(msg.contains(&format!("parameter {name} = {value}")) && msg.contains(rule), "{name}: {msg}");
+        assert!(
+            msg.contains(&format!("parameter {name} = {value}")) && msg.contains(rule),
+            "{name}: {msg}"
+        );
         assert_eq!(fmu.state(), MachineState::Error);
         // Reset restores the start values: the same instance initializes cleanly.
         assert_eq!(fmu.reset(), OK);
@@ -300,11 +384,16 @@ fn parameters_override_the_gains_and_read_back_the_value_in_force() {
     assert_eq!(ignored.setup(0.0, None), OK);
     assert_eq!(ignored.enter(), OK);
     assert_eq!(ignored.exit(), WARNING);
-    assert!(ignored.messages(WARNING).iter().any(|m| m.contains("funnel.nu") && m.contains("ignored")));
+    assert!(ignored
+        .messages(WARNING)
+        .iter()
+        .any(|m| m.contains("funnel.nu") && m.contains("ignored")));
 
     let bad_enum = Fmu::new();
     assert_eq!(bad_enum.set_integer("controller", 4), ERROR);
-    assert!(bad_enum.last_error().contains("1 = funnel, 2 = classical, 3 = baseline"));
+    assert!(bad_enum
+        .last_error()
+        .contains("1 = funnel, 2 = classical, 3 = baseline"));
 }
 
 #[test]
@@ -316,14 +405,22 @@ fn gains_and_mission_files_are_resolved_and_checked() {
     assert_eq!(fmu.enter(), OK);
     assert_eq!(fmu.get_string("gains_file"), "gains/classical.json");
     assert!(fmu.exit() <= WARNING, "{}", fmu.last_error());
-    assert_eq!(fmu.get_integer("controller"), 2, "the file's controller is in force");
+    assert_eq!(
+        fmu.get_integer("controller"),
+        2,
+        "the file's controller is in force"
+    );
 
     let mut missing = Fmu::new();
     assert_eq!(missing.set_string("mission_file", "/no/such/mission.json"), OK);
     assert_eq!(missing.setup(0.0, None), OK);
     assert_eq!(missing.enter(), OK);
     assert_eq!(missing.exit(), ERROR);
-    assert!(missing.last_error().contains("mission_file"), "{}", missing.last_error());
+    assert!(
+        missing.last_error().contains("mission_file"),
+        "{}",
+        missing.last_error()
+    );
 
     // A corrupt gains file: the error names the file and the JSON position.
     let mut corrupt = Fmu::new();
@@ -350,13 +447,20 @@ fn external_reference_follows_the_cmd_inputs() {
     fmu.initialize(|f| {
         assert_eq!(f.set_integer("reference", 2), OK);
         assert_eq!(
-            f.set_reals(&["cmd.pos.x", "cmd.pos.z", "cmd.vel.y", "cmd.yaw"], &[0.3, -1.0, 0.2, 0.1]),
+            f.set_reals(
+                &["cmd.pos.x", "cmd.pos.z", "cmd.vel.y", "cmd.yaw"],
+                &[0.3, -1.0, 0.2, 0.1]
+            ),
             OK
         );
     });
     assert_eq!(fmu.set_reals(&["cmd.acc.z", "cmd.yaw"], &[-0.25, 0.1]), OK);
     fmu.run(0, 10);
-    assert_eq!(fmu.get_real("cmd.acc.z"), -0.25, "every input keeps its own value");
+    assert_eq!(
+        fmu.get_real("cmd.acc.z"),
+        -0.25,
+        "every input keeps its own value"
+    );
     assert_eq!(fmu.get_real("user.pos.x"), 0.3);
     assert_eq!(fmu.get_real("user.pos.z"), -1.0);
     assert_eq!(fmu.get_real("user.vel.y"), 0.2);
@@ -394,7 +498,10 @@ fn debug_logging_categories_are_honoured() {
     // §2.1.3, issue 11 finding 3) and nothing else is logged.
     fmu.run(0, 400);
     let log = fmu.log();
-    assert!(log.len() == 1 && log[0].status == WARNING && log[0].message.contains("H = "), "{log:?}");
+    assert!(
+        log.len() == 1 && log[0].status == WARNING && log[0].message.contains("H = "),
+        "{log:?}"
+    );
     fmu.clear_log();
     let cat = CString::new("logStatusWarning").unwrap();
     let cats = [cat.as_ptr()];
@@ -403,16 +510,29 @@ fn debug_logging_categories_are_honoured() {
     fmu.initialize(|_| {});
     let rows = fmu.run(0, 400);
     let warnings = fmu.log();
-    assert_eq!(warnings.len(), 1, "one warning per run, nothing else: {warnings:?}");
+    assert_eq!(
+        warnings.len(),
+        1,
+        "one warning per run, nothing else: {warnings:?}"
+    );
     assert_eq!(warnings[0].category, "logStatusWarning");
     assert!(warnings[0].message.contains("H = "));
-    let h_col = real_output_vrs().iter().position(|v| *v == vr("funnel.H")).unwrap();
-    assert!(rows.iter().filter(|r| r[h_col] <= 0.0).count() > 1, "H stayed <= 0 for many steps");
+    let h_col = real_output_vrs()
+        .iter()
+        .position(|v| *v == vr("funnel.H"))
+        .unwrap();
+    assert!(
+        rows.iter().filter(|r| r[h_col] <= 0.0).count() > 1,
+        "H stayed <= 0 for many steps"
+    );
 
     let unknown = CString::new("logNoSuchThing").unwrap();
     let cats = [unknown.as_ptr()];
     assert_eq!(ffi::fmi2SetDebugLogging(fmu.c, 1, 1, cats.as_ptr()), ERROR);
-    assert!(fmu.last_error().contains("logNoSuchThing"), "errors are logged even with logging off");
+    assert!(
+        fmu.last_error().contains("logNoSuchThing"),
+        "errors are logged even with logging off"
+    );
     // n = 0 switches every category.
     assert_eq!(fmu.reset(), OK);
     assert_eq!(ffi::fmi2SetDebugLogging(fmu.c, 1, 0, null()), OK);
@@ -459,8 +579,10 @@ fn get_string_pointers_survive_until_the_next_call() {
     assert_eq!(fmu.enter(), OK);
     assert_eq!(ffi::fmi2GetString(fmu.c, vrs.as_ptr(), 2, ptrs.as_mut_ptr()), OK);
     // SAFETY: valid until the next call on the instance.
-    let got: Vec<_> =
-        ptrs.iter().map(|p| unsafe { CStr::from_ptr(*p) }.to_str().unwrap().to_string()).collect();
+    let got: Vec<_> = ptrs
+        .iter()
+        .map(|p| unsafe { CStr::from_ptr(*p) }.to_str().unwrap().to_string())
+        .collect();
     assert_eq!(got, ["a.json", "b.json"]);
 }
 
@@ -498,13 +620,20 @@ fn a_non_zero_start_time_starts_the_mission_at_its_beginning() {
     assert_eq!(fmu.setup(10.0, Some(11.0)), OK);
     assert_eq!(fmu.enter(), OK);
     assert!(fmu.exit() <= WARNING);
-    assert_eq!(ffi::fmi2DoStep(fmu.c, 0.0, H, 0), ERROR, "the first step starts at startTime");
+    assert_eq!(
+        ffi::fmi2DoStep(fmu.c, 0.0, H, 0),
+        ERROR,
+        "the first step starts at startTime"
+    );
     assert_eq!(fmu.reset(), OK);
     assert_eq!(fmu.setup(10.0, Some(11.0)), OK);
     assert_eq!(fmu.enter(), OK);
     assert!(fmu.exit() <= WARNING);
     let rows = fmu.run(0, 2);
-    let user_z = real_output_vrs().iter().position(|v| *v == vr("user.pos.z")).unwrap();
+    let user_z = real_output_vrs()
+        .iter()
+        .position(|v| *v == vr("user.pos.z"))
+        .unwrap();
     // Mission time 0 is the first waypoint (the origin), whatever the FMU's start time.
     assert_eq!(rows[0][user_z], 0.0);
     let mut t = 0.0;

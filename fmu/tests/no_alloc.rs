@@ -19,13 +19,23 @@ fn a_tick_through_the_c_api_does_not_allocate() {
     let mut t = fmu.time;
     let counted = allocation_counter::measure(|| {
         for m in &inputs {
-            assert_eq!(ffi::fmi2SetReal(fmu.c, input_vrs.as_ptr(), input_vrs.len(), m.as_ptr()), OK);
+            assert_eq!(
+                ffi::fmi2SetReal(fmu.c, input_vrs.as_ptr(), input_vrs.len(), m.as_ptr()),
+                OK
+            );
             assert!(ffi::fmi2DoStep(fmu.c, t, H, 1) <= WARNING);
             let n = output_vrs.len();
-            assert_eq!(ffi::fmi2GetReal(fmu.c, output_vrs.as_ptr(), n, outputs.as_mut_ptr()), OK);
+            assert_eq!(
+                ffi::fmi2GetReal(fmu.c, output_vrs.as_ptr(), n, outputs.as_mut_ptr()),
+                OK
+            );
             t += H;
         }
     });
-    assert_eq!(counted.count_total, 0, "{} allocations in 100 ticks", counted.count_total);
+    assert_eq!(
+        counted.count_total, 0,
+        "{} allocations in 100 ticks",
+        counted.count_total
+    );
     fmu.time = t;
 }

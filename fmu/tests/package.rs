@@ -15,7 +15,12 @@ fn the_archive_has_the_fmi_layout_deflated_with_forward_slashes() {
     let mut names = Vec::new();
     for i in 0..archive.len() {
         let entry = archive.by_index(i).unwrap();
-        assert_eq!(entry.compression(), zip::CompressionMethod::Deflated, "{}", entry.name());
+        assert_eq!(
+            entry.compression(),
+            zip::CompressionMethod::Deflated,
+            "{}",
+            entry.name()
+        );
         assert!(!entry.name().contains('\\') && !entry.name().starts_with('/'));
         names.push(entry.name().to_string());
     }
@@ -33,13 +38,21 @@ fn the_archive_has_the_fmi_layout_deflated_with_forward_slashes() {
         ]
     );
     let mut xml = String::new();
-    archive.by_name("modelDescription.xml").unwrap().read_to_string(&mut xml).unwrap();
+    archive
+        .by_name("modelDescription.xml")
+        .unwrap()
+        .read_to_string(&mut xml)
+        .unwrap();
     assert_eq!(xml, model_description::generate());
     assert!(xml.contains(vars::guid()));
     // Every shipped gains file is accepted by the core for the kind it is named after.
     for kind in ["funnel", "classical", "baseline"] {
         let mut text = String::new();
-        archive.by_name(&format!("resources/gains/{kind}.json")).unwrap().read_to_string(&mut text).unwrap();
+        archive
+            .by_name(&format!("resources/gains/{kind}.json"))
+            .unwrap()
+            .read_to_string(&mut text)
+            .unwrap();
         let gains = funnel_mrac::Gains::from_json_str(&text).unwrap();
         assert_eq!(gains.controller.name(), kind);
     }

@@ -31,12 +31,27 @@ fn instantiate_with_null_or_missing_arguments_returns_null_or_a_usable_instance(
         |name: *const c_char, guid: *const c_char, uri: *const c_char, cb: *const CallbackFunctions| {
             ffi::fmi2Instantiate(name, 1, guid, uri, cb, 0, 1)
         };
-    assert!(instantiate(null(), guid.as_ptr(), uri.as_ptr(), &callbacks).is_null(), "NULL instance name");
-    assert!(instantiate(name.as_ptr(), null(), uri.as_ptr(), &callbacks).is_null(), "NULL GUID");
+    assert!(
+        instantiate(null(), guid.as_ptr(), uri.as_ptr(), &callbacks).is_null(),
+        "NULL instance name"
+    );
+    assert!(
+        instantiate(name.as_ptr(), null(), uri.as_ptr(), &callbacks).is_null(),
+        "NULL GUID"
+    );
     let usable = [
-        ("NULL resource location", instantiate(name.as_ptr(), guid.as_ptr(), null(), &callbacks)),
-        ("NULL callbacks", instantiate(name.as_ptr(), guid.as_ptr(), uri.as_ptr(), null())),
-        ("callbacks without a logger", instantiate(name.as_ptr(), guid.as_ptr(), uri.as_ptr(), &callbacks)),
+        (
+            "NULL resource location",
+            instantiate(name.as_ptr(), guid.as_ptr(), null(), &callbacks),
+        ),
+        (
+            "NULL callbacks",
+            instantiate(name.as_ptr(), guid.as_ptr(), uri.as_ptr(), null()),
+        ),
+        (
+            "callbacks without a logger",
+            instantiate(name.as_ptr(), guid.as_ptr(), uri.as_ptr(), &callbacks),
+        ),
     ];
     for (label, c) in usable {
         assert!(!c.is_null(), "{label}");
@@ -47,7 +62,11 @@ fn instantiate_with_null_or_missing_arguments_returns_null_or_a_usable_instance(
             ffi::fmi2DoStep(c, 0.0, H, 1),
         ];
         assert!(run.iter().all(|s| *s <= WARNING), "{label}: {run:?}");
-        assert_eq!(ffi::fmi2DoStep(c, 5.0, H, 1), ERROR, "{label}: an illegal step, logged to nobody");
+        assert_eq!(
+            ffi::fmi2DoStep(c, 5.0, H, 1),
+            ERROR,
+            "{label}: an illegal step, logged to nobody"
+        );
         ffi::fmi2FreeInstance(c);
     }
     let _ = std::fs::remove_dir_all(resources.parent().unwrap());
@@ -59,12 +78,30 @@ fn null_arrays_and_short_buffers_are_errors_and_the_instance_stays_usable() {
     let (vr, svr) = (vr("pos.x"), vr("gains_file"));
     type Call = Box<dyn Fn(&Fmu, ffi::Fmi2FmuState) -> i32>;
     let calls: Vec<(&str, Call)> = vec![
-        ("fmi2GetReal(vr = NULL, nvr = 5)", Box::new(move |f, _| ffi::fmi2GetReal(f.c, null(), 5, &mut 0.0))),
-        ("fmi2GetReal(value = NULL)", Box::new(move |f, _| ffi::fmi2GetReal(f.c, &vr, 1, null_mut()))),
-        ("fmi2SetReal(value = NULL)", Box::new(move |f, _| ffi::fmi2SetReal(f.c, &vr, 1, null()))),
-        ("fmi2GetString(value = NULL)", Box::new(move |f, _| ffi::fmi2GetString(f.c, &svr, 1, null_mut()))),
-        ("fmi2GetFMUstate(NULL)", Box::new(|f, _| ffi::fmi2GetFMUstate(f.c, null_mut()))),
-        ("fmi2SetFMUstate(NULL)", Box::new(|f, _| ffi::fmi2SetFMUstate(f.c, null_mut()))),
+        (
+            "fmi2GetReal(vr = NULL, nvr = 5)",
+            Box::new(move |f, _| ffi::fmi2GetReal(f.c, null(), 5, &mut 0.0)),
+        ),
+        (
+            "fmi2GetReal(value = NULL)",
+            Box::new(move |f, _| ffi::fmi2GetReal(f.c, &vr, 1, null_mut())),
+        ),
+        (
+            "fmi2SetReal(value = NULL)",
+            Box::new(move |f, _| ffi::fmi2SetReal(f.c, &vr, 1, null())),
+        ),
+        (
+            "fmi2GetString(value = NULL)",
+            Box::new(move |f, _| ffi::fmi2GetString(f.c, &svr, 1, null_mut())),
+        ),
+        (
+            "fmi2GetFMUstate(NULL)",
+            Box::new(|f, _| ffi::fmi2GetFMUstate(f.c, null_mut())),
+        ),
+        (
+            "fmi2SetFMUstate(NULL)",
+            Box::new(|f, _| ffi::fmi2SetFMUstate(f.c, null_mut())),
+        ),
         (
             "fmi2SerializedFMUstateSize(size = NULL)",
             Box::new(|f, s| ffi::fmi2SerializedFMUstateSize(f.c, s, null_mut())),
@@ -94,7 +131,10 @@ fn null_arrays_and_short_buffers_are_errors_and_the_instance_stays_usable() {
         assert_eq!(fmu.reset(), OK);
     }
     fmu.initialize(|_| {});
-    assert!(fmu.run(0, 3).iter().flatten().all(|x| x.is_finite()), "usable afterwards");
+    assert!(
+        fmu.run(0, 3).iter().flatten().all(|x| x.is_finite()),
+        "usable afterwards"
+    );
 }
 
 /// The instance's resources/ sits in a directory named with spaces, `,`, `%`, `&` and `ü` (see
@@ -112,14 +152,23 @@ fn resources_in_an_oddly_named_directory_are_found() {
     assert_eq!(ffi::fmi2SetupExperiment(builtin, 0, 0.0, 0.0, 1, 21.5), OK);
     assert_eq!(ffi::fmi2EnterInitializationMode(builtin), OK);
     let inputs: Vec<u32> = MEASUREMENT.iter().map(|n| vr(n)).collect();
-    assert_eq!(ffi::fmi2SetReal(builtin, inputs.as_ptr(), 13, measurement(0).as_ptr()), OK);
+    assert_eq!(
+        ffi::fmi2SetReal(builtin, inputs.as_ptr(), 13, measurement(0).as_ptr()),
+        OK
+    );
     assert!(ffi::fmi2ExitInitializationMode(builtin) <= WARNING);
     let outputs = real_output_vrs();
     let mut row = vec![0.0; outputs.len()];
     for (k, expected) in odd.run(0, 20).into_iter().enumerate() {
-        assert_eq!(ffi::fmi2SetReal(builtin, inputs.as_ptr(), 13, measurement(k).as_ptr()), OK);
+        assert_eq!(
+            ffi::fmi2SetReal(builtin, inputs.as_ptr(), 13, measurement(k).as_ptr()),
+            OK
+        );
         assert!(ffi::fmi2DoStep(builtin, k as f64 * H, H, 0) <= WARNING);
-        assert_eq!(ffi::fmi2GetReal(builtin, outputs.as_ptr(), outputs.len(), row.as_mut_ptr()), OK);
+        assert_eq!(
+            ffi::fmi2GetReal(builtin, outputs.as_ptr(), outputs.len(), row.as_mut_ptr()),
+            OK
+        );
         assert_eq!(bits(&[row.clone()]), bits(&[expected]), "tick {k}");
     }
     ffi::fmi2FreeInstance(builtin);
@@ -128,7 +177,12 @@ fn resources_in_an_oddly_named_directory_are_found() {
 #[test]
 fn a_relative_gains_file_is_found_in_resources_and_parameters_read_back_as_set() {
     let mut explicit = Fmu::new();
-    let absolute = explicit.resources.join("gains/classical.json").to_str().unwrap().to_string();
+    let absolute = explicit
+        .resources
+        .join("gains/classical.json")
+        .to_str()
+        .unwrap()
+        .to_string();
     explicit.initialize(|f| {
         assert_eq!(f.set_integer("controller", 2), OK);
         assert_eq!(f.set_string("gains_file", &absolute), OK);
@@ -158,7 +212,10 @@ fn each_instance_reads_the_defaults_from_its_own_resources() {
         serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     gains["vehicle"]["mass"] = 3.0.into();
     std::fs::write(&path, gains.to_string()).unwrap();
-    let column = real_output_vrs().iter().position(|v| *v == vr("u.thrust")).unwrap();
+    let column = real_output_vrs()
+        .iter()
+        .position(|v| *v == vr("u.thrust"))
+        .unwrap();
     let mut thrust = Vec::new();
     for fmu in [&mut nominal, &mut heavy, &mut nominal_again] {
         fmu.initialize(|_| {});

@@ -13,7 +13,10 @@ fn accepts_the_usual_forms() {
 
 #[test]
 fn decodes_percent_escapes() {
-    assert_eq!(file_uri_to_path("file:///tmp/my%20fmu/r%C3%A4/"), Some(PathBuf::from("/tmp/my fmu/rä/")));
+    assert_eq!(
+        file_uri_to_path("file:///tmp/my%20fmu/r%C3%A4/"),
+        Some(PathBuf::from("/tmp/my fmu/rä/"))
+    );
 }
 
 #[test]

@@ -66,7 +66,11 @@ unsafe extern "C" fn logger(
     let body = if format == "%s" { text(first_arg) } else { format };
     // Warnings and errors only: the benchmark is run with logging off, so anything that arrives matters.
     if status >= FMI2_WARNING {
-        eprintln!("FMU [{}] {} (status {status}): {body}", text(instance), text(category));
+        eprintln!(
+            "FMU [{}] {} (status {status}): {body}",
+            text(instance),
+            text(category)
+        );
     }
 }
 
@@ -134,7 +138,9 @@ fn check(function: &str, status: Status) -> Result<(), FmiError> {
     if status == FMI2_OK {
         Ok(())
     } else {
-        Err(FmiError(format!("{function} returned status {status} (0 = fmi2OK expected)")))
+        Err(FmiError(format!(
+            "{function} returned status {status} (0 = fmi2OK expected)"
+        )))
     }
 }
 
@@ -173,8 +179,11 @@ impl Instance {
         let c = |s: &str, what: &str| {
             CString::new(s).map_err(|_| FmiError(format!("{what} contains a NUL byte: {s:?}")))
         };
-        let (name, guid, uri) =
-            (c(instance_name, "instance name")?, c(guid, "GUID")?, c(resource_uri, "URI")?);
+        let (name, guid, uri) = (
+            c(instance_name, "instance name")?,
+            c(guid, "GUID")?,
+            c(resource_uri, "URI")?,
+        );
         // SAFETY: all strings are NUL-terminated and outlive the call; `callbacks` outlives the instance.
         let component = unsafe {
             (api.instantiate)(
@@ -188,9 +197,16 @@ impl Instance {
             )
         };
         if component.is_null() {
-            return Err(FmiError("fmi2Instantiate returned NULL (see the FMU's log lines above)".into()));
+            return Err(FmiError(
+                "fmi2Instantiate returned NULL (see the FMU's log lines above)".into(),
+            ));
         }
-        Ok(Self { component, api, _callbacks: callbacks, _library: library })
+        Ok(Self {
+            component,
+            api,
+            _callbacks: callbacks,
+            _library: library,
+        })
     }
 
     pub fn setup_experiment(&mut self, start: f64, stop: f64) -> Result<(), FmiError> {
@@ -202,12 +218,16 @@ impl Instance {
 
     pub fn enter_initialization_mode(&mut self) -> Result<(), FmiError> {
         // SAFETY: live component.
-        check("fmi2EnterInitializationMode", unsafe { (self.api.enter_initialization_mode)(self.component) })
+        check("fmi2EnterInitializationMode", unsafe {
+            (self.api.enter_initialization_mode)(self.component)
+        })
     }
 
     pub fn exit_initialization_mode(&mut self) -> Result<(), FmiError> {
         // SAFETY: live component.
-        check("fmi2ExitInitializationMode", unsafe { (self.api.exit_initialization_mode)(self.component) })
+        check("fmi2ExitInitializationMode", unsafe {
+            (self.api.exit_initialization_mode)(self.component)
+        })
     }
 
     pub fn reset(&mut self) -> Result<(), FmiError> {
@@ -261,7 +281,9 @@ impl Instance {
     #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmiError> {
         // SAFETY: live component; scalar arguments only.
-        check("fmi2DoStep", unsafe { (self.api.do_step)(self.component, t, h, FMI2_TRUE) })
+        check("fmi2DoStep", unsafe {
+            (self.api.do_step)(self.component, t, h, FMI2_TRUE)
+        })
     }
 }
 

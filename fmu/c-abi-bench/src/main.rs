@@ -70,7 +70,10 @@ fn parse_args() -> Result<Args, String> {
     let mut thrusts_only = true;
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
-        let mut value = || it.next().ok_or_else(|| format!("{flag} needs a value\n\n{USAGE}"));
+        let mut value = || {
+            it.next()
+                .ok_or_else(|| format!("{flag} needs a value\n\n{USAGE}"))
+        };
         match flag.as_str() {
             "--fmu-dir" => fmu_dir = Some(PathBuf::from(value()?)),
             "--samples" => samples = count(&flag, &value()?, 1)?,
@@ -93,7 +96,10 @@ fn parse_args() -> Result<Args, String> {
             "--ticks" => {
                 ticks = count(&flag, &value()?, 1)?;
                 if ticks > flight::mission_ticks() {
-                    return Err(format!("--ticks: at most {} (the whole mission)", flight::mission_ticks()));
+                    return Err(format!(
+                        "--ticks: at most {} (the whole mission)",
+                        flight::mission_ticks()
+                    ));
                 }
             }
             "-h" | "--help" => return Err(USAGE.to_owned()),
@@ -101,7 +107,15 @@ fn parse_args() -> Result<Args, String> {
         }
     }
     let fmu_dir = fmu_dir.ok_or_else(|| format!("--fmu-dir is required\n\n{USAGE}"))?;
-    Ok(Args { fmu_dir, samples, warmup, kinds, dump, ticks, thrusts_only })
+    Ok(Args {
+        fmu_dir,
+        samples,
+        warmup,
+        kinds,
+        dump,
+        ticks,
+        thrusts_only,
+    })
 }
 
 fn count(flag: &str, text: &str, min: usize) -> Result<usize, String> {
@@ -127,7 +141,9 @@ fn file_uri(dir: &Path) -> String {
 
 fn inputs_of(m: &Measurement) -> [f64; 13] {
     let (p, v, q, w) = (m.position, m.velocity, m.quaternion, m.omega);
-    [p.x, p.y, p.z, v.x, v.y, v.z, q[0], q[1], q[2], q[3], w.x, w.y, w.z]
+    [
+        p.x, p.y, p.z, v.x, v.y, v.z, q[0], q[1], q[2], q[3], w.x, w.y, w.z,
+    ]
 }
 
 /// Value references and buffers of one tick.
@@ -160,9 +176,19 @@ impl Io {
             .iter()
             .map(|v| v.value_reference)
             .collect();
-        let kind_parameter = md.variable("controller").ok().map(|v| (v.value_reference, v.clone()));
+        let kind_parameter = md
+            .variable("controller")
+            .ok()
+            .map(|v| (v.value_reference, v.clone()));
         let thrusts = thrust_slots.iter().map(|i| reals[*i]).collect();
-        Ok(Self { inputs, reals, integers, thrust_slots, thrusts, kind_parameter })
+        Ok(Self {
+            inputs,
+            reals,
+            integers,
+            thrust_slots,
+            thrusts,
+            kind_parameter,
+        })
     }
 
     /// The value of the `controller` parameter for `kind`: the enumeration item, or the master's 1/2/3 codes.
@@ -172,14 +198,22 @@ impl Io {
         };
         let value = match v.base_type {
             BaseType::Enumeration => *v.items.get(kind.name()).ok_or_else(|| {
-                format!("parameter `controller` has no item `{}` (items: {:?})", kind.name(), v.items)
+                format!(
+                    "parameter `controller` has no item `{}` (items: {:?})",
+                    kind.name(),
+                    v.items
+                )
             })?,
             BaseType::Integer => match kind {
                 ControllerKind::Funnel => 1,
                 ControllerKind::Classical => 2,
                 ControllerKind::Baseline => 3,
             },
-            other => return Err(format!("parameter `controller` is {other:?}, expected Enumeration")),
+            other => {
+                return Err(format!(
+                    "parameter `controller` is {other:?}, expected Enumeration"
+                ))
+            }
         };
         Ok(Some((*vr, value)))
     }
@@ -199,9 +233,11 @@ fn start_run(
     if let Some((vr, value)) = io.kind_value(kind)? {
         fmu.set_integer(&[vr], &[value]).map_err(|e| e.to_string())?;
     }
-    fmu.setup_experiment(0.0, flight::HORIZON).map_err(|e| e.to_string())?;
+    fmu.setup_experiment(0.0, flight::HORIZON)
+        .map_err(|e| e.to_string())?;
     fmu.enter_initialization_mode().map_err(|e| e.to_string())?;
-    fmu.set_real(&io.inputs, &inputs_of(first)).map_err(|e| e.to_string())?;
+    fmu.set_real(&io.inputs, &inputs_of(first))
+        .map_err(|e| e.to_string())?;
     fmu.exit_initialization_mode().map_err(|e| e.to_string())
 }
 
@@ -259,8 +295,10 @@ fn bench_kind(
             .step(m, &ReferenceInput::Mission, flight::STEP)
             .map_err(|e| format!("core refused tick {k}: {e}"))?
             .motor_thrust;
-        fmu.set_real(&io.inputs, &inputs_of(m)).map_err(|e| e.to_string())?;
-        fmu.do_step(k as f64 * flight::STEP, flight::STEP).map_err(|e| format!("tick {k}: {e}"))?;
+        fmu.set_real(&io.inputs, &inputs_of(m))
+            .map_err(|e| e.to_string())?;
+        fmu.do_step(k as f64 * flight::STEP, flight::STEP)
+            .map_err(|e| format!("tick {k}: {e}"))?;
         fmu.get_real(&io.reals, &mut reals).map_err(|e| e.to_string())?;
         for (slot, want) in io.thrust_slots.iter().zip(expected.iter()) {
             max_diff = max_diff.max((reals[*slot] - want).abs());
@@ -279,8 +317,10 @@ fn bench_kind(
             let start = Instant::now();
             for (k, x) in inputs.iter().enumerate() {
                 fmu.set_real(&io.inputs, x).map_err(|e| e.to_string())?;
-                fmu.do_step(k as f64 * flight::STEP, flight::STEP).map_err(|e| format!("tick {k}: {e}"))?;
-                fmu.get_real(&io.thrusts, &mut thrusts).map_err(|e| e.to_string())?;
+                fmu.do_step(k as f64 * flight::STEP, flight::STEP)
+                    .map_err(|e| format!("tick {k}: {e}"))?;
+                fmu.get_real(&io.thrusts, &mut thrusts)
+                    .map_err(|e| e.to_string())?;
             }
             let elapsed = start.elapsed();
             std::hint::black_box(&thrusts);
@@ -293,9 +333,11 @@ fn bench_kind(
         let start = Instant::now();
         for (k, x) in inputs.iter().enumerate() {
             fmu.set_real(&io.inputs, x).map_err(|e| e.to_string())?;
-            fmu.do_step(k as f64 * flight::STEP, flight::STEP).map_err(|e| format!("tick {k}: {e}"))?;
+            fmu.do_step(k as f64 * flight::STEP, flight::STEP)
+                .map_err(|e| format!("tick {k}: {e}"))?;
             fmu.get_real(&io.reals, &mut reals).map_err(|e| e.to_string())?;
-            fmu.get_integer(&io.integers, &mut ints).map_err(|e| e.to_string())?;
+            fmu.get_integer(&io.integers, &mut ints)
+                .map_err(|e| e.to_string())?;
         }
         let elapsed = start.elapsed();
         std::hint::black_box((&reals, &ints));
@@ -316,11 +358,13 @@ fn bench_kind(
         let t0 = Instant::now();
         fmu.set_real(&io.inputs, &x).map_err(|e| e.to_string())?;
         let t1 = Instant::now();
-        fmu.do_step(k as f64 * flight::STEP, flight::STEP).map_err(|e| format!("tick {k}: {e}"))?;
+        fmu.do_step(k as f64 * flight::STEP, flight::STEP)
+            .map_err(|e| format!("tick {k}: {e}"))?;
         let t2 = Instant::now();
         fmu.get_real(&io.reals, &mut reals).map_err(|e| e.to_string())?;
         let t3 = Instant::now();
-        fmu.get_integer(&io.integers, &mut ints).map_err(|e| e.to_string())?;
+        fmu.get_integer(&io.integers, &mut ints)
+            .map_err(|e| e.to_string())?;
         let t4 = Instant::now();
         for (slot, (a, b)) in parts.iter_mut().zip([(t0, t1), (t1, t2), (t2, t3), (t3, t4)]) {
             *slot += (b - a).as_nanos();
@@ -357,12 +401,23 @@ fn dump(dir: &Path, kind: ControllerKind, ticks: &[Measurement]) -> Result<(), S
 fn run(args: &Args) -> Result<Report, String> {
     let md =
         ModelDescription::from_file(&args.fmu_dir.join("modelDescription.xml")).map_err(|e| e.to_string())?;
-    let library = args.fmu_dir.join("binaries").join("linux64").join(format!("{}.so", md.model_identifier));
-    let dir =
-        args.fmu_dir.canonicalize().map_err(|e| format!("cannot resolve {}: {e}", args.fmu_dir.display()))?;
+    let library = args
+        .fmu_dir
+        .join("binaries")
+        .join("linux64")
+        .join(format!("{}.so", md.model_identifier));
+    let dir = args
+        .fmu_dir
+        .canonicalize()
+        .map_err(|e| format!("cannot resolve {}: {e}", args.fmu_dir.display()))?;
     let io = Io::new(&md)?;
-    let mut fmu = fmi::Instance::new(&library, "c-abi-bench", &md.guid, &file_uri(&dir.join("resources")))
-        .map_err(|e| e.to_string())?;
+    let mut fmu = fmi::Instance::new(
+        &library,
+        "c-abi-bench",
+        &md.guid,
+        &file_uri(&dir.join("resources")),
+    )
+    .map_err(|e| e.to_string())?;
     let mut first_run = true;
     let mut kinds = std::collections::BTreeMap::new();
     for kind in &args.kinds {
@@ -403,7 +458,10 @@ fn main() -> ExitCode {
     };
     match run(&args) {
         Ok(report) => {
-            println!("{}", serde_json::to_string_pretty(&report).expect("the report serializes"));
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&report).expect("the report serializes")
+            );
             ExitCode::SUCCESS
         }
         Err(e) => {

@@ -116,7 +116,11 @@ impl ModelDescription {
                 items,
             });
         }
-        Ok(Self { guid, model_identifier, variables })
+        Ok(Self {
+            guid,
+            model_identifier,
+            variables,
+        })
     }
 
     pub fn variable(&self, name: &str) -> Result<&Variable, Error> {
@@ -135,7 +139,10 @@ impl ModelDescription {
                 if v.base_type == BaseType::Real {
                     Ok(v.value_reference)
                 } else {
-                    Err(Error(format!("variable `{n}` is {:?}, expected Real", v.base_type)))
+                    Err(Error(format!(
+                        "variable `{n}` is {:?}, expected Real",
+                        v.base_type
+                    )))
                 }
             })
             .collect()
@@ -143,7 +150,10 @@ impl ModelDescription {
 
     /// Every output of the given base types, in declaration order (as the master logs them).
     pub fn outputs(&self, types: &[BaseType]) -> Vec<&Variable> {
-        self.variables.iter().filter(|v| v.causality == "output" && types.contains(&v.base_type)).collect()
+        self.variables
+            .iter()
+            .filter(|v| v.causality == "output" && types.contains(&v.base_type))
+            .collect()
     }
 }
 
@@ -193,21 +203,36 @@ mod tests {
         let kind = md.variable("controller").unwrap();
         assert_eq!(kind.base_type, BaseType::Enumeration);
         assert_eq!(kind.items["classical"], 2);
-        let ints: Vec<_> = md.outputs(&[BaseType::Integer]).iter().map(|v| v.value_reference).collect();
+        let ints: Vec<_> = md
+            .outputs(&[BaseType::Integer])
+            .iter()
+            .map(|v| v.value_reference)
+            .collect();
         assert_eq!(ints, vec![7]);
     }
 
     #[test]
     fn ignores_comments_even_with_double_hyphens() {
-        let xml = XML.replacen("<CoSimulation", "<!-- made by `cargo run --bin x` --><CoSimulation", 1);
-        assert_eq!(ModelDescription::parse(&xml).unwrap().model_identifier, "FunnelMRAC");
+        let xml = XML.replacen(
+            "<CoSimulation",
+            "<!-- made by `cargo run --bin x` --><CoSimulation",
+            1,
+        );
+        assert_eq!(
+            ModelDescription::parse(&xml).unwrap().model_identifier,
+            "FunnelMRAC"
+        );
     }
 
     #[test]
     fn names_the_missing_or_mistyped_variable() {
         let md = ModelDescription::parse(XML).unwrap();
         assert!(md.real_refs(&["vel.x"]).unwrap_err().0.contains("`vel.x`"));
-        assert!(md.real_refs(&["funnel.case"]).unwrap_err().0.contains("expected Real"));
+        assert!(md
+            .real_refs(&["funnel.case"])
+            .unwrap_err()
+            .0
+            .contains("expected Real"));
         assert!(ModelDescription::parse("<fmiModelDescription guid='g'/>")
             .unwrap_err()
             .0

@@ -10,7 +10,10 @@ use FunnelMRAC::package::{fmu_entries, write_zip};
 use FunnelMRAC::vars::MODEL_IDENTIFIER;
 
 fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("fmu/ sits inside the workspace").to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("fmu/ sits inside the workspace")
+        .to_path_buf()
 }
 
 struct Args {
@@ -49,8 +52,10 @@ fn run() -> Result<(), String> {
     })?;
     let entries = fmu_entries(so);
     let committed = workspace_root().join(model_description::COMMITTED_PATH);
-    let generated =
-        entries.iter().find(|(name, _)| name == "modelDescription.xml").map(|(_, b)| b.as_slice());
+    let generated = entries
+        .iter()
+        .find(|(name, _)| name == "modelDescription.xml")
+        .map(|(_, b)| b.as_slice());
     if std::fs::read(&committed).ok().as_deref() != generated {
         eprintln!(
             "warning: {} differs from the table; run `cargo run -p funnel-mrac-fmu --bin write-model-description`",
@@ -62,7 +67,9 @@ fn run() -> Result<(), String> {
     }
     // Written next to the target under a per-process name and renamed: a concurrent reader never sees half
     // an archive, and two packagers running at once do not write the same file.
-    let partial = args.out.with_extension(format!("fmu.{}.partial", std::process::id()));
+    let partial = args
+        .out
+        .with_extension(format!("fmu.{}.partial", std::process::id()));
     write_zip(&partial, &entries)?;
     std::fs::rename(&partial, &args.out)
         .map_err(|e| format!("cannot move {} to {}: {e}", partial.display(), args.out.display()))?;

@@ -8,7 +8,10 @@ use std::process::ExitCode;
 use FunnelMRAC::{docs, model_description};
 
 fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("fmu/ sits inside the workspace").to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("fmu/ sits inside the workspace")
+        .to_path_buf()
 }
 
 fn main() -> ExitCode {
@@ -22,8 +25,10 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let files =
-        [(model_description::COMMITTED_PATH, model_description::generate()), (docs::README_PATH, readme)];
+    let files = [
+        (model_description::COMMITTED_PATH, model_description::generate()),
+        (docs::README_PATH, readme),
+    ];
     let mut stale = false;
     for (relative, text) in files {
         let path = root.join(relative);

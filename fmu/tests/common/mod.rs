@@ -70,7 +70,10 @@ pub fn resources_dir() -> PathBuf {
     static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let dir = std::env::temp_dir()
-        .join(format!("funnel mrac fmu test, 100% odd & ü {} {n}", std::process::id()))
+        .join(format!(
+            "funnel mrac fmu test, 100% odd & ü {} {n}",
+            std::process::id()
+        ))
         .join("resources");
     for (path, bytes) in resource_files() {
         let target = dir.join(path);
@@ -93,7 +96,9 @@ pub fn file_uri(path: &Path) -> String {
 }
 
 pub fn vr(name: &str) -> u32 {
-    vars::by_name(name).unwrap_or_else(|| panic!("no variable {name}")).vr
+    vars::by_name(name)
+        .unwrap_or_else(|| panic!("no variable {name}"))
+        .vr
 }
 
 /// The Real outputs, in table order.
@@ -180,7 +185,12 @@ impl Fmu {
             let _ = std::fs::remove_dir_all(resources.parent().unwrap());
             return Err(log.lock().unwrap().clone());
         }
-        Ok(Self { c, log, resources, time: 0.0 })
+        Ok(Self {
+            c,
+            log,
+            resources,
+            time: 0.0,
+        })
     }
 
     pub fn log(&self) -> Vec<Record> {
@@ -193,7 +203,11 @@ impl Fmu {
 
     /// The messages logged with `status`.
     pub fn messages(&self, status: c_int) -> Vec<String> {
-        self.log().into_iter().filter(|r| r.status == status).map(|r| r.message).collect()
+        self.log()
+            .into_iter()
+            .filter(|r| r.status == status)
+            .map(|r| r.message)
+            .collect()
     }
 
     pub fn last_error(&self) -> String {
@@ -206,7 +220,14 @@ impl Fmu {
 
     pub fn setup(&mut self, start: f64, stop: Option<f64>) -> c_int {
         self.time = start;
-        ffi::fmi2SetupExperiment(self.c, 0, 0.0, start, c_int::from(stop.is_some()), stop.unwrap_or(0.0))
+        ffi::fmi2SetupExperiment(
+            self.c,
+            0,
+            0.0,
+            start,
+            c_int::from(stop.is_some()),
+            stop.unwrap_or(0.0),
+        )
     }
 
     pub fn enter(&self) -> c_int {
@@ -287,7 +308,11 @@ impl Fmu {
         assert_eq!(self.set_reals(&MEASUREMENT, &measurement(0)), OK);
         in_init(self);
         let status = self.exit();
-        assert!(status <= WARNING, "fmi2ExitInitializationMode: {}", self.last_error());
+        assert!(
+            status <= WARNING,
+            "fmi2ExitInitializationMode: {}",
+            self.last_error()
+        );
     }
 
     pub fn do_step(&mut self, h: f64) -> c_int {
@@ -312,7 +337,12 @@ impl Fmu {
 
     pub fn get_state(&self) -> Fmi2FmuState {
         let mut state: Fmi2FmuState = std::ptr::null_mut();
-        assert_eq!(ffi::fmi2GetFMUstate(self.c, &mut state), OK, "{}", self.last_error());
+        assert_eq!(
+            ffi::fmi2GetFMUstate(self.c, &mut state),
+            OK,
+            "{}",
+            self.last_error()
+        );
         state
     }
 
@@ -358,5 +388,7 @@ impl Drop for Fmu {
 
 /// Bit patterns, for exact comparisons that also distinguish ±0 and NaN payloads.
 pub fn bits(rows: &[Vec<f64>]) -> Vec<Vec<u64>> {
-    rows.iter().map(|r| r.iter().map(|x| x.to_bits()).collect()).collect()
+    rows.iter()
+        .map(|r| r.iter().map(|x| x.to_bits()).collect())
+        .collect()
 }
