@@ -523,10 +523,10 @@ fn start_values_reset_and_read_back_in_initialization_mode() {
             assert_eq!(fmu.get_real(&v.name), *x, "{} in initialization mode", v.name);
         }
     }
-    let _ = fmu.get_integer("funnel.case");
+    fmu.get_integer("funnel.case"); // readable in initialization mode (asserts fmi2OK)
 
     let quiet = Fmu::new();
-    assert!(quiet.log().is_empty() || quiet.messages(ERROR).is_empty());
+    assert!(quiet.messages(ERROR).is_empty(), "{:?}", quiet.log());
     drop(quiet); // fmi2FreeInstance right after fmi2Instantiate
 
     let mut later = Fmu::new();
