@@ -281,8 +281,8 @@ fn a_restored_state_carries_its_configuration() {
     }
 }
 
-/// From tests/python/test_fmu_state.py: whole-blob forgeries are refused with a logged error, and the
-/// instance then restores a good blob and continues bit-identically.
+/// From tests/python/test_fmu_state.py: truncated, flipped, padded and whole-blob forgeries are refused
+/// with a logged error, and the instance then restores a good blob and continues bit-identically.
 #[test]
 fn forged_blobs_are_refused_and_a_good_one_still_restores() {
     let mut fmu = warmed_up();
@@ -304,11 +304,24 @@ fn forged_blobs_are_refused_and_a_good_one_still_restores() {
             x as u8
         })
         .collect();
-    for (label, bad) in [
-        ("header set to 0xFF", header_ff),
-        ("random bytes", random),
-        ("all zeros", vec![0; n]),
-    ] {
+    let mut cases = vec![
+        ("header set to 0xFF".to_string(), header_ff),
+        ("random bytes".to_string(), random),
+        ("all zeros".to_string(), vec![0; n]),
+        (
+            "trailing garbage".to_string(),
+            [blob.clone(), vec![0; 8]].concat(),
+        ),
+    ];
+    for k in [0, 1, 8, n / 2, n - 1] {
+        cases.push((format!("truncated to {k} bytes"), blob[..k].to_vec()));
+    }
+    for at in [0, 4, 8, 16, n / 2, n - 1] {
+        let mut flipped = blob.clone();
+        flipped[at] ^= 0xa5;
+        cases.push((format!("byte {at} flipped"), flipped));
+    }
+    for (label, bad) in cases {
         fmu.clear_log();
         let (status, st) = fmu.deserialize(&bad);
         assert_eq!(status, ERROR, "{label}");
