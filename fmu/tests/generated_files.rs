@@ -1,6 +1,9 @@
-//! The committed modelDescription.xml and fmu/README.md must be what the variable table generates.
+//! The committed modelDescription.xml and the interface section of fmu/README.md must be what the variable
+//! table generates; documentation/index.html is the README rendered.
 use std::path::Path;
 
+use FunnelMRAC::values::N_INPUTS;
+use FunnelMRAC::vars::Role;
 use FunnelMRAC::{docs, model_description, vars};
 
 fn committed(relative: &str) -> String {
@@ -22,8 +25,9 @@ fn committed_model_description_is_current() {
 
 #[test]
 fn committed_readme_is_current() {
+    let readme = committed(docs::README_PATH);
     assert!(
-        committed(docs::README_PATH) == docs::readme(),
+        docs::readme(&readme).as_deref() == Ok(readme.as_str()),
         "{} is stale: {REGENERATE}",
         docs::README_PATH
     );
@@ -109,6 +113,7 @@ fn interface_names_are_the_documented_ones() {
             "funnel.du_min",
             "funnel.nu",
             "vehicle.mass",
+            "funnel.warn_on_violation",
         ]
         .map(String::from),
     );
@@ -116,4 +121,35 @@ fn interface_names_are_the_documented_ones() {
     expected.sort();
     actual.sort();
     assert_eq!(actual, expected);
+}
+
+#[test]
+fn index_html_is_the_readme_rendered_with_every_variable() {
+    let html = docs::index_html();
+    assert!(html.starts_with("<!DOCTYPE html>") && html.contains("<table>"));
+    assert!(
+        html.contains("<h2>Semantics</h2>"),
+        "the README's prose is in the HTML"
+    );
+    assert!(html.contains(vars::guid()));
+    for v in vars::variables() {
+        assert!(
+            html.contains(&format!("<td>{}</td>", v.name)),
+            "{} is missing",
+            v.name
+        );
+    }
+}
+
+#[test]
+fn every_input_has_its_own_slot() {
+    let mut slots: Vec<usize> = vars::variables()
+        .iter()
+        .filter_map(|v| match v.role {
+            Role::Input(input) => Some(input.slot()),
+            _ => None,
+        })
+        .collect();
+    slots.sort();
+    assert_eq!(slots, (0..N_INPUTS).collect::<Vec<_>>());
 }

@@ -1,0 +1,347 @@
+//! fmi2Get*/fmi2Set* on the model: value-reference lookup, the per-variable set rules and the dispatch
+//! from each variable's role to the value it stands for.
+use funnel_mrac::controller::StepOutput;
+
+use crate::logging::{Failure, FmiResult, Status};
+use crate::machine::MachineState;
+use crate::model::{Model, ModelData};
+use crate::values::Overridable;
+use crate::vars::{self, BaseType, Causality, FileParameter, Output, ReferenceSource, Role, Var, VarType};
+
+impl Model {
+    fn lookup(function: &str, vr: u32, base: BaseType) -> FmiResult<&'static Var> {
+        let var = vars::by_vr(vr).ok_or_else(|| {
+            Failure::error(format!(
+                "{function}: unknown value reference {vr} (the modelDescription defines 0..{})",
+                vars::variables().len() - 1
+            ))
+        })?;
+        if var.ty.base() != base {
+            return Err(Failure::error(format!(
+                "{function}: value reference {vr} is `{}`, a {} variable; use fmi2Get/Set{}",
+                var.name,
+                var.ty.base(),
+                var.ty.base()
+            )));
+        }
+        Ok(var)
+    }
+
+    /// Per-variable set rules (FMI 2.0.5 §4.2.4 notes 1, 3, 6).
+    fn check_settable(&self, function: &str, var: &Var) -> FmiResult<()> {
+        let state = self.data.machine;
+        let ok = match var.causality {
+            Causality::Output => {
+                return Err(Failure::error(format!(
+                    "{function}: `{}` is an output and cannot be set",
+                    var.name
+                )))
+            }
+            // FMI 2.0.5 note 1 reads as "not in instantiated" for inputs (they have no `initial`), but
+            // fmpy's simulate_fmu sets input start values there, and accepting them loses nothing.
+            Causality::Input => matches!(
+                state,
+                MachineState::Instantiated | MachineState::InitializationMode | MachineState::StepComplete
+            ),
+            Causality::Parameter => {
+                matches!(
+                    state,
+                    MachineState::Instantiated | MachineState::InitializationMode
+                )
+            }
+        };
+        if ok {
+            return Ok(());
+        }
+        Err(Failure::error(format!(
+            "{function}: cannot set `{}` in state {}: fixed parameters can be set only before fmi2ExitInitializationMode",
+            var.name,
+            state
+        )))
+    }
+
+    // The get/set functions run every tick: they check every value reference first (so a bad one changes
+    // nothing) and then look each up again rather than collecting into a Vec — no allocation per call.
+
+    fn get_all<T>(
+        &mut self,
+        function: &str,
+        base: BaseType,
+        vrs: &[u32],
+        values: &mut [T],
+        read: impl Fn(&mut Self, &'static Var) -> FmiResult<T>,
+    ) -> FmiResult {
+        for vr in vrs {
+            Self::lookup(function, *vr, base)?;
+        }
+        for (vr, value) in vrs.iter().zip(values.iter_mut()) {
+            *value = read(self, Self::lookup(function, *vr, base)?)?;
+        }
+        Ok(Status::Ok)
+    }
+
+    fn set_all<T: Copy>(
+        &mut self,
+        function: &str,
+        base: BaseType,
+        vrs: &[u32],
+        values: &[T],
+        check: impl Fn(&Var, T) -> FmiResult<()>,
+        apply: impl Fn(&mut Self, Role, T),
+    ) -> FmiResult {
+        for (vr, value) in vrs.iter().zip(values) {
+            let var = Self::lookup(function, *vr, base)?;
+            self.check_settable(function, var)?;
+            check(var, *value)?;
+        }
+        for (vr, value) in vrs.iter().zip(values) {
+            apply(self, Self::lookup(function, *vr, base)?.role, *value);
+        }
+        Ok(Status::Ok)
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> FmiResult {
+        self.get_all("fmi2GetReal", BaseType::Real, vrs, values, |m, var| {
+            Ok(match var.role {
+                Role::Input(input) => m.data.inputs.get(input),
+                Role::Gain(g) => m.data.parameters.gain(g).value,
+                Role::Output(o) => real_output(m.output_source("fmi2GetReal")?, o),
+                _ => unreachable!("only Real roles pass the type check"),
+            })
+        })
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> FmiResult {
+        let finite = |var: &Var, value: f64| match (value.is_finite(), var.range) {
+            (false, _) => Err(Failure::error(format!(
+                "fmi2SetReal: `{}` = {value} rejected: the value must be finite; nothing was stored",
+                var.name
+            ))),
+            (true, Some((min, max))) if !(min..=max).contains(&value) => Err(Failure::error(format!(
+                "fmi2SetReal: `{}` = {value} rejected: outside the declared [{min:e}, {max:e}], far outside \
+                 any flight; nothing was stored",
+                var.name
+            ))),
+            _ => Ok(()),
+        };
+        self.set_all(
+            "fmi2SetReal",
+            BaseType::Real,
+            vrs,
+            values,
+            finite,
+            |m, role, value| match role {
+                Role::Input(input) => {
+                    m.data.inputs.0[input.slot()] = value;
+                    if m.data.machine == MachineState::InitializationMode {
+                        m.data.output = None;
+                    }
+                }
+                Role::Gain(g) => {
+                    m.data.parameters.gains[g as usize] = Overridable {
+                        value,
+                        set_by_master: true,
+                    };
+                    m.invalidate_configuration();
+                }
+                _ => unreachable!("only Real roles pass the type check"),
+            },
+        )
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> FmiResult {
+        self.get_all("fmi2GetInteger", BaseType::Integer, vrs, values, |m, var| {
+            Ok(match var.role {
+                Role::Controller => m.data.parameters.controller.value,
+                Role::Reference => m.data.parameters.reference,
+                Role::Output(Output::EtaCase) => {
+                    m.output_source("fmi2GetInteger")?.diagnostics.eta_case as i32
+                }
+                _ => unreachable!("only Integer roles pass the type check"),
+            })
+        })
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> FmiResult {
+        let item = |var: &Var, value: i32| match var.ty {
+            VarType::Enumeration(ty) if ty.item(value).is_none() => Err(Failure::error(format!(
+                "fmi2SetInteger: `{}` = {value} is not an item of {}: use one of {}; nothing was stored",
+                var.name,
+                ty.name,
+                ty.listing()
+            ))),
+            _ => Ok(()),
+        };
+        self.set_all(
+            "fmi2SetInteger",
+            BaseType::Integer,
+            vrs,
+            values,
+            item,
+            |m, role, value| {
+                match role {
+                    Role::Controller => {
+                        m.data.parameters.controller = Overridable {
+                            value,
+                            set_by_master: true,
+                        }
+                    }
+                    Role::Reference => m.data.parameters.reference = value,
+                    _ => unreachable!("only settable Integer roles pass check_settable"),
+                }
+                m.invalidate_configuration();
+            },
+        )
+    }
+
+    pub fn get_string(&mut self, vrs: &[u32]) -> FmiResult<Vec<String>> {
+        let mut values = vec![String::new(); vrs.len()];
+        self.get_all("fmi2GetString", BaseType::String, vrs, &mut values, |m, var| {
+            Ok(m.file_parameter(var.role).clone())
+        })?;
+        Ok(values)
+    }
+
+    pub fn set_string(&mut self, vrs: &[u32], values: &[String]) -> FmiResult {
+        let values: Vec<&String> = values.iter().collect();
+        self.set_all(
+            "fmi2SetString",
+            BaseType::String,
+            vrs,
+            &values,
+            |_, _| Ok(()),
+            |m, role, value| {
+                m.file_parameter(role).clone_from(value);
+                m.invalidate_configuration();
+            },
+        )
+    }
+
+    fn file_parameter(&mut self, role: Role) -> &mut String {
+        match role {
+            Role::File(FileParameter::Gains) => &mut self.data.parameters.gains_file,
+            Role::File(FileParameter::Mission) => &mut self.data.parameters.mission_file,
+            _ => unreachable!("only String roles pass the type check"),
+        }
+    }
+
+    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> FmiResult {
+        self.get_all("fmi2GetBoolean", BaseType::Boolean, vrs, values, |m, _| {
+            Ok(i32::from(m.data.parameters.warn_on_violation))
+        })
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> FmiResult {
+        self.set_all(
+            "fmi2SetBoolean",
+            BaseType::Boolean,
+            vrs,
+            values,
+            |_, _| Ok(()),
+            |m, _, value| {
+                m.data.parameters.warn_on_violation = value != 0;
+            },
+        )
+    }
+}
+
+fn real_output(out: &StepOutput, o: Output) -> f64 {
+    let d = &out.diagnostics;
+    match o {
+        Output::MotorThrust(m) => out.motor_thrust[m.0],
+        Output::MotorRequested(m) => out.motor_requested[m.0],
+        Output::MotorCommand(m) => out.motor_command[m.0],
+        Output::Thrust => out.thrust,
+        Output::Moment(a) => out.moment[a as usize],
+        Output::RefPos(a) => d.x_ref[a as usize],
+        Output::RefVel(a) => d.x_ref[3 + a as usize],
+        Output::UserPos(a) => d.user.pos[a as usize],
+        Output::UserVel(a) => d.user.vel[a as usize],
+        Output::UserYaw => d.user.yaw,
+        Output::ErrorNorm => d.error_norm,
+        Output::UserErrorNorm => d.user_error_norm,
+        Output::WeightedError => d.weighted_error,
+        Output::Diameter => d.diameter,
+        Output::Eta => d.eta,
+        Output::Constraint => d.constraint,
+        Output::Xi => d.xi,
+        Output::LambdaSat => d.lambda_sat,
+        Output::NormKx => d.outer_gain_norms.kx,
+        Output::NormKr => d.outer_gain_norms.kr,
+        Output::NormTheta => d.outer_gain_norms.theta,
+        Output::EtaCase => unreachable!("funnel.case is an Integer"),
+    }
+}
+
+/// The order a tick computes its outputs in: reference, errors, funnel, adaptive gains, control, motors.
+fn chain_rank(o: Output) -> u8 {
+    use Output::*;
+    match o {
+        RefPos(_) | RefVel(_) | UserPos(_) | UserVel(_) | UserYaw => 0,
+        ErrorNorm | UserErrorNorm => 1,
+        WeightedError | Diameter | Eta | Constraint | Xi | LambdaSat | EtaCase => 2,
+        NormKx | NormKr | NormTheta => 3,
+        Thrust | Moment(_) => 4,
+        MotorRequested(_) | MotorThrust(_) | MotorCommand(_) => 5,
+    }
+}
+
+/// The first non-finite Real output of a tick, in the order the tick computes them (no allocation: it runs
+/// every tick).
+pub fn first_non_finite(out: &StepOutput) -> Option<(&'static str, f64)> {
+    (0..=5).find_map(|rank| {
+        vars::variables().iter().find_map(|v| match v.role {
+            Role::Output(o) if v.ty == VarType::Real && chain_rank(o) == rank => {
+                let x = real_output(out, o);
+                (!x.is_finite()).then_some((v.name.as_str(), x))
+            }
+            _ => None,
+        })
+    })
+}
+
+/// A restored state is checked like the inputs it carries: finite times, every Real input finite and
+/// within its declared range, known enumeration values and finite outputs. (The controller state's own
+/// invariants are the core's to check.)
+pub fn validate_restored(data: &ModelData) -> FmiResult<()> {
+    let fail = |what: String| {
+        Err(Failure::error(format!(
+            "fmi2SetFMUstate: the state is refused: {what}"
+        )))
+    };
+    for (what, t) in [("time", data.time), ("startTime", data.start_time)] {
+        if !t.is_finite() {
+            return fail(format!("its {what} is {t}"));
+        }
+    }
+    if let Some(stop) = data
+        .stop_time
+        .filter(|s| !(s.is_finite() && *s >= data.start_time))
+    {
+        return fail(format!("its stopTime is {stop}"));
+    }
+    for v in vars::variables() {
+        if let Role::Input(input) = v.role {
+            let x = data.inputs.get(input);
+            if !x.is_finite() || v.range.is_some_and(|(lo, hi)| !(lo..=hi).contains(&x)) {
+                return fail(format!(
+                    "input `{}` = {x} is not finite or outside its declared range",
+                    v.name
+                ));
+            }
+        }
+    }
+    let p = &data.parameters;
+    if vars::controller_kind_from_value(p.controller.value).is_none()
+        || ReferenceSource::from_value(p.reference).is_none()
+    {
+        return fail(format!(
+            "controller = {} / reference = {} is not an enumeration item",
+            p.controller.value, p.reference
+        ));
+    }
+    if let Some((name, x)) = data.output.as_ref().and_then(first_non_finite) {
+        return fail(format!("output `{name}` = {x}"));
+    }
+    Ok(())
+}
