@@ -83,6 +83,20 @@ from sim.vehicle import PayloadParams, VehicleParams
 _OV = exu.OutputVariableType
 _DEFAULT_VEHICLE = VehicleParams()
 _ZERO3 = (0.0, 0.0, 0.0)
+_ORIGIN = [0.0, 0.0, 0.0]
+
+
+def _dot8(a: Sequence[float], b: Sequence[float]) -> float:
+    return (
+        a[0] * b[0]
+        + a[1] * b[1]
+        + a[2] * b[2]
+        + a[3] * b[3]
+        + a[4] * b[4]
+        + a[5] * b[5]
+        + a[6] * b[6]
+        + a[7] * b[7]
+    )
 
 
 @dataclass(frozen=True)
@@ -278,12 +292,12 @@ class X8Plant:
         # Thrust vector T (8) → body wrench: F_z = -ΣT; M = Σ r_i × (0, 0, -T_i) + (0, 0, -s_i c T_i).
         xy = np.array(vehicle.motor_positions)
         spin = np.array(vehicle.spin, dtype=float)
-        self._moment_map = np.vstack(
-            [-xy[:, 1], xy[:, 0], -spin * vehicle.reaction_arm]
-        )
-        self._marker_offset = np.array(vehicle.marker_offset)
+        moment_map = np.vstack([-xy[:, 1], xy[:, 0], -spin * vehicle.reaction_arm])
+        self._moment_rows = tuple(tuple(row) for row in moment_map.tolist())
+        self._marker_offset = tuple(vehicle.marker_offset)
         self._kd = vehicle.drag_coefficient
-        self._force_body = np.zeros(3)
+        self._rot: list[float] = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+        self._v_com: list[float] = [0.0, 0.0, 0.0]
 
         self._build(spectral_radius, float(newton_tolerance), hold_uav)
         self._state = self._read_state()
@@ -513,7 +527,7 @@ class X8Plant:
             self._failure = exc
             raise
 
-    def _advance(self, t: np.ndarray) -> PlantState:
+    def _advance(self, t: list[float]) -> PlantState:
         if self._solver is None:
             self._initialize_solver(t)
         else:
@@ -542,7 +556,6 @@ class X8Plant:
             self.reduced_steps += 1
         self._k += 1
         self._state = self._read_state()
-        self._check(self._state)
         return self._state
 
     def run(
@@ -583,7 +596,6 @@ class X8Plant:
                 else:
                     self._k = i // n_sub
                     self._state = self._read_state()
-                    self._check(self._state)
                     thr = self._checked_thrusts(controller(self._state))
                 self._apply_loads(thr)
             except BaseException as exc:  # re-raised once SolveDynamic has returned
@@ -617,11 +629,10 @@ class X8Plant:
             )
         self._k = n_steps
         self._state = self._read_state()
-        self._check(self._state)
 
     # ----------------------------------------------------------------------------------------------------------------
     # internals
-    def _initialize_solver(self, thrusts: np.ndarray) -> None:
+    def _initialize_solver(self, thrusts: list[float]) -> None:
         self._apply_loads(thrusts)
         solver = exu.MainSolverImplicitSecondOrder()
         try:
@@ -634,74 +645,95 @@ class X8Plant:
             ) from exc
         self._solver = solver
 
-    def _apply_loads(self, thrusts: np.ndarray) -> None:
-        """Set the held wrench; drag from the last read (start-of-step) COM velocity."""
-        f = self._force_body
-        f[2] = -thrusts.sum()
+    def _apply_loads(self, thrusts: list[float]) -> None:
+        """Set the held wrench; drag from the last read (start-of-step) COM velocity.
+
+        Plain floats: at 3 and 8 components numpy's per-call overhead exceeds the arithmetic (docs/performance.md).
+        """
+        fx = fy = 0.0
         if self._kd > 0.0:
-            vb = self._v_com @ self._rot  # = Rᵀ v
-            c = -self._kd * math.sqrt(vb @ vb)
-            f[0], f[1] = c * vb[0], c * vb[1]
-        self._mbs.SetLoadParameter(self._load_force, "loadVector", f)
-        self._mbs.SetLoadParameter(
-            self._load_torque, "loadVector", self._moment_map @ thrusts
+            (vx, vy, vz), r = self._v_com, self._rot
+            # v_b = Rᵀ v (R is row-major body → NED)
+            bx = r[0] * vx + r[3] * vy + r[6] * vz
+            by = r[1] * vx + r[4] * vy + r[7] * vz
+            bz = r[2] * vx + r[5] * vy + r[8] * vz
+            c = -self._kd * math.sqrt(bx * bx + by * by + bz * bz)
+            fx, fy = c * bx, c * by
+        mx, my, mz = self._moment_rows
+        set_load = self._mbs.SetLoadParameter
+        set_load(self._load_force, "loadVector", [fx, fy, -math.fsum(thrusts)])
+        set_load(
+            self._load_torque,
+            "loadVector",
+            [_dot8(mx, thrusts), _dot8(my, thrusts), _dot8(mz, thrusts)],
         )
 
     def _read_state(self) -> PlantState:
-        mbs, node = self._mbs, self._uav_node
-        com = mbs.GetNodeOutput(node, _OV.Position)
-        v_com = mbs.GetNodeOutput(node, _OV.Velocity)
-        r = mbs.GetNodeOutput(node, _OV.RotationMatrix).reshape(3, 3)
-        omega = mbs.GetNodeOutput(node, _OV.AngularVelocityLocal)
-        quat = mbs.GetNodeOutput(node, _OV.Coordinates)[3:7]
+        """Read the state at `time` and refuse one that is no longer finite or has overstretched the rope.
+
+        The kinematics run on plain floats; only the arrays handed out are numpy (one small allocation each).
+        """
+        mbs, node, out = self._mbs, self._uav_node, self._mbs.GetNodeOutput
+        com = out(node, _OV.Position)
+        v_com = out(node, _OV.Velocity)
+        r = out(node, _OV.RotationMatrix).tolist()
+        omega = out(node, _OV.AngularVelocityLocal)
+        quat = out(node, _OV.Coordinates)[3:7]
         quat[0] += (
             1.0  # Euler-parameter displacements are relative to the reference (1, 0, 0, 0)
         )
-        self._rot, self._v_com = r, v_com
-        off = self._marker_offset
-        pos = com + r @ off
-        vel = v_com + r @ np.cross(omega, off)
+        cx, cy, cz = com.tolist()
+        vx, vy, vz = self._v_com = v_com.tolist()
+        wx, wy, wz = omega.tolist()
+        self._rot = r
+        ox, oy, oz = self._marker_offset
+        # p = c + R o,  v = v_c + R (ω × o)
+        px = cx + r[0] * ox + r[1] * oy + r[2] * oz
+        py = cy + r[3] * ox + r[4] * oy + r[5] * oz
+        pz = cz + r[6] * ox + r[7] * oy + r[8] * oz
+        ux, uy, uz = wy * oz - wz * oy, wz * ox - wx * oz, wx * oy - wy * ox
+        qx = vx + r[0] * ux + r[1] * uy + r[2] * uz
+        qy = vy + r[3] * ux + r[4] * uy + r[5] * uz
+        qz = vz + r[6] * ux + r[7] * uy + r[8] * uz
+        # One sum is finite iff every term is (NaN and ±inf propagate; overflow to inf is divergence too).
+        check = px + py + pz + qx + qy + qz + wx + wy + wz + float(quat.sum())
         ball = tension = stretch = None
+        t = self.time
         if self.payload is not None:
-            ball = mbs.GetNodeOutput(self._ball_node, _OV.Position)
+            ball = out(self._ball_node, _OV.Position)
             tension = float(
                 mbs.GetObjectOutputBody(
-                    self._rope_first_element,
-                    _OV.ForceLocal,
-                    localPosition=[0.0, 0.0, 0.0],
+                    self._rope_first_element, _OV.ForceLocal, _ORIGIN
                 )
             )
-            d = mbs.GetNodeOutput(
-                self._rope_nodes[-1], _OV.Position
-            ) - mbs.GetNodeOutput(self._rope_nodes[0], _OV.Position)
-            stretch = math.sqrt(d @ d) / self.payload.length
-        return PlantState(self.time, pos, vel, quat, omega, com, ball, tension, stretch)
-
-    def _check(self, s: PlantState) -> None:
-        finite = (
-            np.isfinite(s.position).all()
-            and np.isfinite(s.velocity).all()
-            and np.isfinite(s.quaternion).all()
-            and np.isfinite(s.omega).all()
+            (ax, ay, az), (bx, by, bz) = (
+                out(self._rope_nodes[0], _OV.Position).tolist(),
+                out(self._rope_nodes[-1], _OV.Position).tolist(),
+            )
+            dx, dy, dz = bx - ax, by - ay, bz - az
+            stretch = math.sqrt(dx * dx + dy * dy + dz * dz) / self.payload.length
+            check += tension + float(ball.sum())
+            if not (stretch - 1.0 <= self.max_rope_strain) and math.isfinite(check):
+                raise self._divergence(
+                    PlantDivergence.ROPE_STRETCH,
+                    t,
+                    f"rope end-to-end strain {stretch - 1.0:.4g} exceeds {self.max_rope_strain:g}",
+                )
+        if not math.isfinite(check):
+            raise self._divergence(
+                PlantDivergence.NON_FINITE, t, "the state is no longer finite"
+            )
+        return PlantState(
+            t,
+            np.array((px, py, pz)),
+            np.array((qx, qy, qz)),
+            quat,
+            omega,
+            com,
+            ball,
+            tension,
+            stretch,
         )
-        if s.ball_position is not None:
-            finite = (
-                finite
-                and np.isfinite(s.ball_position).all()
-                and math.isfinite(s.rope_tension)
-            )
-        if not finite:
-            raise self._divergence(
-                PlantDivergence.NON_FINITE, s.time, "the state is no longer finite"
-            )
-        if s.rope_stretch is not None and not (
-            s.rope_stretch - 1.0 <= self.max_rope_strain
-        ):
-            raise self._divergence(
-                PlantDivergence.ROPE_STRETCH,
-                s.time,
-                f"rope end-to-end strain {s.rope_stretch - 1.0:.4g} exceeds {self.max_rope_strain:g}",
-            )
 
     def _divergence(self, cause: str, t: float, what: str) -> PlantDivergence:
         hint = "a smaller step or more substeps"
@@ -711,30 +743,29 @@ class X8Plant:
             f"plant diverged at t = {t:.6g} s: {what}; try {hint}", time=t, cause=cause
         )
 
-    def _checked_thrusts(self, thrusts: Sequence[float]) -> np.ndarray:
+    def _checked_thrusts(self, thrusts: Sequence[float]) -> list[float]:
         t_now = self.time
-        try:
-            t = np.array(thrusts, dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(
-                f"X8Plant at t = {t_now:.6g} s: thrusts must be 8 numbers (N, motors 1..8), got {thrusts!r}"
-            ) from None
-        if t.shape != (8,):
-            raise ValueError(
-                f"X8Plant at t = {t_now:.6g} s: thrusts must be 8 numbers (N, motors 1..8), got shape {t.shape}"
-            )
-        bad = np.flatnonzero(
-            ~(np.isfinite(t) & (t >= 0.0) & (t <= self.max_motor_thrust))
+        what = (
+            f"X8Plant at t = {t_now:.6g} s: thrusts must be 8 numbers (N, motors 1..8)"
         )
-        if bad.size:
-            listed = ", ".join(f"motor {i + 1} = {t[i]!r} N" for i in bad)
-            raise PlantInputError(
-                f"plant refused the thrusts at t = {t_now:.6g} s, before stepping: {listed}; each must be finite and "
-                f"in [0, {self.max_motor_thrust:g}] N (the controller has diverged or mis-scaled its output)",
-                time=t_now,
-                cause=PlantDivergence.INVALID_THRUST,
-            )
-        return t
+        try:
+            t = [float(x) for x in thrusts]
+        except (TypeError, ValueError):
+            raise ValueError(f"{what}, got {thrusts!r}") from None
+        if len(t) != 8:
+            raise ValueError(f"{what}, got {len(t)} of them: {thrusts!r}")
+        top = self.max_motor_thrust
+        if all(0.0 <= x <= top for x in t):  # NaN fails both comparisons
+            return t
+        listed = ", ".join(
+            f"motor {i + 1} = {x!r} N" for i, x in enumerate(t) if not 0.0 <= x <= top
+        )
+        raise PlantInputError(
+            f"plant refused the thrusts at t = {t_now:.6g} s, before stepping: {listed}; each must be finite and "
+            f"in [0, {top:g}] N (the controller has diverged or mis-scaled its output)",
+            time=t_now,
+            cause=PlantDivergence.INVALID_THRUST,
+        )
 
     @staticmethod
     def _checked_vector(name: str, value: Sequence[float]) -> np.ndarray:
