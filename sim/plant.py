@@ -13,53 +13,32 @@ controller saw: at flight speeds (≤ 3 m/s, ≈ 0.4 N) it changes far less over
 in-solver drag would need a Python callback in every Newton iteration.
 
 **Payload.** ANCF cable (`ObjectANCFCable`, `exudyn.beams.GenerateBeamElementsAlongLine`), first node pinned to A,
-last node pinned to the ball top and its tangent clamped to the ball's vertical axis by a user coordinate constraint
-(rigid markers are not allowed on slope nodes). The rope starts pre-stretched to its static hanging strain, so the
-stiff rope does not ring at its ≈ 300 Hz axial mode, and the solver's initial accelerations include the first thrust
+last node pinned to the ball top and its tangent clamped to the ball's vertical axis by a coordinate constraint with
+Python constraint and Jacobian functions: exudyn 1.13.6 has no item that does it in C++ (docs/performance.md,
+"Plant", says what was tried). The rope starts pre-stretched to its static hanging strain, so the stiff rope does
+not ring at its ≈ 300 Hz axial mode, and the solver's initial accelerations include the first thrust
 (`initial_thrust`, or the first `step`).
 
 **Stepping.** Implicit generalized-α (ρ∞ = 0.9; 1.0 diverged with a stiff rope; explicit integrators reject the
-rope's joints and would need h ≲ 1e-6 s). Two drivers, same results (to 1e-7 m, tested):
+rope's joints and would need h ≲ 1e-6 s). Two drivers over the same model, same results (tested):
 
-* `step(thrusts)`: the master owns the loop, as an FMI co-simulation master does, one communication step per call.
-  One persistent `MainSolverImplicitSecondOrder`, `SolveSteps` up to (k+1)·h on each call ("bump"). This is the
-  API the master uses. `adaptiveStep` stays on: with it off, repeated `SolveSteps` calls are silently wrong; with
-  it on, a Newton failure is retried with a cut step (counted in `reduced_steps`) instead of aborting.
-* `run(n, controller)`: exudyn owns the loop through a pre-step callback and keeps its Jacobian between steps.
-  2–4× cheaper in exudyn, but only for a controller that can be a Python callback, and without step cutting
-  (`adaptiveStep` off, for exactly one callback per step): a Newton failure ends the run.
+* `run(n, controller)` is the product driver: exudyn owns the loop through a pre-step callback and keeps its
+  Jacobian between steps, 2–4× cheaper than `step` with the rope. The controller sees the start-of-step state.
+  `adaptiveStep` is off (exactly one callback per step), so a Newton failure ends the run instead of cutting it.
+* `step(thrusts)` is the per-step API for a master that must own the loop (an FMI plant FMU's `doStep`): one
+  persistent `MainSolverImplicitSecondOrder`, `SolveSteps` up to (k+1)·h per call, which refactorises the
+  Jacobian every call. `adaptiveStep` stays on: with it off, repeated `SolveSteps` calls are silently wrong; with
+  it on, a Newton failure is retried with a cut step (counted in `reduced_steps`).
 
-  `SolveSteps` refactorises the Jacobian on every call, which is what `step` pays for; in absolute terms a 21.5 s
-  mission at 10 elements costs ≈ 2–3 s of plant time with `step`, so the simpler, master-owned `step` is the
-  default. Plant time only (the stand-in controller's time excluded), µs per 5 ms step, min / median of 3 runs on
-  the 2-core dev box while parallel builds were running (±30 %); "hover" = free UAV held level by a PD stand-in,
-  "flight" = the same through a 1 m lateral reference step and a 2.6 m/s lemniscate:
-
-  | plant | `step`, hover | `run`, hover | `step`, flight |
-  |---|---|---|---|
-  | X8 alone | 69 / 79 | 57 / 61 | 115 |
-  | rope 4 elements + ball | 245 / 258 | 131 / 138 | 366 |
-  | rope 10 elements + ball | 526 / 634 | 171 / 261 | 749 |
-  | rope 20 elements + ball | 608 / 918 | 206 / 293 | 1110 |
-  | rope 40 elements + ball | 1270 / 1274 | 290 / 303 | 1824 |
-
-**Reference rope at h = 5 ms.** The reference rope (Ø 14 mm, E = 2 GPa: EA = 3.08e5 N, EI = 3.77 N m²) is the
-default: with 4, 10, 20 and 40 elements it flew 10 s of hover, a 1 m lateral reference step and a lemniscate at
-2.6 m/s (PD stand-in controller, tension 2.2–15.8 N, strain ≤ 5e-5) with no step cut. What did fail, at 20 and
-40 elements, was exudyn's default Newton tolerance (relative 1e-8): there (EI/l_e³ = 2e7 and 1.6e8 N/m) the
-residual floors at round-off, Newton stalls, and the run failed at t ≈ 2.3–3.7 s, at h = 5 ms and with 2 substeps alike
-(`step` at 40 elements got through only by cutting 143 of its first 700 steps, at 0.54 s of wall time per
-step). A relative tolerance of 1e-6 (1e-7 still failed
-at 40 elements) removes that and moves a 10-element flight by < 3 µm (tension < 0.03 N). So `newton_tolerance`
-defaults to exudyn's 1e-8 while the rope's element bending stiffness EI/l_e³ stays ≤ 5e6 N/m (the reference rope
-at 10 elements: 2.5e6, passed; at 20: 2.0e7, failed) and to 1e-6 above it.
-The stiffness-proportional damping (1e-3 s) only damps the axial ringing.
+**Newton tolerance.** With 20 or 40 elements of the reference rope (EI/l_e³ = 2e7 and 1.6e8 N/m) exudyn's default
+relative tolerance 1e-8 lies below the residual's round-off floor: Newton stalls and the run fails at any step size.
+1e-6 removes that (1e-7 still failed at 40 elements) and moves a 10-element flight by < 3 µm, so `newton_tolerance`
+defaults to 1e-8 while EI/l_e³ ≤ 5e6 N/m (the reference rope at 10 elements: 2.5e6) and to 1e-6 above it.
 
 **Input lag.** Generalized-α carries its algorithmic acceleration across a load jump, so a held thrust acts
 h/(2·substeps) late: a +1 N thrust step on the X8 alone, held 0.5 s, moved it like an exact solution delayed by
-2.49 / 1.25 / 0.63 ms with 1 / 2 / 4 substeps (velocity short by a·h/2 at 1 substep). In `step`, where the
-per-call refactorisation dominates, 4 substeps cost no measurable extra time (X8 alone ≈ 150 µs, 10 elements
-650–840 µs per step for 1, 2 and 4 substeps, within the noise), so a master that cares should ask for them.
+2.49 / 1.25 / 0.63 ms with 1 / 2 / 4 substeps (velocity short by a·h/2 at 1 substep); a master that cares should ask
+for substeps.
 
 **Divergence** raises `PlantDivergence` naming the time and the cause: a thrust that is NaN, negative or absurd
 (`PlantInputError`, refused before stepping, so nothing is lost), a failed solve, a non-finite state, or a rope
@@ -215,9 +194,8 @@ def _default_newton_tolerance(payload: PayloadParams | None) -> float:
 class X8Plant:
     """X8 rigid body (+ ANCF rope and ball) advanced in fixed communication steps with held inputs.
 
-    Two ways to drive it, with identical results: `step` (the master owns the loop; one persistent exudyn solver,
-    `SolveSteps` per call) and `run` (exudyn owns the loop through a pre-step callback; faster because exudyn keeps
-    its Jacobian between steps).
+    `run` is the product driver (exudyn owns the loop, keeps its Jacobian); `step` is the per-step API for a master
+    that owns the loop (module docstring). Same results either way.
     """
 
     def __init__(

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 
+import exudyn as exu
 import numpy as np
 import pytest
 
@@ -18,6 +19,7 @@ G = 9.80665
 H = 0.005
 VEHICLE = VehicleParams()
 HOVER = np.full(8, VEHICLE.mass * G / 8.0)
+OV = exu.OutputVariableType
 
 # Reference §2.2, simulator numbering: the sign of each motor's contribution to roll (u2), pitch (u3), yaw (u4).
 ROLL_SIGN = (+1, +1, -1, -1, +1, +1, -1, -1)
@@ -364,3 +366,59 @@ def test_held_thrust_step_lags_by_half_a_solver_step(substeps: int) -> None:
     accel, duration = -1.0 / VEHICLE.mass, 100 * H
     delay = duration - math.sqrt(2.0 * (s.com_position[2] - z0) / accel)
     assert delay == pytest.approx(H / (2 * substeps), rel=0.05)
+
+
+def _tilting_flight_with_payload(n: int = 60, clamped: bool = True) -> X8Plant:
+    # Uneven thrust rolls and yaws the vehicle and swings the ball, so every term of the marker kinematics is non-zero.
+    payload = PayloadParams(elements=4, clamped=clamped)
+    thrusts = np.full(8, (VEHICLE.mass + payload.total_mass) * G / 8.0)
+    thrusts[[0, 1, 4, 5]] += 0.15
+    thrusts[[1, 3]] += 0.1
+    plant = X8Plant(payload=payload)
+    plant.run(n, lambda s: thrusts)
+    return plant
+
+
+def test_state_reading_matches_exudyns_own_kinematics() -> None:
+    # sim.plant computes p = c + R o and v = v_c + R (ω × o) itself on floats; exudyn's body outputs are the reference.
+    plant = _tilting_flight_with_payload()
+    s, mbs = plant.state(), plant._mbs
+    off = list(VEHICLE.marker_offset)
+    assert np.abs(s.omega).max() > 0.05 and s.quaternion[1] > 1e-3  # it really rotates
+    for got, what in ((s.position, OV.Position), (s.velocity, OV.Velocity)):
+        want = mbs.GetObjectOutputBody(plant._uav_body, what, off)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    a = mbs.GetNodeOutput(plant._rope_nodes[0], OV.Position)
+    b = mbs.GetNodeOutput(plant._rope_nodes[-1], OV.Position)
+    assert s.rope_stretch == pytest.approx(
+        float(np.linalg.norm(b - a)) / 0.115, rel=1e-14
+    )
+    assert s.rope_tension == pytest.approx(5.4, abs=1.0)
+
+
+def test_non_finite_state_is_refused_with_the_cause() -> None:
+    plant = X8Plant()
+    steps(plant, HOVER, 2)
+    q = plant._mbs.systemData.GetODE2Coordinates()
+    q[1] = math.nan
+    plant._mbs.systemData.SetODE2Coordinates(q)
+    with pytest.raises(PlantDivergence, match="no longer finite") as info:
+        plant._read_state()
+    assert info.value.cause == PlantDivergence.NON_FINITE
+
+
+def _end_tangent_to_ball_axis(plant: X8Plant) -> float:
+    """rad between the rope's end tangent and the ball's body z axis."""
+    mbs = plant._mbs
+    slope = mbs.GetNodeOutput(plant._rope_nodes[-1], OV.Coordinates)[3:] + np.array(
+        [0.0, 0.0, 1.0]
+    )
+    axis = mbs.GetNodeOutput(plant._ball_node, OV.RotationMatrix).reshape(3, 3)[:, 2]
+    return math.atan2(float(np.linalg.norm(np.cross(slope, axis))), float(slope @ axis))
+
+
+def test_clamped_rope_end_stays_along_the_ball_axis() -> None:
+    clamped = _tilting_flight_with_payload(120)
+    pinned = _tilting_flight_with_payload(120, clamped=False)
+    assert _end_tangent_to_ball_axis(clamped) < 1e-6
+    assert _end_tangent_to_ball_axis(pinned) > 1e-4
