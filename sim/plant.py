@@ -278,7 +278,7 @@ class X8Plant:
         self._v_com: list[float] = [0.0, 0.0, 0.0]
 
         self._build(spectral_radius, float(newton_tolerance), hold_uav)
-        self._state = self._read_state()
+        self._state = self._read_state(check=False)
         if initial_thrust is not None:
             self._initialize_solver(self._checked_thrusts(initial_thrust))
 
@@ -646,8 +646,10 @@ class X8Plant:
             [_dot8(mx, thrusts), _dot8(my, thrusts), _dot8(mz, thrusts)],
         )
 
-    def _read_state(self) -> PlantState:
-        """Read the state at `time` and refuse one that is no longer finite or has overstretched the rope.
+    def _read_state(self, check: bool = True) -> PlantState:
+        """Read the state at `time`; with `check`, refuse one that is no longer finite or has overstretched the rope.
+
+        The initial state is not checked: a master must get to log it before a bound it violates stops the run.
 
         The kinematics run on plain floats; only the arrays handed out are numpy (one small allocation each).
         """
@@ -674,7 +676,7 @@ class X8Plant:
         qy = vy + r[3] * ux + r[4] * uy + r[5] * uz
         qz = vz + r[6] * ux + r[7] * uy + r[8] * uz
         # One sum is finite iff every term is (NaN and ±inf propagate; overflow to inf is divergence too).
-        check = px + py + pz + qx + qy + qz + wx + wy + wz + float(quat.sum())
+        total = px + py + pz + qx + qy + qz + wx + wy + wz + float(quat.sum())
         ball = tension = stretch = None
         t = self.time
         if self.payload is not None:
@@ -690,14 +692,18 @@ class X8Plant:
             )
             dx, dy, dz = bx - ax, by - ay, bz - az
             stretch = math.sqrt(dx * dx + dy * dy + dz * dz) / self.payload.length
-            check += tension + float(ball.sum())
-            if not (stretch - 1.0 <= self.max_rope_strain) and math.isfinite(check):
+            total += tension + float(ball.sum())
+            if (
+                check
+                and math.isfinite(total)
+                and not stretch - 1.0 <= self.max_rope_strain
+            ):
                 raise self._divergence(
                     PlantDivergence.ROPE_STRETCH,
                     t,
                     f"rope end-to-end strain {stretch - 1.0:.4g} exceeds {self.max_rope_strain:g}",
                 )
-        if not math.isfinite(check):
+        if check and not math.isfinite(total):
             raise self._divergence(
                 PlantDivergence.NON_FINITE, t, "the state is no longer finite"
             )
