@@ -50,12 +50,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any, cast
 
 import exudyn as exu
 import exudyn.itemInterface as eii
 import numpy as np
 from exudyn import beams
 from exudyn.rigidBodyUtilities import InertiaSphere, RigidBodyInertia
+from numpy.typing import NDArray
 
 from sim.vehicle import PayloadParams, VehicleParams
 
@@ -63,6 +65,7 @@ _OV = exu.OutputVariableType
 _DEFAULT_VEHICLE = VehicleParams()
 _ZERO3 = (0.0, 0.0, 0.0)
 _ORIGIN = [0.0, 0.0, 0.0]
+_NodeOutput = Callable[[Any, Any], NDArray[np.float64]]
 
 
 def _dot8(a: Sequence[float], b: Sequence[float]) -> float:
@@ -653,7 +656,10 @@ class X8Plant:
 
         The kinematics run on plain floats; only the arrays handed out are numpy (one small allocation each).
         """
-        mbs, node, out = self._mbs, self._uav_node, self._mbs.GetNodeOutput
+        mbs, node = self._mbs, self._uav_node
+        out = cast(
+            _NodeOutput, mbs.GetNodeOutput
+        )  # exudyn's stub says list; it returns arrays
         com = out(node, _OV.Position)
         v_com = out(node, _OV.Velocity)
         r = out(node, _OV.RotationMatrix).tolist()
@@ -681,11 +687,12 @@ class X8Plant:
         t = self.time
         if self.payload is not None:
             ball = out(self._ball_node, _OV.Position)
-            tension = float(
-                mbs.GetObjectOutputBody(
-                    self._rope_first_element, _OV.ForceLocal, _ORIGIN
-                )
+            axial = mbs.GetObjectOutputBody(
+                self._rope_first_element, _OV.ForceLocal, _ORIGIN
             )
+            tension = float(
+                cast(float, axial)
+            )  # a scalar for a cable, whatever the stub says
             (ax, ay, az), (bx, by, bz) = (
                 out(self._rope_nodes[0], _OV.Position).tolist(),
                 out(self._rope_nodes[-1], _OV.Position).tolist(),
