@@ -13,53 +13,32 @@ controller saw: at flight speeds (≤ 3 m/s, ≈ 0.4 N) it changes far less over
 in-solver drag would need a Python callback in every Newton iteration.
 
 **Payload.** ANCF cable (`ObjectANCFCable`, `exudyn.beams.GenerateBeamElementsAlongLine`), first node pinned to A,
-last node pinned to the ball top and its tangent clamped to the ball's vertical axis by a user coordinate constraint
-(rigid markers are not allowed on slope nodes). The rope starts pre-stretched to its static hanging strain, so the
-stiff rope does not ring at its ≈ 300 Hz axial mode, and the solver's initial accelerations include the first thrust
+last node pinned to the ball top and its tangent clamped to the ball's vertical axis by a coordinate constraint with
+Python constraint and Jacobian functions: exudyn 1.13.6 has no item that does it in C++ (docs/performance.md,
+"Plant", says what was tried). The rope starts pre-stretched to its static hanging strain, so the stiff rope does
+not ring at its ≈ 300 Hz axial mode, and the solver's initial accelerations include the first thrust
 (`initial_thrust`, or the first `step`).
 
 **Stepping.** Implicit generalized-α (ρ∞ = 0.9; 1.0 diverged with a stiff rope; explicit integrators reject the
-rope's joints and would need h ≲ 1e-6 s). Two drivers, same results (to 1e-7 m, tested):
+rope's joints and would need h ≲ 1e-6 s). Two drivers over the same model, same results (tested):
 
-* `step(thrusts)`: the master owns the loop, as an FMI co-simulation master does, one communication step per call.
-  One persistent `MainSolverImplicitSecondOrder`, `SolveSteps` up to (k+1)·h on each call ("bump"). This is the
-  API the master uses. `adaptiveStep` stays on: with it off, repeated `SolveSteps` calls are silently wrong; with
-  it on, a Newton failure is retried with a cut step (counted in `reduced_steps`) instead of aborting.
-* `run(n, controller)`: exudyn owns the loop through a pre-step callback and keeps its Jacobian between steps.
-  2–4× cheaper in exudyn, but only for a controller that can be a Python callback, and without step cutting
-  (`adaptiveStep` off, for exactly one callback per step): a Newton failure ends the run.
+* `run(n, controller)` is the product driver: exudyn owns the loop through a pre-step callback and keeps its
+  Jacobian between steps, 2–4× cheaper than `step` with the rope. The controller sees the start-of-step state.
+  `adaptiveStep` is off (exactly one callback per step), so a Newton failure ends the run instead of cutting it.
+* `step(thrusts)` is the per-step API for a master that must own the loop (an FMI plant FMU's `doStep`): one
+  persistent `MainSolverImplicitSecondOrder`, `SolveSteps` up to (k+1)·h per call, which refactorises the
+  Jacobian every call. `adaptiveStep` stays on: with it off, repeated `SolveSteps` calls are silently wrong; with
+  it on, a Newton failure is retried with a cut step (counted in `reduced_steps`).
 
-  `SolveSteps` refactorises the Jacobian on every call, which is what `step` pays for; in absolute terms a 21.5 s
-  mission at 10 elements costs ≈ 2–3 s of plant time with `step`, so the simpler, master-owned `step` is the
-  default. Plant time only (the stand-in controller's time excluded), µs per 5 ms step, min / median of 3 runs on
-  the 2-core dev box while parallel builds were running (±30 %); "hover" = free UAV held level by a PD stand-in,
-  "flight" = the same through a 1 m lateral reference step and a 2.6 m/s lemniscate:
-
-  | plant | `step`, hover | `run`, hover | `step`, flight |
-  |---|---|---|---|
-  | X8 alone | 69 / 79 | 57 / 61 | 115 |
-  | rope 4 elements + ball | 245 / 258 | 131 / 138 | 366 |
-  | rope 10 elements + ball | 526 / 634 | 171 / 261 | 749 |
-  | rope 20 elements + ball | 608 / 918 | 206 / 293 | 1110 |
-  | rope 40 elements + ball | 1270 / 1274 | 290 / 303 | 1824 |
-
-**Reference rope at h = 5 ms.** The reference rope (Ø 14 mm, E = 2 GPa: EA = 3.08e5 N, EI = 3.77 N m²) is the
-default: with 4, 10, 20 and 40 elements it flew 10 s of hover, a 1 m lateral reference step and a lemniscate at
-2.6 m/s (PD stand-in controller, tension 2.2–15.8 N, strain ≤ 5e-5) with no step cut. What did fail, at 20 and
-40 elements, was exudyn's default Newton tolerance (relative 1e-8): there (EI/l_e³ = 2e7 and 1.6e8 N/m) the
-residual floors at round-off, Newton stalls, and the run failed at t ≈ 2.3–3.7 s, at h = 5 ms and with 2 substeps alike
-(`step` at 40 elements got through only by cutting 143 of its first 700 steps, at 0.54 s of wall time per
-step). A relative tolerance of 1e-6 (1e-7 still failed
-at 40 elements) removes that and moves a 10-element flight by < 3 µm (tension < 0.03 N). So `newton_tolerance`
-defaults to exudyn's 1e-8 while the rope's element bending stiffness EI/l_e³ stays ≤ 5e6 N/m (the reference rope
-at 10 elements: 2.5e6, passed; at 20: 2.0e7, failed) and to 1e-6 above it.
-The stiffness-proportional damping (1e-3 s) only damps the axial ringing.
+**Newton tolerance.** With 20 or 40 elements of the reference rope (EI/l_e³ = 2e7 and 1.6e8 N/m) exudyn's default
+relative tolerance 1e-8 lies below the residual's round-off floor: Newton stalls and the run fails at any step size.
+1e-6 removes that (1e-7 still failed at 40 elements) and moves a 10-element flight by < 3 µm, so `newton_tolerance`
+defaults to 1e-8 while EI/l_e³ ≤ 5e6 N/m (the reference rope at 10 elements: 2.5e6) and to 1e-6 above it.
 
 **Input lag.** Generalized-α carries its algorithmic acceleration across a load jump, so a held thrust acts
 h/(2·substeps) late: a +1 N thrust step on the X8 alone, held 0.5 s, moved it like an exact solution delayed by
-2.49 / 1.25 / 0.63 ms with 1 / 2 / 4 substeps (velocity short by a·h/2 at 1 substep). In `step`, where the
-per-call refactorisation dominates, 4 substeps cost no measurable extra time (X8 alone ≈ 150 µs, 10 elements
-650–840 µs per step for 1, 2 and 4 substeps, within the noise), so a master that cares should ask for them.
+2.49 / 1.25 / 0.63 ms with 1 / 2 / 4 substeps (velocity short by a·h/2 at 1 substep); a master that cares should ask
+for substeps.
 
 **Divergence** raises `PlantDivergence` naming the time and the cause: a thrust that is NaN, negative or absurd
 (`PlantInputError`, refused before stepping, so nothing is lost), a failed solve, a non-finite state, or a rope
@@ -71,18 +50,35 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any, cast
 
 import exudyn as exu
 import exudyn.itemInterface as eii
 import numpy as np
 from exudyn import beams
 from exudyn.rigidBodyUtilities import InertiaSphere, RigidBodyInertia
+from numpy.typing import NDArray
 
 from sim.vehicle import PayloadParams, VehicleParams
 
 _OV = exu.OutputVariableType
 _DEFAULT_VEHICLE = VehicleParams()
 _ZERO3 = (0.0, 0.0, 0.0)
+_ORIGIN = [0.0, 0.0, 0.0]
+_NodeOutput = Callable[[Any, Any], NDArray[np.float64]]
+
+
+def _dot8(a: Sequence[float], b: Sequence[float]) -> float:
+    return (
+        a[0] * b[0]
+        + a[1] * b[1]
+        + a[2] * b[2]
+        + a[3] * b[3]
+        + a[4] * b[4]
+        + a[5] * b[5]
+        + a[6] * b[6]
+        + a[7] * b[7]
+    )
 
 
 @dataclass(frozen=True)
@@ -201,9 +197,8 @@ def _default_newton_tolerance(payload: PayloadParams | None) -> float:
 class X8Plant:
     """X8 rigid body (+ ANCF rope and ball) advanced in fixed communication steps with held inputs.
 
-    Two ways to drive it, with identical results: `step` (the master owns the loop; one persistent exudyn solver,
-    `SolveSteps` per call) and `run` (exudyn owns the loop through a pre-step callback; faster because exudyn keeps
-    its Jacobian between steps).
+    `run` is the product driver (exudyn owns the loop, keeps its Jacobian); `step` is the per-step API for a master
+    that owns the loop (module docstring). Same results either way.
     """
 
     def __init__(
@@ -278,15 +273,15 @@ class X8Plant:
         # Thrust vector T (8) → body wrench: F_z = -ΣT; M = Σ r_i × (0, 0, -T_i) + (0, 0, -s_i c T_i).
         xy = np.array(vehicle.motor_positions)
         spin = np.array(vehicle.spin, dtype=float)
-        self._moment_map = np.vstack(
-            [-xy[:, 1], xy[:, 0], -spin * vehicle.reaction_arm]
-        )
-        self._marker_offset = np.array(vehicle.marker_offset)
+        moment_map = np.vstack([-xy[:, 1], xy[:, 0], -spin * vehicle.reaction_arm])
+        self._moment_rows = tuple(tuple(row) for row in moment_map.tolist())
+        self._marker_offset = tuple(vehicle.marker_offset)
         self._kd = vehicle.drag_coefficient
-        self._force_body = np.zeros(3)
+        self._rot: list[float] = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+        self._v_com: list[float] = [0.0, 0.0, 0.0]
 
         self._build(spectral_radius, float(newton_tolerance), hold_uav)
-        self._state = self._read_state()
+        self._state = self._read_state(check=False)
         if initial_thrust is not None:
             self._initialize_solver(self._checked_thrusts(initial_thrust))
 
@@ -513,7 +508,7 @@ class X8Plant:
             self._failure = exc
             raise
 
-    def _advance(self, t: np.ndarray) -> PlantState:
+    def _advance(self, t: list[float]) -> PlantState:
         if self._solver is None:
             self._initialize_solver(t)
         else:
@@ -542,7 +537,6 @@ class X8Plant:
             self.reduced_steps += 1
         self._k += 1
         self._state = self._read_state()
-        self._check(self._state)
         return self._state
 
     def run(
@@ -583,7 +577,6 @@ class X8Plant:
                 else:
                     self._k = i // n_sub
                     self._state = self._read_state()
-                    self._check(self._state)
                     thr = self._checked_thrusts(controller(self._state))
                 self._apply_loads(thr)
             except BaseException as exc:  # re-raised once SolveDynamic has returned
@@ -617,11 +610,10 @@ class X8Plant:
             )
         self._k = n_steps
         self._state = self._read_state()
-        self._check(self._state)
 
     # ----------------------------------------------------------------------------------------------------------------
     # internals
-    def _initialize_solver(self, thrusts: np.ndarray) -> None:
+    def _initialize_solver(self, thrusts: list[float]) -> None:
         self._apply_loads(thrusts)
         solver = exu.MainSolverImplicitSecondOrder()
         try:
@@ -634,74 +626,105 @@ class X8Plant:
             ) from exc
         self._solver = solver
 
-    def _apply_loads(self, thrusts: np.ndarray) -> None:
-        """Set the held wrench; drag from the last read (start-of-step) COM velocity."""
-        f = self._force_body
-        f[2] = -thrusts.sum()
+    def _apply_loads(self, thrusts: list[float]) -> None:
+        """Set the held wrench; drag from the last read (start-of-step) COM velocity.
+
+        Plain floats: at 3 and 8 components numpy's per-call overhead exceeds the arithmetic (docs/performance.md).
+        """
+        fx = fy = 0.0
         if self._kd > 0.0:
-            vb = self._v_com @ self._rot  # = Rᵀ v
-            c = -self._kd * math.sqrt(vb @ vb)
-            f[0], f[1] = c * vb[0], c * vb[1]
-        self._mbs.SetLoadParameter(self._load_force, "loadVector", f)
-        self._mbs.SetLoadParameter(
-            self._load_torque, "loadVector", self._moment_map @ thrusts
+            (vx, vy, vz), r = self._v_com, self._rot
+            # v_b = Rᵀ v (R is row-major body → NED)
+            bx = r[0] * vx + r[3] * vy + r[6] * vz
+            by = r[1] * vx + r[4] * vy + r[7] * vz
+            bz = r[2] * vx + r[5] * vy + r[8] * vz
+            c = -self._kd * math.sqrt(bx * bx + by * by + bz * bz)
+            fx, fy = c * bx, c * by
+        mx, my, mz = self._moment_rows
+        set_load = self._mbs.SetLoadParameter
+        set_load(self._load_force, "loadVector", [fx, fy, -math.fsum(thrusts)])
+        set_load(
+            self._load_torque,
+            "loadVector",
+            [_dot8(mx, thrusts), _dot8(my, thrusts), _dot8(mz, thrusts)],
         )
 
-    def _read_state(self) -> PlantState:
+    def _read_state(self, check: bool = True) -> PlantState:
+        """Read the state at `time`; with `check`, refuse one that is no longer finite or has overstretched the rope.
+
+        The initial state is not checked: a master must get to log it before a bound it violates stops the run.
+
+        The kinematics run on plain floats; only the arrays handed out are numpy (one small allocation each).
+        """
         mbs, node = self._mbs, self._uav_node
-        com = mbs.GetNodeOutput(node, _OV.Position)
-        v_com = mbs.GetNodeOutput(node, _OV.Velocity)
-        r = mbs.GetNodeOutput(node, _OV.RotationMatrix).reshape(3, 3)
-        omega = mbs.GetNodeOutput(node, _OV.AngularVelocityLocal)
-        quat = mbs.GetNodeOutput(node, _OV.Coordinates)[3:7]
+        out = cast(
+            _NodeOutput, mbs.GetNodeOutput
+        )  # exudyn's stub says list; it returns arrays
+        com = out(node, _OV.Position)
+        v_com = out(node, _OV.Velocity)
+        r = out(node, _OV.RotationMatrix).tolist()
+        omega = out(node, _OV.AngularVelocityLocal)
+        quat = out(node, _OV.Coordinates)[3:7]
         quat[0] += (
             1.0  # Euler-parameter displacements are relative to the reference (1, 0, 0, 0)
         )
-        self._rot, self._v_com = r, v_com
-        off = self._marker_offset
-        pos = com + r @ off
-        vel = v_com + r @ np.cross(omega, off)
+        cx, cy, cz = com.tolist()
+        vx, vy, vz = self._v_com = v_com.tolist()
+        wx, wy, wz = omega.tolist()
+        self._rot = r
+        ox, oy, oz = self._marker_offset
+        # p = c + R o,  v = v_c + R (ω × o)
+        px = cx + r[0] * ox + r[1] * oy + r[2] * oz
+        py = cy + r[3] * ox + r[4] * oy + r[5] * oz
+        pz = cz + r[6] * ox + r[7] * oy + r[8] * oz
+        ux, uy, uz = wy * oz - wz * oy, wz * ox - wx * oz, wx * oy - wy * ox
+        qx = vx + r[0] * ux + r[1] * uy + r[2] * uz
+        qy = vy + r[3] * ux + r[4] * uy + r[5] * uz
+        qz = vz + r[6] * ux + r[7] * uy + r[8] * uz
+        # One sum is finite iff every term is (NaN and ±inf propagate; overflow to inf is divergence too).
+        total = px + py + pz + qx + qy + qz + wx + wy + wz + float(quat.sum())
         ball = tension = stretch = None
+        t = self.time
         if self.payload is not None:
-            ball = mbs.GetNodeOutput(self._ball_node, _OV.Position)
+            ball = out(self._ball_node, _OV.Position)
+            axial = mbs.GetObjectOutputBody(
+                self._rope_first_element, _OV.ForceLocal, _ORIGIN
+            )
             tension = float(
-                mbs.GetObjectOutputBody(
-                    self._rope_first_element,
-                    _OV.ForceLocal,
-                    localPosition=[0.0, 0.0, 0.0],
+                cast(float, axial)
+            )  # a scalar for a cable, whatever the stub says
+            (ax, ay, az), (bx, by, bz) = (
+                out(self._rope_nodes[0], _OV.Position).tolist(),
+                out(self._rope_nodes[-1], _OV.Position).tolist(),
+            )
+            dx, dy, dz = bx - ax, by - ay, bz - az
+            stretch = math.sqrt(dx * dx + dy * dy + dz * dz) / self.payload.length
+            total += tension + float(ball.sum())
+            if (
+                check
+                and math.isfinite(total)
+                and not stretch - 1.0 <= self.max_rope_strain
+            ):
+                raise self._divergence(
+                    PlantDivergence.ROPE_STRETCH,
+                    t,
+                    f"rope end-to-end strain {stretch - 1.0:.4g} exceeds {self.max_rope_strain:g}",
                 )
+        if check and not math.isfinite(total):
+            raise self._divergence(
+                PlantDivergence.NON_FINITE, t, "the state is no longer finite"
             )
-            d = mbs.GetNodeOutput(
-                self._rope_nodes[-1], _OV.Position
-            ) - mbs.GetNodeOutput(self._rope_nodes[0], _OV.Position)
-            stretch = math.sqrt(d @ d) / self.payload.length
-        return PlantState(self.time, pos, vel, quat, omega, com, ball, tension, stretch)
-
-    def _check(self, s: PlantState) -> None:
-        finite = (
-            np.isfinite(s.position).all()
-            and np.isfinite(s.velocity).all()
-            and np.isfinite(s.quaternion).all()
-            and np.isfinite(s.omega).all()
+        return PlantState(
+            t,
+            np.array((px, py, pz)),
+            np.array((qx, qy, qz)),
+            quat,
+            omega,
+            com,
+            ball,
+            tension,
+            stretch,
         )
-        if s.ball_position is not None:
-            finite = (
-                finite
-                and np.isfinite(s.ball_position).all()
-                and math.isfinite(s.rope_tension)
-            )
-        if not finite:
-            raise self._divergence(
-                PlantDivergence.NON_FINITE, s.time, "the state is no longer finite"
-            )
-        if s.rope_stretch is not None and not (
-            s.rope_stretch - 1.0 <= self.max_rope_strain
-        ):
-            raise self._divergence(
-                PlantDivergence.ROPE_STRETCH,
-                s.time,
-                f"rope end-to-end strain {s.rope_stretch - 1.0:.4g} exceeds {self.max_rope_strain:g}",
-            )
 
     def _divergence(self, cause: str, t: float, what: str) -> PlantDivergence:
         hint = "a smaller step or more substeps"
@@ -711,30 +734,29 @@ class X8Plant:
             f"plant diverged at t = {t:.6g} s: {what}; try {hint}", time=t, cause=cause
         )
 
-    def _checked_thrusts(self, thrusts: Sequence[float]) -> np.ndarray:
+    def _checked_thrusts(self, thrusts: Sequence[float]) -> list[float]:
         t_now = self.time
-        try:
-            t = np.array(thrusts, dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(
-                f"X8Plant at t = {t_now:.6g} s: thrusts must be 8 numbers (N, motors 1..8), got {thrusts!r}"
-            ) from None
-        if t.shape != (8,):
-            raise ValueError(
-                f"X8Plant at t = {t_now:.6g} s: thrusts must be 8 numbers (N, motors 1..8), got shape {t.shape}"
-            )
-        bad = np.flatnonzero(
-            ~(np.isfinite(t) & (t >= 0.0) & (t <= self.max_motor_thrust))
+        what = (
+            f"X8Plant at t = {t_now:.6g} s: thrusts must be 8 numbers (N, motors 1..8)"
         )
-        if bad.size:
-            listed = ", ".join(f"motor {i + 1} = {t[i]!r} N" for i in bad)
-            raise PlantInputError(
-                f"plant refused the thrusts at t = {t_now:.6g} s, before stepping: {listed}; each must be finite and "
-                f"in [0, {self.max_motor_thrust:g}] N (the controller has diverged or mis-scaled its output)",
-                time=t_now,
-                cause=PlantDivergence.INVALID_THRUST,
-            )
-        return t
+        try:
+            t = [float(x) for x in thrusts]
+        except (TypeError, ValueError):
+            raise ValueError(f"{what}, got {thrusts!r}") from None
+        if len(t) != 8:
+            raise ValueError(f"{what}, got {len(t)} of them: {thrusts!r}")
+        top = self.max_motor_thrust
+        if all(0.0 <= x <= top for x in t):  # NaN fails both comparisons
+            return t
+        listed = ", ".join(
+            f"motor {i + 1} = {x!r} N" for i, x in enumerate(t) if not 0.0 <= x <= top
+        )
+        raise PlantInputError(
+            f"plant refused the thrusts at t = {t_now:.6g} s, before stepping: {listed}; each must be finite and "
+            f"in [0, {top:g}] N (the controller has diverged or mis-scaled its output)",
+            time=t_now,
+            cause=PlantDivergence.INVALID_THRUST,
+        )
 
     @staticmethod
     def _checked_vector(name: str, value: Sequence[float]) -> np.ndarray:
