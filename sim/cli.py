@@ -131,7 +131,7 @@ def build_parser() -> argparse.ArgumentParser:
         "3 (run) the run diverged.",
     )
     sub = parser.add_subparsers(
-        dest="command", metavar="{run,all,report}", required=True
+        dest="command", metavar="{run,all,report,sweep,tune}", required=True
     )
     run = sub.add_parser(
         "run",
@@ -163,6 +163,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Recompute metrics and claims from <out>/*/*.csv; write figures and summary.",
     )
     _add_common(rep)
+    from sim.campaign.cli import register as register_campaigns
+
+    register_campaigns(sub, _add_common)
     return parser
 
 
@@ -245,6 +248,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     _configure_logging(args.verbose)
+    if hasattr(args, "campaign_main"):  # sweep, tune (sim.campaign.cli)
+        return int(args.campaign_main(args))
     if args.command == "report":
         return _report(args.out)
     try:

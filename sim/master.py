@@ -230,6 +230,10 @@ class RunResult:
 
 
 PlantFactory = Callable[[MissionConfig], X8Plant]
+SignalHook = Callable[[float, NDArray[np.float64]], NDArray[np.float64]]
+"""(t_k, vector) → the vector to use instead; must not keep or modify its argument."""
+SlaveFactory = Callable[[Path | str, str], FmuSlave]
+"""(FMU path, instance name) → an :class:`FmuSlave` (e.g. one sharing a per-process extracted archive)."""
 
 
 def build_plant(config: MissionConfig) -> X8Plant:
@@ -323,6 +327,9 @@ def run_mission(
     plant_factory: PlantFactory = build_plant,
     plant_loop: str = "run",
     fmu_logging: str = "warnings",
+    measure: SignalHook | None = None,
+    actuate: SignalHook | None = None,
+    slave_factory: SlaveFactory | None = None,
 ) -> RunResult:
     """Fly one run and write ``<out_dir>/<condition>/<controller>.csv`` and ``.json``.
 
@@ -331,6 +338,9 @@ def run_mission(
     same run (positions to ≈ 1e-9 m, rope tension to ≈ 3e-4 N).
     fmu_logging: "warnings" (the FMU's errors and warnings reach Python logging), "all" (every category it
     declares, for debugging) or "off" (loggingOn = false: FMI then forbids the FMU to call the logger at all).
+    measure: sensor model, applied to the 13 FMU inputs (INPUT_NAMES order) at every step; the log keeps the true
+      plant state. actuate: actuator model, applied to the 8 commanded thrusts before the plant (a motor at
+      efficiency k delivering k·T); the log keeps what the controller commanded.
     Raises :class:`SimulationDiverged` (after writing the partial log) or :class:`sim.fmu_slave.FmuNotFoundError`.
     """
     if plant_loop not in ("step", "run"):
@@ -349,7 +359,11 @@ def run_mission(
         stale.unlink(missing_ok=True)
     n, h = config.n_steps, config.step
 
-    slave = FmuSlave(fmu_path, instance_name=config.controller)
+    slave = (
+        slave_factory(fmu_path, config.controller)
+        if slave_factory is not None
+        else FmuSlave(fmu_path, instance_name=config.controller)
+    )
     divergence: dict[str, object] | None = None
     initial_thrust: list[float] | None = None
     try:
@@ -403,7 +417,7 @@ def run_mission(
             _check_state(state, floor, config.has_payload)
             _fill_inputs(meas, state)
             t1 = pc()
-            slave.set_real(inputs, meas)
+            slave.set_real(inputs, meas if measure is None else measure(t_k, meas))
             slave.do_step(t_k, h)
             reals = slave.get_real(outputs)
             iv = slave.get_integer(ints) if ints is not None else None
@@ -422,6 +436,8 @@ def run_mission(
                 )
             if k == 0:
                 initial_thrust = thrusts.tolist()
+            if actuate is not None:
+                thrusts = actuate(t_k, thrusts)
             k_box[0] = k + 1
             if k % 20 == 0:
                 bar.update(20 if k + 20 <= n else n - k)

@@ -219,6 +219,7 @@ class X8Plant:
         max_motor_thrust: float = 100.0,
         newton_tolerance: float | None = None,
         hold_uav: bool = False,
+        air_velocity: Callable[[float], Sequence[float]] | None = None,
     ) -> None:
         """Build and assemble the model at rest, level, yaw 0, with the tracking marker at its start position.
 
@@ -238,6 +239,9 @@ class X8Plant:
           (the reference rope from 20 elements on) 1e-8 lies below the round-off floor of the residual: Newton
           stalls and the step fails at any step size (module docstring). 1e-6 moves a flight by < 3 µm.
         hold_uav: clamp the UAV to the ground (all 6 DOF) to study the payload alone; a test and diagnostic aid.
+        air_velocity: wind, t (s) → NED air velocity (m/s), read at the start of each step; the drag law then acts on
+          the air-relative velocity v − w (a vehicle at rest in a wind is pushed along with it). None: still air.
+          Only the vehicle sees the wind (the plant has no drag on the ball or the rope).
         """
         if not (isinstance(step, float | int) and math.isfinite(step) and step > 0.0):
             raise ValueError(f"step must be a finite number > 0 s, got {step!r}")
@@ -283,6 +287,7 @@ class X8Plant:
         )
         self._marker_offset = np.array(vehicle.marker_offset)
         self._kd = vehicle.drag_coefficient
+        self._air_velocity = air_velocity
         self._force_body = np.zeros(3)
 
         self._build(spectral_radius, float(newton_tolerance), hold_uav)
@@ -639,7 +644,10 @@ class X8Plant:
         f = self._force_body
         f[2] = -thrusts.sum()
         if self._kd > 0.0:
-            vb = self._v_com @ self._rot  # = Rᵀ v
+            v = self._v_com
+            if self._air_velocity is not None:
+                v = v - np.asarray(self._air_velocity(self.time), dtype=float)
+            vb = v @ self._rot  # = Rᵀ v
             c = -self._kd * math.sqrt(vb @ vb)
             f[0], f[1] = c * vb[0], c * vb[1]
         self._mbs.SetLoadParameter(self._load_force, "loadVector", f)

@@ -1,0 +1,272 @@
+"""Campaign files (TOML or JSON) and their designs: grid, seeded Latin hypercube, seeded uniform random.
+
+```toml
+controllers = ["funnel", "classical"]     # any of funnel, classical, baseline
+replicates = 1                            # noise/gust seeds per design point
+[gains]                                   # optional, per controller; default: the FMU's built-in gains
+funnel = "config/gains/funnel.json"
+[base]                                    # scenario fields shared by every run (sim.campaign.scenario.FIELDS)
+duration = 2.0
+[design]
+kind = "grid"                             # grid: every combination of the listed values
+[design.fields]
+ball_mass = [0.0, 0.5, 1.0]
+# kind = "lhs" | "random": samples = N, seed = S, fields = {name = [lo, hi]}; integer fields are rounded
+```
+
+Everything is checked here, before a cluster is started: :class:`SpecError` names the file, the key, the value and
+what is allowed (the CLI exits 2).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from sim.campaign.scenario import FIELDS, ScenarioError, check_field, scenario_from_mapping
+from sim.campaign.worker import RunTask
+from sim.missions import CONTROLLERS
+
+DESIGNS = ("grid", "lhs", "random")
+TOP_KEYS = {"name", "controllers", "replicates", "gains", "base", "design", "description"}
+DESIGN_KEYS = {"kind", "fields", "samples", "seed"}
+
+
+class SpecError(ValueError):
+    """A campaign or tuning file that cannot be run as written."""
+
+
+def sha256_bytes(b: bytes) -> str:
+    return hashlib.sha256(b).hexdigest()
+
+
+def load_document(path: Path) -> dict[str, Any]:
+    """A TOML (``.toml``) or JSON (``.json``) file as a dict; refuses other suffixes and parse errors."""
+    if not path.is_file():
+        raise SpecError(f"{path}: no such file")
+    text = path.read_bytes()
+    try:
+        if path.suffix == ".toml":
+            return tomllib.loads(text.decode())
+        if path.suffix == ".json":
+            data = json.loads(text)
+            if not isinstance(data, dict):
+                raise SpecError(f"{path}: the top level must be an object")
+            return data
+    except (tomllib.TOMLDecodeError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise SpecError(f"{path}: cannot parse: {exc}") from None
+    raise SpecError(f"{path}: spec must be .toml or .json, got {path.suffix!r}")
+
+
+def unknown_keys(where: str, got: Mapping[str, Any], allowed: set[str]) -> None:
+    extra = sorted(set(got) - allowed)
+    if extra:
+        raise SpecError(f"{where}: unknown key(s) {', '.join(extra)}; allowed: {', '.join(sorted(allowed))}")
+
+
+def read_gains(where: str, gains: Any, controllers: Sequence[str], root: Path) -> dict[str, tuple[str, bytes]]:
+    """controller → (path as given, bytes); each must be a readable JSON object."""
+    if gains is None:
+        return {}
+    if not isinstance(gains, dict):
+        raise SpecError(f"{where}.gains must be a table controller = \"file\", got {gains!r}")
+    out: dict[str, tuple[str, bytes]] = {}
+    for ctrl, p in gains.items():
+        if ctrl not in controllers:
+            raise SpecError(f"{where}.gains.{ctrl}: not one of the campaign's controllers {list(controllers)}")
+        if not isinstance(p, str):
+            raise SpecError(f"{where}.gains.{ctrl} must be a file path string, got {p!r}")
+        path = Path(p) if Path(p).is_absolute() or Path(p).is_file() else root / p
+        if not path.is_file():
+            raise SpecError(f"{where}.gains.{ctrl} = {p!r}: no such file")
+        data = path.read_bytes()
+        try:
+            if not isinstance(json.loads(data), dict):
+                raise ValueError("not a JSON object")
+        except ValueError as exc:
+            raise SpecError(f"{where}.gains.{ctrl} = {p!r}: not a gains JSON object ({exc})") from None
+        out[ctrl] = (p, data)
+    return out
+
+
+def check_controllers(where: str, value: Any) -> list[str]:
+    if isinstance(value, str):
+        value = [value]
+    if not isinstance(value, list) or not value:
+        raise SpecError(f"{where}.controllers must be a non-empty list of {', '.join(CONTROLLERS)}, got {value!r}")
+    for c in value:
+        if c not in CONTROLLERS:
+            raise SpecError(f"{where}.controllers: {c!r} is not one of {', '.join(CONTROLLERS)}")
+    return list(dict.fromkeys(value))
+
+
+def check_base(where: str, base: Any) -> dict[str, Any]:
+    if base is None:
+        return {}
+    if not isinstance(base, dict):
+        raise SpecError(f"{where}.base must be a table of scenario fields, got {base!r}")
+    try:
+        scenario_from_mapping(base, f"{where}.base")
+    except ScenarioError as exc:
+        raise SpecError(str(exc)) from None
+    return dict(base)
+
+
+def _positive_int(where: str, value: Any, hi: int = 100_000) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= hi:
+        raise SpecError(f"{where} = {value!r}: allowed an integer in [1, {hi}]")
+    return value
+
+
+def design_points(where: str, design: Any) -> tuple[list[dict[str, Any]], list[str]]:
+    """The design's points (field → value) and the swept field names."""
+    if design is None:
+        return [{}], []
+    if not isinstance(design, dict):
+        raise SpecError(f"{where}.design must be a table, got {design!r}")
+    unknown_keys(f"{where}.design", design, DESIGN_KEYS)
+    kind = design.get("kind", "grid")
+    if kind not in DESIGNS:
+        raise SpecError(f"{where}.design.kind = {kind!r}: allowed {', '.join(DESIGNS)}")
+    fields_ = design.get("fields", {})
+    if not isinstance(fields_, dict) or not fields_:
+        raise SpecError(f"{where}.design.fields must be a non-empty table of scenario fields")
+    names = list(fields_)
+    for name, spec in fields_.items():
+        w = f"{where}.design.fields.{name}"
+        if name not in FIELDS:
+            raise SpecError(f"{w}: unknown scenario field; allowed: {', '.join(FIELDS)}")
+        if not isinstance(spec, list) or not spec:
+            raise SpecError(f"{w} must be a list ({'values' if kind == 'grid' else '[lo, hi]'}), got {spec!r}")
+        if kind != "grid" and len(spec) != 2:
+            raise SpecError(f"{w} = {spec!r}: a {kind} design needs [lo, hi]")
+        for v in spec:
+            try:
+                check_field(name, v, w)
+            except ScenarioError as exc:
+                raise SpecError(str(exc)) from None
+        if kind != "grid" and not spec[0] < spec[1]:
+            raise SpecError(f"{w} = {spec!r}: allowed lo < hi")
+    if kind == "grid":
+        if "samples" in design or "seed" in design:
+            raise SpecError(f"{where}.design: samples/seed apply to lhs and random designs, not to a grid")
+        return [dict(zip(names, combo, strict=True)) for combo in itertools.product(*fields_.values())], names
+    n = _positive_int(f"{where}.design.samples", design.get("samples"))
+    seed = design.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise SpecError(f"{where}.design.seed = {seed!r}: allowed an integer ≥ 0")
+    import numpy as np
+    from scipy.stats import qmc
+
+    if kind == "lhs":
+        unit = qmc.LatinHypercube(d=len(names), seed=seed).random(n)
+    else:
+        unit = np.random.default_rng(seed).random((n, len(names)))
+    points = []
+    for row in unit:
+        p: dict[str, Any] = {}
+        for u, name in zip(row, names, strict=True):
+            lo, hi = fields_[name]
+            v = lo + float(u) * (hi - lo)
+            p[name] = int(round(v)) if FIELDS[name].kind is int else float(v)
+        points.append(p)
+    return points, names
+
+
+@dataclass
+class Campaign:
+    name: str
+    path: Path
+    document: dict[str, Any]
+    controllers: list[str]
+    swept: list[str]
+    tasks: list[RunTask]
+    fmu_sha256: str
+    gains: dict[str, tuple[str, bytes]] = field(default_factory=dict)
+
+    def hashes(self) -> dict[str, Any]:
+        return {
+            "fmu_sha256": self.fmu_sha256,
+            "gains": {c: {"file": p, "sha256": sha256_bytes(b)} for c, (p, b) in self.gains.items()},
+        }
+
+
+def run_id(controller: str, scenario: Mapping[str, Any], gains_sha: str, fmu_sha: str) -> str:
+    """Hash of the complete configuration: the same run gets the same id on any machine and in any campaign."""
+    blob = json.dumps(
+        {"controller": controller, "scenario": dict(scenario), "gains": gains_sha, "fmu": fmu_sha, "mission": "built-in"},
+        sort_keys=True,
+    )
+    return hashlib.sha256(blob.encode()).hexdigest()[:24]
+
+
+def scenario_id(scenario: Mapping[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(dict(scenario), sort_keys=True).encode()).hexdigest()[:16]
+
+
+def make_tasks(
+    campaign: str,
+    controllers: Sequence[str],
+    scenarios: Sequence[tuple[Mapping[str, Any], Mapping[str, Any]]],
+    gains: Mapping[str, tuple[str, bytes]],
+    fmu_sha: str,
+    keep_series: bool = False,
+) -> list[RunTask]:
+    """(scenario values, labels) × controllers → tasks with complete, seeded scenarios."""
+    tasks = []
+    for values, labels in scenarios:
+        full = scenario_from_mapping(values, campaign).as_dict()
+        sid = scenario_id(full)
+        for c in controllers:
+            gname, gbytes = gains.get(c, ("", None))
+            gsha = sha256_bytes(gbytes) if gbytes is not None else ""
+            tasks.append(
+                RunTask(
+                    run_id=run_id(c, full, gsha, fmu_sha),
+                    campaign=campaign,
+                    controller=c,
+                    scenario=full,
+                    fmu_sha256=fmu_sha,
+                    gains_name=gname,
+                    gains_bytes=gbytes,
+                    gains_sha256=gsha,
+                    keep_series=keep_series,
+                    labels={"scenario_id": sid, **labels},
+                )
+            )
+    return tasks
+
+
+def load_campaign(path: Path, fmu_bytes: bytes, keep_series: bool = False, root: Path = Path(".")) -> Campaign:
+    doc = load_document(path)
+    where = str(path)
+    unknown_keys(where, doc, TOP_KEYS)
+    controllers = check_controllers(where, doc.get("controllers", ["funnel", "classical", "baseline"]))
+    replicates = _positive_int(f"{where}.replicates", doc.get("replicates", 1), 1000)
+    gains = read_gains(where, doc.get("gains"), controllers, root)
+    base = check_base(where, doc.get("base"))
+    points, swept = design_points(where, doc.get("design"))
+    name = doc.get("name", path.stem)
+    if not isinstance(name, str) or not name or "/" in name:
+        raise SpecError(f"{where}.name = {name!r}: allowed a non-empty string without '/'")
+    scenarios = []
+    try:
+        for i, p in enumerate(points):
+            values = {**base, **p}
+            seed0 = scenario_from_mapping(values, f"{where} point {i}").seed
+            for r in range(replicates):
+                v = dict(values)
+                if replicates > 1 or "seed" in values:
+                    v["seed"] = (int(values.get("seed", seed0)) + r) % 2**32
+                scenarios.append((v, {"point": i, "replicate": r}))
+        fmu_sha = sha256_bytes(fmu_bytes)
+        tasks = make_tasks(name, controllers, scenarios, gains, fmu_sha, keep_series)
+    except ScenarioError as exc:
+        raise SpecError(str(exc)) from None
+    return Campaign(name, path, doc, controllers, swept, tasks, fmu_sha, gains)
