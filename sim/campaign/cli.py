@@ -50,6 +50,8 @@ def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
     from sim.campaign.cluster import ClusterOptions
 
     if not args.verbose:  # a nanny's start/stop chatter is not news; warnings and errors still show
+        import distributed  # noqa: F401  (it sets its loggers' levels on import)
+
         logging.getLogger("distributed").setLevel(logging.WARNING)
 
     opts = ClusterOptions(
@@ -103,12 +105,16 @@ def _tune_main(args: argparse.Namespace) -> int:
         if not args.fmu.is_file():
             log.error("%s not found: run `make fmu`", args.fmu)
             return EXIT_SOFTWARE
-        job = load_tuning(args.spec, args.fmu.read_bytes())
+        fmu_bytes = args.fmu.read_bytes()
+        job = load_tuning(args.spec, fmu_bytes)
     except (SpecError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     try:
-        res = tune(job, args.out, opts, progress=not args.no_progress)
+        res = tune(job, args.out, opts, fmu_bytes, progress=not args.no_progress)
+    except SpecError as exc:  # a checkpoint from another spec
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
     except Interrupted as exc:
         log.warning("%s (the checkpoint of the last finished generation is kept)", exc)
         return EXIT_INTERRUPTED

@@ -1,0 +1,158 @@
+"""The tuner's decision vector ↔ a gains JSON the FMU loads through ``gains_file``.
+
+Each tuned entry is a dotted path into the gains JSON (``funnel.eta_max``, ``outer.k_p``, ``funnel.q_m``…) and one
+of three kinds:
+
+* ``scalar`` / ``vector``: ``scale = "log"`` (default) tunes a multiplier exp(x) of the starting value, x within
+  [ln lo, ln hi] (``range = [lo, hi]``, e.g. [0.5, 2]: halve to double; the sign of a gain never flips); ``scale =
+  "linear"`` tunes the value itself within ``range`` (for entries that start at 0, e.g. ν).
+* ``spd``: a symmetric positive-definite matrix through its log-Cholesky factor: M = L Lᵀ with
+  L_ii = L0_ii exp(d_i), d_i ∈ [ln lo, ln hi], and L_ij = L0_ij + o_ij √(L0_ii L0_jj), o_ij ∈ [−offdiag, offdiag]
+  (L0 = chol of the starting matrix). Every point of the box is SPD by construction, so the optimiser never
+  proposes an indefinite M or Q; the remaining conditions of Theorem IV.1 are left to the core's own validation.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+KINDS = ("scalar", "vector", "spd")
+
+
+class GainsSpecError(ValueError):
+    """A tuned entry that cannot be encoded (named path and what is wrong)."""
+
+
+def _get(doc: Mapping[str, Any], path: str) -> Any:
+    node: Any = doc
+    for part in path.split("."):
+        if not isinstance(node, Mapping) or part not in node:
+            raise GainsSpecError(f"gains have no entry {path!r} (missing {part!r})")
+        node = node[part]
+    return node
+
+
+def _set(doc: dict[str, Any], path: str, value: Any) -> None:
+    parts = path.split(".")
+    node = doc
+    for part in parts[:-1]:
+        node = node[part]
+    node[parts[-1]] = value
+
+
+@dataclass(frozen=True)
+class Entry:
+    path: str
+    kind: str
+    base: NDArray[np.float64]
+    lo: NDArray[np.float64]
+    hi: NDArray[np.float64]
+    scale: str = "log"
+    chol: NDArray[np.float64] | None = None
+
+    @property
+    def size(self) -> int:
+        return int(self.lo.size)
+
+    def decode(self, x: NDArray[np.float64]) -> Any:
+        if self.kind == "spd":
+            assert self.chol is not None
+            n = self.chol.shape[0]
+            low = np.tril_indices(n, -1)
+            d0 = np.diag(self.chol)
+            ell = self.chol.copy()
+            ell[np.diag_indices(n)] = d0 * np.exp(x[:n])
+            ell[low] = self.chol[low] + x[n:] * np.sqrt(d0[low[0]] * d0[low[1]])
+            m = ell @ ell.T
+            return ((m + m.T) / 2.0).tolist()
+        v = self.base * np.exp(x) if self.scale == "log" else np.asarray(x, dtype=float)
+        return float(v[0]) if self.kind == "scalar" else v.tolist()
+
+
+def make_entry(doc: Mapping[str, Any], spec: Mapping[str, Any], where: str) -> Entry:
+    allowed = {"path", "kind", "range", "scale", "offdiag"}
+    extra = sorted(set(spec) - allowed)
+    if extra:
+        raise GainsSpecError(f"{where}: unknown key(s) {extra}; allowed {sorted(allowed)}")
+    path = spec.get("path")
+    if not isinstance(path, str):
+        raise GainsSpecError(f"{where}.path must be a dotted gains path such as 'funnel.eta_max', got {path!r}")
+    kind = spec.get("kind", "scalar")
+    if kind not in KINDS:
+        raise GainsSpecError(f"{where}.kind = {kind!r}: allowed {', '.join(KINDS)}")
+    scale = spec.get("scale", "log")
+    if scale not in ("log", "linear") or (kind == "spd" and scale != "log"):
+        raise GainsSpecError(f"{where}.scale = {scale!r}: allowed 'log' or 'linear' ('log' only for spd)")
+    rng = spec.get("range", [0.5, 2.0])
+    if (
+        not isinstance(rng, list)
+        or len(rng) != 2
+        or not all(isinstance(r, int | float) and not isinstance(r, bool) for r in rng)
+        or not rng[0] < rng[1]
+        or (scale == "log" and rng[0] <= 0)
+    ):
+        raise GainsSpecError(f"{where}.range = {rng!r}: allowed [lo, hi] with lo < hi (and lo > 0 for a log scale)")
+    value = _get(doc, path)
+    if kind == "spd":
+        m = np.asarray(value, dtype=float)
+        if m.ndim != 2 or m.shape[0] != m.shape[1]:
+            raise GainsSpecError(f"{where}: {path} is not a square matrix")
+        try:
+            chol = np.linalg.cholesky((m + m.T) / 2.0)
+        except np.linalg.LinAlgError:
+            raise GainsSpecError(f"{where}: the starting {path} is not positive definite") from None
+        off = spec.get("offdiag", 0.2)
+        if not isinstance(off, int | float) or not 0 <= off <= 1:
+            raise GainsSpecError(f"{where}.offdiag = {off!r}: allowed a number in [0, 1]")
+        n = m.shape[0]
+        k = n * (n - 1) // 2
+        lo = np.concatenate([np.full(n, math.log(rng[0])), np.full(k, -float(off))])
+        hi = np.concatenate([np.full(n, math.log(rng[1])), np.full(k, float(off))])
+        return Entry(path, kind, m, lo, hi, "log", chol)
+    base = np.atleast_1d(np.asarray(value, dtype=float))
+    if base.ndim != 1 or (kind == "scalar" and base.size != 1):
+        raise GainsSpecError(f"{where}: {path} is not a {kind}")
+    if scale == "log":
+        if np.any(base == 0):
+            raise GainsSpecError(f"{where}: {path} starts at 0; use scale = 'linear' with an absolute range")
+        lo, hi = np.full(base.size, math.log(rng[0])), np.full(base.size, math.log(rng[1]))
+    else:
+        lo, hi = np.full(base.size, float(rng[0])), np.full(base.size, float(rng[1]))
+    return Entry(path, kind, base, lo, hi, scale)
+
+
+class GainsCodec:
+    def __init__(self, doc: Mapping[str, Any], entries: Sequence[Entry]) -> None:
+        self.doc = dict(doc)
+        self.entries = list(entries)
+        self.lower = np.concatenate([e.lo for e in entries])
+        self.upper = np.concatenate([e.hi for e in entries])
+
+    @property
+    def dim(self) -> int:
+        return int(self.lower.size)
+
+    def start(self) -> NDArray[np.float64]:
+        """The starting gains' point (0 in log coordinates, the value itself for linear ones), clipped to the box."""
+        parts = [np.zeros(e.size) if e.scale == "log" else e.base.copy() for e in self.entries]
+        return np.clip(np.concatenate(parts), self.lower, self.upper)
+
+    def decode(self, x: Sequence[float]) -> dict[str, Any]:
+        x = np.asarray(x, dtype=float)
+        doc = copy.deepcopy(self.doc)
+        i = 0
+        for e in self.entries:
+            _set(doc, e.path, e.decode(x[i : i + e.size]))
+            i += e.size
+        return doc
+
+    def to_bytes(self, x: Sequence[float]) -> bytes:
+        return (json.dumps(self.decode(x), indent=2) + "\n").encode()
