@@ -177,11 +177,13 @@ def _figures(rows: Sequence[dict[str, Any]], swept: Sequence[str], fig_dir: Path
     return out
 
 
-def write_summary(directory: Path, name: str, rows: Sequence[dict[str, Any]], swept: Sequence[str]) -> tuple[Path, dict[str, Any]]:
+def write_summary(
+    directory: Path, name: str, rows: Sequence[dict[str, Any]], swept: Sequence[str], figures: bool = True
+) -> tuple[Path, dict[str, Any]]:
     import json
 
     comp = comparisons(rows)
-    figs = _figures(rows, swept, directory / "figures") if rows else []
+    figs = _figures(rows, swept, directory / "figures") if rows and figures else []
     md = directory / "summary.md"
     md.write_text(_markdown(name, rows, comp, swept, figs))
     (directory / "summary.json").write_text(json.dumps(comp, indent=2, default=str) + "\n")

@@ -27,7 +27,7 @@ def prepare(spec: Path, fmu: Path, out: Path, keep_series: bool) -> tuple[Campai
     return campaign, store, fmu_bytes
 
 
-def sweep(campaign: Campaign, store: RunStore, fmu_bytes: bytes, opts: ClusterOptions, progress: bool = True) -> dict[str, object]:
+def sweep(campaign: Campaign, store: RunStore, fmu_bytes: bytes, opts: ClusterOptions, progress: bool = True, figures: bool = True) -> dict[str, object]:
     done = store.finished_ids()
     todo, seen = [], set()
     for t in campaign.tasks:
@@ -49,7 +49,7 @@ def sweep(campaign: Campaign, store: RunStore, fmu_bytes: bytes, opts: ClusterOp
                 interrupted = exc
     ids = {t.run_id for t in campaign.tasks}
     rows = [r for r in store.read().to_pylist() if r["run_id"] in ids]
-    md, comp = write_summary(store.dir, campaign.name, rows, campaign.swept)
+    md, comp = write_summary(store.dir, campaign.name, rows, campaign.swept, figures=figures)
     if interrupted is not None:
         raise interrupted
     return {"flown": len(todo), "skipped": len(campaign.tasks) - len(todo), "rows": len(rows), "wall_time": wall,
