@@ -29,6 +29,7 @@ PHASES: tuple[str, ...] = (
     "missions",
     "missions_other_loop",
     "profile",
+    "campaign",
 )
 
 
@@ -373,6 +374,16 @@ def main(argv: list[str] | None = None) -> int:
             worst, require_fmu(args.fmu), work, s.profile_duration
         )
 
+    def campaign() -> None:
+        """The same 8-run campaign on 1 and 2 local Dask workers (bench/campaign.py); skipped by --quick: it
+        starts two clusters, and tests/python/test_campaign*.py already exercise the machinery."""
+        if args.quick:
+            doc["campaign"] = {"skipped": "quick mode"}
+            return
+        from bench.campaign import campaign_figures
+
+        doc["campaign"] = campaign_figures(require_fmu(args.fmu))
+
     t_all = time.perf_counter()
     # Other processes on the machine inflate every figure: the load averages say how quiet it was.
     load_at_start = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
@@ -387,6 +398,7 @@ def main(argv: list[str] | None = None) -> int:
     phase("missions", missions)
     phase("missions_other_loop", missions_other_loop)
     phase("profile", profile)
+    phase("campaign", campaign)
     doc["total_seconds"] = round(time.perf_counter() - t_all, 1)
     doc["machine"]["load_average_at_end"] = (
         list(os.getloadavg()) if hasattr(os, "getloadavg") else None

@@ -13,25 +13,62 @@ EXIT_OK, EXIT_SOFTWARE, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
 def _cluster_options(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("cluster (default: a local cluster, one single-threaded worker process per core)")
-    g.add_argument("--workers", type=int, default=None, help="local worker processes (on 127.0.0.1 only)")
-    g.add_argument("--scheduler", default=None, help="address of a running Dask scheduler, e.g. tls://host:8786")
-    g.add_argument("--dashboard", action="store_true", help="local cluster: serve the dashboard on 127.0.0.1")
-    g.add_argument("--tls-ca-file", type=Path, default=None, help="CA certificate for --scheduler over TLS")
-    g.add_argument("--tls-cert", type=Path, default=None, help="client certificate (PEM)")
-    g.add_argument("--tls-key", type=Path, default=None, help="client private key (PEM)")
-    p.add_argument("--fmu", type=Path, default=Path("build/FunnelMRAC.fmu"), help="controller FMU (make fmu)")
+    g = p.add_argument_group(
+        "cluster (default: a local cluster, one single-threaded worker process per core)"
+    )
+    g.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="local worker processes (on 127.0.0.1 only)",
+    )
+    g.add_argument(
+        "--scheduler",
+        default=None,
+        help="address of a running Dask scheduler, e.g. tls://host:8786",
+    )
+    g.add_argument(
+        "--dashboard",
+        action="store_true",
+        help="local cluster: serve the dashboard on 127.0.0.1",
+    )
+    g.add_argument(
+        "--tls-ca-file",
+        type=Path,
+        default=None,
+        help="CA certificate for --scheduler over TLS",
+    )
+    g.add_argument(
+        "--tls-cert", type=Path, default=None, help="client certificate (PEM)"
+    )
+    g.add_argument(
+        "--tls-key", type=Path, default=None, help="client private key (PEM)"
+    )
+    p.add_argument(
+        "--fmu",
+        type=Path,
+        default=Path("build/FunnelMRAC.fmu"),
+        help="controller FMU (make fmu)",
+    )
 
 
-def register(sub: argparse._SubParsersAction, add_common: Callable[[argparse.ArgumentParser], None]) -> None:  # type: ignore[type-arg]
+def register(
+    sub: argparse._SubParsersAction,
+    add_common: Callable[[argparse.ArgumentParser], None],
+) -> None:  # type: ignore[type-arg]
     sw = sub.add_parser(
         "sweep",
         help="Monte-Carlo / grid campaign on Dask",
         description="Fly every run of a campaign spec (TOML/JSON) on a Dask cluster; rows go to "
-        "<out>/campaigns/<name>/runs.parquet as they finish, then summary.md and figures. Re-running skips finished runs.",
+        "<out>/campaigns/<name>/runs.parquet as they finish, then summary.md and figures. "
+        "Re-running skips finished runs.",
     )
-    sw.add_argument("spec", type=Path, help="campaign spec, e.g. config/campaigns/quick.toml")
-    sw.add_argument("--keep-series", action="store_true", help="also store every run's time series")
+    sw.add_argument(
+        "spec", type=Path, help="campaign spec, e.g. config/campaigns/quick.toml"
+    )
+    sw.add_argument(
+        "--keep-series", action="store_true", help="also store every run's time series"
+    )
     _cluster_options(sw)
     add_common(sw)
     sw.set_defaults(campaign_main=_sweep_main)
@@ -40,7 +77,9 @@ def register(sub: argparse._SubParsersAction, add_common: Callable[[argparse.Arg
         help="robust gain tuning (CMA-ES or NSGA-II) on Dask",
         description="Tune gains over a scenario set; writes best gains JSON, history, plots, checkpoint, validation.",
     )
-    tu.add_argument("spec", type=Path, help="tuning spec, e.g. config/tuning/quick.toml")
+    tu.add_argument(
+        "spec", type=Path, help="tuning spec, e.g. config/tuning/quick.toml"
+    )
     _cluster_options(tu)
     add_common(tu)
     tu.set_defaults(campaign_main=_tune_main)
@@ -49,7 +88,9 @@ def register(sub: argparse._SubParsersAction, add_common: Callable[[argparse.Arg
 def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
     from sim.campaign.cluster import ClusterOptions
 
-    if not args.verbose:  # a nanny's start/stop chatter is not news; warnings and errors still show
+    if (
+        not args.verbose
+    ):  # a nanny's start/stop chatter is not news; warnings and errors still show
         import distributed  # noqa: F401  (it sets its loggers' levels on import)
 
         logging.getLogger("distributed").setLevel(logging.WARNING)
@@ -76,7 +117,9 @@ def _sweep_main(args: argparse.Namespace) -> int:
         if not args.fmu.is_file():
             log.error("%s not found: run `make fmu`", args.fmu)
             return EXIT_SOFTWARE
-        campaign, store, fmu_bytes = prepare(args.spec, args.fmu, args.out, args.keep_series)
+        campaign, store, fmu_bytes = prepare(
+            args.spec, args.fmu, args.out, args.keep_series
+        )
     except (SpecError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
@@ -86,7 +129,9 @@ def _sweep_main(args: argparse.Namespace) -> int:
         log.warning("%s", exc)
         return EXIT_INTERRUPTED
     comp = res["comparisons"]
-    print(f"{campaign.name}: {res['flown']} flown, {res['skipped']} skipped, {res['rows']} rows -> {store.parts}")
+    print(
+        f"{campaign.name}: {res['flown']} flown, {res['skipped']} skipped, {res['rows']} rows -> {store.parts}"
+    )
     print(f"summary: {res['summary']}")
     print(
         f"funnel < classical on RMS ‖e‖: {comp['funnel_beats_classical_rms']}/{comp['pairs_both_completed']}; "  # type: ignore[index]

@@ -30,14 +30,20 @@ class ClusterOptions:
     def check(self) -> None:
         tls = [self.tls_ca_file, self.tls_cert, self.tls_key]
         if any(tls) and not all(tls):
-            raise ValueError("TLS needs all three of --tls-ca-file, --tls-cert and --tls-key")
+            raise ValueError(
+                "TLS needs all three of --tls-ca-file, --tls-cert and --tls-key"
+            )
         if any(tls) and self.scheduler is None:
-            raise ValueError("--tls-* options apply to --scheduler (the local cluster is on loopback only)")
+            raise ValueError(
+                "--tls-* options apply to --scheduler (the local cluster is on loopback only)"
+            )
         for p in tls:
             if p is not None and not p.is_file():
                 raise ValueError(f"TLS file {p} not found")
         if self.workers is not None and self.scheduler is not None:
-            raise ValueError("give --workers (a local cluster) or --scheduler (an existing one), not both")
+            raise ValueError(
+                "give --workers (a local cluster) or --scheduler (an existing one), not both"
+            )
         if self.workers is not None and self.workers < 1:
             raise ValueError(f"--workers must be ≥ 1, got {self.workers}")
 

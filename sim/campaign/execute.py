@@ -22,7 +22,9 @@ class Interrupted(KeyboardInterrupt):
     """Ctrl-C during a campaign; ``done`` rows were kept."""
 
     def __init__(self, done: int, total: int) -> None:
-        super().__init__(f"interrupted after {done} of {total} runs; finished rows are kept")
+        super().__init__(
+            f"interrupted after {done} of {total} runs; finished rows are kept"
+        )
         self.done = done
         self.total = total
 
@@ -76,19 +78,26 @@ def run_tasks(
         key = f"fly-{t.run_id}-{time.time_ns()}"
         by_key[key] = t
         futures.append(client.submit(fly, t, fmu, key=key, pure=False))
-    bar = tqdm(total=len(tasks), desc=desc, unit="run", disable=not progress, smoothing=0.1)
+    bar = tqdm(
+        total=len(tasks), desc=desc, unit="run", disable=not progress, smoothing=0.1
+    )
     try:
         for fut in as_completed(futures):
             task = by_key[fut.key]
             try:
                 row = fut.result()
-            except Exception as exc:  # KilledWorker after too many retries, a lost scheduler, …
+            except (
+                Exception
+            ) as exc:  # KilledWorker after too many retries, a lost scheduler, …
                 row = _lost_row(task, exc)
             on_row(row)
             row.pop("_series", None)
             out.rows.append(row)
             bar.update(1)
-            bar.set_postfix(failures=out.failures, diverged=sum(r["status"] == "diverged" for r in out.rows))
+            bar.set_postfix(
+                failures=out.failures,
+                diverged=sum(r["status"] == "diverged" for r in out.rows),
+            )
     except KeyboardInterrupt:
         client.cancel(futures)
         raise Interrupted(len(out.rows), len(tasks)) from None

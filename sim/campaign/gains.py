@@ -81,16 +81,22 @@ def make_entry(doc: Mapping[str, Any], spec: Mapping[str, Any], where: str) -> E
     allowed = {"path", "kind", "range", "scale", "offdiag"}
     extra = sorted(set(spec) - allowed)
     if extra:
-        raise GainsSpecError(f"{where}: unknown key(s) {extra}; allowed {sorted(allowed)}")
+        raise GainsSpecError(
+            f"{where}: unknown key(s) {extra}; allowed {sorted(allowed)}"
+        )
     path = spec.get("path")
     if not isinstance(path, str):
-        raise GainsSpecError(f"{where}.path must be a dotted gains path such as 'funnel.eta_max', got {path!r}")
+        raise GainsSpecError(
+            f"{where}.path must be a dotted gains path such as 'funnel.eta_max', got {path!r}"
+        )
     kind = spec.get("kind", "scalar")
     if kind not in KINDS:
         raise GainsSpecError(f"{where}.kind = {kind!r}: allowed {', '.join(KINDS)}")
     scale = spec.get("scale", "log")
     if scale not in ("log", "linear") or (kind == "spd" and scale != "log"):
-        raise GainsSpecError(f"{where}.scale = {scale!r}: allowed 'log' or 'linear' ('log' only for spd)")
+        raise GainsSpecError(
+            f"{where}.scale = {scale!r}: allowed 'log' or 'linear' ('log' only for spd)"
+        )
     rng = spec.get("range", [0.5, 2.0])
     if (
         not isinstance(rng, list)
@@ -99,7 +105,9 @@ def make_entry(doc: Mapping[str, Any], spec: Mapping[str, Any], where: str) -> E
         or not rng[0] < rng[1]
         or (scale == "log" and rng[0] <= 0)
     ):
-        raise GainsSpecError(f"{where}.range = {rng!r}: allowed [lo, hi] with lo < hi (and lo > 0 for a log scale)")
+        raise GainsSpecError(
+            f"{where}.range = {rng!r}: allowed [lo, hi] with lo < hi (and lo > 0 for a log scale)"
+        )
     value = _get(doc, path)
     if kind == "spd":
         m = np.asarray(value, dtype=float)
@@ -108,10 +116,14 @@ def make_entry(doc: Mapping[str, Any], spec: Mapping[str, Any], where: str) -> E
         try:
             chol = np.linalg.cholesky((m + m.T) / 2.0)
         except np.linalg.LinAlgError:
-            raise GainsSpecError(f"{where}: the starting {path} is not positive definite") from None
+            raise GainsSpecError(
+                f"{where}: the starting {path} is not positive definite"
+            ) from None
         off = spec.get("offdiag", 0.2)
         if not isinstance(off, int | float) or not 0 <= off <= 1:
-            raise GainsSpecError(f"{where}.offdiag = {off!r}: allowed a number in [0, 1]")
+            raise GainsSpecError(
+                f"{where}.offdiag = {off!r}: allowed a number in [0, 1]"
+            )
         n = m.shape[0]
         k = n * (n - 1) // 2
         lo = np.concatenate([np.full(n, math.log(rng[0])), np.full(k, -float(off))])
@@ -122,8 +134,13 @@ def make_entry(doc: Mapping[str, Any], spec: Mapping[str, Any], where: str) -> E
         raise GainsSpecError(f"{where}: {path} is not a {kind}")
     if scale == "log":
         if np.any(base == 0):
-            raise GainsSpecError(f"{where}: {path} starts at 0; use scale = 'linear' with an absolute range")
-        lo, hi = np.full(base.size, math.log(rng[0])), np.full(base.size, math.log(rng[1]))
+            raise GainsSpecError(
+                f"{where}: {path} starts at 0; use scale = 'linear' with an absolute range"
+            )
+        lo, hi = (
+            np.full(base.size, math.log(rng[0])),
+            np.full(base.size, math.log(rng[1])),
+        )
     else:
         lo, hi = np.full(base.size, float(rng[0])), np.full(base.size, float(rng[1]))
     return Entry(path, kind, base, lo, hi, scale)
@@ -142,7 +159,10 @@ class GainsCodec:
 
     def start(self) -> NDArray[np.float64]:
         """The starting gains' point (0 in log coordinates, the value itself for linear ones), clipped to the box."""
-        parts = [np.zeros(e.size) if e.scale == "log" else e.base.copy() for e in self.entries]
+        parts = [
+            np.zeros(e.size) if e.scale == "log" else e.base.copy()
+            for e in self.entries
+        ]
         return np.clip(np.concatenate(parts), self.lower, self.upper)
 
     def decode(self, x: Sequence[float]) -> dict[str, Any]:

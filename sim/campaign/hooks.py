@@ -96,7 +96,8 @@ class ScenarioModels:
     def build_plant(self, config: MissionConfig) -> X8Plant:
         sc = self.sc
         base = VehicleParams()
-        start = np.asarray(base.initial_marker_position) + (
+        start = (
+            *np.asarray(base.initial_marker_position),
             sc.offset_n,
             sc.offset_e,
             sc.offset_d,

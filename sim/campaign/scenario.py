@@ -147,7 +147,9 @@ def _check(name: str, value: object, where: str) -> Any:
             f"{where}: unknown scenario field {name!r}; allowed: {', '.join(FIELDS)}"
         )
     unit = f" {spec.unit}" if spec.unit else ""
-    allowed = f"allowed {spec.kind.__name__} in [{spec.lo:g}, {spec.hi:g}]{unit} ({spec.doc})"
+    allowed = (
+        f"allowed {spec.kind.__name__} in [{spec.lo:g}, {spec.hi:g}]{unit} ({spec.doc})"
+    )
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise ScenarioError(f"{where}: {name} = {value!r} is not a number; {allowed}")
     if spec.kind is int and not isinstance(value, int):
@@ -177,6 +179,11 @@ def scenario_from_mapping(
         sc = Scenario(**clean)
     except ScenarioError as exc:
         raise ScenarioError(f"{where}: {exc}") from None
+    if not sc.has_payload:
+        # without a payload the rope fields change nothing: one run (one id) instead of copies of it
+        d = Scenario()
+        sc = replace(sc, rope_length=d.rope_length, rope_elements=d.rope_elements,
+                     rope_youngs_modulus=d.rope_youngs_modulus)  # fmt: skip
     if derive_seed and "seed" not in values:
         digest = hashlib.sha256(
             json.dumps(sc.as_dict(), sort_keys=True).encode()

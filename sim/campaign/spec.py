@@ -29,12 +29,25 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sim.campaign.scenario import FIELDS, ScenarioError, check_field, scenario_from_mapping
+from sim.campaign.scenario import (
+    FIELDS,
+    ScenarioError,
+    check_field,
+    scenario_from_mapping,
+)
 from sim.campaign.worker import RunTask
 from sim.missions import CONTROLLERS
 
 DESIGNS = ("grid", "lhs", "random")
-TOP_KEYS = {"name", "controllers", "replicates", "gains", "base", "design", "description"}
+TOP_KEYS = {
+    "name",
+    "controllers",
+    "replicates",
+    "gains",
+    "base",
+    "design",
+    "description",
+}
 DESIGN_KEYS = {"kind", "fields", "samples", "seed"}
 
 
@@ -67,21 +80,31 @@ def load_document(path: Path) -> dict[str, Any]:
 def unknown_keys(where: str, got: Mapping[str, Any], allowed: set[str]) -> None:
     extra = sorted(set(got) - allowed)
     if extra:
-        raise SpecError(f"{where}: unknown key(s) {', '.join(extra)}; allowed: {', '.join(sorted(allowed))}")
+        raise SpecError(
+            f"{where}: unknown key(s) {', '.join(extra)}; allowed: {', '.join(sorted(allowed))}"
+        )
 
 
-def read_gains(where: str, gains: Any, controllers: Sequence[str], root: Path) -> dict[str, tuple[str, bytes]]:
+def read_gains(
+    where: str, gains: Any, controllers: Sequence[str], root: Path
+) -> dict[str, tuple[str, bytes]]:
     """controller → (path as given, bytes); each must be a readable JSON object."""
     if gains is None:
         return {}
     if not isinstance(gains, dict):
-        raise SpecError(f"{where}.gains must be a table controller = \"file\", got {gains!r}")
+        raise SpecError(
+            f'{where}.gains must be a table controller = "file", got {gains!r}'
+        )
     out: dict[str, tuple[str, bytes]] = {}
     for ctrl, p in gains.items():
         if ctrl not in controllers:
-            raise SpecError(f"{where}.gains.{ctrl}: not one of the campaign's controllers {list(controllers)}")
+            raise SpecError(
+                f"{where}.gains.{ctrl}: not one of the campaign's controllers {list(controllers)}"
+            )
         if not isinstance(p, str):
-            raise SpecError(f"{where}.gains.{ctrl} must be a file path string, got {p!r}")
+            raise SpecError(
+                f"{where}.gains.{ctrl} must be a file path string, got {p!r}"
+            )
         path = Path(p) if Path(p).is_absolute() or Path(p).is_file() else root / p
         if not path.is_file():
             raise SpecError(f"{where}.gains.{ctrl} = {p!r}: no such file")
@@ -90,7 +113,9 @@ def read_gains(where: str, gains: Any, controllers: Sequence[str], root: Path) -
             if not isinstance(json.loads(data), dict):
                 raise ValueError("not a JSON object")
         except ValueError as exc:
-            raise SpecError(f"{where}.gains.{ctrl} = {p!r}: not a gains JSON object ({exc})") from None
+            raise SpecError(
+                f"{where}.gains.{ctrl} = {p!r}: not a gains JSON object ({exc})"
+            ) from None
         out[ctrl] = (p, data)
     return out
 
@@ -99,10 +124,14 @@ def check_controllers(where: str, value: Any) -> list[str]:
     if isinstance(value, str):
         value = [value]
     if not isinstance(value, list) or not value:
-        raise SpecError(f"{where}.controllers must be a non-empty list of {', '.join(CONTROLLERS)}, got {value!r}")
+        raise SpecError(
+            f"{where}.controllers must be a non-empty list of {', '.join(CONTROLLERS)}, got {value!r}"
+        )
     for c in value:
         if c not in CONTROLLERS:
-            raise SpecError(f"{where}.controllers: {c!r} is not one of {', '.join(CONTROLLERS)}")
+            raise SpecError(
+                f"{where}.controllers: {c!r} is not one of {', '.join(CONTROLLERS)}"
+            )
     return list(dict.fromkeys(value))
 
 
@@ -110,7 +139,9 @@ def check_base(where: str, base: Any) -> dict[str, Any]:
     if base is None:
         return {}
     if not isinstance(base, dict):
-        raise SpecError(f"{where}.base must be a table of scenario fields, got {base!r}")
+        raise SpecError(
+            f"{where}.base must be a table of scenario fields, got {base!r}"
+        )
     try:
         scenario_from_mapping(base, f"{where}.base")
     except ScenarioError as exc:
@@ -136,14 +167,20 @@ def design_points(where: str, design: Any) -> tuple[list[dict[str, Any]], list[s
         raise SpecError(f"{where}.design.kind = {kind!r}: allowed {', '.join(DESIGNS)}")
     fields_ = design.get("fields", {})
     if not isinstance(fields_, dict) or not fields_:
-        raise SpecError(f"{where}.design.fields must be a non-empty table of scenario fields")
+        raise SpecError(
+            f"{where}.design.fields must be a non-empty table of scenario fields"
+        )
     names = list(fields_)
     for name, spec in fields_.items():
         w = f"{where}.design.fields.{name}"
         if name not in FIELDS:
-            raise SpecError(f"{w}: unknown scenario field; allowed: {', '.join(FIELDS)}")
+            raise SpecError(
+                f"{w}: unknown scenario field; allowed: {', '.join(FIELDS)}"
+            )
         if not isinstance(spec, list) or not spec:
-            raise SpecError(f"{w} must be a list ({'values' if kind == 'grid' else '[lo, hi]'}), got {spec!r}")
+            raise SpecError(
+                f"{w} must be a list ({'values' if kind == 'grid' else '[lo, hi]'}), got {spec!r}"
+            )
         if kind != "grid" and len(spec) != 2:
             raise SpecError(f"{w} = {spec!r}: a {kind} design needs [lo, hi]")
         for v in spec:
@@ -155,8 +192,13 @@ def design_points(where: str, design: Any) -> tuple[list[dict[str, Any]], list[s
             raise SpecError(f"{w} = {spec!r}: allowed lo < hi")
     if kind == "grid":
         if "samples" in design or "seed" in design:
-            raise SpecError(f"{where}.design: samples/seed apply to lhs and random designs, not to a grid")
-        return [dict(zip(names, combo, strict=True)) for combo in itertools.product(*fields_.values())], names
+            raise SpecError(
+                f"{where}.design: samples/seed apply to lhs and random designs, not to a grid"
+            )
+        return [
+            dict(zip(names, combo, strict=True))
+            for combo in itertools.product(*fields_.values())
+        ], names
     n = _positive_int(f"{where}.design.samples", design.get("samples"))
     seed = design.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
@@ -174,7 +216,7 @@ def design_points(where: str, design: Any) -> tuple[list[dict[str, Any]], list[s
         for u, name in zip(row, names, strict=True):
             lo, hi = fields_[name]
             v = lo + float(u) * (hi - lo)
-            p[name] = int(round(v)) if FIELDS[name].kind is int else float(v)
+            p[name] = round(v) if FIELDS[name].kind is int else float(v)
         points.append(p)
     return points, names
 
@@ -193,21 +235,34 @@ class Campaign:
     def hashes(self) -> dict[str, Any]:
         return {
             "fmu_sha256": self.fmu_sha256,
-            "gains": {c: {"file": p, "sha256": sha256_bytes(b)} for c, (p, b) in self.gains.items()},
+            "gains": {
+                c: {"file": p, "sha256": sha256_bytes(b)}
+                for c, (p, b) in self.gains.items()
+            },
         }
 
 
-def run_id(controller: str, scenario: Mapping[str, Any], gains_sha: str, fmu_sha: str) -> str:
+def run_id(
+    controller: str, scenario: Mapping[str, Any], gains_sha: str, fmu_sha: str
+) -> str:
     """Hash of the complete configuration: the same run gets the same id on any machine and in any campaign."""
     blob = json.dumps(
-        {"controller": controller, "scenario": dict(scenario), "gains": gains_sha, "fmu": fmu_sha, "mission": "built-in"},
+        {
+            "controller": controller,
+            "scenario": dict(scenario),
+            "gains": gains_sha,
+            "fmu": fmu_sha,
+            "mission": "built-in",
+        },
         sort_keys=True,
     )
     return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
 
 def scenario_id(scenario: Mapping[str, Any]) -> str:
-    return hashlib.sha256(json.dumps(dict(scenario), sort_keys=True).encode()).hexdigest()[:16]
+    return hashlib.sha256(
+        json.dumps(dict(scenario), sort_keys=True).encode()
+    ).hexdigest()[:16]
 
 
 def make_tasks(
@@ -243,18 +298,24 @@ def make_tasks(
     return tasks
 
 
-def load_campaign(path: Path, fmu_bytes: bytes, keep_series: bool = False, root: Path = Path(".")) -> Campaign:
+def load_campaign(
+    path: Path, fmu_bytes: bytes, keep_series: bool = False, root: Path = Path(".")
+) -> Campaign:
     doc = load_document(path)
     where = str(path)
     unknown_keys(where, doc, TOP_KEYS)
-    controllers = check_controllers(where, doc.get("controllers", ["funnel", "classical", "baseline"]))
+    controllers = check_controllers(
+        where, doc.get("controllers", ["funnel", "classical", "baseline"])
+    )
     replicates = _positive_int(f"{where}.replicates", doc.get("replicates", 1), 1000)
     gains = read_gains(where, doc.get("gains"), controllers, root)
     base = check_base(where, doc.get("base"))
     points, swept = design_points(where, doc.get("design"))
     name = doc.get("name", path.stem)
     if not isinstance(name, str) or not name or "/" in name:
-        raise SpecError(f"{where}.name = {name!r}: allowed a non-empty string without '/'")
+        raise SpecError(
+            f"{where}.name = {name!r}: allowed a non-empty string without '/'"
+        )
     scenarios = []
     try:
         for i, p in enumerate(points):

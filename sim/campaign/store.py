@@ -137,7 +137,9 @@ def read_runs(parts: Path) -> pa.Table:
     if not files:
         return SCHEMA.empty_table()
     t = pa.concat_tables([pq.read_table(f, schema=SCHEMA) for f in files])
-    order = np.argsort(np.asarray(t.column("finished_at").to_pylist(), dtype=float), kind="stable")
+    order = np.argsort(
+        np.asarray(t.column("finished_at").to_pylist(), dtype=float), kind="stable"
+    )
     t = t.take(pa.array(order))
     ids = t.column("run_id").to_pylist()
     last = {rid: i for i, rid in enumerate(ids)}

@@ -24,7 +24,11 @@ METRICS: tuple[tuple[str, str], ...] = (
     ("max_rope_tension", "max rope tension (N)"),
 )
 COLORS = {"funnel": "tab:blue", "classical": "tab:red", "baseline": "tab:gray"}
-STATUS_MARK = {"completed": ("o", "tab:green"), "diverged": ("x", "tab:red"), "error": ("s", "black")}
+STATUS_MARK = {
+    "completed": ("o", "tab:green"),
+    "diverged": ("x", "tab:red"),
+    "error": ("s", "black"),
+}
 
 
 def _num(v: Any) -> float:
@@ -36,16 +40,36 @@ def _pct(a: int, b: int) -> str:
 
 
 def comparisons(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
-    by: dict[tuple[str, str], dict[str, Any]] = {(r["scenario_id"], r["controller"]): r for r in rows}
+    by: dict[tuple[str, str], dict[str, Any]] = {
+        (r["scenario_id"], r["controller"]): r for r in rows
+    }
     scen = sorted({r["scenario_id"] for r in rows})
-    pairs = [(by[(s, "funnel")], by[(s, "classical")]) for s in scen if (s, "funnel") in by and (s, "classical") in by]
-    both = [(f, c) for f, c in pairs if f["status"] == "completed" and c["status"] == "completed"]
+    pairs = [
+        (by[(s, "funnel")], by[(s, "classical")])
+        for s in scen
+        if (s, "funnel") in by and (s, "classical") in by
+    ]
+    both = [
+        (f, c)
+        for f, c in pairs
+        if f["status"] == "completed" and c["status"] == "completed"
+    ]
     rms_wins = sum(_num(f["rms_e"]) < _num(c["rms_e"]) for f, c in both)
     l2_wins = sum(_num(f["l2_e"]) < _num(c["l2_e"]) for f, c in both)
-    only_funnel = sum(f["status"] == "completed" and c["status"] == "diverged" for f, c in pairs)
-    only_classical = sum(c["status"] == "completed" and f["status"] == "diverged" for f, c in pairs)
+    only_funnel = sum(
+        f["status"] == "completed" and c["status"] == "diverged" for f, c in pairs
+    )
+    only_classical = sum(
+        c["status"] == "completed" and f["status"] == "diverged" for f, c in pairs
+    )
     funnel = [r for r in rows if r["controller"] == "funnel" and r["status"] != "error"]
-    c5 = [r for r in funnel if r["status"] == "completed" and r["c5_violations"] == 0 and _num(r["c5_margin_min"]) > 0]
+    c5 = [
+        r
+        for r in funnel
+        if r["status"] == "completed"
+        and r["c5_violations"] == 0
+        and _num(r["c5_margin_min"]) > 0
+    ]
     per_ctrl: dict[str, Any] = {}
     for ctrl in sorted({r["controller"] for r in rows}):
         rs = [r for r in rows if r["controller"] == ctrl]
@@ -56,8 +80,12 @@ def comparisons(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
             "diverged": sum(r["status"] == "diverged" for r in rs),
             "error": sum(r["status"] == "error" for r in rs),
             "c4_in_band": sum(_num(r["saturated_fraction"]) == 0.0 for r in ok),
-            "median_rms_e": float(np.nanmedian([_num(r["rms_e"]) for r in ok])) if ok else math.nan,
-            "median_max_e": float(np.nanmedian([_num(r["max_e"]) for r in ok])) if ok else math.nan,
+            "median_rms_e": float(np.nanmedian([_num(r["rms_e"]) for r in ok]))
+            if ok
+            else math.nan,
+            "median_max_e": float(np.nanmedian([_num(r["max_e"]) for r in ok]))
+            if ok
+            else math.nan,
         }
     return {
         "pairs": len(pairs),
@@ -72,22 +100,39 @@ def comparisons(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
-def _markdown(name: str, rows: Sequence[dict[str, Any]], comp: dict[str, Any], swept: Sequence[str], figs: Sequence[Path]) -> str:
+def _markdown(
+    name: str,
+    rows: Sequence[dict[str, Any]],
+    comp: dict[str, Any],
+    swept: Sequence[str],
+    figs: Sequence[Path],
+) -> str:
     lines = [f"# Campaign `{name}`", ""]
     lines.append(f"{len(rows)} runs; swept: {', '.join(swept) or '(none)'}.")
     lines.append("")
     lines.append("## The paper's comparisons, generalised")
     lines.append("")
     b = comp["pairs_both_completed"]
-    lines.append(f"- funnel beats classical on RMS ‖e‖ in {_pct(comp['funnel_beats_classical_rms'], b)} of the scenarios both completed")
-    lines.append(f"- funnel beats classical on L2 of ‖e‖ in {_pct(comp['funnel_beats_classical_l2'], b)}")
+    lines.append(
+        f"- funnel beats classical on RMS ‖e‖ in {_pct(comp['funnel_beats_classical_rms'], b)}"
+        " of the scenarios both completed"
+    )
+    lines.append(
+        f"- funnel beats classical on L2 of ‖e‖ in {_pct(comp['funnel_beats_classical_l2'], b)}"
+    )
     lines.append(
         f"- of {comp['pairs']} paired scenarios, only funnel completed in {comp['only_funnel_completed']}, "
         f"only classical in {comp['only_classical_completed']}"
     )
-    lines.append(f"- C5 (eᵀMe < η_max − η² at every step) held in {_pct(comp['c5_held'], comp['funnel_runs'])} of the funnel runs")
+    lines.append(
+        f"- C5 (eᵀMe < η_max − η² at every step) held in "
+        f"{_pct(comp['c5_held'], comp['funnel_runs'])} of the funnel runs"
+    )
     lines.append("")
-    lines.append("| controller | runs | completed | diverged | error | C4 (requested thrust in band) | median RMS ‖e‖ | median max ‖e‖ |")
+    lines.append(
+        "| controller | runs | completed | diverged | error | C4 (requested thrust in band) "
+        "| median RMS ‖e‖ | median max ‖e‖ |"
+    )
     lines.append("|---|---|---|---|---|---|---|---|")
     for c, s in comp["per_controller"].items():
         lines.append(
@@ -96,18 +141,31 @@ def _markdown(name: str, rows: Sequence[dict[str, Any]], comp: dict[str, Any], s
         )
     bad = [r for r in rows if r["status"] != "completed"]
     if bad:
-        lines += ["", "## Runs that did not complete", "", "| controller | point | status | cause | t (s) | message |", "|---|---|---|---|---|---|"]
+        lines += [
+            "",
+            "## Runs that did not complete",
+            "",
+            "| controller | point | status | cause | t (s) | message |",
+            "|---|---|---|---|---|---|",
+        ]
         for r in bad[:40]:
             msg = (r["message"] or "").splitlines()[0][:120] if r["message"] else ""
-            lines.append(f"| {r['controller']} | {r['point']} | {r['status']} | {r['cause']} | {_num(r['stop_time']):.3g} | {msg} |")
+            lines.append(
+                f"| {r['controller']} | {r['point']} | {r['status']} | {r['cause']} "
+                f"| {_num(r['stop_time']):.3g} | {msg} |"
+            )
         if len(bad) > 40:
             lines.append(f"| … {len(bad) - 40} more in runs.parquet | | | | | |")
     if figs:
-        lines += ["", "## Figures", ""] + [f"![{p.stem}](figures/{p.name})" for p in figs]
+        lines += ["", "## Figures", ""] + [
+            f"![{p.stem}](figures/{p.name})" for p in figs
+        ]
     return "\n".join(lines) + "\n"
 
 
-def _figures(rows: Sequence[dict[str, Any]], swept: Sequence[str], fig_dir: Path) -> list[Path]:
+def _figures(
+    rows: Sequence[dict[str, Any]], swept: Sequence[str], fig_dir: Path
+) -> list[Path]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -121,7 +179,11 @@ def _figures(rows: Sequence[dict[str, Any]], swept: Sequence[str], fig_dir: Path
         fig, axes = plt.subplots(2, 3, figsize=(13, 7), squeeze=False)
         for ax, (metric, label) in zip(axes.flat, METRICS, strict=True):
             for c in ctrls:
-                rs = [r for r in rows if r["controller"] == c and r["status"] == "completed"]
+                rs = [
+                    r
+                    for r in rows
+                    if r["controller"] == c and r["status"] == "completed"
+                ]
                 xs = np.array([_num(r[col]) for r in rs])
                 ys = np.array([_num(r[metric]) for r in rs])
                 if xs.size == 0:
@@ -135,7 +197,11 @@ def _figures(rows: Sequence[dict[str, Any]], swept: Sequence[str], fig_dir: Path
                 else:
                     groups = [(lv, ys[xs == lv]) for lv in levels]
                 gx = [g[0] for g in groups if np.isfinite(g[1]).any()]
-                stats = [np.nanpercentile(g[1], [25, 50, 75]) for g in groups if np.isfinite(g[1]).any()]
+                stats = [
+                    np.nanpercentile(g[1], [25, 50, 75])
+                    for g in groups
+                    if np.isfinite(g[1]).any()
+                ]
                 if not gx:
                     continue
                 q = np.array(stats)
@@ -145,7 +211,9 @@ def _figures(rows: Sequence[dict[str, Any]], swept: Sequence[str], fig_dir: Path
             ax.set_title(label, fontsize=9)
             ax.grid(alpha=0.3)
         axes[0, 0].legend(fontsize=8)
-        fig.suptitle(f"metrics vs {fld}: median and interquartile range of completed runs")
+        fig.suptitle(
+            f"metrics vs {fld}: median and interquartile range of completed runs"
+        )
         fig.tight_layout()
         p = fig_dir / f"metrics_vs_{fld}.png"
         fig.savefig(p, dpi=110)
@@ -154,7 +222,9 @@ def _figures(rows: Sequence[dict[str, Any]], swept: Sequence[str], fig_dir: Path
     if swept:
         fx = swept[0]
         fy = swept[1] if len(swept) > 1 else None
-        fig, axes = plt.subplots(1, len(ctrls), figsize=(4.5 * len(ctrls), 4), squeeze=False)
+        fig, axes = plt.subplots(
+            1, len(ctrls), figsize=(4.5 * len(ctrls), 4), squeeze=False
+        )
         for ax, c in zip(axes.flat, ctrls, strict=True):
             for status, (mk, color) in STATUS_MARK.items():
                 rs = [r for r in rows if r["controller"] == c and r["status"] == status]
@@ -162,7 +232,9 @@ def _figures(rows: Sequence[dict[str, Any]], swept: Sequence[str], fig_dir: Path
                     continue
                 xs = [_num(r[f"sc.{fx}"]) for r in rs]
                 ys = [_num(r[f"sc.{fy}"]) for r in rs] if fy else [0.0] * len(rs)
-                ax.scatter(xs, ys, marker=mk, c=color, label=f"{status} ({len(rs)})", s=30)
+                ax.scatter(
+                    xs, ys, marker=mk, c=color, label=f"{status} ({len(rs)})", s=30
+                )
             ax.set_title(c)
             ax.set_xlabel(fx)
             ax.set_ylabel(fy or "")
@@ -178,7 +250,11 @@ def _figures(rows: Sequence[dict[str, Any]], swept: Sequence[str], fig_dir: Path
 
 
 def write_summary(
-    directory: Path, name: str, rows: Sequence[dict[str, Any]], swept: Sequence[str], figures: bool = True
+    directory: Path,
+    name: str,
+    rows: Sequence[dict[str, Any]],
+    swept: Sequence[str],
+    figures: bool = True,
 ) -> tuple[Path, dict[str, Any]]:
     import json
 
@@ -186,5 +262,7 @@ def write_summary(
     figs = _figures(rows, swept, directory / "figures") if rows and figures else []
     md = directory / "summary.md"
     md.write_text(_markdown(name, rows, comp, swept, figs))
-    (directory / "summary.json").write_text(json.dumps(comp, indent=2, default=str) + "\n")
+    (directory / "summary.json").write_text(
+        json.dumps(comp, indent=2, default=str) + "\n"
+    )
     return md, comp

@@ -67,7 +67,14 @@ from sim.missions import CONTROLLERS
 
 log = logging.getLogger("sim.campaign.tune")
 
-OBJECTIVES = ("rms_e", "max_e", "l2_e", "rms_user_e", "saturated_fraction", "max_rope_tension")
+OBJECTIVES = (
+    "rms_e",
+    "max_e",
+    "l2_e",
+    "rms_user_e",
+    "saturated_fraction",
+    "max_rope_tension",
+)
 KEYS = {
     "name", "description", "controller", "gains", "optimizer", "objectives", "generations", "population", "seed",
     "sigma0", "divergence_penalty", "infeasible_penalty", "parameters", "base", "tuning", "validation",
@@ -98,8 +105,19 @@ class TuningJob:
     @property
     def spec_hash(self) -> str:
         """Hash of what the optimisation depends on (generations excluded: raising them continues a run)."""
-        doc = {k: v for k, v in self.document.items() if k not in ("generations", "description")}
-        blob = json.dumps({"doc": doc, "gains": sha256_bytes(self.gains_bytes), "fmu": self.fmu_sha256}, sort_keys=True)
+        doc = {
+            k: v
+            for k, v in self.document.items()
+            if k not in ("generations", "description")
+        }
+        blob = json.dumps(
+            {
+                "doc": doc,
+                "gains": sha256_bytes(self.gains_bytes),
+                "fmu": self.fmu_sha256,
+            },
+            sort_keys=True,
+        )
         return hashlib.sha256(blob.encode()).hexdigest()
 
 
@@ -110,14 +128,24 @@ def _int(where: str, v: Any, lo: int, hi: int) -> int:
 
 
 def _float(where: str, v: Any, lo: float, hi: float) -> float:
-    if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and lo < v <= hi):
+    if (
+        isinstance(v, bool)
+        or not isinstance(v, int | float)
+        or not (math.isfinite(v) and lo < v <= hi)
+    ):
         raise SpecError(f"{where} = {v!r}: allowed a number in ({lo:g}, {hi:g}]")
     return float(v)
 
 
 def _scenarios(where: str, value: Any, base: Mapping[str, Any]) -> list[dict[str, Any]]:
-    if not isinstance(value, list) or not value or not all(isinstance(s, dict) for s in value):
-        raise SpecError(f"{where} must be a non-empty array of scenario tables ([[{where.rsplit('.', 1)[-1]}]])")
+    if (
+        not isinstance(value, list)
+        or not value
+        or not all(isinstance(s, dict) for s in value)
+    ):
+        raise SpecError(
+            f"{where} must be a non-empty array of scenario tables ([[{where.rsplit('.', 1)[-1]}]])"
+        )
     out = []
     for i, s in enumerate(value):
         values = {**base, **s}
@@ -135,10 +163,14 @@ def load_tuning(path: Path, fmu_bytes: bytes, root: Path = Path(".")) -> TuningJ
     unknown_keys(w, doc, KEYS)
     controller = doc.get("controller", "funnel")
     if controller not in CONTROLLERS:
-        raise SpecError(f"{w}.controller = {controller!r}: allowed {', '.join(CONTROLLERS)}")
+        raise SpecError(
+            f"{w}.controller = {controller!r}: allowed {', '.join(CONTROLLERS)}"
+        )
     gname = doc.get("gains")
     if not isinstance(gname, str):
-        raise SpecError(f"{w}.gains must name the starting gains JSON, e.g. 'config/gains/funnel.json'")
+        raise SpecError(
+            f"{w}.gains must name the starting gains JSON, e.g. 'config/gains/funnel.json'"
+        )
     gpath = Path(gname) if Path(gname).is_file() else root / gname
     if not gpath.is_file():
         raise SpecError(f"{w}.gains = {gname!r}: no such file")
@@ -149,21 +181,35 @@ def load_tuning(path: Path, fmu_bytes: bytes, root: Path = Path(".")) -> TuningJ
         raise SpecError(f"{w}.gains = {gname!r}: not JSON ({exc})") from None
     params = doc.get("parameters")
     if not isinstance(params, list) or not params:
-        raise SpecError(f"{w}.parameters must be a non-empty array of tables ([[parameters]] path = …)")
+        raise SpecError(
+            f"{w}.parameters must be a non-empty array of tables ([[parameters]] path = …)"
+        )
     try:
-        entries = [make_entry(gdoc, p, f"{w}.parameters[{i}]") for i, p in enumerate(params)]
+        entries = [
+            make_entry(gdoc, p, f"{w}.parameters[{i}]") for i, p in enumerate(params)
+        ]
     except GainsSpecError as exc:
         raise SpecError(str(exc)) from None
     optimizer = doc.get("optimizer", "cma")
     if optimizer not in ("cma", "nsga2"):
         raise SpecError(f"{w}.optimizer = {optimizer!r}: allowed 'cma' or 'nsga2'")
     objectives = doc.get("objectives", ["rms_e"])
-    if not isinstance(objectives, list) or not objectives or any(o not in OBJECTIVES for o in objectives):
-        raise SpecError(f"{w}.objectives = {objectives!r}: allowed a list of {', '.join(OBJECTIVES)}")
+    if (
+        not isinstance(objectives, list)
+        or not objectives
+        or any(o not in OBJECTIVES for o in objectives)
+    ):
+        raise SpecError(
+            f"{w}.objectives = {objectives!r}: allowed a list of {', '.join(OBJECTIVES)}"
+        )
     if optimizer == "cma" and len(objectives) != 1:
-        raise SpecError(f"{w}.objectives: cma optimises exactly one objective, got {objectives}; use nsga2")
+        raise SpecError(
+            f"{w}.objectives: cma optimises exactly one objective, got {objectives}; use nsga2"
+        )
     if optimizer == "nsga2" and len(objectives) < 2:
-        raise SpecError(f"{w}.objectives: nsga2 needs ≥ 2 objectives, got {objectives}; use cma for one")
+        raise SpecError(
+            f"{w}.objectives: nsga2 needs ≥ 2 objectives, got {objectives}; use cma for one"
+        )
     base = check_base(w, doc.get("base"))
     name = doc.get("name", path.stem)
     if not isinstance(name, str) or not name or "/" in name:
@@ -182,8 +228,12 @@ def load_tuning(path: Path, fmu_bytes: bytes, root: Path = Path(".")) -> TuningJ
         population=_int(f"{w}.population", doc.get("population", 8), 2, 10_000),
         seed=_int(f"{w}.seed", doc.get("seed", 1), 0, 2**31 - 1),
         sigma0=_float(f"{w}.sigma0", doc.get("sigma0", 0.3), 0.0, 10.0),
-        divergence_penalty=_float(f"{w}.divergence_penalty", doc.get("divergence_penalty", 10.0), 0.0, 1e12),
-        infeasible_penalty=_float(f"{w}.infeasible_penalty", doc.get("infeasible_penalty", 100.0), 0.0, 1e12),
+        divergence_penalty=_float(
+            f"{w}.divergence_penalty", doc.get("divergence_penalty", 10.0), 0.0, 1e12
+        ),
+        infeasible_penalty=_float(
+            f"{w}.infeasible_penalty", doc.get("infeasible_penalty", 100.0), 0.0, 1e12
+        ),
         tuning=_scenarios(f"{w}.tuning", doc.get("tuning"), base),
         validation=_scenarios(f"{w}.validation", doc.get("validation"), base),
         fmu_sha256=sha256_bytes(fmu_bytes),
@@ -219,7 +269,9 @@ class _Nsga2:
         from pymoo.core.problem import Problem
 
         c = job.codec
-        self.problem = Problem(n_var=c.dim, n_obj=len(job.objectives), xl=c.lower, xu=c.upper)
+        self.problem = Problem(
+            n_var=c.dim, n_obj=len(job.objectives), xl=c.lower, xu=c.upper
+        )
         self.algorithm = NSGA2(pop_size=job.population)
         self.algorithm.setup(self.problem, termination=("n_gen", 10**9), seed=job.seed)
         self._pop: Any = None
@@ -249,7 +301,12 @@ def score(job: TuningJob, runs: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     diverged = sum(r["status"] == "diverged" for r in runs)
     if refused:
         f = [job.infeasible_penalty] * len(job.objectives)
-        return {"objectives": f, "feasible": False, "diverged": diverged, "message": str(refused[0]["message"])[:500]}
+        return {
+            "objectives": f,
+            "feasible": False,
+            "diverged": diverged,
+            "message": str(refused[0]["message"])[:500],
+        }
     f = []
     for o in job.objectives:
         vals = [float(r[o]) if r["status"] == "completed" and r[o] is not None and math.isfinite(float(r[o]))
@@ -258,7 +315,12 @@ def score(job: TuningJob, runs: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     return {"objectives": f, "feasible": True, "diverged": diverged, "message": ""}
 
 
-def _tasks(job: TuningJob, gains: bytes, scenarios: Sequence[Mapping[str, Any]], labels: Mapping[str, Any]) -> list[RunTask]:
+def _tasks(
+    job: TuningJob,
+    gains: bytes,
+    scenarios: Sequence[Mapping[str, Any]],
+    labels: Mapping[str, Any],
+) -> list[RunTask]:
     return make_tasks(
         job.name,
         [job.controller],
@@ -268,11 +330,24 @@ def _tasks(job: TuningJob, gains: bytes, scenarios: Sequence[Mapping[str, Any]],
     )
 
 
-def _fly(client: Any, store: RunStore, job: TuningJob, tasks: Sequence[RunTask], progress: bool, desc: str) -> dict[str, dict[str, Any]]:
+def _fly(
+    client: Any,
+    store: RunStore,
+    job: TuningJob,
+    tasks: Sequence[RunTask],
+    progress: bool,
+    desc: str,
+) -> dict[str, dict[str, Any]]:
     """Rows by run_id: finished ones from the store, the rest flown now (each stored as it finishes)."""
-    have = {r["run_id"]: r for r in store.read().to_pylist() if r["status"] in ("completed", "diverged")}
+    have = {
+        r["run_id"]: r
+        for r in store.read().to_pylist()
+        if r["status"] in ("completed", "diverged")
+    }
     todo = [t for t in {t.run_id: t for t in tasks}.values() if t.run_id not in have]
-    out = run_tasks(client, todo, job_fmu(job), store.append, progress=progress, desc=desc)
+    out = run_tasks(
+        client, todo, job_fmu(job), store.append, progress=progress, desc=desc
+    )
     have.update({r["run_id"]: r for r in out.rows})
     return have
 
@@ -296,7 +371,9 @@ def tune(
     if fmu_bytes is not None:
         _FMU_BYTES[job.fmu_sha256] = fmu_bytes
     if job.fmu_sha256 not in _FMU_BYTES:
-        raise ValueError("tune() needs the FMU's bytes (fmu_bytes=…) the job was loaded with")
+        raise ValueError(
+            "tune() needs the FMU's bytes (fmu_bytes=…) the job was loaded with"
+        )
     d = out / "tuning" / job.name
     store = RunStore(d)
     ckpt = d / "checkpoint.pkl"
@@ -304,22 +381,56 @@ def tune(
     if ckpt.is_file():
         state = pickle.loads(ckpt.read_bytes())
         if state["spec_hash"] != job.spec_hash:
-            raise SpecError(f"{ckpt} was written for a different spec, gains or FMU: delete it (or rename the job) to start over")
+            raise SpecError(
+                f"{ckpt} was written for a different spec, gains or FMU: delete it (or rename the job) to start over"
+            )
         log.info("resuming %s from generation %d", job.name, state["generation"])
     else:
-        state = {"spec_hash": job.spec_hash, "generation": 0, "optimizer": _optimizer(job), "candidates": []}
+        state = {
+            "spec_hash": job.spec_hash,
+            "generation": 0,
+            "optimizer": _optimizer(job),
+            "candidates": [],
+        }
     store.write_json("spec.json", {"file": str(job.path), "document": job.document})
-    store.write_json("hashes.json", {"fmu_sha256": job.fmu_sha256, "gains": {"file": job.gains_name, "sha256": sha256_bytes(job.gains_bytes)}})
-    stop = job.generations if max_generations is None else min(job.generations, max_generations)
+    store.write_json(
+        "hashes.json",
+        {
+            "fmu_sha256": job.fmu_sha256,
+            "gains": {"file": job.gains_name, "sha256": sha256_bytes(job.gains_bytes)},
+        },
+    )
+    stop = (
+        job.generations
+        if max_generations is None
+        else min(job.generations, max_generations)
+    )
     with connect(opts) as client:
         while state["generation"] < stop:
             g = state["generation"]
-            np.random.seed((job.seed * 100_003 + g) % 2**32)  # cma and pymoo draw from numpy's global generator
+            np.random.seed(
+                (job.seed * 100_003 + g) % 2**32
+            )  # cma and pymoo draw from numpy's global generator
             opt = state["optimizer"]
             x = opt.ask()
             gains = [job.codec.to_bytes(xi) for xi in x]
-            per_cand = [_tasks(job, gb, job.tuning, {"set": "tuning", "generation": g, "candidate": i}) for i, gb in enumerate(gains)]
-            rows = _fly(client, store, job, [t for ts in per_cand for t in ts], progress, f"{job.name} gen {g}")
+            per_cand = [
+                _tasks(
+                    job,
+                    gb,
+                    job.tuning,
+                    {"set": "tuning", "generation": g, "candidate": i},
+                )
+                for i, gb in enumerate(gains)
+            ]
+            rows = _fly(
+                client,
+                store,
+                job,
+                [t for ts in per_cand for t in ts],
+                progress,
+                f"{job.name} gen {g}",
+            )
             scores = [score(job, [rows[t.run_id] for t in ts]) for ts in per_cand]
             f = np.array([s["objectives"] for s in scores], dtype=float)
             opt.tell(x, f)
@@ -336,16 +447,33 @@ def tune(
                      min((s["objectives"][0] for s in feas), default=math.nan), len(scores) - len(feas))  # fmt: skip
         cands = state["candidates"]
         best = _best(job, cands)
-        best_bytes = job.codec.to_bytes(best["x"]) if best is not None else job.gains_bytes
+        best_bytes = (
+            job.codec.to_bytes(best["x"]) if best is not None else job.gains_bytes
+        )
         (d / "best_gains.json").write_bytes(best_bytes)
-        start_tasks = _tasks(job, job.gains_bytes, job.validation, {"set": "validation", "candidate": -1})
-        best_tasks = _tasks(job, best_bytes, job.validation, {"set": "validation", "candidate": -2})
-        vrows = _fly(client, store, job, start_tasks + best_tasks, progress, f"{job.name} validation")
+        start_tasks = _tasks(
+            job, job.gains_bytes, job.validation, {"set": "validation", "candidate": -1}
+        )
+        best_tasks = _tasks(
+            job, best_bytes, job.validation, {"set": "validation", "candidate": -2}
+        )
+        vrows = _fly(
+            client,
+            store,
+            job,
+            start_tasks + best_tasks,
+            progress,
+            f"{job.name} validation",
+        )
     validation = {
         "start": score(job, [vrows[t.run_id] for t in start_tasks]),
         "tuned": score(job, [vrows[t.run_id] for t in best_tasks]),
         "per_scenario": [
-            {"scenario": job.validation[i], "start": _brief(vrows[a.run_id], job), "tuned": _brief(vrows[b.run_id], job)}
+            {
+                "scenario": job.validation[i],
+                "start": _brief(vrows[a.run_id], job),
+                "tuned": _brief(vrows[b.run_id], job),
+            }
             for i, (a, b) in enumerate(zip(start_tasks, best_tasks, strict=True))
         ],
     }
@@ -356,7 +484,11 @@ def tune(
 
 
 def _brief(r: Mapping[str, Any], job: TuningJob) -> dict[str, Any]:
-    return {"status": r["status"], **{o: r[o] for o in job.objectives}, "cause": r["cause"]}
+    return {
+        "status": r["status"],
+        **{o: r[o] for o in job.objectives},
+        "cause": r["cause"],
+    }
 
 
 def _best(job: TuningJob, cands: Sequence[Mapping[str, Any]]) -> dict[str, Any] | None:
@@ -371,12 +503,25 @@ def _best(job: TuningJob, cands: Sequence[Mapping[str, Any]]) -> dict[str, Any] 
 
 def pareto(cands: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
     f = np.array([c["objectives"] for c in cands], dtype=float)
-    keep = [not any(np.all(f[j] <= f[i]) and np.any(f[j] < f[i]) for j in range(len(f))) for i in range(len(f))]
+    keep = [
+        not any(np.all(f[j] <= f[i]) and np.any(f[j] < f[i]) for j in range(len(f)))
+        for i in range(len(f))
+    ]
     return [c for c, k in zip(cands, keep, strict=True) if k]
 
 
 def _write_history(d: Path, job: TuningJob, cands: Sequence[Mapping[str, Any]]) -> None:
-    cols: dict[str, list[Any]] = {k: [c[k] for c in cands] for k in ("generation", "candidate", "feasible", "diverged", "message", "gains_sha256")}
+    cols: dict[str, list[Any]] = {
+        k: [c[k] for c in cands]
+        for k in (
+            "generation",
+            "candidate",
+            "feasible",
+            "diverged",
+            "message",
+            "gains_sha256",
+        )
+    }
     for i, o in enumerate(job.objectives):
         cols[o] = [float(c["objectives"][i]) for c in cands]
     cols["x"] = [list(c["x"]) for c in cands]
@@ -395,11 +540,15 @@ def _plots(d: Path, job: TuningJob, cands: Sequence[Mapping[str, Any]]) -> list[
     best, med, infeas = [], [], []
     run_best = math.inf
     for g in gens:
-        fs = [c["objectives"][0] for c in cands if c["generation"] == g and c["feasible"]]
+        fs = [
+            c["objectives"][0] for c in cands if c["generation"] == g and c["feasible"]
+        ]
         run_best = min([run_best, *fs])
         best.append(run_best)
         med.append(float(np.median(fs)) if fs else math.nan)
-        infeas.append(sum(1 for c in cands if c["generation"] == g and not c["feasible"]))
+        infeas.append(
+            sum(1 for c in cands if c["generation"] == g and not c["feasible"])
+        )
     ax.plot(gens, best, "-o", label="best so far")
     ax.plot(gens, med, "--s", label="generation median (feasible)")
     for g, n in zip(gens, infeas, strict=True):
@@ -417,8 +566,20 @@ def _plots(d: Path, job: TuningJob, cands: Sequence[Mapping[str, Any]]) -> list[
         feas = [c for c in cands if c["feasible"]]
         front = pareto(feas) if feas else []
         fig, ax = plt.subplots(figsize=(6, 4))
-        ax.scatter([c["objectives"][0] for c in feas], [c["objectives"][1] for c in feas], s=12, c="0.6", label="feasible")
-        ax.scatter([c["objectives"][0] for c in front], [c["objectives"][1] for c in front], s=25, c="tab:blue", label="Pareto front")
+        ax.scatter(
+            [c["objectives"][0] for c in feas],
+            [c["objectives"][1] for c in feas],
+            s=12,
+            c="0.6",
+            label="feasible",
+        )
+        ax.scatter(
+            [c["objectives"][0] for c in front],
+            [c["objectives"][1] for c in front],
+            s=25,
+            c="tab:blue",
+            label="Pareto front",
+        )
         ax.set_xlabel(job.objectives[0])
         ax.set_ylabel(job.objectives[1])
         ax.legend()
@@ -428,7 +589,15 @@ def _plots(d: Path, job: TuningJob, cands: Sequence[Mapping[str, Any]]) -> list[
         fig.savefig(figs[-1], dpi=110)
         plt.close(fig)
         pq.write_table(
-            pa.table({"x": [list(c["x"]) for c in front], **{o: [c["objectives"][i] for c in front] for i, o in enumerate(job.objectives)}}),
+            pa.table(
+                {
+                    "x": [list(c["x"]) for c in front],
+                    **{
+                        o: [c["objectives"][i] for c in front]
+                        for i, o in enumerate(job.objectives)
+                    },
+                }
+            ),
             d / "pareto_front.parquet",
         )
     return figs
@@ -440,13 +609,17 @@ def _write_summary(d: Path, job: TuningJob, state: Mapping[str, Any], best: Mapp
     infeasible = [c for c in cands if not c["feasible"]]
     lines = [f"# Tuning `{job.name}` ({job.optimizer}, {job.controller})", ""]
     lines.append(f"{state['generation']} generations × {job.population} candidates over {len(job.tuning)} tuning "
-                 f"scenarios; {len(infeasible)} of {len(cands)} candidates refused by the FMU (infeasible).")  # fmt: skip
+                 f"scenarios; {len(infeasible)} of {len(cands)} candidates refused by the FMU "
+                 "(infeasible).")  # fmt: skip
     if infeasible:
-        lines.append(f"First refusal: `{infeasible[0]['message'].splitlines()[0] if infeasible[0]['message'] else ''}`")
+        lines.append(
+            f"First refusal: `{infeasible[0]['message'].splitlines()[0] if infeasible[0]['message'] else ''}`"
+        )
     lines.append("")
     if best is not None:
         lines.append(f"Best (generation {best['generation']}, candidate {best['candidate']}): "
-                     + ", ".join(f"{o} = {v:.4g}" for o, v in zip(job.objectives, best["objectives"], strict=True)))  # fmt: skip
+                     + ", ".join(f"{o} = {v:.4g}"
+                                 for o, v in zip(job.objectives, best["objectives"], strict=True)))  # fmt: skip
     else:
         lines.append("No feasible candidate: best_gains.json = the starting gains.")
     lines += ["", "## Validation (scenarios the tuner never saw)", ""]
@@ -454,11 +627,21 @@ def _write_summary(d: Path, job: TuningJob, state: Mapping[str, Any], best: Mapp
     lines.append("| | " + " | ".join(job.objectives) + " | diverged |")
     lines.append("|---|" + "---|" * (len(job.objectives) + 1))
     for label, v in (("starting gains", s), ("tuned gains", t)):
-        lines.append(f"| {label} | " + " | ".join(f"{x:.4g}" for x in v["objectives"]) + f" | {v['diverged']} |")
+        lines.append(
+            f"| {label} | "
+            + " | ".join(f"{x:.4g}" for x in v["objectives"])
+            + f" | {v['diverged']} |"
+        )
     lines += ["", "| scenario | start | tuned |", "|---|---|---|"]
     for p in validation["per_scenario"]:
         sc = ", ".join(f"{k}={v}" for k, v in p["scenario"].items())
-        fmt = lambda r: f"{r['status']} " + " ".join(f"{o}={r[o]:.4g}" if r[o] is not None else f"{o}=–" for o in job.objectives)  # noqa: E731
+
+        def fmt(r):
+            return f"{r['status']} " + " ".join(
+                f"{o}={r[o]:.4g}" if r[o] is not None else f"{o}=–"
+                for o in job.objectives
+            )
+
         lines.append(f"| {sc} | {fmt(p['start'])} | {fmt(p['tuned'])} |")
     if figs:
         lines += [""] + [f"![{p.stem}]({p.name})" for p in figs]

@@ -56,12 +56,16 @@ def dryden_gusts(
     return out
 
 
-def _first_order(sigma: float, length: float, v: float) -> tuple[list[float], list[float]]:
+def _first_order(
+    sigma: float, length: float, v: float
+) -> tuple[list[float], list[float]]:
     tau = length / v
     return [sigma * math.sqrt(2.0 * length / (math.pi * v))], [tau, 1.0]
 
 
-def _second_order(sigma: float, length: float, v: float) -> tuple[list[float], list[float]]:
+def _second_order(
+    sigma: float, length: float, v: float
+) -> tuple[list[float], list[float]]:
     tau = length / v
     k = sigma * math.sqrt(length / (math.pi * v))
     return [k * math.sqrt(3.0) * tau, k], [tau * tau, 2.0 * tau, 1.0]

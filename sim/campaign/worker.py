@@ -136,7 +136,9 @@ def _gains_path(task: RunTask) -> str:
     if p is None:
         actual = hashlib.sha256(task.gains_bytes).hexdigest()
         if actual != task.gains_sha256:
-            raise ValueError(f"gains bytes hash {actual[:12]}… ≠ {task.gains_sha256[:12]}…")
+            raise ValueError(
+                f"gains bytes hash {actual[:12]}… ≠ {task.gains_sha256[:12]}…"
+            )
         p = _workdir() / f"gains-{task.gains_sha256[:16]}.json"
         p.write_bytes(task.gains_bytes)
         _GAINS[task.gains_sha256] = p
@@ -154,7 +156,10 @@ def _read_csv(path: Path) -> dict[str, NDArray[np.float64]]:
     from pyarrow import csv
 
     table = csv.read_csv(path)
-    return {n: table[n].to_numpy(zero_copy_only=False).astype(float) for n in table.column_names}
+    return {
+        n: table[n].to_numpy(zero_copy_only=False).astype(float)
+        for n in table.column_names
+    }
 
 
 def metrics_row(log: Mapping[str, NDArray[np.float64]]) -> dict[str, float | int]:
@@ -177,7 +182,9 @@ def metrics_row(log: Mapping[str, NDArray[np.float64]]) -> dict[str, float | int
         "c5_margin_min": float(margin.get("min", nan)),  # type: ignore[union-attr]
         "c5_violations": int(margin.get("violations", 0)),  # type: ignore[union-attr]
         "saturated_fraction": float(thrust["saturated_fraction"]),
-        "max_rope_tension": float(np.nanmax(tension)) if np.isfinite(tension).any() else nan,
+        "max_rope_tension": float(np.nanmax(tension))
+        if np.isfinite(tension).any()
+        else nan,
         "t_end": float(m["t_end"]),  # type: ignore[arg-type]
         "steps": int(m["samples"]),  # type: ignore[arg-type]
     }
@@ -224,7 +231,9 @@ def fly(task: RunTask, fmu_bytes: bytes) -> dict[str, Any]:
                 plant_factory=models.build_plant,
                 measure=models.measure,
                 actuate=models.actuate,
-                slave_factory=lambda _p, name: _SharedSlave.from_template(fmu.template, name),
+                slave_factory=lambda _p, name: _SharedSlave.from_template(
+                    fmu.template, name
+                ),
                 fmu_logging="warnings",
             )
             series = result.log.as_dict()

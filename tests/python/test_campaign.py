@@ -13,7 +13,7 @@ import pytest
 
 from sim import cli
 from sim.campaign.cluster import ClusterOptions, local_cluster
-from sim.campaign.store import SCHEMA, read_runs
+from sim.campaign.store import SCHEMA
 from sim.campaign.sweep import prepare, sweep
 from sim.campaign.worker import KILL_ONCE_ENV
 
@@ -36,7 +36,9 @@ ball_mass = [0.0, 0.53]
 @pytest.fixture(scope="module")
 def kill_marker(tmp_path_factory: pytest.TempPathFactory) -> Path:
     marker = tmp_path_factory.mktemp("kill") / "killed"
-    marker.write_text("disarmed")  # a present marker = no kill; a test removes it to arm
+    marker.write_text(
+        "disarmed"
+    )  # a present marker = no kill; a test removes it to arm
     return marker
 
 
@@ -91,7 +93,9 @@ def test_four_runs_then_resume_skips_them(cluster: Any, tmp_path: Path) -> None:
     # the FMU is extracted once per worker process, not once per run
     per_worker: dict[str, int] = {}
     for r in rows:
-        per_worker[r["worker"]] = max(per_worker.get(r["worker"], 0), r["fmu_extractions"])
+        per_worker[r["worker"]] = max(
+            per_worker.get(r["worker"], 0), r["fmu_extractions"]
+        )
     assert set(per_worker.values()) == {1}
     d = tmp_path / "out" / "campaigns" / "four"
     assert (d / "summary.md").read_text().count("funnel beats classical on RMS") == 1
@@ -104,36 +108,51 @@ def test_four_runs_then_resume_skips_them(cluster: Any, tmp_path: Path) -> None:
 
 
 def test_parquet_schema(cluster: Any, tmp_path: Path) -> None:
-    spec = _spec(tmp_path, SPEC.replace("[0.0, 0.53]", "[0.0]").replace('"funnel", "classical"', '"funnel"'), "one")
+    spec = _spec(
+        tmp_path,
+        SPEC.replace("[0.0, 0.53]", "[0.0]").replace(
+            '"funnel", "classical"', '"funnel"'
+        ),
+        "one",
+    )
     _sweep(cluster, spec, tmp_path / "out")
-    parts = list((tmp_path / "out" / "campaigns" / "one" / "runs.parquet").glob("part-*.parquet"))
+    parts = list(
+        (tmp_path / "out" / "campaigns" / "one" / "runs.parquet").glob("part-*.parquet")
+    )
     assert len(parts) == 1
     schema = pq.read_schema(parts[0])
     assert schema.equals(SCHEMA)
     for col in ("run_id", "controller", "status", "rms_e", "max_e", "l2_e", "rms_user_e", "min_H", "c5_margin_min",
-                "saturated_fraction", "max_rope_tension", "cause", "stop_time", "message", "run_wall_time"):  # fmt: skip
+                "saturated_fraction", "max_rope_tension", "cause", "stop_time", "message",
+                "run_wall_time"):  # fmt: skip
         assert col in schema.names
 
 
-def test_killed_worker_task_is_rerun(cluster: Any, kill_marker: Path, tmp_path: Path) -> None:
+def test_killed_worker_task_is_rerun(
+    cluster: Any, kill_marker: Path, tmp_path: Path
+) -> None:
     kill_marker.unlink()  # arm: the first task to start SIGKILLs its worker process
-    res, rows = _sweep(cluster, _spec(tmp_path, name="killed"), tmp_path / "out")
+    _res, rows = _sweep(cluster, _spec(tmp_path, name="killed"), tmp_path / "out")
     assert kill_marker.is_file(), "no worker was killed"
     assert len(rows) == 4 and {r["status"] for r in rows} == {"completed"}
     killed_pid = kill_marker.read_text().strip()
     assert all(not r["worker"].endswith(f":{killed_pid}") for r in rows)
 
 
-def test_raising_run_is_recorded_and_campaign_finishes(cluster: Any, tmp_path: Path) -> None:
+def test_raising_run_is_recorded_and_campaign_finishes(
+    cluster: Any, tmp_path: Path
+) -> None:
     bad = tmp_path / "bad-gains.json"
     bad.write_text('{"controller": "funnel", "funnel": {"eta_max": "not a number"}}')
     text = SPEC + f'\n[gains]\nfunnel = "{bad}"\n'
-    res, rows = _sweep(cluster, _spec(tmp_path, text, "raising"), tmp_path / "out")
+    _res, rows = _sweep(cluster, _spec(tmp_path, text, "raising"), tmp_path / "out")
     assert len(rows) == 4
     funnel = [r for r in rows if r["controller"] == "funnel"]
     assert {r["status"] for r in funnel} == {"error"}
     assert all(r["cause"] == "fmu_refused" and "gains" in r["message"] for r in funnel)
-    assert {r["status"] for r in rows if r["controller"] == "classical"} == {"completed"}
+    assert {r["status"] for r in rows if r["controller"] == "classical"} == {
+        "completed"
+    }
     # an error is retried on resume (it is a software failure, not a result)
     again, _ = _sweep(cluster, _spec(tmp_path, text, "raising"), tmp_path / "out")
     assert again["flown"] == 2
@@ -143,18 +162,41 @@ def test_raising_run_is_recorded_and_campaign_finishes(cluster: Any, tmp_path: P
     ("text", "needles"),
     [
         (SPEC.replace("gust_intensity", "gust_intensty"), ["gust_intensty", "unknown"]),
-        (SPEC.replace("duration = 0.3", "duration = 600.0"), ["duration", "600.0", "[0.01, 60]"]),
-        (SPEC.replace("duration = 0.3", 'duration = "long"'), ["duration", "'long'", "not a number"]),
+        (
+            SPEC.replace("duration = 0.3", "duration = 600.0"),
+            ["duration", "600.0", "[0.01, 60]"],
+        ),
+        (
+            SPEC.replace("duration = 0.3", 'duration = "long"'),
+            ["duration", "'long'", "not a number"],
+        ),
         (SPEC.replace("[0.0, 0.53]", "[0.0, 3.5]"), ["ball_mass", "3.5", "[0, 2] kg"]),
-        (SPEC.replace('"grid"', '"sobol"'), ["design.kind", "sobol", "grid, lhs, random"]),
+        (
+            SPEC.replace('"grid"', '"sobol"'),
+            ["design.kind", "sobol", "grid, lhs, random"],
+        ),
         (SPEC.replace('"classical"', '"pid"'), ["controllers", "pid"]),
         ("colour = 1\n" + SPEC, ["unknown key", "colour"]),
-        (SPEC.replace("noise_position = 0.002", "delay_steps = 1.5"), ["delay_steps", "not an integer"]),
+        (
+            SPEC.replace("noise_position = 0.002", "delay_steps = 1.5"),
+            ["delay_steps", "not an integer"],
+        ),
     ],
 )
-def test_bad_spec_exits_2_before_start(text: str, needles: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_bad_spec_exits_2_before_start(
+    text: str, needles: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     out = tmp_path / "out"
-    code = cli.main(["sweep", str(_spec(tmp_path, text, "bad")), "--out", str(out), "--workers", "2"])
+    code = cli.main(
+        [
+            "sweep",
+            str(_spec(tmp_path, text, "bad")),
+            "--out",
+            str(out),
+            "--workers",
+            "2",
+        ]
+    )
     err = capsys.readouterr().err
     assert code == 2
     for n in needles:

@@ -43,7 +43,9 @@ def _wait_for(path: Path, pattern: str, timeout: float = 60.0) -> str:
         if m:
             return m.group(1)
         time.sleep(0.2)
-    raise TimeoutError(f"{pattern!r} not in {path} after {timeout} s:\n{path.read_text()}")
+    raise TimeoutError(
+        f"{pattern!r} not in {path} after {timeout} s:\n{path.read_text()}"
+    )
 
 
 @pytest.fixture(scope="module")
@@ -80,11 +82,23 @@ def scheduler(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
                 p.kill()
 
 
-def test_sweep_on_a_remote_scheduler_matches_in_process(scheduler: str, tmp_path: Path) -> None:
+def test_sweep_on_a_remote_scheduler_matches_in_process(
+    scheduler: str, tmp_path: Path
+) -> None:
     spec = tmp_path / "remote.toml"
     spec.write_text(SPEC)
     out = tmp_path / "out"
-    code = cli.main(["sweep", str(spec), "--scheduler", scheduler, "--out", str(out), "--no-progress"])
+    code = cli.main(
+        [
+            "sweep",
+            str(spec),
+            "--scheduler",
+            scheduler,
+            "--out",
+            str(out),
+            "--no-progress",
+        ]
+    )
     assert code == 0
     rows = read_runs(out / "campaigns" / "remote" / "runs.parquet").to_pylist()
     assert len(rows) == 2 and {r["status"] for r in rows} == {"completed"}
@@ -99,11 +113,22 @@ def test_sweep_on_a_remote_scheduler_matches_in_process(scheduler: str, tmp_path
             assert here[m] == pytest.approx(r[m], rel=1e-12, abs=1e-12), m
 
 
-def test_tls_options_need_all_three_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_tls_options_need_all_three_files(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     spec = tmp_path / "tls.toml"
     spec.write_text(SPEC)
     ca = tmp_path / "ca.pem"
     ca.write_text("x")
-    code = cli.main(["sweep", str(spec), "--scheduler", "tls://127.0.0.1:1", "--tls-ca-file", str(ca)])
+    code = cli.main(
+        [
+            "sweep",
+            str(spec),
+            "--scheduler",
+            "tls://127.0.0.1:1",
+            "--tls-ca-file",
+            str(ca),
+        ]
+    )
     assert code == 2
     assert "--tls-cert" in capsys.readouterr().err

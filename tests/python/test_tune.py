@@ -34,13 +34,17 @@ def cluster() -> Iterator[Any]:
 
 def _quick(tmp: Path) -> Path:
     text = (REPO / "config" / "tuning" / "quick.toml").read_text()
-    text = text.replace('"config/gains/funnel.json"', f'"{REPO / "config" / "gains" / "funnel.json"}"')
+    text = text.replace(
+        '"config/gains/funnel.json"', f'"{REPO / "config" / "gains" / "funnel.json"}"'
+    )
     p = tmp / "quick.toml"
     p.write_text(text.replace("duration = 0.5", "duration = 0.3"))
     return p
 
 
-def test_quick_tuner_resumes_and_writes_gains_the_fmu_accepts(cluster: Any, tmp_path: Path) -> None:
+def test_quick_tuner_resumes_and_writes_gains_the_fmu_accepts(
+    cluster: Any, tmp_path: Path
+) -> None:
     fmu = FMU.read_bytes()
     job = load_tuning(_quick(tmp_path), fmu)
     opts = ClusterOptions(scheduler=cluster.scheduler_address)
@@ -79,10 +83,16 @@ def test_quick_tuner_resumes_and_writes_gains_the_fmu_accepts(cluster: Any, tmp_
 
 def test_log_cholesky_covers_only_spd_matrices() -> None:
     doc = json.loads((REPO / "config" / "gains" / "funnel.json").read_text())
-    e = make_entry(doc, {"path": "funnel.q_m", "kind": "spd", "range": [0.2, 5.0], "offdiag": 1.0}, "t")
+    e = make_entry(
+        doc,
+        {"path": "funnel.q_m", "kind": "spd", "range": [0.2, 5.0], "offdiag": 1.0},
+        "t",
+    )
     codec = GainsCodec(doc, [e])
     assert codec.dim == 21
-    np.testing.assert_allclose(codec.decode(codec.start())["funnel"]["q_m"], doc["funnel"]["q_m"], atol=1e-12)
+    np.testing.assert_allclose(
+        codec.decode(codec.start())["funnel"]["q_m"], doc["funnel"]["q_m"], atol=1e-12
+    )
     rng = np.random.default_rng(0)
     for _ in range(50):
         x = codec.lower + rng.random(codec.dim) * (codec.upper - codec.lower)
@@ -99,7 +109,9 @@ def test_log_cholesky_covers_only_spd_matrices() -> None:
         ("ball_mass = 0.9", "ball_mass = 9.0", "ball_mass"),
     ],
 )
-def test_bad_tuning_spec_refused(tmp_path: Path, old: str, new: str, needle: str) -> None:
+def test_bad_tuning_spec_refused(
+    tmp_path: Path, old: str, new: str, needle: str
+) -> None:
     p = _quick(tmp_path)
     p.write_text(p.read_text().replace(old, new, 1))
     with pytest.raises(SpecError, match=needle):
