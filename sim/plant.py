@@ -219,7 +219,7 @@ class X8Plant:
         max_motor_thrust: float = 100.0,
         newton_tolerance: float | None = None,
         hold_uav: bool = False,
-        air_velocity: Callable[[float], Sequence[float]] | None = None,
+        air_velocity: Callable[[float], Sequence[float] | np.ndarray] | None = None,
     ) -> None:
         """Build and assemble the model at rest, level, yaw 0, with the tracking marker at its start position.
 
@@ -644,10 +644,11 @@ class X8Plant:
         f = self._force_body
         f[2] = -thrusts.sum()
         if self._kd > 0.0:
-            v = self._v_com
-            if self._air_velocity is not None:
-                v = v - np.asarray(self._air_velocity(self.time), dtype=float)
-            vb = v @ self._rot  # = Rᵀ v
+            if self._air_velocity is None:
+                vb = self._v_com @ self._rot  # = Rᵀ v
+            else:  # air-relative: Rᵀ (v − w)
+                w = np.asarray(self._air_velocity(self.time), dtype=float)
+                vb = (self._v_com - w) @ self._rot
             c = -self._kd * math.sqrt(vb @ vb)
             f[0], f[1] = c * vb[0], c * vb[1]
         self._mbs.SetLoadParameter(self._load_force, "loadVector", f)

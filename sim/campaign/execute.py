@@ -59,7 +59,7 @@ def run_tasks(
     client: Any,
     tasks: Sequence[RunTask],
     fmu_bytes: bytes,
-    on_row: Callable[[dict[str, Any]], None],
+    on_row: Callable[[dict[str, Any]], object],
     *,
     progress: bool = True,
     desc: str = "runs",

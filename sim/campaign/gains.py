@@ -166,11 +166,11 @@ class GainsCodec:
         return np.clip(np.concatenate(parts), self.lower, self.upper)
 
     def decode(self, x: Sequence[float]) -> dict[str, Any]:
-        x = np.asarray(x, dtype=float)
+        v = np.asarray(x, dtype=float)
         doc = copy.deepcopy(self.doc)
         i = 0
         for e in self.entries:
-            _set(doc, e.path, e.decode(x[i : i + e.size]))
+            _set(doc, e.path, e.decode(v[i : i + e.size]))
             i += e.size
         return doc
 

@@ -8,14 +8,17 @@
   controller is not told, and the log keeps what it commanded.
 * Plant: payload, rope and floor from the scenario, the initial position offset moves the whole vehicle (and the
   hanging rope and ball with it), the wind enters the drag law (:mod:`.wind`). The initial *velocity* offset is an
-  impulse over the first communication step (F = m Δv / h on the vehicle and on the ball, the rope's mass split
-  between them), so the state at t = h carries it: exudyn's rope cannot start with a consistent velocity field
-  otherwise.
+  impulse over the first communication step on the vehicle and on the ball (the rope's mass split between them):
+  exudyn's rope cannot start with a consistent velocity field otherwise. Generalized-α (ρ∞ = 0.9) carries the
+  step's algorithmic acceleration into the next one, so a force F held for one step h moved the vehicle by
+  1.5 F h / m, measured (X8 alone and with the ball, to 0.3 %); the force is m Δv / (1.5 h), and the velocity
+  from t = 2h on is Δv (tested).
 """
 
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,6 +28,9 @@ from sim.campaign.wind import air_velocity_function
 from sim.missions import MissionConfig
 from sim.plant import X8Plant
 from sim.vehicle import PayloadParams, VehicleParams
+
+IMPULSE_GAIN = 1.5
+"""Velocity change per F h / m of a force held over one step, measured on this plant (module docstring)."""
 
 
 def _quat_mul(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -87,7 +93,7 @@ class ScenarioModels:
         self.sc = sc
         self.sensor = Sensor(sc)
         self.plant: X8Plant | None = None
-        self._impulse: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        self._impulse: tuple[list[float], list[float]] | None = None
 
     @property
     def measure(self) -> Sensor | None:
@@ -102,13 +108,12 @@ class ScenarioModels:
             sc.offset_e,
             sc.offset_d,
         )
-        vehicle = replace(base, initial_marker_position=tuple(float(x) for x in start))
+        marker = (float(start[0]), float(start[1]), float(start[2]))
+        vehicle = replace(base, initial_marker_position=marker)
         payload = None
         if config.has_payload:
-            payload = replace(
-                PayloadParams(elements=config.rope_elements),
-                **dict(config.payload_overrides),
-            )
+            overrides: dict[str, Any] = dict(config.payload_overrides)
+            payload = replace(PayloadParams(elements=config.rope_elements), **overrides)
         air = air_velocity_function(
             sc.wind,
             sc.gust_intensity,
@@ -130,8 +135,11 @@ class ScenarioModels:
         if dv.any():
             rope = payload.rope_mass / 2 if payload is not None else 0.0
             ball = payload.ball_mass + rope if payload is not None else 0.0
-            h = config.step
-            self._impulse = ((vehicle.mass + rope) * dv / h, ball * dv / h)
+            h = config.step * IMPULSE_GAIN
+            self._impulse = (
+                ((vehicle.mass + rope) * dv / h).tolist(),
+                (ball * dv / h).tolist(),
+            )
         return self.plant
 
     def actuate(self, t: float, thrusts: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -171,8 +171,8 @@ def scenario_from_mapping(
     gets the same noise on any worker (seeds belong to runs, not to workers)."""
     for name, value in values.items():
         _check(name, value, where)
-    clean = {
-        k: (float(v) if FIELDS[k].kind is float else int(v))  # type: ignore[call-overload]
+    clean: dict[str, Any] = {
+        k: (float(v) if FIELDS[k].kind is float else int(v))  # type: ignore[arg-type, call-overload]
         for k, v in values.items()
     }
     try:

@@ -230,10 +230,10 @@ def _figures(
                 rs = [r for r in rows if r["controller"] == c and r["status"] == status]
                 if not rs:
                     continue
-                xs = [_num(r[f"sc.{fx}"]) for r in rs]
-                ys = [_num(r[f"sc.{fy}"]) for r in rs] if fy else [0.0] * len(rs)
+                px = [_num(r[f"sc.{fx}"]) for r in rs]
+                py = [_num(r[f"sc.{fy}"]) for r in rs] if fy else [0.0] * len(rs)
                 ax.scatter(
-                    xs, ys, marker=mk, c=color, label=f"{status} ({len(rs)})", s=30
+                    px, py, marker=mk, c=color, label=f"{status} ({len(rs)})", s=30
                 )
             ax.set_title(c)
             ax.set_xlabel(fx)

@@ -169,7 +169,7 @@ def metrics_row(log: Mapping[str, NDArray[np.float64]]) -> dict[str, float | int
     nan = float("nan")
     if len(log.get("time", ())) == 0:
         return {}
-    m = run_metrics(log)
+    m: Any = run_metrics(log)
     err, user, thrust = m["error"], m["user_error"], m["thrust"]  # type: ignore[index]
     margin = m.get("funnel_margin") or {}
     tension = np.asarray(log.get("plant.rope.tension", [nan]), dtype=float)

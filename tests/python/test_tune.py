@@ -116,3 +116,44 @@ def test_bad_tuning_spec_refused(
     p.write_text(p.read_text().replace(old, new, 1))
     with pytest.raises(SpecError, match=needle):
         load_tuning(p, FMU.read_bytes())
+
+
+def test_nsga2_ask_tell_survives_a_checkpoint_round_trip() -> None:
+    import pickle
+
+    from sim.campaign.tune import _Nsga2, pareto, score
+
+    text = (REPO / "config" / "tuning" / "funnel-robust.toml").read_text()
+    job = load_tuning_text(text)
+    opt = _Nsga2(job)
+    x = opt.ask()
+    assert x.shape == (job.population, job.codec.dim)
+    assert np.all(x >= job.codec.lower) and np.all(x <= job.codec.upper)
+    f = np.random.default_rng(1).random((job.population, 2))
+    opt.tell(x, f)
+    again = pickle.loads(pickle.dumps(opt))
+    assert again.ask().shape == x.shape
+    front = pareto([{"objectives": list(fi)} for fi in f])
+    assert 1 <= len(front) <= job.population
+    refused = {
+        "status": "error",
+        "message": "eta_max must be > delta1 + delta3",
+        "rms_e": None,
+        "max_e": None,
+    }
+    s = score(job, [refused])
+    assert not s["feasible"] and s["objectives"] == [job.infeasible_penalty] * 2
+
+
+def load_tuning_text(text: str) -> Any:
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "job.toml"
+        p.write_text(
+            text.replace(
+                '"config/gains/funnel.json"',
+                f'"{REPO / "config" / "gains" / "funnel.json"}"',
+            )
+        )
+        return load_tuning(p, FMU.read_bytes())

@@ -1,0 +1,97 @@
+"""The scenario's physical models on their own: Dryden gust variance, wind through the drag law, sensor delay and
+noise, the motor fault, the velocity impulse, and field validation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim.campaign.hooks import ScenarioModels, Sensor
+from sim.campaign.scenario import Scenario, ScenarioError, scenario_from_mapping
+from sim.campaign.wind import dryden_gusts
+from sim.plant import X8Plant
+from sim.vehicle import VehicleParams
+
+
+def test_dryden_gusts_have_the_requested_rms_and_are_seeded() -> None:
+    g = dryden_gusts(200_000, 0.005, 1.5, 3.0, 1.0, seed=5)
+    # low altitude: σ_u = σ_v = 1.5, σ_w = σ_u (0.177 + 0.000823 h)^0.4 at h = 10 ft
+    expected = np.array([1.5, 1.5, 1.5 * (0.177 + 0.00823) ** 0.4])
+    np.testing.assert_allclose(g.std(axis=0), expected, rtol=0.2)
+    np.testing.assert_array_equal(
+        g, dryden_gusts(200_000, 0.005, 1.5, 3.0, 1.0, seed=5)
+    )
+    assert not np.array_equal(g, dryden_gusts(200_000, 0.005, 1.5, 3.0, 1.0, seed=6))
+
+
+def test_wind_pushes_a_hovering_vehicle_downwind() -> None:
+    hover = [VehicleParams().weight / 8] * 8
+    drift = {}
+    for wind in (None, 5.0):
+        air = None if wind is None else (lambda _t, w=wind: (w, 0.0, 0.0))
+        plant = X8Plant(air_velocity=air)
+        for _ in range(100):
+            s = plant.step(hover)
+        drift[wind] = float(s.velocity[0])
+    assert abs(drift[None]) < 1e-6
+    assert drift[5.0] > 0.05  # drag on the air-relative velocity pushes north
+
+
+def test_sensor_delay_and_noise() -> None:
+    sc = Scenario(delay_steps=2, noise_position=0.1)
+    s = Sensor(sc)
+    meas = [np.full(13, float(k)) for k in range(5)]
+    out = [s(0.005 * k, m) for k, m in enumerate(meas)]
+    np.testing.assert_allclose(
+        out[4][3:], meas[2][3:]
+    )  # velocity etc. delayed 2 steps, no noise
+    np.testing.assert_allclose(
+        out[0][3:], meas[0][3:]
+    )  # before n steps: the first measurement
+    assert 0.0 < np.abs(out[4][:3] - meas[2][:3]).max() < 1.0
+    again = Sensor(sc)
+    np.testing.assert_array_equal(again(0.0, meas[0]), out[0])  # seeded
+
+
+def test_motor_fault_scales_one_motor_from_its_time() -> None:
+    m = ScenarioModels(
+        Scenario(motor_fault_index=3, motor_fault_efficiency=0.25, motor_fault_time=1.0)
+    )
+    t = np.full(8, 4.0)
+    np.testing.assert_array_equal(m.actuate(0.5, t), t)
+    after = m.actuate(1.0, t)
+    assert after[2] == 1.0 and np.all(np.delete(after, 2) == 4.0)
+    assert np.all(t == 4.0)  # the commanded vector is not modified
+
+
+@pytest.mark.parametrize("ball_mass", [0.0, 0.53])
+def test_velocity_offset_is_reached_after_the_first_steps(ball_mass: float) -> None:
+    sc = Scenario(ball_mass=ball_mass, offset_vn=0.5)
+    m = ScenarioModels(sc)
+    plant = m.build_plant(sc.mission_config("funnel"))
+    hover = np.full(8, (VehicleParams().weight + 9.80665 * ball_mass) / 8)
+    v = []
+    for k in range(6):
+        v.append(float(plant.step(m.actuate(0.005 * k, hover)).velocity[0]))
+    np.testing.assert_allclose(v[1:], 0.5, rtol=0.02)
+
+
+@pytest.mark.parametrize(
+    ("values", "needle"),
+    [
+        ({"ball_mas": 1.0}, "unknown scenario field 'ball_mas'"),
+        (
+            {"ball_mass": 2.5},
+            "ball_mass = 2.5 is out of range; allowed float in [0, 2] kg",
+        ),
+        ({"delay_steps": 1.5}, "delay_steps = 1.5 is not an integer"),
+        ({"wind_n": True}, "wind_n = True is not a number"),
+        ({"duration": 0.01, "step": 0.02}, "shorter than step"),
+    ],
+)
+def test_bad_fields_name_field_value_and_range(
+    values: dict[str, object], needle: str
+) -> None:
+    with pytest.raises(ScenarioError) as exc:
+        scenario_from_mapping(values)
+    assert needle in str(exc.value)
