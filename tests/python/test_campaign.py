@@ -3,6 +3,7 @@ raising run, the Parquet schema; bad specs refused before anything starts (exit 
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Iterator
 from pathlib import Path
@@ -13,7 +14,7 @@ import pytest
 
 from sim import cli
 from sim.campaign.cluster import ClusterOptions, local_cluster
-from sim.campaign.store import SCHEMA
+from sim.campaign.store import SCHEMA, read_runs
 from sim.campaign.sweep import prepare, sweep
 from sim.campaign.worker import KILL_ONCE_ENV
 
@@ -107,18 +108,32 @@ def test_four_runs_then_resume_skips_them(cluster: Any, tmp_path: Path) -> None:
     assert sorted(r["run_id"] for r in rows2) == sorted(r["run_id"] for r in rows)
 
 
-def test_parquet_schema(cluster: Any, tmp_path: Path) -> None:
-    spec = _spec(
-        tmp_path,
-        SPEC.replace("[0.0, 0.53]", "[0.0]").replace(
-            '"funnel", "classical"', '"funnel"'
-        ),
-        "one",
+def test_parquet_schema_json_spec_and_series(cluster: Any, tmp_path: Path) -> None:
+    spec = tmp_path / "one.json"
+    spec.write_text(
+        json.dumps(
+            {
+                "controllers": ["funnel"],
+                "base": {"duration": 0.2, "ball_mass": 0.0},
+                "design": {
+                    "kind": "random",
+                    "samples": 1,
+                    "seed": 2,
+                    "fields": {"wind_n": [0.0, 3.0]},
+                },
+            }
+        )
     )
-    _sweep(cluster, spec, tmp_path / "out")
-    parts = list(
-        (tmp_path / "out" / "campaigns" / "one" / "runs.parquet").glob("part-*.parquet")
+    campaign, store, fmu = prepare(spec, FMU, tmp_path / "out", keep_series=True)
+    sweep(
+        campaign,
+        store,
+        fmu,
+        ClusterOptions(scheduler=cluster.scheduler_address),
+        progress=False,
+        figures=False,
     )
+    parts = list(store.parts.glob("part-*.parquet"))
     assert len(parts) == 1
     schema = pq.read_schema(parts[0])
     assert schema.equals(SCHEMA)
@@ -126,6 +141,10 @@ def test_parquet_schema(cluster: Any, tmp_path: Path) -> None:
                 "saturated_fraction", "max_rope_tension", "cause", "stop_time", "message",
                 "run_wall_time"):  # fmt: skip
         assert col in schema.names
+    row = read_runs(store.parts).to_pylist()[0]
+    assert 0.0 <= row["sc.wind_n"] <= 3.0
+    series = pq.read_table(store.series / f"{row['run_id']}.parquet")
+    assert series.num_rows == 40 and "error.norm" in series.column_names
 
 
 def test_killed_worker_task_is_rerun(
