@@ -131,7 +131,7 @@ def build_parser() -> argparse.ArgumentParser:
         "3 (run) the run diverged.",
     )
     sub = parser.add_subparsers(
-        dest="command", metavar="{run,all,report,sweep,tune}", required=True
+        dest="command", metavar="{run,all,report}", required=True
     )
     run = sub.add_parser(
         "run",

@@ -95,3 +95,24 @@ def test_bad_fields_name_field_value_and_range(
     with pytest.raises(ScenarioError) as exc:
         scenario_from_mapping(values)
     assert needle in str(exc.value)
+
+
+@pytest.mark.parametrize("command", ["sweep", "tune"])
+def test_help_of_campaign_commands(
+    command: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from sim import cli
+
+    with pytest.raises(SystemExit) as exc:
+        cli.main([command, "--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    for option in (
+        "--workers",
+        "--scheduler",
+        "--tls-ca-file",
+        "--tls-cert",
+        "--tls-key",
+        "--out",
+    ):
+        assert option in out
