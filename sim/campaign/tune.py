@@ -457,15 +457,20 @@ def tune(
         best_tasks = _tasks(
             job, best_bytes, job.validation, {"set": "validation", "candidate": -2}
         )
+        # the starting gains on the tuning set too, so that "best" has a reference on the scenarios it was tuned on
+        start_tuning = _tasks(
+            job, job.gains_bytes, job.tuning, {"set": "tuning", "candidate": -1}
+        )
         vrows = _fly(
             client,
             store,
             job,
-            start_tasks + best_tasks,
+            start_tasks + best_tasks + start_tuning,
             progress,
             f"{job.name} validation",
         )
     validation = {
+        "start_on_tuning_set": score(job, [vrows[t.run_id] for t in start_tuning]),
         "start": score(job, [vrows[t.run_id] for t in start_tasks]),
         "tuned": score(job, [vrows[t.run_id] for t in best_tasks]),
         "per_scenario": [
@@ -622,6 +627,15 @@ def _write_summary(d: Path, job: TuningJob, state: Mapping[str, Any], best: Mapp
                                  for o, v in zip(job.objectives, best["objectives"], strict=True)))  # fmt: skip
     else:
         lines.append("No feasible candidate: best_gains.json = the starting gains.")
+    ref = validation["start_on_tuning_set"]
+    lines.append(
+        "Starting gains on the same tuning set: "
+        + ", ".join(
+            f"{o} = {v:.4g}"
+            for o, v in zip(job.objectives, ref["objectives"], strict=True)
+        )
+        + f" ({ref['diverged']} diverged)."
+    )
     lines += ["", "## Validation (scenarios the tuner never saw)", ""]
     s, t = validation["start"], validation["tuned"]
     lines.append("| | " + " | ".join(job.objectives) + " | diverged |")
