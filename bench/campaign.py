@@ -23,7 +23,8 @@ OVERHEAD_MAX = 0.05
 def _tasks(fmu_sha: str, runs: int, duration: float) -> list[Any]:
     from sim.campaign.spec import make_tasks
 
-    masses = [0.2 + 0.8 * i / max(1, runs - 1) for i in range(runs)]
+    # near the reference ball (0.53 kg), where every run flies the whole horizon, so runs cost about the same
+    masses = [0.4 + 0.25 * i / max(1, runs - 1) for i in range(runs)]
     scenarios = [
         ({"duration": duration, "ball_mass": m}, {"point": i})
         for i, m in enumerate(masses)
@@ -52,10 +53,12 @@ def _one(fmu: bytes, n_workers: int, runs: int, duration: float) -> dict[str, An
         client.close()
         cluster.close()
     rows = out.rows
-    bad = [r for r in rows if r["status"] != "completed"]
+    bad = [
+        r for r in rows if r["status"] == "error"
+    ]  # a diverged run is a flown run; an error is not
     if bad:
         raise RuntimeError(
-            f"{len(bad)} bench runs did not complete: {bad[0]['cause']} {bad[0]['message'][:200]}"
+            f"{len(bad)} bench runs failed: {bad[0]['cause']} {bad[0]['message'][:200]}"
         )
     over = [
         (r["task_wall_time"] - r["run_wall_time"]) / r["task_wall_time"] for r in rows
@@ -73,6 +76,9 @@ def _one(fmu: bytes, n_workers: int, runs: int, duration: float) -> dict[str, An
         },
         "worker_utilisation": busy / (n_workers * out.wall_time),
         "run_wall_s": {"median": statistics.median(r["run_wall_time"] for r in rows)},
+        "statuses": {
+            st: sum(r["status"] == st for r in rows) for st in ("completed", "diverged")
+        },
     }
 
 
@@ -92,7 +98,7 @@ def campaign_figures(
             "runs": runs,
             "controller": "funnel",
             "duration_s": duration,
-            "ball_mass": "0.2–1.0 kg",
+            "ball_mass": "0.4–0.65 kg",
         },
         "one_worker": one,
         "two_workers": two,
