@@ -2,6 +2,9 @@
 
 Figures (``campaign`` in build/bench.json): runs per minute on each, the speed-up (target ≥ 1.8× on 2 cores) and
 the per-task overhead, (task wall time − the run's own wall time) / task wall time, in the task (target ≤ 5 %).
+Beside them, what explains a missed speed-up: worker utilisation (busy task time / (workers × wall); ≈ 1 means
+Dask kept every worker busy) and each task's CPU share (process CPU time / wall time; < 1 means the worker waited
+for a core that other processes held).
 Each worker first flies one 0.05-s run, so process start, imports and the per-process FMU extraction are not
 counted as campaign throughput (they are reported as ``warmup_s``). Other processes on the machine inflate and
 scatter every figure: the load averages are recorded beside them.
@@ -75,6 +78,11 @@ def _one(fmu: bytes, n_workers: int, runs: int, duration: float) -> dict[str, An
             "max": max(over),
         },
         "worker_utilisation": busy / (n_workers * out.wall_time),
+        "task_cpu_s": {"median": statistics.median(r["task_cpu_time"] for r in rows)},
+        # CPU time / wall time of a task: < 1 when the worker process waits for a core (other load)
+        "cpu_share_of_task": statistics.median(
+            r["task_cpu_time"] / r["task_wall_time"] for r in rows
+        ),
         "run_wall_s": {"median": statistics.median(r["run_wall_time"] for r in rows)},
         "statuses": {
             st: sum(r["status"] == st for r in rows) for st in ("completed", "diverged")

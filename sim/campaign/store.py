@@ -61,6 +61,7 @@ SCHEMA = pa.schema(
         ("steps", _I),
         ("run_wall_time", _F),
         ("task_wall_time", _F),
+        ("task_cpu_time", _F),
         ("worker", _S),
         ("fmu_extractions", _I),
         ("finished_at", _F),

@@ -198,6 +198,7 @@ def fly(task: RunTask, fmu_bytes: bytes) -> dict[str, Any]:
     from sim.report import SOFTWARE_CAUSES
 
     t0 = time.perf_counter()
+    c0 = time.process_time()
     _maybe_kill_self()
     row: dict[str, Any] = {
         "run_id": task.run_id,
@@ -266,6 +267,7 @@ def fly(task: RunTask, fmu_bytes: bytes) -> dict[str, Any]:
         shutil.rmtree(out, ignore_errors=True)
     row["fmu_extractions"] = STATS["fmu_extractions"]
     row["task_wall_time"] = time.perf_counter() - t0
+    row["task_cpu_time"] = time.process_time() - c0
     if task.keep_series and series is not None:
         row["_series"] = series
     return row
