@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import contextlib
 import os
+import signal
+import threading
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -65,15 +67,23 @@ def local_cluster(n_workers: int | None = None, dashboard: bool = False):  # typ
     from distributed import LocalCluster
 
     n = n_workers or os.cpu_count() or 1
-    return LocalCluster(
-        n_workers=n,
-        threads_per_worker=1,
-        processes=True,
-        host=LOOPBACK,
-        scheduler_port=0,
-        dashboard_address=f"{LOOPBACK}:0" if dashboard else None,
-        silence_logs=40,  # ERROR: a killed worker is reported by the campaign, not by a page of tracebacks
-    )
+    # Ctrl-C in a terminal reaches the whole process group: worker processes started while SIGINT is ignored
+    # inherit that, so only the client sees it and stops the campaign in order (cancel, keep rows, close).
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        return LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            host=LOOPBACK,
+            scheduler_port=0,
+            dashboard_address=f"{LOOPBACK}:0" if dashboard else None,
+            silence_logs=40,  # ERROR: a killed worker is reported by the campaign, not by a page of tracebacks
+        )
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous)
 
 
 @contextlib.contextmanager
