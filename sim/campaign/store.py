@@ -56,6 +56,7 @@ SCHEMA = pa.schema(
         ("c5_margin_min", _F),
         ("c5_violations", _I),
         ("saturated_fraction", _F),
+        ("saturated_fraction_after_transient", _F),
         ("max_rope_tension", _F),
         ("t_end", _F),
         ("steps", _I),

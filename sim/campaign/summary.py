@@ -80,6 +80,9 @@ def comparisons(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
             "diverged": sum(r["status"] == "diverged" for r in rs),
             "error": sum(r["status"] == "error" for r in rs),
             "c4_in_band": sum(_num(r["saturated_fraction"]) == 0.0 for r in ok),
+            "c4_in_band_after_transient": sum(
+                _num(r.get("saturated_fraction_after_transient")) == 0.0 for r in ok
+            ),
             "median_rms_e": float(np.nanmedian([_num(r["rms_e"]) for r in ok]))
             if ok
             else math.nan,
@@ -131,13 +134,15 @@ def _markdown(
     lines.append("")
     lines.append(
         "| controller | runs | completed | diverged | error | C4 (requested thrust in band) "
-        "| median RMS ‖e‖ | median max ‖e‖ |"
+        "| C4 after the transient | median RMS ‖e‖ | median max ‖e‖ |"
     )
-    lines.append("|---|---|---|---|---|---|---|---|")
+    lines.append("|---|---|---|---|---|---|---|---|---|")
     for c, s in comp["per_controller"].items():
         lines.append(
             f"| {c} | {s['runs']} | {s['completed']} | {s['diverged']} | {s['error']} | "
-            f"{_pct(s['c4_in_band'], s['completed'])} | {s['median_rms_e']:.4g} | {s['median_max_e']:.4g} |"
+            f"{_pct(s['c4_in_band'], s['completed'])} "
+            f"| {_pct(s['c4_in_band_after_transient'], s['completed'])} "
+            f"| {s['median_rms_e']:.4g} | {s['median_max_e']:.4g} |"
         )
     bad = [r for r in rows if r["status"] != "completed"]
     if bad:

@@ -182,6 +182,9 @@ def metrics_row(log: Mapping[str, NDArray[np.float64]]) -> dict[str, float | int
         "c5_margin_min": float(margin.get("min", nan)),  # type: ignore[union-attr]
         "c5_violations": int(margin.get("violations", 0)),  # type: ignore[union-attr]
         "saturated_fraction": float(thrust["saturated_fraction"]),
+        "saturated_fraction_after_transient": float(
+            thrust["after_transient"]["saturated_fraction"]
+        ),
         "max_rope_tension": float(np.nanmax(tension))
         if np.isfinite(tension).any()
         else nan,
