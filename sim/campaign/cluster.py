@@ -1,14 +1,16 @@
 """Where tasks run: a LocalCluster on loopback, or an existing Dask scheduler (optionally over TLS).
 
 **Security.** A Dask scheduler unpickles and runs whatever task it is sent, and so does every worker. The local
-cluster therefore binds scheduler, workers and (if asked for) the dashboard to 127.0.0.1 only, never to all
-interfaces. A remote cluster should be reached over TLS (``--tls-ca-file``, ``--tls-cert``, ``--tls-key``:
-:class:`distributed.security.Security` with encryption required), or through an SSH tunnel.
+cluster therefore binds scheduler, nannies, workers and their HTTP endpoints (the dashboard among them, on a free port
+with ``--dashboard``) to 127.0.0.1 only, never to all interfaces. A remote cluster should be reached over TLS
+(``--tls-ca-file``, ``--tls-cert``, ``--tls-key``: :class:`distributed.security.Security` with encryption
+required), or through an SSH tunnel.
 """
 
 from __future__ import annotations
 
 import contextlib
+import logging
 import os
 import signal
 import threading
@@ -17,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 LOOPBACK = "127.0.0.1"
+log = logging.getLogger("sim.campaign")
 
 
 @dataclass(frozen=True)
@@ -99,6 +102,8 @@ def connect(opts: ClusterOptions) -> Iterator[object]:
             client.close()
         return
     cluster = local_cluster(opts.workers, opts.dashboard)
+    if opts.dashboard:
+        log.warning("dashboard: %s", cluster.dashboard_link)
     client = Client(cluster)
     try:
         yield client

@@ -35,8 +35,9 @@ from numpy.typing import NDArray
 from sim.fmu_slave import FmuError, FmuSlave
 
 KILL_ONCE_ENV = "SIM_CAMPAIGN_KILL_ONCE"
-"""Fault injection for the tests: a path; the first task that finds it absent creates it and SIGKILLs its own
-worker process (what a node failure looks like to Dask)."""
+"""Fault injection for the tests: a path; the first run that finds it absent creates it and SIGKILLs its own
+worker process 0.1 s into the flight (what a node failure mid-run looks like to Dask)."""
+KILL_AT = 0.1
 
 STATS: dict[str, int] = {"fmu_extractions": 0, "fmu_reuses": 0}
 
@@ -152,6 +153,18 @@ def _maybe_kill_self() -> None:
         os.kill(os.getpid(), signal.SIGKILL)
 
 
+def _with_fault_injection(actuate: Any) -> Any:
+    if not os.environ.get(KILL_ONCE_ENV):
+        return actuate
+
+    def hooked(t: float, thrusts: NDArray[np.float64]) -> NDArray[np.float64]:
+        if t >= KILL_AT:
+            _maybe_kill_self()
+        return actuate(t, thrusts)  # type: ignore[no-any-return]
+
+    return hooked
+
+
 def _read_csv(path: Path) -> dict[str, NDArray[np.float64]]:
     from pyarrow import csv
 
@@ -202,7 +215,6 @@ def fly(task: RunTask, fmu_bytes: bytes) -> dict[str, Any]:
 
     t0 = time.perf_counter()
     c0 = time.process_time()
-    _maybe_kill_self()
     row: dict[str, Any] = {
         "run_id": task.run_id,
         "campaign": task.campaign,
@@ -234,7 +246,7 @@ def fly(task: RunTask, fmu_bytes: bytes) -> dict[str, Any]:
                 progress=False,
                 plant_factory=models.build_plant,
                 measure=models.measure,
-                actuate=models.actuate,
+                actuate=_with_fault_injection(models.actuate),
                 slave_factory=lambda _p, name: _SharedSlave.from_template(
                     fmu.template, name
                 ),

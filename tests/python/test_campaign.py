@@ -77,6 +77,18 @@ def test_local_cluster_listens_on_loopback_only(cluster: Any) -> None:
     assert len(workers) == 2
     assert all(a.startswith("tcp://127.0.0.1:") for a in workers)
     assert all(w["nthreads"] == 1 for w in workers.values())
+    # every socket the cluster listens on (scheduler, its HTTP endpoints, nannies, workers) is on loopback
+    import psutil
+
+    procs = [psutil.Process(), *psutil.Process().children(recursive=True)]
+    listening = [
+        c.laddr.ip
+        for p in procs
+        for c in p.net_connections(kind="inet")
+        if c.status == psutil.CONN_LISTEN
+    ]
+    assert len(listening) >= 5
+    assert set(listening) == {"127.0.0.1"}, listening
 
 
 def test_four_runs_then_resume_skips_them(cluster: Any, tmp_path: Path) -> None:
