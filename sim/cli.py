@@ -170,6 +170,9 @@ def build_parser() -> argparse.ArgumentParser:
     from sim.system_args import add_system_parser  # issue 13: the SSP in FMI engines
 
     add_system_parser(sub)
+    from sim.campaign.cli import register as register_campaigns
+
+    register_campaigns(sub, _add_common)
     return parser
 
 
@@ -253,6 +256,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     _configure_logging(args.verbose)
+    if hasattr(args, "campaign_main"):  # sweep, tune (sim.campaign.cli)
+        return int(args.campaign_main(args))
     if args.command == "report":
         return _report(args.out)
     if args.command == "system":

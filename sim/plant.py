@@ -214,6 +214,7 @@ class X8Plant:
         max_motor_thrust: float = 100.0,
         newton_tolerance: float | None = None,
         hold_uav: bool = False,
+        air_velocity: Callable[[float], Sequence[float] | np.ndarray] | None = None,
     ) -> None:
         """Build and assemble the model at rest, level, yaw 0, with the tracking marker at its start position.
 
@@ -233,6 +234,9 @@ class X8Plant:
           (the reference rope from 20 elements on) 1e-8 lies below the round-off floor of the residual: Newton
           stalls and the step fails at any step size (module docstring). 1e-6 moves a flight by < 3 µm.
         hold_uav: clamp the UAV to the ground (all 6 DOF) to study the payload alone; a test and diagnostic aid.
+        air_velocity: wind, t (s) → NED air velocity (m/s), read at the start of each step; the drag law then acts on
+          the air-relative velocity v − w (a vehicle at rest in a wind is pushed along with it). None: still air.
+          Only the vehicle sees the wind (the plant has no drag on the ball or the rope).
         """
         if not (isinstance(step, float | int) and math.isfinite(step) and step > 0.0):
             raise ValueError(f"step must be a finite number > 0 s, got {step!r}")
@@ -279,6 +283,7 @@ class X8Plant:
         self._kd = vehicle.drag_coefficient
         self._rot: list[float] = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
         self._v_com: list[float] = [0.0, 0.0, 0.0]
+        self._air_velocity = air_velocity
 
         self._build(spectral_radius, float(newton_tolerance), hold_uav)
         self._state = self._read_state(check=False)
@@ -634,6 +639,9 @@ class X8Plant:
         fx = fy = 0.0
         if self._kd > 0.0:
             (vx, vy, vz), r = self._v_com, self._rot
+            if self._air_velocity is not None:  # air-relative: v − w
+                wx, wy, wz = (float(c) for c in self._air_velocity(self.time))
+                vx, vy, vz = vx - wx, vy - wy, vz - wz
             # v_b = Rᵀ v (R is row-major body → NED)
             bx = r[0] * vx + r[3] * vy + r[6] * vz
             by = r[1] * vx + r[4] * vy + r[7] * vz
