@@ -28,7 +28,6 @@ PHASES: tuple[str, ...] = (
     "fmpy",
     "plant",
     "missions",
-    "missions_other_loop",
     "profile",
     "campaign",
 )
@@ -377,23 +376,6 @@ def main(argv: list[str] | None = None) -> int:
         if pairs.ratios:
             doc["mission_over_bare_plant"] = Summary.of(pairs.ratios).median
 
-    def missions_other_loop() -> None:
-        """The same runs on the master's other plant loop (`--plant-loop`), for comparison; no target."""
-        from bench.missions import default_plant_loop, mission_figures
-
-        loop = other_loop(default_plant_loop())
-        figures = mission_figures(
-            require_fmu(args.fmu),
-            work / f"runs-{loop}-loop",
-            max(1, min(3, s.mission_repetitions)),
-            s.mission_duration,
-            plant_loop=loop,
-        )
-        doc["missions_other_loop"] = {
-            "plant_loop": loop,
-            "runs": {k: v.as_dict() for k, v in figures.items()},
-        }
-
     def profile() -> None:
         from bench.profile import profile_run
 
@@ -429,7 +411,6 @@ def main(argv: list[str] | None = None) -> int:
     phase("fmpy", fmpy)
     phase("plant", plant)
     phase("missions", missions)
-    phase("missions_other_loop", missions_other_loop)
     phase("profile", profile)
     phase("campaign", campaign)
     doc["total_seconds"] = round(time.perf_counter() - t_all, 1)

@@ -8,7 +8,6 @@ calls, in the plant, and in logging (per-step log rows plus the CSV write). Repe
 
 from __future__ import annotations
 
-import inspect
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -17,7 +16,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from bench.stats import Summary
-from sim.master import SimulationDiverged, run_mission
+from sim.master import PLANT_DRIVER, SimulationDiverged, run_mission
 from sim.runs import PAPER_RUNS, RunConfig, parse_run_id
 
 RUN_IDS: tuple[str, ...] = tuple(f"{c}/{k}" for c, k in PAPER_RUNS)
@@ -81,8 +80,8 @@ class MissionFigures:
 
 
 def default_plant_loop() -> str:
-    """The loop ``run_mission`` (and so ``make sim``) uses when not told otherwise."""
-    return str(inspect.signature(run_mission).parameters["plant_loop"].default)
+    """The plant driver of ``run_mission`` (and so of ``make sim``)."""
+    return PLANT_DRIVER
 
 
 def config_of(run_id: str, duration: float | None = None) -> RunConfig:
@@ -93,17 +92,9 @@ def config_of(run_id: str, duration: float | None = None) -> RunConfig:
     return RunConfig(condition=condition, controller=controller, duration=duration)
 
 
-def time_run(
-    config: RunConfig, fmu: Path, out_dir: Path, plant_loop: str | None = None
-) -> Sample:
+def time_run(config: RunConfig, fmu: Path, out_dir: Path) -> Sample:
     cpu0 = time.process_time()
-    result = run_mission(
-        config,
-        fmu_path=fmu,
-        out_dir=out_dir,
-        progress=False,
-        plant_loop=plant_loop or default_plant_loop(),
-    )
+    result = run_mission(config, fmu_path=fmu, out_dir=out_dir, progress=False)
     cpu = time.process_time() - cpu0
     t = result.timers
     simulated = float(result.metadata["simulated_time"])  # type: ignore[arg-type]
@@ -123,7 +114,6 @@ def mission_figures(
     repetitions: int = 3,
     duration: float | None = None,
     runs: Sequence[str] = RUN_IDS,
-    plant_loop: str | None = None,
     on_sample: Callable[[str, Sample], None] | None = None,
 ) -> dict[str, MissionFigures]:
     """``repetitions`` timed flights of each run; a diverged flight is recorded as such, never timed."""
@@ -132,7 +122,7 @@ def mission_figures(
     for _, run_id in tqdm(todo, desc="missions", unit="run"):
         config = config_of(run_id, duration)
         try:
-            sample = time_run(config, fmu, out_dir, plant_loop)
+            sample = time_run(config, fmu, out_dir)
         except SimulationDiverged as exc:
             figures[run_id].diverged.append(str(exc))
             continue

@@ -236,19 +236,6 @@ def rows(doc: Mapping[str, Any], checks: Sequence[Check]) -> list[Row]:
                 replay["mission_over_bare_plant_cpu"],
             )
         )
-    # Informative only: the targets are checked on the master's default loop, the one `make sim` flies.
-    other = doc.get("missions_other_loop") or {}
-    loop = other.get("plant_loop", "other")
-    for run_id in REQUIRED["missions"]:
-        m = (other.get("runs") or {}).get(run_id) or {}
-        if "rtf" in m:
-            out.append(
-                _summary_row(f"{run_id} RTF (--plant-loop {loop})", "×", m["rtf"])
-            )
-        if m.get("diverged"):
-            out.append(
-                Row(f"{run_id} (--plant-loop {loop}) DIVERGED", "", None, None, None)
-            )
     return out
 
 

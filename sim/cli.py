@@ -94,13 +94,6 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
         help="plant solver steps per communication step, thrust held (default 1)",
     )
     p.add_argument(
-        "--plant-loop",
-        choices=("step", "run"),
-        default="run",
-        help="'run' (default): exudyn owns the loop and calls the master back each step (≈ 1.8× faster); "
-        "'step': the master steps the plant; same results",
-    )
-    p.add_argument(
         "--fmu",
         type=Path,
         default=Path("build/FunnelMRAC.fmu"),
@@ -210,7 +203,6 @@ def _fly(args: argparse.Namespace, config: RunConfig) -> int:
             fmu_path=args.fmu,
             out_dir=args.out,
             progress=not args.no_progress,
-            plant_loop=args.plant_loop,
             fmu_logging="all" if args.verbose else "warnings",
         )
     except SimulationDiverged as exc:

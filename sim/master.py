@@ -163,6 +163,8 @@ class RunResult:
         return self.record.diverged
 
 
+PLANT_DRIVER = "run"
+"""How the master drives the plant: ``X8Plant.run`` with a per-step callback (recorded in each run's JSON)."""
 PlantFactory = Callable[[RunConfig], X8Plant]
 SignalHook = Callable[[float, NDArray[np.float64]], NDArray[np.float64]]
 """(t_k, vector) → the vector to use instead; must not keep or modify its argument."""
@@ -283,7 +285,6 @@ def run_mission(
     out_dir: Path | str = "results",
     progress: bool = True,
     plant_factory: PlantFactory = build_plant,
-    plant_loop: str = "run",
     fmu_logging: str = "warnings",
     measure: SignalHook | None = None,
     actuate: SignalHook | None = None,
@@ -291,9 +292,10 @@ def run_mission(
 ) -> RunResult:
     """Fly one run and write ``<out_dir>/<condition>/<controller>.csv`` and ``.json``.
 
-    plant_loop: "run" (``plant.run`` owns the loop and calls the master back before every step: exudyn keeps its
-    Jacobian, ≈ 1.8× cheaper in the plant) or "step" (the master calls ``plant.step`` each tick). Both give the
-    same run (positions to ≈ 1e-9 m, rope tension to ≈ 3e-4 N).
+    The plant is driven by ``plant.run`` (the product's one plant driver, :data:`PLANT_DRIVER`): exudyn owns the
+    loop and calls the master back before every step, keeping its Jacobian between steps. ``plant.step`` is the
+    per-step API for masters that must own the loop (the plant FMU, sim/plant_fmu); flying the SSP with
+    ``python -m sim system --engine fmpy-gs`` reproduces this master through it (tests/python/test_system.py).
     fmu_logging: "warnings" (the FMU's errors and warnings reach Python logging), "all" (every category it
     declares, for debugging) or "off" (loggingOn = false: FMI then forbids the FMU to call the logger at all).
     measure: sensor model, applied to the 13 FMU inputs (INPUT_NAMES order) at every step; the log keeps the true
@@ -301,8 +303,6 @@ def run_mission(
       efficiency k delivering k·T); the log keeps what the controller commanded.
     Raises :class:`SimulationDiverged` (after writing the partial log) or :class:`sim.fmu_slave.FmuNotFoundError`.
     """
-    if plant_loop not in ("step", "run"):
-        raise ValueError(f"plant_loop must be 'step' or 'run', got {plant_loop!r}")
     if fmu_logging not in FMU_LOG_CATEGORIES:
         raise ValueError(
             f"fmu_logging must be one of {', '.join(FMU_LOG_CATEGORIES)}, got {fmu_logging!r}"
@@ -406,21 +406,13 @@ def run_mission(
             return thrusts
 
         try:
-            if plant_loop == "step":
-                state = state0
-                for _ in range(n):
-                    thrusts = tick(state)
-                    t0 = pc()
-                    state = plant.step(thrusts)
-                    timers.plant += pc() - t0
-            else:
-                t0 = pc()
-                fmu_before, log_before = timers.fmu, timers.logging
-                try:
-                    plant.run(n, tick)
-                finally:
-                    inside = (timers.fmu - fmu_before) + (timers.logging - log_before)
-                    timers.plant += pc() - t0 - inside
+            t0 = pc()
+            fmu_before, log_before = timers.fmu, timers.logging
+            try:
+                plant.run(n, tick)
+            finally:
+                inside = (timers.fmu - fmu_before) + (timers.logging - log_before)
+                timers.plant += pc() - t0 - inside
         except PlantDivergence as exc:
             divergence = Divergence(float(exc.time), str(exc.cause), str(exc))
         except _Stop as exc:
@@ -447,7 +439,7 @@ def run_mission(
         simulated_time=steps_done * h,
         divergence=divergence,
         initial_thrust=initial_thrust,
-        plant_loop=plant_loop,
+        plant_loop=PLANT_DRIVER,
         csv=str(csv_path),
         columns=len(runlog.columns),
         wall_time=timers.as_dict(),

@@ -54,10 +54,8 @@ def fmu() -> Path:
     return FMU
 
 
-def _fly(fmu: Path, out: Path, config: RunConfig, plant_loop: str = "run") -> RunResult:
-    return run_mission(
-        config, fmu_path=fmu, out_dir=out, progress=False, plant_loop=plant_loop
-    )
+def _fly(fmu: Path, out: Path, config: RunConfig) -> RunResult:
+    return run_mission(config, fmu_path=fmu, out_dir=out, progress=False)
 
 
 def _csv(path: Path) -> dict[str, np.ndarray]:
@@ -126,36 +124,14 @@ def test_two_seconds_of_the_mission(
     assert len(meta["initial_thrust"]) == 8
 
 
-def test_both_plant_loops_give_the_same_run(fmu: Path, tmp_path: Path) -> None:
-    a = run_mission(
-        RunConfig("offnominal", "funnel", duration=0.5),
-        fmu_path=fmu,
-        out_dir=tmp_path / "step",
-        progress=False,
-        plant_loop="step",
-    )
-    b = run_mission(
-        RunConfig("offnominal", "funnel", duration=0.5),
-        fmu_path=fmu,
-        out_dir=tmp_path / "run",
-        progress=False,
-        plant_loop="run",
-    )
-    pa, pb = a.log.as_dict(), b.log.as_dict()
-    for name in ("plant.pos.z", "plant.ball.x", "motor.thrust[1]", "error.norm"):
-        np.testing.assert_allclose(pa[name], pb[name], atol=1e-7, err_msg=name)
-
-
-@pytest.mark.parametrize("plant_loop", ["run", "step"])
 def test_error_bound_stops_the_run_naming_time_and_cause(
-    fmu: Path, tmp_path: Path, plant_loop: str
+    fmu: Path, tmp_path: Path
 ) -> None:
     with pytest.raises(SimulationDiverged) as exc:
         _fly(
             fmu,
             tmp_path,
             RunConfig("nominal", "funnel", duration=1.0, max_error_norm=0.05),
-            plant_loop,
         )
     err = exc.value
     assert err.cause == "error_bound"
@@ -172,24 +148,20 @@ def test_error_bound_stops_the_run_naming_time_and_cause(
     assert meta["divergence"]["time"] == err.time
 
 
-@pytest.mark.parametrize("plant_loop", ["run", "step"])
-def test_plant_divergence_keeps_the_partial_log(
-    fmu: Path, tmp_path: Path, plant_loop: str
-) -> None:
+def test_plant_divergence_keeps_the_partial_log(fmu: Path, tmp_path: Path) -> None:
     # The hanging ball strains the reference rope by ≈ 2e-5; a bound of 1e-7 is crossed at the first step.
     with pytest.raises(SimulationDiverged) as exc:
         _fly(
             fmu,
             tmp_path,
             RunConfig("offnominal", "classical", duration=1.0, max_rope_strain=1e-7),
-            plant_loop,
         )
     err = exc.value
     assert err.cause == "rope_overstretch"
     assert "diverged at t =" in str(err) and "strain" in str(err)
     assert err.csv_path is not None and _csv(err.csv_path)["time"].size >= 1
     meta = json.loads(err.csv_path.with_suffix(".json").read_text())
-    assert meta["diverged"] is True and meta["plant_loop"] == plant_loop
+    assert meta["diverged"] is True and meta["plant_loop"] == "run"
 
 
 def test_a_bad_fmu_parameter_is_refused_with_its_name(
