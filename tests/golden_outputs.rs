@@ -5,7 +5,6 @@
 //! numbers on purpose re-blesses the file (`FUNNEL_MRAC_BLESS=1 cargo test --test golden_outputs`) and says
 //! by how much the flights moved: `FUNNEL_MRAC_TRACE_DIR=dir` writes each run's per-tick thrusts and λ_sat
 //! so two builds can be compared.
-mod support;
 
 use std::collections::BTreeMap;
 use std::io::Write;

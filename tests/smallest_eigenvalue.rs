@@ -1,7 +1,6 @@
 //! λ_sat's warm-started smallest eigenvalue against nalgebra's full symmetric eigen-solve: random symmetric
 //! matrices (warm starts good, poor and absent; repeated and clustered smallest eigenvalues) and the λ_sat
 //! matrices of recorded funnel flights, each tick warm-started from the last as the controller does.
-mod support;
 
 use funnel_mrac::controller::ReferenceInput;
 use funnel_mrac::funnel::FunnelConstraint;

@@ -1,6 +1,5 @@
 //! A controller tick allocates nothing (funnel with λ_sat's warm start and its fall-back, classical,
 //! baseline): the FMU's doStep and a hardware loop can rely on it.
-mod support;
 
 use funnel_mrac::controller::ReferenceInput;
 use funnel_mrac::{Controller, ControllerKind, Gains, Mission, DEFAULT_MISSION};
