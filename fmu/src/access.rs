@@ -1,7 +1,6 @@
 //! fmi2Get*/fmi2Set* on the model: value-reference lookup, the per-variable set rules and the dispatch
 //! from each variable's role to the value it stands for.
-use funnel_mrac::controller::StepOutput;
-
+use crate::flat::{first_non_finite, flatten, real_slots, RealSlot};
 use crate::logging::{Failure, FmiResult, Status};
 use crate::machine::MachineState;
 use crate::model::{Model, ModelData};
@@ -101,14 +100,32 @@ impl Model {
     }
 
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> FmiResult {
-        self.get_all("fmi2GetReal", BaseType::Real, vrs, values, |m, var| {
-            Ok(match var.role {
-                Role::Input(input) => m.data.inputs.get(input),
-                Role::Gain(g) => m.data.parameters.gain(g).value,
-                Role::Output(o) => real_output(m.output_source("fmi2GetReal")?, o),
-                _ => unreachable!("only Real roles pass the type check"),
-            })
-        })
+        const F: &str = "fmi2GetReal";
+        let slots = real_slots();
+        let slot = |vr: u32| slots.get(vr as usize).copied().unwrap_or(RealSlot::NotReal);
+        let mut wants_output = false;
+        for vr in vrs {
+            match slot(*vr) {
+                // Not a Real: the lookup says why.
+                RealSlot::NotReal => Self::lookup(F, *vr, BaseType::Real).map(|_| ())?,
+                RealSlot::Output(_) => wants_output = true,
+                RealSlot::Input(_) | RealSlot::Gain(_) => {}
+            }
+        }
+        if wants_output {
+            self.flat_outputs(F)?;
+        }
+        let (inputs, gains) = (&self.data.inputs.0, &self.data.parameters.gains);
+        let flat = self.flat.as_ref();
+        for (vr, value) in vrs.iter().zip(values.iter_mut()) {
+            *value = match slot(*vr) {
+                RealSlot::Input(i) => inputs[i],
+                RealSlot::Gain(g) => gains[g].value,
+                RealSlot::Output(o) => flat.expect("computed above")[o],
+                RealSlot::NotReal => unreachable!("refused above"),
+            };
+        }
+        Ok(Status::Ok)
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> FmiResult {
@@ -134,7 +151,7 @@ impl Model {
                 Role::Input(input) => {
                     m.data.inputs.0[input.slot()] = value;
                     if m.data.machine == MachineState::InitializationMode {
-                        m.data.output = None;
+                        m.clear_output();
                     }
                 }
                 Role::Gain(g) => {
@@ -245,61 +262,6 @@ impl Model {
     }
 }
 
-fn real_output(out: &StepOutput, o: Output) -> f64 {
-    let d = &out.diagnostics;
-    match o {
-        Output::MotorThrust(m) => out.motor_thrust[m.0],
-        Output::MotorRequested(m) => out.motor_requested[m.0],
-        Output::MotorCommand(m) => out.motor_command[m.0],
-        Output::Thrust => out.thrust,
-        Output::Moment(a) => out.moment[a as usize],
-        Output::RefPos(a) => d.x_ref[a as usize],
-        Output::RefVel(a) => d.x_ref[3 + a as usize],
-        Output::UserPos(a) => d.user.pos[a as usize],
-        Output::UserVel(a) => d.user.vel[a as usize],
-        Output::UserYaw => d.user.yaw,
-        Output::ErrorNorm => d.error_norm,
-        Output::UserErrorNorm => d.user_error_norm,
-        Output::WeightedError => d.weighted_error,
-        Output::Diameter => d.diameter,
-        Output::Eta => d.eta,
-        Output::Constraint => d.constraint,
-        Output::Xi => d.xi,
-        Output::LambdaSat => d.lambda_sat,
-        Output::NormKx => d.outer_gain_norms.kx,
-        Output::NormKr => d.outer_gain_norms.kr,
-        Output::NormTheta => d.outer_gain_norms.theta,
-        Output::EtaCase => unreachable!("funnel.case is an Integer"),
-    }
-}
-
-/// The order a tick computes its outputs in: reference, errors, funnel, adaptive gains, control, motors.
-fn chain_rank(o: Output) -> u8 {
-    use Output::*;
-    match o {
-        RefPos(_) | RefVel(_) | UserPos(_) | UserVel(_) | UserYaw => 0,
-        ErrorNorm | UserErrorNorm => 1,
-        WeightedError | Diameter | Eta | Constraint | Xi | LambdaSat | EtaCase => 2,
-        NormKx | NormKr | NormTheta => 3,
-        Thrust | Moment(_) => 4,
-        MotorRequested(_) | MotorThrust(_) | MotorCommand(_) => 5,
-    }
-}
-
-/// The first non-finite Real output of a tick, in the order the tick computes them (no allocation: it runs
-/// every tick).
-pub fn first_non_finite(out: &StepOutput) -> Option<(&'static str, f64)> {
-    (0..=5).find_map(|rank| {
-        vars::variables().iter().find_map(|v| match v.role {
-            Role::Output(o) if v.ty == VarType::Real && chain_rank(o) == rank => {
-                let x = real_output(out, o);
-                (!x.is_finite()).then_some((v.name.as_str(), x))
-            }
-            _ => None,
-        })
-    })
-}
-
 /// A restored state is checked like the inputs it carries: finite times, every Real input finite and
 /// within its declared range, known enumeration values and finite outputs. (The controller state's own
 /// invariants are the core's to check.)
@@ -340,7 +302,11 @@ pub fn validate_restored(data: &ModelData) -> FmiResult<()> {
             p.controller.value, p.reference
         ));
     }
-    if let Some((name, x)) = data.output.as_ref().and_then(first_non_finite) {
+    if let Some((name, x)) = data
+        .output
+        .as_ref()
+        .and_then(|out| first_non_finite(&flatten(out)))
+    {
         return fail(format!("output `{name}` = {x}"));
     }
     Ok(())

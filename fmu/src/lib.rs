@@ -3,8 +3,8 @@
 //!
 //! * [`table`], [`vars`]: the variable table (data) and its vocabulary; it drives get/set, the
 //!   modelDescription, the docs and the GUID;
-//! * [`model`], [`access`], [`values`]: one instance as safe Rust (state machine, stepping, get/set,
-//!   snapshots; the stored values);
+//! * [`model`], [`access`], [`values`], [`flat`]: one instance as safe Rust (state machine, stepping,
+//!   get/set, snapshots; the stored values; the flat Real buffers);
 //! * [`resources`]: resource location, gains and mission files, core errors in the FMU's terms;
 //! * [`logging`]: fmi2Status, failures and the category-filtered logger;
 //! * [`ffi`], [`abi`]: the 34 exported `fmi2*` functions and their C side, the only places with `unsafe`;
@@ -17,6 +17,7 @@ pub mod abi;
 pub mod access;
 pub mod docs;
 pub mod ffi;
+pub mod flat;
 pub mod logging;
 pub mod machine;
 pub mod model;

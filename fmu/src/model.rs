@@ -10,7 +10,8 @@ use funnel_mrac::{Controller, ControllerKind, Gains, Mission, ReferenceInput};
 use serde::{Deserialize, Serialize};
 use strum::VariantArray;
 
-use crate::access::{first_non_finite, validate_restored};
+use crate::access::validate_restored;
+use crate::flat::{first_non_finite, flatten, FlatOutputs};
 use crate::logging::{Failure, FmiResult, Logger, Status};
 use crate::machine::{allowed, Func, MachineState};
 use crate::resources::{config_failure, step_failure, Resources};
@@ -79,6 +80,8 @@ pub struct Model {
     pub logger: Logger,
     pub data: ModelData,
     controller: Option<Controller>,
+    /// `data.output` flattened for fmi2GetReal; `Some` exactly when `data.output` is.
+    pub(crate) flat: Option<FlatOutputs>,
 }
 
 impl Model {
@@ -89,6 +92,7 @@ impl Model {
             logger,
             data: ModelData::default(),
             controller: None,
+            flat: None,
         }
     }
 
@@ -176,6 +180,7 @@ impl Model {
     pub fn reset(&mut self) -> FmiResult {
         self.data = ModelData::default();
         self.controller = None;
+        self.flat = None;
         self.logger.event("reset to the instantiated state");
         Ok(Status::Ok)
     }
@@ -275,12 +280,14 @@ impl Model {
                 DEFAULT_STEP_SIZE,
             )
             .map_err(|e| step_failure("initial outputs", &e))?;
-        if let Some((name, x)) = first_non_finite(&output) {
+        let flat = flatten(&output);
+        if let Some((name, x)) = first_non_finite(&flat) {
             return Err(Failure::error(format!(
                 "initial outputs: the first tick computes a non-finite `{name}` ({x}) from the inputs set"
             )));
         }
         self.data.output = Some(output);
+        self.flat = Some(flat);
         Ok(())
     }
 
@@ -340,28 +347,33 @@ impl Model {
             .take()
             .expect("stepComplete implies a configured controller");
         let saved = controller.state().clone();
-        let (output_before, warned_before) = (self.data.output, self.data.constraint_warned);
+        let before = (self.data.output, self.flat, self.data.constraint_warned);
         let mut status = Status::Ok;
         for tick in 0..ticks {
             // A refused step has no side effects: state, outputs and the warning latch are as before it.
             let failure = match controller.step(&measurement, &reference, dt) {
-                Ok(output) => first_non_finite(&output).map(|(name, x)| {
-                    let t = tc + tick as f64 * dt;
-                    Failure::error(format!(
-                        "fmi2DoStep: the tick at t = {t} s computes a non-finite `{name}` ({x}); the step is refused \
-                         and the outputs keep their last finite values (are the inputs far outside any flight?)"
-                    ))
-                })
-                .or_else(|| {
-                    self.data.output = Some(output);
-                    None
-                }),
+                Ok(output) => {
+                    let flat = flatten(&output);
+                    first_non_finite(&flat)
+                        .map(|(name, x)| {
+                            let t = tc + tick as f64 * dt;
+                            Failure::error(format!(
+                                "fmi2DoStep: the tick at t = {t} s computes a non-finite `{name}` ({x}); the step \
+                                 is refused and the outputs keep their last finite values (are the inputs far \
+                                 outside any flight?)"
+                            ))
+                        })
+                        .or_else(|| {
+                            (self.data.output, self.flat) = (Some(output), Some(flat));
+                            None
+                        })
+                }
                 Err(e) => Some(step_failure("fmi2DoStep", &e)),
             };
             if let Some(failure) = failure {
                 controller.set_state(saved);
                 self.controller = Some(controller);
-                (self.data.output, self.data.constraint_warned) = (output_before, warned_before);
+                (self.data.output, self.flat, self.data.constraint_warned) = before;
                 return Err(failure);
             }
             status = status.max(self.check_constraint());
@@ -376,7 +388,18 @@ impl Model {
     pub(crate) fn invalidate_configuration(&mut self) {
         self.controller = None;
         self.data.configuration = None;
-        self.data.output = None;
+        self.clear_output();
+    }
+
+    /// The inputs changed in initialization mode: the outputs are recomputed when next read.
+    pub(crate) fn clear_output(&mut self) {
+        (self.data.output, self.flat) = (None, None);
+    }
+
+    /// The Real outputs, flat; in initialization mode they are computed on demand.
+    pub(crate) fn flat_outputs(&mut self, function: &str) -> FmiResult<&FlatOutputs> {
+        self.output_source(function)?;
+        Ok(self.flat.as_ref().expect("set with data.output"))
     }
 
     /// Outputs need a computed tick; in initialization mode it is computed on demand.
@@ -428,6 +451,7 @@ impl Model {
                 ))
             }
         };
+        self.flat = data.output.as_ref().map(flatten);
         self.data = data;
         self.controller = controller;
         self.logger.event(&format!(
