@@ -7,8 +7,8 @@ use funnel_mrac::controller::StepOutput;
 
 use crate::vars::{self, Output, Role, VarType};
 
-/// Number of Real outputs (every output but `funnel.case`).
-pub const N_REAL_OUTPUTS: usize = 51;
+/// Number of Real outputs (every output but the Integer `funnel.case`).
+pub const N_REAL_OUTPUTS: usize = 52;
 
 /// A tick's Real outputs, in table order.
 pub type FlatOutputs = [f64; N_REAL_OUTPUTS];
