@@ -1,6 +1,6 @@
 //! fmi2Get*/fmi2Set* on the model: value-reference lookup, the per-variable set rules and the dispatch
 //! from each variable's role to the value it stands for.
-use crate::flat::{first_non_finite, flatten, real_slots, RealSlot};
+use crate::flat::{first_non_finite, flatten, input_range, real_slots, RealSlot, N_REAL_OUTPUTS};
 use crate::logging::{Failure, FmiResult, Status};
 use crate::machine::MachineState;
 use crate::model::{Model, ModelData};
@@ -102,33 +102,64 @@ impl Model {
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> FmiResult {
         const F: &str = "fmi2GetReal";
         let slots = real_slots();
-        let slot = |vr: u32| slots.get(vr as usize).copied().unwrap_or(RealSlot::NotReal);
-        let mut wants_output = false;
-        for vr in vrs {
-            match slot(*vr) {
-                // Not a Real: the lookup says why.
-                RealSlot::NotReal => Self::lookup(F, *vr, BaseType::Real).map(|_| ())?,
-                RealSlot::Output(_) => wants_output = true,
-                RealSlot::Input(_) | RealSlot::Gain(_) => {}
-            }
-        }
-        if wants_output {
+        let slot = |vr: &u32| slots.get(*vr as usize).copied().unwrap_or(RealSlot::NotReal);
+        if self.flat.is_none() && vrs.iter().any(|vr| matches!(slot(vr), RealSlot::Output(_))) {
             self.flat_outputs(F)?;
         }
         let (inputs, gains) = (&self.data.inputs.0, &self.data.parameters.gains);
-        let flat = self.flat.as_ref();
+        // Without outputs computed, no output was asked for (checked above).
+        let flat = self.flat.as_ref().unwrap_or(&[0.0; N_REAL_OUTPUTS]);
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            *value = match slot(*vr) {
-                RealSlot::Input(i) => inputs[i],
-                RealSlot::Gain(g) => gains[g].value,
-                RealSlot::Output(o) => flat.expect("computed above")[o],
-                RealSlot::NotReal => unreachable!("refused above"),
+            *value = match slot(vr) {
+                RealSlot::Input(i) => inputs[i as usize],
+                RealSlot::Gain(g) => gains[g as usize].value,
+                RealSlot::Output(o) => flat[o as usize],
+                RealSlot::NotReal => return Err(Self::not_real(F, *vr)),
             };
         }
         Ok(Status::Ok)
     }
 
+    fn not_real(function: &str, vr: u32) -> Failure {
+        Self::lookup(function, vr, BaseType::Real)
+            .err()
+            .expect("a value reference without a Real slot fails the lookup")
+    }
+
+    /// The every-tick case, inputs only, without per-variable dispatch; anything else takes the general
+    /// path (which also words the errors).
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> FmiResult {
+        let slots = real_slots();
+        let settable = matches!(
+            self.data.machine,
+            MachineState::Instantiated | MachineState::InitializationMode | MachineState::StepComplete
+        );
+        let fast = settable
+            && vrs
+                .iter()
+                .zip(values)
+                .all(|(vr, x)| match slots.get(*vr as usize) {
+                    Some(RealSlot::Input(i)) => {
+                        let (lo, hi) = input_range(*i as usize);
+                        x.is_finite() && lo <= *x && *x <= hi
+                    }
+                    _ => false,
+                });
+        if !fast {
+            return self.set_real_general(vrs, values);
+        }
+        for (vr, x) in vrs.iter().zip(values) {
+            if let Some(RealSlot::Input(i)) = slots.get(*vr as usize) {
+                self.data.inputs.0[*i as usize] = *x;
+            }
+        }
+        if self.data.machine == MachineState::InitializationMode && !vrs.is_empty() {
+            self.clear_output();
+        }
+        Ok(Status::Ok)
+    }
+
+    fn set_real_general(&mut self, vrs: &[u32], values: &[f64]) -> FmiResult {
         let finite = |var: &Var, value: f64| match (value.is_finite(), var.range) {
             (false, _) => Err(Failure::error(format!(
                 "fmi2SetReal: `{}` = {value} rejected: the value must be finite; nothing was stored",

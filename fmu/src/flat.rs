@@ -5,6 +5,7 @@ use std::sync::OnceLock;
 
 use funnel_mrac::controller::StepOutput;
 
+use crate::values::N_INPUTS;
 use crate::vars::{self, Output, Role, VarType};
 
 /// Number of Real outputs (every output but the Integer `funnel.case`).
@@ -13,15 +14,15 @@ pub const N_REAL_OUTPUTS: usize = 52;
 /// A tick's Real outputs, in table order.
 pub type FlatOutputs = [f64; N_REAL_OUTPUTS];
 
-/// What a value reference stands for in the Real value space.
+/// What a value reference stands for in the Real value space (two bytes, so the table stays in cache).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RealSlot {
     /// Index into `InputValues`.
-    Input(usize),
+    Input(u8),
     /// Index into `Parameters::gains`.
-    Gain(usize),
+    Gain(u8),
     /// Index into [`FlatOutputs`].
-    Output(usize),
+    Output(u8),
     /// Not a Real variable (or no variable): the caller reports why.
     NotReal,
 }
@@ -30,26 +31,37 @@ struct Layout {
     slots: Vec<RealSlot>,
     /// The Real outputs in flat order, with their table names.
     outputs: Vec<(Output, &'static str)>,
+    /// Declared `(min, max)` of each Real input by slot; unbounded where none is declared.
+    input_ranges: [(f64, f64); N_INPUTS],
 }
 
 fn layout() -> &'static Layout {
     static LAYOUT: OnceLock<Layout> = OnceLock::new();
     LAYOUT.get_or_init(|| {
         let mut outputs = Vec::new();
+        let mut input_ranges = [(f64::NEG_INFINITY, f64::INFINITY); N_INPUTS];
+        let index = |i: usize| u8::try_from(i).expect("fewer than 256 Real variables of a kind");
         let slots = vars::variables()
             .iter()
             .map(|v| match v.role {
-                Role::Input(input) => RealSlot::Input(input.slot()),
-                Role::Gain(g) => RealSlot::Gain(g as usize),
+                Role::Input(input) => {
+                    input_ranges[input.slot()] = v.range.unwrap_or(input_ranges[input.slot()]);
+                    RealSlot::Input(index(input.slot()))
+                }
+                Role::Gain(g) => RealSlot::Gain(index(g as usize)),
                 Role::Output(o) if v.ty == VarType::Real => {
                     outputs.push((o, v.name.as_str()));
-                    RealSlot::Output(outputs.len() - 1)
+                    RealSlot::Output(index(outputs.len() - 1))
                 }
                 _ => RealSlot::NotReal,
             })
             .collect();
         assert_eq!(outputs.len(), N_REAL_OUTPUTS, "N_REAL_OUTPUTS matches the table");
-        Layout { slots, outputs }
+        Layout {
+            slots,
+            outputs,
+            input_ranges,
+        }
     })
 }
 
@@ -58,12 +70,53 @@ pub fn real_slots() -> &'static [RealSlot] {
     &layout().slots
 }
 
-/// One tick's Real outputs in table order (no allocation: it runs every tick).
+/// Declared `(min, max)` of the Real input in slot `i`.
+pub fn input_range(i: usize) -> (f64, f64) {
+    layout().input_ranges[i]
+}
+
+/// One tick's Real outputs in table order. The copies follow the table's output rows; [`real_output`]
+/// says what each row reads, and debug builds (every test) check the two agree on each tick.
 pub fn flatten(out: &StepOutput) -> FlatOutputs {
+    let d = &out.diagnostics;
+    let n = &d.outer_gain_norms;
+    let scalars = [
+        d.user.yaw,
+        d.error_norm,
+        d.user_error_norm,
+        d.weighted_error,
+        d.diameter,
+        d.eta,
+        d.constraint,
+        d.xi,
+        d.lambda_sat,
+        n.kx,
+        n.kr,
+        n.theta,
+    ];
+    let parts: [&[f64]; 9] = [
+        &out.motor_thrust,
+        &out.motor_requested,
+        &out.motor_command,
+        &[out.thrust],
+        out.moment.as_slice(),
+        d.x_ref.as_slice(),
+        d.user.pos.as_slice(),
+        d.user.vel.as_slice(),
+        &scalars,
+    ];
     let mut flat = [0.0; N_REAL_OUTPUTS];
-    for (x, (o, _)) in flat.iter_mut().zip(&layout().outputs) {
-        *x = real_output(out, *o);
+    let mut at = 0;
+    for part in parts {
+        flat[at..at + part.len()].copy_from_slice(part);
+        at += part.len();
     }
+    debug_assert!(
+        at == N_REAL_OUTPUTS
+            && (flat.iter().zip(&layout().outputs))
+                .all(|(x, (o, _))| x.to_bits() == real_output(out, *o).to_bits()),
+        "flatten follows the table's output rows"
+    );
     flat
 }
 
@@ -111,7 +164,8 @@ fn chain_rank(o: Output) -> u8 {
 /// The first non-finite output, in the order the tick computes them, so that the message names the
 /// cause rather than what it spread to.
 pub fn first_non_finite(flat: &FlatOutputs) -> Option<(&'static str, f64)> {
-    if flat.iter().all(|x| x.is_finite()) {
+    // x·0 is NaN exactly for a non-finite x: one branch for the whole buffer on the every-tick path.
+    if !flat.iter().map(|x| x * 0.0).sum::<f64>().is_nan() {
         return None;
     }
     let outputs = &layout().outputs;
