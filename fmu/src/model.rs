@@ -342,43 +342,44 @@ impl Model {
         let reference = self.reference_input();
         let ticks = sub_ticks(h);
         let dt = h / ticks as f64;
-        let mut controller = self
-            .controller
-            .take()
-            .expect("stepComplete implies a configured controller");
-        let saved = controller.state().clone();
-        let before = (self.data.output, self.flat, self.data.constraint_warned);
+        const CONFIGURED: &str = "stepComplete implies a configured controller";
+        // A refused step has no side effects: state, outputs and the warning latch are as before it. A
+        // one-tick step commits nothing before its checks pass; only longer ones need a copy to roll back to.
+        let rollback = (ticks > 1).then(|| {
+            let state = self.controller.as_ref().expect(CONFIGURED).state().clone();
+            (state, self.data.output, self.flat, self.data.constraint_warned)
+        });
         let mut status = Status::Ok;
         for tick in 0..ticks {
-            // A refused step has no side effects: state, outputs and the warning latch are as before it.
-            let failure = match controller.step(&measurement, &reference, dt) {
-                Ok(output) => {
+            let controller = self.controller.as_mut().expect(CONFIGURED);
+            let failure = match controller.evaluate(&measurement, &reference, dt) {
+                Ok((output, next)) => {
                     let flat = flatten(&output);
-                    first_non_finite(&flat)
-                        .map(|(name, x)| {
-                            let t = tc + tick as f64 * dt;
-                            Failure::error(format!(
-                                "fmi2DoStep: the tick at t = {t} s computes a non-finite `{name}` ({x}); the step \
-                                 is refused and the outputs keep their last finite values (are the inputs far \
-                                 outside any flight?)"
-                            ))
-                        })
-                        .or_else(|| {
-                            (self.data.output, self.flat) = (Some(output), Some(flat));
-                            None
-                        })
+                    let failure = first_non_finite(&flat).map(|(name, x)| {
+                        let t = tc + tick as f64 * dt;
+                        Failure::error(format!(
+                            "fmi2DoStep: the tick at t = {t} s computes a non-finite `{name}` ({x}); the step \
+                             is refused and the outputs keep their last finite values (are the inputs far \
+                             outside any flight?)"
+                        ))
+                    });
+                    if failure.is_none() {
+                        controller.set_state(next);
+                        (self.data.output, self.flat) = (Some(output), Some(flat));
+                    }
+                    failure
                 }
                 Err(e) => Some(step_failure("fmi2DoStep", &e)),
             };
             if let Some(failure) = failure {
-                controller.set_state(saved);
-                self.controller = Some(controller);
-                (self.data.output, self.flat, self.data.constraint_warned) = before;
+                if let Some((state, output, flat, warned)) = rollback {
+                    self.controller.as_mut().expect(CONFIGURED).set_state(state);
+                    (self.data.output, self.flat, self.data.constraint_warned) = (output, flat, warned);
+                }
                 return Err(failure);
             }
             status = status.max(self.check_constraint());
         }
-        self.controller = Some(controller);
         // Adopting the master's clock keeps the time-match check free of accumulated rounding.
         self.data.time = tc + h;
         Ok(status)
