@@ -122,8 +122,7 @@ impl Model {
 
     fn not_real(function: &str, vr: u32) -> Failure {
         Self::lookup(function, vr, BaseType::Real)
-            .err()
-            .expect("a value reference without a Real slot fails the lookup")
+            .expect_err("a value reference without a Real slot fails the lookup")
     }
 
     /// The every-tick case, inputs only, without per-variable dispatch; anything else takes the general
