@@ -1,7 +1,6 @@
 //! fmi2Get*/fmi2Set* on the model: value-reference lookup, the per-variable set rules and the dispatch
 //! from each variable's role to the value it stands for.
-use funnel_mrac::controller::StepOutput;
-
+use crate::flat::{first_non_finite, flatten, input_range, real_slots, RealSlot, N_REAL_OUTPUTS};
 use crate::logging::{Failure, FmiResult, Status};
 use crate::machine::MachineState;
 use crate::model::{Model, ModelData};
@@ -101,17 +100,65 @@ impl Model {
     }
 
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> FmiResult {
-        self.get_all("fmi2GetReal", BaseType::Real, vrs, values, |m, var| {
-            Ok(match var.role {
-                Role::Input(input) => m.data.inputs.get(input),
-                Role::Gain(g) => m.data.parameters.gain(g).value,
-                Role::Output(o) => real_output(m.output_source("fmi2GetReal")?, o),
-                _ => unreachable!("only Real roles pass the type check"),
-            })
-        })
+        const F: &str = "fmi2GetReal";
+        let slots = real_slots();
+        let slot = |vr: &u32| slots.get(*vr as usize).copied().unwrap_or(RealSlot::NotReal);
+        if self.flat.is_none() && vrs.iter().any(|vr| matches!(slot(vr), RealSlot::Output(_))) {
+            self.flat_outputs(F)?;
+        }
+        let (inputs, gains) = (&self.data.inputs.0, &self.data.parameters.gains);
+        // Without outputs computed, no output was asked for (checked above).
+        let flat = self.flat.as_ref().unwrap_or(&[0.0; N_REAL_OUTPUTS]);
+        for (vr, value) in vrs.iter().zip(values.iter_mut()) {
+            *value = match slot(vr) {
+                RealSlot::Input(i) => inputs[i as usize],
+                RealSlot::Gain(g) => gains[g as usize].value,
+                RealSlot::Output(o) => flat[o as usize],
+                RealSlot::NotReal => return Err(Self::not_real(F, *vr)),
+            };
+        }
+        Ok(Status::Ok)
     }
 
+    fn not_real(function: &str, vr: u32) -> Failure {
+        Self::lookup(function, vr, BaseType::Real)
+            .expect_err("a value reference without a Real slot fails the lookup")
+    }
+
+    /// The every-tick case, inputs only, without per-variable dispatch; anything else takes the general
+    /// path (which also words the errors).
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> FmiResult {
+        let slots = real_slots();
+        let settable = matches!(
+            self.data.machine,
+            MachineState::Instantiated | MachineState::InitializationMode | MachineState::StepComplete
+        );
+        let fast = settable
+            && vrs
+                .iter()
+                .zip(values)
+                .all(|(vr, x)| match slots.get(*vr as usize) {
+                    Some(RealSlot::Input(i)) => {
+                        let (lo, hi) = input_range(*i as usize);
+                        x.is_finite() && lo <= *x && *x <= hi
+                    }
+                    _ => false,
+                });
+        if !fast {
+            return self.set_real_general(vrs, values);
+        }
+        for (vr, x) in vrs.iter().zip(values) {
+            if let Some(RealSlot::Input(i)) = slots.get(*vr as usize) {
+                self.data.inputs.0[*i as usize] = *x;
+            }
+        }
+        if self.data.machine == MachineState::InitializationMode && !vrs.is_empty() {
+            self.clear_output();
+        }
+        Ok(Status::Ok)
+    }
+
+    fn set_real_general(&mut self, vrs: &[u32], values: &[f64]) -> FmiResult {
         let finite = |var: &Var, value: f64| match (value.is_finite(), var.range) {
             (false, _) => Err(Failure::error(format!(
                 "fmi2SetReal: `{}` = {value} rejected: the value must be finite; nothing was stored",
@@ -134,7 +181,7 @@ impl Model {
                 Role::Input(input) => {
                     m.data.inputs.0[input.slot()] = value;
                     if m.data.machine == MachineState::InitializationMode {
-                        m.data.output = None;
+                        m.clear_output();
                     }
                 }
                 Role::Gain(g) => {
@@ -245,61 +292,6 @@ impl Model {
     }
 }
 
-fn real_output(out: &StepOutput, o: Output) -> f64 {
-    let d = &out.diagnostics;
-    match o {
-        Output::MotorThrust(m) => out.motor_thrust[m.0],
-        Output::MotorRequested(m) => out.motor_requested[m.0],
-        Output::MotorCommand(m) => out.motor_command[m.0],
-        Output::Thrust => out.thrust,
-        Output::Moment(a) => out.moment[a as usize],
-        Output::RefPos(a) => d.x_ref[a as usize],
-        Output::RefVel(a) => d.x_ref[3 + a as usize],
-        Output::UserPos(a) => d.user.pos[a as usize],
-        Output::UserVel(a) => d.user.vel[a as usize],
-        Output::UserYaw => d.user.yaw,
-        Output::ErrorNorm => d.error_norm,
-        Output::UserErrorNorm => d.user_error_norm,
-        Output::WeightedError => d.weighted_error,
-        Output::Diameter => d.diameter,
-        Output::Eta => d.eta,
-        Output::Constraint => d.constraint,
-        Output::Xi => d.xi,
-        Output::LambdaSat => d.lambda_sat,
-        Output::NormKx => d.outer_gain_norms.kx,
-        Output::NormKr => d.outer_gain_norms.kr,
-        Output::NormTheta => d.outer_gain_norms.theta,
-        Output::EtaCase => unreachable!("funnel.case is an Integer"),
-    }
-}
-
-/// The order a tick computes its outputs in: reference, errors, funnel, adaptive gains, control, motors.
-fn chain_rank(o: Output) -> u8 {
-    use Output::*;
-    match o {
-        RefPos(_) | RefVel(_) | UserPos(_) | UserVel(_) | UserYaw => 0,
-        ErrorNorm | UserErrorNorm => 1,
-        WeightedError | Diameter | Eta | Constraint | Xi | LambdaSat | EtaCase => 2,
-        NormKx | NormKr | NormTheta => 3,
-        Thrust | Moment(_) => 4,
-        MotorRequested(_) | MotorThrust(_) | MotorCommand(_) => 5,
-    }
-}
-
-/// The first non-finite Real output of a tick, in the order the tick computes them (no allocation: it runs
-/// every tick).
-pub fn first_non_finite(out: &StepOutput) -> Option<(&'static str, f64)> {
-    (0..=5).find_map(|rank| {
-        vars::variables().iter().find_map(|v| match v.role {
-            Role::Output(o) if v.ty == VarType::Real && chain_rank(o) == rank => {
-                let x = real_output(out, o);
-                (!x.is_finite()).then_some((v.name.as_str(), x))
-            }
-            _ => None,
-        })
-    })
-}
-
 /// A restored state is checked like the inputs it carries: finite times, every Real input finite and
 /// within its declared range, known enumeration values and finite outputs. (The controller state's own
 /// invariants are the core's to check.)
@@ -340,7 +332,11 @@ pub fn validate_restored(data: &ModelData) -> FmiResult<()> {
             p.controller.value, p.reference
         ));
     }
-    if let Some((name, x)) = data.output.as_ref().and_then(first_non_finite) {
+    if let Some((name, x)) = data
+        .output
+        .as_ref()
+        .and_then(|out| first_non_finite(&flatten(out)))
+    {
         return fail(format!("output `{name}` = {x}"));
     }
     Ok(())

@@ -10,7 +10,8 @@ use funnel_mrac::{Controller, ControllerKind, Gains, Mission, ReferenceInput};
 use serde::{Deserialize, Serialize};
 use strum::VariantArray;
 
-use crate::access::{first_non_finite, validate_restored};
+use crate::access::validate_restored;
+use crate::flat::{first_non_finite, flatten, FlatOutputs};
 use crate::logging::{Failure, FmiResult, Logger, Status};
 use crate::machine::{allowed, Func, MachineState};
 use crate::resources::{config_failure, step_failure, Resources};
@@ -79,6 +80,8 @@ pub struct Model {
     pub logger: Logger,
     pub data: ModelData,
     controller: Option<Controller>,
+    /// `data.output` flattened for fmi2GetReal; `Some` exactly when `data.output` is.
+    pub(crate) flat: Option<FlatOutputs>,
 }
 
 impl Model {
@@ -89,6 +92,7 @@ impl Model {
             logger,
             data: ModelData::default(),
             controller: None,
+            flat: None,
         }
     }
 
@@ -176,6 +180,7 @@ impl Model {
     pub fn reset(&mut self) -> FmiResult {
         self.data = ModelData::default();
         self.controller = None;
+        self.flat = None;
         self.logger.event("reset to the instantiated state");
         Ok(Status::Ok)
     }
@@ -275,12 +280,14 @@ impl Model {
                 DEFAULT_STEP_SIZE,
             )
             .map_err(|e| step_failure("initial outputs", &e))?;
-        if let Some((name, x)) = first_non_finite(&output) {
+        let flat = flatten(&output);
+        if let Some((name, x)) = first_non_finite(&flat) {
             return Err(Failure::error(format!(
                 "initial outputs: the first tick computes a non-finite `{name}` ({x}) from the inputs set"
             )));
         }
         self.data.output = Some(output);
+        self.flat = Some(flat);
         Ok(())
     }
 
@@ -335,38 +342,44 @@ impl Model {
         let reference = self.reference_input();
         let ticks = sub_ticks(h);
         let dt = h / ticks as f64;
-        let mut controller = self
-            .controller
-            .take()
-            .expect("stepComplete implies a configured controller");
-        let saved = controller.state().clone();
-        let (output_before, warned_before) = (self.data.output, self.data.constraint_warned);
+        const CONFIGURED: &str = "stepComplete implies a configured controller";
+        // A refused step has no side effects: state, outputs and the warning latch are as before it. A
+        // one-tick step commits nothing before its checks pass; only longer ones need a copy to roll back to.
+        let rollback = (ticks > 1).then(|| {
+            let state = self.controller.as_ref().expect(CONFIGURED).state().clone();
+            (state, self.data.output, self.flat, self.data.constraint_warned)
+        });
         let mut status = Status::Ok;
         for tick in 0..ticks {
-            // A refused step has no side effects: state, outputs and the warning latch are as before it.
-            let failure = match controller.step(&measurement, &reference, dt) {
-                Ok(output) => first_non_finite(&output).map(|(name, x)| {
-                    let t = tc + tick as f64 * dt;
-                    Failure::error(format!(
-                        "fmi2DoStep: the tick at t = {t} s computes a non-finite `{name}` ({x}); the step is refused \
-                         and the outputs keep their last finite values (are the inputs far outside any flight?)"
-                    ))
-                })
-                .or_else(|| {
-                    self.data.output = Some(output);
-                    None
-                }),
+            let controller = self.controller.as_mut().expect(CONFIGURED);
+            let failure = match controller.evaluate(&measurement, &reference, dt) {
+                Ok((output, next)) => {
+                    let flat = flatten(&output);
+                    let failure = first_non_finite(&flat).map(|(name, x)| {
+                        let t = tc + tick as f64 * dt;
+                        Failure::error(format!(
+                            "fmi2DoStep: the tick at t = {t} s computes a non-finite `{name}` ({x}); the step \
+                             is refused and the outputs keep their last finite values (are the inputs far \
+                             outside any flight?)"
+                        ))
+                    });
+                    if failure.is_none() {
+                        controller.set_state(next);
+                        (self.data.output, self.flat) = (Some(output), Some(flat));
+                    }
+                    failure
+                }
                 Err(e) => Some(step_failure("fmi2DoStep", &e)),
             };
             if let Some(failure) = failure {
-                controller.set_state(saved);
-                self.controller = Some(controller);
-                (self.data.output, self.data.constraint_warned) = (output_before, warned_before);
+                if let Some((state, output, flat, warned)) = rollback {
+                    self.controller.as_mut().expect(CONFIGURED).set_state(state);
+                    (self.data.output, self.flat, self.data.constraint_warned) = (output, flat, warned);
+                }
                 return Err(failure);
             }
             status = status.max(self.check_constraint());
         }
-        self.controller = Some(controller);
         // Adopting the master's clock keeps the time-match check free of accumulated rounding.
         self.data.time = tc + h;
         Ok(status)
@@ -376,7 +389,18 @@ impl Model {
     pub(crate) fn invalidate_configuration(&mut self) {
         self.controller = None;
         self.data.configuration = None;
-        self.data.output = None;
+        self.clear_output();
+    }
+
+    /// The inputs changed in initialization mode: the outputs are recomputed when next read.
+    pub(crate) fn clear_output(&mut self) {
+        (self.data.output, self.flat) = (None, None);
+    }
+
+    /// The Real outputs, flat; in initialization mode they are computed on demand.
+    pub(crate) fn flat_outputs(&mut self, function: &str) -> FmiResult<&FlatOutputs> {
+        self.output_source(function)?;
+        Ok(self.flat.as_ref().expect("set with data.output"))
     }
 
     /// Outputs need a computed tick; in initialization mode it is computed on demand.
@@ -428,6 +452,7 @@ impl Model {
                 ))
             }
         };
+        self.flat = data.output.as_ref().map(flatten);
         self.data = data;
         self.controller = controller;
         self.logger.event(&format!(
