@@ -8,6 +8,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::ConfigError;
+use crate::yaw::YawReference;
 
 /// Which control law the pipeline runs in its outer loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -201,6 +202,9 @@ pub struct Gains {
     pub inner: InnerLoopConfig,
     /// Required for `funnel`; ignored by `classical` and `baseline`.
     pub funnel: Option<FunnelConfig>,
+    /// `smooth` (default when absent) or `tangent_step`, see [`crate::yaw`].
+    #[serde(default)]
+    pub yaw_reference: YawReference,
 }
 
 /// The default gain files shipped with the crate (and in the FMU's resources).

@@ -20,6 +20,7 @@ use crate::lyapunov::{max_real_eigenvalue, solve_continuous_lyapunov};
 use crate::mixer::{normalized_command, Mixer};
 use crate::safety::SafetyMechanism;
 use crate::trajectory::{Mission, Trajectory, TrajectorySample};
+use crate::yaw::{YawReference, YawShaperState, YawTargetKind};
 
 /// What the vehicle's estimator reports at the start of a tick.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -206,6 +207,8 @@ pub struct ControllerState {
     pub pitch_ref_differentiator: DifferentiatorState,
     /// Last yaw reference, held while the horizontal speed is ~0 (reference §10.4).
     pub held_yaw: f64,
+    /// The smooth yaw reference's offset (unused with `tangent_step`).
+    pub yaw_shaper: YawShaperState,
 }
 
 /// Why a tick was refused; the state is left as it was.
@@ -268,6 +271,7 @@ pub struct Controller {
     inner: InnerParams,
     mixer: Mixer,
     trajectory: Option<Trajectory>,
+    yaw_reference: YawReference,
     state: ControllerState,
 }
 
@@ -513,6 +517,7 @@ impl Controller {
             inner: InnerParams::new(gains)?,
             mixer: Mixer::new(&gains.mixer)?,
             trajectory,
+            yaw_reference: gains.yaw_reference,
             state: ControllerState::initial(None),
         };
         controller.reset();
@@ -521,6 +526,10 @@ impl Controller {
 
     pub fn kind(&self) -> ControllerKind {
         self.kind
+    }
+
+    pub fn yaw_reference(&self) -> YawReference {
+        self.yaw_reference
     }
 
     pub fn trajectory(&self) -> Option<&Trajectory> {
@@ -569,22 +578,25 @@ impl Controller {
         }
         let quaternion = measurement.validated_quaternion()?;
         let mut next = self.state.clone();
-        let user = match reference {
+        let rotation = rotation_from_quaternion(&quaternion);
+        let (mut user, yaw_kind) = match reference {
             ReferenceInput::Mission => {
                 let trajectory = self.trajectory.as_ref().ok_or(StepError::NoMission)?;
-                trajectory.sample(self.state.time, &mut next.held_yaw)
+                crate::yaw::mission_sample(trajectory, self.state.time, &mut next.held_yaw)
             }
             ReferenceInput::External(external) => {
                 external.validate()?;
-                external.sample()
+                (external.sample(), YawTargetKind::Input)
             }
         };
+        let initial_yaw = euler_from_rotation(&rotation).z;
+        self.yaw_reference
+            .apply(&mut next.yaw_shaper, &mut user, yaw_kind, initial_yaw, h);
         let mut diag = Diagnostics {
             time: self.state.time,
             user,
             ..Diagnostics::default()
         };
-        let rotation = rotation_from_quaternion(&quaternion);
         let (p, v, omega) = (measurement.position, measurement.velocity, measurement.omega);
         let adapt = self.kind != ControllerKind::Baseline;
 
@@ -810,6 +822,7 @@ impl ControllerState {
             roll_ref_differentiator: DifferentiatorState::default(),
             pitch_ref_differentiator: DifferentiatorState::default(),
             held_yaw: 0.0,
+            yaw_shaper: YawShaperState::default(),
         }
     }
 }

@@ -13,11 +13,13 @@ pub mod mixer;
 pub mod projection;
 pub mod safety;
 pub mod trajectory;
+pub mod yaw;
 
 pub use config::{ControllerKind, Gains};
 pub use controller::{Controller, ExternalReference, Measurement, ReferenceInput, StepError, StepOutput};
 pub use error::ConfigError;
 pub use trajectory::{Mission, Trajectory, TrajectorySample};
+pub use yaw::YawReference;
 
 /// The paper's lemniscate mission, shipped with the crate (and in the FMU's resources).
 pub const DEFAULT_MISSION: &str = include_str!("../config/missions/lemniscate.json");

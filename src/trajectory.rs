@@ -383,6 +383,12 @@ impl Trajectory {
         ]
     }
 
+    /// Whether the yaw reference is held at time `t` with reference velocity `vel` (the hold rule of §10.4):
+    /// ‖v_xy‖ < [`YAW_HOLD_SPEED`] or `t` ≥ [`end_time`](Self::end_time).
+    pub fn holds_yaw(&self, t: f64, vel: &Vector3<f64>) -> bool {
+        (vel.x * vel.x + vel.y * vel.y).sqrt() < YAW_HOLD_SPEED || t >= self.end_time()
+    }
+
     /// Full reference at time `t`. `held_yaw` is the caller-owned held heading (initially 0):
     /// it is returned (with zero rate and acceleration) when ‖v_xy‖ < [`YAW_HOLD_SPEED`] or
     /// `t` ≥ [`end_time`](Self::end_time), and updated to the tangent heading otherwise.
@@ -390,7 +396,7 @@ impl Trajectory {
     pub fn sample(&self, t: f64, held_yaw: &mut f64) -> TrajectorySample {
         let [pos, vel, acc, jerk] = self.sample_translation(t);
         let v2 = vel.x * vel.x + vel.y * vel.y;
-        let (yaw, yaw_rate, yaw_acc) = if v2.sqrt() < YAW_HOLD_SPEED || t >= self.end_time() {
+        let (yaw, yaw_rate, yaw_acc) = if self.holds_yaw(t, &vel) {
             (*held_yaw, 0.0, 0.0)
         } else {
             let yaw = vel.y.atan2(vel.x);
