@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from fmu/src/vars.rs by the write-model-description binary of funnel-mrac-fmu; do not edit. -->
-<fmiModelDescription fmiVersion="2.0" modelName="FunnelMRAC" guid="{2837b26e-087b-49fb-d7fd-0a83874ef595}" description="Robust multi-constraint funnel MRAC flight controller for the X8 octocopter (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FunnelMRAC" guid="{fb2e7e90-b750-00e5-9615-451822ef6fdf}" description="Robust multi-constraint funnel MRAC flight controller for the X8 octocopter (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FunnelMRAC"
     needsExecutionTool="false"
     canHandleVariableCommunicationStepSize="true"
@@ -49,6 +49,12 @@
       <Enumeration>
         <Item name="mission" value="1" description="sample the mission trajectory (mission_file)"/>
         <Item name="external" value="2" description="follow the cmd.* inputs"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="YawReference">
+      <Enumeration>
+        <Item name="smooth" value="1" description="C² in value, rate and acceleration: starts at rest at the measured yaw, absorbs every step of the target"/>
+        <Item name="tangent_step" value="2" description="the reference simulator's rule: tangent heading, held at low speed, cmd.yaw as it is (steps included)"/>
       </Enumeration>
     </SimpleType>
   </TypeDefinitions>
@@ -424,6 +430,10 @@
     <!-- index 91 -->
     <ScalarVariable name="vehicle.mass" valueReference="90" description="m̂, the vehicle mass the controller assumes; overrides the gains file when set (start = the shipped funnel gains)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg" start="2.025"/>
+    </ScalarVariable>
+    <!-- index 92 -->
+    <ScalarVariable name="yaw_reference" valueReference="91" description="yaw reference: smooth (C², default) or tangent_step (the reference simulator's steps); when set it overrides the gains file's `yaw_reference` field" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="YawReference" start="1"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

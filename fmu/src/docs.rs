@@ -124,6 +124,15 @@ fn blocks() -> Vec<Block> {
              state."
                 .to_string(),
             "The mission is sampled at the time elapsed since startTime.".to_string(),
+            "yaw_reference = smooth (default): the yaw reference (user.yaw and the rate and acceleration the \
+             inner loop uses) starts at rest at the measured yaw and is C² in value, rate and acceleration: \
+             it is the raw target plus an offset that absorbs every step of the target (the tangent rule's \
+             step out of the low-speed hold, a reversal of the path, the hold after the last waypoint, every \
+             change of cmd.yaw, taken the short way round ±π) and decays through a triple pole at 10 rad/s. \
+             yaw_reference = tangent_step: the reference simulator's rule as it is — the tangent heading \
+             atan2(v_y, v_x), held while ‖v_xy‖ < 1e-5 m/s (from 0) and after the last waypoint; cmd.yaw with \
+             zero rate and acceleration — which steps by 0.11 rad at t = 0.015 s on the lemniscate."
+                .to_string(),
             "A parameter overrides the gains file only if the master set it. gains_file = \"\" selects \
              resources/gains/<controller>.json, mission_file = \"\" resources/missions/lemniscate.json; \
              relative paths are tried in the working directory, then in resources/. After \

@@ -198,6 +198,7 @@ pub struct Overridable<T> {
 pub struct Parameters {
     pub controller: Overridable<i32>,
     pub reference: i32,
+    pub yaw_reference: Overridable<i32>,
     pub gains_file: String,
     pub mission_file: String,
     /// Indexed by `GainParameter as usize`.
@@ -224,6 +225,10 @@ impl Parameters {
                 set_by_master: false,
             },
             reference: int(Role::Reference),
+            yaw_reference: Overridable {
+                value: int(Role::YawReference),
+                set_by_master: false,
+            },
             gains_file: string(Role::File(FileParameter::Gains)),
             mission_file: string(Role::File(FileParameter::Mission)),
             gains: GainParameter::ALL.map(|p| Overridable {
@@ -440,12 +445,13 @@ impl Model {
         status = status.max(self.check_constraint());
         let c = self.data.configuration.as_ref().expect("configured above");
         self.logger.event(&format!(
-            "initialized: controller = {}, reference = {}, start time {} s",
+            "initialized: controller = {}, reference = {}, yaw_reference = {}, start time {} s",
             c.gains.controller.name(),
             match c.reference {
                 ReferenceSource::Mission => "mission",
                 ReferenceSource::External => "external",
             },
+            c.gains.yaw_reference.name(),
             self.data.start_time
         ));
         Ok(status)
@@ -621,6 +627,10 @@ impl Model {
         if p.controller.set_by_master {
             gains.controller = kind;
         }
+        if p.yaw_reference.set_by_master {
+            gains.yaw_reference =
+                vars::yaw_reference_from_value(p.yaw_reference.value).expect("validated by fmi2SetInteger");
+        }
         for g in GainParameter::ALL {
             let o = p.gains[g as usize];
             if !o.set_by_master {
@@ -672,6 +682,7 @@ impl Model {
         let gains = &self.data.configuration.as_ref().expect("configured").gains;
         let params = &mut self.data.parameters;
         params.controller.value = controller_kind_value(gains.controller);
+        params.yaw_reference.value = vars::yaw_reference_value(gains.yaw_reference);
         for g in GainParameter::ALL {
             if let Some(x) = g.read(gains) {
                 params.gains[g as usize].value = x;
@@ -932,6 +943,7 @@ impl Model {
             *value = match var.role {
                 Role::Controller => self.data.parameters.controller.value,
                 Role::Reference => self.data.parameters.reference,
+                Role::YawReference => self.data.parameters.yaw_reference.value,
                 Role::Output(Output::EtaCase) => {
                     self.output_source("fmi2GetInteger")?.diagnostics.eta_case as i32
                 }
@@ -973,6 +985,12 @@ impl Model {
                     }
                 }
                 Role::Reference => self.data.parameters.reference = value,
+                Role::YawReference => {
+                    self.data.parameters.yaw_reference = Overridable {
+                        value,
+                        set_by_master: true,
+                    }
+                }
                 _ => unreachable!("only settable Integer roles pass check_settable"),
             }
             self.invalidate_configuration();

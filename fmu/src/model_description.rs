@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use crate::vars::{
     self, Causality, Initial, LogCategory, Start, Var, VarType, CAPABILITIES, CONTROLLER_KIND_TYPE,
     DEFAULT_START_TIME, DEFAULT_STEP_SIZE, DEFAULT_STOP_TIME, MODEL_DESCRIPTION, MODEL_IDENTIFIER,
-    REFERENCE_SOURCE_TYPE,
+    REFERENCE_SOURCE_TYPE, YAW_REFERENCE_TYPE,
 };
 
 /// Where the committed copy lives, relative to the workspace root.
@@ -103,7 +103,7 @@ pub fn generate() -> String {
     out.push_str("  </UnitDefinitions>\n");
 
     out.push_str("  <TypeDefinitions>\n");
-    for ty in [&CONTROLLER_KIND_TYPE, &REFERENCE_SOURCE_TYPE] {
+    for ty in [&CONTROLLER_KIND_TYPE, &REFERENCE_SOURCE_TYPE, &YAW_REFERENCE_TYPE] {
         let _ = writeln!(out, "    <SimpleType name=\"{}\">\n      <Enumeration>", ty.name);
         for (i, (item, description)) in ty.items.iter().enumerate() {
             let _ = writeln!(

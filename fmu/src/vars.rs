@@ -6,7 +6,7 @@
 use std::fmt::Write as _;
 use std::sync::OnceLock;
 
-use funnel_mrac::{ControllerKind, Gains};
+use funnel_mrac::{ControllerKind, Gains, YawReference};
 
 /// The modelIdentifier: the shared library's file name and the model name.
 pub const MODEL_IDENTIFIER: &str = "FunnelMRAC";
@@ -160,6 +160,35 @@ pub static REFERENCE_SOURCE_TYPE: EnumType = EnumType {
         ("external", "follow the cmd.* inputs"),
     ],
 };
+
+pub static YAW_REFERENCE_TYPE: EnumType = EnumType {
+    name: "YawReference",
+    items: &[
+        (
+            "smooth",
+            "C² in value, rate and acceleration: starts at rest at the measured yaw, absorbs every step of the target",
+        ),
+        (
+            "tangent_step",
+            "the reference simulator's rule: tangent heading, held at low speed, cmd.yaw as it is (steps included)",
+        ),
+    ],
+};
+
+pub fn yaw_reference_value(yaw: YawReference) -> i32 {
+    match yaw {
+        YawReference::Smooth => 1,
+        YawReference::TangentStep => 2,
+    }
+}
+
+pub fn yaw_reference_from_value(value: i32) -> Option<YawReference> {
+    match value {
+        1 => Some(YawReference::Smooth),
+        2 => Some(YawReference::TangentStep),
+        _ => None,
+    }
+}
 
 pub fn controller_kind_value(kind: ControllerKind) -> i32 {
     match kind {
@@ -511,6 +540,7 @@ pub enum Role {
     Gain(GainParameter),
     Controller,
     Reference,
+    YawReference,
     File(FileParameter),
 }
 
@@ -562,7 +592,7 @@ impl TableBuilder {
                 };
                 (Causality::Output, variability, Some(Initial::Calculated))
             }
-            Role::Gain(_) | Role::Controller | Role::Reference | Role::File(_) => {
+            Role::Gain(_) | Role::Controller | Role::Reference | Role::YawReference | Role::File(_) => {
                 (Causality::Parameter, Variability::Fixed, Some(Initial::Exact))
             }
         };
@@ -884,6 +914,15 @@ fn build_table() -> Vec<Var> {
             ),
         );
     }
+    // Last, so that the value references of the rows before it stay as they were.
+    t.push(
+        s("yaw_reference"),
+        VarType::Enumeration(&YAW_REFERENCE_TYPE),
+        Role::YawReference,
+        None,
+        Some(Start::Integer(yaw_reference_value(YawReference::Smooth))),
+        s("yaw reference: smooth (C², default) or tangent_step (the reference simulator's steps); when set it overrides the gains file's `yaw_reference` field"),
+    );
     t.vars
 }
 

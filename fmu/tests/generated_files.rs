@@ -109,6 +109,7 @@ fn interface_names_are_the_documented_ones() {
             "funnel.du_min",
             "funnel.nu",
             "vehicle.mass",
+            "yaw_reference",
         ]
         .map(String::from),
     );

@@ -464,7 +464,23 @@ fn external_reference_follows_the_cmd_inputs() {
     assert_eq!(fmu.get_real("user.pos.x"), 0.3);
     assert_eq!(fmu.get_real("user.pos.z"), -1.0);
     assert_eq!(fmu.get_real("user.vel.y"), 0.2);
+    // The default smooth yaw reference leaves the measured yaw (0) at rest and has not reached cmd.yaw yet.
+    let yaw = fmu.get_real("user.yaw");
+    assert!(yaw > 0.0 && yaw < 0.1, "user.yaw = {yaw} after 10 ticks");
+    assert_eq!(fmu.get_integer("yaw_reference"), 1, "smooth is the default");
+}
+
+#[test]
+fn tangent_step_passes_cmd_yaw_through_as_it_is() {
+    let mut fmu = Fmu::new();
+    fmu.initialize(|f| {
+        assert_eq!(f.set_integer("reference", 2), OK);
+        assert_eq!(f.set_integer("yaw_reference", 2), OK);
+        assert_eq!(f.set_reals(&["cmd.yaw"], &[0.1]), OK);
+    });
+    fmu.run(0, 2);
     assert_eq!(fmu.get_real("user.yaw"), 0.1);
+    assert_eq!(fmu.get_integer("yaw_reference"), 2);
 }
 
 #[test]
