@@ -21,6 +21,7 @@ from sim.missions import (
     DEFAULT_DURATION,
     DEFAULT_ROPE_ELEMENTS,
     DEFAULT_STEP,
+    YAW_REFERENCES,
     MissionConfig,
 )
 
@@ -97,6 +98,13 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
         default="run",
         help="'run' (default): exudyn owns the loop and calls the master back each step (≈ 1.8× faster); "
         "'step': the master steps the plant; same results",
+    )
+    p.add_argument(
+        "--yaw-reference",
+        choices=YAW_REFERENCES,
+        default="smooth",
+        help="the FMU's yaw_reference: 'smooth' (default, C² from the initial yaw) or 'tangent_step' "
+        "(the reference simulator's step at take-off)",
     )
     p.add_argument(
         "--fmu",
@@ -180,6 +188,7 @@ def _config(args: argparse.Namespace, condition: str, controller: str) -> Missio
     return MissionConfig(
         condition=condition,  # type: ignore[arg-type]
         controller=controller,  # type: ignore[arg-type]
+        yaw_reference=args.yaw_reference,
         duration=args.duration,
         step=args.step,
         rope_elements=args.rope_elements,

@@ -13,9 +13,12 @@ from typing import Literal, get_args
 
 Condition = Literal["nominal", "offnominal"]
 ControllerName = Literal["funnel", "classical", "baseline"]
+YawReferenceName = Literal["smooth", "tangent_step"]
 
 CONDITIONS: tuple[Condition, ...] = get_args(Condition)
 CONTROLLERS: tuple[ControllerName, ...] = get_args(ControllerName)
+YAW_REFERENCES: tuple[YawReferenceName, ...] = get_args(YawReferenceName)
+"""The FMU's ``yaw_reference``: smooth (C², default) or tangent_step (the reference simulator's step at take-off)."""
 
 #: The four runs the paper's claims are about (Figs. 4–7); baseline runs are reported beside them, never claimed.
 PAPER_RUNS: tuple[tuple[Condition, ControllerName], ...] = (
@@ -59,6 +62,7 @@ class MissionConfig:
 
     condition: Condition
     controller: ControllerName
+    yaw_reference: YawReferenceName = "smooth"
     duration: float = DEFAULT_DURATION
     step: float = DEFAULT_STEP
     rope_elements: int = DEFAULT_ROPE_ELEMENTS
@@ -78,6 +82,7 @@ class MissionConfig:
     def __post_init__(self) -> None:
         _check_choice("condition", self.condition, CONDITIONS)
         _check_choice("controller", self.controller, CONTROLLERS)
+        _check_choice("yaw_reference", self.yaw_reference, YAW_REFERENCES)
         if not (self.duration > 0.0):
             raise ValueError(f"duration must be > 0 s, got {self.duration!r}")
         if not (self.step > 0.0):
@@ -116,6 +121,7 @@ class MissionConfig:
         params: dict[str, float | int | str | bool] = {
             "controller": self.controller,
             "reference": "mission",
+            "yaw_reference": self.yaw_reference,
         }
         if self.gains_file:
             params["gains_file"] = self.gains_file
@@ -128,6 +134,7 @@ class MissionConfig:
         return {
             "condition": self.condition,
             "controller": self.controller,
+            "yaw_reference": self.yaw_reference,
             "duration": self.duration,
             "step": self.step,
             "n_steps": self.n_steps,

@@ -94,6 +94,12 @@ class RunData:
     def time(self) -> FloatArray:
         return self.columns["time"]
 
+    @property
+    def yaw_reference(self) -> str | None:
+        """The FMU's ``yaw_reference`` the run set; None for a run that predates the parameter."""
+        y = _get(self.meta, "fmu", "parameters", "yaw_reference")
+        return str(y) if y is not None else None
+
     def wall_time(self) -> float | None:
         w = self.meta.get("wall_time")
         return float(w["total"]) if isinstance(w, Mapping) and "total" in w else None
@@ -159,6 +165,7 @@ def run_summary(run: RunData) -> tuple[dict[str, object], metrics.RunSummary]:
         "diverged": run.diverged,
         "divergence": run.meta.get("divergence"),
         "csv": str(run.csv_path),
+        "yaw_reference": run.yaw_reference,
         "simulated_time": run.meta.get("simulated_time"),
         "real_time_factor": rtf,
         "timers": timers,
@@ -298,6 +305,20 @@ def _get(d: object, *keys: str) -> object:
     return d
 
 
+def _yaw_reference_line(runs: Mapping[str, object]) -> str:
+    used = {rid: _get(r, "yaw_reference") or "not recorded" for rid, r in runs.items()}
+    kinds = set(used.values())
+    which = (
+        f"{kinds.pop()} in every run"
+        if len(kinds) == 1
+        else "; ".join(f"{rid} {y}" for rid, y in used.items())
+    )
+    return (
+        f"Yaw reference (FMU parameter yaw_reference): {which}. smooth = C² from the initial yaw; "
+        "tangent_step = the reference simulator's rule, which steps by 0.11 rad at t = 0.015 s."
+    )
+
+
 def summary_markdown(summary: Mapping[str, object]) -> str:
     runs = summary["runs"]
     assert isinstance(runs, Mapping)
@@ -347,6 +368,7 @@ def summary_markdown(summary: Mapping[str, object]) -> str:
             )
             + " |"
         )
+    lines += ["", _yaw_reference_line(runs)]
     g = summary.get("shared_gains")
     if isinstance(g, Mapping):
         lines += [
