@@ -7,7 +7,7 @@
 //!
 //! How (`smooth`): the reference is `target + ε`, where the offset ε = (ε, ε̇, ε̈) obeys the critically damped
 //! 3rd-order law ε⃛ = −ω³ε − 3ω²ε̇ − 3ωε̈ (a triple pole at −ω, [`YAW_TRANSITION_BANDWIDTH`]), solved in closed
-//! form per tick, so it decays without overshoot or discretization error. Wherever the target is continuous
+//! form per tick, so it decays without oscillation or discretization error. Wherever the target is continuous
 //! the reference follows it exactly up to the decaying ε; wherever it is not, ε absorbs the jump in value,
 //! rate and acceleration, so the reference stays continuous in all three. The jumps are:
 //! * the first tick: the reference starts at rest at the vehicle's measured yaw;
@@ -26,19 +26,19 @@ use crate::attitude::wrap_angle;
 use crate::trajectory::{Trajectory, TrajectorySample};
 
 /// ω of the transition's triple pole, rad/s. A 0.11-rad step then peaks at 0.27·ω·0.11 ≈ 0.30 rad/s and
-/// 0.23·ω²·0.11 ≈ 2.5 rad/s² (far below the lemniscate's own 2.5 rad/s) and has decayed to 1e-3 of
-/// itself after ≈ 1 s.
+/// 0.23·ω²·0.11 ≈ 2.5 rad/s² (its rate far below the lemniscate's own 2.5 rad/s) and has decayed to
+/// 3e-3 of itself after 1 s.
 pub const YAW_TRANSITION_BANDWIDTH: f64 = 10.0;
 
 /// A target that lands farther than this (rad) from where its own value, rate and acceleration predicted
 /// is a jump even within one kind: the tangent heading flips by π where the path reverses through
 /// ‖v_xy‖ = 0 between two ticks, and swings fast where it passes close to it. A smooth target misses its
-/// prediction by ≈ ψ⃛h³/6, 4e-6 rad on the lemniscate at 200 Hz.
+/// prediction by ≈ ψ⃛h³/6: at most 6.8e-7 rad on the lemniscate at 200 Hz (t = 2.565 s).
 pub const YAW_JUMP_TOLERANCE: f64 = 1e-3;
 
-/// An offset below this (rad, with its rate and acceleration scaled by 1/ω and 1/ω²; a step of a nanoradian
-/// is nothing to a vehicle) is dropped, so that
-/// the reference is then the target exactly rather than within rounding of it.
+/// An offset below this (rad, with its rate and acceleration scaled by 1/ω and 1/ω²) is dropped, so that the
+/// reference is then the target exactly rather than within rounding of it; a nanoradian step is nothing
+/// to a vehicle.
 pub const YAW_OFFSET_FLOOR: f64 = 1e-9;
 
 /// Which yaw reference the controller tracks.

@@ -198,7 +198,11 @@ def test_external_command_is_followed_as_given(
     def in_init(inst: Instance) -> None:
         _external(inst, (0.2, -0.1, -0.5), 0.3)
 
-    instance.initialize(parameters={"reference": "external"}, in_init=in_init)
+    # tangent_step passes cmd.yaw through as it is (the default smooth reference filters it, below).
+    instance.initialize(
+        parameters={"reference": "external", "yaw_reference": "tangent_step"},
+        in_init=in_init,
+    )
     rows = run_steps(instance, 100)
     assert np.isfinite(rows).all()
     col = fmu_info.columns
@@ -209,6 +213,21 @@ def test_external_command_is_followed_as_given(
     rows = run_steps(instance, 1)
     assert (rows[0, col(USER_POSITION)] == np.array([0.0, 0.0, -1.0])).all()
     assert rows[0, col((USER_YAW,))[0]] == -0.2
+
+
+def test_smooth_yaw_reference_turns_to_a_stepped_cmd_yaw_without_a_step(
+    instance: Instance, fmu_info: FmuInfo
+) -> None:
+    instance.initialize(
+        parameters={"reference": "external"},
+        in_init=lambda inst: _external(inst, (0.0, 0.0, -1.0), 0.3),
+    )
+    yaw = run_steps(instance, 400)[:, fmu_info.columns((USER_YAW,))[0]]
+    steps = np.abs(np.diff(yaw))
+    # A 0.3-rad step through the triple pole at 10 rad/s peaks at 0.27·10·0.3 = 0.81 rad/s: 0.0041 rad per tick.
+    assert steps.max() < 0.0045, f"largest change {steps.max()} rad per tick"
+    assert yaw[0] < 1e-6, f"starts at {yaw[0]} rad, not at the measured yaw 0"
+    assert abs(yaw[-1] - 0.3) < 1e-3, f"settled at {yaw[-1]} rad, cmd.yaw = 0.3"
 
 
 def test_mission_mode_ignores_the_cmd_inputs(
