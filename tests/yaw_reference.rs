@@ -158,6 +158,17 @@ fn smooth_never_changes_faster_than_the_lemniscate_heading_itself() {
         acc_step <= own_acc,
         "acc step {acc_step} at tick {ka} > own {own_acc}"
     );
+    // The rate and acceleration the inner loop uses are those of the value (trapezoidal differences).
+    let (mut worst_rate, mut worst_acc) = (0.0_f64, 0.0_f64);
+    for w in smooth.windows(2) {
+        worst_rate = worst_rate.max((wrap_angle(w[1][0] - w[0][0]) / DT - 0.5 * (w[0][1] + w[1][1])).abs());
+        worst_acc = worst_acc.max(((w[1][1] - w[0][1]) / DT - 0.5 * (w[0][2] + w[1][2])).abs());
+    }
+    println!("smooth: rate vs Δψ/h within {worst_rate:.2e} rad/s, acceleration vs Δψ̇/h within {worst_acc:.2e} rad/s²");
+    assert!(
+        worst_rate < 1e-3 && worst_acc < 0.01,
+        "rate {worst_rate}, acc {worst_acc}"
+    );
     // Starts at rest at the vehicle's yaw; is the tangent heading once the transition has decayed.
     assert_eq!(smooth[0], [0.0, 0.0, 0.0]);
     for k in 400..4030 {
