@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from fmu/src/table.rs by the write-model-description binary of funnel-mrac-fmu; do not edit. -->
-<fmiModelDescription fmiVersion="2.0" modelName="FunnelMRAC" guid="{833a64b2-c898-55e3-ae39-bb9337a340de}" description="Robust multi-constraint funnel MRAC flight controller for the X8 octocopter (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FunnelMRAC" guid="{3e21279c-7490-59ce-af76-612e820468f1}" description="Robust multi-constraint funnel MRAC flight controller for the X8 octocopter (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FunnelMRAC"
     needsExecutionTool="false"
     canHandleVariableCommunicationStepSize="true"
@@ -49,6 +49,12 @@
       <Enumeration>
         <Item name="mission" value="1" description="sample the mission trajectory (mission_file)"/>
         <Item name="external" value="2" description="follow the cmd.* inputs"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="YawReference">
+      <Enumeration>
+        <Item name="smooth" value="1" description="C² in value, rate and acceleration: starts at rest at the measured yaw, absorbs every step of the target"/>
+        <Item name="tangent_step" value="2" description="the reference simulator's rule: tangent heading, held at low speed, cmd.yaw as it is (steps included)"/>
       </Enumeration>
     </SimpleType>
   </TypeDefinitions>
@@ -428,6 +434,10 @@
     <!-- index 92 -->
     <ScalarVariable name="funnel.warn_on_violation" valueReference="91" description="true: a funnel violation (H ≤ 0) makes fmi2DoStep return fmi2Warning; false: it is logged as an event (logEvents) and the step returns fmi2OK, for masters that stop at the first warning" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- index 93 -->
+    <ScalarVariable name="yaw_reference" valueReference="92" description="yaw reference: smooth (C², default) or tangent_step (the reference simulator's steps); when set it overrides the gains file's `yaw_reference` field" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="YawReference" start="1"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -100,6 +100,12 @@ class FmuRecord(JsonRecord):
     gains: GainsRecord | None
     """None in sidecars written before the master recorded the gains."""
 
+    @property
+    def yaw_reference(self) -> str | None:
+        """The ``yaw_reference`` the run set; None for a run that predates the parameter."""
+        y = self.parameters.get("yaw_reference")
+        return None if y is None else str(y)
+
     @classmethod
     def from_json(cls, d: object) -> FmuRecord | None:
         if not isinstance(d, Mapping) or "path" not in d:

@@ -42,6 +42,8 @@ class RunEntry(JsonRecord):
     diverged: bool
     divergence: Divergence | None
     csv: str
+    yaw_reference: str | None
+    """The FMU's ``yaw_reference``; None for a run that predates the parameter."""
     simulated_time: float | None
     real_time_factor: float | None
     timers: dict[str, object] | None
@@ -84,6 +86,7 @@ def run_summary(run: RunData) -> tuple[RunEntry, RunSummary]:
         diverged=run.diverged,
         divergence=run.divergence,
         csv=str(run.csv_path),
+        yaw_reference=run.record.fmu.yaw_reference if run.record.fmu else None,
         simulated_time=run.record.simulated_time,
         real_time_factor=run.record.real_time_factor,
         timers=run.record.wall_time,
@@ -93,6 +96,21 @@ def run_summary(run: RunData) -> tuple[RunEntry, RunSummary]:
     curve = (t, metrics.l2_norm_history(t, e)) if t.size > 1 else None
     d = run.divergence
     return entry, RunSummary(m, run.diverged, d.text() if d else None, curve)
+
+
+def yaw_reference_line(runs: Mapping[str, RunEntry]) -> str:
+    """Which yaw reference the runs used: one name if they all agree, else each run's."""
+    used = {rid: r.yaw_reference or "not recorded" for rid, r in runs.items()}
+    kinds = set(used.values())
+    which = (
+        f"{kinds.pop()} in every run"
+        if len(kinds) == 1
+        else "; ".join(f"{rid} {y}" for rid, y in used.items())
+    )
+    return (
+        f"Yaw reference (FMU parameter yaw_reference): {which}. smooth = C² from the initial yaw; "
+        "tangent_step = the reference simulator's rule, which steps by 0.11 rad at t = 0.015 s."
+    )
 
 
 def _flatten(d: object, prefix: str = "") -> dict[str, object]:
@@ -201,6 +219,8 @@ class Summary(JsonRecord):
             ),
             "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
             *(r.markdown_row(rid) for rid, r in self.runs.items()),
+            "",
+            yaw_reference_line(self.runs),
             "",
             self.shared_gains.markdown(),
         ]

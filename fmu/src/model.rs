@@ -15,7 +15,10 @@ use crate::logging::{Failure, FmiResult, Logger, Status};
 use crate::machine::{allowed, Func, MachineState};
 use crate::resources::{config_failure, step_failure, Resources};
 use crate::values::{InputValues, Parameters};
-use crate::vars::{controller_kind_value, GainParameter, ReferenceSource, DEFAULT_STEP_SIZE};
+use crate::vars::{
+    controller_kind_value, yaw_reference_from_value, yaw_reference_value, GainParameter, ReferenceSource,
+    DEFAULT_STEP_SIZE,
+};
 
 /// The configuration in force: what the controller was built from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -158,9 +161,10 @@ impl Model {
         status = status.max(self.check_constraint());
         let c = self.data.configuration.as_ref().expect("configured above");
         self.logger.event(&format!(
-            "initialized: controller = {}, reference = {}, start time {} s",
+            "initialized: controller = {}, reference = {}, yaw_reference = {}, start time {} s",
             c.gains.controller.name(),
             c.reference,
+            c.gains.yaw_reference.name(),
             self.data.start_time
         ));
         Ok(status)
@@ -194,6 +198,10 @@ impl Model {
         let (mut gains, source) = self.resources.load_gains(&p, kind, &self.logger)?;
         if p.controller.set_by_master {
             gains.controller = kind;
+        }
+        if p.yaw_reference.set_by_master {
+            gains.yaw_reference =
+                yaw_reference_from_value(p.yaw_reference.value).expect("validated by fmi2SetInteger");
         }
         for g in GainParameter::VARIANTS.iter().copied() {
             let o = p.gains[g as usize];
@@ -246,6 +254,7 @@ impl Model {
         let gains = &self.data.configuration.as_ref().expect("configured").gains;
         let params = &mut self.data.parameters;
         params.controller.value = controller_kind_value(gains.controller);
+        params.yaw_reference.value = yaw_reference_value(gains.yaw_reference);
         for g in GainParameter::VARIANTS.iter().copied() {
             if let Some(x) = g.read(gains) {
                 params.gains[g as usize].value = x;

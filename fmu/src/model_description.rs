@@ -8,9 +8,8 @@ use std::fmt::Write as _;
 use strum::{EnumMessage, VariantArray};
 
 use crate::vars::{
-    self, Causality, Initial, LogCategory, Start, Var, VarType, CAPABILITIES, CONTROLLER_KIND_TYPE,
-    DEFAULT_START_TIME, DEFAULT_STEP_SIZE, DEFAULT_STOP_TIME, MODEL_DESCRIPTION, MODEL_IDENTIFIER,
-    REFERENCE_SOURCE_TYPE,
+    self, Causality, Initial, LogCategory, Start, Var, VarType, CAPABILITIES, DEFAULT_START_TIME,
+    DEFAULT_STEP_SIZE, DEFAULT_STOP_TIME, ENUM_TYPES, MODEL_DESCRIPTION, MODEL_IDENTIFIER,
 };
 
 /// Where the committed copy lives, relative to the workspace root.
@@ -109,7 +108,7 @@ pub fn generate() -> String {
     out.push_str("  </UnitDefinitions>\n");
 
     out.push_str("  <TypeDefinitions>\n");
-    for ty in [&CONTROLLER_KIND_TYPE, &REFERENCE_SOURCE_TYPE] {
+    for ty in ENUM_TYPES {
         let _ = writeln!(out, "    <SimpleType name=\"{}\">\n      <Enumeration>", ty.name);
         for (i, (item, description)) in ty.items.iter().enumerate() {
             let _ = writeln!(

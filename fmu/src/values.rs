@@ -93,6 +93,7 @@ pub struct Overridable<T> {
 pub struct Parameters {
     pub controller: Overridable<i32>,
     pub reference: i32,
+    pub yaw_reference: Overridable<i32>,
     pub gains_file: String,
     pub mission_file: String,
     pub warn_on_violation: bool,
@@ -125,6 +126,7 @@ impl Default for Parameters {
         Self {
             controller: unset(int(Role::Controller)),
             reference: int(Role::Reference),
+            yaw_reference: unset(int(Role::YawReference)),
             gains_file: string(Role::File(FileParameter::Gains)),
             mission_file: string(Role::File(FileParameter::Mission)),
             warn_on_violation: matches!(start(Role::WarnOnViolation), Some(Start::Boolean(true))),

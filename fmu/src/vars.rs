@@ -2,7 +2,7 @@
 //! types, the lookups and the GUID. Names come from strum derives so that each is written once.
 use std::sync::OnceLock;
 
-use funnel_mrac::ControllerKind;
+use funnel_mrac::{ControllerKind, YawReference};
 use strum::{Display, EnumMessage, EnumString, IntoStaticStr, VariantArray};
 
 pub use crate::table::variables;
@@ -119,6 +119,36 @@ pub static REFERENCE_SOURCE_TYPE: EnumType = EnumType {
         ("external", "follow the cmd.* inputs"),
     ],
 };
+
+pub static YAW_REFERENCE_TYPE: EnumType = EnumType {
+    name: "YawReference",
+    items: &[
+        (
+            "smooth",
+            "C² in value, rate and acceleration: starts at rest at the measured yaw, absorbs every step of the target",
+        ),
+        (
+            "tangent_step",
+            "the reference simulator's rule: tangent heading, held at low speed, cmd.yaw as it is (steps included)",
+        ),
+    ],
+};
+
+/// Every enumeration of the interface, in `<TypeDefinitions>` order.
+pub static ENUM_TYPES: [&EnumType; 3] = [&CONTROLLER_KIND_TYPE, &REFERENCE_SOURCE_TYPE, &YAW_REFERENCE_TYPE];
+
+const YAW_REFERENCES: [YawReference; 2] = [YawReference::Smooth, YawReference::TangentStep];
+
+pub fn yaw_reference_value(yaw: YawReference) -> i32 {
+    YAW_REFERENCE_TYPE
+        .value_of(yaw.name())
+        .expect("every yaw reference is an item")
+}
+
+pub fn yaw_reference_from_value(value: i32) -> Option<YawReference> {
+    let item = YAW_REFERENCE_TYPE.item(value)?;
+    YAW_REFERENCES.into_iter().find(|y| y.name() == item)
+}
 
 const CONTROLLER_KINDS: [ControllerKind; 3] = [
     ControllerKind::Funnel,
@@ -310,6 +340,7 @@ pub enum Role {
     Gain(GainParameter),
     Controller,
     Reference,
+    YawReference,
     File(FileParameter),
     /// Whether a funnel violation makes fmi2DoStep return fmi2Warning (else it is a logged event).
     WarnOnViolation,
@@ -373,7 +404,7 @@ fn interface_text() -> String {
         env!("CARGO_PKG_VERSION").to_string(),
     ];
     lines.extend(CAPABILITIES.iter().map(|(flag, on)| format!("{flag}={on}")));
-    for ty in [&CONTROLLER_KIND_TYPE, &REFERENCE_SOURCE_TYPE] {
+    for ty in ENUM_TYPES {
         lines.push(format!("{}: {}", ty.name, ty.listing()));
     }
     lines.extend(variables().iter().map(|v| {
