@@ -156,6 +156,13 @@ fn broken_files_name_the_place_and_the_problem() {
     let err = Gains::from_json_str(&wrong_kind).unwrap_err();
     assert!(err.rule.contains("funel"), "{err}");
 
+    let wrong_yaw = DEFAULT_FUNNEL_GAINS.replacen("\"smooth\"", "\"smoth\"", 1);
+    let err = Gains::from_json_str(&wrong_yaw).unwrap_err();
+    assert!(
+        err.rule.contains("smoth") && err.rule.contains("tangent_step"),
+        "the bad yaw_reference and the choices are named: {err}"
+    );
+
     let dir = std::env::temp_dir().join(format!("funnel-mrac-config-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("broken.json");
