@@ -25,6 +25,7 @@ use crate::mixer::{normalized_command, Mixer};
 use crate::safety::SafetyMechanism;
 use crate::symmetric::is_symmetric;
 use crate::trajectory::{Mission, Trajectory, TrajectorySample};
+use crate::yaw::{mission_sample, YawReference, YawShaperState, YawTargetKind};
 
 /// What the vehicle's estimator reports at the start of a tick.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -165,6 +166,8 @@ pub struct ControllerState {
     pub pitch_ref_differentiator: DifferentiatorState,
     /// Last yaw reference, held while the horizontal speed is ~0 (reference §10.4).
     pub held_yaw: f64,
+    /// The smooth yaw reference's offset (unused with `tangent_step`).
+    pub yaw_shaper: YawShaperState,
 }
 
 /// Why a tick was refused; the state is left as it was.
@@ -280,6 +283,7 @@ pub struct Controller {
     inner: InnerParams,
     mixer: Mixer,
     trajectory: Option<Trajectory>,
+    yaw_reference: YawReference,
     state: ControllerState,
 }
 
@@ -527,6 +531,7 @@ impl Controller {
             inner: InnerParams::new(gains)?,
             mixer: Mixer::new(&gains.mixer)?,
             trajectory,
+            yaw_reference: gains.yaw_reference,
             state: ControllerState::initial(None),
         };
         controller.reset();
@@ -535,6 +540,10 @@ impl Controller {
 
     pub fn kind(&self) -> ControllerKind {
         self.kind
+    }
+
+    pub fn yaw_reference(&self) -> YawReference {
+        self.yaw_reference
     }
 
     pub fn trajectory(&self) -> Option<&Trajectory> {
@@ -583,17 +592,21 @@ impl Controller {
         }
         let quaternion = measurement.validated_quaternion()?;
         let mut held_yaw = self.state.held_yaw;
-        let user = match reference {
+        let (mut user, yaw_kind) = match reference {
             ReferenceInput::Mission => {
                 let trajectory = self.trajectory.as_ref().ok_or(StepError::NoMission)?;
-                trajectory.sample(self.state.time, &mut held_yaw)
+                mission_sample(trajectory, self.state.time, &mut held_yaw)
             }
             ReferenceInput::External(external) => {
                 external.validate()?;
-                external.sample()
+                (external.sample(), YawTargetKind::Input)
             }
         };
         let rotation = rotation_from_quaternion(&quaternion);
+        let mut yaw_shaper = self.state.yaw_shaper;
+        let initial_yaw = euler_from_rotation(&rotation).z;
+        self.yaw_reference
+            .apply(&mut yaw_shaper, &mut user, yaw_kind, initial_yaw, h);
         let outer = self.outer_loop(measurement, &rotation, &user, h);
         let extraction = self.extract_thrust_and_tilt(&outer.mu_raw, user.yaw);
         let funnel = self.funnel_update(&outer, extraction.thrust, h);
@@ -645,6 +658,7 @@ impl Controller {
             roll_ref_differentiator: inner.next_roll_ref_differentiator,
             pitch_ref_differentiator: inner.next_pitch_ref_differentiator,
             held_yaw,
+            yaw_shaper,
         };
         let output = StepOutput {
             motor_thrust: allocation.thrust,
@@ -914,6 +928,7 @@ impl ControllerState {
             roll_ref_differentiator: DifferentiatorState::default(),
             pitch_ref_differentiator: DifferentiatorState::default(),
             held_yaw: 0.0,
+            yaw_shaper: YawShaperState::default(),
         }
     }
 }

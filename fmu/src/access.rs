@@ -201,6 +201,7 @@ impl Model {
             Ok(match var.role {
                 Role::Controller => m.data.parameters.controller.value,
                 Role::Reference => m.data.parameters.reference,
+                Role::YawReference => m.data.parameters.yaw_reference.value,
                 Role::Output(Output::EtaCase) => {
                     m.output_source("fmi2GetInteger")?.diagnostics.eta_case as i32
                 }
@@ -234,6 +235,12 @@ impl Model {
                         }
                     }
                     Role::Reference => m.data.parameters.reference = value,
+                    Role::YawReference => {
+                        m.data.parameters.yaw_reference = Overridable {
+                            value,
+                            set_by_master: true,
+                        }
+                    }
                     _ => unreachable!("only settable Integer roles pass check_settable"),
                 }
                 m.invalidate_configuration();

@@ -8,7 +8,7 @@ use strum::{EnumMessage, VariantArray};
 use crate::vars::Unit::*;
 use crate::vars::{
     Axis, Causality, FileParameter, GainParameter, Initial, Input, Motor, Output, QuatComponent, Role, Start,
-    Unit, Var, VarType, Variability, CONTROLLER_KIND_TYPE, REFERENCE_SOURCE_TYPE,
+    Unit, Var, VarType, Variability, CONTROLLER_KIND_TYPE, REFERENCE_SOURCE_TYPE, YAW_REFERENCE_TYPE,
 };
 
 /// How one group expands.
@@ -129,6 +129,7 @@ static GROUPS: &[Group] = &[
 #[rustfmt::skip]
 static LATER_GROUPS: &[Group] = &[
     g("funnel.warn_on_violation", One, VarType::Boolean, |_| Role::WarnOnViolation, None, &[Start::Boolean(true)], "true: a funnel violation (H ≤ 0) makes fmi2DoStep return fmi2Warning; false: it is logged as an event (logEvents) and the step returns fmi2OK, for masters that stop at the first warning"),
+    g("yaw_reference", One, VarType::Enumeration(&YAW_REFERENCE_TYPE), |_| Role::YawReference, None, &[Start::Integer(1)], "yaw reference: smooth (C², default) or tangent_step (the reference simulator's steps); when set it overrides the gains file's `yaw_reference` field"),
 ];
 
 impl GainParameter {

@@ -740,8 +740,15 @@ fn columns(names: &[&str]) -> Vec<usize> {
 }
 
 fn external(fmu: &mut Fmu, m: [f64; 13], position: [f64; 3], yaw: f64) {
+    external_with(fmu, m, position, yaw, "smooth");
+}
+
+/// `reference = external` with the named `yaw_reference` item.
+fn external_with(fmu: &mut Fmu, m: [f64; 13], position: [f64; 3], yaw: f64, yaw_reference: &str) {
+    let yaw_reference = vars::YAW_REFERENCE_TYPE.value_of(yaw_reference).unwrap();
     fmu.initialize(|f| {
         assert_eq!(f.set_integer("reference", 2), OK);
+        assert_eq!(f.set_integer("yaw_reference", yaw_reference), OK);
         hold(f, &m);
         command(f, position, yaw);
     });
@@ -845,7 +852,8 @@ fn an_external_constant_command_is_approached() {
 #[test]
 fn external_commands_are_followed_and_ignored_in_mission_mode() {
     let mut fmu = Fmu::new();
-    external(&mut fmu, START_POINT, [0.2, -0.1, -0.5], 0.3);
+    // tangent_step passes cmd.yaw through as it is (the default smooth reference turns to it, below).
+    external_with(&mut fmu, START_POINT, [0.2, -0.1, -0.5], 0.3, "tangent_step");
     let user = columns(&["user.pos.x", "user.pos.y", "user.pos.z", "user.yaw"]);
     for row in held(&mut fmu, &START_POINT, 100) {
         assert_eq!(
@@ -865,6 +873,27 @@ fn external_commands_are_followed_and_ignored_in_mission_mode() {
     let mut noisy = Fmu::new();
     noisy.initialize(|f| command(f, [5.0, 5.0, -5.0], 1.0));
     assert_eq!(bits(&plain.run(0, 50)), bits(&noisy.run(0, 50)));
+}
+
+/// Issue 12: with the default smooth yaw reference a stepped cmd.yaw is turned to without a step: the
+/// reference starts at the measured yaw (0) and settles on the command.
+#[test]
+fn smooth_yaw_reference_turns_to_a_stepped_cmd_yaw_without_a_step() {
+    let mut fmu = Fmu::new();
+    external(&mut fmu, ORIGIN, [0.0, 0.0, -1.0], 0.3);
+    assert_eq!(fmu.get_integer("yaw_reference"), 1, "smooth is the default");
+    let yaw_col = columns(&["user.yaw"])[0];
+    let yaw: Vec<f64> = held(&mut fmu, &ORIGIN, 400).iter().map(|r| r[yaw_col]).collect();
+    let largest = yaw.windows(2).map(|w| (w[1] - w[0]).abs()).fold(0.0, f64::max);
+    // A 0.3-rad step through the triple pole at 10 rad/s peaks at 0.27·10·0.3 = 0.81 rad/s: 0.0041 rad per tick.
+    assert!(largest < 0.0045, "largest change {largest} rad per tick");
+    assert!(
+        yaw[0].abs() < 1e-6,
+        "starts at {} rad, not at the measured yaw 0",
+        yaw[0]
+    );
+    let last = yaw[yaw.len() - 1];
+    assert!((last - 0.3).abs() < 1e-3, "settled at {last} rad, cmd.yaw = 0.3");
 }
 
 /// Issue 11 finding 3: FMI 2.0.5 §2.1.3 — a call returning fmi2Warning has called the logger, so a

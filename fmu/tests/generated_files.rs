@@ -114,6 +114,7 @@ fn interface_names_are_the_documented_ones() {
             "funnel.nu",
             "vehicle.mass",
             "funnel.warn_on_violation",
+            "yaw_reference",
         ]
         .map(String::from),
     );
