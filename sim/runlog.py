@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from sim import g10
 from sim.plant import PlantState
 
 PLANT_COLUMNS: tuple[str, ...] = (
@@ -42,10 +43,10 @@ def quaternion_to_euler(
     return roll, pitch, yaw
 
 
-CSV_FLOAT_FORMAT = "%.10g"
+CSV_FLOAT_FORMAT = g10.FORMAT
 """printf format of every CSV value (NaN is written ``nan``)."""
-_CSV_BLOCK_ROWS = 1024
-"""Rows per format call: large enough that the per-call cost vanishes, small enough to bound the text in memory."""
+_CSV_BLOCK_ROWS = 256
+"""Rows per formatting call: the block's working arrays stay in cache; the per-call cost is small beside it."""
 
 
 class RunLog:
@@ -97,17 +98,13 @@ class RunLog:
         return {name: filled[:, i] for i, name in enumerate(self.columns)}
 
     def write_csv(self, path: Path) -> None:
-        """The filled rows as CSV, every value ``%.10g`` (the format of the files before the log was sped up).
-
-        One ``%`` over a block of rows formats in C; ``np.savetxt`` made one Python call per row, which took
-        about as long as the formatting itself."""
+        """The filled rows as CSV, every value ``%.10g`` (the format of the files before the log was sped up),
+        formatted by :func:`sim.g10.format_rows` (numpy; CPython's ``%`` for the few values it leaves)."""
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(path.suffix + ".tmp")
         rows = self.data[: self.rows]
-        line = ",".join([CSV_FLOAT_FORMAT] * len(self.columns)) + "\n"
-        with tmp.open("w", encoding="utf-8", newline="\n") as fh:
-            fh.write(",".join(self.columns) + "\n")
+        with tmp.open("wb") as fh:
+            fh.write((",".join(self.columns) + "\n").encode("utf-8"))
             for start in range(0, rows.shape[0], _CSV_BLOCK_ROWS):
-                block = rows[start : start + _CSV_BLOCK_ROWS]
-                fh.write((line * block.shape[0]) % tuple(block.ravel().tolist()))
+                fh.write(g10.format_rows(rows[start : start + _CSV_BLOCK_ROWS]))
         tmp.replace(path)
