@@ -9,7 +9,9 @@
   (:data:`LOG_ROUTER`, also used by the conformance tests' harness) that dispatches by ``componentEnvironment``:
   a callback owned by an instance could be freed while the C global still points at it.
 * The hot path (:meth:`set_real` / :meth:`get_real` / :meth:`do_step`) uses value-reference arrays and value
-  buffers prepared once (:meth:`real_block`), so one step allocates nothing.
+  buffers prepared once (:meth:`real_block`), so one step allocates nothing, and calls the library's ctypes
+  function pointers (the ones fmpy loaded, with its argument types) directly: fmpy's per-call wrappers (a method,
+  then ``_call`` with its logging hook and status check) cost as much as the FMU's own ``fmi2SetReal``.
 """
 
 from __future__ import annotations
@@ -43,6 +45,9 @@ from numpy.typing import NDArray
 
 LOGGER_NAME = "sim.fmu"
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
+_WARNING = 1
+"""Statuses above fmi2Warning are failures (what fmpy's wrappers raise on)."""
+_HOT = ("fmi2SetReal", "fmi2GetReal", "fmi2GetInteger", "fmi2DoStep")
 _LEVEL = (
     logging.INFO,
     logging.WARNING,
@@ -229,6 +234,8 @@ class FmuSlave:
             )
         self._unzip_dir: str | None = extract(str(self.path))
         self._fmu: FMU2Slave | None = None
+        self._hot: dict[str, Callable[..., int]] = {}
+        self._component: object = None
         self._callbacks: fmi2CallbackFunctions | None = None
         self._env: int | None = None
 
@@ -331,6 +338,8 @@ class FmuSlave:
             LOG_ROUTER.unregister(self._env)
             raise FmuError("fmi2Instantiate", None, [*self.messages, str(exc)]) from exc
         self._fmu = fmu
+        self._hot = {name: fmu._functions[name] for name in _HOT}
+        self._component = fmu.component
 
     @property
     def log_categories(self) -> list[str]:
@@ -357,12 +366,16 @@ class FmuSlave:
     def exit_initialization_mode(self) -> None:
         self._call("exitInitializationMode")
 
+    def _hot_call(self, function: str, *args: object) -> None:
+        """One of the per-step calls, straight through its function pointer; a failure as :class:`FmuError`."""
+        if self._fmu is None:
+            raise RuntimeError("FMU not instantiated")
+        status = self._hot[function](self._component, *args)
+        if status > _WARNING:
+            raise FmuError(function, status, list(self.messages))
+
     def do_step(self, t: float, h: float) -> None:
-        fmu = self._require()
-        try:
-            fmu.fmi2DoStep(fmu.component, t, h, 1)
-        except FMICallException as exc:
-            raise self._error(exc) from exc
+        self._hot_call("fmi2DoStep", t, h, 1)
 
     def terminate(self) -> None:
         self._call("terminate")
@@ -375,6 +388,7 @@ class FmuSlave:
         """Free the instance (if any), unload the library and remove the extracted archive. Idempotent."""
         if self._fmu is not None:
             fmu, self._fmu = self._fmu, None
+            self._hot, self._component = {}, None
             try:
                 fmu.freeInstance()
             except Exception:  # an instance in the fatal state may not accept anything; unload regardless
@@ -435,29 +449,18 @@ class FmuSlave:
     def set_real(
         self, block: RealBlock, values: NDArray[np.float64] | Sequence[float]
     ) -> None:
-        """Set ``block``'s variables (in block order) from ``values``."""
-        fmu = self._require()
-        block.buffer[:] = values
-        try:
-            fmu.fmi2SetReal(fmu.component, block._vr, block.n, block._ptr)
-        except FMICallException as exc:
-            raise self._error(exc) from exc
+        """Set ``block``'s variables (in block order) from ``values`` (``block.buffer`` itself is sent as is)."""
+        if values is not block.buffer:
+            block.buffer[:] = values
+        self._hot_call("fmi2SetReal", block._vr, block.n, block._ptr)
 
     def get_real(self, block: RealBlock) -> NDArray[np.float64]:
         """Current values of ``block``'s Real variables; the returned array is the block's buffer (copy to keep)."""
-        fmu = self._require()
-        try:
-            fmu.fmi2GetReal(fmu.component, block._vr, block.n, block._ptr)
-        except FMICallException as exc:
-            raise self._error(exc) from exc
+        self._hot_call("fmi2GetReal", block._vr, block.n, block._ptr)
         return block.buffer  # type: ignore[return-value]
 
     def get_integer(self, block: RealBlock) -> NDArray[np.int32]:
-        fmu = self._require()
-        try:
-            fmu.fmi2GetInteger(fmu.component, block._vr, block.n, block._ptr)
-        except FMICallException as exc:
-            raise self._error(exc) from exc
+        self._hot_call("fmi2GetInteger", block._vr, block.n, block._ptr)
         return block.buffer  # type: ignore[return-value]
 
     def get_string(self, name: str) -> str:

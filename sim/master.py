@@ -333,7 +333,14 @@ def run_mission(
             raise KeyError(f"{slave.path.name} declares no Real output {missing[0]!r}")
         outputs = slave.real_block(real_names)
         ints = slave.integer_block(int_names) if int_names else None
-        thrust_idx = np.array([real_names.index(t) for t in THRUST_NAMES])
+        thrust_idx = [real_names.index(t) for t in THRUST_NAMES]
+        first = thrust_idx[0]
+        # the usual case, a contiguous block: a slice instead of numpy fancy indexing every step
+        thrust_at: slice | NDArray[np.intp] = (
+            slice(first, first + len(thrust_idx))
+            if thrust_idx == list(range(first, first + len(thrust_idx)))
+            else np.array(thrust_idx)
+        )
         err_idx = real_names.index("error.norm") if "error.norm" in real_names else None
         runlog = RunLog(n, real_names, int_names)
         params = _resolve_parameters(slave, config.parameters())
@@ -351,7 +358,7 @@ def run_mission(
         slave.exit_initialization_mode()
         timers.setup = time.perf_counter() - t_start
 
-        meas = np.zeros(len(INPUT_NAMES))
+        meas: NDArray[np.float64] = inputs.buffer  # type: ignore[assignment]
         floor = config.floor_z_ned
         max_err = config.max_error_norm
         pc = time.perf_counter
@@ -375,15 +382,17 @@ def run_mission(
             _check_state(state, floor, config.has_payload)
             _fill_inputs(meas, state)
             t1 = pc()
+            # meas is the input block's own buffer: set_real sends it without a copy
             slave.set_real(inputs, meas if measure is None else measure(t_k, meas))
             slave.do_step(t_k, h)
             reals = slave.get_real(outputs)
             iv = slave.get_integer(ints) if ints is not None else None
             t2 = pc()
             runlog.record_fmu(k, reals, iv)
-            applied: NDArray[np.float64] = reals[thrust_idx]
-            thrusts: list[float] = applied.tolist()  # a copy the plant may keep
-            if not np.isfinite(applied).all():
+            thrusts: list[float] = reals[
+                thrust_at
+            ].tolist()  # a copy the plant may keep
+            if not all(map(math.isfinite, thrusts)):
                 raise _Stop(
                     t_k, MasterCause.FMU_NON_FINITE, f"motor.thrust = {thrusts}"
                 )
@@ -396,7 +405,7 @@ def run_mission(
             if k == 0:
                 initial_thrust = thrusts
             if actuate is not None:
-                thrusts = actuate(t_k, applied).tolist()
+                thrusts = actuate(t_k, np.array(thrusts)).tolist()
             k_box[0] = k + 1
             if k % 20 == 0:
                 bar.update(20 if k + 20 <= n else n - k)
@@ -474,10 +483,9 @@ def _inputs(state: PlantState) -> NDArray[np.float64]:
 
 
 def _fill_inputs(buf: NDArray[np.float64], state: PlantState) -> None:
-    buf[0:3] = state.position
-    buf[3:6] = state.velocity
-    buf[6:10] = state.quaternion
-    buf[10:13] = state.omega
+    np.concatenate(
+        (state.position, state.velocity, state.quaternion, state.omega), out=buf
+    )
 
 
 def _check_state(state: PlantState, floor_z: float, payload: bool) -> None:

@@ -35,6 +35,10 @@ def quaternion_to_euler(
     """3-2-1 Euler angles (roll φ, pitch θ, yaw ψ) of a unit quaternion (w, x, y, z), body → NED (reference §1)."""
     # tolist() gives plain floats at once; iterating an ndarray would box every component as a numpy scalar
     w, x, y, z = np.asarray(q, dtype=np.float64).tolist()
+    return _euler(w, x, y, z)
+
+
+def _euler(w: float, x: float, y: float, z: float) -> tuple[float, float, float]:
     n = math.sqrt(w * w + x * x + y * y + z * z) or 1.0
     w, x, y, z = w / n, x / n, y / n, z / n
     roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
@@ -66,21 +70,23 @@ class RunLog:
         self._int = slice(self._real.stop, self._real.stop + len(integer_names))
 
     def record_plant(self, k: int, state: PlantState) -> None:
-        row = self.data[k]
-        row[0] = state.time
-        row[1:4] = state.position
-        row[4:7] = state.velocity
-        q = state.quaternion
-        row[7:11] = q
-        row[11:14] = quaternion_to_euler(q)
-        row[14:17] = state.omega
-        row[17:20] = state.com_position
+        # One list assigned once: each small-array slice assignment costs ≈ 0.3 µs, a tolist() ≈ 0.1 µs.
+        q = state.quaternion.tolist()
+        values = [
+            state.time,
+            *state.position.tolist(),
+            *state.velocity.tolist(),
+            *q,
+            *_euler(*q),
+            *state.omega.tolist(),
+            *state.com_position.tolist(),
+        ]
         ball = state.ball_position
         if ball is not None:
-            row[20:23] = ball
-            row[23] = state.rope_tension
-            row[24] = state.rope_stretch
-        self.rows = max(self.rows, k + 1)
+            values += [*ball.tolist(), state.rope_tension, state.rope_stretch]
+        self.data[k, : len(values)] = values
+        if k >= self.rows:
+            self.rows = k + 1
 
     def record_fmu(
         self, k: int, reals: NDArray[np.float64], integers: NDArray[np.int32] | None
