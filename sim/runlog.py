@@ -47,6 +47,13 @@ def _euler(w: float, x: float, y: float, z: float) -> tuple[float, float, float]
     return roll, pitch, yaw
 
 
+def fmu_inputs(plant_values: list[float]) -> list[float]:
+    """The controller's 13 inputs (position, velocity, quaternion, ω: ``sim.master.INPUT_NAMES``) from the
+    plant columns :meth:`RunLog.record_plant` returned: the master reuses those floats instead of reading the
+    state's arrays again."""
+    return plant_values[1:11] + plant_values[14:17]
+
+
 CSV_FLOAT_FORMAT = g10.FORMAT
 """printf format of every CSV value (NaN is written ``nan``)."""
 _CSV_BLOCK_ROWS = 256
@@ -69,7 +76,8 @@ class RunLog:
         self._real = slice(self._n_plant, self._n_plant + len(real_names))
         self._int = slice(self._real.stop, self._real.stop + len(integer_names))
 
-    def record_plant(self, k: int, state: PlantState) -> None:
+    def record_plant(self, k: int, state: PlantState) -> list[float]:
+        """Log the plant columns of row k; returns them as floats (see :func:`fmu_inputs`)."""
         # One list assigned once: each small-array slice assignment costs ≈ 0.3 µs, a tolist() ≈ 0.1 µs.
         q = state.quaternion.tolist()
         values = [
@@ -87,6 +95,7 @@ class RunLog:
         self.data[k, : len(values)] = values
         if k >= self.rows:
             self.rows = k + 1
+        return values
 
     def record_fmu(
         self, k: int, reals: NDArray[np.float64], integers: NDArray[np.int32] | None

@@ -6,8 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
+from sim.master import INPUT_NAMES, _inputs
 from sim.plant import PlantState
-from sim.runlog import PLANT_COLUMNS, RunLog
+from sim.runlog import PLANT_COLUMNS, RunLog, fmu_inputs
 
 
 def _awkward_values(rng: np.random.Generator, shape: tuple[int, int]) -> np.ndarray:
@@ -68,7 +69,11 @@ def test_a_row_holds_the_state_then_the_outputs() -> None:
         rope_tension=None,
         rope_stretch=None,
     )
-    log.record_plant(1, state)
+    values = log.record_plant(1, state)
+    assert fmu_inputs(values) == _inputs(state).tolist()
+    assert [f"plant.{n}" for n in INPUT_NAMES] == [
+        c for c in PLANT_COLUMNS if c in {f"plant.{n}" for n in INPUT_NAMES}
+    ]
     log.record_fmu(1, np.array([0.5, 0.25]), np.array([3], dtype=np.int32))
     assert log.rows == 2
     row = dict(zip(log.columns, log.data[1].tolist(), strict=True))
