@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from sim import g10
 from sim.plant import PlantState
 
 PLANT_COLUMNS: tuple[str, ...] = (
@@ -34,6 +35,10 @@ def quaternion_to_euler(
     """3-2-1 Euler angles (roll φ, pitch θ, yaw ψ) of a unit quaternion (w, x, y, z), body → NED (reference §1)."""
     # tolist() gives plain floats at once; iterating an ndarray would box every component as a numpy scalar
     w, x, y, z = np.asarray(q, dtype=np.float64).tolist()
+    return _euler(w, x, y, z)
+
+
+def _euler(w: float, x: float, y: float, z: float) -> tuple[float, float, float]:
     n = math.sqrt(w * w + x * x + y * y + z * z) or 1.0
     w, x, y, z = w / n, x / n, y / n, z / n
     roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
@@ -42,10 +47,17 @@ def quaternion_to_euler(
     return roll, pitch, yaw
 
 
-CSV_FLOAT_FORMAT = "%.10g"
+def fmu_inputs(plant_values: list[float]) -> list[float]:
+    """The controller's 13 inputs (position, velocity, quaternion, ω: ``sim.master.INPUT_NAMES``) from the
+    plant columns :meth:`RunLog.record_plant` returned: the master reuses those floats instead of reading the
+    state's arrays again."""
+    return plant_values[1:11] + plant_values[14:17]
+
+
+CSV_FLOAT_FORMAT = g10.FORMAT
 """printf format of every CSV value (NaN is written ``nan``)."""
-_CSV_BLOCK_ROWS = 1024
-"""Rows per format call: large enough that the per-call cost vanishes, small enough to bound the text in memory."""
+_CSV_BLOCK_ROWS = 256
+"""Rows per formatting call: the block's working arrays stay in cache; the per-call cost is small beside it."""
 
 
 class RunLog:
@@ -64,22 +76,26 @@ class RunLog:
         self._real = slice(self._n_plant, self._n_plant + len(real_names))
         self._int = slice(self._real.stop, self._real.stop + len(integer_names))
 
-    def record_plant(self, k: int, state: PlantState) -> None:
-        row = self.data[k]
-        row[0] = state.time
-        row[1:4] = state.position
-        row[4:7] = state.velocity
-        q = state.quaternion
-        row[7:11] = q
-        row[11:14] = quaternion_to_euler(q)
-        row[14:17] = state.omega
-        row[17:20] = state.com_position
+    def record_plant(self, k: int, state: PlantState) -> list[float]:
+        """Log the plant columns of row k; returns them as floats (see :func:`fmu_inputs`)."""
+        # One list assigned once: each small-array slice assignment costs ≈ 0.3 µs, a tolist() ≈ 0.1 µs.
+        q = state.quaternion.tolist()
+        values = [
+            state.time,
+            *state.position.tolist(),
+            *state.velocity.tolist(),
+            *q,
+            *_euler(*q),
+            *state.omega.tolist(),
+            *state.com_position.tolist(),
+        ]
         ball = state.ball_position
         if ball is not None:
-            row[20:23] = ball
-            row[23] = state.rope_tension
-            row[24] = state.rope_stretch
-        self.rows = max(self.rows, k + 1)
+            values += [*ball.tolist(), state.rope_tension, state.rope_stretch]
+        self.data[k, : len(values)] = values
+        if k >= self.rows:
+            self.rows = k + 1
+        return values
 
     def record_fmu(
         self, k: int, reals: NDArray[np.float64], integers: NDArray[np.int32] | None
@@ -97,17 +113,13 @@ class RunLog:
         return {name: filled[:, i] for i, name in enumerate(self.columns)}
 
     def write_csv(self, path: Path) -> None:
-        """The filled rows as CSV, every value ``%.10g`` (the format of the files before the log was sped up).
-
-        One ``%`` over a block of rows formats in C; ``np.savetxt`` made one Python call per row, which took
-        about as long as the formatting itself."""
+        """The filled rows as CSV, every value ``%.10g`` (the format of the files before the log was sped up),
+        formatted by :func:`sim.g10.format_rows` (numpy; CPython's ``%`` for the few values it leaves)."""
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(path.suffix + ".tmp")
         rows = self.data[: self.rows]
-        line = ",".join([CSV_FLOAT_FORMAT] * len(self.columns)) + "\n"
-        with tmp.open("w", encoding="utf-8", newline="\n") as fh:
-            fh.write(",".join(self.columns) + "\n")
+        with tmp.open("wb") as fh:
+            fh.write((",".join(self.columns) + "\n").encode("utf-8"))
             for start in range(0, rows.shape[0], _CSV_BLOCK_ROWS):
-                block = rows[start : start + _CSV_BLOCK_ROWS]
-                fh.write((line * block.shape[0]) % tuple(block.ravel().tolist()))
+                fh.write(g10.format_rows(rows[start : start + _CSV_BLOCK_ROWS]))
         tmp.replace(path)
