@@ -41,14 +41,7 @@ class Outcome:
 
 def _lost_row(task: RunTask, exc: BaseException) -> dict[str, Any]:
     return {
-        "run_id": task.run_id,
-        "campaign": task.campaign,
-        "controller": task.controller,
-        "gains": task.gains_name,
-        "gains_sha256": task.gains_sha256,
-        "fmu_sha256": task.fmu_sha256,
-        **dict(task.labels),
-        **{f"sc.{k}": v for k, v in task.scenario.items()},
+        **task.identity(),
         "status": "error",
         "cause": type(exc).__name__,
         "message": str(exc),

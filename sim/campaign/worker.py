@@ -58,6 +58,19 @@ class RunTask:
     labels: Mapping[str, Any] = field(default_factory=dict)
     """Design bookkeeping copied into the row (design point index, candidate id, …)."""
 
+    def identity(self) -> dict[str, Any]:
+        """The row's columns that say which run it is (the metrics and the status come after them)."""
+        return {
+            "run_id": self.run_id,
+            "campaign": self.campaign,
+            "controller": self.controller,
+            "gains": self.gains_name,
+            "gains_sha256": self.gains_sha256,
+            "fmu_sha256": self.fmu_sha256,
+            **dict(self.labels),
+            **{f"sc.{k}": v for k, v in self.scenario.items()},
+        }
+
 
 @dataclass
 class _Extracted:
@@ -213,14 +226,7 @@ def fly(task: RunTask, fmu_bytes: bytes) -> dict[str, Any]:
     t0 = time.perf_counter()
     c0 = time.process_time()
     row: dict[str, Any] = {
-        "run_id": task.run_id,
-        "campaign": task.campaign,
-        "controller": task.controller,
-        "gains": task.gains_name,
-        "gains_sha256": task.gains_sha256,
-        "fmu_sha256": task.fmu_sha256,
-        **dict(task.labels),
-        **{f"sc.{k}": v for k, v in task.scenario.items()},
+        **task.identity(),
         "status": "error",
         "cause": "",
         "stop_time": float("nan"),
