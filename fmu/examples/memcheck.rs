@@ -24,7 +24,15 @@ const ERROR: c_int = 3;
 /// Function pointers copied out of one loaded library; valid while `_lib` is loaded (declared last so it is
 /// dropped last).
 struct Api {
-    instantiate: unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const CallbackFunctions, c_int, c_int) -> C,
+    instantiate: unsafe extern "C" fn(
+        *const c_char,
+        c_int,
+        *const c_char,
+        *const c_char,
+        *const CallbackFunctions,
+        c_int,
+        c_int,
+    ) -> C,
     free_instance: unsafe extern "C" fn(C),
     debug_logging: unsafe extern "C" fn(C, c_int, usize, *const *const c_char) -> c_int,
     setup: unsafe extern "C" fn(C, c_int, f64, f64, c_int, f64) -> c_int,
@@ -57,7 +65,8 @@ impl Api {
         macro_rules! sym {
             ($name:literal) => {
                 // SAFETY: the signatures are those of fmi2Functions.h.
-                *unsafe { lib.get($name) }.unwrap_or_else(|e| panic!("{}: {e}", String::from_utf8_lossy($name)))
+                *unsafe { lib.get($name) }
+                    .unwrap_or_else(|e| panic!("{}: {e}", String::from_utf8_lossy($name)))
             };
         }
         Api {
@@ -94,7 +103,14 @@ static mut LOGGED: usize = 0;
 
 /// The logger's non-variadic twin (the FMU calls it as `(env, name, status, category, "%s", text)`; on
 /// x86-64 System V such a variadic call reaches a callee with the same fixed parameters unchanged).
-unsafe extern "C" fn count(_: *mut c_void, _: *const c_char, status: c_int, _: *const c_char, _: *const c_char, text: *const c_char) {
+unsafe extern "C" fn count(
+    _: *mut c_void,
+    _: *const c_char,
+    status: c_int,
+    _: *const c_char,
+    _: *const c_char,
+    text: *const c_char,
+) {
     // SAFETY: the driver is single-threaded; the FMU passes a NUL-terminated message.
     unsafe {
         LOGGED += 1;
@@ -109,7 +125,8 @@ fn logged() -> usize {
     unsafe { LOGGED }
 }
 
-type PlainLogger = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, *const c_char);
+type PlainLogger =
+    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, *const c_char);
 
 fn callbacks() -> CallbackFunctions {
     CallbackFunctions {
@@ -123,12 +140,17 @@ fn callbacks() -> CallbackFunctions {
 }
 
 fn vr(name: &str) -> Vr {
-    vars::by_name(name).unwrap_or_else(|| panic!("no variable {name}")).vr
+    vars::by_name(name)
+        .unwrap_or_else(|| panic!("no variable {name}"))
+        .vr
 }
 
 #[track_caller]
 fn expect(what: &str, status: c_int, allowed: &[c_int]) {
-    assert!(allowed.contains(&status), "{what} returned {status}, expected one of {allowed:?}");
+    assert!(
+        allowed.contains(&status),
+        "{what} returned {status}, expected one of {allowed:?}"
+    );
 }
 
 struct Setup {
@@ -141,7 +163,17 @@ struct Setup {
 impl Setup {
     fn instantiate(&self, api: &Api) -> C {
         // SAFETY: valid NUL-terminated strings and a valid callback struct.
-        let c = unsafe { (api.instantiate)(self.name.as_ptr(), 1, self.guid.as_ptr(), self.uri.as_ptr(), &self.callbacks, 0, 0) };
+        let c = unsafe {
+            (api.instantiate)(
+                self.name.as_ptr(),
+                1,
+                self.guid.as_ptr(),
+                self.uri.as_ptr(),
+                &self.callbacks,
+                0,
+                0,
+            )
+        };
         assert!(!c.is_null(), "fmi2Instantiate returned NULL");
         c
     }
@@ -156,15 +188,31 @@ const MEASUREMENT: [&str; 7] = ["pos.x", "pos.y", "pos.z", "quat.w", "quat.x", "
 unsafe fn life_cycle(api: &Api, setup: &Setup, k: usize) {
     let c = setup.instantiate(api);
     let on = [c"logEvents".as_ptr()];
-    expect("fmi2SetDebugLogging", (api.debug_logging)(c, 1, 1, on.as_ptr()), &[OK]);
+    expect(
+        "fmi2SetDebugLogging",
+        (api.debug_logging)(c, 1, 1, on.as_ptr()),
+        &[OK],
+    );
     // Every parameter type, in instantiated mode.
     let controller = [vr("controller"), vr("reference")];
-    expect("fmi2SetInteger", (api.set_integer)(c, controller.as_ptr(), 2, [1 + (k % 2) as c_int, 1].as_ptr()), &[OK]);
+    expect(
+        "fmi2SetInteger",
+        (api.set_integer)(c, controller.as_ptr(), 2, [1 + (k % 2) as c_int, 1].as_ptr()),
+        &[OK],
+    );
     let warn = vr("funnel.warn_on_violation");
-    expect("fmi2SetBoolean", (api.set_boolean)(c, &warn, 1, &(k as c_int % 2)), &[OK]);
+    expect(
+        "fmi2SetBoolean",
+        (api.set_boolean)(c, &warn, 1, &(k as c_int % 2)),
+        &[OK],
+    );
     let files = [vr("gains_file"), vr("mission_file")];
     let names = [c"".as_ptr(), c"".as_ptr()];
-    expect("fmi2SetString", (api.set_string)(c, files.as_ptr(), 2, names.as_ptr()), &[OK]);
+    expect(
+        "fmi2SetString",
+        (api.set_string)(c, files.as_ptr(), 2, names.as_ptr()),
+        &[OK],
+    );
     let (gains, starts): (Vec<Vr>, Vec<f64>) = vars::variables()
         .iter()
         .filter_map(|v| match (v.causality, &v.start) {
@@ -173,12 +221,20 @@ unsafe fn life_cycle(api: &Api, setup: &Setup, k: usize) {
         })
         .unzip();
     assert!(!gains.is_empty(), "the FMU has Real parameters");
-    expect("fmi2SetReal(parameters)", (api.set_real)(c, gains.as_ptr(), gains.len(), starts.as_ptr()), &[OK]);
+    expect(
+        "fmi2SetReal(parameters)",
+        (api.set_real)(c, gains.as_ptr(), gains.len(), starts.as_ptr()),
+        &[OK],
+    );
     expect("fmi2SetupExperiment", (api.setup)(c, 0, 0.0, 0.0, 1, 10.0), &[OK]);
     expect("fmi2EnterInitializationMode", (api.enter)(c), &[OK]);
     let vrs: Vec<Vr> = MEASUREMENT.iter().map(|n| vr(n)).collect();
     let values = [0.03, -0.02, -0.05, 1.0, 0.0, 0.0, 0.0];
-    expect("fmi2SetReal", (api.set_real)(c, vrs.as_ptr(), vrs.len(), values.as_ptr()), &[OK]);
+    expect(
+        "fmi2SetReal",
+        (api.set_real)(c, vrs.as_ptr(), vrs.len(), values.as_ptr()),
+        &[OK],
+    );
     expect("fmi2ExitInitializationMode", (api.exit)(c), &[OK, WARNING]);
     let outputs: Vec<Vr> = vars::variables()
         .iter()
@@ -191,26 +247,54 @@ unsafe fn life_cycle(api: &Api, setup: &Setup, k: usize) {
         for _ in 0..n {
             expect("fmi2DoStep", (api.do_step)(c, *t, 0.005, 1), &[OK, WARNING]);
             *t += 0.005;
-            expect("fmi2GetReal", (api.get_real)(c, outputs.as_ptr(), outputs.len(), out.as_mut_ptr()), &[OK]);
+            expect(
+                "fmi2GetReal",
+                (api.get_real)(c, outputs.as_ptr(), outputs.len(), out.as_mut_ptr()),
+                &[OK],
+            );
         }
     };
     step(3, &mut t);
     let (mut ints, mut bools) = ([0; 2], [0; 1]);
-    expect("fmi2GetInteger", (api.get_integer)(c, controller.as_ptr(), 2, ints.as_mut_ptr()), &[OK]);
-    expect("fmi2GetBoolean", (api.get_boolean)(c, &warn, 1, bools.as_mut_ptr()), &[OK]);
+    expect(
+        "fmi2GetInteger",
+        (api.get_integer)(c, controller.as_ptr(), 2, ints.as_mut_ptr()),
+        &[OK],
+    );
+    expect(
+        "fmi2GetBoolean",
+        (api.get_boolean)(c, &warn, 1, bools.as_mut_ptr()),
+        &[OK],
+    );
     let mut strings = [std::ptr::null(); 2];
-    expect("fmi2GetString", (api.get_string)(c, files.as_ptr(), 2, strings.as_mut_ptr()), &[OK]);
+    expect(
+        "fmi2GetString",
+        (api.get_string)(c, files.as_ptr(), 2, strings.as_mut_ptr()),
+        &[OK],
+    );
     // FMU state: get, serialise, deserialise, set, free.
     let mut state: C = std::ptr::null_mut();
     expect("fmi2GetFMUstate", (api.get_state)(c, &mut state), &[OK]);
     step(2, &mut t);
     expect("fmi2GetFMUstate (update)", (api.get_state)(c, &mut state), &[OK]);
     let mut size = 0;
-    expect("fmi2SerializedFMUstateSize", (api.state_size)(c, state, &mut size), &[OK]);
+    expect(
+        "fmi2SerializedFMUstateSize",
+        (api.state_size)(c, state, &mut size),
+        &[OK],
+    );
     let mut bytes = vec![0u8; size];
-    expect("fmi2SerializeFMUstate", (api.serialize)(c, state, bytes.as_mut_ptr(), size), &[OK]);
+    expect(
+        "fmi2SerializeFMUstate",
+        (api.serialize)(c, state, bytes.as_mut_ptr(), size),
+        &[OK],
+    );
     let mut restored: C = std::ptr::null_mut();
-    expect("fmi2DeSerializeFMUstate", (api.deserialize)(c, bytes.as_ptr(), size, &mut restored), &[OK]);
+    expect(
+        "fmi2DeSerializeFMUstate",
+        (api.deserialize)(c, bytes.as_ptr(), size, &mut restored),
+        &[OK],
+    );
     expect("fmi2SetFMUstate", (api.set_state)(c, restored), &[OK]);
     step(2, &mut t);
     expect("fmi2FreeFMUstate", (api.free_state)(c, &mut state), &[OK]);
@@ -218,9 +302,17 @@ unsafe fn life_cycle(api: &Api, setup: &Setup, k: usize) {
     expect("fmi2Terminate", (api.terminate)(c), &[OK]);
     expect("fmi2Reset", (api.reset)(c), &[OK]);
     // After a reset the instance is fully usable again.
-    expect("fmi2SetupExperiment after reset", (api.setup)(c, 0, 0.0, 0.0, 0, 0.0), &[OK]);
+    expect(
+        "fmi2SetupExperiment after reset",
+        (api.setup)(c, 0, 0.0, 0.0, 0, 0.0),
+        &[OK],
+    );
     expect("fmi2EnterInitializationMode after reset", (api.enter)(c), &[OK]);
-    expect("fmi2ExitInitializationMode after reset", (api.exit)(c), &[OK, WARNING]);
+    expect(
+        "fmi2ExitInitializationMode after reset",
+        (api.exit)(c),
+        &[OK, WARNING],
+    );
     (api.free_instance)(c);
 }
 
@@ -262,34 +354,80 @@ unsafe fn illegal(api: &Api, setup: &Setup) {
     };
     let before = logged();
     let wrong = c"{not-the-guid}";
-    let c = (api.instantiate)(setup.name.as_ptr(), 1, wrong.as_ptr(), setup.uri.as_ptr(), &setup.callbacks, 0, 0);
-    assert!(c.is_null() && logged() > before, "a wrong GUID must be refused and logged");
-    let c = (api.instantiate)(std::ptr::null(), 1, setup.guid.as_ptr(), std::ptr::null(), &setup.callbacks, 0, 0);
+    let c = (api.instantiate)(
+        setup.name.as_ptr(),
+        1,
+        wrong.as_ptr(),
+        setup.uri.as_ptr(),
+        &setup.callbacks,
+        0,
+        0,
+    );
+    assert!(
+        c.is_null() && logged() > before,
+        "a wrong GUID must be refused and logged"
+    );
+    let c = (api.instantiate)(
+        std::ptr::null(),
+        1,
+        setup.guid.as_ptr(),
+        std::ptr::null(),
+        &setup.callbacks,
+        0,
+        0,
+    );
     assert!(c.is_null(), "a NULL instance name must be refused");
 
     use Mode::*;
-    refused("fmi2DoStep in instantiated", Instantiated, &|c| (api.do_step)(c, 0.0, 0.005, 1));
-    refused("fmi2GetReal in instantiated", Instantiated, &|c| (api.get_real)(c, &0, 1, &mut 0.0));
-    refused("fmi2GetReal of an unknown value reference", Stepping, &|c| (api.get_real)(c, &999_999, 1, &mut 0.0));
-    refused("fmi2SetReal with NULL values", Stepping, &|c| (api.set_real)(c, &vr("pos.x"), 1, std::ptr::null()));
-    refused("fmi2SetReal(NaN)", Stepping, &|c| (api.set_real)(c, &vr("pos.x"), 1, &f64::NAN));
-    refused("fmi2SetReal(1e155)", Stepping, &|c| (api.set_real)(c, &vr("pos.x"), 1, &1e155));
-    refused("fmi2SetInteger with a non-item", Instantiated, &|c| (api.set_integer)(c, &vr("controller"), 1, &77));
+    refused("fmi2DoStep in instantiated", Instantiated, &|c| {
+        (api.do_step)(c, 0.0, 0.005, 1)
+    });
+    refused("fmi2DoStep in initialization mode", Initialization, &|c| {
+        (api.do_step)(c, 0.0, 0.005, 1)
+    });
+    refused("fmi2GetReal in instantiated", Instantiated, &|c| {
+        (api.get_real)(c, &0, 1, &mut 0.0)
+    });
+    refused("fmi2GetReal of an unknown value reference", Stepping, &|c| {
+        (api.get_real)(c, &999_999, 1, &mut 0.0)
+    });
+    refused("fmi2SetReal with NULL values", Stepping, &|c| {
+        (api.set_real)(c, &vr("pos.x"), 1, std::ptr::null())
+    });
+    refused("fmi2SetReal(NaN)", Stepping, &|c| {
+        (api.set_real)(c, &vr("pos.x"), 1, &f64::NAN)
+    });
+    refused("fmi2SetReal(1e155)", Stepping, &|c| {
+        (api.set_real)(c, &vr("pos.x"), 1, &1e155)
+    });
+    refused("fmi2SetInteger with a non-item", Instantiated, &|c| {
+        (api.set_integer)(c, &vr("controller"), 1, &77)
+    });
     refused("fmi2SetString(NULL string)", Instantiated, &|c| {
         (api.set_string)(c, &vr("gains_file"), 1, [std::ptr::null()].as_ptr())
     });
     refused("initialisation with a missing gains file", Instantiated, &|c| {
         let missing = [c"/nonexistent/gains.json".as_ptr()];
-        expect("fmi2SetString", (api.set_string)(c, &vr("gains_file"), 1, missing.as_ptr()), &[OK]);
+        expect(
+            "fmi2SetString",
+            (api.set_string)(c, &vr("gains_file"), 1, missing.as_ptr()),
+            &[OK],
+        );
         expect("fmi2SetupExperiment", (api.setup)(c, 0, 0.0, 0.0, 0, 0.0), &[OK]);
         match (api.enter)(c) {
             OK => (api.exit)(c),
             refused => refused,
         }
     });
-    refused("fmi2DoStep at the wrong communication point", Stepping, &|c| (api.do_step)(c, 1.0, 0.005, 1));
-    refused("fmi2DoStep with a negative step", Stepping, &|c| (api.do_step)(c, 0.0, -0.005, 1));
-    refused("fmi2SetFMUstate(NULL)", Stepping, &|c| (api.set_state)(c, std::ptr::null_mut()));
+    refused("fmi2DoStep at the wrong communication point", Stepping, &|c| {
+        (api.do_step)(c, 1.0, 0.005, 1)
+    });
+    refused("fmi2DoStep with a negative step", Stepping, &|c| {
+        (api.do_step)(c, 0.0, -0.005, 1)
+    });
+    refused("fmi2SetFMUstate(NULL)", Stepping, &|c| {
+        (api.set_state)(c, std::ptr::null_mut())
+    });
 
     // Corrupt blobs: truncated at several lengths, and bytes flipped throughout.
     let c = fresh(api, setup, Stepping);
@@ -297,12 +435,24 @@ unsafe fn illegal(api: &Api, setup: &Setup) {
     let mut state: C = std::ptr::null_mut();
     expect("fmi2GetFMUstate", (api.get_state)(c, &mut state), &[OK]);
     let mut size = 0;
-    expect("fmi2SerializedFMUstateSize", (api.state_size)(c, state, &mut size), &[OK]);
+    expect(
+        "fmi2SerializedFMUstateSize",
+        (api.state_size)(c, state, &mut size),
+        &[OK],
+    );
     let mut bytes = vec![0u8; size];
-    expect("fmi2SerializeFMUstate", (api.serialize)(c, state, bytes.as_mut_ptr(), size), &[OK]);
+    expect(
+        "fmi2SerializeFMUstate",
+        (api.serialize)(c, state, bytes.as_mut_ptr(), size),
+        &[OK],
+    );
     expect("fmi2FreeFMUstate", (api.free_state)(c, &mut state), &[OK]);
     let mut null_state: C = std::ptr::null_mut();
-    expect("fmi2FreeFMUstate(NULL)", (api.free_state)(c, &mut null_state), &[OK]);
+    expect(
+        "fmi2FreeFMUstate(NULL)",
+        (api.free_state)(c, &mut null_state),
+        &[OK],
+    );
     (api.free_instance)(c);
     let short = bytes.clone();
     refused("fmi2SerializeFMUstate into a short buffer", Stepping, &|c| {
@@ -313,7 +463,10 @@ unsafe fn illegal(api: &Api, setup: &Setup) {
         expect("fmi2FreeFMUstate", (api.free_state)(c, &mut state), &[OK]);
         status
     });
-    let mut corrupt: Vec<Vec<u8>> = [0, 1, 7, 16, size / 2, size - 1].iter().map(|&n| bytes[..n].to_vec()).collect();
+    let mut corrupt: Vec<Vec<u8>> = [0, 1, 7, 16, size / 2, size - 1]
+        .iter()
+        .map(|&n| bytes[..n].to_vec())
+        .collect();
     for at in (0..size).step_by((size / 32).max(1)) {
         let mut bad = bytes.clone();
         bad[at] ^= 0x5a;
@@ -330,7 +483,9 @@ unsafe fn illegal(api: &Api, setup: &Setup) {
 }
 
 fn resources() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("funnel-mrac-memcheck-{}", std::process::id())).join("resources");
+    let dir = std::env::temp_dir()
+        .join(format!("funnel-mrac-memcheck-{}", std::process::id()))
+        .join("resources");
     for (path, bytes) in resource_files() {
         let target = dir.join(path);
         std::fs::create_dir_all(target.parent().expect("a resource has a folder")).expect("temporary folder");
@@ -341,9 +496,16 @@ fn resources() -> PathBuf {
 
 fn main() {
     let mut args = std::env::args().skip(1);
-    let library = PathBuf::from(args.next().expect("usage: memcheck <FunnelMRAC.so> [cycles] [loads]"));
-    let cycles: usize = args.next().map_or(200, |a| a.parse().expect("cycles: a whole number"));
-    let loads: usize = args.next().map_or(20, |a| a.parse().expect("loads: a whole number"));
+    let library = PathBuf::from(
+        args.next()
+            .expect("usage: memcheck <FunnelMRAC.so> [cycles] [loads]"),
+    );
+    let cycles: usize = args
+        .next()
+        .map_or(200, |a| a.parse().expect("cycles: a whole number"));
+    let loads: usize = args
+        .next()
+        .map_or(20, |a| a.parse().expect("loads: a whole number"));
     let dir = resources();
     let setup = Setup {
         uri: CString::new(format!("file://{}", dir.display())).expect("no NUL in the path"),
@@ -368,6 +530,10 @@ fn main() {
         unsafe {
             life_cycle(&api, &setup, k);
             illegal(&api, &setup);
+        }
+        // To find where a leak per load comes from: unloaded code has no symbols in valgrind's report.
+        if std::env::var_os("MEMCHECK_KEEP_LOADED").is_some() {
+            std::mem::forget(api);
         }
     }
     let _ = std::fs::remove_dir_all(dir.parent().expect("a temporary folder"));

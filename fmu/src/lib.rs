@@ -8,6 +8,7 @@
 //! * [`resources`]: resource location, gains and mission files, core errors in the FMU's terms;
 //! * [`logging`]: fmi2Status, failures and the category-filtered logger;
 //! * [`ffi`], [`abi`]: the 34 exported `fmi2*` functions and their C side, the only places with `unsafe`;
+//! * [`unload`]: lazily built globals, released at dlclose;
 //! * [`machine`]: the FMI state machine; [`snapshot`]: the serialized FMU state format;
 //! * [`model_description`], [`docs`], [`package`], [`uri`]: generated files, the archive, `file:` URIs.
 // The crate name is fixed by FMI: the library must be called <modelIdentifier>.so.
@@ -25,6 +26,7 @@ pub mod package;
 pub mod resources;
 pub mod snapshot;
 pub mod table;
+pub mod unload;
 pub mod uri;
 pub mod values;
 pub mod vars;

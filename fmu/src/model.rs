@@ -78,7 +78,10 @@ pub struct Model {
     pub resources: Resources,
     pub logger: Logger,
     pub data: ModelData,
-    controller: Option<Controller>,
+    /// Boxed: an unboxed `None` leaves the controller's ~3.7 KB uninitialised, and LLVM tests a field of it
+    /// before the niche when dropping the old value (memcheck: "conditional jump depends on uninitialised
+    /// value" in every fmi2SetInteger, issue 11 finding 1); a null pointer is the whole of a boxed `None`.
+    controller: Option<Box<Controller>>,
 }
 
 impl Model {
@@ -227,6 +230,7 @@ impl Model {
         };
         let controller =
             Controller::new(&gains, mission.as_ref()).map_err(|e| config_failure(&p, &e, &source))?;
+        let controller = Box::new(controller);
         self.logger.event(&format!(
             "configured controller = {} from {source}",
             gains.controller.name()
@@ -412,11 +416,11 @@ impl Model {
                 let mut controller = if reuse {
                     self.controller.take().expect("checked above")
                 } else {
-                    Controller::new(&config.gains, config.mission.as_ref()).map_err(|e| {
+                    Box::new(Controller::new(&config.gains, config.mission.as_ref()).map_err(|e| {
                         Failure::error(format!(
                             "fmi2SetFMUstate: the saved configuration no longer validates: {e}"
                         ))
-                    })?
+                    })?)
                 };
                 controller.set_state(state);
                 Some(controller)

@@ -1,8 +1,9 @@
 //! The variable table as data: one row per group of variables, expanded in order into [`Var`]s whose
 //! value references are their row numbers.
-use std::sync::OnceLock;
 
 use funnel_mrac::{ControllerKind, Gains};
+
+use crate::unload::Global;
 use strum::{EnumMessage, VariantArray};
 
 use crate::vars::Unit::*;
@@ -247,8 +248,9 @@ fn build() -> Vec<Var> {
     vars
 }
 
-/// The table, built once per process.
+pub(crate) static TABLE: Global<Vec<Var>> = Global::new();
+
+/// The table, built once per load of the library (released at unload, see [`crate::unload`]).
 pub fn variables() -> &'static [Var] {
-    static TABLE: OnceLock<Vec<Var>> = OnceLock::new();
     TABLE.get_or_init(build)
 }

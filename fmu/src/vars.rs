@@ -1,6 +1,6 @@
 //! The vocabulary of the variable table ([`crate::table`]): roles, units, FMI attributes, enumeration
 //! types, the lookups and the GUID. Names come from strum derives so that each is written once.
-use std::sync::OnceLock;
+use crate::unload::Global;
 
 use funnel_mrac::ControllerKind;
 use strum::{Display, EnumMessage, EnumString, IntoStaticStr, VariantArray};
@@ -390,8 +390,9 @@ fn interface_text() -> String {
 
 /// The GUID written into the modelDescription and checked by fmi2Instantiate: a name-based (v5) UUID
 /// of the interface, so that the binary and the XML cannot disagree.
+pub(crate) static GUID: Global<String> = Global::new();
+
 pub fn guid() -> &'static str {
-    static GUID: OnceLock<String> = OnceLock::new();
     GUID.get_or_init(|| {
         let id = uuid::Uuid::new_v5(&uuid::Uuid::NAMESPACE_OID, interface_text().as_bytes());
         format!("{{{id}}}")
