@@ -72,7 +72,16 @@ py-typecheck: venv
 py-test: venv fmu ssp
 	$(PY) -m pytest -q tests/python
 
-test: rust-lint rust-test fmu-check py-lint py-typecheck py-test
+# valgrind memcheck over the released library, driven through dlopen by fmu/examples/memcheck.rs: 200 life
+# cycles (every parameter type, steps, FMU states, reset), 20 load/unload cycles, the illegal-call and
+# corrupt-state cases. Any memcheck error or any definitely/indirectly lost byte fails the target.
+.PHONY: memcheck
+memcheck: debs fmu
+	$(CARGO) build --release -q -p funnel-mrac-fmu --example memcheck
+	valgrind -q --leak-check=full --show-leak-kinds=definite,indirect --errors-for-leak-kinds=definite,indirect \
+	  --error-exitcode=1 target/release/examples/memcheck target/release/libFunnelMRAC.so 200 20
+
+test: rust-lint rust-test fmu-check memcheck py-lint py-typecheck py-test
 
 sim: venv fmu
 	$(PY) -m sim all

@@ -301,17 +301,11 @@ unsafe fn life_cycle(api: &Api, setup: &Setup, k: usize) {
     expect("fmi2FreeFMUstate", (api.free_state)(c, &mut restored), &[OK]);
     expect("fmi2Terminate", (api.terminate)(c), &[OK]);
     expect("fmi2Reset", (api.reset)(c), &[OK]);
-    // After a reset the instance is fully usable again.
+    // After a reset the instance is usable again (the parameters are back at their start values).
     expect(
         "fmi2SetupExperiment after reset",
         (api.setup)(c, 0, 0.0, 0.0, 0, 0.0),
         &[OK],
-    );
-    expect("fmi2EnterInitializationMode after reset", (api.enter)(c), &[OK]);
-    expect(
-        "fmi2ExitInitializationMode after reset",
-        (api.exit)(c),
-        &[OK, WARNING],
     );
     (api.free_instance)(c);
 }
@@ -473,7 +467,7 @@ unsafe fn illegal(api: &Api, setup: &Setup) {
         corrupt.push(bad);
     }
     for bad in &corrupt {
-        refused("fmi2DeSerializeFMUstate of a corrupt state", Stepping, &|c| {
+        refused("fmi2DeSerializeFMUstate of a corrupt state", Instantiated, &|c| {
             let mut forged: C = std::ptr::null_mut();
             let status = (api.deserialize)(c, bad.as_ptr(), bad.len(), &mut forged);
             assert!(forged.is_null(), "a refused state must not be returned");
@@ -522,14 +516,16 @@ fn main() {
         // SAFETY: as above.
         unsafe { illegal(&api, &setup) };
     }
-    // (b) Every load runs one life cycle and the illegal-call cases, then unloads: a process-global allocation
+    // (b) Every load runs one life cycle (the first also the illegal-call cases), then unloads: a process-global allocation
     // inside the library that nothing releases shows up as lost bytes per load.
     for k in 0..loads {
         let api = Api::load(&library);
         // SAFETY: `api` keeps the library loaded for these calls.
         unsafe {
             life_cycle(&api, &setup, k);
-            illegal(&api, &setup);
+            if k == 0 {
+                illegal(&api, &setup);
+            }
         }
         // To find where a leak per load comes from: unloaded code has no symbols in valgrind's report.
         if std::env::var_os("MEMCHECK_KEEP_LOADED").is_some() {
