@@ -1,0 +1,444 @@
+//! Property-based state-machine fuzzing of the exported C ABI: random call sequences over the fmi2*
+//! functions with random (often hostile) arguments, checked against a reference model of the FMI 2.0
+//! Co-Simulation state machine written here from the standard (FMI 2.0.5 §4.2.4), independently of
+//! fmu/src/machine.rs.
+//!
+//! Properties, after every call: no panic reaches the test (a crash or abort kills it); the FMU's state is
+//! the reference model's; a call illegal in the current state returns fmi2Error and logs why; every
+//! fmi2Error is logged; a legal call with valid arguments succeeds; a state saved (directly or serialized)
+//! and restored continues bit-identically. `FUZZ_CASES` sets the number of sequences (`make fuzz`).
+mod common;
+
+use std::ffi::{c_char, c_int, CString};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use common::*;
+use proptest::prelude::*;
+use proptest::test_runner::{Config, TestCaseError, TestRunner};
+use FunnelMRAC::ffi;
+use FunnelMRAC::machine::MachineState;
+
+const STEPS_PER_SEQUENCE: usize = 200;
+static CALLS: AtomicUsize = AtomicUsize::new(0);
+/// Calls made in each reference state (Instantiated, Init, StepComplete, Terminated, Error), to show coverage.
+static IN_STATE: [AtomicUsize; 5] = [const { AtomicUsize::new(0) }; 5];
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum S {
+    Instantiated,
+    Init,
+    StepComplete,
+    Terminated,
+    Error,
+}
+
+impl S {
+    fn of(m: MachineState) -> Option<S> {
+        Some(match m {
+            MachineState::Instantiated => S::Instantiated,
+            MachineState::InitializationMode => S::Init,
+            MachineState::StepComplete => S::StepComplete,
+            MachineState::Terminated => S::Terminated,
+            MachineState::Error => S::Error,
+            MachineState::Fatal => return None,
+        })
+    }
+}
+
+/// A hostile or ordinary Real.
+fn real() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        4 => -2.0..2.0f64,
+        1 => Just(f64::NAN),
+        1 => Just(f64::INFINITY),
+        1 => Just(f64::NEG_INFINITY),
+        1 => Just(1e300),
+        1 => Just(-0.0),
+        1 => any::<f64>(),
+    ]
+}
+
+/// A value reference: mostly real ones, sometimes unknown.
+fn vr() -> impl Strategy<Value = u32> {
+    let n = FunnelMRAC::vars::variables().len() as u32;
+    prop_oneof![8 => 0..n, 1 => n..n + 5, 1 => any::<u32>()]
+}
+
+#[derive(Debug, Clone)]
+enum Op {
+    Setup(f64, Option<f64>),
+    Enter,
+    Exit,
+    Terminate,
+    Reset,
+    /// A step from the model's time with h = 5 ms (`valid`), or from an arbitrary point with an arbitrary h.
+    Step { valid: bool, t: f64, h: f64 },
+    SetMeasurement(usize),
+    SetReal(Vec<(u32, f64)>),
+    GetReal(Vec<u32>),
+    SetInteger(u32, i32),
+    GetInteger(Vec<u32>),
+    SetBoolean(u32, i32),
+    GetBoolean(Vec<u32>),
+    SetString(u32, String),
+    GetString(Vec<u32>),
+    NullValues(u8),
+    DebugLogging(bool, Vec<String>),
+    /// Save, step n, restore (directly or through a byte blob), step n again: identical outputs.
+    SaveRestore { n: usize, serialized: bool },
+    Forged { at: usize, xor: u8, cut: Option<usize> },
+    Unsupported(u8, c_int),
+}
+
+fn op() -> impl Strategy<Value = Op> {
+    let name = prop_oneof![
+        Just("logAll".to_string()),
+        Just("logEvents".to_string()),
+        Just("logStatusError".to_string()),
+        ".{0,12}",
+    ];
+    prop_oneof![
+        2 => (real(), proptest::option::of(real())).prop_map(|(s, e)| Op::Setup(s, e)),
+        3 => Just(Op::Enter),
+        3 => Just(Op::Exit),
+        1 => Just(Op::Terminate),
+        3 => Just(Op::Reset),
+        8 => (prop::bool::weighted(0.8), real(), real()).prop_map(|(valid, t, h)| Op::Step { valid, t, h }),
+        4 => (0..400usize).prop_map(Op::SetMeasurement),
+        2 => prop::collection::vec((vr(), real()), 0..4).prop_map(Op::SetReal),
+        2 => prop::collection::vec(vr(), 0..6).prop_map(Op::GetReal),
+        1 => (vr(), -2..5i32).prop_map(|(v, x)| Op::SetInteger(v, x)),
+        1 => prop::collection::vec(vr(), 0..3).prop_map(Op::GetInteger),
+        1 => (vr(), -1..3i32).prop_map(|(v, x)| Op::SetBoolean(v, x)),
+        1 => prop::collection::vec(vr(), 0..3).prop_map(Op::GetBoolean),
+        1 => (vr(), prop_oneof![Just(String::new()), "[ -~]{0,24}", "file:///[a-z/]{0,12}", "http://x/y"])
+            .prop_map(|(v, s)| Op::SetString(v, s)),
+        1 => prop::collection::vec(vr(), 0..3).prop_map(Op::GetString),
+        1 => any::<u8>().prop_map(Op::NullValues),
+        1 => (any::<bool>(), prop::collection::vec(name, 0..3)).prop_map(|(on, c)| Op::DebugLogging(on, c)),
+        2 => (1..4usize, any::<bool>()).prop_map(|(n, serialized)| Op::SaveRestore { n, serialized }),
+        1 => (any::<usize>(), 1..=255u8, proptest::option::of(any::<usize>()))
+            .prop_map(|(at, xor, cut)| Op::Forged { at, xor, cut }),
+        1 => (0..7u8, -1..5 as c_int).prop_map(|(f, k)| Op::Unsupported(f, k)),
+    ]
+}
+
+struct Run {
+    fmu: Fmu,
+    model: Option<S>,
+    k: usize,
+    recoveries: usize,
+}
+
+fn errors_logged(fmu: &Fmu, before: usize) -> bool {
+    fmu.log()[before..].iter().any(|r| r.status >= ERROR)
+}
+
+impl Run {
+    /// The legal states of a lifecycle or value call (FMI 2.0.5 Table 2 for Co-Simulation).
+    fn legal(op: &Op) -> &'static [S] {
+        use S::*;
+        match op {
+            Op::Setup(..) | Op::Enter => &[Instantiated],
+            Op::Exit => &[Init],
+            Op::Terminate | Op::Step { .. } => &[StepComplete],
+            Op::Reset | Op::DebugLogging(..) => &[Instantiated, Init, StepComplete, Terminated, Error],
+            Op::SetMeasurement(_) | Op::SetReal(_) | Op::SetInteger(..) | Op::SetBoolean(..) | Op::SetString(..) => {
+                &[Instantiated, Init, StepComplete]
+            }
+            Op::GetReal(_) | Op::GetInteger(_) | Op::GetBoolean(_) | Op::GetString(_) => {
+                &[Init, StepComplete, Terminated, Error]
+            }
+            Op::NullValues(_) | Op::Unsupported(..) => &[],
+            Op::SaveRestore { .. } | Op::Forged { .. } => &[StepComplete],
+        }
+    }
+
+    fn call(&mut self, op: &Op) -> Result<(), TestCaseError> {
+        let Some(state) = self.model else {
+            return Ok(()); // fatal: only fmi2FreeInstance is left, which Drop does
+        };
+        let legal = Self::legal(op).contains(&state);
+        IN_STATE[state as usize].fetch_add(1, Ordering::Relaxed);
+        if matches!(op, Op::SaveRestore { .. } | Op::Forged { .. }) {
+            if legal {
+                self.state_property(op)?;
+            }
+            return Ok(());
+        }
+        let before = self.fmu.log().len();
+        let (status, valid) = self.invoke(op);
+        CALLS.fetch_add(1, Ordering::Relaxed);
+        if status >= ERROR {
+            prop_assert!(errors_logged(&self.fmu, before), "{op:?} returned {status} without logging why");
+        }
+        if !legal && !matches!(op, Op::NullValues(_) | Op::Unsupported(..)) {
+            prop_assert_eq!(status, ERROR, "{:?} is illegal in {:?} and must return fmi2Error", op, state);
+        }
+        if legal && valid {
+            prop_assert!(status <= WARNING, "{op:?} is legal in {state:?} but returned {status}: {}", self.fmu.last_error());
+        }
+        self.model = match status {
+            FATAL => None,
+            ERROR => Some(S::Error),
+            WARNING | OK => Some(match (op, state) {
+                (Op::Enter, _) => S::Init,
+                (Op::Exit, _) => S::StepComplete,
+                (Op::Terminate, _) => S::Terminated,
+                (Op::Reset, _) => S::Instantiated,
+                _ => state,
+            }),
+            _ => Some(state), // fmi2Discard changes nothing
+        };
+        if matches!(op, Op::Reset) && status <= WARNING {
+            self.fmu.time = 0.0;
+        }
+        if matches!(op, Op::Setup(..)) && status <= WARNING {
+            if let Op::Setup(start, _) = op {
+                self.fmu.time = *start;
+            }
+        }
+        let actual = S::of(self.fmu.state());
+        prop_assert_eq!(actual, self.model, "after {:?} (status {})", op, status);
+        if self.model == Some(S::Error) {
+            self.recover()?;
+        }
+        Ok(())
+    }
+
+    /// After an error: fmi2Reset and, most of the time, back to stepComplete, so that the sequence keeps
+    /// exploring the states where stepping happens. Every call here is legal with valid arguments.
+    fn recover(&mut self) -> Result<(), TestCaseError> {
+        self.recoveries += 1;
+        let calls: &[(&str, fn(&mut Fmu) -> c_int)] = &[
+            ("fmi2Reset", |f| f.reset()),
+            ("fmi2SetupExperiment", |f| f.setup(0.0, None)),
+            ("fmi2EnterInitializationMode", |f| f.enter()),
+            ("fmi2SetReal", |f| f.set_reals(&MEASUREMENT, &measurement(0))),
+            ("fmi2ExitInitializationMode", |f| f.exit()),
+        ];
+        let depth = [1, 3, 5, 5][self.recoveries % 4];
+        for (name, call) in &calls[..depth] {
+            let status = call(&mut self.fmu);
+            CALLS.fetch_add(1, Ordering::Relaxed);
+            prop_assert!(status <= WARNING, "{name} while recovering returned {status}: {}", self.fmu.last_error());
+        }
+        self.model = Some([S::Instantiated, S::Instantiated, S::Init, S::Init, S::StepComplete][depth - 1]);
+        self.k = 0;
+        prop_assert_eq!(S::of(self.fmu.state()), self.model, "after recovering");
+        Ok(())
+    }
+
+    /// Calls the function; returns its status and whether the arguments were valid (a legal call with valid
+    /// arguments must succeed).
+    fn invoke(&mut self, op: &Op) -> (c_int, bool) {
+        let c = self.fmu.c;
+        let finite = |x: f64| x.is_finite();
+        match op {
+            Op::Setup(start, stop) => {
+                let valid = finite(*start) && stop.is_none_or(|e| finite(e) && e > *start);
+                let status = ffi::fmi2SetupExperiment(
+                    c,
+                    0,
+                    0.0,
+                    *start,
+                    c_int::from(stop.is_some()),
+                    stop.unwrap_or(0.0),
+                );
+                (status, valid)
+            }
+            Op::Enter => (self.fmu.enter(), true),
+            Op::Exit => (self.fmu.exit(), true),
+            Op::Terminate => (ffi::fmi2Terminate(c), true),
+            Op::Reset => (ffi::fmi2Reset(c), true),
+            Op::Step { valid: true, .. } => {
+                let t = self.fmu.time;
+                let status = ffi::fmi2DoStep(c, t, H, 0);
+                if status <= WARNING {
+                    self.fmu.time = t + H;
+                }
+                // A step may be refused for a non-finite tick after absurd (in-range) inputs: not "invalid".
+                (status, false)
+            }
+            Op::Step { t, h, .. } => (ffi::fmi2DoStep(c, *t, *h, 0), false),
+            Op::SetMeasurement(k) => {
+                self.k = *k;
+                (self.fmu.set_reals(&MEASUREMENT, &measurement(*k)), true)
+            }
+            Op::SetReal(pairs) => {
+                let (vrs, values): (Vec<u32>, Vec<f64>) = pairs.iter().copied().unzip();
+                (ffi::fmi2SetReal(c, vrs.as_ptr(), vrs.len(), values.as_ptr()), false)
+            }
+            Op::GetReal(vrs) => {
+                let mut out = vec![0.0; vrs.len()];
+                (ffi::fmi2GetReal(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()), false)
+            }
+            Op::SetInteger(vr, x) => (ffi::fmi2SetInteger(c, vr, 1, x), false),
+            Op::GetInteger(vrs) => {
+                let mut out = vec![0; vrs.len()];
+                (ffi::fmi2GetInteger(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()), false)
+            }
+            Op::SetBoolean(vr, x) => (ffi::fmi2SetBoolean(c, vr, 1, x), false),
+            Op::GetBoolean(vrs) => {
+                let mut out = vec![0; vrs.len()];
+                (ffi::fmi2GetBoolean(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()), false)
+            }
+            Op::SetString(vr, s) => {
+                let s = CString::new(s.replace('\0', "")).expect("no NUL");
+                let p = s.as_ptr();
+                (ffi::fmi2SetString(c, vr, 1, &p), false)
+            }
+            Op::GetString(vrs) => {
+                let mut out: Vec<*const c_char> = vec![std::ptr::null(); vrs.len()];
+                (ffi::fmi2GetString(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()), false)
+            }
+            Op::NullValues(which) => {
+                let v = 0u32;
+                let status = match which % 8 {
+                    0 => ffi::fmi2SetReal(c, &v, 1, std::ptr::null()),
+                    1 => ffi::fmi2GetReal(c, std::ptr::null(), 2, std::ptr::null_mut()),
+                    2 => ffi::fmi2SetInteger(c, std::ptr::null(), 1, &0),
+                    3 => ffi::fmi2GetBoolean(c, &v, 1, std::ptr::null_mut()),
+                    4 => ffi::fmi2SetString(c, &v, 1, [std::ptr::null()].as_ptr()),
+                    5 => ffi::fmi2GetFMUstate(c, std::ptr::null_mut()),
+                    6 => ffi::fmi2SetFMUstate(c, std::ptr::null_mut()),
+                    _ => ffi::fmi2SerializedFMUstateSize(c, std::ptr::null_mut(), std::ptr::null_mut()),
+                };
+                (status, false)
+            }
+            Op::DebugLogging(on, names) => {
+                let names: Vec<CString> = names.iter().map(|n| CString::new(n.replace('\0', "")).unwrap()).collect();
+                let ptrs: Vec<*const c_char> = names.iter().map(|n| n.as_ptr()).collect();
+                let status = ffi::fmi2SetDebugLogging(c, c_int::from(*on), ptrs.len(), ptrs.as_ptr());
+                (status, false)
+            }
+            Op::Unsupported(f, kind) => {
+                let status = match f {
+                    0 => ffi::fmi2CancelStep(c),
+                    1 => ffi::fmi2GetStatus(c, *kind, &mut 0),
+                    2 => ffi::fmi2GetRealStatus(c, *kind, &mut 0.0),
+                    3 => ffi::fmi2GetBooleanStatus(c, *kind, &mut 0),
+                    4 => ffi::fmi2GetIntegerStatus(c, *kind, &mut 0),
+                    5 => {
+                        let mut p: *const c_char = std::ptr::null();
+                        ffi::fmi2GetStringStatus(c, *kind, &mut p)
+                    }
+                    _ => ffi::fmi2GetDirectionalDerivative(
+                        c,
+                        std::ptr::null(),
+                        0,
+                        std::ptr::null(),
+                        0,
+                        std::ptr::null(),
+                        std::ptr::null_mut(),
+                    ),
+                };
+                (status, false)
+            }
+            Op::SaveRestore { .. } | Op::Forged { .. } => unreachable!("handled in call"),
+        }
+    }
+
+    /// Steps n ticks with the measurement sequence from `k`; `None` if a step was refused.
+    fn fly(&mut self, k: usize, n: usize) -> Option<Vec<Vec<u64>>> {
+        let mut rows = Vec::new();
+        for j in k..k + n {
+            if self.fmu.set_reals(&MEASUREMENT, &measurement(j)) != OK || self.fmu.do_step(H) > WARNING {
+                return None;
+            }
+            rows.push(self.fmu.outputs());
+            CALLS.fetch_add(3, Ordering::Relaxed);
+        }
+        Some(bits(&rows))
+    }
+
+    fn state_property(&mut self, op: &Op) -> Result<(), TestCaseError> {
+        let saved = self.fmu.get_state();
+        let blob = self.fmu.serialize(saved);
+        CALLS.fetch_add(3, Ordering::Relaxed);
+        match *op {
+            Op::SaveRestore { n, serialized } => {
+                let t0 = self.fmu.time;
+                let Some(first) = self.fly(self.k, n) else {
+                    self.fmu.free_state(saved);
+                    self.model = S::of(self.fmu.state());
+                    return Ok(());
+                };
+                let restored = if serialized {
+                    let (status, s) = self.fmu.deserialize(&blob);
+                    prop_assert_eq!(status, OK, "a serialized state must deserialize");
+                    s
+                } else {
+                    saved
+                };
+                let status = ffi::fmi2SetFMUstate(self.fmu.c, restored);
+                prop_assert_eq!(status, OK, "restoring a saved state: {}", self.fmu.last_error());
+                self.fmu.time = t0;
+                let second = self.fly(self.k, n);
+                prop_assert_eq!(second, Some(first), "a restored state must continue bit-identically");
+                if serialized {
+                    self.fmu.free_state(restored);
+                }
+                CALLS.fetch_add(2, Ordering::Relaxed);
+            }
+            Op::Forged { at, xor, cut } => {
+                let mut bad = blob.clone();
+                let i = at % bad.len();
+                bad[i] ^= xor;
+                if let Some(cut) = cut {
+                    bad.truncate(cut % bad.len());
+                }
+                let before = self.fmu.log().len();
+                let (status, s) = self.fmu.deserialize(&bad);
+                CALLS.fetch_add(1, Ordering::Relaxed);
+                // The CRC covers every byte: a single changed byte or a truncation is always detected.
+                prop_assert_eq!(status, ERROR, "a forged state (byte {} ^ {:#x}, cut {:?}) was accepted", i, xor, cut);
+                prop_assert!(s.is_null() && errors_logged(&self.fmu, before));
+                self.model = Some(S::Error);
+                prop_assert_eq!(S::of(self.fmu.state()), self.model);
+                self.fmu.free_state(saved);
+                return self.recover();
+            }
+            _ => unreachable!(),
+        }
+        self.fmu.free_state(saved);
+        Ok(())
+    }
+}
+
+#[test]
+fn random_call_sequences_keep_the_fmi_contract() {
+    let cases: u32 = std::env::var("FUZZ_CASES").map_or(60, |v| v.parse().expect("FUZZ_CASES: a number"));
+    let mut runner = TestRunner::new(Config {
+        cases,
+        failure_persistence: None,
+        ..Config::default()
+    });
+    let start = Instant::now();
+    let result = runner.run(&prop::collection::vec(op(), STEPS_PER_SEQUENCE), |ops| {
+        let mut run = Run {
+            fmu: Fmu::new(),
+            model: Some(S::Instantiated),
+            k: 0,
+            recoveries: 0,
+        };
+        CALLS.fetch_add(1, Ordering::Relaxed);
+        for op in &ops {
+            run.call(op)?;
+        }
+        Ok(())
+    });
+    let calls = CALLS.load(Ordering::Relaxed);
+    let secs = start.elapsed().as_secs_f64();
+    println!(
+        "fuzz: {cases} sequences, {calls} FMI calls in {secs:.1} s = {:.0} calls/s",
+        calls as f64 / secs
+    );
+    let per_state: Vec<usize> = IN_STATE.iter().map(|n| n.load(Ordering::Relaxed)).collect();
+    println!("fuzz: calls per state (instantiated, initializationMode, stepComplete, terminated, error): {per_state:?}");
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+    assert!(cases < 60 || calls >= 10_000, "only {calls} calls were made");
+}
