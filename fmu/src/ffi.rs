@@ -108,7 +108,8 @@ fn instantiate(
             "fmuResourceLocation \"{uri}\" is not a local file: URI; the built-in default files will be used"
         ));
     }
-    let model = Model::new(instance_name, resources, logger);
+    let mut model = Model::new(instance_name, resources, logger);
+    model.resources.location = uri;
     Some(Box::new(Instance {
         magic: INSTANCE_MAGIC,
         model,

@@ -88,7 +88,10 @@ impl Model {
     pub fn new(instance_name: String, resources: Option<PathBuf>, logger: Logger) -> Self {
         Self {
             instance_name,
-            resources: Resources { dir: resources },
+            resources: Resources {
+                dir: resources,
+                location: None,
+            },
             logger,
             data: ModelData::default(),
             controller: None,

@@ -22,6 +22,18 @@ pub fn resources_from_uri(uri: &str) -> Option<PathBuf> {
 /// The instance's resources directory and the file lookups relative to it.
 pub struct Resources {
     pub dir: Option<PathBuf>,
+    /// The fmuResourceLocation as given (for messages when it named no local folder).
+    pub location: Option<String>,
+}
+
+/// Why `path` is not a readable file: missing, a directory, a symbolic-link loop (the OS error says so), ….
+fn not_a_file(path: &Path) -> String {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => format!("{} is a directory, not a file", path.display()),
+        Ok(_) => format!("{} is not a regular file", path.display()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => format!("no such file {}", path.display()),
+        Err(e) => format!("{} cannot be opened: {e}", path.display()),
+    }
 }
 
 impl Resources {
@@ -41,8 +53,8 @@ impl Resources {
                 Ok(path)
             } else {
                 Err(Failure::error(format!(
-                    "parameter {parameter} = \"{value}\": no such file {}",
-                    path.display()
+                    "parameter {parameter} = \"{value}\": {}",
+                    not_a_file(&path)
                 )))
             };
         }
@@ -52,10 +64,10 @@ impl Resources {
             if candidate.is_file() {
                 return Ok(candidate);
             }
-            tried.push(candidate.display().to_string());
+            tried.push(not_a_file(&candidate));
         }
         Err(Failure::error(format!(
-            "parameter {parameter} = \"{value}\": no such file (tried {}); give an absolute path",
+            "parameter {parameter} = \"{value}\": not found ({}); give an absolute path",
             tried.join(" and ")
         )))
     }
@@ -67,9 +79,11 @@ impl Resources {
         match path {
             Some(p) if p.is_file() => Some(p),
             other => {
-                let where_ = other.map_or("no fmuResourceLocation was given".to_string(), |p| {
-                    format!("{} does not exist", p.display())
-                });
+                let where_ = match (other, &self.location) {
+                    (Some(p), _) => not_a_file(&p),
+                    (None, Some(uri)) => format!("fmuResourceLocation \"{uri}\" is not a local file URI"),
+                    (None, None) => "no fmuResourceLocation was given".to_string(),
+                };
                 logger.warning(&format!(
                     "default resource {relative}: {where_}; using the copy built into the library"
                 ));

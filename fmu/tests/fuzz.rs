@@ -73,7 +73,11 @@ enum Op {
     Terminate,
     Reset,
     /// A step from the model's time with h = 5 ms (`valid`), or from an arbitrary point with an arbitrary h.
-    Step { valid: bool, t: f64, h: f64 },
+    Step {
+        valid: bool,
+        t: f64,
+        h: f64,
+    },
     SetMeasurement(usize),
     SetReal(Vec<(u32, f64)>),
     GetReal(Vec<u32>),
@@ -86,8 +90,15 @@ enum Op {
     NullValues(u8),
     DebugLogging(bool, Vec<String>),
     /// Save, step n, restore (directly or through a byte blob), step n again: identical outputs.
-    SaveRestore { n: usize, serialized: bool },
-    Forged { at: usize, xor: u8, cut: Option<usize> },
+    SaveRestore {
+        n: usize,
+        serialized: bool,
+    },
+    Forged {
+        at: usize,
+        xor: u8,
+        cut: Option<usize>,
+    },
     Unsupported(u8, c_int),
 }
 
@@ -144,9 +155,11 @@ impl Run {
             Op::Exit => &[Init],
             Op::Terminate | Op::Step { .. } => &[StepComplete],
             Op::Reset | Op::DebugLogging(..) => &[Instantiated, Init, StepComplete, Terminated, Error],
-            Op::SetMeasurement(_) | Op::SetReal(_) | Op::SetInteger(..) | Op::SetBoolean(..) | Op::SetString(..) => {
-                &[Instantiated, Init, StepComplete]
-            }
+            Op::SetMeasurement(_)
+            | Op::SetReal(_)
+            | Op::SetInteger(..)
+            | Op::SetBoolean(..)
+            | Op::SetString(..) => &[Instantiated, Init, StepComplete],
             Op::GetReal(_) | Op::GetInteger(_) | Op::GetBoolean(_) | Op::GetString(_) => {
                 &[Init, StepComplete, Terminated, Error]
             }
@@ -171,13 +184,26 @@ impl Run {
         let (status, valid) = self.invoke(op);
         CALLS.fetch_add(1, Ordering::Relaxed);
         if status >= ERROR {
-            prop_assert!(errors_logged(&self.fmu, before), "{op:?} returned {status} without logging why");
+            prop_assert!(
+                errors_logged(&self.fmu, before),
+                "{op:?} returned {status} without logging why"
+            );
         }
         if !legal && !matches!(op, Op::NullValues(_) | Op::Unsupported(..)) {
-            prop_assert_eq!(status, ERROR, "{:?} is illegal in {:?} and must return fmi2Error", op, state);
+            prop_assert_eq!(
+                status,
+                ERROR,
+                "{:?} is illegal in {:?} and must return fmi2Error",
+                op,
+                state
+            );
         }
         if legal && valid {
-            prop_assert!(status <= WARNING, "{op:?} is legal in {state:?} but returned {status}: {}", self.fmu.last_error());
+            prop_assert!(
+                status <= WARNING,
+                "{op:?} is legal in {state:?} but returned {status}: {}",
+                self.fmu.last_error()
+            );
         }
         self.model = match status {
             FATAL => None,
@@ -222,9 +248,21 @@ impl Run {
         for (name, call) in &calls[..depth] {
             let status = call(&mut self.fmu);
             CALLS.fetch_add(1, Ordering::Relaxed);
-            prop_assert!(status <= WARNING, "{name} while recovering returned {status}: {}", self.fmu.last_error());
+            prop_assert!(
+                status <= WARNING,
+                "{name} while recovering returned {status}: {}",
+                self.fmu.last_error()
+            );
         }
-        self.model = Some([S::Instantiated, S::Instantiated, S::Init, S::Init, S::StepComplete][depth - 1]);
+        self.model = Some(
+            [
+                S::Instantiated,
+                S::Instantiated,
+                S::Init,
+                S::Init,
+                S::StepComplete,
+            ][depth - 1],
+        );
         self.k = 0;
         prop_assert_eq!(S::of(self.fmu.state()), self.model, "after recovering");
         Ok(())
@@ -268,21 +306,33 @@ impl Run {
             }
             Op::SetReal(pairs) => {
                 let (vrs, values): (Vec<u32>, Vec<f64>) = pairs.iter().copied().unzip();
-                (ffi::fmi2SetReal(c, vrs.as_ptr(), vrs.len(), values.as_ptr()), false)
+                (
+                    ffi::fmi2SetReal(c, vrs.as_ptr(), vrs.len(), values.as_ptr()),
+                    false,
+                )
             }
             Op::GetReal(vrs) => {
                 let mut out = vec![0.0; vrs.len()];
-                (ffi::fmi2GetReal(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()), false)
+                (
+                    ffi::fmi2GetReal(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()),
+                    false,
+                )
             }
             Op::SetInteger(vr, x) => (ffi::fmi2SetInteger(c, vr, 1, x), false),
             Op::GetInteger(vrs) => {
                 let mut out = vec![0; vrs.len()];
-                (ffi::fmi2GetInteger(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()), false)
+                (
+                    ffi::fmi2GetInteger(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()),
+                    false,
+                )
             }
             Op::SetBoolean(vr, x) => (ffi::fmi2SetBoolean(c, vr, 1, x), false),
             Op::GetBoolean(vrs) => {
                 let mut out = vec![0; vrs.len()];
-                (ffi::fmi2GetBoolean(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()), false)
+                (
+                    ffi::fmi2GetBoolean(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()),
+                    false,
+                )
             }
             Op::SetString(vr, s) => {
                 let s = CString::new(s.replace('\0', "")).expect("no NUL");
@@ -291,7 +341,10 @@ impl Run {
             }
             Op::GetString(vrs) => {
                 let mut out: Vec<*const c_char> = vec![std::ptr::null(); vrs.len()];
-                (ffi::fmi2GetString(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()), false)
+                (
+                    ffi::fmi2GetString(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()),
+                    false,
+                )
             }
             Op::NullValues(which) => {
                 let v = 0u32;
@@ -308,7 +361,10 @@ impl Run {
                 (status, false)
             }
             Op::DebugLogging(on, names) => {
-                let names: Vec<CString> = names.iter().map(|n| CString::new(n.replace('\0', "")).unwrap()).collect();
+                let names: Vec<CString> = names
+                    .iter()
+                    .map(|n| CString::new(n.replace('\0', "")).unwrap())
+                    .collect();
                 let ptrs: Vec<*const c_char> = names.iter().map(|n| n.as_ptr()).collect();
                 let status = ffi::fmi2SetDebugLogging(c, c_int::from(*on), ptrs.len(), ptrs.as_ptr());
                 (status, false)
@@ -376,7 +432,11 @@ impl Run {
                 prop_assert_eq!(status, OK, "restoring a saved state: {}", self.fmu.last_error());
                 self.fmu.time = t0;
                 let second = self.fly(self.k, n);
-                prop_assert_eq!(second, Some(first), "a restored state must continue bit-identically");
+                prop_assert_eq!(
+                    second,
+                    Some(first),
+                    "a restored state must continue bit-identically"
+                );
                 if serialized {
                     self.fmu.free_state(restored);
                 }
@@ -393,7 +453,14 @@ impl Run {
                 let (status, s) = self.fmu.deserialize(&bad);
                 CALLS.fetch_add(1, Ordering::Relaxed);
                 // The CRC covers every byte: a single changed byte or a truncation is always detected.
-                prop_assert_eq!(status, ERROR, "a forged state (byte {} ^ {:#x}, cut {:?}) was accepted", i, xor, cut);
+                prop_assert_eq!(
+                    status,
+                    ERROR,
+                    "a forged state (byte {} ^ {:#x}, cut {:?}) was accepted",
+                    i,
+                    xor,
+                    cut
+                );
                 prop_assert!(s.is_null() && errors_logged(&self.fmu, before));
                 self.model = Some(S::Error);
                 prop_assert_eq!(S::of(self.fmu.state()), self.model);

@@ -158,6 +158,20 @@ impl Fmu {
     }
 
     pub fn instantiate_with(guid: &str, fmu_type: c_int, logging_on: bool) -> Result<Self, Vec<Record>> {
+        Self::instantiate_at(guid, fmu_type, logging_on, None)
+    }
+
+    /// With `location` as fmuResourceLocation instead of the file: URI of a fresh resources/ folder.
+    pub fn instantiate_with_location(location: &str) -> Result<Self, Vec<Record>> {
+        Self::instantiate_at(vars::guid(), ffi::FMI2_COSIMULATION, true, Some(location))
+    }
+
+    fn instantiate_at(
+        guid: &str,
+        fmu_type: c_int,
+        logging_on: bool,
+        location: Option<&str>,
+    ) -> Result<Self, Vec<Record>> {
         let log: Box<Log> = Box::new(Mutex::new(Vec::new()));
         let resources = resources_dir();
         let callbacks = CallbackFunctions {
@@ -169,7 +183,7 @@ impl Fmu {
         };
         let name = CString::new("test instance").unwrap();
         let guid = CString::new(guid).unwrap();
-        let uri = CString::new(file_uri(&resources)).unwrap();
+        let uri = CString::new(location.map_or_else(|| file_uri(&resources), str::to_string)).unwrap();
         let c = ffi::fmi2Instantiate(
             name.as_ptr(),
             fmu_type,
