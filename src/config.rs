@@ -219,13 +219,33 @@ impl Gains {
         gains
     }
 
+    /// Valid JSON of the wrong shape is reported at its JSON path (`funnel.eta_max`: expected a number,
+    /// found the string "0.3"); broken JSON at its line and column.
     pub fn from_json_str(text: &str) -> Result<Self, ConfigError> {
-        serde_json::from_str(text).map_err(|e| {
+        let mut de = serde_json::Deserializer::from_str(text);
+        let syntax = |e: &serde_json::Error| {
             ConfigError::new(
                 "gains",
                 format!("invalid JSON at line {}, column {}: {e}", e.line(), e.column()),
             )
-        })
+        };
+        let gains = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+            let (path, inner) = (e.path().to_string(), e.inner());
+            if !inner.is_data() || path == "." {
+                return syntax(inner);
+            }
+            ConfigError::new(
+                path,
+                format!(
+                    "{} (line {}, column {})",
+                    json_rule(inner),
+                    inner.line(),
+                    inner.column()
+                ),
+            )
+        })?;
+        de.end().map_err(|e| syntax(&e))?;
+        Ok(gains)
     }
 
     pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
@@ -238,6 +258,32 @@ impl Gains {
         Self::from_json_str(&text)
             .map_err(|e| ConfigError::new(format!("{}: {}", path.display(), e.field), e.rule))
     }
+}
+
+/// serde's "invalid type: string \"0.3\", expected f64" as "expected a number, found the string \"0.3\"".
+fn json_rule(e: &serde_json::Error) -> String {
+    let text = e.to_string();
+    let text = text.split(" at line ").next().unwrap_or(&text);
+    let Some((found, expected)) = text
+        .strip_prefix("invalid type: ")
+        .and_then(|t| t.split_once(", expected "))
+    else {
+        return text.to_string();
+    };
+    let expected = match expected {
+        "f64" | "f32" => "a number",
+        "usize" | "u64" | "u32" | "i64" | "i32" => "a whole number",
+        "a boolean" | "bool" => "true or false",
+        other => other,
+    };
+    let found = match found {
+        "map" => "an object".to_string(),
+        "sequence" => "an array".to_string(),
+        "null" => "null".to_string(),
+        other if other.starts_with("string ") => format!("the {other}"),
+        other => other.to_string(),
+    };
+    format!("expected {expected}, found {found}")
 }
 
 /// Checks shared by every validator: a finite number within an open or closed range.

@@ -69,3 +69,40 @@ fn a_non_local_resource_location_is_named_in_the_fallback_warning() {
         "{warnings:?}"
     );
 }
+
+/// The shipped funnel gains with `edit` applied, written to a scratch file.
+fn edited_gains(name: &str, edit: impl FnOnce(&mut serde_json::Value)) -> std::path::PathBuf {
+    let (_, bytes) = FunnelMRAC::package::resource_files()
+        .into_iter()
+        .find(|(p, _)| p.ends_with("funnel.json"))
+        .expect("the funnel gains ship as a resource");
+    let mut json: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+    edit(&mut json);
+    let path = scratch(name).join("gains.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&json).unwrap()).unwrap();
+    path
+}
+
+#[test]
+fn a_number_given_as_a_string_is_named_by_its_json_path() {
+    let path = edited_gains("string", |j| j["funnel"]["eta_max"] = "0.3".into());
+    let errors = configure_with_gains_file(path.to_str().unwrap());
+    assert!(
+        errors
+            .iter()
+            .any(|m| m.contains("`funnel.eta_max`: expected a number, found the string \"0.3\"")),
+        "{errors:?}"
+    );
+}
+
+#[test]
+fn a_matrix_of_the_wrong_type_is_named_by_its_json_path() {
+    let path = edited_gains("shape", |j| j["funnel"]["eta_max"] = serde_json::json!([1, 2]));
+    let errors = configure_with_gains_file(path.to_str().unwrap());
+    assert!(
+        errors
+            .iter()
+            .any(|m| m.contains("`funnel.eta_max`: expected a number, found an array")),
+        "{errors:?}"
+    );
+}
