@@ -81,7 +81,16 @@ memcheck: debs fmu
 	valgrind -q --leak-check=full --show-leak-kinds=definite,indirect --errors-for-leak-kinds=definite,indirect \
 	  --error-exitcode=1 target/release/examples/memcheck target/release/libFunnelMRAC.so 200 20
 
-test: rust-lint rust-test fmu-check memcheck py-lint py-typecheck py-test
+# The C-ABI state-machine fuzzer (fmu/tests/fuzz.rs) at ≥ 1,000,000 calls (make test runs it at ≥ 10,000);
+# prints calls/s and any failing sequence, shrunk.
+.PHONY: fuzz fuzz-smoke
+fuzz:
+	FUZZ_CASES=1500 $(CARGO) test --release -q -p funnel-mrac-fmu --test fuzz -- --nocapture
+
+fuzz-smoke:
+	$(CARGO) test --release -q -p funnel-mrac-fmu --test fuzz -- --nocapture
+
+test: rust-lint rust-test fmu-check memcheck fuzz-smoke py-lint py-typecheck py-test
 
 sim: venv fmu
 	$(PY) -m sim all

@@ -323,6 +323,12 @@ impl Model {
                 "fmi2DoStep: communicationStepSize must be finite and > 0, got {h}"
             )));
         }
+        // Found by fmu/tests/fuzz.rs: an accepted step ending at t = inf left a state fmi2SetFMUstate refuses.
+        if !(tc + h).is_finite() {
+            return Err(Failure::error(format!(
+                "fmi2DoStep: the step from {tc} by {h} s would end at a non-finite time"
+            )));
+        }
         if !times_match(tc, self.data.time) {
             return Err(Failure::error(format!(
                 "fmi2DoStep: currentCommunicationPoint {tc} does not match the FMU's time {}; \

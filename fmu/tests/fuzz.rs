@@ -15,7 +15,7 @@ use std::time::Instant;
 
 use common::*;
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestCaseError, TestRunner};
+use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
 use FunnelMRAC::ffi;
 use FunnelMRAC::machine::MachineState;
 
@@ -140,6 +140,9 @@ struct Run {
     model: Option<S>,
     k: usize,
     recoveries: usize,
+    /// A random value was accepted since the last reset (a gains file name, a quaternion that is not a unit,
+    /// …): initialisation may then fail for a reason the master caused, so it no longer must succeed.
+    tainted: bool,
 }
 
 fn errors_logged(fmu: &Fmu, before: usize) -> bool {
@@ -219,6 +222,15 @@ impl Run {
         };
         if matches!(op, Op::Reset) && status <= WARNING {
             self.fmu.time = 0.0;
+            self.tainted = false;
+        }
+        if status <= WARNING
+            && matches!(
+                op,
+                Op::SetReal(_) | Op::SetInteger(..) | Op::SetBoolean(..) | Op::SetString(..)
+            )
+        {
+            self.tainted = true;
         }
         if matches!(op, Op::Setup(..)) && status <= WARNING {
             if let Op::Setup(start, _) = op {
@@ -286,8 +298,8 @@ impl Run {
                 );
                 (status, valid)
             }
-            Op::Enter => (self.fmu.enter(), true),
-            Op::Exit => (self.fmu.exit(), true),
+            Op::Enter => (self.fmu.enter(), !self.tainted),
+            Op::Exit => (self.fmu.exit(), !self.tainted),
             Op::Terminate => (ffi::fmi2Terminate(c), true),
             Op::Reset => (ffi::fmi2Reset(c), true),
             Op::Step { valid: true, .. } => {
@@ -474,14 +486,25 @@ impl Run {
     }
 }
 
+/// Release only (`make fuzz-smoke`, in `make test`, and `make fuzz`): a debug build configures the controller
+/// too slowly for 10,000 calls in seconds.
 #[test]
+#[cfg_attr(debug_assertions, ignore = "run in release: make fuzz-smoke")]
 fn random_call_sequences_keep_the_fmi_contract() {
-    let cases: u32 = std::env::var("FUZZ_CASES").map_or(60, |v| v.parse().expect("FUZZ_CASES: a number"));
-    let mut runner = TestRunner::new(Config {
+    let fuzz = std::env::var("FUZZ_CASES").ok();
+    let cases: u32 = fuzz
+        .as_deref()
+        .map_or(60, |v| v.parse().expect("FUZZ_CASES: a number"));
+    let config = Config {
         cases,
         failure_persistence: None,
         ..Config::default()
-    });
+    };
+    // `make test` replays the same sequences (reproducible); `make fuzz` draws new ones each run.
+    let mut runner = match fuzz {
+        Some(_) => TestRunner::new(config),
+        None => TestRunner::new_with_rng(config, TestRng::deterministic_rng(RngAlgorithm::ChaCha)),
+    };
     let start = Instant::now();
     let result = runner.run(&prop::collection::vec(op(), STEPS_PER_SEQUENCE), |ops| {
         let mut run = Run {
@@ -489,6 +512,7 @@ fn random_call_sequences_keep_the_fmi_contract() {
             model: Some(S::Instantiated),
             k: 0,
             recoveries: 0,
+            tainted: false,
         };
         CALLS.fetch_add(1, Ordering::Relaxed);
         for op in &ops {
