@@ -13,6 +13,12 @@ pub struct Global<T>(UnsafeCell<OnceLock<T>>);
 // `release` runs only at unload (see there).
 unsafe impl<T: Send + Sync> Sync for Global<T> {}
 
+impl<T> Default for Global<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl<T> Global<T> {
     pub const fn new() -> Self {
         Self(UnsafeCell::new(OnceLock::new()))

@@ -249,7 +249,8 @@ impl Run {
     /// exploring the states where stepping happens. Every call here is legal with valid arguments.
     fn recover(&mut self) -> Result<(), TestCaseError> {
         self.recoveries += 1;
-        let calls: &[(&str, fn(&mut Fmu) -> c_int)] = &[
+        type Call = fn(&mut Fmu) -> c_int;
+        let calls: &[(&str, Call)] = &[
             ("fmi2Reset", |f| f.reset()),
             ("fmi2SetupExperiment", |f| f.setup(0.0, None)),
             ("fmi2EnterInitializationMode", |f| f.enter()),
