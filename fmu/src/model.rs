@@ -82,7 +82,10 @@ pub struct Model {
     pub resources: Resources,
     pub logger: Logger,
     pub data: ModelData,
-    controller: Option<Controller>,
+    /// Boxed: an unboxed `None` leaves the controller's ~3.7 KB uninitialised, and LLVM tests a field of it
+    /// before the niche when dropping the old value (memcheck: "conditional jump depends on uninitialised
+    /// value" in every fmi2SetInteger, issue 11 finding 1); a null pointer is the whole of a boxed `None`.
+    controller: Option<Box<Controller>>,
     /// `data.output` flattened for fmi2GetReal; `Some` exactly when `data.output` is.
     pub(crate) flat: Option<FlatOutputs>,
 }
@@ -91,7 +94,10 @@ impl Model {
     pub fn new(instance_name: String, resources: Option<PathBuf>, logger: Logger) -> Self {
         Self {
             instance_name,
-            resources: Resources { dir: resources },
+            resources: Resources {
+                dir: resources,
+                location: None,
+            },
             logger,
             data: ModelData::default(),
             controller: None,
@@ -240,6 +246,7 @@ impl Model {
         };
         let controller =
             Controller::new(&gains, mission.as_ref()).map_err(|e| config_failure(&p, &e, &source))?;
+        let controller = Box::new(controller);
         self.logger.event(&format!(
             "configured controller = {} from {source}",
             gains.controller.name()
@@ -330,6 +337,12 @@ impl Model {
         if !(h.is_finite() && h > 0.0) {
             return Err(Failure::error(format!(
                 "fmi2DoStep: communicationStepSize must be finite and > 0, got {h}"
+            )));
+        }
+        // Found by fmu/tests/fuzz.rs: an accepted step ending at t = inf left a state fmi2SetFMUstate refuses.
+        if !(tc + h).is_finite() {
+            return Err(Failure::error(format!(
+                "fmi2DoStep: the step from {tc} by {h} s would end at a non-finite time"
             )));
         }
         if !times_match(tc, self.data.time) {
@@ -445,11 +458,11 @@ impl Model {
                 let mut controller = if reuse {
                     self.controller.take().expect("checked above")
                 } else {
-                    Controller::new(&config.gains, config.mission.as_ref()).map_err(|e| {
+                    Box::new(Controller::new(&config.gains, config.mission.as_ref()).map_err(|e| {
                         Failure::error(format!(
                             "fmi2SetFMUstate: the saved configuration no longer validates: {e}"
                         ))
-                    })?
+                    })?)
                 };
                 controller.set_state(state);
                 Some(controller)
