@@ -1,10 +1,9 @@
 //! The flat Real buffers behind fmi2GetReal/fmi2SetReal: each value reference is resolved once per process
 //! into a slot, and a tick's Real outputs are copied once into a `[f64; N_REAL_OUTPUTS]` in table order, so
 //! a get or set is an array index instead of a dispatch on the variable's role.
-use std::sync::OnceLock;
-
 use funnel_mrac::controller::StepOutput;
 
+use crate::unload::Global;
 use crate::values::N_INPUTS;
 use crate::vars::{self, Output, Role, VarType};
 
@@ -27,7 +26,7 @@ pub enum RealSlot {
     NotReal,
 }
 
-struct Layout {
+pub(crate) struct Layout {
     slots: Vec<RealSlot>,
     /// The Real outputs in flat order, with their table names.
     outputs: Vec<(Output, &'static str)>,
@@ -35,8 +34,10 @@ struct Layout {
     input_ranges: [(f64, f64); N_INPUTS],
 }
 
+/// Built on first use; released at dlclose with the table it borrows its names from (`unload.rs`).
+pub(crate) static LAYOUT: Global<Layout> = Global::new();
+
 fn layout() -> &'static Layout {
-    static LAYOUT: OnceLock<Layout> = OnceLock::new();
     LAYOUT.get_or_init(|| {
         let mut outputs = Vec::new();
         let mut input_ranges = [(f64::NEG_INFINITY, f64::INFINITY); N_INPUTS];
