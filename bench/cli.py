@@ -397,7 +397,16 @@ def main(argv: list[str] | None = None) -> int:
             return
         from bench.campaign import campaign_figures
 
-        doc["campaign"] = campaign_figures(require_fmu(args.fmu))
+        # It measures scaling across cores: its Dask workers must not inherit the one-CPU pin of the Python
+        # benchmarks (pinned, two workers share one core: a "speed-up" of ≈ 0.85×, measured).
+        pinned_to = os.sched_getaffinity(0) if unpinned is not None else None
+        if unpinned is not None:
+            os.sched_setaffinity(0, unpinned)
+        try:
+            doc["campaign"] = campaign_figures(require_fmu(args.fmu))
+        finally:
+            if pinned_to is not None:
+                os.sched_setaffinity(0, pinned_to)
 
     t_all = time.perf_counter()
     # Other processes on the machine inflate every figure: the load averages say how quiet it was.
@@ -405,6 +414,7 @@ def main(argv: list[str] | None = None) -> int:
     phase("core", core)
     phase("c_abi", c_abi)
     phase("instructions", instructions)
+    unpinned = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
     pinned = _pin(args.cpu)
     doc["machine"] = _machine(pinned)
     doc["machine"]["load_average_at_start"] = load_at_start
