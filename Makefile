@@ -85,7 +85,7 @@ memcheck: debs fmu
 # prints calls/s and any failing sequence, shrunk.
 .PHONY: fuzz fuzz-smoke
 fuzz:
-	FUZZ_CASES=1500 $(CARGO) test --release -q -p funnel-mrac-fmu --test fuzz -- --nocapture
+	FUZZ_CASES=1600 $(CARGO) test --release -q -p funnel-mrac-fmu --test fuzz -- --nocapture
 
 fuzz-smoke:
 	$(CARGO) test --release -q -p funnel-mrac-fmu --test fuzz -- --nocapture
