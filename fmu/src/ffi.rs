@@ -138,7 +138,10 @@ pub extern "C" fn fmi2Instantiate(
         )
     }));
     match made {
-        Ok(Some(instance)) => Box::into_raw(instance) as Fmi2Component,
+        Ok(Some(instance)) => {
+            crate::unload::LIVE_INSTANCES.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+            Box::into_raw(instance) as Fmi2Component
+        }
         _ => std::ptr::null_mut(),
     }
 }
@@ -157,6 +160,7 @@ pub extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
             (*ptr).magic = 0;
             drop(Box::from_raw(ptr));
         }));
+        crate::unload::LIVE_INSTANCES.fetch_sub(1, std::sync::atomic::Ordering::SeqCst);
     }
 }
 

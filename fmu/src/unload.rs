@@ -4,7 +4,12 @@
 //! plain `OnceLock` in a cdylib is never dropped, so every load leaked its variable table, GUID and flat slot
 //! layout (issue 11 finding 2: ≈ 23 KB per dlopen/dlclose under memcheck). `make memcheck` proves the release.
 use std::cell::UnsafeCell;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
+
+/// Instances alive in this process. The globals are released only when none is: at process exit a host may
+/// leave instances alive, and other threads of it may still be calling them while the finaliser runs.
+pub static LIVE_INSTANCES: AtomicUsize = AtomicUsize::new(0);
 
 /// A `OnceLock` that the library's unload hook empties.
 pub struct Global<T>(UnsafeCell<OnceLock<T>>);
@@ -40,6 +45,9 @@ impl<T> Global<T> {
 
 /// Runs at dlclose (and at exit), after the master's last call.
 extern "C" fn release_globals() {
+    if LIVE_INSTANCES.load(Ordering::SeqCst) != 0 {
+        return; // a leak at exit is harmless; freeing under a live instance is not
+    }
     // SAFETY: see `Global::release`.
     unsafe {
         crate::flat::LAYOUT.release(); // borrows names from TABLE: released first
