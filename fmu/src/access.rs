@@ -1,11 +1,13 @@
 //! fmi2Get*/fmi2Set* on the model: value-reference lookup, the per-variable set rules and the dispatch
 //! from each variable's role to the value it stands for.
-use crate::flat::{first_non_finite, flatten, input_range, real_slots, RealSlot, N_REAL_OUTPUTS};
+use crate::flat::{first_non_finite, flatten, N_REAL_OUTPUTS};
 use crate::logging::{Failure, FmiResult, Status};
 use crate::machine::MachineState;
 use crate::model::{Model, ModelData};
 use crate::values::Overridable;
-use crate::vars::{self, BaseType, Causality, FileParameter, Output, ReferenceSource, Role, Var, VarType};
+use crate::vars::{
+    self, BaseType, Causality, FileParameter, Role, Var, VarType, CONTROLLER_KIND_TYPE, REFERENCE_SOURCE_TYPE,
+};
 
 impl Model {
     fn lookup(function: &str, vr: u32, base: BaseType) -> FmiResult<&'static Var> {
@@ -101,55 +103,45 @@ impl Model {
 
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> FmiResult {
         const F: &str = "fmi2GetReal";
-        let slots = real_slots();
-        let slot = |vr: &u32| slots.get(*vr as usize).copied().unwrap_or(RealSlot::NotReal);
-        if self.flat.is_none() && vrs.iter().any(|vr| matches!(slot(vr), RealSlot::Output(_))) {
+        let table = vars::variables();
+        let role = |vr: &u32| table.get(*vr as usize).map(|v| v.role);
+        if self.flat.is_none() && vrs.iter().any(|vr| matches!(role(vr), Some(Role::Output { .. }))) {
             self.flat_outputs(F)?;
         }
         let (inputs, gains) = (&self.data.inputs.0, &self.data.parameters.gains);
         // Without outputs computed, no output was asked for (checked above).
         let flat = self.flat.as_ref().unwrap_or(&[0.0; N_REAL_OUTPUTS]);
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            *value = match slot(vr) {
-                RealSlot::Input(i) => inputs[i as usize],
-                RealSlot::Gain(g) => gains[g as usize].value,
-                RealSlot::Output(o) => flat[o as usize],
-                RealSlot::NotReal => return Err(Self::not_real(F, *vr)),
+            *value = match role(vr) {
+                Some(Role::Input(i)) => inputs[i as usize],
+                Some(Role::Gain(g)) => gains[g as usize].value,
+                Some(Role::Output { flat: i, .. }) => flat[i as usize],
+                _ => return Err(Self::lookup(F, *vr, BaseType::Real).expect_err("not a Real variable")),
             };
         }
         Ok(Status::Ok)
     }
 
-    fn not_real(function: &str, vr: u32) -> Failure {
-        Self::lookup(function, vr, BaseType::Real)
-            .expect_err("a value reference without a Real slot fails the lookup")
-    }
-
     /// The every-tick case, inputs only, without per-variable dispatch; anything else takes the general
     /// path (which also words the errors).
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> FmiResult {
-        let slots = real_slots();
+        let table = vars::variables();
         let settable = matches!(
             self.data.machine,
             MachineState::Instantiated | MachineState::InitializationMode | MachineState::StepComplete
         );
-        let fast = settable
-            && vrs
-                .iter()
-                .zip(values)
-                .all(|(vr, x)| match slots.get(*vr as usize) {
-                    Some(RealSlot::Input(i)) => {
-                        let (lo, hi) = input_range(*i as usize);
-                        x.is_finite() && lo <= *x && *x <= hi
-                    }
-                    _ => false,
-                });
-        if !fast {
+        let input_in_range = |(vr, x): (&u32, &f64)| {
+            table.get(*vr as usize).is_some_and(|v| {
+                let (lo, hi) = v.range.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+                matches!(v.role, Role::Input(_)) && x.is_finite() && lo <= *x && *x <= hi
+            })
+        };
+        if !(settable && vrs.iter().zip(values).all(input_in_range)) {
             return self.set_real_general(vrs, values);
         }
         for (vr, x) in vrs.iter().zip(values) {
-            if let Some(RealSlot::Input(i)) = slots.get(*vr as usize) {
-                self.data.inputs.0[*i as usize] = *x;
+            if let Role::Input(i) = table[*vr as usize].role {
+                self.data.inputs.0[i as usize] = *x;
             }
         }
         if self.data.machine == MachineState::InitializationMode && !vrs.is_empty() {
@@ -178,17 +170,14 @@ impl Model {
             values,
             finite,
             |m, role, value| match role {
-                Role::Input(input) => {
-                    m.data.inputs.0[input.slot()] = value;
+                Role::Input(i) => {
+                    m.data.inputs.0[i as usize] = value;
                     if m.data.machine == MachineState::InitializationMode {
                         m.clear_output();
                     }
                 }
                 Role::Gain(g) => {
-                    m.data.parameters.gains[g as usize] = Overridable {
-                        value,
-                        set_by_master: true,
-                    };
+                    m.data.parameters.gains[g as usize] = Overridable::set(value);
                     m.invalidate_configuration();
                 }
                 _ => unreachable!("only Real roles pass the type check"),
@@ -202,9 +191,7 @@ impl Model {
                 Role::Controller => m.data.parameters.controller.value,
                 Role::Reference => m.data.parameters.reference,
                 Role::YawReference => m.data.parameters.yaw_reference.value,
-                Role::Output(Output::EtaCase) => {
-                    m.output_source("fmi2GetInteger")?.diagnostics.eta_case as i32
-                }
+                Role::EtaCase => m.output_source("fmi2GetInteger")?.diagnostics.eta_case as i32,
                 _ => unreachable!("only Integer roles pass the type check"),
             })
         })
@@ -228,19 +215,9 @@ impl Model {
             item,
             |m, role, value| {
                 match role {
-                    Role::Controller => {
-                        m.data.parameters.controller = Overridable {
-                            value,
-                            set_by_master: true,
-                        }
-                    }
+                    Role::Controller => m.data.parameters.controller = Overridable::set(value),
                     Role::Reference => m.data.parameters.reference = value,
-                    Role::YawReference => {
-                        m.data.parameters.yaw_reference = Overridable {
-                            value,
-                            set_by_master: true,
-                        }
-                    }
+                    Role::YawReference => m.data.parameters.yaw_reference = Overridable::set(value),
                     _ => unreachable!("only settable Integer roles pass check_settable"),
                 }
                 m.invalidate_configuration();
@@ -320,8 +297,8 @@ pub fn validate_restored(data: &ModelData) -> FmiResult<()> {
         return fail(format!("its stopTime is {stop}"));
     }
     for v in vars::variables() {
-        if let Role::Input(input) = v.role {
-            let x = data.inputs.get(input);
+        if let Role::Input(i) = v.role {
+            let x = data.inputs.0[i as usize];
             if !x.is_finite() || v.range.is_some_and(|(lo, hi)| !(lo..=hi).contains(&x)) {
                 return fail(format!(
                     "input `{}` = {x} is not finite or outside its declared range",
@@ -331,8 +308,8 @@ pub fn validate_restored(data: &ModelData) -> FmiResult<()> {
         }
     }
     let p = &data.parameters;
-    if vars::controller_kind_from_value(p.controller.value).is_none()
-        || ReferenceSource::from_value(p.reference).is_none()
+    if CONTROLLER_KIND_TYPE.item(p.controller.value).is_none()
+        || REFERENCE_SOURCE_TYPE.item(p.reference).is_none()
     {
         return fail(format!(
             "controller = {} / reference = {} is not an enumeration item",

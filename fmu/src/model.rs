@@ -17,8 +17,7 @@ use crate::machine::{allowed, Func, MachineState};
 use crate::resources::{config_failure, step_failure, Resources};
 use crate::values::{InputValues, Parameters};
 use crate::vars::{
-    controller_kind_value, yaw_reference_from_value, yaw_reference_value, GainParameter, ReferenceSource,
-    DEFAULT_STEP_SIZE,
+    GainParameter, ReferenceSource, CONTROLLER_KIND_TYPE, DEFAULT_STEP_SIZE, YAW_REFERENCE_TYPE,
 };
 
 /// The configuration in force: what the controller was built from.
@@ -211,8 +210,9 @@ impl Model {
             gains.controller = kind;
         }
         if p.yaw_reference.set_by_master {
-            gains.yaw_reference =
-                yaw_reference_from_value(p.yaw_reference.value).expect("validated by fmi2SetInteger");
+            gains.yaw_reference = YAW_REFERENCE_TYPE
+                .decode(p.yaw_reference.value)
+                .expect("validated by fmi2SetInteger");
         }
         for g in GainParameter::VARIANTS.iter().copied() {
             let o = p.gains[g as usize];
@@ -265,8 +265,8 @@ impl Model {
     fn publish_values_in_force(&mut self) {
         let gains = &self.data.configuration.as_ref().expect("configured").gains;
         let params = &mut self.data.parameters;
-        params.controller.value = controller_kind_value(gains.controller);
-        params.yaw_reference.value = yaw_reference_value(gains.yaw_reference);
+        params.controller.value = CONTROLLER_KIND_TYPE.value(gains.controller);
+        params.yaw_reference.value = YAW_REFERENCE_TYPE.value(gains.yaw_reference);
         for g in GainParameter::VARIANTS.iter().copied() {
             if let Some(x) = g.read(gains) {
                 params.gains[g as usize].value = x;

@@ -1,6 +1,7 @@
 //! The variable table as data: one row per group of variables, expanded in order into [`Var`]s whose
 //! value references are their row numbers.
 
+use funnel_mrac::controller::StepOutput;
 use funnel_mrac::{ControllerKind, Gains};
 
 use crate::unload::Global;
@@ -8,30 +9,34 @@ use strum::{EnumMessage, VariantArray};
 
 use crate::vars::Unit::*;
 use crate::vars::{
-    Axis, Causality, FileParameter, GainParameter, Initial, Input, Motor, Output, QuatComponent, Role, Start,
-    Unit, Var, VarType, Variability, CONTROLLER_KIND_TYPE, REFERENCE_SOURCE_TYPE, YAW_REFERENCE_TYPE,
+    Causality, FileParameter, GainParameter, Initial, Role, Start, Unit, Var, VarType, Variability,
+    CONTROLLER_KIND_TYPE, REFERENCE_SOURCE_TYPE, YAW_REFERENCE_TYPE,
 };
 
-/// How one group expands.
+/// The members of a group: `name.x` … for a component list, `name[1]` … `name[8]` for the motors.
 #[derive(Clone, Copy)]
-enum Expand {
-    /// One variable named as the group.
+enum Members {
     One,
-    /// `name.x`, `name.y`, `name.z`.
-    Axes,
-    /// `name.w` … `name.z`.
-    Quat,
-    /// `name[1]` … `name[8]`.
+    Dot(&'static [&'static str]),
     Motors,
 }
 
-/// One group of the table. `{}` in the description stands for the axis, component or motor number;
-/// `start` is empty (outputs), one value for every member, or one per member.
+/// What a group's variables are. Inputs and Real outputs are numbered in table order as they expand.
+#[derive(Clone, Copy)]
+enum Kind {
+    Input,
+    /// A Real output: the tick stage that computes it (see [`Role::Output`]) and member `i` of a tick.
+    Output(u8, fn(&StepOutput, usize) -> f64),
+    Fixed(Role),
+}
+
+/// One group of the table. `{}` in the description stands for the member; `start` is empty (outputs), one
+/// value for every member, or one per member.
 struct Group {
     name: &'static str,
-    expand: Expand,
+    members: Members,
     ty: VarType,
-    role: fn(usize) -> Role,
+    kind: Kind,
     unit: Option<Unit>,
     start: &'static [Start],
     description: &'static str,
@@ -41,18 +46,18 @@ struct Group {
 
 const fn g(
     name: &'static str,
-    expand: Expand,
+    members: Members,
     ty: VarType,
-    role: fn(usize) -> Role,
+    kind: Kind,
     unit: Option<Unit>,
     start: &'static [Start],
     description: &'static str,
 ) -> Group {
     Group {
         name,
-        expand,
+        members,
         ty,
-        role,
+        kind,
         unit,
         start,
         description,
@@ -69,8 +74,10 @@ impl Group {
     }
 }
 
-use Expand::*;
+use Kind::{Fixed, Input as In, Output as Out};
+use Members::*;
 use VarType::{Integer, Real};
+const XYZ: Members = Dot(&["x", "y", "z"]);
 const ZERO: &[Start] = &[Start::Real(0.0)];
 const UNIT_QUATERNION: &[Start] = &[
     Start::Real(1.0),
@@ -79,58 +86,49 @@ const UNIT_QUATERNION: &[Start] = &[
     Start::Real(0.0),
 ];
 const NONE: &[Start] = &[];
-fn axis(i: usize) -> Axis {
-    Axis::VARIANTS[i]
-}
-fn input(i: Input) -> Role {
-    Role::Input(i)
-}
-fn output(o: Output) -> Role {
-    Role::Output(o)
-}
 
 #[rustfmt::skip]
 static GROUPS: &[Group] = &[
-    g("pos", Axes, Real, |i| input(Input::Pos(axis(i))), Some(Metre), ZERO, "measured position of the tracking point, NED {}").within(1e5),
-    g("vel", Axes, Real, |i| input(Input::Vel(axis(i))), Some(MetrePerSecond), ZERO, "measured velocity of the tracking point, NED {}").within(1e3),
-    g("quat", Quat, Real, |i| input(Input::Quat(QuatComponent::VARIANTS[i])), None, UNIT_QUATERNION, "attitude quaternion body FRD → NED, component {} (unit norm within 1e-3)"),
-    g("omega", Axes, Real, |i| input(Input::Omega(axis(i))), Some(RadianPerSecond), ZERO, "measured body rate, FRD {}").within(1e3),
-    g("cmd.pos", Axes, Real, |i| input(Input::CmdPos(axis(i))), Some(Metre), ZERO, "external reference position, NED {} (used only when reference = external)").within(1e5),
-    g("cmd.vel", Axes, Real, |i| input(Input::CmdVel(axis(i))), Some(MetrePerSecond), ZERO, "external reference velocity, NED {} (used only when reference = external)").within(1e3),
-    g("cmd.acc", Axes, Real, |i| input(Input::CmdAcc(axis(i))), Some(MetrePerSecondSquared), ZERO, "external reference acceleration, NED {} (used only when reference = external)").within(1e4),
-    g("cmd.yaw", One, Real, |_| input(Input::CmdYaw), Some(Radian), ZERO, "external reference yaw (used only when reference = external)").within(1e6),
-    g("motor.thrust", Motors, Real, |m| output(Output::MotorThrust(Motor(m))), Some(Newton), NONE, "motor {} thrust after saturation"),
-    g("motor.requested", Motors, Real, |m| output(Output::MotorRequested(Motor(m))), Some(Newton), NONE, "motor {} thrust the mixer requests, before saturation"),
-    g("motor.command", Motors, Real, |m| output(Output::MotorCommand(Motor(m))), None, NONE, "motor {} normalized motor command 0–1"),
-    g("u.thrust", One, Real, |_| output(Output::Thrust), Some(Newton), NONE, "collective thrust u1"),
-    g("u.moment", Axes, Real, |i| output(Output::Moment(axis(i))), Some(NewtonMetre), NONE, "body moment, FRD {}"),
-    g("ref.pos", Axes, Real, |i| output(Output::RefPos(axis(i))), Some(Metre), NONE, "reference-model position p_ref, NED {}"),
-    g("ref.vel", Axes, Real, |i| output(Output::RefVel(axis(i))), Some(MetrePerSecond), NONE, "reference-model velocity v_ref, NED {}"),
-    g("user.pos", Axes, Real, |i| output(Output::UserPos(axis(i))), Some(Metre), NONE, "user trajectory position (mission sample or cmd.pos), NED {}"),
-    g("user.vel", Axes, Real, |i| output(Output::UserVel(axis(i))), Some(MetrePerSecond), NONE, "user trajectory velocity (mission sample or cmd.vel), NED {}"),
-    g("user.yaw", One, Real, |_| output(Output::UserYaw), Some(Radian), NONE, "user yaw reference"),
-    g("error.norm", One, Real, |_| output(Output::ErrorNorm), None, NONE, "‖x − x_ref‖, x = [p; v]"),
-    g("error.user_norm", One, Real, |_| output(Output::UserErrorNorm), None, NONE, "‖[p; v] − [p_user; v_user]‖, the tracking error"),
-    g("funnel.weighted_error", One, Real, |_| output(Output::WeightedError), None, NONE, "eᵀMe (0 without funnel)"),
-    g("funnel.diameter", One, Real, |_| output(Output::Diameter), None, NONE, "funnel diameter η_max − η² (1 without funnel)"),
-    g("funnel.eta", One, Real, |_| output(Output::Eta), None, NONE, "η (0 without funnel)"),
-    g("funnel.H", One, Real, |_| output(Output::Constraint), None, NONE, "funnel constraint H(t, e) of eq. (9), must stay > 0 (1 without funnel)"),
-    g("funnel.xi", One, Real, |_| output(Output::Xi), None, NONE, "ξ of eq. (18) (0 without funnel)"),
-    g("funnel.lambda_sat", One, Real, |_| output(Output::LambdaSat), None, NONE, "λ_sat of eq. (13) (0 without funnel)"),
-    g("funnel.case", One, Integer, |_| output(Output::EtaCase), None, NONE, "η-law case: 0 inactive, 1..5 = (16a)..(16e)"),
-    g("adapt.norm.Kx", One, Real, |_| output(Output::NormKx), None, NONE, "Frobenius norm of the outer-loop adaptive gain K̂x"),
-    g("adapt.norm.Kr", One, Real, |_| output(Output::NormKr), None, NONE, "Frobenius norm of the outer-loop adaptive gain K̂r"),
-    g("adapt.norm.Theta", One, Real, |_| output(Output::NormTheta), None, NONE, "Frobenius norm of the outer-loop adaptive gain Θ̂"),
-    g("controller", One, VarType::Enumeration(&CONTROLLER_KIND_TYPE), |_| Role::Controller, None, &[Start::Integer(1)], "control law; when set it overrides the gains file's `controller` field"),
-    g("reference", One, VarType::Enumeration(&REFERENCE_SOURCE_TYPE), |_| Role::Reference, None, &[Start::Integer(1)], "user trajectory source: the mission file, or the cmd.* inputs"),
-    g("gains_file", One, VarType::String, |_| Role::File(FileParameter::Gains), None, &[Start::String("")], "gains JSON file; empty = resources/gains/<controller>.json; relative paths are tried in the working directory, then in resources/"),
-    g("mission_file", One, VarType::String, |_| Role::File(FileParameter::Mission), None, &[Start::String("")], "mission JSON file; empty = resources/missions/lemniscate.json; relative paths as for gains_file"),
+    g("pos", XYZ, Real, In, Some(Metre), ZERO, "measured position of the tracking point, NED {}").within(1e5),
+    g("vel", XYZ, Real, In, Some(MetrePerSecond), ZERO, "measured velocity of the tracking point, NED {}").within(1e3),
+    g("quat", Dot(&["w", "x", "y", "z"]), Real, In, None, UNIT_QUATERNION, "attitude quaternion body FRD → NED, component {} (unit norm within 1e-3)"),
+    g("omega", XYZ, Real, In, Some(RadianPerSecond), ZERO, "measured body rate, FRD {}").within(1e3),
+    g("cmd.pos", XYZ, Real, In, Some(Metre), ZERO, "external reference position, NED {} (used only when reference = external)").within(1e5),
+    g("cmd.vel", XYZ, Real, In, Some(MetrePerSecond), ZERO, "external reference velocity, NED {} (used only when reference = external)").within(1e3),
+    g("cmd.acc", XYZ, Real, In, Some(MetrePerSecondSquared), ZERO, "external reference acceleration, NED {} (used only when reference = external)").within(1e4),
+    g("cmd.yaw", One, Real, In, Some(Radian), ZERO, "external reference yaw (used only when reference = external)").within(1e6),
+    g("motor.thrust", Motors, Real, Out(5, |o, m| o.motor_thrust[m]), Some(Newton), NONE, "motor {} thrust after saturation"),
+    g("motor.requested", Motors, Real, Out(5, |o, m| o.motor_requested[m]), Some(Newton), NONE, "motor {} thrust the mixer requests, before saturation"),
+    g("motor.command", Motors, Real, Out(5, |o, m| o.motor_command[m]), None, NONE, "motor {} normalized motor command 0–1"),
+    g("u.thrust", One, Real, Out(4, |o, _| o.thrust), Some(Newton), NONE, "collective thrust u1"),
+    g("u.moment", XYZ, Real, Out(4, |o, i| o.moment[i]), Some(NewtonMetre), NONE, "body moment, FRD {}"),
+    g("ref.pos", XYZ, Real, Out(0, |o, i| o.diagnostics.x_ref[i]), Some(Metre), NONE, "reference-model position p_ref, NED {}"),
+    g("ref.vel", XYZ, Real, Out(0, |o, i| o.diagnostics.x_ref[3 + i]), Some(MetrePerSecond), NONE, "reference-model velocity v_ref, NED {}"),
+    g("user.pos", XYZ, Real, Out(0, |o, i| o.diagnostics.user.pos[i]), Some(Metre), NONE, "user trajectory position (mission sample or cmd.pos), NED {}"),
+    g("user.vel", XYZ, Real, Out(0, |o, i| o.diagnostics.user.vel[i]), Some(MetrePerSecond), NONE, "user trajectory velocity (mission sample or cmd.vel), NED {}"),
+    g("user.yaw", One, Real, Out(0, |o, _| o.diagnostics.user.yaw), Some(Radian), NONE, "user yaw reference"),
+    g("error.norm", One, Real, Out(1, |o, _| o.diagnostics.error_norm), None, NONE, "‖x − x_ref‖, x = [p; v]"),
+    g("error.user_norm", One, Real, Out(1, |o, _| o.diagnostics.user_error_norm), None, NONE, "‖[p; v] − [p_user; v_user]‖, the tracking error"),
+    g("funnel.weighted_error", One, Real, Out(2, |o, _| o.diagnostics.weighted_error), None, NONE, "eᵀMe (0 without funnel)"),
+    g("funnel.diameter", One, Real, Out(2, |o, _| o.diagnostics.diameter), None, NONE, "funnel diameter η_max − η² (1 without funnel)"),
+    g("funnel.eta", One, Real, Out(2, |o, _| o.diagnostics.eta), None, NONE, "η (0 without funnel)"),
+    g("funnel.H", One, Real, Out(2, |o, _| o.diagnostics.constraint), None, NONE, "funnel constraint H(t, e) of eq. (9), must stay > 0 (1 without funnel)"),
+    g("funnel.xi", One, Real, Out(2, |o, _| o.diagnostics.xi), None, NONE, "ξ of eq. (18) (0 without funnel)"),
+    g("funnel.lambda_sat", One, Real, Out(2, |o, _| o.diagnostics.lambda_sat), None, NONE, "λ_sat of eq. (13) (0 without funnel)"),
+    g("funnel.case", One, Integer, Fixed(Role::EtaCase), None, NONE, "η-law case: 0 inactive, 1..5 = (16a)..(16e)"),
+    g("adapt.norm.Kx", One, Real, Out(3, |o, _| o.diagnostics.outer_gain_norms.kx), None, NONE, "Frobenius norm of the outer-loop adaptive gain K̂x"),
+    g("adapt.norm.Kr", One, Real, Out(3, |o, _| o.diagnostics.outer_gain_norms.kr), None, NONE, "Frobenius norm of the outer-loop adaptive gain K̂r"),
+    g("adapt.norm.Theta", One, Real, Out(3, |o, _| o.diagnostics.outer_gain_norms.theta), None, NONE, "Frobenius norm of the outer-loop adaptive gain Θ̂"),
+    g("controller", One, VarType::Enumeration(&CONTROLLER_KIND_TYPE), Fixed(Role::Controller), None, &[Start::Integer(1)], "control law; when set it overrides the gains file's `controller` field"),
+    g("reference", One, VarType::Enumeration(&REFERENCE_SOURCE_TYPE), Fixed(Role::Reference), None, &[Start::Integer(1)], "user trajectory source: the mission file, or the cmd.* inputs"),
+    g("gains_file", One, VarType::String, Fixed(Role::File(FileParameter::Gains)), None, &[Start::String("")], "gains JSON file; empty = resources/gains/<controller>.json; relative paths are tried in the working directory, then in resources/"),
+    g("mission_file", One, VarType::String, Fixed(Role::File(FileParameter::Mission)), None, &[Start::String("")], "mission JSON file; empty = resources/missions/lemniscate.json; relative paths as for gains_file"),
 ];
 
 #[rustfmt::skip]
 static LATER_GROUPS: &[Group] = &[
-    g("funnel.warn_on_violation", One, VarType::Boolean, |_| Role::WarnOnViolation, None, &[Start::Boolean(true)], "true: a funnel violation (H ≤ 0) makes fmi2DoStep return fmi2Warning; false: it is logged as an event (logEvents) and the step returns fmi2OK, for masters that stop at the first warning"),
-    g("yaw_reference", One, VarType::Enumeration(&YAW_REFERENCE_TYPE), |_| Role::YawReference, None, &[Start::Integer(1)], "yaw reference: smooth (C², default) or tangent_step (the reference simulator's steps); when set it overrides the gains file's `yaw_reference` field"),
+    g("funnel.warn_on_violation", One, VarType::Boolean, Fixed(Role::WarnOnViolation), None, &[Start::Boolean(true)], "true: a funnel violation (H ≤ 0) makes fmi2DoStep return fmi2Warning; false: it is logged as an event (logEvents) and the step returns fmi2OK, for masters that stop at the first warning"),
+    g("yaw_reference", One, VarType::Enumeration(&YAW_REFERENCE_TYPE), Fixed(Role::YawReference), None, &[Start::Integer(1)], "yaw reference: smooth (C², default) or tangent_step (the reference simulator's steps); when set it overrides the gains file's `yaw_reference` field"),
 ];
 
 impl GainParameter {
@@ -144,20 +142,34 @@ impl GainParameter {
 }
 
 /// Causality, variability and `initial` follow from the role.
-fn attributes(role: Role, ty: VarType) -> (Causality, Variability, Option<Initial>) {
+fn attributes(role: Role) -> (Causality, Variability, Option<Initial>) {
     match role {
         Role::Input(_) => (Causality::Input, Variability::Continuous, None),
-        Role::Output(_) if ty == Real => (
+        Role::Output { .. } => (
             Causality::Output,
             Variability::Continuous,
             Some(Initial::Calculated),
         ),
-        Role::Output(_) => (
+        Role::EtaCase => (
             Causality::Output,
             Variability::Discrete,
             Some(Initial::Calculated),
         ),
         _ => (Causality::Parameter, Variability::Fixed, Some(Initial::Exact)),
+    }
+}
+
+/// The names of a group's members, with what `{}` stands for in the description.
+fn members(group: &Group) -> Vec<(String, String)> {
+    match group.members {
+        One => vec![(group.name.to_string(), String::new())],
+        Dot(names) => names
+            .iter()
+            .map(|m| (format!("{}.{m}", group.name), m.to_string()))
+            .collect(),
+        Motors => (1..=8)
+            .map(|m| (format!("{}[{m}]", group.name), m.to_string()))
+            .collect(),
     }
 }
 
@@ -168,12 +180,12 @@ fn push(
     role: Role,
     unit: Option<Unit>,
     start: Option<Start>,
-    description: String,
 ) {
-    let (causality, variability, initial) = attributes(role, ty);
+    let (causality, variability, initial) = attributes(role);
     // Value references are the row numbers: unique in every base type by construction, and `vr + 1` is
     // the ModelStructure index.
     let vr = vars.len() as u32;
+    let (description, range) = (String::new(), None);
     vars.push(Var {
         name,
         vr,
@@ -185,40 +197,56 @@ fn push(
         description,
         start,
         role,
-        range: None,
+        range,
     });
 }
 
 fn expand(vars: &mut Vec<Var>, groups: &[Group]) {
+    let count = |vars: &Vec<Var>, f: fn(&Role) -> bool| vars.iter().filter(|v| f(&v.role)).count() as u8;
     for group in groups {
-        let members: Vec<(String, String)> = match group.expand {
-            One => vec![(group.name.to_string(), String::new())],
-            Axes => Axis::VARIANTS
-                .iter()
-                .map(|a| (format!("{}.{a}", group.name), a.to_string()))
-                .collect(),
-            Quat => QuatComponent::VARIANTS
-                .iter()
-                .map(|c| (format!("{}.{c}", group.name), c.to_string()))
-                .collect(),
-            Motors => (1..=8)
-                .map(|m| (format!("{}[{m}]", group.name), m.to_string()))
-                .collect(),
-        };
-        for (i, (name, member)) in members.into_iter().enumerate() {
+        for (i, (name, member)) in members(group).into_iter().enumerate() {
+            let role = match group.kind {
+                In => Role::Input(count(vars, |r| matches!(r, Role::Input(_)))),
+                Out(rank, _) => Role::Output {
+                    flat: count(vars, |r| matches!(r, Role::Output { .. })),
+                    rank,
+                },
+                Fixed(role) => role,
+            };
             let start = group.start.get(i).or(group.start.first()).cloned();
-            let description = group.description.replace("{}", &member);
-            push(
-                vars,
-                name,
-                group.ty,
-                (group.role)(i),
-                group.unit,
-                start,
-                description,
-            );
-            vars.last_mut().expect("pushed").range = group.range;
+            push(vars, name, group.ty, role, group.unit, start);
+            let var = vars.last_mut().expect("pushed");
+            (var.description, var.range) = (group.description.replace("{}", &member), group.range);
         }
+    }
+}
+
+/// Whether `flat` holds what the table's output rows read from `out`, in order: debug builds check
+/// `flat::flatten` against it every tick, so that the table stays the one source of the output order.
+pub(crate) fn reads_outputs(out: &StepOutput, flat: &[f64]) -> bool {
+    let mut at = 0;
+    for group in GROUPS {
+        let (Out(_, read), n) = (group.kind, members_len(group)) else {
+            continue;
+        };
+        let row = flat.get(at..at + n);
+        if !row.is_some_and(|row| {
+            row.iter()
+                .enumerate()
+                .all(|(i, x)| x.to_bits() == read(out, i).to_bits())
+        }) {
+            return false;
+        }
+        at += n;
+    }
+    at == flat.len()
+}
+
+fn members_len(group: &Group) -> usize {
+    match group.members {
+        One => 1,
+        Dot(names) => names.len(),
+        Motors => 8,
     }
 }
 
@@ -231,9 +259,6 @@ fn build() -> Vec<Var> {
         let start = p
             .read(&defaults)
             .expect("the shipped funnel gains set every overridable scalar");
-        let what = p.get_message().unwrap_or_default();
-        let description =
-            format!("{what}; overrides the gains file when set (start = the shipped funnel gains)");
         push(
             &mut vars,
             p.to_string(),
@@ -241,8 +266,10 @@ fn build() -> Vec<Var> {
             Role::Gain(p),
             p.unit(),
             Some(Start::Real(start)),
-            description,
         );
+        let what = p.get_message().unwrap_or_default();
+        vars.last_mut().expect("pushed").description =
+            format!("{what}; overrides the gains file when set (start = the shipped funnel gains)");
     }
     // Added after the first release: at the end, so that no earlier value reference moves.
     expand(&mut vars, LATER_GROUPS);

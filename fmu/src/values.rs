@@ -7,30 +7,25 @@ use serde::{Deserialize, Serialize};
 use strum::VariantArray;
 
 use crate::vars::{
-    self, controller_kind_from_value, Axis, FileParameter, GainParameter, Input, QuatComponent,
-    ReferenceSource, Role, Start,
+    self, FileParameter, GainParameter, ReferenceSource, Role, Start, CONTROLLER_KIND_TYPE,
+    REFERENCE_SOURCE_TYPE,
 };
 
 /// Number of Real inputs.
 pub const N_INPUTS: usize = 23;
 
-impl Input {
-    /// Position in [`InputValues`].
-    pub fn slot(self) -> usize {
-        match self {
-            Input::Pos(a) => a as usize,
-            Input::Vel(a) => 3 + a as usize,
-            Input::Quat(c) => 6 + c as usize,
-            Input::Omega(a) => 10 + a as usize,
-            Input::CmdPos(a) => 13 + a as usize,
-            Input::CmdVel(a) => 16 + a as usize,
-            Input::CmdAcc(a) => 19 + a as usize,
-            Input::CmdYaw => 22,
-        }
-    }
-}
+/// Where each input group starts in [`InputValues`]: the table's order of the inputs (pos, vel, quat,
+/// omega, cmd.pos, cmd.vel, cmd.acc, cmd.yaw), checked by fmu/tests/generated_files.rs.
+const POS: usize = 0;
+const VEL: usize = 3;
+const QUAT: usize = 6;
+const OMEGA: usize = 10;
+const CMD_POS: usize = 13;
+const CMD_VEL: usize = 16;
+const CMD_ACC: usize = 19;
+const CMD_YAW: usize = 22;
 
-/// The Real inputs, stored by [`Input::slot`].
+/// The Real inputs, indexed by their [`Role::Input`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct InputValues(pub [f64; N_INPUTS]);
 
@@ -39,8 +34,8 @@ impl Default for InputValues {
     fn default() -> Self {
         let mut values = [0.0; N_INPUTS];
         for v in vars::variables() {
-            if let (Role::Input(input), Some(Start::Real(x))) = (v.role, &v.start) {
-                values[input.slot()] = *x;
+            if let (Role::Input(i), Some(Start::Real(x))) = (v.role, &v.start) {
+                values[i as usize] = *x;
             }
         }
         Self(values)
@@ -48,35 +43,25 @@ impl Default for InputValues {
 }
 
 impl InputValues {
-    pub fn get(&self, input: Input) -> f64 {
-        self.0[input.slot()]
-    }
-
-    fn vector(&self, f: fn(Axis) -> Input) -> Vector3<f64> {
-        Vector3::new(self.get(f(Axis::X)), self.get(f(Axis::Y)), self.get(f(Axis::Z)))
+    fn vector(&self, at: usize) -> Vector3<f64> {
+        Vector3::from_column_slice(&self.0[at..at + 3])
     }
 
     pub fn measurement(&self) -> Measurement {
         Measurement {
-            position: self.vector(Input::Pos),
-            velocity: self.vector(Input::Vel),
-            quaternion: [
-                QuatComponent::W,
-                QuatComponent::X,
-                QuatComponent::Y,
-                QuatComponent::Z,
-            ]
-            .map(|c| self.get(Input::Quat(c))),
-            omega: self.vector(Input::Omega),
+            position: self.vector(POS),
+            velocity: self.vector(VEL),
+            quaternion: [0, 1, 2, 3].map(|i| self.0[QUAT + i]),
+            omega: self.vector(OMEGA),
         }
     }
 
     pub fn external_reference(&self) -> ExternalReference {
         ExternalReference {
-            position: self.vector(Input::CmdPos),
-            velocity: self.vector(Input::CmdVel),
-            acceleration: self.vector(Input::CmdAcc),
-            yaw: self.get(Input::CmdYaw),
+            position: self.vector(CMD_POS),
+            velocity: self.vector(CMD_VEL),
+            acceleration: self.vector(CMD_ACC),
+            yaw: self.0[CMD_YAW],
         }
     }
 }
@@ -86,6 +71,22 @@ impl InputValues {
 pub struct Overridable<T> {
     pub value: T,
     pub set_by_master: bool,
+}
+
+impl<T> Overridable<T> {
+    pub fn set(value: T) -> Self {
+        Self {
+            value,
+            set_by_master: true,
+        }
+    }
+
+    fn start(value: T) -> Self {
+        Self {
+            value,
+            set_by_master: false,
+        }
+    }
 }
 
 /// The parameters.
@@ -105,10 +106,6 @@ impl Default for Parameters {
     /// The start values of the table.
     fn default() -> Self {
         let start = |role| vars::by_role(role).start.clone();
-        let real = |p| match start(Role::Gain(p)) {
-            Some(Start::Real(x)) => x,
-            _ => unreachable!("gain parameters have a Real start"),
-        };
         let int = |role| match start(role) {
             Some(Start::Integer(x)) => x,
             _ => unreachable!("enumeration parameters have an Integer start"),
@@ -117,20 +114,17 @@ impl Default for Parameters {
             Some(Start::String(s)) => s.to_string(),
             _ => unreachable!("file parameters have a String start"),
         };
-        fn unset<T>(value: T) -> Overridable<T> {
-            Overridable {
-                value,
-                set_by_master: false,
-            }
-        }
         Self {
-            controller: unset(int(Role::Controller)),
+            controller: Overridable::start(int(Role::Controller)),
             reference: int(Role::Reference),
-            yaw_reference: unset(int(Role::YawReference)),
+            yaw_reference: Overridable::start(int(Role::YawReference)),
             gains_file: string(Role::File(FileParameter::Gains)),
             mission_file: string(Role::File(FileParameter::Mission)),
             warn_on_violation: matches!(start(Role::WarnOnViolation), Some(Start::Boolean(true))),
-            gains: std::array::from_fn(|i| unset(real(GainParameter::VARIANTS[i]))),
+            gains: std::array::from_fn(|i| GainParameter::VARIANTS[i]).map(|g| match start(Role::Gain(g)) {
+                Some(Start::Real(x)) => Overridable::start(x),
+                _ => unreachable!("gain parameters have a Real start"),
+            }),
         }
     }
 }
@@ -144,68 +138,63 @@ impl Parameters {
     pub fn set_gains(&self) -> impl Iterator<Item = (GainParameter, f64)> + '_ {
         GainParameter::VARIANTS
             .iter()
-            .filter(|g| self.gain(**g).set_by_master)
-            .map(|g| (*g, self.gain(*g).value))
+            .map(|g| (*g, self.gain(*g)))
+            .filter(|(_, o)| o.set_by_master)
+            .map(|(g, o)| (g, o.value))
     }
 
     pub fn reference_source(&self) -> ReferenceSource {
-        ReferenceSource::from_value(self.reference).expect("validated by fmi2SetInteger")
+        // Every tick: parsed by strum, without the allocation of `EnumType::decode`.
+        let item = REFERENCE_SOURCE_TYPE.item(self.reference);
+        item.and_then(|i| i.parse().ok())
+            .expect("validated by fmi2SetInteger")
     }
 
     pub fn controller_kind(&self) -> ControllerKind {
-        controller_kind_from_value(self.controller.value).expect("validated by fmi2SetInteger")
+        CONTROLLER_KIND_TYPE
+            .decode(self.controller.value)
+            .expect("validated by fmi2SetInteger")
     }
 }
 
-impl GainParameter {
-    /// The value in `gains` this parameter stands for; `None` when the gains have no funnel section
-    /// (or, for e_min, when the file asks for eq. (11)).
-    pub fn read(self, gains: &Gains) -> Option<f64> {
-        if self == Self::VehicleMass {
-            return Some(gains.vehicle.mass);
-        }
-        let f = gains.funnel.as_ref()?;
-        match self {
-            Self::EtaMax => Some(f.eta_max),
-            Self::Delta1 => Some(f.delta1),
-            Self::Delta2 => Some(f.delta2),
-            Self::Delta3 => Some(f.delta3),
-            Self::Diameter0 => Some(f.diameter0),
-            Self::EMin => f.e_min,
-            Self::UMax => Some(f.u_max),
-            Self::UMin => Some(f.u_min),
-            Self::DuMin => Some(f.du_min),
-            Self::Nu => Some(f.nu),
-            Self::VehicleMass => unreachable!("handled above"),
-        }
-    }
-
-    /// Writes `value` into `gains`; false when the gains have no funnel section to write to.
-    pub fn write(self, gains: &mut Gains, value: f64) -> bool {
-        if self == Self::VehicleMass {
-            gains.vehicle.mass = value;
-            return true;
-        }
-        let Some(f) = gains.funnel.as_mut() else {
-            return false;
-        };
-        let slot = match self {
-            Self::EMin => {
-                f.e_min = Some(value);
-                return true;
+/// `read` and `write` of the funnel section's plain scalars, each field named once.
+macro_rules! funnel_scalars {
+    ($($p:ident => $field:ident),* $(,)?) => {
+        impl GainParameter {
+            /// The value in `gains` this parameter stands for; `None` when the gains have no funnel section
+            /// (or, for e_min, when the file asks for eq. (11)).
+            pub fn read(self, gains: &Gains) -> Option<f64> {
+                let f = match self {
+                    Self::VehicleMass => return Some(gains.vehicle.mass),
+                    _ => gains.funnel.as_ref()?,
+                };
+                match self {
+                    $(Self::$p => Some(f.$field),)*
+                    Self::EMin => f.e_min,
+                    Self::VehicleMass => unreachable!("read above"),
+                }
             }
-            Self::EtaMax => &mut f.eta_max,
-            Self::Delta1 => &mut f.delta1,
-            Self::Delta2 => &mut f.delta2,
-            Self::Delta3 => &mut f.delta3,
-            Self::Diameter0 => &mut f.diameter0,
-            Self::UMax => &mut f.u_max,
-            Self::UMin => &mut f.u_min,
-            Self::DuMin => &mut f.du_min,
-            Self::Nu => &mut f.nu,
-            Self::VehicleMass => unreachable!("handled above"),
-        };
-        *slot = value;
-        true
-    }
+
+            /// Writes `value` into `gains`; false when the gains have no funnel section to write to.
+            pub fn write(self, gains: &mut Gains, value: f64) -> bool {
+                let f = match (self, gains.funnel.as_mut()) {
+                    (Self::VehicleMass, _) => {
+                        gains.vehicle.mass = value;
+                        return true;
+                    }
+                    (_, None) => return false,
+                    (_, Some(f)) => f,
+                };
+                match self {
+                    $(Self::$p => f.$field = value,)*
+                    Self::EMin => f.e_min = Some(value),
+                    Self::VehicleMass => unreachable!("written above"),
+                }
+                true
+            }
+        }
+    };
 }
+
+funnel_scalars!(EtaMax => eta_max, Delta1 => delta1, Delta2 => delta2, Delta3 => delta3, Diameter0 => diameter0,
+    UMax => u_max, UMin => u_min, DuMin => du_min, Nu => nu);

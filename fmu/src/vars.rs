@@ -2,7 +2,6 @@
 //! types, the lookups and the GUID. Names come from strum derives so that each is written once.
 use crate::unload::Global;
 
-use funnel_mrac::{ControllerKind, YawReference};
 use strum::{Display, EnumMessage, EnumString, IntoStaticStr, VariantArray};
 
 pub use crate::table::variables;
@@ -93,6 +92,21 @@ impl EnumType {
             .map(|(n, _)| *n)
     }
 
+    /// The item of a core enum (whose serde name is the item name) as its value.
+    pub fn value<T: serde::Serialize>(&self, x: T) -> i32 {
+        let name = serde_json::to_value(x).ok();
+        let item = name
+            .as_ref()
+            .and_then(|n| n.as_str())
+            .and_then(|n| self.value_of(n));
+        item.unwrap_or_else(|| panic!("every {} is an item", self.name))
+    }
+
+    /// The core enum an item value stands for; `None` for a value that is no item.
+    pub fn decode<T: serde::de::DeserializeOwned>(&self, value: i32) -> Option<T> {
+        serde_json::from_value(self.item(value)?.into()).ok()
+    }
+
     /// "1 = funnel, 2 = classical, …", for messages and documentation.
     pub fn listing(&self) -> String {
         let items: Vec<_> = (1..)
@@ -137,48 +151,12 @@ pub static YAW_REFERENCE_TYPE: EnumType = EnumType {
 /// Every enumeration of the interface, in `<TypeDefinitions>` order.
 pub static ENUM_TYPES: [&EnumType; 3] = [&CONTROLLER_KIND_TYPE, &REFERENCE_SOURCE_TYPE, &YAW_REFERENCE_TYPE];
 
-const YAW_REFERENCES: [YawReference; 2] = [YawReference::Smooth, YawReference::TangentStep];
-
-pub fn yaw_reference_value(yaw: YawReference) -> i32 {
-    YAW_REFERENCE_TYPE
-        .value_of(yaw.name())
-        .expect("every yaw reference is an item")
-}
-
-pub fn yaw_reference_from_value(value: i32) -> Option<YawReference> {
-    let item = YAW_REFERENCE_TYPE.item(value)?;
-    YAW_REFERENCES.into_iter().find(|y| y.name() == item)
-}
-
-const CONTROLLER_KINDS: [ControllerKind; 3] = [
-    ControllerKind::Funnel,
-    ControllerKind::Classical,
-    ControllerKind::Baseline,
-];
-
-pub fn controller_kind_value(kind: ControllerKind) -> i32 {
-    CONTROLLER_KIND_TYPE
-        .value_of(kind.name())
-        .expect("every controller kind is an item")
-}
-
-pub fn controller_kind_from_value(value: i32) -> Option<ControllerKind> {
-    let item = CONTROLLER_KIND_TYPE.item(value)?;
-    CONTROLLER_KINDS.into_iter().find(|k| k.name() == item)
-}
-
 /// Where the user trajectory comes from (parameter `reference`); the names are the enumeration items.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, Display, EnumString)]
 #[strum(serialize_all = "lowercase")]
 pub enum ReferenceSource {
-    Mission = 1,
-    External = 2,
-}
-
-impl ReferenceSource {
-    pub fn from_value(value: i32) -> Option<Self> {
-        REFERENCE_SOURCE_TYPE.item(value)?.parse().ok()
-    }
+    Mission,
+    External,
 }
 
 /// The FMI base type of a variable (Enumeration is read and written as Integer); displays as its XML
@@ -244,69 +222,6 @@ pub enum Start {
     String(&'static str),
 }
 
-/// A Cartesian axis of a 3-vector.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Display, VariantArray)]
-#[strum(serialize_all = "lowercase")]
-pub enum Axis {
-    X = 0,
-    Y = 1,
-    Z = 2,
-}
-
-/// A component of the attitude quaternion (w, x, y, z).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Display, VariantArray)]
-#[strum(serialize_all = "lowercase")]
-pub enum QuatComponent {
-    W = 0,
-    X = 1,
-    Y = 2,
-    Z = 3,
-}
-
-/// One of the eight motors, in the simulator's numbering (1-based in names, 0-based here).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Motor(pub usize);
-
-/// The Real inputs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Input {
-    Pos(Axis),
-    Vel(Axis),
-    Quat(QuatComponent),
-    Omega(Axis),
-    CmdPos(Axis),
-    CmdVel(Axis),
-    CmdAcc(Axis),
-    CmdYaw,
-}
-
-/// The outputs; each reads one number of the controller's `StepOutput`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Output {
-    MotorThrust(Motor),
-    MotorRequested(Motor),
-    MotorCommand(Motor),
-    Thrust,
-    Moment(Axis),
-    RefPos(Axis),
-    RefVel(Axis),
-    UserPos(Axis),
-    UserVel(Axis),
-    UserYaw,
-    ErrorNorm,
-    UserErrorNorm,
-    WeightedError,
-    Diameter,
-    Eta,
-    Constraint,
-    Xi,
-    LambdaSat,
-    EtaCase,
-    NormKx,
-    NormKr,
-    NormTheta,
-}
-
 /// The Real parameters that override one scalar of the gains file. The name is the variable name and
 /// also the field path of the core's `ConfigError`, so a validation failure parses back into one.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Display, EnumString, EnumMessage, VariantArray)]
@@ -335,8 +250,17 @@ pub enum FileParameter {
 /// Which model quantity a variable is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Role {
-    Input(Input),
-    Output(Output),
+    /// Index into `InputValues`: the inputs' order in the table.
+    Input(u8),
+    /// A Real output: its index into `FlatOutputs` and the stage of the tick that computes it (0 reference,
+    /// 1 errors, 2 funnel, 3 adaptive gains, 4 control, 5 motors), so that a non-finite cause is named
+    /// rather than what it spread to.
+    Output {
+        flat: u8,
+        rank: u8,
+    },
+    /// The Integer output `funnel.case`.
+    EtaCase,
     Gain(GainParameter),
     Controller,
     Reference,

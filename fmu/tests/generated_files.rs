@@ -147,7 +147,7 @@ fn every_input_has_its_own_slot() {
     let mut slots: Vec<usize> = vars::variables()
         .iter()
         .filter_map(|v| match v.role {
-            Role::Input(input) => Some(input.slot()),
+            Role::Input(i) => Some(i as usize),
             _ => None,
         })
         .collect();
