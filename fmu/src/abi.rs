@@ -7,7 +7,7 @@
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use crate::logging::{Failure, FmiResult, LogSink, Status};
+use crate::logging::{bail, fail, FmiResult, LogSink, Status};
 use crate::machine::Func;
 use crate::model::{Model, Snapshot};
 use crate::vars::LogCategory;
@@ -167,9 +167,7 @@ pub unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str, function: &str) 
         return Ok(&[]);
     }
     if ptr.is_null() {
-        return Err(Failure::error(format!(
-            "{function}: {what} is NULL but {n} elements were announced"
-        )));
+        bail!("{function}: {what} is NULL but {n} elements were announced");
     }
     Ok(std::slice::from_raw_parts(ptr, n))
 }
@@ -181,9 +179,7 @@ pub unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str, function: &str
         return Ok(&mut []);
     }
     if ptr.is_null() {
-        return Err(Failure::error(format!(
-            "{function}: {what} is NULL but {n} elements were announced"
-        )));
+        bail!("{function}: {what} is NULL but {n} elements were announced");
     }
     Ok(std::slice::from_raw_parts_mut(ptr, n))
 }
@@ -192,10 +188,22 @@ pub unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str, function: &str
 /// A non-null `ptr` must be a NUL-terminated string.
 pub unsafe fn string_arg(ptr: *const c_char, what: &str, function: &str) -> FmiResult<String> {
     if ptr.is_null() {
-        return Err(Failure::error(format!("{function}: {what} is NULL")));
+        bail!("{function}: {what} is NULL");
     }
     CStr::from_ptr(ptr)
         .to_str()
         .map(str::to_string)
-        .map_err(|_| Failure::error(format!("{function}: {what} is not valid UTF-8")))
+        .map_err(|_| fail!("{function}: {what} is not valid UTF-8"))
+}
+
+/// Writes `value` through one of the master's out-pointers.
+///
+/// # Safety
+/// A non-null `ptr` must point to a writable `T`.
+pub unsafe fn write_out<T>(ptr: *mut T, value: T, what: &str, function: &str) -> FmiResult {
+    if ptr.is_null() {
+        bail!("{function}: {what} is NULL");
+    }
+    *ptr = value;
+    Ok(Status::Ok)
 }

@@ -1,7 +1,7 @@
 //! fmi2Get*/fmi2Set* on the model: value-reference lookup, the per-variable set rules and the dispatch
 //! from each variable's role to the value it stands for.
 use crate::flat::{first_non_finite, flatten, N_REAL_OUTPUTS};
-use crate::logging::{Failure, FmiResult, Status};
+use crate::logging::{bail, fail, FmiResult, Status};
 use crate::machine::MachineState;
 use crate::model::{Model, ModelData};
 use crate::values::Overridable;
@@ -12,18 +12,18 @@ use crate::vars::{
 impl Model {
     fn lookup(function: &str, vr: u32, base: BaseType) -> FmiResult<&'static Var> {
         let var = vars::by_vr(vr).ok_or_else(|| {
-            Failure::error(format!(
+            fail!(
                 "{function}: unknown value reference {vr} (the modelDescription defines 0..{})",
                 vars::variables().len() - 1
-            ))
+            )
         })?;
         if var.ty.base() != base {
-            return Err(Failure::error(format!(
+            bail!(
                 "{function}: value reference {vr} is `{}`, a {} variable; use fmi2Get/Set{}",
                 var.name,
                 var.ty.base(),
                 var.ty.base()
-            )));
+            );
         }
         Ok(var)
     }
@@ -33,10 +33,7 @@ impl Model {
         let state = self.data.machine;
         let ok = match var.causality {
             Causality::Output => {
-                return Err(Failure::error(format!(
-                    "{function}: `{}` is an output and cannot be set",
-                    var.name
-                )))
+                bail!("{function}: `{}` is an output and cannot be set", var.name)
             }
             // FMI 2.0.5 note 1 reads as "not in instantiated" for inputs (they have no `initial`), but
             // fmpy's simulate_fmu sets input start values there, and accepting them loses nothing.
@@ -54,11 +51,11 @@ impl Model {
         if ok {
             return Ok(());
         }
-        Err(Failure::error(format!(
+        Err(fail!(
             "{function}: cannot set `{}` in state {}: fixed parameters can be set only before fmi2ExitInitializationMode",
             var.name,
             state
-        )))
+        ))
     }
 
     // The get/set functions run every tick: they check every value reference first (so a bad one changes
@@ -152,15 +149,15 @@ impl Model {
 
     fn set_real_general(&mut self, vrs: &[u32], values: &[f64]) -> FmiResult {
         let finite = |var: &Var, value: f64| match (value.is_finite(), var.range) {
-            (false, _) => Err(Failure::error(format!(
+            (false, _) => Err(fail!(
                 "fmi2SetReal: `{}` = {value} rejected: the value must be finite; nothing was stored",
                 var.name
-            ))),
-            (true, Some((min, max))) if !(min..=max).contains(&value) => Err(Failure::error(format!(
+            )),
+            (true, Some((min, max))) if !(min..=max).contains(&value) => Err(fail!(
                 "fmi2SetReal: `{}` = {value} rejected: outside the declared [{min:e}, {max:e}], far outside \
                  any flight; nothing was stored",
                 var.name
-            ))),
+            )),
             _ => Ok(()),
         };
         self.set_all(
@@ -199,12 +196,12 @@ impl Model {
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> FmiResult {
         let item = |var: &Var, value: i32| match var.ty {
-            VarType::Enumeration(ty) if ty.item(value).is_none() => Err(Failure::error(format!(
+            VarType::Enumeration(ty) if ty.item(value).is_none() => Err(fail!(
                 "fmi2SetInteger: `{}` = {value} is not an item of {}: use one of {}; nothing was stored",
                 var.name,
                 ty.name,
                 ty.listing()
-            ))),
+            )),
             _ => Ok(()),
         };
         self.set_all(
@@ -280,11 +277,7 @@ impl Model {
 /// within its declared range, known enumeration values and finite outputs. (The controller state's own
 /// invariants are the core's to check.)
 pub fn validate_restored(data: &ModelData) -> FmiResult<()> {
-    let fail = |what: String| {
-        Err(Failure::error(format!(
-            "fmi2SetFMUstate: the state is refused: {what}"
-        )))
-    };
+    let fail = |what: String| Err(fail!("fmi2SetFMUstate: the state is refused: {what}"));
     for (what, t) in [("time", data.time), ("startTime", data.start_time)] {
         if !t.is_finite() {
             return fail(format!("its {what} is {t}"));

@@ -9,14 +9,14 @@ use std::ffi::{c_char, c_int};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use crate::abi::{
-    c_string, slice, slice_mut, string_arg, CLogSink, Instance, StateBox, INSTANCE_MAGIC, STATE_MAGIC,
-    STATUS_KIND_LAST_SUCCESSFUL_TIME, STATUS_KIND_TERMINATED,
+    c_string, slice, slice_mut, string_arg, write_out, CLogSink, Instance, StateBox, INSTANCE_MAGIC,
+    STATE_MAGIC, STATUS_KIND_LAST_SUCCESSFUL_TIME, STATUS_KIND_TERMINATED,
 };
 pub use crate::abi::{
     guarded, CallbackFunctions, Fmi2Boolean, Fmi2Component, Fmi2FmuState, Fmi2Status, Fmi2ValueReference,
     LoggerFn, FMI2_COSIMULATION, FMI2_TRUE,
 };
-use crate::logging::{Failure, FmiResult, LogSink, Logger, Status};
+use crate::logging::{bail, fail, Failure, FmiResult, LogSink, Logger, Status};
 use crate::machine::{Func, MachineState};
 use crate::model::{Model, Snapshot};
 use crate::resources::resources_from_uri;
@@ -248,9 +248,7 @@ export!(fn fmi2SetString(c, vr: *const Fmi2ValueReference, nvr: usize, value: *c
 unsafe fn state_ref<'a>(state: Fmi2FmuState, function: &str) -> FmiResult<&'a StateBox> {
     let ptr = state as *const StateBox;
     if ptr.is_null() || (*ptr).magic != STATE_MAGIC {
-        return Err(Failure::error(format!(
-            "{function}: FMUstate is not a state of this FMU (NULL or freed)"
-        )));
+        bail!("{function}: FMUstate is not a state of this FMU (NULL or freed)");
     }
     Ok(&*ptr)
 }
@@ -264,7 +262,7 @@ fn new_state(snapshot: Snapshot) -> Fmi2FmuState {
 
 export!(fn fmi2GetFMUstate(c, state: *mut Fmi2FmuState) as FmuState, |inst, name| {
     if state.is_null() {
-        return Err(Failure::error(format!("{name}: the FMUstate pointer is NULL")));
+        bail!("{name}: the FMUstate pointer is NULL");
     }
     let snapshot = inst.model.snapshot();
     // SAFETY: `state` points to the master's fmi2FMUstate variable.
@@ -310,12 +308,8 @@ export!(fn fmi2FreeFMUstate(c, state: *mut Fmi2FmuState) as FmuState, |_inst, na
 export!(fn fmi2SerializedFMUstateSize(c, state: Fmi2FmuState, size: *mut usize) as FmuState, |_inst, name| {
     // SAFETY: the master passes a state it got from this FMU.
     let saved = unsafe { state_ref(state, name) }?;
-    if size.is_null() {
-        return Err(Failure::error(format!("{name}: size is NULL")));
-    }
-    // SAFETY: `size` points to the master's size_t.
-    unsafe { *size = snapshot::encode(&saved.snapshot).len() };
-    Ok(Status::Ok)
+    // SAFETY: a non-null `size` points to the master's size_t.
+    unsafe { write_out(size, snapshot::encode(&saved.snapshot).len(), "size", name) }
 });
 
 export!(fn fmi2SerializeFMUstate(c, state: Fmi2FmuState, bytes: *mut u8, size: usize) as FmuState, |_inst, name| {
@@ -323,10 +317,10 @@ export!(fn fmi2SerializeFMUstate(c, state: Fmi2FmuState, bytes: *mut u8, size: u
     let saved = unsafe { state_ref(state, name) }?;
     let blob = snapshot::encode(&saved.snapshot);
     if size != blob.len() {
-        return Err(Failure::error(format!(
+        bail!(
             "{name}: the buffer has {size} bytes, the state needs exactly {} (ask fmi2SerializedFMUstateSize)",
             blob.len()
-        )));
+        );
     }
     // SAFETY: the master passes a buffer of `size` bytes.
     let out = unsafe { slice_mut(bytes, size, "serializedState", name) }?;
@@ -336,12 +330,12 @@ export!(fn fmi2SerializeFMUstate(c, state: Fmi2FmuState, bytes: *mut u8, size: u
 
 export!(fn fmi2DeSerializeFMUstate(c, bytes: *const u8, size: usize, state: *mut Fmi2FmuState) as FmuState, |inst, name| {
     if state.is_null() {
-        return Err(Failure::error(format!("{name}: the FMUstate pointer is NULL")));
+        bail!("{name}: the FMUstate pointer is NULL");
     }
     // SAFETY: the master passes a buffer of `size` bytes.
     let blob = unsafe { slice(bytes, size, "serializedState", name) }?;
     let snapshot = snapshot::decode(blob)
-        .map_err(|e| Failure::error(format!("{name}: the {size}-byte state was rejected: {}", e.0)))?;
+        .map_err(|e| fail!("{name}: the {size}-byte state was rejected: {}", e.0))?;
     // A fresh state every time: the incoming value may be uninitialized.
     // SAFETY: `state` points to the master's fmi2FMUstate variable.
     unsafe { *state = new_state(snapshot) };
@@ -353,9 +347,7 @@ export!(fn fmi2DeSerializeFMUstate(c, bytes: *const u8, size: usize, state: *mut
 // Unsupported optional functions and status inquiry
 
 fn unsupported(function: &str, why: &str) -> FmiResult {
-    Err(Failure::error(format!(
-        "{function} is not supported by this FMU ({why})"
-    )))
+    Err(fail!("{function} is not supported by this FMU ({why})"))
 }
 
 export!(fn fmi2GetDirectionalDerivative(c, _v_unknown: *const Fmi2ValueReference, _n_unknown: usize,
@@ -375,11 +367,13 @@ export!(fn fmi2DoStep(c, current_communication_point: f64, communication_step_si
 export!(fn fmi2CancelStep(c) as CancelStep, |_, name| unsupported(name, "steps are never asynchronous"));
 
 fn discard(function: &str, kind: c_int) -> FmiResult {
+    let message = format!(
+        "{function}: status kind {kind} is not available (this FMU answers \
+        fmi2LastSuccessfulTime via fmi2GetRealStatus and fmi2Terminated via fmi2GetBooleanStatus)"
+    );
     Err(Failure {
         status: Status::Discard,
-        message: format!(
-            "{function}: status kind {kind} is not available (this FMU answers fmi2LastSuccessfulTime via fmi2GetRealStatus and fmi2Terminated via fmi2GetBooleanStatus)"
-        ),
+        message,
     })
 }
 
@@ -392,25 +386,17 @@ export!(fn fmi2GetRealStatus(c, kind: c_int, value: *mut f64) as GetStatus, |ins
     if kind != STATUS_KIND_LAST_SUCCESSFUL_TIME {
         return discard(name, kind);
     }
-    if value.is_null() {
-        return Err(Failure::error(format!("{name}: value is NULL")));
-    }
-    // SAFETY: `value` points to the master's fmi2Real.
-    unsafe { *value = inst.model.time() };
-    Ok(Status::Ok)
+    // SAFETY: a non-null `value` points to the master's fmi2Real.
+    unsafe { write_out(value, inst.model.time(), "value", name) }
 });
 
 export!(fn fmi2GetBooleanStatus(c, kind: c_int, value: *mut Fmi2Boolean) as GetStatus, |_, name| {
     if kind != STATUS_KIND_TERMINATED {
         return discard(name, kind);
     }
-    if value.is_null() {
-        return Err(Failure::error(format!("{name}: value is NULL")));
-    }
     // The slave never ends the simulation on its own.
-    // SAFETY: `value` points to the master's fmi2Boolean.
-    unsafe { *value = 0 };
-    Ok(Status::Ok)
+    // SAFETY: a non-null `value` points to the master's fmi2Boolean.
+    unsafe { write_out(value, 0, "value", name) }
 });
 
 /// The state of an instance, for tests.

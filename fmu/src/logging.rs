@@ -31,6 +31,22 @@ impl Failure {
 
 pub type FmiResult<T = Status> = Result<T, Failure>;
 
+/// `fail!("…", args)`: an fmi2Error [`Failure`] with the formatted message.
+macro_rules! fail {
+    ($($message:tt)*) => {
+        $crate::logging::Failure::error(format!($($message)*))
+    };
+}
+
+/// `bail!("…", args)`: returns the fmi2Error [`Failure`] with the formatted message.
+macro_rules! bail {
+    ($($message:tt)*) => {
+        return Err($crate::logging::fail!($($message)*))
+    };
+}
+
+pub(crate) use {bail, fail};
+
 /// Where log messages go. The FFI layer wraps the master's callback; tests capture into a vector.
 pub trait LogSink: Send {
     fn log(&self, status: Status, category: LogCategory, message: &str);
@@ -90,10 +106,10 @@ impl Logger {
                 Some(c) => named[c as usize] = true,
                 None => {
                     let known: Vec<&str> = LogCategory::VARIANTS.iter().map(|c| c.into()).collect();
-                    return Err(Failure::error(format!(
+                    bail!(
                         "fmi2SetDebugLogging: unknown log category \"{name}\"; the declared categories are {}",
                         known.join(", ")
-                    )));
+                    );
                 }
             }
         }

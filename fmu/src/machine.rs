@@ -20,13 +20,8 @@ pub enum MachineState {
     Fatal,
 }
 
-impl MachineState {
-    fn bit(self) -> u8 {
-        1 << (self as u8)
-    }
-}
-
-/// Every exported function that takes an instance.
+/// Every exported function that takes an instance, with the states it is legal in (FMI 2.0.5 §4.2.4,
+/// restricted to the reachable states; the per-variable rules of notes 1, 3 and 6 are the model's).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Func {
     SetDebugLogging,
@@ -43,60 +38,71 @@ pub enum Func {
     SetRealInputDerivatives,
     GetRealOutputDerivatives,
     DoStep,
+    /// Legal only in stepInProgress, which this FMU never enters.
     CancelStep,
     GetStatus,
 }
 
-/// A set of states, as a bit mask.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct States(u8);
-
-impl States {
-    const fn of(states: &[MachineState]) -> Self {
-        let mut bits = 0u8;
-        let mut i = 0;
-        while i < states.len() {
-            bits |= 1 << (states[i] as u8);
-            i += 1;
-        }
-        Self(bits)
-    }
-
-    pub fn contains(self, state: MachineState) -> bool {
-        self.0 & state.bit() != 0
-    }
-}
-
 use MachineState::*;
 
-/// The allowed-state table (FMI 2.0.5 §4.2.4, restricted to the reachable states).
-pub fn allowed(func: Func) -> States {
-    match func {
-        Func::FreeInstance => States::of(&[
+const LIVE: &[MachineState] = &[Instantiated, InitializationMode, StepComplete, Terminated, Error];
+
+/// The allowed-state table, one row per function.
+const TABLE: [(Func, &[MachineState]); 16] = [
+    (Func::SetDebugLogging, LIVE),
+    (
+        Func::FreeInstance,
+        &[
             Instantiated,
             InitializationMode,
             StepComplete,
             Terminated,
             Error,
             Fatal,
-        ]),
-        Func::SetDebugLogging | Func::Reset | Func::FmuState => {
-            States::of(&[Instantiated, InitializationMode, StepComplete, Terminated, Error])
+        ],
+    ),
+    (Func::SetupExperiment, &[Instantiated]),
+    (Func::EnterInitializationMode, &[Instantiated]),
+    (Func::ExitInitializationMode, &[InitializationMode]),
+    (Func::Terminate, &[StepComplete]),
+    (Func::Reset, LIVE),
+    (
+        Func::GetValues,
+        &[InitializationMode, StepComplete, Terminated, Error],
+    ),
+    (Func::SetValues, &[Instantiated, InitializationMode, StepComplete]),
+    (Func::FmuState, LIVE),
+    (
+        Func::GetDirectionalDerivative,
+        &[InitializationMode, StepComplete, Terminated, Error],
+    ),
+    (
+        Func::SetRealInputDerivatives,
+        &[Instantiated, InitializationMode, StepComplete],
+    ),
+    (Func::GetRealOutputDerivatives, &[StepComplete, Terminated, Error]),
+    (Func::DoStep, &[StepComplete]),
+    (Func::CancelStep, &[]),
+    (Func::GetStatus, &[StepComplete, Terminated]),
+];
+
+/// [`TABLE`] as one bit mask per function, built at compile time: the guard of every call is one load.
+const ALLOWED: [u8; 16] = {
+    let mut bits = [0u8; 16];
+    let mut row = 0;
+    while row < TABLE.len() {
+        let (func, states) = TABLE[row];
+        let mut i = 0;
+        while i < states.len() {
+            bits[func as usize] |= 1 << states[i] as u8;
+            i += 1;
         }
-        Func::SetupExperiment | Func::EnterInitializationMode => States::of(&[Instantiated]),
-        Func::ExitInitializationMode => States::of(&[InitializationMode]),
-        Func::Terminate => States::of(&[StepComplete]),
-        Func::GetValues | Func::GetDirectionalDerivative => {
-            States::of(&[InitializationMode, StepComplete, Terminated, Error])
-        }
-        // Per-variable rules (FMI 2.0.5 §4.2.4 notes 1, 3, 6) are checked by the model.
-        Func::SetValues | Func::SetRealInputDerivatives => {
-            States::of(&[Instantiated, InitializationMode, StepComplete])
-        }
-        Func::GetRealOutputDerivatives => States::of(&[StepComplete, Terminated, Error]),
-        Func::DoStep => States::of(&[StepComplete]),
-        // Legal only in stepInProgress, which this FMU never enters.
-        Func::CancelStep => States::of(&[]),
-        Func::GetStatus => States::of(&[StepComplete, Terminated]),
+        row += 1;
     }
+    bits
+};
+
+/// Is `func` legal in `state`?
+pub fn allowed(func: Func, state: MachineState) -> bool {
+    ALLOWED[func as usize] & (1 << state as u8) != 0
 }

@@ -12,7 +12,7 @@ use strum::VariantArray;
 
 use crate::access::validate_restored;
 use crate::flat::{first_non_finite, flatten, FlatOutputs};
-use crate::logging::{Failure, FmiResult, Logger, Status};
+use crate::logging::{bail, fail, Failure, FmiResult, Logger, Status};
 use crate::machine::{allowed, Func, MachineState};
 use crate::resources::{config_failure, step_failure, Resources};
 use crate::values::{InputValues, Parameters};
@@ -121,7 +121,7 @@ impl Model {
 
     /// The one guard: is `func` legal in the current state?
     pub fn guard(&self, func: Func, name: &str) -> FmiResult<()> {
-        if allowed(func).contains(self.data.machine) {
+        if allowed(func, self.data.machine) {
             Ok(())
         } else if self.data.machine == MachineState::Fatal {
             Err(Failure {
@@ -129,24 +129,20 @@ impl Model {
                 message: format!("{name}: the instance had a fatal error; only fmi2FreeInstance is allowed"),
             })
         } else {
-            Err(Failure::error(format!(
+            Err(fail!(
                 "{name}: illegal call sequence: not allowed in state {}",
                 self.data.machine
-            )))
+            ))
         }
     }
 
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> FmiResult {
         if !start.is_finite() {
-            return Err(Failure::error(format!(
-                "fmi2SetupExperiment: startTime must be finite, got {start}"
-            )));
+            bail!("fmi2SetupExperiment: startTime must be finite, got {start}");
         }
         if let Some(stop) = stop {
             if !(stop.is_finite() && stop >= start) {
-                return Err(Failure::error(format!(
-                    "fmi2SetupExperiment: stopTime must be finite and >= startTime ({start}), got {stop}"
-                )));
+                bail!("fmi2SetupExperiment: stopTime must be finite and >= startTime ({start}), got {stop}");
             }
         }
         self.data.start_time = start;
@@ -298,9 +294,7 @@ impl Model {
             .map_err(|e| step_failure("initial outputs", &e))?;
         let flat = flatten(&output);
         if let Some((name, x)) = first_non_finite(&flat) {
-            return Err(Failure::error(format!(
-                "initial outputs: the first tick computes a non-finite `{name}` ({x}) from the inputs set"
-            )));
+            bail!("initial outputs: the first tick computes a non-finite `{name}` ({x}) from the inputs set");
         }
         self.data.output = Some(output);
         self.flat = Some(flat);
@@ -335,29 +329,25 @@ impl Model {
 
     pub fn do_step(&mut self, tc: f64, h: f64) -> FmiResult {
         if !(h.is_finite() && h > 0.0) {
-            return Err(Failure::error(format!(
-                "fmi2DoStep: communicationStepSize must be finite and > 0, got {h}"
-            )));
+            bail!("fmi2DoStep: communicationStepSize must be finite and > 0, got {h}");
         }
         // Found by fmu/tests/fuzz.rs: an accepted step ending at t = inf left a state fmi2SetFMUstate refuses.
         if !(tc + h).is_finite() {
-            return Err(Failure::error(format!(
-                "fmi2DoStep: the step from {tc} by {h} s would end at a non-finite time"
-            )));
+            bail!("fmi2DoStep: the step from {tc} by {h} s would end at a non-finite time");
         }
         if !times_match(tc, self.data.time) {
-            return Err(Failure::error(format!(
+            bail!(
                 "fmi2DoStep: currentCommunicationPoint {tc} does not match the FMU's time {}; \
                  each step must start where the previous one ended",
                 self.data.time
-            )));
+            );
         }
         if let Some(stop) = self.data.stop_time {
             if tc + h > stop && !times_match(tc + h, stop) {
-                return Err(Failure::error(format!(
+                bail!(
                     "fmi2DoStep: the step [{tc}, {}] goes beyond stopTime {stop} given to fmi2SetupExperiment",
                     tc + h
-                )));
+                );
             }
         }
         let measurement = self.data.inputs.measurement();
@@ -379,11 +369,11 @@ impl Model {
                     let flat = flatten(&output);
                     let failure = first_non_finite(&flat).map(|(name, x)| {
                         let t = tc + tick as f64 * dt;
-                        Failure::error(format!(
+                        fail!(
                             "fmi2DoStep: the tick at t = {t} s computes a non-finite `{name}` ({x}); the step \
                              is refused and the outputs keep their last finite values (are the inputs far \
                              outside any flight?)"
-                        ))
+                        )
                     });
                     if failure.is_none() {
                         controller.set_state(next);
@@ -431,10 +421,10 @@ impl Model {
             self.ensure_initial_output()?;
         }
         self.data.output.as_ref().ok_or_else(|| {
-            Failure::error(format!(
+            fail!(
                 "{function}: outputs are not available in state {}: nothing was computed yet",
                 self.data.machine
-            ))
+            )
         })
     }
 
@@ -459,9 +449,9 @@ impl Model {
                     self.controller.take().expect("checked above")
                 } else {
                     Box::new(Controller::new(&config.gains, config.mission.as_ref()).map_err(|e| {
-                        Failure::error(format!(
+                        fail!(
                             "fmi2SetFMUstate: the saved configuration no longer validates: {e}"
-                        ))
+                        )
                     })?)
                 };
                 controller.set_state(state);

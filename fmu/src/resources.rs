@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use funnel_mrac::{ConfigError, ControllerKind, Gains, Mission, StepError};
 
-use crate::logging::{Failure, FmiResult, Logger};
+use crate::logging::{fail, Failure, FmiResult, Logger};
 use crate::values::Parameters;
 use crate::vars::GainParameter;
 
@@ -42,9 +42,9 @@ impl Resources {
     fn resolve(&self, parameter: &str, value: &str) -> FmiResult<PathBuf> {
         let path = match value.strip_prefix("file:") {
             Some(_) => crate::uri::file_uri_to_path(value).ok_or_else(|| {
-                Failure::error(format!(
+                fail!(
                     "parameter {parameter} = \"{value}\" is not a valid file URI; give a path or file:///absolute/path"
-                ))
+                )
             })?,
             None => PathBuf::from(value),
         };
@@ -52,10 +52,10 @@ impl Resources {
             return if path.is_file() {
                 Ok(path)
             } else {
-                Err(Failure::error(format!(
+                Err(fail!(
                     "parameter {parameter} = \"{value}\": {}",
                     not_a_file(&path)
-                )))
+                ))
             };
         }
         let bases = std::env::current_dir().ok().into_iter().chain(self.dir.clone());
@@ -66,10 +66,10 @@ impl Resources {
             }
             tried.push(not_a_file(&candidate));
         }
-        Err(Failure::error(format!(
+        Err(fail!(
             "parameter {parameter} = \"{value}\": not found ({}); give an absolute path",
             tried.join(" and ")
-        )))
+        ))
     }
 
     /// A default file from resources/, or `None` (with a warning) when the master gave no usable resource
@@ -108,10 +108,10 @@ impl Resources {
             return Ok((Gains::reference(kind), "the built-in default gains".to_string()));
         };
         let invalid = |field: &str, rule: &str| {
-            Failure::error(format!(
+            fail!(
                 "gains file {} (parameter gains_file) is invalid: `{field}`: {rule}",
                 path.display()
-            ))
+            )
         };
         let text = std::fs::read_to_string(&path).map_err(|e| {
             invalid(
@@ -135,12 +135,12 @@ impl Resources {
             );
         };
         Mission::from_file(&path).map_err(|e| {
-            Failure::error(format!(
+            fail!(
                 "mission file {} (parameter mission_file) is invalid: `{}`: {}",
                 path.display(),
                 e.field,
                 e.rule
-            ))
+            )
         })
     }
 }
@@ -198,5 +198,5 @@ pub fn step_failure(function: &str, e: &StepError) -> Failure {
         ),
         other => other.to_string(),
     };
-    Failure::error(format!("{function}: {what}"))
+    fail!("{function}: {what}")
 }

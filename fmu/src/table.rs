@@ -13,12 +13,12 @@ use crate::vars::{
     CONTROLLER_KIND_TYPE, REFERENCE_SOURCE_TYPE, YAW_REFERENCE_TYPE,
 };
 
-/// The members of a group: `name.x` … for a component list, `name[1]` … `name[8]` for the motors.
+/// The members of a group: `name.x` … for a component list, `name[1]` … `name[n]` for an array.
 #[derive(Clone, Copy)]
 enum Members {
     One,
     Dot(&'static [&'static str]),
-    Motors,
+    Indexed(usize),
 }
 
 /// What a group's variables are. Inputs and Real outputs are numbered in table order as they expand.
@@ -78,6 +78,8 @@ use Kind::{Fixed, Input as In, Output as Out};
 use Members::*;
 use VarType::{Integer, Real};
 const XYZ: Members = Dot(&["x", "y", "z"]);
+/// The X8's motors, as many as the core's `StepOutput` has thrusts.
+const MOTORS: Members = Indexed(8);
 const ZERO: &[Start] = &[Start::Real(0.0)];
 const UNIT_QUATERNION: &[Start] = &[
     Start::Real(1.0),
@@ -97,9 +99,9 @@ static GROUPS: &[Group] = &[
     g("cmd.vel", XYZ, Real, In, Some(MetrePerSecond), ZERO, "external reference velocity, NED {} (used only when reference = external)").within(1e3),
     g("cmd.acc", XYZ, Real, In, Some(MetrePerSecondSquared), ZERO, "external reference acceleration, NED {} (used only when reference = external)").within(1e4),
     g("cmd.yaw", One, Real, In, Some(Radian), ZERO, "external reference yaw (used only when reference = external)").within(1e6),
-    g("motor.thrust", Motors, Real, Out(5, |o, m| o.motor_thrust[m]), Some(Newton), NONE, "motor {} thrust after saturation"),
-    g("motor.requested", Motors, Real, Out(5, |o, m| o.motor_requested[m]), Some(Newton), NONE, "motor {} thrust the mixer requests, before saturation"),
-    g("motor.command", Motors, Real, Out(5, |o, m| o.motor_command[m]), None, NONE, "motor {} normalized motor command 0–1"),
+    g("motor.thrust", MOTORS, Real, Out(5, |o, m| o.motor_thrust[m]), Some(Newton), NONE, "motor {} thrust after saturation"),
+    g("motor.requested", MOTORS, Real, Out(5, |o, m| o.motor_requested[m]), Some(Newton), NONE, "motor {} thrust the mixer requests, before saturation"),
+    g("motor.command", MOTORS, Real, Out(5, |o, m| o.motor_command[m]), None, NONE, "motor {} normalized motor command 0–1"),
     g("u.thrust", One, Real, Out(4, |o, _| o.thrust), Some(Newton), NONE, "collective thrust u1"),
     g("u.moment", XYZ, Real, Out(4, |o, i| o.moment[i]), Some(NewtonMetre), NONE, "body moment, FRD {}"),
     g("ref.pos", XYZ, Real, Out(0, |o, i| o.diagnostics.x_ref[i]), Some(Metre), NONE, "reference-model position p_ref, NED {}"),
@@ -167,7 +169,7 @@ fn members(group: &Group) -> Vec<(String, String)> {
             .iter()
             .map(|m| (format!("{}.{m}", group.name), m.to_string()))
             .collect(),
-        Motors => (1..=8)
+        Indexed(n) => (1..=n)
             .map(|m| (format!("{}[{m}]", group.name), m.to_string()))
             .collect(),
     }
@@ -202,7 +204,7 @@ fn push(
 }
 
 fn expand(vars: &mut Vec<Var>, groups: &[Group]) {
-    let count = |vars: &Vec<Var>, f: fn(&Role) -> bool| vars.iter().filter(|v| f(&v.role)).count() as u8;
+    let count = |vars: &[Var], f: fn(&Role) -> bool| vars.iter().filter(|v| f(&v.role)).count() as u8;
     for group in groups {
         for (i, (name, member)) in members(group).into_iter().enumerate() {
             let role = match group.kind {
@@ -246,7 +248,7 @@ fn members_len(group: &Group) -> usize {
     match group.members {
         One => 1,
         Dot(names) => names.len(),
-        Motors => 8,
+        Indexed(n) => n,
     }
 }
 
