@@ -1,6 +1,6 @@
 //! fmi2Get*/fmi2Set* on the model: value-reference lookup, the per-variable set rules and the dispatch
 //! from each variable's role to the value it stands for.
-use crate::flat::{first_non_finite, flatten, N_REAL_OUTPUTS};
+use crate::flat::{first_non_finite, flatten, real_slots, RealSlot, N_REAL_OUTPUTS};
 use crate::logging::{bail, fail, FmiResult, Status};
 use crate::machine::MachineState;
 use crate::model::{Model, ModelData};
@@ -100,20 +100,22 @@ impl Model {
 
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> FmiResult {
         const F: &str = "fmi2GetReal";
-        let table = vars::variables();
-        let role = |vr: &u32| table.get(*vr as usize).map(|v| v.role);
-        if self.flat.is_none() && vrs.iter().any(|vr| matches!(role(vr), Some(Role::Output { .. }))) {
+        let slots = real_slots();
+        let slot = |vr: &u32| slots.get(*vr as usize).copied().unwrap_or(RealSlot::NotReal);
+        if self.flat.is_none() && vrs.iter().any(|vr| matches!(slot(vr), RealSlot::Output(_))) {
             self.flat_outputs(F)?;
         }
         let (inputs, gains) = (&self.data.inputs.0, &self.data.parameters.gains);
         // Without outputs computed, no output was asked for (checked above).
         let flat = self.flat.as_ref().unwrap_or(&[0.0; N_REAL_OUTPUTS]);
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            *value = match role(vr) {
-                Some(Role::Input(i)) => inputs[i as usize],
-                Some(Role::Gain(g)) => gains[g as usize].value,
-                Some(Role::Output { flat: i, .. }) => flat[i as usize],
-                _ => return Err(Self::lookup(F, *vr, BaseType::Real).expect_err("not a Real variable")),
+            *value = match slot(vr) {
+                RealSlot::Input(i) => inputs[i as usize],
+                RealSlot::Gain(g) => gains[g as usize].value,
+                RealSlot::Output(o) => flat[o as usize],
+                RealSlot::NotReal => {
+                    return Err(Self::lookup(F, *vr, BaseType::Real).expect_err("not a Real variable"))
+                }
             };
         }
         Ok(Status::Ok)

@@ -23,34 +23,31 @@ use crate::resources::resources_from_uri;
 use crate::snapshot;
 use crate::vars::{self, LogCategory};
 
-/// An exported function that takes an instance: its name is written once and reaches the guard (and the
-/// body, as `$name`) through `stringify!`.
-macro_rules! export {
-    ($(#[$doc:meta])* fn $f:ident($c:ident $(, $arg:ident: $ty:ty)* $(,)?) as $func:ident,
-     |$inst:pat_param, $name:ident| $body:expr) => {
-        $(#[$doc])*
+/// An exported function whose name is written once: the body sees it, through `stringify!`, as `$name`.
+macro_rules! named {
+    (fn $f:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)?, |$name:ident| $body:expr) => {
         #[no_mangle]
-        pub extern "C" fn $f($c: Fmi2Component $(, $arg: $ty)*) -> Fmi2Status {
-            guarded($c, stringify!($f), Func::$func, |$inst| {
-                let $name = stringify!($f);
-                $body
-            })
+        pub extern "C" fn $f($($arg: $ty),*) $(-> $ret)? {
+            let $name = stringify!($f);
+            $body
         }
+    };
+}
+
+/// An exported function that takes an instance: its name reaches the guard (and the body, as `$name`).
+macro_rules! export {
+    (fn $f:ident($c:ident $(, $arg:ident: $ty:ty)* $(,)?) as $func:ident, |$inst:pat_param, $name:ident| $body:expr) => {
+        named!(fn $f($c: Fmi2Component $(, $arg: $ty)*) -> Fmi2Status, |$name| {
+            guarded($c, $name, Func::$func, |$inst| $body)
+        });
     };
 }
 
 // -------------------------------------------------------------------------------------------------
 // Inquiry
 
-#[no_mangle]
-pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
-    c"default".as_ptr()
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2GetVersion() -> *const c_char {
-    c"2.0".as_ptr()
-}
+named!(fn fmi2GetTypesPlatform() -> *const c_char, |_name| c"default".as_ptr());
+named!(fn fmi2GetVersion() -> *const c_char, |_name| c"2.0".as_ptr());
 
 // -------------------------------------------------------------------------------------------------
 // Life cycle
@@ -62,8 +59,8 @@ fn instantiate(
     resource_location: *const c_char,
     functions: *const CallbackFunctions,
     logging_on: Fmi2Boolean,
+    F: &str,
 ) -> Option<Box<Instance>> {
-    const F: &str = "fmi2Instantiate";
     // SAFETY: a non-null `functions` points to the master's callback struct, valid during this call;
     // the logger pointer and environment are copied out of it. The strings are NUL-terminated or NULL.
     let (callbacks, instance_name) =
@@ -117,25 +114,11 @@ fn instantiate(
     }))
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2Instantiate(
-    instance_name: *const c_char,
-    fmu_type: c_int,
-    fmu_guid: *const c_char,
-    fmu_resource_location: *const c_char,
-    functions: *const CallbackFunctions,
-    _visible: Fmi2Boolean,
-    logging_on: Fmi2Boolean,
-) -> Fmi2Component {
+named!(fn fmi2Instantiate(instance_name: *const c_char, fmu_type: c_int, fmu_guid: *const c_char,
+    fmu_resource_location: *const c_char, functions: *const CallbackFunctions, _visible: Fmi2Boolean,
+    logging_on: Fmi2Boolean) -> Fmi2Component, |name| {
     let made = catch_unwind(AssertUnwindSafe(|| {
-        instantiate(
-            instance_name,
-            fmu_type,
-            fmu_guid,
-            fmu_resource_location,
-            functions,
-            logging_on,
-        )
+        instantiate(instance_name, fmu_type, fmu_guid, fmu_resource_location, functions, logging_on, name)
     }));
     match made {
         Ok(Some(instance)) => {
@@ -144,11 +127,10 @@ pub extern "C" fn fmi2Instantiate(
         }
         _ => std::ptr::null_mut(),
     }
-}
+});
 
-#[no_mangle]
-pub extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
-    let status = guarded(c, "fmi2FreeInstance", Func::FreeInstance, |inst| {
+named!(fn fmi2FreeInstance(c: Fmi2Component), |name| {
+    let status = guarded(c, name, Func::FreeInstance, |inst| {
         inst.model.logger.event("freeing the instance");
         Ok(Status::Ok)
     });
@@ -162,7 +144,7 @@ pub extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
         }));
         crate::unload::LIVE_INSTANCES.fetch_sub(1, std::sync::atomic::Ordering::SeqCst);
     }
-}
+});
 
 export!(fn fmi2SetDebugLogging(c, logging_on: Fmi2Boolean, n: usize, categories: *const *const c_char)
     as SetDebugLogging, |inst, name| {

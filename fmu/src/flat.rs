@@ -2,6 +2,7 @@
 //! `[f64; N_REAL_OUTPUTS]` in table order, so that reading one is an array index ([`Role::Output`]).
 use funnel_mrac::controller::StepOutput;
 
+use crate::unload::Global;
 use crate::vars::{self, Role};
 
 /// Number of Real outputs (every output but the Integer `funnel.case`).
@@ -9,6 +10,34 @@ pub const N_REAL_OUTPUTS: usize = 52;
 
 /// A tick's Real outputs, in table order.
 pub type FlatOutputs = [f64; N_REAL_OUTPUTS];
+
+/// What a value reference is in the Real value space: [`Role`] cut down to two bytes a row, so that
+/// fmi2GetReal's loop is ≈ 17 instructions a value (a match on the full role costs ≈ 4 more).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RealSlot {
+    /// Index into `InputValues`.
+    Input(u8),
+    /// Index into `Parameters::gains`.
+    Gain(u8),
+    /// Index into [`FlatOutputs`].
+    Output(u8),
+    /// Not a Real variable: the caller reports why.
+    NotReal,
+}
+
+/// Built on first use from the table; released at dlclose (`unload.rs`).
+pub(crate) static SLOTS: Global<Vec<RealSlot>> = Global::new();
+
+/// The slot of each value reference, indexed by it.
+pub fn real_slots() -> &'static [RealSlot] {
+    let slot = |v: &vars::Var| match v.role {
+        Role::Input(i) => RealSlot::Input(i),
+        Role::Gain(g) => RealSlot::Gain(g as u8),
+        Role::Output { flat, .. } => RealSlot::Output(flat),
+        _ => RealSlot::NotReal,
+    };
+    SLOTS.get_or_init(|| vars::variables().iter().map(slot).collect())
+}
 
 /// One tick's Real outputs in table order. The copies follow the table's output rows, which say what each
 /// row reads; debug builds (every test) check the two agree on each tick.

@@ -1,6 +1,6 @@
 //! The FMU archive: its entries and the zip writer, shared by the packager binary and the tests.
 use std::io::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use funnel_mrac::config::{DEFAULT_CLASSICAL_GAINS, DEFAULT_FUNNEL_GAINS};
 use funnel_mrac::{ControllerKind, Gains, DEFAULT_MISSION};
@@ -10,6 +10,14 @@ use zip::CompressionMethod;
 use crate::resources::{default_gains_resource, DEFAULT_MISSION_RESOURCE};
 use crate::vars::MODEL_IDENTIFIER;
 use crate::{docs, model_description};
+
+/// The workspace root, where the committed generated files live (relative paths in this crate are to it).
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("fmu/ sits inside the workspace")
+        .to_path_buf()
+}
 
 /// `resources/` content: (path inside resources/, bytes). Every controller kind has its default gains file;
 /// baseline's is the classical file with `controller = baseline`.

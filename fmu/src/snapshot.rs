@@ -33,48 +33,40 @@ pub fn encode(snapshot: &Snapshot) -> Vec<u8> {
     out
 }
 
-struct Reader<'a> {
-    bytes: &'a [u8],
-    at: usize,
+/// Splits the next `n` bytes (the `what`) off `rest`; `total` is the blob's length, for the message.
+fn take<'a>(rest: &mut &'a [u8], n: usize, total: usize, what: &str) -> Result<&'a [u8], BlobError> {
+    if rest.len() < n {
+        let at = total - rest.len();
+        return Err(BlobError(format!(
+            "truncated: {total} bytes end before the {what} (needs {n} bytes at offset {at})"
+        )));
+    }
+    let (head, tail) = rest.split_at(n);
+    *rest = tail;
+    Ok(head)
 }
 
-impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize, what: &str) -> Result<&'a [u8], BlobError> {
-        let end = self.at.checked_add(n).filter(|end| *end <= self.bytes.len());
-        match end {
-            Some(end) => {
-                let slice = &self.bytes[self.at..end];
-                self.at = end;
-                Ok(slice)
-            }
-            None => Err(BlobError(format!(
-                "truncated: {} bytes end before the {what} (needs {n} bytes at offset {})",
-                self.bytes.len(),
-                self.at
-            ))),
-        }
-    }
-
-    fn array<const N: usize>(&mut self, what: &str) -> Result<[u8; N], BlobError> {
-        Ok(self.take(N, what)?.try_into().expect("take returned N bytes"))
-    }
+fn array<const N: usize>(rest: &mut &[u8], total: usize, what: &str) -> Result<[u8; N], BlobError> {
+    Ok(take(rest, N, total, what)?
+        .try_into()
+        .expect("take returned N bytes"))
 }
 
 pub fn decode(bytes: &[u8]) -> Result<Snapshot, BlobError> {
-    let mut r = Reader { bytes, at: 0 };
-    if r.array::<8>("magic")? != MAGIC {
+    let (rest, total) = (&mut &bytes[..], bytes.len());
+    if array::<8>(rest, total, "magic")? != MAGIC {
         return Err(BlobError(
             "not a FunnelMRAC FMU state (wrong magic bytes)".to_string(),
         ));
     }
-    let version = u32::from_le_bytes(r.array("format version")?);
+    let version = u32::from_le_bytes(array(rest, total, "format version")?);
     if version != FORMAT_VERSION {
         return Err(BlobError(format!(
             "format version {version}, this FMU reads version {FORMAT_VERSION}"
         )));
     }
-    let guid_len = u16::from_le_bytes(r.array("GUID length")?) as usize;
-    let guid = r.take(guid_len, "GUID")?;
+    let guid_len = u16::from_le_bytes(array(rest, total, "GUID length")?) as usize;
+    let guid = take(rest, guid_len, total, "GUID")?;
     if guid != vars::guid().as_bytes() {
         return Err(BlobError(format!(
             "saved by another FMU (GUID {}), this one is {}",
@@ -82,15 +74,15 @@ pub fn decode(bytes: &[u8]) -> Result<Snapshot, BlobError> {
             vars::guid()
         )));
     }
-    let length = u64::from_le_bytes(r.array("payload length")?);
-    let crc = u32::from_le_bytes(r.array("checksum")?);
-    let remaining = (bytes.len() - r.at) as u64;
+    let length = u64::from_le_bytes(array(rest, total, "payload length")?);
+    let crc = u32::from_le_bytes(array(rest, total, "checksum")?);
+    let remaining = rest.len() as u64;
     if length != remaining {
         return Err(BlobError(format!(
             "the header announces {length} payload bytes but {remaining} follow (truncated or padded)"
         )));
     }
-    let payload = &bytes[r.at..];
+    let payload = *rest;
     let actual = crc32fast::hash(payload);
     if actual != crc {
         return Err(BlobError(format!(

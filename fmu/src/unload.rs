@@ -1,7 +1,8 @@
 //! Process-global data built lazily and released when the library is unloaded.
 //!
 //! A master that loads the FMU per run (a campaign worker, a GUI that reloads) calls dlclose each time; a
-//! plain `OnceLock` in a cdylib is never dropped, so every load leaked its variable table and GUID (issue 11 finding 2: ≈ 23 KB per dlopen/dlclose under memcheck). `make memcheck` proves the release.
+//! plain `OnceLock` in a cdylib is never dropped, so every load leaked its variable table, GUID and Real
+//! slots (issue 11 finding 2: ≈ 23 KB per dlopen/dlclose under memcheck). `make memcheck` proves the release.
 use std::cell::UnsafeCell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
@@ -49,6 +50,7 @@ extern "C" fn release_globals() {
     }
     // SAFETY: see `Global::release`.
     unsafe {
+        crate::flat::SLOTS.release();
         crate::table::TABLE.release();
         crate::vars::GUID.release();
     }

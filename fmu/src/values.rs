@@ -44,14 +44,14 @@ impl Default for InputValues {
 
 impl InputValues {
     fn vector(&self, at: usize) -> Vector3<f64> {
-        Vector3::from_column_slice(&self.0[at..at + 3])
+        Vector3::new(self.0[at], self.0[at + 1], self.0[at + 2])
     }
 
     pub fn measurement(&self) -> Measurement {
         Measurement {
             position: self.vector(POS),
             velocity: self.vector(VEL),
-            quaternion: [0, 1, 2, 3].map(|i| self.0[QUAT + i]),
+            quaternion: [self.0[QUAT], self.0[QUAT + 1], self.0[QUAT + 2], self.0[QUAT + 3]],
             omega: self.vector(OMEGA),
         }
     }

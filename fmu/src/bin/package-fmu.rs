@@ -2,19 +2,12 @@
 //! renamed), resources/ (default gains for every controller kind and the mission) and documentation/.
 //!
 //! Usage: `package-fmu --out build/FunnelMRAC.fmu [--library target/release/libFunnelMRAC.so]`.
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 use FunnelMRAC::model_description;
-use FunnelMRAC::package::{fmu_entries, write_zip};
+use FunnelMRAC::package::{fmu_entries, workspace_root, write_zip};
 use FunnelMRAC::vars::MODEL_IDENTIFIER;
-
-fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("fmu/ sits inside the workspace")
-        .to_path_buf()
-}
 
 struct Args {
     out: PathBuf,

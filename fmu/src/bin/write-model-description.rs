@@ -2,17 +2,10 @@
 //! variable table.
 //!
 //! `--check` only compares and exits 1 when a committed file is stale.
-use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use FunnelMRAC::package::workspace_root;
 use FunnelMRAC::{docs, model_description};
-
-fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("fmu/ sits inside the workspace")
-        .to_path_buf()
-}
 
 fn main() -> ExitCode {
     let check = std::env::args().skip(1).any(|a| a == "--check");
