@@ -2,7 +2,7 @@
 //! from each variable's role to the value it stands for.
 use crate::flat::{first_non_finite, flatten, real_slots, RealSlot, N_REAL_OUTPUTS};
 use crate::logging::{bail, fail, FmiResult, Status};
-use crate::machine::MachineState;
+use crate::machine::{allowed, Func, MachineState};
 use crate::model::{Model, ModelData};
 use crate::values::Overridable;
 use crate::vars::{
@@ -37,25 +37,20 @@ impl Model {
             }
             // FMI 2.0.5 note 1 reads as "not in instantiated" for inputs (they have no `initial`), but
             // fmpy's simulate_fmu sets input start values there, and accepting them loses nothing.
-            Causality::Input => matches!(
+            Causality::Input => allowed(Func::SetValues, state),
+            Causality::Parameter => matches!(
                 state,
-                MachineState::Instantiated | MachineState::InitializationMode | MachineState::StepComplete
+                MachineState::Instantiated | MachineState::InitializationMode
             ),
-            Causality::Parameter => {
-                matches!(
-                    state,
-                    MachineState::Instantiated | MachineState::InitializationMode
-                )
-            }
         };
-        if ok {
-            return Ok(());
+        if !ok {
+            bail!(
+                "{function}: cannot set `{}` in state {state}: fixed parameters can be set only before \
+                   fmi2ExitInitializationMode",
+                var.name
+            );
         }
-        Err(fail!(
-            "{function}: cannot set `{}` in state {}: fixed parameters can be set only before fmi2ExitInitializationMode",
-            var.name,
-            state
-        ))
+        Ok(())
     }
 
     // The get/set functions run every tick: they check every value reference first (so a bad one changes
@@ -125,10 +120,7 @@ impl Model {
     /// path (which also words the errors).
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> FmiResult {
         let table = vars::variables();
-        let settable = matches!(
-            self.data.machine,
-            MachineState::Instantiated | MachineState::InitializationMode | MachineState::StepComplete
-        );
+        let settable = allowed(Func::SetValues, self.data.machine);
         let input_in_range = |(vr, x): (&u32, &f64)| {
             table.get(*vr as usize).is_some_and(|v| {
                 let (lo, hi) = v.range.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));

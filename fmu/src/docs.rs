@@ -20,11 +20,9 @@ fn start_text(v: &Var) -> String {
         (Some(Start::Integer(i)), VarType::Enumeration(ty)) => {
             format!("{i} ({})", ty.item(*i).unwrap_or("?"))
         }
-        (Some(Start::Real(x)), _) => x.to_string(),
-        (Some(Start::Integer(i)), _) => i.to_string(),
-        (Some(Start::Boolean(b)), _) => b.to_string(),
         (Some(Start::String("")), _) => "\"\" (default)".to_string(),
         (Some(Start::String(s)), _) => format!("\"{s}\""),
+        (Some(start), _) => start.to_string(),
     }
 }
 

@@ -8,8 +8,8 @@ use std::fmt::Write as _;
 use strum::{EnumMessage, VariantArray};
 
 use crate::vars::{
-    self, Causality, Initial, LogCategory, Start, Var, VarType, CAPABILITIES, DEFAULT_START_TIME,
-    DEFAULT_STEP_SIZE, DEFAULT_STOP_TIME, ENUM_TYPES, MODEL_DESCRIPTION, MODEL_IDENTIFIER,
+    self, Causality, Initial, LogCategory, Var, VarType, CAPABILITIES, DEFAULT_START_TIME, DEFAULT_STEP_SIZE,
+    DEFAULT_STOP_TIME, ENUM_TYPES, MODEL_DESCRIPTION, MODEL_IDENTIFIER,
 };
 
 /// Where the committed copy lives, relative to the workspace root.
@@ -28,16 +28,6 @@ pub fn escape(text: &str) -> String {
         }
     }
     out
-}
-
-fn start_attribute(start: &Option<Start>) -> String {
-    match start {
-        None => String::new(),
-        Some(Start::Real(x)) => format!(" start=\"{x}\""),
-        Some(Start::Integer(i)) => format!(" start=\"{i}\""),
-        Some(Start::Boolean(b)) => format!(" start=\"{b}\""),
-        Some(Start::String(s)) => format!(" start=\"{}\"", escape(s)),
-    }
 }
 
 fn scalar_variable(out: &mut String, v: &Var) {
@@ -64,7 +54,9 @@ fn scalar_variable(out: &mut String, v: &Var) {
     if let Some((min, max)) = v.range {
         let _ = write!(out, " min=\"{min:e}\" max=\"{max:e}\"");
     }
-    out.push_str(&start_attribute(&v.start));
+    if let Some(start) = &v.start {
+        let _ = write!(out, " start=\"{}\"", escape(&start.to_string()));
+    }
     out.push_str("/>\n    </ScalarVariable>\n");
 }
 

@@ -92,6 +92,20 @@ impl Resources {
         }
     }
 
+    /// The file a file parameter names; when it is empty, the default resource (`None`: the built-in copy).
+    fn file(
+        &self,
+        parameter: &str,
+        value: &str,
+        default: &str,
+        logger: &Logger,
+    ) -> FmiResult<Option<PathBuf>> {
+        match value {
+            "" => Ok(self.default_file(default, logger)),
+            _ => self.resolve(parameter, value).map(Some),
+        }
+    }
+
     /// The gains for `kind` and a description of where they came from (for messages).
     pub fn load_gains(
         &self,
@@ -99,12 +113,8 @@ impl Resources {
         kind: ControllerKind,
         logger: &Logger,
     ) -> FmiResult<(Gains, String)> {
-        let path = if p.gains_file.is_empty() {
-            self.default_file(&default_gains_resource(kind), logger)
-        } else {
-            Some(self.resolve("gains_file", &p.gains_file)?)
-        };
-        let Some(path) = path else {
+        let Some(path) = self.file("gains_file", &p.gains_file, &default_gains_resource(kind), logger)?
+        else {
             return Ok((Gains::reference(kind), "the built-in default gains".to_string()));
         };
         let invalid = |field: &str, rule: &str| {
@@ -124,12 +134,7 @@ impl Resources {
     }
 
     pub fn load_mission(&self, p: &Parameters, logger: &Logger) -> FmiResult<Mission> {
-        let path = if p.mission_file.is_empty() {
-            self.default_file(DEFAULT_MISSION_RESOURCE, logger)
-        } else {
-            Some(self.resolve("mission_file", &p.mission_file)?)
-        };
-        let Some(path) = path else {
+        let Some(path) = self.file("mission_file", &p.mission_file, DEFAULT_MISSION_RESOURCE, logger)? else {
             return Ok(
                 Mission::from_json_str(funnel_mrac::DEFAULT_MISSION).expect("the built-in mission is valid")
             );

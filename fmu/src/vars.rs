@@ -134,17 +134,12 @@ pub static REFERENCE_SOURCE_TYPE: EnumType = EnumType {
     ],
 };
 
+#[rustfmt::skip]
 pub static YAW_REFERENCE_TYPE: EnumType = EnumType {
     name: "YawReference",
     items: &[
-        (
-            "smooth",
-            "C² in value, rate and acceleration: starts at rest at the measured yaw, absorbs every step of the target",
-        ),
-        (
-            "tangent_step",
-            "the reference simulator's rule: tangent heading, held at low speed, cmd.yaw as it is (steps included)",
-        ),
+        ("smooth", "C² in value, rate and acceleration: starts at rest at the measured yaw, absorbs every step of the target"),
+        ("tangent_step", "the reference simulator's rule: tangent heading, held at low speed, cmd.yaw as it is (steps included)"),
     ],
 };
 
@@ -214,12 +209,24 @@ pub enum Initial {
     Calculated,
 }
 
+/// A start value; it displays as the modelDescription writes it (unescaped).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Start {
     Real(f64),
     Integer(i32),
     Boolean(bool),
     String(&'static str),
+}
+
+impl std::fmt::Display for Start {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Real(x) => write!(f, "{x}"),
+            Self::Integer(i) => write!(f, "{i}"),
+            Self::Boolean(b) => write!(f, "{b}"),
+            Self::String(s) => f.write_str(s),
+        }
+    }
 }
 
 /// The Real parameters that override one scalar of the gains file. The name is the variable name and
