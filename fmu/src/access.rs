@@ -1,7 +1,7 @@
 //! fmi2Get*/fmi2Set* on the model: value-reference lookup, the per-variable set rules and the dispatch
 //! from each variable's role to the value it stands for.
 use crate::flat::{first_non_finite, flatten, real_slots, RealSlot, N_REAL_OUTPUTS};
-use crate::logging::{bail, fail, FmiResult, Status};
+use crate::logging::{bail, fail, Failure, FmiResult, Status};
 use crate::machine::{allowed, Func, MachineState};
 use crate::model::{Model, ModelData};
 use crate::values::Overridable;
@@ -108,12 +108,17 @@ impl Model {
                 RealSlot::Input(i) => inputs[i as usize],
                 RealSlot::Gain(g) => gains[g as usize].value,
                 RealSlot::Output(o) => flat[o as usize],
-                RealSlot::NotReal => {
-                    return Err(Self::lookup(F, *vr, BaseType::Real).expect_err("not a Real variable"))
-                }
+                RealSlot::NotReal => return Err(Self::not_real(F, *vr)),
             };
         }
         Ok(Status::Ok)
+    }
+
+    /// Why `vr` has no Real slot (out of line: it keeps fmi2GetReal's loop short).
+    #[cold]
+    fn not_real(function: &str, vr: u32) -> Failure {
+        Self::lookup(function, vr, BaseType::Real)
+            .expect_err("a value reference without a Real slot fails the lookup")
     }
 
     /// The every-tick case, inputs only, without per-variable dispatch; anything else takes the general
