@@ -52,7 +52,7 @@ from sim.run_record import (
     MasterCause,
     RunRecord,
 )
-from sim.runlog import RunLog, fmu_inputs
+from sim.runlog import RunLog
 from sim.runs import RunConfig
 from sim.vehicle import PayloadParams, VehicleParams
 
@@ -378,9 +378,9 @@ def run_mission(
             k = k_box[0]
             t0 = pc()
             t_k = k * h
-            plant_values = runlog.record_plant(k, state)
+            runlog.record_plant(k, state)
             _check_state(state, floor, config.has_payload)
-            meas[:] = fmu_inputs(plant_values)
+            _fill_inputs(meas, state)
             t1 = pc()
             # meas is the input block's own buffer: set_real sends it without a copy
             slave.set_real(inputs, meas if measure is None else measure(t_k, meas))
@@ -483,10 +483,10 @@ def _inputs(state: PlantState) -> NDArray[np.float64]:
 
 
 def _fill_inputs(buf: NDArray[np.float64], state: PlantState) -> None:
-    buf[0:3] = state.position
-    buf[3:6] = state.velocity
-    buf[6:10] = state.quaternion
-    buf[10:13] = state.omega
+    """The 13 inputs in INPUT_NAMES order, written into ``buf`` (one numpy call, not four slice assignments)."""
+    np.concatenate(
+        (state.position, state.velocity, state.quaternion, state.omega), out=buf
+    )
 
 
 def _check_state(state: PlantState, floor_z: float, payload: bool) -> None:

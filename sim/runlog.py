@@ -29,6 +29,21 @@ PLANT_COLUMNS: tuple[str, ...] = (
 """Plant signals at t_k; ball and rope columns are NaN without payload (same header for every run)."""
 
 
+_TIME, _POS, _EULER, _OMEGA, _TENSION, _STRETCH = (
+    PLANT_COLUMNS.index(c)
+    for c in (
+        "time",
+        "plant.pos.x",
+        "plant.euler.roll",
+        "plant.omega.x",
+        "plant.rope.tension",
+        "plant.rope.stretch",
+    )
+)
+# _fill_plant copies pos, vel, quat | Euler | omega, com, ball as blocks: contiguous in PLANT_COLUMNS, and
+# tests/python/test_runlog.py checks every column against the per-step row it replaced.
+
+
 def quaternion_to_euler(
     q: Sequence[float] | NDArray[np.float64],
 ) -> tuple[float, float, float]:
@@ -47,11 +62,36 @@ def _euler(w: float, x: float, y: float, z: float) -> tuple[float, float, float]
     return roll, pitch, yaw
 
 
-def fmu_inputs(plant_values: list[float]) -> list[float]:
-    """The controller's 13 inputs (position, velocity, quaternion, ω: ``sim.master.INPUT_NAMES``) from the
-    plant columns :meth:`RunLog.record_plant` returned: the master reuses those floats instead of reading the
-    state's arrays again."""
-    return plant_values[1:11] + plant_values[14:17]
+def euler_columns(
+    quaternions: NDArray[np.float64],
+) -> tuple[list[float], list[float], list[float]]:
+    """:func:`quaternion_to_euler` of every row of an (n, 4) array, bit for bit: the arithmetic in numpy (the same
+    IEEE operations in the same order), the clamp with Python's ``min``/``max`` semantics (NaN included) and the
+    inverse trigonometry by ``math`` (numpy's SIMD ``arctan2``/``arcsin`` differ in the last bit)."""
+    w, x, y, z = (np.ascontiguousarray(c) for c in quaternions.T)
+    n = np.sqrt(w * w + x * x + y * y + z * z)
+    n[n == 0.0] = 1.0  # ``or 1.0``: NaN stays NaN
+    with np.errstate(invalid="ignore"):  # inf / inf is NaN, as in Python
+        w, x, y, z = w / n, x / n, y / n, z / n
+    s = 2.0 * (w * y - z * x)
+    s = np.where(s < 1.0, s, 1.0)  # min(1.0, s)
+    s = np.where(s > -1.0, s, -1.0)  # max(-1.0, ·)
+    roll = list(
+        map(
+            math.atan2,
+            (2.0 * (w * x + y * z)).tolist(),
+            (1.0 - 2.0 * (x * x + y * y)).tolist(),
+        )
+    )
+    pitch = list(map(math.asin, s.tolist()))
+    yaw = list(
+        map(
+            math.atan2,
+            (2.0 * (w * z + x * y)).tolist(),
+            (1.0 - 2.0 * (y * y + z * z)).tolist(),
+        )
+    )
+    return roll, pitch, yaw
 
 
 CSV_FLOAT_FORMAT = g10.FORMAT
@@ -70,40 +110,77 @@ class RunLog:
         if len(set(self.columns)) != len(self.columns):
             dup = sorted({c for c in self.columns if self.columns.count(c) > 1})
             raise ValueError(f"duplicate log columns: {dup}")
-        self.data: NDArray[np.float64] = np.full((n_rows, len(self.columns)), np.nan)
+        self._data: NDArray[np.float64] = np.full((n_rows, len(self.columns)), np.nan)
+        self._pending: list[tuple[int, PlantState]] = []
         self.rows = 0
         self._n_plant = len(PLANT_COLUMNS)
         self._real = slice(self._n_plant, self._n_plant + len(real_names))
         self._int = slice(self._real.stop, self._real.stop + len(integer_names))
 
-    def record_plant(self, k: int, state: PlantState) -> list[float]:
-        """Log the plant columns of row k; returns them as floats (see :func:`fmu_inputs`)."""
-        # One list assigned once: each small-array slice assignment costs ≈ 0.3 µs, a tolist() ≈ 0.1 µs.
-        q = state.quaternion.tolist()
-        values = [
-            state.time,
-            *state.position.tolist(),
-            *state.velocity.tolist(),
-            *q,
-            *_euler(*q),
-            *state.omega.tolist(),
-            *state.com_position.tolist(),
-        ]
-        ball = state.ball_position
-        if ball is not None:
-            values += [*ball.tolist(), state.rope_tension, state.rope_stretch]
-        self.data[k, : len(values)] = values
+    def record_plant(self, k: int, state: PlantState) -> None:
+        """Log the plant columns of row k.
+
+        Only the state is kept here (its arrays are fresh copies, :class:`sim.plant.PlantState`); the columns are
+        filled from all kept states at once when the data is first read (:attr:`data`): a per-step row of
+        Python floats and the Euler angles cost ≈ 4–6 µs a step, the batch a fraction of that."""
+        self._pending.append((k, state))
         if k >= self.rows:
             self.rows = k + 1
-        return values
 
     def record_fmu(
         self, k: int, reals: NDArray[np.float64], integers: NDArray[np.int32] | None
     ) -> None:
-        row = self.data[k]
-        row[self._real] = reals
+        self._data[k, self._real] = reals
         if integers is not None:
-            row[self._int] = integers
+            self._data[k, self._int] = integers
+
+    @property
+    def data(self) -> NDArray[np.float64]:
+        """The (rows allocated, columns) log; rows not recorded are NaN."""
+        if self._pending:
+            self._fill_plant()
+        return self._data
+
+    def _fill_plant(self) -> None:
+        pending, self._pending = self._pending, []
+        for with_ball in (False, True):
+            part = [
+                (k, st)
+                for k, st in pending
+                if (st.ball_position is not None) == with_ball
+            ]
+            if not part:
+                continue
+            ks = [k for k, _ in part]
+            states = [st for _, st in part]
+            # one concatenate over every state's arrays, in PLANT_COLUMNS order (time and Euler angles aside)
+            arrays = [
+                a
+                for st in states
+                for a in (
+                    st.position,
+                    st.velocity,
+                    st.quaternion,
+                    st.omega,
+                    st.com_position,
+                )
+                + ((st.ball_position,) if st.ball_position is not None else ())
+            ]
+            width = 19 if with_ball else 16
+            block = np.concatenate(arrays).reshape(len(states), width)
+            in_order = ks == list(range(len(ks)))
+            rows = self._data[: len(ks)] if in_order else self._data[ks]
+            rows[:, _TIME] = [st.time for st in states]
+            rows[:, _POS:_EULER] = block[:, 0:10]
+            rows[:, _EULER], rows[:, _EULER + 1], rows[:, _EULER + 2] = euler_columns(
+                block[:, 6:10]
+            )
+            rows[:, _OMEGA : _OMEGA + width - 10] = block[:, 10:]
+            if with_ball:
+                rows[:, _TENSION] = [st.rope_tension for st in states]
+                rows[:, _STRETCH] = [st.rope_stretch for st in states]
+            if not in_order:
+                self._data[ks] = rows
 
     def column(self, name: str) -> NDArray[np.float64]:
         return self.data[: self.rows, self.columns.index(name)]

@@ -8,7 +8,7 @@ import numpy as np
 
 from sim.master import INPUT_NAMES, _inputs
 from sim.plant import PlantState
-from sim.runlog import PLANT_COLUMNS, RunLog, fmu_inputs
+from sim.runlog import PLANT_COLUMNS, RunLog, euler_columns, quaternion_to_euler
 
 
 def _awkward_values(rng: np.random.Generator, shape: tuple[int, int]) -> np.ndarray:
@@ -69,8 +69,8 @@ def test_a_row_holds_the_state_then_the_outputs() -> None:
         rope_tension=None,
         rope_stretch=None,
     )
-    values = log.record_plant(1, state)
-    assert fmu_inputs(values) == _inputs(state).tolist()
+    log.record_plant(1, state)
+    assert _inputs(state).tolist() == [*range(1, 7), 1.0, 0.0, 0.0, 0.0, 7.0, 8.0, 9.0]
     assert [f"plant.{n}" for n in INPUT_NAMES] == [
         c for c in PLANT_COLUMNS if c in {f"plant.{n}" for n in INPUT_NAMES}
     ]
@@ -82,3 +82,72 @@ def test_a_row_holds_the_state_then_the_outputs() -> None:
     assert np.isnan(row["plant.ball.x"]) and np.isnan(row["plant.rope.tension"])
     assert row["r2"] == 0.25 and row["i1"] == 3.0
     assert len(PLANT_COLUMNS) == log.columns.index("r1")
+
+
+def _state(k: int, rng: np.random.Generator, ball: bool) -> PlantState:
+    v = rng.standard_normal(19)
+    return PlantState(
+        time=k * 0.005,
+        position=v[0:3],
+        velocity=v[3:6],
+        quaternion=v[6:10],
+        omega=v[10:13],
+        com_position=v[13:16],
+        ball_position=v[16:19] if ball else None,
+        rope_tension=float(k) if ball else None,
+        rope_stretch=1.0 + k * 1e-6 if ball else None,
+    )
+
+
+def test_rows_filled_in_a_batch_equal_rows_filled_one_by_one() -> None:
+    """The plant columns are filled from the kept states when the data is read: the same values as the per-step
+    row of plain floats it replaced (Euler angles by quaternion_to_euler), in order or not, with or without ball."""
+    rng = np.random.default_rng(3)
+    for ball in (False, True):
+        log = RunLog(6, ["r"])
+        states = {k: _state(k, rng, ball) for k in (0, 1, 2, 4, 3)}
+        for k, st in states.items():
+            log.record_plant(k, st)
+        assert log.rows == 5
+        for k, st in states.items():
+            expected = [
+                st.time,
+                *st.position.tolist(),
+                *st.velocity.tolist(),
+                *st.quaternion.tolist(),
+                *quaternion_to_euler(st.quaternion),
+                *st.omega.tolist(),
+                *st.com_position.tolist(),
+            ]
+            if ball:
+                assert st.ball_position is not None
+                expected += [
+                    *st.ball_position.tolist(),
+                    st.rope_tension,
+                    st.rope_stretch,
+                ]
+            got = log.data[k, : len(expected)].tolist()
+            assert got == expected, (k, ball)
+            assert np.isnan(log.data[k, len(expected) :]).all()
+        assert np.isnan(log.data[5]).all()
+
+
+def test_batch_euler_angles_are_bit_for_bit_the_scalar_ones() -> None:
+    rng = np.random.default_rng(11)
+    q = rng.standard_normal((20_000, 4))
+    q[:5000, 0] += 20.0  # near level
+    # gimbal lock (|sin θ| rounds past 1), zero, non-finite
+    h = np.sqrt(0.5)
+    q[5000:5006] = [
+        [h, 0, h, 0],
+        [h, 0, -h, 0],
+        [0, 0, 0, 0],
+        [np.nan, 0, 0, 0],
+        [np.inf, 1, 0, 0],
+        [-0.0, 0, 0, 0],
+    ]
+    roll, pitch, yaw = euler_columns(q)
+    for i, row in enumerate(q):
+        expected = np.array(quaternion_to_euler(row))
+        got = np.array([roll[i], pitch[i], yaw[i]])
+        assert got.tobytes() == expected.tobytes(), (row, got, expected)
