@@ -94,6 +94,18 @@ def euler_columns(
     return roll, pitch, yaw
 
 
+def _stack(arrays: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """The arrays end to end as one float64 vector. bytes.join reads each array's buffer directly (≈ 50 ns an
+    array against ≈ 150 ns in np.concatenate), which is right for C-contiguous float64 arrays, as the plant's are
+    (the first state's are checked; a size that does not add up fails the caller's reshape)."""
+    if all(a.dtype == np.float64 and a.flags.c_contiguous for a in arrays[:6]):
+        try:
+            return np.frombuffer(b"".join(arrays), dtype=np.float64)
+        except BufferError:
+            pass
+    return np.concatenate(arrays).astype(np.float64, copy=False)
+
+
 CSV_FLOAT_FORMAT = g10.FORMAT
 """printf format of every CSV value (NaN is written ``nan``)."""
 _CSV_BLOCK_ROWS = 256
@@ -111,7 +123,8 @@ class RunLog:
             dup = sorted({c for c in self.columns if self.columns.count(c) > 1})
             raise ValueError(f"duplicate log columns: {dup}")
         self._data: NDArray[np.float64] = np.full((n_rows, len(self.columns)), np.nan)
-        self._pending: list[tuple[int, PlantState]] = []
+        self._pending_k: list[int] = []
+        self._pending: list[PlantState] = []
         self.rows = 0
         self._n_plant = len(PLANT_COLUMNS)
         self._real = slice(self._n_plant, self._n_plant + len(real_names))
@@ -122,8 +135,9 @@ class RunLog:
 
         Only the state is kept here (its arrays are fresh copies, :class:`sim.plant.PlantState`); the columns are
         filled from all kept states at once when the data is first read (:attr:`data`): a per-step row of
-        Python floats and the Euler angles cost ≈ 4–6 µs a step, the batch a fraction of that."""
-        self._pending.append((k, state))
+        Python floats with its Euler angles cost ≈ 5 µs a step, the batch ≈ 1 µs a row."""
+        self._pending_k.append(k)
+        self._pending.append(state)
         if k >= self.rows:
             self.rows = k + 1
 
@@ -142,45 +156,55 @@ class RunLog:
         return self._data
 
     def _fill_plant(self) -> None:
-        pending, self._pending = self._pending, []
-        for with_ball in (False, True):
-            part = [
-                (k, st)
-                for k, st in pending
-                if (st.ball_position is not None) == with_ball
-            ]
-            if not part:
-                continue
-            ks = [k for k, _ in part]
-            states = [st for _, st in part]
-            # one concatenate over every state's arrays, in PLANT_COLUMNS order (time and Euler angles aside)
-            arrays = [
-                a
-                for st in states
-                for a in (
-                    st.position,
-                    st.velocity,
-                    st.quaternion,
-                    st.omega,
-                    st.com_position,
-                )
-                + ((st.ball_position,) if st.ball_position is not None else ())
-            ]
-            width = 19 if with_ball else 16
-            block = np.concatenate(arrays).reshape(len(states), width)
-            in_order = ks == list(range(len(ks)))
-            rows = self._data[: len(ks)] if in_order else self._data[ks]
-            rows[:, _TIME] = [st.time for st in states]
-            rows[:, _POS:_EULER] = block[:, 0:10]
-            rows[:, _EULER], rows[:, _EULER + 1], rows[:, _EULER + 2] = euler_columns(
-                block[:, 6:10]
+        ks, states = self._pending_k, self._pending
+        self._pending_k, self._pending = [], []
+        balls = [st.ball_position for st in states]
+        n_none = sum(1 for b in balls if b is None)
+        if (
+            0 < n_none < len(states)
+        ):  # a mix (no master does this): each kind on its own
+            for keep in (True, False):
+                self._pending_k = [
+                    k for k, b in zip(ks, balls, strict=True) if (b is None) is keep
+                ]
+                self._pending = [
+                    st
+                    for st, b in zip(states, balls, strict=True)
+                    if (b is None) is keep
+                ]
+                self._fill_plant()
+            return
+        with_ball = n_none == 0
+        width = 19 if with_ball else 16
+        arrays = [
+            a
+            for st in states
+            for a in (
+                st.position,
+                st.velocity,
+                st.quaternion,
+                st.omega,
+                st.com_position,
             )
-            rows[:, _OMEGA : _OMEGA + width - 10] = block[:, 10:]
-            if with_ball:
-                rows[:, _TENSION] = [st.rope_tension for st in states]
-                rows[:, _STRETCH] = [st.rope_stretch for st in states]
-            if not in_order:
-                self._data[ks] = rows
+        ]
+        if with_ball:
+            arrays = [
+                a for i, b in enumerate(balls) for a in (*arrays[5 * i : 5 * i + 5], b)
+            ]
+        block = _stack(arrays).reshape(len(states), width)
+        in_order = ks == list(range(len(ks)))
+        rows = self._data[: len(ks)] if in_order else self._data[ks]
+        rows[:, _TIME] = [st.time for st in states]
+        rows[:, _POS:_EULER] = block[:, 0:10]
+        rows[:, _EULER], rows[:, _EULER + 1], rows[:, _EULER + 2] = euler_columns(
+            block[:, 6:10]
+        )
+        rows[:, _OMEGA : _OMEGA + width - 10] = block[:, 10:]
+        if with_ball:
+            rows[:, _TENSION] = [st.rope_tension for st in states]
+            rows[:, _STRETCH] = [st.rope_stretch for st in states]
+        if not in_order:
+            self._data[ks] = rows
 
     def column(self, name: str) -> NDArray[np.float64]:
         return self.data[: self.rows, self.columns.index(name)]
