@@ -8,12 +8,16 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 from numpy.typing import NDArray
 
 from sim import g10
 from sim.plant import PlantState
+
+if TYPE_CHECKING:
+    from typing_extensions import Buffer  # collections.abc.Buffer from Python 3.12 on
 
 PLANT_COLUMNS: tuple[str, ...] = (
     "time",
@@ -100,7 +104,10 @@ def _stack(arrays: list[NDArray[np.float64]]) -> NDArray[np.float64]:
     (the first state's are checked; a size that does not add up fails the caller's reshape)."""
     if all(a.dtype == np.float64 and a.flags.c_contiguous for a in arrays[:6]):
         try:
-            return np.frombuffer(b"".join(arrays), dtype=np.float64)
+            # numpy's stubs do not declare the buffer protocol of ndarray
+            return np.frombuffer(
+                b"".join(cast("list[Buffer]", arrays)), dtype=np.float64
+            )
         except BufferError:
             pass
     return np.concatenate(arrays).astype(np.float64, copy=False)
@@ -189,7 +196,9 @@ class RunLog:
         ]
         if with_ball:
             arrays = [
-                a for i, b in enumerate(balls) for a in (*arrays[5 * i : 5 * i + 5], b)
+                a
+                for i, b in enumerate(cast(list[NDArray[np.float64]], balls))
+                for a in (*arrays[5 * i : 5 * i + 5], b)
             ]
         block = _stack(arrays).reshape(len(states), width)
         in_order = ks == list(range(len(ks)))
