@@ -690,7 +690,9 @@ class X8Plant:
         qy = vy + r[3] * ux + r[4] * uy + r[5] * uz
         qz = vz + r[6] * ux + r[7] * uy + r[8] * uz
         # One sum is finite iff every term is (NaN and ±inf propagate; overflow to inf is divergence too).
-        total = px + py + pz + qx + qy + qz + wx + wy + wz + float(quat.sum())
+        # (tolist and float adds: ndarray.sum costs ≈ 1.5 µs a call here)
+        e0, e1, e2, e3 = quat.tolist()
+        total = px + py + pz + qx + qy + qz + wx + wy + wz + e0 + e1 + e2 + e3
         ball = tension = stretch = None
         t = self.time
         if self.payload is not None:
@@ -707,7 +709,8 @@ class X8Plant:
             )
             dx, dy, dz = bx - ax, by - ay, bz - az
             stretch = math.sqrt(dx * dx + dy * dy + dz * dz) / self.payload.length
-            total += tension + float(ball.sum())
+            b0, b1, b2 = ball.tolist()
+            total += tension + b0 + b1 + b2
             if (
                 check
                 and math.isfinite(total)
