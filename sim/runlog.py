@@ -183,22 +183,34 @@ class RunLog:
             return
         with_ball = n_none == 0
         width = 19 if with_ball else 16
-        arrays = [
-            a
-            for st in states
-            for a in (
-                st.position,
-                st.velocity,
-                st.quaternion,
-                st.omega,
-                st.com_position,
-            )
-        ]
         if with_ball:
+            # (one cast of the list: a subscripted type inside the comprehension is built anew every row)
+            arrays = cast(
+                list[NDArray[np.float64]],
+                [
+                    a
+                    for st in states
+                    for a in (
+                        st.position,
+                        st.velocity,
+                        st.quaternion,
+                        st.omega,
+                        st.com_position,
+                        st.ball_position,
+                    )
+                ],
+            )
+        else:
             arrays = [
                 a
-                for i, b in enumerate(cast(list[NDArray[np.float64]], balls))
-                for a in (*arrays[5 * i : 5 * i + 5], b)
+                for st in states
+                for a in (
+                    st.position,
+                    st.velocity,
+                    st.quaternion,
+                    st.omega,
+                    st.com_position,
+                )
             ]
         block = _stack(arrays).reshape(len(states), width)
         in_order = ks == list(range(len(ks)))
