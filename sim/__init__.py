@@ -6,9 +6,11 @@ together by ``report``) and the command line (``cli``; ``python -m sim`` or ``fu
 import os as _os
 import sys as _sys
 
-# exudyn's module without range checks and with AVX2 (`exudynCPPfast`, same version and model): ≈ 17 % fewer
-# instructions per plant step (docs/performance.md, "exudyn's fast module"). It is chosen here, before anything
-# in the package imports exudyn; a process that said otherwise (sys.exudynFast, or EXUDYN_MODULE set to any value,
-# e.g. EXUDYN_MODULE=checked for the range-checked module while debugging a model) is left alone.
-if not hasattr(_sys, "exudynFast") and "EXUDYN_MODULE" not in _os.environ:
+# exudyn's module without range checks and with AVX2 (`exudynCPPfast`, same version and model) costs ≈ 17 % fewer
+# instructions per plant step but is opt-in: its sums round differently (off-nominal flights move by ≈ 1e-9 m, so
+# CSVs are no longer bit-identical to the checked module's), a bad index in a model crashes instead of raising,
+# and it does not count allocations, which silences exudyn's allocation warning without removing its cause
+# (docs/performance.md, "exudyn's fast module"). EXUDYN_MODULE=fast selects it before anything imports exudyn;
+# a process that set sys.exudynFast itself is left alone.
+if _os.environ.get("EXUDYN_MODULE") == "fast" and not hasattr(_sys, "exudynFast"):
     _sys.exudynFast = True  # type: ignore[attr-defined]
