@@ -174,29 +174,24 @@ export!(fn fmi2Reset(c) as Reset, |inst, _name| inst.model.reset());
 // -------------------------------------------------------------------------------------------------
 // Get / Set
 
-/// fmi2Get{Real,Integer} and fmi2Set{Real,Integer}: two arrays of `nvr` elements and one model call.
+/// fmi2Get/Set of Real, Integer and Boolean: two arrays of `nvr` elements and one model call.
 macro_rules! values {
-    ($f:ident, $func:ident, $ptr:ty, $slice:ident, $method:ident) => {
+    ($($f:ident: $func:ident, $ptr:ty, $slice:ident, $method:ident;)*) => {$(
         export!(fn $f(c, vr: *const Fmi2ValueReference, nvr: usize, value: $ptr) as $func, |inst, name| {
             // SAFETY: the master passes arrays of `nvr` elements.
             let (vrs, values) = unsafe { (slice(vr, nvr, "vr", name)?, $slice(value, nvr, "value", name)?) };
             inst.model.$method(vrs, values)
         });
-    };
+    )*};
 }
-values!(fmi2GetReal, GetValues, *mut f64, slice_mut, get_real);
-values!(fmi2GetInteger, GetValues, *mut c_int, slice_mut, get_integer);
-values!(fmi2SetReal, SetValues, *const f64, slice, set_real);
-values!(fmi2SetInteger, SetValues, *const c_int, slice, set_integer);
-
-values!(
-    fmi2GetBoolean,
-    GetValues,
-    *mut Fmi2Boolean,
-    slice_mut,
-    get_boolean
-);
-values!(fmi2SetBoolean, SetValues, *const Fmi2Boolean, slice, set_boolean);
+values! {
+    fmi2GetReal: GetValues, *mut f64, slice_mut, get_real;
+    fmi2GetInteger: GetValues, *mut c_int, slice_mut, get_integer;
+    fmi2GetBoolean: GetValues, *mut Fmi2Boolean, slice_mut, get_boolean;
+    fmi2SetReal: SetValues, *const f64, slice, set_real;
+    fmi2SetInteger: SetValues, *const c_int, slice, set_integer;
+    fmi2SetBoolean: SetValues, *const Fmi2Boolean, slice, set_boolean;
+}
 
 export!(fn fmi2GetString(c, vr: *const Fmi2ValueReference, nvr: usize, value: *mut *const c_char)
     as GetValues, |inst, name| {
