@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{Check, DeadZoneConfig, EModificationConfig, ProjectionConfig};
 use crate::error::ConfigError;
+use crate::error::InvalidState;
 use crate::projection::EllipsoidProjection;
 
 /// Adaptive gains of one MRAC loop: K̂x (n×m), K̂r (m×m), Θ̂ (N×m).
@@ -234,6 +235,25 @@ impl<const N: usize, const M: usize, const R: usize> AdaptiveLaw<N, M, R> {
             kr: gains.kr.norm(),
             theta: gains.theta.norm(),
         }
+    }
+
+    /// A restored state's gains: every entry finite and each block inside its projection set (the invariant
+    /// [`Self::integrate`] keeps). `field` names the gains in the state (e.g. `outer.gains`); the error
+    /// names the block (`outer.gains.kx`) and the rule.
+    pub fn check_gains(&self, field: &str, gains: &Gains<N, M, R>) -> Result<(), InvalidState> {
+        let blocks = [
+            ("kx", gains.kx.as_slice(), &self.projection_kx),
+            ("kr", gains.kr.as_slice(), &self.projection_kr),
+            ("theta", gains.theta.as_slice(), &self.projection_theta),
+        ];
+        for (name, theta, projection) in blocks {
+            let quantity = format!("{field}.{name}");
+            InvalidState::finite(&quantity, theta)?;
+            projection
+                .check_contains(theta)
+                .map_err(|rule| InvalidState::new(quantity, rule))?;
+        }
+        Ok(())
     }
 
     /// Projection sets of the three blocks (K̂x, K̂r, Θ̂), for checks of Theorem III.1's invariance.

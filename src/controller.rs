@@ -27,6 +27,8 @@ use crate::symmetric::is_symmetric;
 use crate::trajectory::{Mission, Trajectory, TrajectorySample};
 use crate::yaw::{mission_sample, YawReference, YawShaperState, YawTargetKind};
 
+mod state_check;
+
 /// What the vehicle's estimator reports at the start of a tick.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Measurement {

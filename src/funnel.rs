@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{Check, FunnelConfig, LambdaSatForm};
 use crate::error::ConfigError;
+use crate::error::InvalidState;
 use crate::lyapunov::solve_continuous_lyapunov;
 use crate::symmetric::{is_symmetric, rayleigh_quotient, smallest_eigenpair};
 
@@ -306,6 +307,23 @@ impl Funnel {
             (approach.min(sigma_nom), EtaCase::NearBoundary)
         } else {
             (sigma_nom, EtaCase::Nominal)
+        }
+    }
+
+    /// A restored η: finite and inside [√δ1, √(η_max − δ3)], where [`Self::advance_eta`] keeps it (outside,
+    /// the funnel diameter and H lose the bounds Theorem IV.1 relies on).
+    pub fn check_eta(&self, eta: f64) -> Result<(), InvalidState> {
+        InvalidState::finite("eta", &[eta])?;
+        if (self.eta_lower..=self.eta_upper).contains(&eta) {
+            Ok(())
+        } else {
+            Err(InvalidState::new(
+                "eta",
+                format!(
+                    "must lie in [√delta1, √(eta_max − delta3)] = [{}, {}], got {eta}",
+                    self.eta_lower, self.eta_upper
+                ),
+            ))
         }
     }
 

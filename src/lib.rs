@@ -18,7 +18,7 @@ pub mod yaw;
 
 pub use config::{ControllerKind, Gains};
 pub use controller::{Controller, ExternalReference, Measurement, ReferenceInput, StepError, StepOutput};
-pub use error::ConfigError;
+pub use error::{ConfigError, InvalidState};
 pub use trajectory::{Mission, Trajectory, TrajectorySample};
 pub use yaw::YawReference;
 

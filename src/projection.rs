@@ -14,6 +14,10 @@
 //! single pass over the data to get the two dot products it needs.
 use serde::{Deserialize, Serialize};
 
+/// Relative slack on ‖θ‖² in [`EllipsoidProjection::check_contains`]: the rounding of `confine`'s scale
+/// factor and of the sum of squares, a few ε each (1e-12 ≫ 45 ε for the 18-entry blocks).
+const CONTAINMENT_TOLERANCE: f64 = 1e-12;
+
 /// Projection onto the ellipsoid family of the reference (centre 0, one semi-axis a, inner ratio α).
 ///
 /// Deserialisation goes through [`EllipsoidProjection::new`], so a configuration file cannot
@@ -122,6 +126,23 @@ impl EllipsoidProjection {
             true
         } else {
             false
+        }
+    }
+
+    /// Whether θ lies in the bound set {h ≤ 1} (‖θ‖ ≤ a) that [`Self::confine`] keeps every gain block in;
+    /// `Err` says by how much it does not. The tolerance admits what `confine` itself leaves: its rescaling
+    /// can end a few ulps outside the sphere.
+    pub fn check_contains(&self, theta: &[f64]) -> Result<(), String> {
+        let norm_sq: f64 = theta.iter().map(|t| t * t).sum();
+        let bound_sq = self.semi_axis * self.semi_axis;
+        if norm_sq <= bound_sq * (1.0 + CONTAINMENT_TOLERANCE) {
+            Ok(())
+        } else {
+            Err(format!(
+                "must lie inside its projection set ‖·‖ <= semi_axis = {} (h <= 1, Theorem III.1), its norm is {}",
+                self.semi_axis,
+                norm_sq.sqrt()
+            ))
         }
     }
 
