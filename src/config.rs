@@ -227,16 +227,22 @@ impl Gains {
     /// found the string "0.3"); broken JSON at its line and column.
     pub fn from_json_str(text: &str) -> Result<Self, ConfigError> {
         let mut de = serde_json::Deserializer::from_str(text);
-        let syntax = |e: &serde_json::Error| {
+        let syntax_at = |field: &str, e: &serde_json::Error| {
             ConfigError::new(
-                "gains",
+                field,
                 format!("invalid JSON at line {}, column {}: {e}", e.line(), e.column()),
             )
         };
+        let syntax = |e: &serde_json::Error| syntax_at("gains", e);
         let gains = serde_path_to_error::deserialize(&mut de).map_err(|e| {
             let (path, inner) = (e.path().to_string(), e.inner());
-            if !inner.is_data() || path == "." {
+            if path == "." {
                 return syntax(inner);
+            }
+            // Inside a value (`funnel.eta_max`: 1e400 out of range, an array with too many entries, a file
+            // cut short): the path says which setting, line and column where.
+            if !inner.is_data() {
+                return syntax_at(&path, inner);
             }
             ConfigError::new(
                 path,

@@ -163,14 +163,20 @@ impl Fmu {
 
     /// With `location` as fmuResourceLocation instead of the file: URI of a fresh resources/ folder.
     pub fn instantiate_with_location(location: &str) -> Result<Self, Vec<Record>> {
-        Self::instantiate_at(vars::guid(), ffi::FMI2_COSIMULATION, true, Some(location))
+        Self::instantiate_at(vars::guid(), ffi::FMI2_COSIMULATION, true, Some(Some(location)))
+    }
+
+    /// With fmuResourceLocation = NULL.
+    pub fn instantiate_with_null_location() -> Result<Self, Vec<Record>> {
+        Self::instantiate_at(vars::guid(), ffi::FMI2_COSIMULATION, true, Some(None))
     }
 
     fn instantiate_at(
         guid: &str,
         fmu_type: c_int,
         logging_on: bool,
-        location: Option<&str>,
+        // None: a fresh resources/ folder; Some(None): NULL; Some(Some(uri)): that string.
+        location: Option<Option<&str>>,
     ) -> Result<Self, Vec<Record>> {
         let log: Box<Log> = Box::new(Mutex::new(Vec::new()));
         let resources = resources_dir();
@@ -183,12 +189,14 @@ impl Fmu {
         };
         let name = CString::new("test instance").unwrap();
         let guid = CString::new(guid).unwrap();
-        let uri = CString::new(location.map_or_else(|| file_uri(&resources), str::to_string)).unwrap();
+        let uri = location
+            .unwrap_or(Some(&file_uri(&resources)))
+            .map(|u| CString::new(u).unwrap());
         let c = ffi::fmi2Instantiate(
             name.as_ptr(),
             fmu_type,
             guid.as_ptr(),
-            uri.as_ptr(),
+            uri.as_ref().map_or(std::ptr::null(), |u| u.as_ptr()),
             &callbacks,
             0,
             c_int::from(logging_on),
