@@ -166,8 +166,8 @@ fn a_gains_file_that_is_not_utf8_is_named_so() {
 fn arrays_nested_100000_levels_deep_are_named_by_json_path() {
     let depth = 100_000;
     let mut bytes = br#"{"funnel": {"q_m": "#.to_vec();
-    bytes.extend(std::iter::repeat(b'[').take(depth));
-    bytes.extend(std::iter::repeat(b']').take(depth));
+    bytes.extend(vec![b'['; depth]);
+    bytes.extend(vec![b']'; depth]);
     bytes.extend_from_slice(b"}}");
     let errors = configure_with_gains_bytes("nested", &bytes);
     assert_one_contains(
