@@ -9,8 +9,10 @@
 //! and restored continues bit-identically. `FUZZ_CASES` sets the number of sequences (`make fuzz`).
 mod common;
 
+use std::collections::BTreeMap;
 use std::ffi::{c_char, c_int, CString};
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 use common::*;
@@ -23,6 +25,50 @@ const STEPS_PER_SEQUENCE: usize = 200;
 static CALLS: AtomicUsize = AtomicUsize::new(0);
 /// Calls made in each reference state (Instantiated, Init, StepComplete, Terminated, Error), to show coverage.
 static IN_STATE: [AtomicUsize; 5] = [const { AtomicUsize::new(0) }; 5];
+/// Calls per exported function, to show (and check) that the sequences reach all 34 of FMI 2.0 CS.
+static BY_FUNCTION: Mutex<BTreeMap<&'static str, usize>> = Mutex::new(BTreeMap::new());
+
+/// The 34 functions of the FMI 2.0 Co-Simulation API (fmi2Functions.h).
+const FMI2_CS_FUNCTIONS: [&str; 34] = [
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+]; // fmt: skip
+
+fn note(function: &'static str) {
+    *BY_FUNCTION.lock().unwrap().entry(function).or_default() += 1;
+}
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum S {
@@ -99,7 +145,42 @@ enum Op {
         xor: u8,
         cut: Option<usize>,
     },
-    Unsupported(u8, c_int),
+    /// fmi2GetTypesPlatform / fmi2GetVersion: constant strings, no instance needed.
+    Inquiry,
+    /// fmi2FreeInstance, then fmi2Instantiate with random arguments (a NULL or empty name, a wrong or NULL
+    /// GUID, another fmuType, any resource location, NULL included).
+    Reinstantiate {
+        name: Option<String>,
+        guid: Option<bool>,
+        fmu_type: c_int,
+        logging_on: bool,
+        location: Option<String>,
+    },
+    /// The fmi2Get*Status family (`f`) with a random status kind; `null`: a NULL value pointer.
+    StatusQuery {
+        f: u8,
+        kind: c_int,
+        null: bool,
+    },
+    /// The functions this FMU does not support (fmi2CancelStep, directional derivatives, input/output
+    /// derivatives), with arrays of `n` entries (NULL ones if `null`): always fmi2Error, logged.
+    Unsupported {
+        f: u8,
+        n: usize,
+        null: bool,
+    },
+    /// fmi2GetReal/Integer/Boolean/String or fmi2SetReal (`f`) over `n` value references of the right type
+    /// (n = 0 … 10⁶) with real buffers, or NULL ones (where the FMU must check).
+    Bulk {
+        f: u8,
+        n: usize,
+        null: bool,
+    },
+}
+
+/// Array lengths: empty, small, and huge (up to 10⁶, with buffers that large).
+fn length() -> impl Strategy<Value = usize> {
+    prop_oneof![6 => Just(0usize), 8 => 1..64usize, 1 => Just(100_000usize), 1 => Just(1_000_000usize)]
 }
 
 fn op() -> impl Strategy<Value = Op> {
@@ -131,7 +212,30 @@ fn op() -> impl Strategy<Value = Op> {
         2 => (1..4usize, any::<bool>()).prop_map(|(n, serialized)| Op::SaveRestore { n, serialized }),
         1 => (any::<usize>(), 1..=255u8, proptest::option::of(any::<usize>()))
             .prop_map(|(at, xor, cut)| Op::Forged { at, xor, cut }),
-        1 => (0..7u8, -1..5 as c_int).prop_map(|(f, k)| Op::Unsupported(f, k)),
+        1 => Just(Op::Inquiry),
+        1 => (
+            proptest::option::weighted(0.9, prop_oneof![3 => Just("fuzz".to_string()), 1 => ".{0,8}"]),
+            proptest::option::weighted(0.9, prop::bool::weighted(0.85)),
+            prop_oneof![6 => Just(1 as c_int), 1 => Just(0 as c_int), 1 => any::<c_int>()],
+            any::<bool>(),
+            proptest::option::of(prop_oneof![
+                Just(String::new()),
+                Just("http://example.com/resources".to_string()),
+                "file:///[a-z %/]{0,16}",
+                "[ -~]{0,16}",
+            ]),
+        )
+            .prop_map(|(name, guid, fmu_type, logging_on, location)| Op::Reinstantiate {
+                name,
+                guid,
+                fmu_type,
+                logging_on,
+                location,
+            }),
+        2 => (0..5u8, -1..5 as c_int, prop::bool::weighted(0.2))
+            .prop_map(|(f, kind, null)| Op::StatusQuery { f, kind, null }),
+        1 => (0..4u8, length(), any::<bool>()).prop_map(|(f, n, null)| Op::Unsupported { f, n, null }),
+        2 => (0..5u8, length(), prop::bool::weighted(0.3)).prop_map(|(f, n, null)| Op::Bulk { f, n, null }),
     ]
 }
 
@@ -166,8 +270,191 @@ impl Run {
             Op::GetReal(_) | Op::GetInteger(_) | Op::GetBoolean(_) | Op::GetString(_) => {
                 &[Init, StepComplete, Terminated, Error]
             }
-            Op::NullValues(_) | Op::Unsupported(..) => &[],
+            Op::NullValues(_) | Op::Unsupported { .. } => &[],
             Op::SaveRestore { .. } | Op::Forged { .. } => &[StepComplete],
+            Op::Inquiry | Op::Reinstantiate { .. } => &[Instantiated, Init, StepComplete, Terminated, Error],
+            Op::StatusQuery { .. } => &[StepComplete, Terminated],
+            Op::Bulk { f: 4, .. } => &[Instantiated, Init, StepComplete],
+            Op::Bulk { .. } => &[Init, StepComplete, Terminated, Error],
+        }
+    }
+
+    /// The function a simple op calls (the others note theirs where they call them).
+    fn functions(op: &Op) -> &'static [&'static str] {
+        match op {
+            Op::Setup(..) => &["fmi2SetupExperiment"],
+            Op::Enter => &["fmi2EnterInitializationMode"],
+            Op::Exit => &["fmi2ExitInitializationMode"],
+            Op::Terminate => &["fmi2Terminate"],
+            Op::Reset => &["fmi2Reset"],
+            Op::Step { .. } => &["fmi2DoStep"],
+            Op::SetMeasurement(_) | Op::SetReal(_) => &["fmi2SetReal"],
+            Op::GetReal(_) => &["fmi2GetReal"],
+            Op::SetInteger(..) => &["fmi2SetInteger"],
+            Op::GetInteger(_) => &["fmi2GetInteger"],
+            Op::SetBoolean(..) => &["fmi2SetBoolean"],
+            Op::GetBoolean(_) => &["fmi2GetBoolean"],
+            Op::SetString(..) => &["fmi2SetString"],
+            Op::GetString(_) => &["fmi2GetString"],
+            Op::DebugLogging(..) => &["fmi2SetDebugLogging"],
+            _ => &[],
+        }
+    }
+
+    /// fmi2FreeInstance, then fmi2Instantiate with the op's arguments: NULL exactly when the standard says
+    /// so (no instance name, a GUID that is not this FMU's, another fmuType), with an error logged; a new
+    /// instance otherwise, in state instantiated.
+    fn reinstantiate(&mut self, op: &Op) -> Result<(), TestCaseError> {
+        let Op::Reinstantiate {
+            name,
+            guid,
+            fmu_type,
+            logging_on,
+            location,
+        } = op
+        else {
+            unreachable!()
+        };
+        note("fmi2FreeInstance");
+        note("fmi2Instantiate");
+        CALLS.fetch_add(2, Ordering::Relaxed);
+        let guid_text = match guid {
+            Some(true) => Some(FunnelMRAC::vars::guid().to_string()),
+            Some(false) => Some("{00000000-0000-0000-0000-000000000000}".to_string()),
+            None => None,
+        };
+        let name = name.as_ref().map(|n| n.replace('\0', ""));
+        let location = location.as_ref().map(|l| l.replace('\0', ""));
+        let should_succeed = name.as_ref().is_some_and(|n| !n.is_empty())
+            && *guid == Some(true)
+            && *fmu_type == ffi::FMI2_COSIMULATION;
+        let made = Fmu::instantiate_raw(
+            name.as_deref(),
+            guid_text.as_deref(),
+            *fmu_type,
+            *logging_on,
+            Some(location.as_deref()),
+        );
+        match made {
+            Ok(fmu) => {
+                prop_assert!(should_succeed, "fmi2Instantiate accepted {op:?}");
+                self.fmu = fmu; // drops (frees) the previous instance
+                self.model = Some(S::Instantiated);
+                prop_assert_eq!(S::of(self.fmu.state()), self.model);
+            }
+            Err(log) => {
+                prop_assert!(
+                    !should_succeed,
+                    "fmi2Instantiate returned NULL for {op:?}: {log:?}"
+                );
+                prop_assert!(
+                    log.iter().any(|r| r.status == ERROR),
+                    "fmi2Instantiate returned NULL without logging why: {op:?}"
+                );
+                self.fmu = Fmu::new();
+                self.model = Some(S::Instantiated);
+            }
+        }
+        self.fmu.time = 0.0;
+        self.k = 0;
+        self.tainted = false;
+        Ok(())
+    }
+
+    /// fmi2Get{Real,Integer,Boolean,String} or fmi2SetReal (f = 4) over n value references of the type, with
+    /// buffers of n entries or NULL ones. Valid: real buffers, and for Get a state with outputs to read.
+    fn bulk(&mut self, f: u8, n: usize, null: bool) -> (c_int, bool) {
+        let c = self.fmu.c;
+        let of_type = |base: FunnelMRAC::vars::BaseType| -> Vec<u32> {
+            FunnelMRAC::vars::variables()
+                .iter()
+                .filter(|v| v.ty.base() == base)
+                .map(|v| v.vr)
+                .collect()
+        };
+        use FunnelMRAC::vars::BaseType;
+        let base = [
+            BaseType::Real,
+            BaseType::Integer,
+            BaseType::Boolean,
+            BaseType::String,
+            BaseType::Real,
+        ][f as usize % 5];
+        let pool = if f == 4 {
+            MEASUREMENT.iter().map(|name| common::vr(name)).collect()
+        } else {
+            of_type(base)
+        };
+        let vrs: Vec<u32> = pool.iter().copied().cycle().take(n).collect();
+        let vr_p = if null { std::ptr::null() } else { vrs.as_ptr() };
+        let status = match f {
+            0 => {
+                note("fmi2GetReal");
+                let mut out = vec![0.0; if null { 0 } else { n }];
+                let p = if null {
+                    std::ptr::null_mut()
+                } else {
+                    out.as_mut_ptr()
+                };
+                ffi::fmi2GetReal(c, vr_p, n, p)
+            }
+            1 => {
+                note("fmi2GetInteger");
+                let mut out = vec![0; if null { 0 } else { n }];
+                let p = if null {
+                    std::ptr::null_mut()
+                } else {
+                    out.as_mut_ptr()
+                };
+                ffi::fmi2GetInteger(c, vr_p, n, p)
+            }
+            2 => {
+                note("fmi2GetBoolean");
+                let mut out = vec![0; if null { 0 } else { n }];
+                let p = if null {
+                    std::ptr::null_mut()
+                } else {
+                    out.as_mut_ptr()
+                };
+                ffi::fmi2GetBoolean(c, vr_p, n, p)
+            }
+            3 => {
+                note("fmi2GetString");
+                let mut out: Vec<*const c_char> = vec![std::ptr::null(); if null { 0 } else { n }];
+                let p = if null {
+                    std::ptr::null_mut()
+                } else {
+                    out.as_mut_ptr()
+                };
+                ffi::fmi2GetString(c, vr_p, n, p)
+            }
+            _ => {
+                note("fmi2SetReal");
+                let m = measurement(self.k);
+                let values: Vec<f64> = (0..n).map(|i| m[i % m.len()]).collect();
+                let p = if null { std::ptr::null() } else { values.as_ptr() };
+                ffi::fmi2SetReal(c, vr_p, n, p)
+            }
+        };
+        let state = self.model.expect("checked by call");
+        let readable =
+            matches!(state, S::StepComplete | S::Terminated) || (state == S::Init && !self.tainted);
+        (status, (n == 0 || !null) && (f == 4 || readable))
+    }
+
+    /// The exact status the standard (or this FMU's documented choice) prescribes for a legal call, where
+    /// there is one.
+    fn prescribed(op: &Op) -> Option<c_int> {
+        match *op {
+            // fmi2LastSuccessfulTime (2) via fmi2GetRealStatus, fmi2Terminated (3) via fmi2GetBooleanStatus;
+            // every other kind is not available: fmi2Discard (FMI 2.0.5 §4.2.3).
+            Op::StatusQuery { f: 1, kind: 2, null } | Op::StatusQuery { f: 2, kind: 3, null } => {
+                Some(if null { ERROR } else { OK })
+            }
+            Op::StatusQuery { .. } => Some(DISCARD),
+            Op::Unsupported { .. } => Some(ERROR),
+            Op::Bulk { n, null: true, .. } if n > 0 => Some(ERROR),
+            _ => None,
         }
     }
 
@@ -183,6 +470,27 @@ impl Run {
             }
             return Ok(());
         }
+        if let Op::Inquiry = op {
+            note("fmi2GetTypesPlatform");
+            note("fmi2GetVersion");
+            // SAFETY: both return pointers to static NUL-terminated strings.
+            let (platform, version) = unsafe {
+                (
+                    std::ffi::CStr::from_ptr(ffi::fmi2GetTypesPlatform()),
+                    std::ffi::CStr::from_ptr(ffi::fmi2GetVersion()),
+                )
+            };
+            CALLS.fetch_add(2, Ordering::Relaxed);
+            prop_assert_eq!(platform.to_bytes(), b"default");
+            prop_assert_eq!(version.to_bytes(), b"2.0");
+            return Ok(());
+        }
+        if let Op::Reinstantiate { .. } = op {
+            return self.reinstantiate(op);
+        }
+        for f in Self::functions(op) {
+            note(f);
+        }
         let before = self.fmu.log().len();
         let (status, valid) = self.invoke(op);
         CALLS.fetch_add(1, Ordering::Relaxed);
@@ -192,7 +500,18 @@ impl Run {
                 "{op:?} returned {status} without logging why"
             );
         }
-        if !legal && !matches!(op, Op::NullValues(_) | Op::Unsupported(..)) {
+        if let Some(expected) = Self::prescribed(op).filter(|_| legal || matches!(op, Op::Unsupported { .. }))
+        {
+            prop_assert_eq!(
+                status,
+                expected,
+                "{:?} in {:?}: {}",
+                op,
+                state,
+                self.fmu.last_error()
+            );
+        }
+        if !legal && !matches!(op, Op::NullValues(_)) {
             prop_assert_eq!(
                 status,
                 ERROR,
@@ -361,6 +680,18 @@ impl Run {
             }
             Op::NullValues(which) => {
                 let v = 0u32;
+                note(
+                    [
+                        "fmi2SetReal",
+                        "fmi2GetReal",
+                        "fmi2SetInteger",
+                        "fmi2GetBoolean",
+                        "fmi2SetString",
+                        "fmi2GetFMUstate",
+                        "fmi2SetFMUstate",
+                        "fmi2SerializedFMUstateSize",
+                    ][*which as usize % 8],
+                );
                 let status = match which % 8 {
                     0 => ffi::fmi2SetReal(c, &v, 1, std::ptr::null()),
                     1 => ffi::fmi2GetReal(c, std::ptr::null(), 2, std::ptr::null_mut()),
@@ -382,29 +713,84 @@ impl Run {
                 let status = ffi::fmi2SetDebugLogging(c, c_int::from(*on), ptrs.len(), ptrs.as_ptr());
                 (status, false)
             }
-            Op::Unsupported(f, kind) => {
+            Op::StatusQuery { f, kind, null } => {
+                let (kind, null) = (*kind, *null);
                 let status = match f {
-                    0 => ffi::fmi2CancelStep(c),
-                    1 => ffi::fmi2GetStatus(c, *kind, &mut 0),
-                    2 => ffi::fmi2GetRealStatus(c, *kind, &mut 0.0),
-                    3 => ffi::fmi2GetBooleanStatus(c, *kind, &mut 0),
-                    4 => ffi::fmi2GetIntegerStatus(c, *kind, &mut 0),
-                    5 => {
-                        let mut p: *const c_char = std::ptr::null();
-                        ffi::fmi2GetStringStatus(c, *kind, &mut p)
+                    0 => {
+                        note("fmi2GetStatus");
+                        let mut v = 0;
+                        ffi::fmi2GetStatus(c, kind, if null { std::ptr::null_mut() } else { &mut v })
                     }
-                    _ => ffi::fmi2GetDirectionalDerivative(
-                        c,
-                        std::ptr::null(),
-                        0,
-                        std::ptr::null(),
-                        0,
-                        std::ptr::null(),
-                        std::ptr::null_mut(),
-                    ),
+                    1 => {
+                        note("fmi2GetRealStatus");
+                        let mut v = f64::NAN;
+                        let status =
+                            ffi::fmi2GetRealStatus(c, kind, if null { std::ptr::null_mut() } else { &mut v });
+                        if status == OK {
+                            assert_eq!(v, self.fmu.time, "fmi2LastSuccessfulTime is the FMU's time");
+                        }
+                        status
+                    }
+                    2 => {
+                        note("fmi2GetBooleanStatus");
+                        let mut v = 7;
+                        let status = ffi::fmi2GetBooleanStatus(
+                            c,
+                            kind,
+                            if null { std::ptr::null_mut() } else { &mut v },
+                        );
+                        if status == OK {
+                            assert_eq!(v, 0, "fmi2Terminated: the slave never ends the run itself");
+                        }
+                        status
+                    }
+                    3 => {
+                        note("fmi2GetIntegerStatus");
+                        let mut v = 0;
+                        ffi::fmi2GetIntegerStatus(c, kind, if null { std::ptr::null_mut() } else { &mut v })
+                    }
+                    _ => {
+                        note("fmi2GetStringStatus");
+                        let mut p: *const c_char = std::ptr::null();
+                        ffi::fmi2GetStringStatus(c, kind, if null { std::ptr::null_mut() } else { &mut p })
+                    }
                 };
                 (status, false)
             }
+            Op::Unsupported { f, n, null } => {
+                let (n, null) = (*n, *null);
+                let vrs: Vec<u32> = (0..n as u32).collect();
+                let orders = vec![1 as c_int; n];
+                let mut values = vec![0.0; n];
+                let (vr_p, order_p, value_p) = if null {
+                    (std::ptr::null(), std::ptr::null(), std::ptr::null_mut())
+                } else {
+                    (vrs.as_ptr(), orders.as_ptr(), values.as_mut_ptr())
+                };
+                let status = match f {
+                    0 => {
+                        note("fmi2CancelStep");
+                        ffi::fmi2CancelStep(c)
+                    }
+                    1 => {
+                        note("fmi2GetDirectionalDerivative");
+                        let seed = vec![1.0; n];
+                        let seed_p = if null { std::ptr::null() } else { seed.as_ptr() };
+                        ffi::fmi2GetDirectionalDerivative(c, vr_p, n, vr_p, n, seed_p, value_p)
+                    }
+                    2 => {
+                        note("fmi2SetRealInputDerivatives");
+                        ffi::fmi2SetRealInputDerivatives(c, vr_p, n, order_p, value_p)
+                    }
+                    _ => {
+                        note("fmi2GetRealOutputDerivatives");
+                        ffi::fmi2GetRealOutputDerivatives(c, vr_p, n, order_p, value_p)
+                    }
+                };
+                (status, false)
+            }
+            Op::Bulk { f, n, null } => self.bulk(*f, *n, *null),
+            Op::Inquiry | Op::Reinstantiate { .. } => unreachable!("handled in call"),
             Op::SaveRestore { .. } | Op::Forged { .. } => unreachable!("handled in call"),
         }
     }
@@ -425,6 +811,13 @@ impl Run {
     fn state_property(&mut self, op: &Op) -> Result<(), TestCaseError> {
         let saved = self.fmu.get_state();
         let blob = self.fmu.serialize(saved);
+        for f in [
+            "fmi2GetFMUstate",
+            "fmi2SerializedFMUstateSize",
+            "fmi2SerializeFMUstate",
+        ] {
+            note(f);
+        }
         CALLS.fetch_add(3, Ordering::Relaxed);
         match *op {
             Op::SaveRestore { n, serialized } => {
@@ -434,7 +827,9 @@ impl Run {
                     self.model = S::of(self.fmu.state());
                     return Ok(());
                 };
+                note("fmi2SetFMUstate");
                 let restored = if serialized {
+                    note("fmi2DeSerializeFMUstate");
                     let (status, s) = self.fmu.deserialize(&blob);
                     prop_assert_eq!(status, OK, "a serialized state must deserialize");
                     s
@@ -463,6 +858,7 @@ impl Run {
                     bad.truncate(cut % bad.len());
                 }
                 let before = self.fmu.log().len();
+                note("fmi2DeSerializeFMUstate");
                 let (status, s) = self.fmu.deserialize(&bad);
                 CALLS.fetch_add(1, Ordering::Relaxed);
                 // The CRC covers every byte: a single changed byte or a truncation is always detected.
@@ -483,6 +879,7 @@ impl Run {
             _ => unreachable!(),
         }
         self.fmu.free_state(saved);
+        note("fmi2FreeFMUstate");
         Ok(())
     }
 }
@@ -515,7 +912,9 @@ fn random_call_sequences_keep_the_fmi_contract() {
             recoveries: 0,
             tainted: false,
         };
-        CALLS.fetch_add(1, Ordering::Relaxed);
+        CALLS.fetch_add(2, Ordering::Relaxed); // fmi2Instantiate here, fmi2FreeInstance at the end
+        note("fmi2Instantiate");
+        note("fmi2FreeInstance");
         for op in &ops {
             run.call(op)?;
         }
@@ -529,8 +928,16 @@ fn random_call_sequences_keep_the_fmi_contract() {
     );
     let per_state: Vec<usize> = IN_STATE.iter().map(|n| n.load(Ordering::Relaxed)).collect();
     println!("fuzz: calls per state (instantiated, initializationMode, stepComplete, terminated, error): {per_state:?}");
+    let by_function = BY_FUNCTION.lock().unwrap().clone();
+    println!("fuzz: calls per function: {by_function:?}");
     if let Err(e) = result {
         panic!("{e}");
     }
+    let missed: Vec<&str> = FMI2_CS_FUNCTIONS
+        .iter()
+        .copied()
+        .filter(|f| !by_function.contains_key(f))
+        .collect();
+    assert!(cases < 60 || missed.is_empty(), "never called: {missed:?}");
     assert!(cases < 60 || calls >= 10_000, "only {calls} calls were made");
 }

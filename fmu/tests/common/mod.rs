@@ -175,6 +175,17 @@ impl Fmu {
         guid: &str,
         fmu_type: c_int,
         logging_on: bool,
+        location: Option<Option<&str>>,
+    ) -> Result<Self, Vec<Record>> {
+        Self::instantiate_raw(Some("test instance"), Some(guid), fmu_type, logging_on, location)
+    }
+
+    /// Every argument of fmi2Instantiate as a master may pass it (`None` name or GUID: NULL).
+    pub fn instantiate_raw(
+        name: Option<&str>,
+        guid: Option<&str>,
+        fmu_type: c_int,
+        logging_on: bool,
         // None: a fresh resources/ folder; Some(None): NULL; Some(Some(uri)): that string.
         location: Option<Option<&str>>,
     ) -> Result<Self, Vec<Record>> {
@@ -187,15 +198,15 @@ impl Fmu {
             step_finished: None,
             component_environment: &*log as *const Log as *mut c_void,
         };
-        let name = CString::new("test instance").unwrap();
-        let guid = CString::new(guid).unwrap();
+        let name = name.map(|n| CString::new(n).unwrap());
+        let guid = guid.map(|g| CString::new(g).unwrap());
         let uri = location
             .unwrap_or(Some(&file_uri(&resources)))
             .map(|u| CString::new(u).unwrap());
         let c = ffi::fmi2Instantiate(
-            name.as_ptr(),
+            name.as_ref().map_or(std::ptr::null(), |n| n.as_ptr()),
             fmu_type,
-            guid.as_ptr(),
+            guid.as_ref().map_or(std::ptr::null(), |g| g.as_ptr()),
             uri.as_ref().map_or(std::ptr::null(), |u| u.as_ptr()),
             &callbacks,
             0,
