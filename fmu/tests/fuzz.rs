@@ -6,7 +6,9 @@
 //! Properties, after every call: no panic reaches the test (a crash or abort kills it); the FMU's state is
 //! the reference model's; a call illegal in the current state returns fmi2Error and logs why; every
 //! fmi2Error is logged; a legal call with valid arguments succeeds; a state saved (directly or serialized)
-//! and restored continues bit-identically. `FUZZ_CASES` sets the number of sequences (`make fuzz`).
+//! and restored continues bit-identically; the sequences reach all 34 functions of FMI 2.0 CS. `FUZZ_CASES`
+//! sets the number of sequences (`make fuzz`). Beside it, issue 11's experiment of 150 forged states (payload
+//! altered, CRC recomputed): none may make a step return success with a non-finite output.
 mod common;
 
 use std::collections::BTreeMap;
@@ -940,4 +942,99 @@ fn random_call_sequences_keep_the_fmi_contract() {
         .collect();
     assert!(cases < 60 || missed.is_empty(), "never called: {missed:?}");
     assert!(cases < 60 || calls >= 10_000, "only {calls} calls were made");
+}
+
+/// The issue's experiment, as a test: 150 blobs whose payload bytes were altered and whose CRC-32 was
+/// recomputed (so the integrity check passes). Each is refused, or restores and flies on; no restored
+/// state may make a step return a non-error status with a non-finite output.
+/// Release only, like the fuzzer: in a debug build the controller rebuilds of forged configurations take
+/// 25 s.
+#[test]
+#[cfg_attr(debug_assertions, ignore = "run in release: make fuzz-smoke")]
+fn no_forged_state_emits_a_non_finite_output_with_a_success_status() {
+    let mut fmu = Fmu::new();
+    fmu.initialize(|_| {});
+    fmu.run(0, 40);
+    let state = fmu.get_state();
+    let blob = fmu.serialize(state);
+    let t = fmu.time;
+    let payload_at = FunnelMRAC::snapshot::MAGIC.len() + 4 + 2 + FunnelMRAC::vars::guid().len() + 12;
+    let payload_len = blob.len() - payload_at;
+    let mut x = 0x2545_f491_4f6c_dd1du64;
+    let mut next = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        x
+    };
+    let (mut refused_decode, mut refused_restore, mut restored, mut steps_refused) = (0, 0, 0, 0);
+    for case in 0..150 {
+        let mut forged = blob.clone();
+        for _ in 0..1 + next() % 3 {
+            let at = payload_at + (next() as usize % payload_len);
+            forged[at] ^= 1 + (next() % 255) as u8;
+        }
+        let crc = crc32fast::hash(&forged[payload_at..]);
+        forged[payload_at - 4..payload_at].copy_from_slice(&crc.to_le_bytes());
+        let (status, st) = fmu.deserialize(&forged);
+        if status != OK {
+            refused_decode += 1;
+            assert!(
+                st.is_null() && !fmu.messages(ERROR).is_empty(),
+                "case {case}: refused without a message"
+            );
+            // fmi2SetFMUstate of the good state below recovers the instance (and keeps its controller).
+            fmu.clear_log();
+            assert_eq!(
+                ffi::fmi2SetFMUstate(fmu.c, state),
+                OK,
+                "case {case}: the good state restores"
+            );
+            continue;
+        }
+        let status = ffi::fmi2SetFMUstate(fmu.c, st);
+        fmu.free_state(st);
+        if status != OK {
+            refused_restore += 1;
+            assert_eq!(status, ERROR, "case {case}");
+            assert!(
+                !fmu.messages(ERROR).is_empty(),
+                "case {case}: refused without a message"
+            );
+        } else {
+            restored += 1;
+            // A forged machine state may be one where stepping is illegal: those calls are refused.
+            let mut now = 0.0;
+            if ffi::fmi2GetRealStatus(fmu.c, 2, &mut now) == OK {
+                fmu.time = now;
+            }
+            for k in 0..5 {
+                let set = fmu.set_reals(&MEASUREMENT, &measurement(40 + k));
+                let status = fmu.do_step(H);
+                if set != OK || status >= ERROR {
+                    steps_refused += 1;
+                    break;
+                }
+                let (got, outputs) = fmu.get_reals(&real_output_vrs());
+                assert_eq!(got, OK, "case {case}");
+                assert!(
+                    outputs.iter().all(|v| v.is_finite()),
+                    "case {case}: step {k} returned {status} with non-finite outputs {outputs:?}"
+                );
+            }
+        }
+        fmu.clear_log();
+        assert_eq!(
+            ffi::fmi2SetFMUstate(fmu.c, state),
+            OK,
+            "case {case}: the good state restores"
+        );
+        fmu.time = t;
+    }
+    eprintln!(
+        "150 forged states: {refused_decode} do not decode, {refused_restore} refused by fmi2SetFMUstate, \
+         {restored} restored ({steps_refused} of them then refused a step with fmi2Error)"
+    );
+    assert_eq!(refused_decode + refused_restore + restored, 150);
+    fmu.free_state(state);
 }

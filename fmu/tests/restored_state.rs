@@ -1,15 +1,13 @@
 //! Issue 11 finding 6, the controller's own invariants: a state whose checksum is valid but whose content
 //! breaks what the controller relies on (η within its bounds, adaptive gains inside their projection sets,
 //! finite values, a consistent time) is refused by fmi2SetFMUstate with fmi2Error naming the quantity and
-//! the rule; and the issue's experiment of 150 forged blobs: none may make a later step emit a non-finite
-//! output with a non-error status.
+//! the rule. (The issue's experiment of 150 forged blobs is in fuzz.rs, release only.)
 mod common;
 
 use common::*;
 use FunnelMRAC::ffi;
 use FunnelMRAC::model::{ModelData, Snapshot};
-use FunnelMRAC::snapshot::{decode, encode, MAGIC};
-use FunnelMRAC::vars;
+use FunnelMRAC::snapshot::{decode, encode};
 
 /// A funnel instance 40 ticks into the mission with a stop time, its state decoded, and the outputs of
 /// the 5 ticks that follow the save.
@@ -143,86 +141,4 @@ fn controller_invariants_are_checked_on_restore() {
             "stopTime",
         ),
     ]);
-}
-
-/// The issue's experiment, as a test: 150 blobs whose payload bytes were altered and whose CRC-32 was
-/// recomputed (so the integrity check passes). Each is refused, or restores and flies on; no restored
-/// state may make a step return a non-error status with a non-finite output.
-#[test]
-fn no_forged_state_emits_a_non_finite_output_with_a_success_status() {
-    let (mut fmu, state, good, t, _) = saved();
-    let blob = encode(&good);
-    let payload_at = MAGIC.len() + 4 + 2 + vars::guid().len() + 12;
-    let payload_len = blob.len() - payload_at;
-    let mut x = 0x2545_f491_4f6c_dd1du64;
-    let mut next = || {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        x
-    };
-    let (mut refused_decode, mut refused_restore, mut restored, mut steps_refused) = (0, 0, 0, 0);
-    for case in 0..150 {
-        let mut forged = blob.clone();
-        for _ in 0..1 + next() % 3 {
-            let at = payload_at + (next() as usize % payload_len);
-            forged[at] ^= 1 + (next() % 255) as u8;
-        }
-        let crc = crc32fast::hash(&forged[payload_at..]);
-        forged[payload_at - 4..payload_at].copy_from_slice(&crc.to_le_bytes());
-        let (status, st) = fmu.deserialize(&forged);
-        if status != OK {
-            refused_decode += 1;
-            assert!(
-                st.is_null() && !fmu.messages(ERROR).is_empty(),
-                "case {case}: refused without a message"
-            );
-            assert_eq!(ffi::fmi2Reset(fmu.c), OK);
-            continue;
-        }
-        let status = ffi::fmi2SetFMUstate(fmu.c, st);
-        fmu.free_state(st);
-        if status != OK {
-            refused_restore += 1;
-            assert_eq!(status, ERROR, "case {case}");
-            assert!(
-                !fmu.messages(ERROR).is_empty(),
-                "case {case}: refused without a message"
-            );
-        } else {
-            restored += 1;
-            // A forged machine state may be one where stepping is illegal: those calls are refused.
-            let mut now = 0.0;
-            if ffi::fmi2GetRealStatus(fmu.c, 2, &mut now) == OK {
-                fmu.time = now;
-            }
-            for k in 0..5 {
-                let set = fmu.set_reals(&MEASUREMENT, &measurement(40 + k));
-                let status = fmu.do_step(H);
-                if set != OK || status >= ERROR {
-                    steps_refused += 1;
-                    break;
-                }
-                let (got, outputs) = fmu.get_reals(&real_output_vrs());
-                assert_eq!(got, OK, "case {case}");
-                assert!(
-                    outputs.iter().all(|v| v.is_finite()),
-                    "case {case}: step {k} returned {status} with non-finite outputs {outputs:?}"
-                );
-            }
-        }
-        fmu.clear_log();
-        assert_eq!(
-            ffi::fmi2SetFMUstate(fmu.c, state),
-            OK,
-            "case {case}: the good state restores"
-        );
-        fmu.time = t;
-    }
-    eprintln!(
-        "150 forged states: {refused_decode} do not decode, {refused_restore} refused by fmi2SetFMUstate, \
-         {restored} restored ({steps_refused} of them then refused a step with fmi2Error)"
-    );
-    assert_eq!(refused_decode + refused_restore + restored, 150);
-    fmu.free_state(state);
 }
