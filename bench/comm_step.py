@@ -5,7 +5,8 @@
 Flies the lemniscate through the real master (:func:`sim.master.run_mission`) with communication steps h: the FMU
 splits a step longer than 5 ms into 5-ms controller ticks with the measurements held, and the plant advances h
 per master step with its solver at 5 ms (``substeps`` = h / 5 ms), so what changes between rows is only how long
-the loop runs open between measurements. Per row: ‖e‖ = ``error.norm`` (‖x − x_ref‖) and the tracking error
+the loop runs open between measurements (``--plant-solver-step comm``: the solver steps h instead, which
+shows what the plant itself tolerates). Per row: ‖e‖ = ``error.norm`` (‖x − x_ref‖) and the tracking error
 ``error.user_norm`` as RMS over the run, and the time and cause of a divergence. A benchmark: it reports, it
 asserts nothing.
 """
@@ -129,6 +130,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     p.add_argument("--controllers", nargs="+", default=["funnel", "classical"])
     p.add_argument("--fmu", type=Path, default=DEFAULT_FMU)
+    p.add_argument(
+        "--plant-solver-step",
+        choices=("tick", "comm"),
+        default="tick",
+        help="tick: the plant solver at 5 ms (substeps = h / 5 ms, default); comm: one solver step per "
+        "communication step",
+    )
     p.add_argument("--json", type=Path, default=None, help="also write the rows here")
     args = p.parse_args(argv)
     rows: list[Row] = []
@@ -136,7 +144,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         for condition in args.conditions:
             for controller in args.controllers:
                 for step in args.steps:
-                    row = fly(condition, controller, step, args.fmu, Path(tmp))
+                    row = fly(
+                        condition,
+                        controller,
+                        step,
+                        args.fmu,
+                        Path(tmp),
+                        plant_at_tick=args.plant_solver_step == "tick",
+                    )
                     print(" | ".join(row.cells()), flush=True)
                     rows.append(row)
     print(markdown(rows))
