@@ -70,8 +70,15 @@ def _finite(cols: dict[str, FloatArray], name: str) -> FloatArray:
     return c[np.isfinite(c)]
 
 
-def fly(condition: str, controller: str, step: float, fmu: Path, out: Path) -> Row:
-    substeps = max(1, round(step / TICK))
+def fly(
+    condition: str,
+    controller: str,
+    step: float,
+    fmu: Path,
+    out: Path,
+    plant_at_tick: bool = True,
+) -> Row:
+    substeps = max(1, round(step / TICK)) if plant_at_tick else 1
     config = RunConfig(
         condition=condition,  # type: ignore[arg-type]  # checked by RunConfig
         controller=controller,  # type: ignore[arg-type]
