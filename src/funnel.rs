@@ -320,7 +320,7 @@ impl Funnel {
             Err(InvalidState::new(
                 "eta",
                 format!(
-                    "must lie in [√delta1, √(eta_max − delta3)] = [{}, {}], got {eta}",
+                    "must lie in [√delta1, √(eta_max − delta3)] = [{}, {}], got {eta:?}",
                     self.eta_lower, self.eta_upper
                 ),
             ))

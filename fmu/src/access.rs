@@ -3,7 +3,7 @@
 use crate::flat::{first_non_finite, flatten, real_slots, RealSlot, N_REAL_OUTPUTS};
 use crate::logging::{bail, fail, Failure, FmiResult, Status};
 use crate::machine::{allowed, Func, MachineState};
-use crate::model::{Model, ModelData};
+use crate::model::{times_match, Model, ModelData, MAX_TICK};
 use crate::values::Overridable;
 use crate::vars::{
     self, BaseType, Causality, FileParameter, Role, Var, VarType, CONTROLLER_KIND_TYPE, REFERENCE_SOURCE_TYPE,
@@ -272,9 +272,10 @@ impl Model {
     }
 }
 
-/// A restored state is checked like the inputs it carries: finite times, every Real input finite and
-/// within its declared range, known enumeration values and finite outputs. (The controller state's own
-/// invariants are the core's to check.)
+/// A restored state is checked like the inputs it carries: finite times, a time the instance can continue
+/// from (in [startTime, stopTime], the controller's matching it), every Real input finite and within its
+/// declared range, known enumeration values and finite outputs. (The controller state's own invariants are
+/// the core's to check: `ControllerState::validate`, called by `Model::restore`.)
 pub fn validate_restored(data: &ModelData) -> FmiResult<()> {
     let fail = |what: String| Err(fail!("fmi2SetFMUstate: the state is refused: {what}"));
     for (what, t) in [("time", data.time), ("startTime", data.start_time)] {
@@ -287,6 +288,26 @@ pub fn validate_restored(data: &ModelData) -> FmiResult<()> {
         .filter(|s| !(s.is_finite() && *s >= data.start_time))
     {
         return fail(format!("its stopTime is {stop}"));
+    }
+    // The time must be one the instance can continue from: in [startTime, stopTime], and the controller's
+    // (the mission is sampled at it) the time elapsed since startTime.
+    let (t, t0) = (data.time, data.start_time);
+    if t < t0 && !times_match(t, t0) {
+        return fail(format!("its time {t} s is before its startTime {t0} s"));
+    }
+    if let Some(stop) = data.stop_time.filter(|stop| t > *stop && !times_match(t, *stop)) {
+        return fail(format!("its time {t} s is beyond its stopTime {stop} s"));
+    }
+    if let Some(ct) = data.controller_state.as_ref().map(|c| c.time) {
+        // The controller sums its ticks while the instance adopts the master's clock at every step (accepted
+        // within 1e-9 relative): rounding lets them drift apart, by far less than 1e-6 of the time.
+        const CLOCK_TOLERANCE: f64 = 1e-6;
+        if (t0 + ct - t).abs() > CLOCK_TOLERANCE * t.abs().max(ct.abs()).max(MAX_TICK) {
+            return fail(format!(
+                "its controller time {ct} s must equal the communication time minus startTime ({} s)",
+                t - t0
+            ));
+        }
     }
     for v in vars::variables() {
         if let Role::Input(i) = v.role {

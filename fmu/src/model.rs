@@ -46,6 +46,8 @@ pub struct ModelData {
     pub output: Option<StepOutput>,
     /// Set once the funnel constraint H ≤ 0 warning was given; cleared by fmi2Reset.
     pub constraint_warned: bool,
+    /// Set once a communication step beyond [`MAX_COMMUNICATION_STEP`] was logged; cleared by fmi2Reset.
+    pub long_step_warned: bool,
 }
 
 /// A saved FMU state: a full copy of the model data, controller state included.
@@ -71,7 +73,11 @@ fn sub_ticks(h: f64) -> usize {
     (ticks as usize).max(1)
 }
 
-fn times_match(a: f64, b: f64) -> bool {
+/// The longest communication step the loop tolerates (fmu/README.md, "The communication step": on the exudyn
+/// X8 every paper run flies to 12.5 ms, one falls at 15 ms); a longer one is flown but logged once per run.
+pub const MAX_COMMUNICATION_STEP: f64 = 2.0 * MAX_TICK;
+
+pub(crate) fn times_match(a: f64, b: f64) -> bool {
     (a - b).abs() <= TIME_RELATIVE_TOLERANCE * a.abs().max(b.abs()) + TIME_ABSOLUTE_TOLERANCE
 }
 
@@ -394,6 +400,15 @@ impl Model {
         }
         // Adopting the master's clock keeps the time-match check free of accumulated rounding.
         self.data.time = tc + h;
+        let long = h > MAX_COMMUNICATION_STEP && !times_match(h, MAX_COMMUNICATION_STEP);
+        if long && !std::mem::replace(&mut self.data.long_step_warned, true) {
+            self.logger.warning(&format!(
+                "fmi2DoStep: communicationStepSize {h} s is longer than {MAX_COMMUNICATION_STEP} s, the longest the \
+                 loop tolerates (fmu/README.md, \"The communication step\"): flown as {ticks} ticks of {dt} s with \
+                 the inputs held, it may diverge; use a communication step of at most {MAX_COMMUNICATION_STEP} s \
+                 ({MAX_TICK} s is the design rate). Reported once per run"
+            ));
+        }
         Ok(status)
     }
 
@@ -454,7 +469,12 @@ impl Model {
                         )
                     })?)
                 };
-                controller.set_state(state);
+                if let Err(e) = controller.restore_state(state) {
+                    if reuse {
+                        self.controller = Some(controller);
+                    }
+                    bail!("fmi2SetFMUstate: the state is refused: its controller state breaks {e}");
+                }
                 Some(controller)
             }
             (None, None) => None,

@@ -34,7 +34,7 @@ pub const CAPABILITIES: &[(&str, bool)] = &[
 #[rustfmt::skip]
 pub enum LogCategory {
     #[strum(serialize = "logEvents", message = "state-machine transitions, configuration summary, FMU state save/restore")] Events,
-    #[strum(serialize = "logStatusWarning", message = "warnings, e.g. the funnel constraint H reaching 0 (a call returning fmi2Warning always logs why)")] StatusWarning,
+    #[strum(serialize = "logStatusWarning", message = "warnings, e.g. the funnel constraint H reaching 0 (a call returning fmi2Warning always logs why), or a communication step longer than the 10 ms the loop tolerates (once per run)")] StatusWarning,
     #[strum(serialize = "logStatusError", message = "errors: illegal calls, bad values, invalid configuration (always logged)")] StatusError,
     #[strum(serialize = "logStatusFatal", message = "fatal errors: an internal panic (always logged)")] StatusFatal,
     #[strum(serialize = "logAll", message = "every message")] All,

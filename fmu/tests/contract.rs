@@ -951,9 +951,10 @@ fn measurements_outside_the_declared_range_are_refused_naming_the_variable() {
     assert_usable_after_reset(&mut fmu);
 }
 
-/// Issue 11 finding 6: a forged state (valid checksum) whose η is absurd but finite makes the next tick
-/// compute non-finite outputs: the step is refused with fmi2Error naming the first non-finite quantity, and
-/// the outputs keep their last finite values — never a NaN motor command with a success status.
+/// Issue 11 finding 6: a forged state (valid checksum) whose reference-model state is absurd but finite
+/// (no invariant bounds it) makes the next tick compute non-finite outputs: the step is refused with
+/// fmi2Error naming the first non-finite quantity, and the outputs keep their last finite values — never a
+/// NaN motor command with a success status. (An absurd η is refused on restore: restored_state.rs.)
 #[test]
 fn a_tick_with_non_finite_outputs_is_an_error_and_the_outputs_stay_finite() {
     let mut fmu = Fmu::new();
@@ -962,7 +963,7 @@ fn a_tick_with_non_finite_outputs_is_an_error_and_the_outputs_stay_finite() {
     let state = fmu.get_state();
     let mut snapshot = FunnelMRAC::snapshot::decode(&fmu.serialize(state)).unwrap();
     fmu.free_state(state);
-    snapshot.data.controller_state.as_mut().unwrap().eta = Some(1e200);
+    snapshot.data.controller_state.as_mut().unwrap().outer.x_ref[0] = 1e200;
     let (status, forged) = fmu.deserialize(&FunnelMRAC::snapshot::encode(&snapshot));
     assert_eq!(status, OK, "the checksum is valid");
     assert_eq!(ffi::fmi2SetFMUstate(fmu.c, forged), OK, "{}", fmu.last_error());
@@ -987,7 +988,7 @@ fn a_tick_with_non_finite_outputs_is_an_error_and_the_outputs_stay_finite() {
             "tick {k} returned {status} with non-finite outputs"
         );
     }
-    panic!("η = 1e200 flew on: the forgery needs a stronger defect");
+    panic!("x_ref = 1e200 flew on: the forgery needs a stronger defect");
 }
 
 fn first_violation_status(warn_on_violation: Option<bool>) -> (Vec<c_int>, Fmu) {

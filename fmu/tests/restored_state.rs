@@ -119,26 +119,26 @@ fn controller_invariants_are_checked_on_restore() {
         (
             "a negative controller time",
             |d| d.controller_state.as_mut().unwrap().time = -1.0,
-            "`time`",
-            "must be >= 0",
+            "controller time -1 s",
+            "must equal the communication time minus startTime",
         ),
         (
             "the controller time disagrees with the communication time",
             |d| d.controller_state.as_mut().unwrap().time += 1.0,
-            "time",
-            "must equal the communication time",
+            "controller time",
+            "must equal the communication time minus startTime",
         ),
         (
             "a communication time before startTime",
             |d| d.time = d.start_time - 1.0,
-            "time",
-            "startTime",
+            "time -1 s",
+            "is before its startTime 0 s",
         ),
         (
             "a communication time beyond stopTime",
             |d| d.time = d.stop_time.unwrap() + 1.0,
-            "time",
-            "stopTime",
+            "time 11 s",
+            "is beyond its stopTime 10 s",
         ),
     ]);
 }
