@@ -242,7 +242,9 @@ impl Gains {
             // Inside a value (`funnel.eta_max`: 1e400 out of range, an array with too many entries, a file
             // cut short): the path says which setting, line and column where.
             if !inner.is_data() {
-                return syntax_at(&path, inner);
+                // `?` is a key not read yet (the file ends or breaks before it): name the section around it.
+                let known = path.trim_end_matches('?').trim_end_matches('.');
+                return syntax_at(if known.is_empty() { "gains" } else { known }, inner);
             }
             ConfigError::new(
                 path,
