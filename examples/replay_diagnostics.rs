@@ -8,7 +8,7 @@
 use std::process::ExitCode;
 
 use funnel_mrac::controller::{Measurement, ReferenceInput};
-use funnel_mrac::{Controller, ControllerKind, Gains, Mission, YawReference, DEFAULT_MISSION};
+use funnel_mrac::{Airframe, Controller, ControllerKind, Gains, Mission, YawReference, DEFAULT_MISSION};
 use nalgebra::Vector3;
 
 const STEP: f64 = 0.005;
@@ -31,7 +31,8 @@ fn run(args: &[String]) -> Result<(), String> {
     let mut gains = Gains::reference(kind);
     gains.yaw_reference = parse::<YawReference>("yaw reference", yaw)?;
     let mission = Mission::from_json_str(DEFAULT_MISSION).map_err(|e| e.to_string())?;
-    let mut controller = Controller::new(&gains, Some(&mission)).map_err(|e| e.to_string())?;
+    let mut controller =
+        Controller::new(&gains, &Airframe::x8(), Some(&mission)).map_err(|e| e.to_string())?;
 
     let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read `{path}`: {e}"))?;
     let mut lines = text.lines();

@@ -54,21 +54,6 @@ pub struct VehicleConfig {
     pub gravity: f64,
 }
 
-/// Mixer geometry and motor limits (reference §2.3–§2.4).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MixerConfig {
-    /// l_x, m.
-    pub arm_x: f64,
-    /// l_y, m.
-    pub arm_y: f64,
-    /// c_t: yaw torque per newton of thrust assumed by the mixer, m.
-    pub yaw_coefficient: f64,
-    /// Per-motor saturation, N.
-    pub thrust_min: f64,
-    pub thrust_max: f64,
-}
-
 /// Ramp dead zone μ(‖e‖) of eq. (21): 0 below E0, 1 above E1.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -189,13 +174,12 @@ pub struct FunnelConfig {
     pub lambda_sat_form: LambdaSatForm,
 }
 
-/// Everything the controller needs, as one JSON file.
+/// Everything the controller needs besides the airframe ([`crate::Airframe`]), as one JSON file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Gains {
     pub controller: ControllerKind,
     pub vehicle: VehicleConfig,
-    pub mixer: MixerConfig,
     pub outer: OuterLoopConfig,
     pub safety: SafetyConfig,
     pub differentiator: DifferentiatorConfig,
@@ -207,49 +191,59 @@ pub struct Gains {
     pub yaw_reference: YawReference,
 }
 
-/// The default gain files shipped with the crate (and in the FMU's resources).
+/// The default gain files shipped with the crate (and in the FMU's resources), per shipped airframe.
 pub const DEFAULT_FUNNEL_GAINS: &str = include_str!("../config/gains/funnel.json");
 pub const DEFAULT_CLASSICAL_GAINS: &str = include_str!("../config/gains/classical.json");
+const SHIPPED_GAINS: [(&str, &str, &str); 2] = [
+    ("x8", DEFAULT_FUNNEL_GAINS, DEFAULT_CLASSICAL_GAINS),
+    (
+        "quad",
+        include_str!("../config/gains/quad/funnel.json"),
+        include_str!("../config/gains/quad/classical.json"),
+    ),
+];
 
 impl Gains {
     /// The reference X8 gains for the given law (baseline uses the classical file with adaptation off).
     pub fn reference(kind: ControllerKind) -> Self {
+        Self::shipped("x8", kind).expect("the shipped gain files are valid")
+    }
+
+    /// The shipped gains of a shipped airframe (`x8`, `quad`) for the given law.
+    pub fn shipped(airframe: &str, kind: ControllerKind) -> Result<Self, ConfigError> {
+        let (_, funnel, classical) = SHIPPED_GAINS
+            .iter()
+            .find(|(name, _, _)| *name == airframe)
+            .ok_or_else(|| {
+                ConfigError::new("airframe", format!("no shipped gains for airframe `{airframe}`"))
+            })?;
         let text = match kind {
-            ControllerKind::Funnel => DEFAULT_FUNNEL_GAINS,
-            ControllerKind::Classical | ControllerKind::Baseline => DEFAULT_CLASSICAL_GAINS,
+            ControllerKind::Funnel => funnel,
+            ControllerKind::Classical | ControllerKind::Baseline => classical,
         };
-        let mut gains = Self::from_json_str(text).expect("the shipped gain files are valid");
+        let mut gains = Self::from_json_str(text)?;
         gains.controller = kind;
-        gains
+        Ok(gains)
     }
 
     /// Valid JSON of the wrong shape is reported at its JSON path (`funnel.eta_max`: expected a number,
     /// found the string "0.3"); broken JSON at its line and column.
     pub fn from_json_str(text: &str) -> Result<Self, ConfigError> {
-        let mut de = serde_json::Deserializer::from_str(text);
-        let syntax = |e: &serde_json::Error| {
-            ConfigError::new(
-                "gains",
-                format!("invalid JSON at line {}, column {}: {e}", e.line(), e.column()),
-            )
-        };
-        let gains = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-            let (path, inner) = (e.path().to_string(), e.inner());
-            if !inner.is_data() || path == "." {
-                return syntax(inner);
+        parse_json(text, "gains").map_err(|e| {
+            // Gains files written before the airframe file carried the X8 mixer; say where it went.
+            let old_mixer = serde_json::from_str::<serde_json::Value>(text)
+                .is_ok_and(|v| v.get("mixer").is_some());
+            if old_mixer {
+                ConfigError::new(
+                    "mixer",
+                    "the mixer moved to the airframe file (config/airframes/*.json: motors[].mixer_position, \
+                     motors[].spin, motors[].thrust_min/thrust_max, yaw_torque_coefficient); delete the `mixer` \
+                     section from the gains file",
+                )
+            } else {
+                e
             }
-            ConfigError::new(
-                path,
-                format!(
-                    "{} (line {}, column {})",
-                    json_rule(inner),
-                    inner.line(),
-                    inner.column()
-                ),
-            )
-        })?;
-        de.end().map_err(|e| syntax(&e))?;
-        Ok(gains)
+        })
     }
 
     pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
@@ -262,6 +256,47 @@ impl Gains {
         Self::from_json_str(&text)
             .map_err(|e| ConfigError::new(format!("{}: {}", path.display(), e.field), e.rule))
     }
+}
+
+/// Deserializes `text`, reporting a value of the wrong shape at its JSON path and broken JSON (or JSON that is
+/// not an object, `what`) at its line and column.
+pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(text: &str, what: &str) -> Result<T, ConfigError> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    let syntax = |e: &serde_json::Error| {
+        ConfigError::new(
+            what,
+            format!("invalid JSON at line {}, column {}: {e}", e.line(), e.column()),
+        )
+    };
+    let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let (path, inner) = (e.path().to_string(), e.inner());
+        let text = inner.to_string();
+        if let Some(name) = text
+            .strip_prefix("missing field `")
+            .and_then(|t| t.split('`').next())
+        {
+            let field = if path == "." {
+                name.to_string()
+            } else {
+                format!("{path}.{name}")
+            };
+            return ConfigError::new(field, format!("is missing from the {what} file"));
+        }
+        if !inner.is_data() || path == "." {
+            return syntax(inner);
+        }
+        ConfigError::new(
+            path,
+            format!(
+                "{} (line {}, column {})",
+                json_rule(inner),
+                inner.line(),
+                inner.column()
+            ),
+        )
+    })?;
+    de.end().map_err(|e| syntax(&e))?;
+    Ok(value)
 }
 
 /// serde's "invalid type: string \"0.3\", expected f64" as "expected a number, found the string \"0.3\"".

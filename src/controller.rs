@@ -1,8 +1,8 @@
-//! The X8 flight pipeline as one object: measurement in, motor thrusts and diagnostics out.
+//! The flight pipeline of any airframe as one object: measurement in, motor thrusts and diagnostics out.
 //!
 //! Per tick (reference §3): sample the user trajectory, run the outer MRAC loop (with the funnel when
 //! selected), apply the safety mechanism, extract thrust and roll/pitch references, differentiate them,
-//! run the inner rate MRAC loop, allocate to the eight motors and saturate. All states advance together
+//! run the inner rate MRAC loop, allocate to the airframe's motors and saturate. All states advance together
 //! by forward Euler with the caller's step h (the reference's "RK4" is Euler in fact, quirk 7).
 use nalgebra::{DMatrix, Matrix3, Matrix6, Matrix6x3, SMatrix, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
@@ -12,6 +12,7 @@ pub use crate::differentiator::DifferentiatorState;
 pub use crate::funnel::EtaCase;
 
 use crate::adaptive::AdaptiveLaw;
+use crate::airframe::Airframe;
 use crate::attitude::{
     euler_from_rotation, euler_rate_matrix, euler_rate_matrix_derivative, rotation_from_quaternion,
     thrust_and_tilt_reference, wrap_angle,
@@ -21,9 +22,10 @@ use crate::differentiator::Differentiator;
 use crate::error::ConfigError;
 use crate::funnel::{Funnel, FunnelConstraint};
 use crate::lyapunov::{max_real_eigenvalue, solve_continuous_lyapunov};
-use crate::mixer::{normalized_command, Mixer};
+use crate::mixer::Mixer;
+use crate::motors::MotorValues;
 use crate::safety::SafetyMechanism;
-use crate::symmetric::is_symmetric;
+use crate::symmetric::symmetric_positive_definite;
 use crate::trajectory::{Mission, Trajectory, TrajectorySample};
 use crate::yaw::{mission_sample, YawReference, YawShaperState, YawTargetKind};
 
@@ -112,12 +114,12 @@ pub struct Diagnostics {
 /// The result of one tick: what goes to the motors, and why.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct StepOutput {
-    /// Per-motor thrust after saturation, N (simulator numbering, reference §2.2).
-    pub motor_thrust: [f64; 8],
+    /// Per-motor thrust after saturation, N (the airframe's motor order, reference §2.2 for the X8).
+    pub motor_thrust: MotorValues,
     /// The mixer's output before saturation, N.
-    pub motor_requested: [f64; 8],
-    /// Normalized command 0–1 from the thrust→command polynomial (reference §2.4).
-    pub motor_command: [f64; 8],
+    pub motor_requested: MotorValues,
+    /// Normalized command 0–1 from the airframe's thrust→command polynomial (reference §2.4).
+    pub motor_command: MotorValues,
     /// u1, N.
     pub thrust: f64,
     /// (u2, u3, u4), FRD, N·m.
@@ -231,9 +233,9 @@ struct InnerLoop {
 
 /// Per-motor thrusts requested by the mixer, after saturation, and as normalized commands.
 struct Allocation {
-    requested: [f64; 8],
-    thrust: [f64; 8],
-    command: [f64; 8],
+    requested: MotorValues,
+    thrust: MotorValues,
+    command: MotorValues,
 }
 
 /// How far a measured quaternion's norm may be from 1 before the tick is refused; within it, it is normalized.
@@ -306,28 +308,6 @@ fn lyapunov6(field: &str, a: &Matrix6<f64>, q: &Matrix6<f64>) -> Result<Matrix6<
     )
     .map_err(|e| ConfigError::new(field, format!("Lyapunov equation (14): {e}")))?;
     Ok(Matrix6::from_column_slice(x.as_slice()))
-}
-
-fn symmetric_positive_definite(field: &str, m: &DMatrix<f64>, semi: bool) -> Result<(), ConfigError> {
-    if m.iter().any(|v| !v.is_finite()) {
-        return Err(ConfigError::new(field, "must contain only finite numbers"));
-    }
-    if !is_symmetric(m) {
-        return Err(ConfigError::new(field, "must be symmetric"));
-    }
-    let lambda_min = m.clone().symmetric_eigen().eigenvalues.min();
-    if (semi && lambda_min < -1e-12) || (!semi && lambda_min <= 0.0) {
-        let what = if semi {
-            "positive semidefinite"
-        } else {
-            "positive definite"
-        };
-        return Err(ConfigError::new(
-            field,
-            format!("must be {what}, smallest eigenvalue is {lambda_min}"),
-        ));
-    }
-    Ok(())
 }
 
 impl OuterParams {
@@ -492,8 +472,9 @@ impl ExternalReference {
 }
 
 impl Controller {
-    /// Validates the gains (every rule of Theorem IV.1 and the pipeline) and builds the controller at t = 0.
-    pub fn new(gains: &Gains, mission: Option<&Mission>) -> Result<Self, ConfigError> {
+    /// Validates the gains (every rule of Theorem IV.1 and the pipeline) and the airframe, and builds the
+    /// controller at t = 0.
+    pub fn new(gains: &Gains, airframe: &Airframe, mission: Option<&Mission>) -> Result<Self, ConfigError> {
         let mass = Check::positive("vehicle.mass", gains.vehicle.mass)?;
         let gravity = Check::positive("vehicle.gravity", gains.vehicle.gravity)?;
         let inertia = Matrix3::from_fn(|i, j| gains.vehicle.inertia[i][j]);
@@ -529,7 +510,7 @@ impl Controller {
             safety,
             differentiator: Differentiator::new(&gains.differentiator)?,
             inner: InnerParams::new(gains)?,
-            mixer: Mixer::new(&gains.mixer)?,
+            mixer: Mixer::new(airframe)?,
             trajectory,
             yaw_reference: gains.yaw_reference,
             state: ControllerState::initial(None),
@@ -882,13 +863,13 @@ impl Controller {
         }
     }
 
-    /// Allocation to the eight motors, saturation and the normalized commands.
+    /// Allocation to the airframe's motors, saturation and the normalized commands.
     fn allocate(&self, thrust: f64, moment: &Vector3<f64>) -> Allocation {
         let requested = self.mixer.allocate([thrust, moment.x, moment.y, moment.z]);
         let saturated = self.mixer.saturate(&requested);
         Allocation {
             requested,
-            command: saturated.map(normalized_command),
+            command: saturated.map(|t| self.mixer.command(t)),
             thrust: saturated,
         }
     }

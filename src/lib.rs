@@ -1,7 +1,9 @@
-//! Robust multi-constraint funnel MRAC (Theorem IV.1 of the paper) and the X8 flight pipeline.
+//! Robust multi-constraint funnel MRAC (Theorem IV.1 of the paper) and the flight pipeline of any multirotor
+//! described as data (the paper's X8, the reference's quadrotor).
 #![forbid(unsafe_code)]
 
 pub mod adaptive;
+pub mod airframe;
 pub mod attitude;
 pub mod config;
 pub mod controller;
@@ -10,15 +12,18 @@ pub mod error;
 pub mod funnel;
 pub mod lyapunov;
 pub mod mixer;
+pub mod motors;
 pub mod projection;
 pub mod safety;
 pub mod symmetric;
 pub mod trajectory;
 pub mod yaw;
 
+pub use airframe::Airframe;
 pub use config::{ControllerKind, Gains};
 pub use controller::{Controller, ExternalReference, Measurement, ReferenceInput, StepError, StepOutput};
 pub use error::ConfigError;
+pub use motors::{MotorValues, MAX_MOTORS};
 pub use trajectory::{Mission, Trajectory, TrajectorySample};
 pub use yaw::YawReference;
 

@@ -1,94 +1,115 @@
-//! The X8 allocation (reference §2.3), per-motor saturation and the thrust → normalized command map (§2.4).
-use crate::config::{Check, MixerConfig};
+//! The one allocation law: motor thrusts from (u1, moments) through the airframe's effectiveness matrix, per-motor
+//! saturation, and the thrust → normalized command map (reference §2.3–§2.4).
+//!
+//! The effectiveness matrix B (4 × n) maps thrusts to [u1, u2, u3, u4]: column i is (1, −y_i, x_i, −σ_i c_t) for a
+//! motor at `mixer_position` (x_i, y_i) with spin σ_i. The allocation is its Moore–Penrose inverse B⁺ = Bᵀ(BBᵀ)⁻¹:
+//! the exact inverse when n = 4, otherwise the least-squares-smallest thrusts (min Σ T_i²) that produce u exactly,
+//! as the reference's mixers do. It is evaluated as B⁺u = S⁺(D⁻¹u) with B = DS, D = diag(row maxima): scaling the
+//! rows changes nothing mathematically (Bᵀ(BBᵀ)⁻¹ = Sᵀ(SSᵀ)⁻¹D⁻¹) but gives the four rows comparable size, and for
+//! the X8 (S = the ±1 sign table, S⁺ = Sᵀ/8) it is, operation for operation, the former T_i = ⅛(u1 + Σ σ u/l):
+//! u/l divides as before, and ±0.125 scales every term exactly.
+use nalgebra::{DMatrix, Matrix4};
+
+use crate::airframe::Airframe;
 use crate::error::ConfigError;
-
-/// Signs of (roll u2, pitch u3, yaw u4) for motors 1–8 in the simulator numbering (reference §2.2).
-const SIGNS: [[f64; 3]; 8] = [
-    [1.0, -1.0, -1.0],
-    [1.0, 1.0, 1.0],
-    [-1.0, 1.0, -1.0],
-    [-1.0, -1.0, 1.0],
-    [1.0, -1.0, 1.0],
-    [1.0, 1.0, -1.0],
-    [-1.0, 1.0, 1.0],
-    [-1.0, -1.0, -1.0],
-];
-
-/// Thrust → normalized PX4 command fit of the flight code ("new ESCs (TMotor)"), highest power first.
-const COMMAND_POLYNOMIAL: [f64; 8] = [
-    3.18912e-6,
-    -1.07583e-4,
-    1.476715e-3,
-    -1.076669e-2,
-    4.598385e-2,
-    -0.1215048,
-    0.2857256,
-    -1.181108e-2,
-];
+use crate::motors::{MotorValues, MAX_MOTORS};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mixer {
-    arm_x: f64,
-    arm_y: f64,
-    yaw_coefficient: f64,
-    thrust_min: f64,
-    thrust_max: f64,
+    count: usize,
+    /// Columns of B: (1, −y_i, x_i, −σ_i c_t).
+    effectiveness: [[f64; 4]; MAX_MOTORS],
+    /// D: the largest |entry| of each row of B.
+    row_scale: [f64; 4],
+    /// Rows of S⁺ = Sᵀ(SSᵀ)⁻¹.
+    allocation: [[f64; 4]; MAX_MOTORS],
+    thrust_min: MotorValues,
+    thrust_max: MotorValues,
+    command_polynomial: Vec<f64>,
 }
 
 impl Mixer {
-    pub fn new(config: &MixerConfig) -> Result<Self, ConfigError> {
-        Check::positive("mixer.arm_x", config.arm_x)?;
-        Check::positive("mixer.arm_y", config.arm_y)?;
-        Check::positive("mixer.yaw_coefficient", config.yaw_coefficient)?;
-        Check::non_negative("mixer.thrust_min", config.thrust_min)?;
-        Check::finite("mixer.thrust_max", config.thrust_max)?;
-        Check::greater(
-            "mixer.thrust_max",
-            config.thrust_max,
-            "mixer.thrust_min",
-            config.thrust_min,
-        )?;
+    /// Validates the airframe (every field, and that its layout can produce thrust and three independent moments).
+    pub fn new(airframe: &Airframe) -> Result<Self, ConfigError> {
+        airframe.validate()?;
+        let count = airframe.motors.len();
+        let (s, row_scale) = airframe.scaled_effectiveness()?;
+        let mut effectiveness = [[0.0; 4]; MAX_MOTORS];
+        for (column, b) in effectiveness.iter_mut().zip(airframe.effectiveness_columns()) {
+            *column = b;
+        }
+        let pseudo_inverse = if count == 4 {
+            Matrix4::from_fn(|k, i| s[(k, i)])
+                .try_inverse()
+                .map(|m| DMatrix::from_column_slice(4, 4, m.as_slice()))
+        } else {
+            let gram = Matrix4::from_fn(|a, b| s.row(a).dot(&s.row(b)));
+            gram.try_inverse()
+                .map(|g| s.transpose() * DMatrix::from_column_slice(4, 4, g.as_slice()))
+        }
+        .ok_or_else(|| ConfigError::new("motors", "the effectiveness matrix is not invertible"))?;
+        let mut allocation = [[0.0; 4]; MAX_MOTORS];
+        for (i, row) in allocation.iter_mut().take(count).enumerate() {
+            *row = [0, 1, 2, 3].map(|k| pseudo_inverse[(i, k)]);
+        }
+        let limits = |f: fn(&crate::airframe::Motor) -> f64| {
+            MotorValues::from_slice(&airframe.motors.iter().map(f).collect::<Vec<_>>())
+        };
         Ok(Self {
-            arm_x: config.arm_x,
-            arm_y: config.arm_y,
-            yaw_coefficient: config.yaw_coefficient,
-            thrust_min: config.thrust_min,
-            thrust_max: config.thrust_max,
+            count,
+            effectiveness,
+            row_scale,
+            allocation,
+            thrust_min: limits(|m| m.thrust_min),
+            thrust_max: limits(|m| m.thrust_max),
+            command_polynomial: airframe.command_polynomial.clone(),
         })
     }
 
-    /// Moore–Penrose inverse of the forward map; the rows are orthogonal, so it is T_i = ⅛(u1 + Σ σ u/l).
-    pub fn allocate(&self, u: [f64; 4]) -> [f64; 8] {
-        let scaled = [u[1] / self.arm_y, u[2] / self.arm_x, u[3] / self.yaw_coefficient];
-        SIGNS.map(|s| 0.125 * (u[0] + s[0] * scaled[0] + s[1] * scaled[1] + s[2] * scaled[2]))
+    pub fn motor_count(&self) -> usize {
+        self.count
     }
 
-    /// [u1, u2, u3, u4] produced by the given motor thrusts, as the mixer models the vehicle.
-    pub fn forward(&self, thrusts: &[f64; 8]) -> [f64; 4] {
+    /// B⁺u, before saturation. Each sum starts from its first term so that a −0 stays −0, as before.
+    pub fn allocate(&self, u: [f64; 4]) -> MotorValues {
+        let scaled = [0, 1, 2, 3].map(|k| u[k] / self.row_scale[k]);
+        let mut out = MotorValues::zeros(self.count);
+        for (t, a) in out.iter_mut().zip(&self.allocation) {
+            *t = a[0] * scaled[0] + a[1] * scaled[1] + a[2] * scaled[2] + a[3] * scaled[3];
+        }
+        out
+    }
+
+    /// [u1, u2, u3, u4] = B·T, as the mixer models the vehicle.
+    pub fn forward(&self, thrusts: &[f64]) -> [f64; 4] {
         let mut u = [0.0; 4];
-        for (t, s) in thrusts.iter().zip(SIGNS.iter()) {
-            u[0] += t;
-            u[1] += s[0] * self.arm_y * t;
-            u[2] += s[1] * self.arm_x * t;
-            u[3] += s[2] * self.yaw_coefficient * t;
+        for (t, b) in thrusts.iter().zip(&self.effectiveness[..self.count]) {
+            for k in 0..4 {
+                u[k] += b[k] * t;
+            }
         }
         u
     }
 
-    pub fn saturate(&self, thrusts: &[f64; 8]) -> [f64; 8] {
-        thrusts.map(|t| t.clamp(self.thrust_min, self.thrust_max))
+    pub fn saturate(&self, thrusts: &MotorValues) -> MotorValues {
+        let mut out = *thrusts;
+        for (i, t) in out.iter_mut().enumerate() {
+            *t = t.clamp(self.thrust_min[i], self.thrust_max[i]);
+        }
+        out
     }
 
-    pub fn thrust_limits(&self) -> (f64, f64) {
-        (self.thrust_min, self.thrust_max)
+    /// (thrust_min, thrust_max) of motor `i`, N.
+    pub fn thrust_limits(&self, i: usize) -> (f64, f64) {
+        (self.thrust_min[i], self.thrust_max[i])
     }
-}
 
-/// Normalized motor command for a thrust in N. The fit covers 0.3–9.5 N and exceeds 1 near the
-/// simulator's 10.625 N ceiling, so the result is clamped to [0, 1] (quirk 19).
-pub fn normalized_command(thrust: f64) -> f64 {
-    COMMAND_POLYNOMIAL
-        .iter()
-        .fold(0.0, |acc, c| acc * thrust + c)
-        .clamp(0.0, 1.0)
+    /// Normalized motor command for a thrust in N, clamped to [0, 1]: the X8's fit covers 0.3–9.5 N and exceeds 1
+    /// near the simulator's 10.625 N ceiling (quirk 19).
+    pub fn command(&self, thrust: f64) -> f64 {
+        self.command_polynomial
+            .iter()
+            .fold(0.0, |acc, c| acc * thrust + c)
+            .clamp(0.0, 1.0)
+    }
 }

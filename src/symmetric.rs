@@ -1,6 +1,8 @@
 //! Symmetric matrices: the one symmetry test (validation, the Lyapunov solver) and λ_sat's certified
 //! smallest eigenvalue.
-use nalgebra::{Dim, Matrix, Matrix6, RawStorage, Vector6};
+use nalgebra::{DMatrix, Dim, Matrix, Matrix6, RawStorage, Vector6};
+
+use crate::error::ConfigError;
 
 /// Relative asymmetry below which a matrix counts as symmetric (rounding of a JSON round trip or a solve).
 const SYMMETRY_RTOL: f64 = 1e-12;
@@ -27,6 +29,33 @@ pub fn is_symmetric<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(m: &Matrix<f64, R,
         }
     }
     asymmetry <= SYMMETRY_RTOL * largest.max(1.0)
+}
+
+/// A configuration matrix's rule: finite, symmetric and positive (semi)definite; `field` names it in the error.
+pub(crate) fn symmetric_positive_definite(
+    field: &str,
+    m: &DMatrix<f64>,
+    semi: bool,
+) -> Result<(), ConfigError> {
+    if m.iter().any(|v| !v.is_finite()) {
+        return Err(ConfigError::new(field, "must contain only finite numbers"));
+    }
+    if !is_symmetric(m) {
+        return Err(ConfigError::new(field, "must be symmetric"));
+    }
+    let lambda_min = m.clone().symmetric_eigen().eigenvalues.min();
+    if (semi && lambda_min < -1e-12) || (!semi && lambda_min <= 0.0) {
+        let what = if semi {
+            "positive semidefinite"
+        } else {
+            "positive definite"
+        };
+        return Err(ConfigError::new(
+            field,
+            format!("must be {what}, smallest eigenvalue is {lambda_min}"),
+        ));
+    }
+    Ok(())
 }
 
 /// Certified-bound width of [`smallest_eigenpair`]'s fast path, relative to ‖A‖_F: the returned value ρ is

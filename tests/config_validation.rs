@@ -1,12 +1,12 @@
 //! Construction-time validation: every condition of Theorem IV.1 (and of the pipeline) that a gains file can
 //! violate gives an error naming the field, and broken files say where they are broken.
 use funnel_mrac::config::{DEFAULT_CLASSICAL_GAINS, DEFAULT_FUNNEL_GAINS};
-use funnel_mrac::{ConfigError, Controller, ControllerKind, Gains, Mission, DEFAULT_MISSION};
+use funnel_mrac::{Airframe, ConfigError, Controller, ControllerKind, Gains, Mission, DEFAULT_MISSION};
 
 fn build(edit: impl FnOnce(&mut Gains)) -> Result<Controller, ConfigError> {
     let mut gains = Gains::reference(ControllerKind::Funnel);
     edit(&mut gains);
-    Controller::new(&gains, None)
+    Controller::new(&gains, &Airframe::x8(), None)
 }
 
 fn expect_error(what: &str, edit: impl FnOnce(&mut Gains), field: &str, rule_fragment: &str) {
@@ -37,7 +37,7 @@ fn the_reference_gains_are_accepted() {
         ControllerKind::Classical,
         ControllerKind::Baseline,
     ] {
-        Controller::new(&Gains::reference(kind), None).unwrap();
+        Controller::new(&Gains::reference(kind), &Airframe::x8(), None).unwrap();
     }
 }
 
@@ -202,5 +202,10 @@ fn funnel_and_classical_files_share_every_common_gain() {
 #[test]
 fn the_shipped_mission_loads() {
     let mission = Mission::from_json_str(DEFAULT_MISSION).unwrap();
-    Controller::new(&Gains::reference(ControllerKind::Funnel), Some(&mission)).unwrap();
+    Controller::new(
+        &Gains::reference(ControllerKind::Funnel),
+        &Airframe::x8(),
+        Some(&mission),
+    )
+    .unwrap();
 }

@@ -3,7 +3,7 @@
 use funnel_mrac::adaptive::AdaptiveLaw;
 use funnel_mrac::config::{DeadZoneConfig, EModificationConfig, ProjectionConfig};
 use funnel_mrac::controller::{AdaptiveGains, EtaCase, Measurement, ReferenceInput, StepError};
-use funnel_mrac::{Controller, ControllerKind, Gains, Mission, DEFAULT_MISSION};
+use funnel_mrac::{Airframe, Controller, ControllerKind, Gains, Mission, DEFAULT_MISSION};
 use nalgebra::{SMatrix, SVector, Vector3};
 
 fn hover_measurement() -> Measurement {
@@ -17,7 +17,7 @@ fn hover_measurement() -> Measurement {
 
 fn mission_controller(kind: ControllerKind) -> Controller {
     let mission = Mission::from_json_str(DEFAULT_MISSION).unwrap();
-    Controller::new(&Gains::reference(kind), Some(&mission)).unwrap()
+    Controller::new(&Gains::reference(kind), &Airframe::x8(), Some(&mission)).unwrap()
 }
 
 #[test]
@@ -68,7 +68,8 @@ fn non_finite_measurements_are_refused_and_the_state_is_unchanged() {
     }
     assert_eq!(controller.state(), &before);
     // A controller built without a mission refuses mission mode rather than inventing a trajectory.
-    let mut external_only = Controller::new(&Gains::reference(ControllerKind::Funnel), None).unwrap();
+    let mut external_only =
+        Controller::new(&Gains::reference(ControllerKind::Funnel), &Airframe::x8(), None).unwrap();
     assert!(matches!(
         external_only.step(&hover_measurement(), &ReferenceInput::Mission, 0.005),
         Err(StepError::NoMission)

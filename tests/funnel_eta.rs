@@ -2,11 +2,11 @@
 //! both through `Funnel` directly and through the whole controller.
 use funnel_mrac::controller::{EtaCase, ExternalReference, Measurement, ReferenceInput};
 use funnel_mrac::funnel::Funnel;
-use funnel_mrac::{Controller, ControllerKind, Gains};
+use funnel_mrac::{Airframe, Controller, ControllerKind, Gains};
 use nalgebra::{Matrix6, Vector3, Vector6};
 
 fn reference_controller() -> Controller {
-    Controller::new(&Gains::reference(ControllerKind::Funnel), None).unwrap()
+    Controller::new(&Gains::reference(ControllerKind::Funnel), &Airframe::x8(), None).unwrap()
 }
 
 /// A small deterministic generator (xorshift64*), so the "random" runs are reproducible without a dependency.

@@ -4,7 +4,7 @@
 //! (‖ξ_d‖ < ξ̄_d of the gains). μ is the controller's virtual force after the safety mechanism (gravity is
 //! cancelled by construction, so the attitude loop plays no part here). The mission is the paper's lemniscate.
 use funnel_mrac::controller::{Diagnostics, EtaCase, Measurement, ReferenceInput};
-use funnel_mrac::{Controller, ControllerKind, Gains, Mission, DEFAULT_MISSION};
+use funnel_mrac::{Airframe, Controller, ControllerKind, Gains, Mission, DEFAULT_MISSION};
 use nalgebra::{Matrix3, Vector3};
 
 const H: f64 = 0.005;
@@ -65,7 +65,7 @@ struct Run {
 
 fn fly(gains: &Gains, duration: f64) -> Run {
     let mission = Mission::from_json_str(DEFAULT_MISSION).unwrap();
-    let mut controller = Controller::new(gains, Some(&mission)).unwrap();
+    let mut controller = Controller::new(gains, &Airframe::x8(), Some(&mission)).unwrap();
     let mut plant = LinearPlant::new(gains.vehicle.mass);
     let mut diagnostics = Vec::new();
     let mut max_projection_h = [f64::NEG_INFINITY; 3];

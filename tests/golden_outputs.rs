@@ -11,9 +11,9 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use funnel_mrac::controller::{ExternalReference, ReferenceInput, StepOutput};
-use funnel_mrac::{Controller, ControllerKind, Gains, Measurement, Mission, DEFAULT_MISSION};
+use funnel_mrac::{Airframe, Controller, ControllerKind, Gains, Measurement, Mission, DEFAULT_MISSION};
 use nalgebra::{UnitQuaternion, Vector3};
-use support::RigidX8;
+use support::RigidBody;
 
 const STEP: f64 = 0.005;
 const GOLDEN: &str = "tests/golden/digests.json";
@@ -60,13 +60,14 @@ impl Digest {
 
 fn controller(kind: ControllerKind) -> Controller {
     let mission = Mission::from_json_str(DEFAULT_MISSION).expect("the shipped mission parses");
-    Controller::new(&Gains::reference(kind), Some(&mission)).expect("the reference gains are valid")
+    Controller::new(&Gains::reference(kind), &Airframe::x8(), Some(&mission))
+        .expect("the reference gains are valid")
 }
 
 /// The 21.5-s lemniscate on the rigid X8, optionally with a constant extra weight (a crude payload).
 fn flight(kind: ControllerKind, extra_mass: f64) -> Digest {
     let mut controller = controller(kind);
-    let mut plant = RigidX8::new(2.025);
+    let mut plant = RigidBody::x8(2.025);
     plant.external_force.z = extra_mass * 9.80665;
     let mut digest = Digest::new();
     for _ in 0..4300 {

@@ -1,35 +1,68 @@
-//! Mixer, saturation, command polynomial and the outer-loop safety mechanism.
+//! The allocation law per airframe, saturation, command polynomial and the outer-loop safety mechanism.
 use funnel_mrac::config::ControllerKind;
-use funnel_mrac::mixer::{normalized_command, Mixer};
+use funnel_mrac::mixer::Mixer;
 use funnel_mrac::safety::SafetyMechanism;
-use funnel_mrac::Gains;
+use funnel_mrac::{Airframe, Gains, MotorValues};
 use nalgebra::Vector3;
 use proptest::prelude::*;
 
-fn mixer() -> Mixer {
-    Mixer::new(&Gains::reference(ControllerKind::Funnel).mixer).unwrap()
+fn mixer(name: &str) -> Mixer {
+    Mixer::new(&Airframe::shipped(name).unwrap()).unwrap()
+}
+
+/// The X8 allocation before the airframe file (src/mixer.rs at a7754bd): T_i = ⅛(u1 + Σ σ u/l), reference §2.3.
+fn former_x8_allocation(u: [f64; 4]) -> [f64; 8] {
+    const SIGNS: [[f64; 3]; 8] = [
+        [1.0, -1.0, -1.0],
+        [1.0, 1.0, 1.0],
+        [-1.0, 1.0, -1.0],
+        [-1.0, -1.0, 1.0],
+        [1.0, -1.0, 1.0],
+        [1.0, 1.0, -1.0],
+        [-1.0, 1.0, 1.0],
+        [-1.0, -1.0, -1.0],
+    ];
+    let scaled = [u[1] / 0.108345, u[2] / 0.0881269, u[3] / 0.01];
+    SIGNS.map(|s| 0.125 * (u[0] + s[0] * scaled[0] + s[1] * scaled[1] + s[2] * scaled[2]))
 }
 
 proptest! {
     #[test]
-    fn allocation_round_trips_when_nothing_saturates(
+    fn allocation_round_trips_per_airframe_when_nothing_saturates(
         u1 in 5.0..80.0f64, u2 in -0.3..0.3f64, u3 in -0.3..0.3f64, u4 in -0.02..0.02f64,
     ) {
-        let m = mixer();
-        let thrusts = m.allocate([u1, u2, u3, u4]);
-        let back = m.forward(&thrusts);
-        for (a, b) in back.iter().zip([u1, u2, u3, u4]) {
-            prop_assert!((a - b).abs() < 1e-12 * (1.0 + b.abs()), "{back:?}");
+        for name in ["x8", "quad"] {
+            let m = mixer(name);
+            let thrusts = m.allocate([u1, u2, u3, u4]);
+            prop_assert_eq!(thrusts.len(), m.motor_count());
+            let back = m.forward(&thrusts);
+            for (a, b) in back.iter().zip([u1, u2, u3, u4]) {
+                prop_assert!((a - b).abs() < 1e-12 * (1.0 + b.abs()), "{name}: {back:?}");
+            }
+            let inside = thrusts.iter().enumerate().all(|(i, t)| {
+                let (lo, hi) = m.thrust_limits(i);
+                (lo..=hi).contains(t)
+            });
+            if inside {
+                prop_assert_eq!(m.saturate(&thrusts), thrusts);
+            }
         }
-        let (lo, hi) = m.thrust_limits();
-        if thrusts.iter().all(|t| (lo..=hi).contains(t)) {
-            prop_assert_eq!(m.saturate(&thrusts), thrusts);
+    }
+
+    #[test]
+    fn x8_allocation_is_bit_identical_to_the_former_mixer(
+        u1 in -100.0..100.0f64, u2 in -3.0..3.0f64, u3 in -3.0..3.0f64, u4 in -0.5..0.5f64,
+    ) {
+        let u = [u1, u2, u3, u4];
+        let now = mixer("x8").allocate(u);
+        for (a, b) in now.iter().zip(former_x8_allocation(u)) {
+            prop_assert_eq!(a.to_bits(), b.to_bits(), "{:?}", u);
         }
     }
 
     #[test]
     fn saturation_clamps_every_motor(requested in proptest::array::uniform8(-50.0..50.0f64)) {
-        let clamped = mixer().saturate(&requested);
+        let clamped = mixer("x8").saturate(&MotorValues::from_slice(&requested));
         for (c, r) in clamped.iter().zip(requested) {
             prop_assert!((0.6275..=10.625).contains(c));
             if (0.6275..=10.625).contains(&r) {
@@ -40,8 +73,22 @@ proptest! {
 }
 
 #[test]
+fn x8_allocation_keeps_the_sign_of_zero() {
+    let m = mixer("x8");
+    for u in [
+        [0.0, 0.0, 0.0, 0.0],
+        [-0.0, -0.0, -0.0, -0.0],
+        [-0.0, 0.0, -0.0, 0.0],
+    ] {
+        for (a, b) in m.allocate(u).iter().zip(former_x8_allocation(u)) {
+            assert_eq!(a.to_bits(), b.to_bits(), "{u:?}");
+        }
+    }
+}
+
+#[test]
 fn mixer_signs_follow_the_motor_table() {
-    let m = mixer();
+    let m = mixer("x8");
     let roll = m.allocate([20.0, 0.1, 0.0, 0.0]);
     // Positive roll (FRD x) lifts the left motors 1, 2, 5, 6 more.
     assert!(roll[0] > roll[2] && roll[1] > roll[3] && roll[4] > roll[6] && roll[5] > roll[7]);
@@ -52,13 +99,38 @@ fn mixer_signs_follow_the_motor_table() {
     assert!(hover.iter().all(|t| (t - 2.482).abs() < 1e-12));
 }
 
+/// QUAD.py's inverse mixer: rows (1/4, ±1/(4 l_y), ±1/(4 l_x), ±1/(4 c_t)) in its motor numbering.
+#[test]
+fn quad_allocation_is_the_reference_inverse_mixer() {
+    let (l_x, l_y, c_t) = (0.0969022647597, 0.1107151963080, 0.01);
+    let reference = [
+        [0.25, 1.0 / (4.0 * l_y), -1.0 / (4.0 * l_x), -1.0 / (4.0 * c_t)],
+        [0.25, 1.0 / (4.0 * l_y), 1.0 / (4.0 * l_x), 1.0 / (4.0 * c_t)],
+        [0.25, -1.0 / (4.0 * l_y), 1.0 / (4.0 * l_x), -1.0 / (4.0 * c_t)],
+        [0.25, -1.0 / (4.0 * l_y), -1.0 / (4.0 * l_x), 1.0 / (4.0 * c_t)],
+    ];
+    let m = mixer("quad");
+    for k in 0..4 {
+        let mut u = [0.0; 4];
+        u[k] = 1.0;
+        let t = m.allocate(u);
+        for i in 0..4 {
+            assert!(
+                (t[i] - reference[i][k]).abs() < 1e-12 * reference[i][k].abs(),
+                "motor {i}, input {k}"
+            );
+        }
+    }
+}
+
 #[test]
 fn command_polynomial_matches_the_reference_values_and_is_clamped() {
-    assert!((normalized_command(0.3) - 0.0641).abs() < 5e-4);
-    assert!((normalized_command(2.48) - 0.3589).abs() < 5e-4);
-    assert!((normalized_command(9.5) - 0.9196).abs() < 5e-4);
-    assert_eq!(normalized_command(10.625), 1.0);
-    assert_eq!(normalized_command(0.0), 0.0);
+    let m = mixer("x8");
+    assert!((m.command(0.3) - 0.0641).abs() < 5e-4);
+    assert!((m.command(2.48) - 0.3589).abs() < 5e-4);
+    assert!((m.command(9.5) - 0.9196).abs() < 5e-4);
+    assert_eq!(m.command(10.625), 1.0);
+    assert_eq!(m.command(0.0), 0.0);
 }
 
 fn safety() -> SafetyMechanism {

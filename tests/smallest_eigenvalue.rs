@@ -5,9 +5,9 @@
 use funnel_mrac::controller::ReferenceInput;
 use funnel_mrac::funnel::FunnelConstraint;
 use funnel_mrac::symmetric::{smallest_eigenpair, CHOLESKY_ROUNDING_RTOL, SMALLEST_EIGENVALUE_RTOL};
-use funnel_mrac::{Controller, ControllerKind, Gains, Mission, DEFAULT_MISSION};
+use funnel_mrac::{Airframe, Controller, ControllerKind, Gains, Mission, DEFAULT_MISSION};
 use nalgebra::{Matrix6, Vector6};
-use support::RigidX8;
+use support::RigidBody;
 
 /// The proven bound of the fast path plus the rounding of ρ and of the full solve (both ≈ 1e-15‖A‖_F).
 const BOUND_RTOL: f64 = SMALLEST_EIGENVALUE_RTOL + CHOLESKY_ROUNDING_RTOL + 1e-14;
@@ -129,9 +129,13 @@ fn repeated_and_clustered_smallest_eigenvalues_agree() {
 fn recorded_funnel_flights_agree_tick_by_tick() {
     for extra_mass in [0.0, 0.6] {
         let mission = Mission::from_json_str(DEFAULT_MISSION).unwrap();
-        let mut controller =
-            Controller::new(&Gains::reference(ControllerKind::Funnel), Some(&mission)).unwrap();
-        let mut plant = RigidX8::new(2.025);
+        let mut controller = Controller::new(
+            &Gains::reference(ControllerKind::Funnel),
+            &Airframe::x8(),
+            Some(&mission),
+        )
+        .unwrap();
+        let mut plant = RigidBody::x8(2.025);
         plant.external_force.z = extra_mass * 9.80665;
         let mut agreement = Agreement::default();
         let mut warm: Option<Vector6<f64>> = None;
@@ -171,9 +175,13 @@ fn recorded_funnel_flights_agree_tick_by_tick() {
 fn controller_lambda_sat_matches_the_full_solve_in_flight() {
     for extra_mass in [0.0, 0.6] {
         let mission = Mission::from_json_str(DEFAULT_MISSION).unwrap();
-        let mut controller =
-            Controller::new(&Gains::reference(ControllerKind::Funnel), Some(&mission)).unwrap();
-        let mut plant = RigidX8::new(2.025);
+        let mut controller = Controller::new(
+            &Gains::reference(ControllerKind::Funnel),
+            &Airframe::x8(),
+            Some(&mission),
+        )
+        .unwrap();
+        let mut plant = RigidBody::x8(2.025);
         plant.external_force.z = extra_mass * 9.80665;
         let lambda_max_p = controller.outer_params().p.symmetric_eigenvalues().max();
         let (mut worst, mut clamped, mut positive) = (0.0f64, 0, 0);

@@ -2,8 +2,8 @@
 //! baseline): the FMU's doStep and a hardware loop can rely on it.
 
 use funnel_mrac::controller::ReferenceInput;
-use funnel_mrac::{Controller, ControllerKind, Gains, Mission, DEFAULT_MISSION};
-use support::RigidX8;
+use funnel_mrac::{Airframe, Controller, ControllerKind, Gains, Mission, DEFAULT_MISSION};
+use support::RigidBody;
 
 #[test]
 fn controller_ticks_allocate_nothing() {
@@ -13,9 +13,10 @@ fn controller_ticks_allocate_nothing() {
         ControllerKind::Baseline,
     ] {
         let mission = Mission::from_json_str(DEFAULT_MISSION).unwrap();
-        let mut controller = Controller::new(&Gains::reference(kind), Some(&mission)).unwrap();
-        let mut plant = RigidX8::new(2.025);
-        let mut thrust = [0.0; 8];
+        let mut controller =
+            Controller::new(&Gains::reference(kind), &Airframe::x8(), Some(&mission)).unwrap();
+        let mut plant = RigidBody::x8(2.025);
+        let mut thrust = funnel_mrac::MotorValues::zeros(8);
         for k in 0..600 {
             let m = plant.measurement();
             let info = allocation_counter::measure(|| {

@@ -1,8 +1,8 @@
 //! The whole pipeline flying the lemniscate on a rigid-body X8: a check of signs and frames end to end.
 
 use funnel_mrac::controller::{EtaCase, ReferenceInput};
-use funnel_mrac::{Controller, ControllerKind, Gains, Mission, DEFAULT_MISSION};
-use support::RigidX8;
+use funnel_mrac::{Airframe, Controller, ControllerKind, Gains, Mission, DEFAULT_MISSION};
+use support::RigidBody;
 
 struct Flight {
     max_error: f64,
@@ -14,8 +14,8 @@ struct Flight {
 
 fn fly(kind: ControllerKind, extra_mass: f64, duration: f64) -> Flight {
     let mission = Mission::from_json_str(DEFAULT_MISSION).unwrap();
-    let mut controller = Controller::new(&Gains::reference(kind), Some(&mission)).unwrap();
-    let mut plant = RigidX8::new(2.025);
+    let mut controller = Controller::new(&Gains::reference(kind), &Airframe::x8(), Some(&mission)).unwrap();
+    let mut plant = RigidBody::x8(2.025);
     plant.external_force.z = extra_mass * 9.80665;
     let h = 0.005;
     let steps = (duration / h).round() as usize;

@@ -6,7 +6,7 @@ use funnel_mrac::attitude::wrap_angle;
 use funnel_mrac::controller::{ExternalReference, Measurement, ReferenceInput};
 use funnel_mrac::trajectory::{Mission, Trajectory};
 use funnel_mrac::yaw::{mission_sample, YawShaperState};
-use funnel_mrac::{Controller, ControllerKind, Gains, YawReference, DEFAULT_MISSION};
+use funnel_mrac::{Airframe, Controller, ControllerKind, Gains, YawReference, DEFAULT_MISSION};
 use nalgebra::Vector3;
 
 const DT: f64 = 0.005;
@@ -62,7 +62,7 @@ fn mission_series(mission: &Mission, yaw: YawReference, ticks: usize) -> Vec<[f6
 fn the_controller_tracks_that_reference() {
     let mission = lemniscate();
     for yaw in [YawReference::Smooth, YawReference::TangentStep] {
-        let mut c = Controller::new(&gains(yaw), Some(&mission)).unwrap();
+        let mut c = Controller::new(&gains(yaw), &Airframe::x8(), Some(&mission)).unwrap();
         assert_eq!(c.yaw_reference(), yaw);
         let used = yaw_series(&mut c, &[ReferenceInput::Mission; 400], 0.0);
         assert_eq!(used, mission_series(&mission, yaw, 400), "{}", yaw.name());
@@ -235,7 +235,7 @@ fn smooth_filters_external_yaw_steps_the_short_way_round() {
     let refs: Vec<_> = (0..600)
         .map(|k| external(if k < 300 { 3.1 } else { -3.1 }))
         .collect();
-    let mut c = Controller::new(&gains(YawReference::Smooth), None).unwrap();
+    let mut c = Controller::new(&gains(YawReference::Smooth), &Airframe::x8(), None).unwrap();
     let s = yaw_series(&mut c, &refs, 3.0);
     assert_eq!(s[0], [3.0, 0.0, 0.0]);
     let (step, k) = largest_step(&s, 0);
@@ -249,7 +249,7 @@ fn smooth_filters_external_yaw_steps_the_short_way_round() {
     // Short way: never passes through 0.
     assert!(s.iter().all(|x| x[0].abs() > PI - 0.2), "went the long way round");
     // tangent_step follows cmd.yaw as it is.
-    let mut c = Controller::new(&gains(YawReference::TangentStep), None).unwrap();
+    let mut c = Controller::new(&gains(YawReference::TangentStep), &Airframe::x8(), None).unwrap();
     let s = yaw_series(&mut c, &refs, 3.0);
     assert_eq!(s[0][0], 3.1);
     assert_eq!(s[300][0], -3.1);

@@ -7,9 +7,9 @@
 //! ticks.
 
 use funnel_mrac::controller::ReferenceInput;
-use funnel_mrac::{Controller, ControllerKind, Gains, Measurement, Mission, DEFAULT_MISSION};
+use funnel_mrac::{Airframe, Controller, ControllerKind, Gains, Measurement, Mission, DEFAULT_MISSION};
 
-use crate::RigidX8;
+use crate::RigidBody;
 
 /// Controller and communication step of the paper's setup, s.
 pub const STEP: f64 = 0.005;
@@ -23,7 +23,8 @@ const SUBSTEPS: usize = 5;
 /// The reference gains of `kind` with the shipped lemniscate mission.
 pub fn reference_controller(kind: ControllerKind) -> Controller {
     let mission = Mission::from_json_str(DEFAULT_MISSION).expect("the shipped mission parses");
-    Controller::new(&Gains::reference(kind), Some(&mission)).expect("the reference gains are valid")
+    Controller::new(&Gains::reference(kind), &Airframe::x8(), Some(&mission))
+        .expect("the reference gains are valid")
 }
 
 /// Ticks of the whole mission.
@@ -41,7 +42,7 @@ pub fn record(kind: ControllerKind) -> Vec<Measurement> {
 /// The first `ticks` ticks of the recorded flight (a short replay for smoke tests and instruction counts).
 pub fn record_ticks(kind: ControllerKind, ticks: usize) -> Vec<Measurement> {
     let mut controller = reference_controller(kind);
-    let mut plant = RigidX8::new(MASS);
+    let mut plant = RigidBody::x8(MASS);
     let mut out = Vec::with_capacity(ticks);
     for k in 0..ticks {
         let m = plant.measurement();
