@@ -4,7 +4,13 @@ SHELL := /bin/bash
 VENV := .venv
 PY := $(VENV)/bin/python
 CARGO ?= cargo
-FMU := build/FunnelMRAC.fmu
+# The airframe an FMU is built for (`make fmu AIRFRAME=quad`, or AIRFRAME=path/to/airframe.json): the motor count
+# is structural in FMI 2.0, so each airframe has its own FMU; the X8's keeps its name, any other is
+# FunnelMRAC-<name>.fmu. make test builds and checks the quad's too.
+AIRFRAME ?= x8
+AIRFRAME_NAME := $(basename $(notdir $(AIRFRAME)))
+FMU := build/FunnelMRAC$(if $(filter-out x8,$(AIRFRAME_NAME)),-$(AIRFRAME_NAME)).fmu
+QUAD_FMU := build/FunnelMRAC-quad.fmu
 PLANT_FMU := build/X8Plant.fmu
 SSP := build/FunnelMRAC-X8.ssp
 # Debian packages the build needs; installed only when missing (CI runs as root). libgl1: exudyn's wheel links
@@ -36,8 +42,12 @@ $(VENV)/.installed: sim/requirements.txt pyproject.toml
 # Release build of the cdylib, then the packager (fmu/src/bin/package-fmu.rs) zips modelDescription.xml,
 # binaries/linux64/FunnelMRAC.so, resources/ and documentation/ into $(FMU).
 fmu:
-	$(CARGO) build --release -p funnel-mrac-fmu
-	$(CARGO) run --release -q -p funnel-mrac-fmu --bin package-fmu -- --out $(FMU)
+	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) build --release -p funnel-mrac-fmu
+	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) run --release -q -p funnel-mrac-fmu --bin package-fmu -- --out $(FMU)
+
+.PHONY: fmu-quad
+fmu-quad:
+	$(MAKE) --no-print-directory fmu AIRFRAME=quad
 
 # The exudyn plant as an FMU (pythonfmu; sim/plant_fmu/), then the closed loop as an SSP with both FMUs and one
 # SSD variant per paper run (sim/system_ssp.py); `python -m sim system` flies it in libcosim and fmpy.
@@ -56,10 +66,13 @@ rust-lint:
 # The importer tests in tests/fmu-import load $(FMU), so it is built first.
 rust-test: fmu
 	$(CARGO) test --workspace
+	FUNNEL_MRAC_AIRFRAME=quad $(CARGO) test -q -p funnel-mrac-fmu --test generated_files --test airframe
 
-fmu-check: venv fmu
+fmu-check: venv fmu fmu-quad
 	$(VENV)/bin/fmpy validate $(FMU)
 	$(VENV)/bin/fmutool -input $(FMU) -check
+	$(VENV)/bin/fmpy validate $(QUAD_FMU)
+	$(VENV)/bin/fmutool -input $(QUAD_FMU) -check
 
 py-lint: venv
 	$(VENV)/bin/ruff check sim bench tests/python
@@ -69,7 +82,7 @@ py-lint: venv
 py-typecheck: venv
 	$(VENV)/bin/mypy
 
-py-test: venv fmu ssp
+py-test: venv fmu fmu-quad ssp
 	$(PY) -m pytest -q tests/python
 
 # valgrind memcheck over the released library, driven through dlopen by fmu/examples/memcheck.rs: 200 life
