@@ -1,5 +1,6 @@
-//! Every shipped airframe, under every law, hovers and flies the first 2 s of the mission on the rigid-body plant
+//! Every shipped airframe, under every law, hovers and flies the first 5 s of the mission on the rigid-body plant
 //! built from the same airframe file: the allocation, the motor count and the gains per airframe end to end.
+//! (5 s, not 2: the reference's GA rotational gains of config/gains/quad/README.md diverge only at 2.6 s.)
 
 use funnel_mrac::controller::{ExternalReference, ReferenceInput};
 use funnel_mrac::{Airframe, Controller, ControllerKind, Gains, Mission, DEFAULT_MISSION};
@@ -91,10 +92,10 @@ fn every_airframe_hovers_under_every_law() {
 }
 
 #[test]
-fn every_airframe_flies_two_seconds_of_the_mission_under_every_law() {
+fn every_airframe_flies_five_seconds_of_the_mission_under_every_law() {
     for name in ["x8", "quad"] {
         for kind in KINDS {
-            let f = fly(name, kind, None, 2.0);
+            let f = fly(name, kind, None, 5.0);
             eprintln!(
                 "{name} {kind:?} mission: late error {:.4} m, max tilt {:.4} rad",
                 f.late_position_error, f.max_tilt
