@@ -5,8 +5,8 @@ use funnel_mrac::controller::StepOutput;
 use crate::unload::Global;
 use crate::vars::{self, Role};
 
-/// Number of Real outputs (every output but the Integer `funnel.case`).
-pub const N_REAL_OUTPUTS: usize = 52;
+/// Number of Real outputs (every output but the Integer `funnel.case`): three per motor and 28 more.
+pub const N_REAL_OUTPUTS: usize = 3 * crate::airframe::MOTORS + 28;
 
 /// A tick's Real outputs, in table order.
 pub type FlatOutputs = [f64; N_REAL_OUTPUTS];

@@ -6,6 +6,7 @@
 //! * [`model`], [`access`], [`values`], [`flat`]: one instance as safe Rust (state machine, stepping,
 //!   get/set, snapshots; the stored values; the flat Real buffers);
 //! * [`resources`]: resource location, gains and mission files, core errors in the FMU's terms;
+//! * [`airframe`]: the airframe built in (motor count, default airframe and gains files);
 //! * [`logging`]: fmi2Status, failures and the category-filtered logger;
 //! * [`ffi`], [`abi`]: the 34 exported `fmi2*` functions and their C side, the only places with `unsafe`;
 //! * [`unload`]: lazily built globals, released at dlclose;
@@ -16,6 +17,7 @@
 
 pub mod abi;
 pub mod access;
+pub mod airframe;
 pub mod docs;
 pub mod ffi;
 pub mod flat;

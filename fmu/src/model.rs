@@ -6,7 +6,7 @@
 use std::path::PathBuf;
 
 use funnel_mrac::controller::{ControllerState, StepOutput};
-use funnel_mrac::{Controller, ControllerKind, Gains, Mission, ReferenceInput};
+use funnel_mrac::{Airframe, Controller, ControllerKind, Gains, Mission, ReferenceInput};
 use serde::{Deserialize, Serialize};
 use strum::VariantArray;
 
@@ -24,6 +24,7 @@ use crate::vars::{
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Configuration {
     pub gains: Gains,
+    pub airframe: Airframe,
     pub mission: Option<Mission>,
     pub reference: ReferenceSource,
 }
@@ -240,8 +241,9 @@ impl Model {
                 None
             }
         };
-        let controller =
-            Controller::new(&gains, mission.as_ref()).map_err(|e| config_failure(&p, &e, &source))?;
+        let airframe = self.resources.load_airframe(&self.logger)?;
+        let controller = Controller::new(&gains, &airframe, mission.as_ref())
+            .map_err(|e| config_failure(&p, &e, &source))?;
         let controller = Box::new(controller);
         self.logger.event(&format!(
             "configured controller = {} from {source}",
@@ -249,6 +251,7 @@ impl Model {
         ));
         self.data.configuration = Some(Configuration {
             gains,
+            airframe,
             mission,
             reference,
         });
@@ -448,7 +451,7 @@ impl Model {
                 let mut controller = if reuse {
                     self.controller.take().expect("checked above")
                 } else {
-                    Box::new(Controller::new(&config.gains, config.mission.as_ref()).map_err(|e| {
+                    Box::new(Controller::new(&config.gains, &config.airframe, config.mission.as_ref()).map_err(|e| {
                         fail!(
                             "fmi2SetFMUstate: the saved configuration no longer validates: {e}"
                         )

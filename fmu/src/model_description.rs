@@ -9,11 +9,17 @@ use strum::{EnumMessage, VariantArray};
 
 use crate::vars::{
     self, Causality, Initial, LogCategory, Var, VarType, CAPABILITIES, DEFAULT_START_TIME, DEFAULT_STEP_SIZE,
-    DEFAULT_STOP_TIME, ENUM_TYPES, MODEL_DESCRIPTION, MODEL_IDENTIFIER,
+    DEFAULT_STOP_TIME, ENUM_TYPES, MODEL_IDENTIFIER,
 };
 
-/// Where the committed copy lives, relative to the workspace root.
-pub const COMMITTED_PATH: &str = "modelDescription/modelDescription.xml";
+/// Where the committed copy lives, relative to the workspace root: `modelDescription/` for the X8,
+/// `modelDescription/<airframe>/` for any other airframe.
+pub fn committed_path() -> String {
+    match crate::airframe::NAME {
+        "x8" => "modelDescription/modelDescription.xml".to_string(),
+        name => format!("modelDescription/{name}/modelDescription.xml"),
+    }
+}
 
 /// XML attribute escaping (`& < > "`).
 pub fn escape(text: &str) -> String {
@@ -75,7 +81,7 @@ pub fn generate() -> String {
          author=\"funnel-mrac\" version=\"{}\" generationTool=\"funnel-mrac-fmu {}\" \
          variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">",
         vars::guid(),
-        escape(MODEL_DESCRIPTION),
+        escape(&crate::vars::model_description()),
         env!("CARGO_PKG_VERSION"),
         env!("CARGO_PKG_VERSION"),
     );

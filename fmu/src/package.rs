@@ -2,11 +2,11 @@
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-use funnel_mrac::config::{DEFAULT_CLASSICAL_GAINS, DEFAULT_FUNNEL_GAINS};
-use funnel_mrac::{ControllerKind, Gains, DEFAULT_MISSION};
+use funnel_mrac::{ControllerKind, DEFAULT_MISSION};
 use zip::write::FileOptions;
 use zip::CompressionMethod;
 
+use crate::airframe;
 use crate::resources::{default_gains_resource, DEFAULT_MISSION_RESOURCE};
 use crate::vars::MODEL_IDENTIFIER;
 use crate::{docs, model_description};
@@ -19,19 +19,23 @@ pub fn workspace_root() -> PathBuf {
         .to_path_buf()
 }
 
-/// `resources/` content: (path inside resources/, bytes). Every controller kind has its default gains file;
-/// baseline's is the classical file with `controller = baseline`.
+/// `resources/` content: (path inside resources/, bytes). The airframe file, and every controller kind's default
+/// gains file for it; baseline's is the classical file with `controller = baseline`.
 pub fn resource_files() -> Vec<(String, Vec<u8>)> {
-    let baseline = serde_json::to_string_pretty(&Gains::reference(ControllerKind::Baseline))
+    let baseline = serde_json::to_string_pretty(&airframe::default_gains(ControllerKind::Baseline))
         .expect("gains serialize to JSON");
     vec![
         (
+            airframe::RESOURCE.to_string(),
+            airframe::AIRFRAME_JSON.as_bytes().to_vec(),
+        ),
+        (
             default_gains_resource(ControllerKind::Funnel),
-            DEFAULT_FUNNEL_GAINS.as_bytes().to_vec(),
+            airframe::FUNNEL_GAINS_JSON.as_bytes().to_vec(),
         ),
         (
             default_gains_resource(ControllerKind::Classical),
-            DEFAULT_CLASSICAL_GAINS.as_bytes().to_vec(),
+            airframe::CLASSICAL_GAINS_JSON.as_bytes().to_vec(),
         ),
         (
             default_gains_resource(ControllerKind::Baseline),

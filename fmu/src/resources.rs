@@ -2,7 +2,7 @@
 //! and the translation of the core's errors into the FMU's parameter and variable names.
 use std::path::{Path, PathBuf};
 
-use funnel_mrac::{ConfigError, ControllerKind, Gains, Mission, StepError};
+use funnel_mrac::{Airframe, ConfigError, ControllerKind, Gains, Mission, StepError};
 
 use crate::logging::{fail, Failure, FmiResult, Logger};
 use crate::values::Parameters;
@@ -115,7 +115,10 @@ impl Resources {
     ) -> FmiResult<(Gains, String)> {
         let Some(path) = self.file("gains_file", &p.gains_file, &default_gains_resource(kind), logger)?
         else {
-            return Ok((Gains::reference(kind), "the built-in default gains".to_string()));
+            return Ok((
+                crate::airframe::default_gains(kind),
+                "the built-in default gains".to_string(),
+            ));
         };
         let invalid = |field: &str, rule: &str| {
             fail!(
@@ -131,6 +134,22 @@ impl Resources {
         })?;
         let gains = Gains::from_json_str(&text).map_err(|e| invalid(&e.field, &e.rule))?;
         Ok((gains, path.display().to_string()))
+    }
+
+    /// `resources/airframe.json` (the built-in copy without a usable resource location), checked against the
+    /// interface's motor count.
+    pub fn load_airframe(&self, logger: &Logger) -> FmiResult<Airframe> {
+        let path = self.default_file(crate::airframe::RESOURCE, logger);
+        let source = path
+            .as_ref()
+            .map_or("the built-in airframe".to_string(), |p| p.display().to_string());
+        let airframe = match &path {
+            Some(path) => Airframe::from_file(path),
+            None => crate::airframe::embedded(),
+        };
+        airframe
+            .and_then(|a| crate::airframe::check_motor_count(&a).map(|()| a))
+            .map_err(|e| fail!("airframe file {source} is invalid: `{}`: {}", e.field, e.rule))
     }
 
     pub fn load_mission(&self, p: &Parameters, logger: &Logger) -> FmiResult<Mission> {

@@ -2,7 +2,7 @@
 //! value references are their row numbers.
 
 use funnel_mrac::controller::StepOutput;
-use funnel_mrac::{ControllerKind, Gains};
+use funnel_mrac::ControllerKind;
 
 use crate::unload::Global;
 use strum::{EnumMessage, VariantArray};
@@ -78,8 +78,8 @@ use Kind::{Fixed, Input as In, Output as Out};
 use Members::*;
 use VarType::{Integer, Real};
 const XYZ: Members = Dot(&["x", "y", "z"]);
-/// The X8's motors, as many as the core's `StepOutput` has thrusts.
-const MOTORS: Members = Indexed(8);
+/// The motors of the airframe the FMU is built for.
+const MOTORS: Members = Indexed(crate::airframe::MOTORS);
 const ZERO: &[Start] = &[Start::Real(0.0)];
 const UNIT_QUATERNION: &[Start] = &[
     Start::Real(1.0),
@@ -256,7 +256,7 @@ fn build() -> Vec<Var> {
     let mut vars = Vec::new();
     expand(&mut vars, GROUPS);
     // The gain parameters start at the shipped funnel gains, so their rows come from the core's data.
-    let defaults = Gains::reference(ControllerKind::Funnel);
+    let defaults = crate::airframe::default_gains(ControllerKind::Funnel);
     for p in GainParameter::VARIANTS.iter().copied() {
         let start = p
             .read(&defaults)

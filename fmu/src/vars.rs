@@ -8,8 +8,13 @@ pub use crate::table::variables;
 
 /// The modelIdentifier: the shared library's file name and the model name.
 pub const MODEL_IDENTIFIER: &str = "FunnelMRAC";
-pub const MODEL_DESCRIPTION: &str =
-    "Robust multi-constraint funnel MRAC flight controller for the X8 octocopter (Theorem IV.1)";
+pub fn model_description() -> String {
+    let vehicle = match crate::airframe::NAME {
+        "x8" => "the X8 octocopter".to_string(),
+        name => format!("the airframe `{name}` ({} motors)", crate::airframe::MOTORS),
+    };
+    format!("Robust multi-constraint funnel MRAC flight controller for {vehicle} (Theorem IV.1)")
+}
 
 /// DefaultExperiment of the paper's mission: 21.5 s at the controller's 200 Hz.
 pub const DEFAULT_START_TIME: f64 = 0.0;
@@ -334,6 +339,10 @@ fn interface_text() -> String {
         MODEL_IDENTIFIER.to_string(),
         env!("CARGO_PKG_VERSION").to_string(),
     ];
+    // The X8's interface predates the airframe files; any other airframe's name is part of its identity.
+    if crate::airframe::NAME != "x8" {
+        lines.push(format!("airframe={}", crate::airframe::NAME));
+    }
     lines.extend(CAPABILITIES.iter().map(|(flag, on)| format!("{flag}={on}")));
     for ty in ENUM_TYPES {
         lines.push(format!("{}: {}", ty.name, ty.listing()));

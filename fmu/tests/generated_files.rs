@@ -17,14 +17,18 @@ const REGENERATE: &str =
 #[test]
 fn committed_model_description_is_current() {
     assert!(
-        committed(model_description::COMMITTED_PATH) == model_description::generate(),
+        committed(&model_description::committed_path()) == model_description::generate(),
         "{} is stale: {REGENERATE}",
-        model_description::COMMITTED_PATH
+        model_description::committed_path()
     );
 }
 
 #[test]
 fn committed_readme_is_current() {
+    // The README documents the X8's interface; another airframe's build has only its modelDescription.
+    if FunnelMRAC::airframe::NAME != "x8" {
+        return;
+    }
     let readme = committed(docs::README_PATH);
     assert!(
         docs::readme(&readme).as_deref() == Ok(readme.as_str()),
@@ -76,7 +80,7 @@ fn interface_names_are_the_documented_ones() {
         expected.extend(["x", "y", "z"].map(|a| format!("{group}.{a}")));
     }
     for group in ["motor.thrust", "motor.requested", "motor.command"] {
-        expected.extend((1..=8).map(|i| format!("{group}[{i}]")));
+        expected.extend((1..=FunnelMRAC::airframe::MOTORS).map(|i| format!("{group}[{i}]")));
     }
     for group in ["u.moment", "ref.pos", "ref.vel", "user.pos", "user.vel"] {
         expected.extend(["x", "y", "z"].map(|a| format!("{group}.{a}")));

@@ -5,6 +5,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use funnel_mrac::{Controller, ControllerKind};
 use FunnelMRAC::model_description;
 use FunnelMRAC::package::{fmu_entries, workspace_root, write_zip};
 use FunnelMRAC::vars::MODEL_IDENTIFIER;
@@ -43,8 +44,22 @@ fn run() -> Result<(), String> {
             args.library.display()
         )
     })?;
+    // Bad airframe or gains files are refused here, before an FMU that could not configure is written.
+    let airframe =
+        FunnelMRAC::airframe::embedded().map_err(|e| format!("the airframe file is invalid: {e}"))?;
+    for kind in [ControllerKind::Funnel, ControllerKind::Classical] {
+        let gains = FunnelMRAC::airframe::default_gains_checked(kind)
+            .map_err(|e| format!("the {} gains are invalid: {e}", kind.name()))?;
+        Controller::new(&gains, &airframe, None).map_err(|e| {
+            format!(
+                "the {} gains do not validate for airframe `{}`: {e}",
+                kind.name(),
+                airframe.name
+            )
+        })?;
+    }
     let entries = fmu_entries(so);
-    let committed = workspace_root().join(model_description::COMMITTED_PATH);
+    let committed = workspace_root().join(model_description::committed_path());
     let generated = entries
         .iter()
         .find(|(name, _)| name == "modelDescription.xml")

@@ -18,13 +18,14 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let files = [
-        (model_description::COMMITTED_PATH, model_description::generate()),
-        (docs::README_PATH, readme),
-    ];
+    // The README documents the X8's interface; another airframe's build writes only its modelDescription.
+    let mut files = vec![(model_description::committed_path(), model_description::generate())];
+    if FunnelMRAC::airframe::NAME == "x8" {
+        files.push((docs::README_PATH.to_string(), readme));
+    }
     let mut stale = false;
     for (relative, text) in files {
-        let path = root.join(relative);
+        let path = root.join(&relative);
         let current = std::fs::read_to_string(&path).ok();
         if current.as_deref() == Some(text.as_str()) {
             println!("{relative}: up to date");
