@@ -31,6 +31,7 @@ fn the_archive_has_the_fmi_layout_deflated_with_forward_slashes() {
             "binaries/linux64/FunnelMRAC.so",
             "documentation/index.html",
             "modelDescription.xml",
+            "resources/airframe.json",
             "resources/gains/baseline.json",
             "resources/gains/classical.json",
             "resources/gains/funnel.json",
@@ -45,7 +46,18 @@ fn the_archive_has_the_fmi_layout_deflated_with_forward_slashes() {
         .unwrap();
     assert_eq!(xml, model_description::generate());
     assert!(xml.contains(vars::guid()));
-    // Every shipped gains file is accepted by the core for the kind it is named after.
+    // The airframe file is the one built in, and every shipped gains file is accepted by the core for the kind it
+    // is named after.
+    let mut text = String::new();
+    archive
+        .by_name("resources/airframe.json")
+        .unwrap()
+        .read_to_string(&mut text)
+        .unwrap();
+    assert_eq!(
+        funnel_mrac::Airframe::from_json_str(&text),
+        FunnelMRAC::airframe::embedded()
+    );
     for kind in ["funnel", "classical", "baseline"] {
         let mut text = String::new();
         archive
