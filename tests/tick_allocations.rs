@@ -1,4 +1,4 @@
-//! A controller tick allocates nothing (funnel with λ_sat's warm start and its fall-back, classical,
+//! A controller tick allocates nothing, for every shipped airframe (funnel with λ_sat's warm start and its fall-back, classical,
 //! baseline): the FMU's doStep and a hardware loop can rely on it.
 
 use funnel_mrac::controller::ReferenceInput;
@@ -7,26 +7,29 @@ use support::RigidBody;
 
 #[test]
 fn controller_ticks_allocate_nothing() {
-    for kind in [
-        ControllerKind::Funnel,
-        ControllerKind::Classical,
-        ControllerKind::Baseline,
-    ] {
-        let mission = Mission::from_json_str(DEFAULT_MISSION).unwrap();
-        let mut controller =
-            Controller::new(&Gains::reference(kind), &Airframe::x8(), Some(&mission)).unwrap();
-        let mut plant = RigidBody::x8(2.025);
-        let mut thrust = funnel_mrac::MotorValues::zeros(8);
-        for k in 0..600 {
-            let m = plant.measurement();
-            let info = allocation_counter::measure(|| {
-                thrust = controller
-                    .step(&m, &ReferenceInput::Mission, 0.005)
-                    .unwrap()
-                    .motor_thrust;
-            });
-            assert_eq!(info.count_total, 0, "{kind:?}: tick {k} allocated");
-            plant.advance(&thrust, 0.005, 5);
+    for name in ["x8", "quad"] {
+        for kind in [
+            ControllerKind::Funnel,
+            ControllerKind::Classical,
+            ControllerKind::Baseline,
+        ] {
+            let mission = Mission::from_json_str(DEFAULT_MISSION).unwrap();
+            let airframe = Airframe::shipped(name).unwrap();
+            let gains = Gains::shipped(name, kind).unwrap();
+            let mut controller = Controller::new(&gains, &airframe, Some(&mission)).unwrap();
+            let mut plant = RigidBody::new(&airframe);
+            let mut thrust = funnel_mrac::MotorValues::zeros(airframe.motor_count());
+            for k in 0..600 {
+                let m = plant.measurement();
+                let info = allocation_counter::measure(|| {
+                    thrust = controller
+                        .step(&m, &ReferenceInput::Mission, 0.005)
+                        .unwrap()
+                        .motor_thrust;
+                });
+                assert_eq!(info.count_total, 0, "{name} {kind:?}: tick {k} allocated");
+                plant.advance(&thrust, 0.005, 5);
+            }
         }
     }
     // The counter does see allocations on this thread.
