@@ -89,8 +89,9 @@ py-test: venv fmu fmu-quad ssp
 # cycles (every parameter type, steps, FMU states, reset), 20 load/unload cycles, the illegal-call and
 # corrupt-state cases. Any memcheck error or any definitely/indirectly lost byte fails the target.
 .PHONY: memcheck
+# --lib: the library in target/release must be the X8's again after `make fmu AIRFRAME=quad` built the quad's there.
 memcheck: debs fmu
-	$(CARGO) build --release -q -p funnel-mrac-fmu --example memcheck
+	$(CARGO) build --release -q -p funnel-mrac-fmu --lib --example memcheck
 	valgrind -q --leak-check=full --show-leak-kinds=definite,indirect --errors-for-leak-kinds=definite,indirect \
 	  --error-exitcode=1 target/release/examples/memcheck target/release/libFunnelMRAC.so 200 20
 
