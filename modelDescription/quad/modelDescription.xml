@@ -60,7 +60,7 @@
   </TypeDefinitions>
   <LogCategories>
     <Category name="logEvents" description="state-machine transitions, configuration summary, FMU state save/restore"/>
-    <Category name="logStatusWarning" description="warnings, e.g. the funnel constraint H reaching 0 (a call returning fmi2Warning always logs why)"/>
+    <Category name="logStatusWarning" description="warnings, e.g. the funnel constraint H reaching 0 (a call returning fmi2Warning always logs why), or a communication step longer than the 10 ms the loop tolerates (once per run)"/>
     <Category name="logStatusError" description="errors: illegal calls, bad values, invalid configuration (always logged)"/>
     <Category name="logStatusFatal" description="fatal errors: an internal panic (always logged)"/>
     <Category name="logAll" description="every message"/>
