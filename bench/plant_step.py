@@ -36,12 +36,12 @@ def _plant(rope_elements: int | None) -> tuple[X8Plant, HoverController]:
     vehicle = VehicleParams()
     payload = None if rope_elements is None else PayloadParams(elements=rope_elements)
     carried = 0.0 if payload is None else payload.total_mass
-    hover = [(vehicle.mass + carried) * vehicle.gravity / VehicleParams.n_motors]
+    hover = [(vehicle.mass + carried) * vehicle.gravity / vehicle.n_motors]
     plant = X8Plant(
         vehicle=vehicle,
         payload=payload,
         step=STEP,
-        initial_thrust=hover * VehicleParams.n_motors,
+        initial_thrust=hover * vehicle.n_motors,
     )
     controller = HoverController(vehicle, carried, float(plant.state().position[2]))
     return plant, controller

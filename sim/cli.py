@@ -14,6 +14,7 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from sim.airframe import DEFAULT_AIRFRAME, known_airframes
 from sim.runs import (
     ALL_RUNS,
     CONDITIONS,
@@ -102,20 +103,48 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
         "(the reference simulator's step at take-off)",
     )
     p.add_argument(
+        "--airframe",
+        type=_airframe,
+        default=DEFAULT_AIRFRAME,
+        help=f"the vehicle: a name in config/airframes/ ({', '.join(known_airframes())}) or the path of an "
+        f"airframe file (default {DEFAULT_AIRFRAME}); the plant is built from it",
+    )
+    p.add_argument(
         "--fmu",
         type=Path,
-        default=Path("build/FunnelMRAC.fmu"),
-        help="controller FMU (default build/FunnelMRAC.fmu, built by `make fmu`)",
+        default=None,
+        help="controller FMU (default: the airframe's, build/FunnelMRAC.fmu for the X8 (`make fmu`), "
+        "build/FunnelMRAC-<name>.fmu otherwise (`make fmu AIRFRAME=<name>`))",
     )
-    _add_common(p)
+    _add_common(p, out_default=None)
 
 
-def _add_common(p: argparse.ArgumentParser) -> None:
+def _airframe(text: str) -> str:
+    from sim.airframe import AirframeError, load_airframe
+
+    try:
+        load_airframe(text)
+    except AirframeError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
+
+
+def results_dir(airframe: str) -> Path:
+    """results/ for the X8 (the paper's experiment), results/<name>/ for any other airframe."""
+    from sim.airframe import load_airframe
+
+    name = load_airframe(airframe).name
+    return Path("results") if name == DEFAULT_AIRFRAME else Path("results") / name
+
+
+def _add_common(
+    p: argparse.ArgumentParser, out_default: Path | None = Path("results")
+) -> None:
     p.add_argument(
         "--out",
         type=Path,
-        default=Path("results"),
-        help="results directory (default results/)",
+        default=out_default,
+        help="results directory (default results/; results/<airframe>/ for an airframe other than the X8)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument(
@@ -131,7 +160,8 @@ def build_parser() -> argparse.ArgumentParser:
     prog = "funnel-sim" if Path(sys.argv[0]).name == "funnel-sim" else "python -m sim"
     parser = argparse.ArgumentParser(
         prog=prog,
-        description="Fly the FunnelMRAC FMU on the exudyn X8 plant and report the paper's experiment.",
+        description="Fly the FunnelMRAC FMU on the exudyn plant of an airframe (default the X8) and report the "
+        "paper's experiment.",
         epilog="Exit status: 0 done (failing claims are findings), 1 software failure, 2 bad input, "
         "3 (run) the run diverged.",
     )
@@ -191,6 +221,7 @@ def _config(
     args: argparse.Namespace, condition: Condition, controller: ControllerName
 ) -> RunConfig:
     return RunConfig(
+        airframe=args.airframe,
         condition=condition,
         controller=controller,
         yaw_reference=args.yaw_reference,
@@ -204,7 +235,7 @@ def _config(
 def _fly(args: argparse.Namespace, config: RunConfig) -> int:
     """One run; returns an exit status. Imports the plant lazily so that ``--help`` stays fast."""
     from sim.fmu_slave import FmuError, FmuNotFoundError
-    from sim.master import SimulationDiverged, run_mission
+    from sim.master import FmuAirframeMismatch, SimulationDiverged, run_mission
 
     try:
         result = run_mission(
@@ -217,7 +248,7 @@ def _fly(args: argparse.Namespace, config: RunConfig) -> int:
     except SimulationDiverged as exc:
         log.warning("%s", exc)
         return EXIT_SOFTWARE if exc.is_software else EXIT_DIVERGED
-    except (FmuNotFoundError, FmuError, OSError) as exc:
+    except (FmuNotFoundError, FmuError, FmuAirframeMismatch, OSError) as exc:
         log.error("%s could not be flown: %s", config.run_id, exc)
         return EXIT_SOFTWARE
     rec = result.record
@@ -265,6 +296,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         from sim.system import run as run_system
 
         return run_system(args)
+    from sim.master import default_fmu
+
+    args.fmu = args.fmu or default_fmu(args.airframe)
+    args.out = args.out or results_dir(args.airframe)
     try:
         if args.command == "run":
             configs = [_config(args, args.condition, args.controller)]

@@ -4,7 +4,8 @@ Per step k = 0..N−1 (reference §3, "FMU mapping"):
 
 1. read the plant state at t_k (tracking-marker p, v; quaternion body FRD → NED; ω in FRD);
 2. set the FMU inputs, ``doStep(t_k, h)``: the FMU computes u_k from (y_k, measurements at t_k);
-3. read ``motor.thrust[1..8]`` (after saturation) and every other Real/Integer output;
+3. read ``motor.thrust[1..n]`` (after saturation; n = the airframe's motor count, 8 for the X8) and every other
+   Real/Integer output;
 4. ``plant.step(thrusts)``: the thrusts are held (ZOH) over [t_k, t_k + h].
 
 Row k of the log (:mod:`sim.runlog`) is (t_k, plant state at t_k, FMU outputs of doStep(t_k)): the error at t_k
@@ -43,7 +44,8 @@ import numpy as np
 from numpy.typing import NDArray
 from tqdm import tqdm
 
-from sim.fmu_slave import FmuError, FmuSlave
+from sim.airframe import DEFAULT_AIRFRAME, load_airframe
+from sim.fmu_slave import FmuError, FmuNotFoundError, FmuSlave
 from sim.plant import PlantDivergence, PlantState, X8Plant
 from sim.run_record import (
     Divergence,
@@ -65,7 +67,15 @@ INPUT_NAMES: tuple[str, ...] = (
     "quat.w", "quat.x", "quat.y", "quat.z",
     "omega.x", "omega.y", "omega.z",
 )  # fmt: skip
-THRUST_NAMES: tuple[str, ...] = tuple(f"motor.thrust[{i}]" for i in range(1, 9))
+
+
+def thrust_names(n_motors: int) -> tuple[str, ...]:
+    """The FMU's thrust outputs ``motor.thrust[1..n]`` of an n-motor airframe."""
+    return tuple(f"motor.thrust[{i}]" for i in range(1, n_motors + 1))
+
+
+THRUST_NAMES: tuple[str, ...] = thrust_names(8)
+"""The X8's (the SSP and the plant FMU are built for the X8)."""
 CONTROLLER_CODES: Mapping[str, int] = {"funnel": 1, "classical": 2, "baseline": 3}
 """Used only when ``controller`` is a plain Integer; an Enumeration is resolved from its declared items."""
 OPTIONAL_PARAMETERS = frozenset({"reference"})
@@ -82,6 +92,25 @@ FMU_LOG_CATEGORIES: Mapping[str, tuple[str, ...] | None] = {
     "off": None,
 }
 """fmu_logging choice → fmi2SetDebugLogging categories (None: instantiate with loggingOn = false)."""
+
+
+def default_fmu(airframe: str) -> Path:
+    """The controller FMU built for an airframe: build/FunnelMRAC.fmu for the X8, build/FunnelMRAC-<name>.fmu else."""
+    name = load_airframe(airframe).name
+    return (
+        DEFAULT_FMU
+        if name == DEFAULT_AIRFRAME
+        else Path(f"build/FunnelMRAC-{name}.fmu")
+    )
+
+
+def make_fmu_command(airframe: str) -> str:
+    name = load_airframe(airframe).name
+    return "make fmu" if name == DEFAULT_AIRFRAME else f"make fmu AIRFRAME={name}"
+
+
+class FmuAirframeMismatch(ValueError):
+    """The controller FMU was built for another motor count than the run's airframe."""
 
 
 class SimulationDiverged(RuntimeError):
@@ -183,12 +212,19 @@ def build_plant(config: RunConfig) -> X8Plant:
         overrides: dict[str, Any] = dict(config.payload_overrides)
         payload = replace(PayloadParams(elements=config.rope_elements), **overrides)
     return X8Plant(
-        vehicle=VehicleParams(),
+        vehicle=plant_vehicle(config),
         payload=payload,
         step=config.step,
         initial_thrust=None,
         substeps=config.substeps,
         max_rope_strain=config.max_rope_strain,
+    )
+
+
+def plant_vehicle(config: RunConfig) -> VehicleParams:
+    """The vehicle the plant flies: the run's airframe file with its plant-only overrides."""
+    return VehicleParams.from_airframe(
+        load_airframe(config.airframe, config.airframe_overrides)
     )
 
 
@@ -299,7 +335,7 @@ def run_mission(
     fmu_logging: "warnings" (the FMU's errors and warnings reach Python logging), "all" (every category it
     declares, for debugging) or "off" (loggingOn = false: FMI then forbids the FMU to call the logger at all).
     measure: sensor model, applied to the 13 FMU inputs (INPUT_NAMES order) at every step; the log keeps the true
-      plant state. actuate: actuator model, applied to the 8 commanded thrusts before the plant (a motor at
+      plant state. actuate: actuator model, applied to the n commanded thrusts before the plant (a motor at
       efficiency k delivering k·T); the log keeps what the controller commanded.
     Raises :class:`SimulationDiverged` (after writing the partial log) or :class:`sim.fmu_slave.FmuNotFoundError`.
     """
@@ -317,6 +353,11 @@ def run_mission(
         stale.unlink(missing_ok=True)
     n, h = config.n_steps, config.step
 
+    if not Path(fmu_path).is_file():
+        raise FmuNotFoundError(
+            f"{fmu_path} not found: build the controller FMU of airframe {config.airframe!r} with "
+            f"`{make_fmu_command(config.airframe)}`"
+        )
     slave = (
         slave_factory(fmu_path, config.controller)
         if slave_factory is not None
@@ -328,12 +369,18 @@ def run_mission(
         inputs = slave.real_block(INPUT_NAMES)
         real_names = slave.names("output", ("Real",))
         int_names = slave.names("output", ("Integer", "Enumeration"))
-        missing = [t for t in THRUST_NAMES if t not in real_names]
-        if missing:
-            raise KeyError(f"{slave.path.name} declares no Real output {missing[0]!r}")
+        plant = plant_factory(config)
+        names = thrust_names(plant.n_motors)
+        declared = sum(1 for r in real_names if r.startswith("motor.thrust["))
+        if declared != plant.n_motors or any(t not in real_names for t in names):
+            raise FmuAirframeMismatch(
+                f"{fmu_path} has {declared} motor.thrust outputs but airframe {config.airframe!r} has "
+                f"{plant.n_motors} motors: fly it with its own FMU (`{make_fmu_command(config.airframe)}`, "
+                f"then --fmu {default_fmu(config.airframe)})"
+            )
         outputs = slave.real_block(real_names)
         ints = slave.integer_block(int_names) if int_names else None
-        thrust_idx = [real_names.index(t) for t in THRUST_NAMES]
+        thrust_idx = [real_names.index(t) for t in names]
         first = thrust_idx[0]
         # the usual case, a contiguous block: a slice instead of numpy fancy indexing every step
         thrust_at: slice | NDArray[np.intp] = (
@@ -345,7 +392,6 @@ def run_mission(
         runlog = RunLog(n, real_names, int_names)
         params = _resolve_parameters(slave, config.parameters())
 
-        plant = plant_factory(config)
         categories = FMU_LOG_CATEGORIES[fmu_logging]
         slave.instantiate(logging_on=categories is not None)
         if categories is not None:

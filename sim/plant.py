@@ -1,12 +1,15 @@
-"""The X8 (+ optional rope-slung ball) as an exudyn multibody model, stepped by a co-simulation master.
+"""A multirotor from its airframe file (default the X8) + optional rope-slung ball as an exudyn multibody model,
+stepped by a co-simulation master.
 
 **Frames.** The model is built directly in NED with gravity (0, 0, +g), so no frame conversion happens at the
 interface: positions and velocities are NED, body rates and loads are FRD, quaternions are (w, x, y, z) body → NED.
 p and v are those of the tracking (Pixhawk) marker, not of the COM (reference §1).
 
-**Loads.** One rigid body (2.025 kg, full §2.1 inertia tensor). The 8 thrusts act along −z_body at the motors'
-physical (x, y) positions; for a rigid body that is exactly one body-fixed force −ΣT and one body-fixed torque
-Σ r_i × (0, 0, −T_i) + (0, 0, −s_i·0.0353 m·T_i) at the COM, so exudyn gets 2 load updates per step, not 17.
+**Loads.** One rigid body (the airframe file's mass and full inertia tensor; the X8: 2.025 kg, §2.1). The n thrusts
+act along −z_body at the motors' physical (x, y) positions, each times its `efficiency` (a failed motor delivers
+k_i·T_i; the controller is not told); for a rigid body that is exactly one body-fixed force −Σk_i·T_i and one
+body-fixed torque Σ r_i × (0, 0, −k_i·T_i) + (0, 0, −s_i·c·k_i·T_i) at the COM (c = reaction_torque_coefficient,
+0.0353 m on the X8), so exudyn gets 2 load updates per step, not 2n + 1.
 Inputs are zero-order-hold: the thrusts given to `step` are held over the whole communication step (and all its
 substeps). The quadratic drag −k_d‖v_b‖(v_bx, v_by, 0) is held the same way, from the start-of-step state the
 controller saw: at flight speeds (≤ 3 m/s, ≈ 0.4 N) it changes far less over 5 ms than the thrusts do, and an
@@ -66,6 +69,14 @@ _DEFAULT_VEHICLE = VehicleParams()
 _ZERO3 = (0.0, 0.0, 0.0)
 _ORIGIN = [0.0, 0.0, 0.0]
 _NodeOutput = Callable[[Any, Any], NDArray[np.float64]]
+
+
+def _dot(a: Sequence[float], b: Sequence[float]) -> float:
+    """Σ a_i b_i summed left to right, as `_dot8` does (the same rounding for any motor count)."""
+    s = a[0] * b[0]
+    for i in range(1, len(a)):
+        s += a[i] * b[i]
+    return s
 
 
 def _dot8(a: Sequence[float], b: Sequence[float]) -> float:
@@ -195,7 +206,7 @@ def _default_newton_tolerance(payload: PayloadParams | None) -> float:
 
 
 class X8Plant:
-    """X8 rigid body (+ ANCF rope and ball) advanced in fixed communication steps with held inputs.
+    """Multirotor rigid body (+ ANCF rope and ball) advanced in fixed communication steps with held inputs.
 
     `run` is the product driver (exudyn owns the loop, keeps its Jacobian); `step` is the per-step API for a master
     that owns the loop (module docstring). Same results either way.
@@ -274,7 +285,12 @@ class X8Plant:
         self._solver: exu.MainSolverImplicitSecondOrder | None = None
         self._ran = False
 
-        # Thrust vector T (8) → body wrench: F_z = -ΣT; M = Σ r_i × (0, 0, -T_i) + (0, 0, -s_i c T_i).
+        # Thrust vector T (n) → body wrench: F_z = -ΣT; M = Σ r_i × (0, 0, -T_i) + (0, 0, -s_i c T_i).
+        self.n_motors = vehicle.n_motors
+        self._dot = _dot8 if self.n_motors == 8 else _dot
+        # A healthy airframe skips the product (× 1.0 is exact anyway; the X8's results stay bit-identical).
+        eff = vehicle.efficiency
+        self._efficiency = None if all(e == 1.0 for e in eff) else list(eff)
         xy = np.array(vehicle.motor_positions)
         spin = np.array(vehicle.spin, dtype=float)
         moment_map = np.vstack([-xy[:, 1], xy[:, 0], -spin * vehicle.reaction_arm])
@@ -313,7 +329,7 @@ class X8Plant:
             eii.MarkerBodyRigid(bodyNumber=self._uav_body, localPosition=list(_ZERO3))
         )
         # Thrust and drag combine into one body-fixed force and one body-fixed torque at the COM: for a rigid body that
-        # is exactly the 8 forces at the motor positions, at 2 instead of 17 load updates per step.
+        # is exactly the n forces at the motor positions, at 2 instead of 2n + 1 load updates per step.
         self._load_force = mbs.AddLoad(
             eii.LoadForceVector(
                 markerNumber=m_com, loadVector=list(_ZERO3), bodyFixed=True
@@ -496,7 +512,7 @@ class X8Plant:
             self._mbs.SetLoadParameter(self._load_dist_ball, "loadVector", fb)
 
     def step(self, thrusts: Sequence[float]) -> PlantState:
-        """Hold the 8 motor thrusts (N, simulator numbering, along -z_body) for one step and advance by `step` s."""
+        """Hold the n motor thrusts (N, airframe file order, along -z_body) for one step and advance by `step` s."""
         if self._ran:
             raise RuntimeError(
                 "X8Plant.run() has consumed this plant; build a new one to step it"
@@ -649,12 +665,15 @@ class X8Plant:
             c = -self._kd * math.sqrt(bx * bx + by * by + bz * bz)
             fx, fy = c * bx, c * by
         mx, my, mz = self._moment_rows
+        if self._efficiency is not None:  # what the motors deliver: k_i T_i
+            thrusts = [k * t for k, t in zip(self._efficiency, thrusts, strict=True)]
+        dot = self._dot
         set_load = self._mbs.SetLoadParameter
         set_load(self._load_force, "loadVector", [fx, fy, -math.fsum(thrusts)])
         set_load(
             self._load_torque,
             "loadVector",
-            [_dot8(mx, thrusts), _dot8(my, thrusts), _dot8(mz, thrusts)],
+            [dot(mx, thrusts), dot(my, thrusts), dot(mz, thrusts)],
         )
 
     def _read_state(self, check: bool = True) -> PlantState:
@@ -744,14 +763,13 @@ class X8Plant:
 
     def _checked_thrusts(self, thrusts: Sequence[float]) -> list[float]:
         t_now = self.time
-        what = (
-            f"X8Plant at t = {t_now:.6g} s: thrusts must be 8 numbers (N, motors 1..8)"
-        )
+        n = self.n_motors
+        what = f"X8Plant at t = {t_now:.6g} s: thrusts must be {n} numbers (N, motors 1..{n})"
         try:
             t = [float(x) for x in thrusts]
         except (TypeError, ValueError):
             raise ValueError(f"{what}, got {thrusts!r}") from None
-        if len(t) != 8:
+        if len(t) != n:
             raise ValueError(f"{what}, got {len(t)} of them: {thrusts!r}")
         top = self.max_motor_thrust
         if all(0.0 <= x <= top for x in t):  # NaN fails both comparisons

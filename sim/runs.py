@@ -1,7 +1,8 @@
 """Run configurations of the paper's experiment (§V): which condition, which controller, how long, how fine.
 
-A :class:`RunConfig` is everything the co-simulation master needs to fly one run: the plant to build (nominal =
-X8 alone, offnominal = X8 plus the rope-slung ball the controller knows nothing about), the FMU parameters to set,
+A :class:`RunConfig` is everything the co-simulation master needs to fly one run: the plant to build (its airframe,
+default the X8; nominal = the vehicle alone, offnominal = plus the rope-slung ball the controller knows nothing
+about), the FMU parameters to set,
 the horizon and the communication step, and the divergence bounds that stop a run that has left physics.
 """
 
@@ -10,6 +11,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Literal, get_args
+
+from sim.airframe import DEFAULT_AIRFRAME, load_airframe
 
 Condition = Literal["nominal", "offnominal"]
 ControllerName = Literal["funnel", "classical", "baseline"]
@@ -78,6 +81,12 @@ class RunConfig:
     fmu_parameters: Mapping[str, float | int | str | bool] = field(default_factory=dict)
     payload_overrides: Mapping[str, float | int | bool] = field(default_factory=dict)
     """Fields of :class:`sim.vehicle.PayloadParams` to change (offnominal only), e.g. for a diverging test."""
+    airframe: str = DEFAULT_AIRFRAME
+    """The vehicle: a name in config/airframes/ or the path of an airframe file (sim.airframe); the plant is built
+    from it and its FMU is build/FunnelMRAC-<name>.fmu (the X8's: build/FunnelMRAC.fmu)."""
+    airframe_overrides: Mapping[str, float] = field(default_factory=dict)
+    """Plant-only changes to the airframe (``mass``, ``inertia_scale``, ``motors[0].efficiency``, …): the plant
+    flies them, the controller FMU keeps its nominal airframe and is not told."""
 
     def __post_init__(self) -> None:
         _check_choice("condition", self.condition, CONDITIONS)
@@ -97,6 +106,8 @@ class RunConfig:
             )
         if int(self.substeps) != self.substeps or self.substeps < 1:
             raise ValueError(f"substeps must be an integer >= 1, got {self.substeps!r}")
+        # refused here, before any FMU is loaded or plant built (AirframeError is a ValueError)
+        load_airframe(self.airframe, self.airframe_overrides)
 
     @property
     def run_id(self) -> str:
@@ -142,6 +153,8 @@ class RunConfig:
             "substeps": self.substeps,
             "payload": self.has_payload,
             "payload_overrides": dict(self.payload_overrides),
+            "airframe": self.airframe,
+            "airframe_overrides": dict(self.airframe_overrides),
             "divergence_bounds": {
                 "floor_z_ned": self.floor_z_ned,
                 "floor_applies_to": "ball centre"

@@ -1,56 +1,28 @@
-"""Physical parameters of the X8 and of the optional rope-slung ball (reference spec §2, §11, §14).
+"""Physical parameters of the vehicle (from its airframe file) and of the optional rope-slung ball (§2, §11, §14).
 
 The parameters are frozen dataclasses so that a plant, once built, cannot drift away from the numbers that were logged
 with it, and so that a bad number fails loudly at construction instead of as a solver divergence seconds later.
 All vectors are in the vehicle's FRD body axes (x forward, y right, z down) unless a name says NED.
+:class:`VehicleParams` defaults to the X8 of ``config/airframes/x8.json``; :meth:`VehicleParams.from_airframe`
+builds any other (sim.airframe reads and checks the file).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import ClassVar
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from sim.airframe import Airframe, load_airframe
+
 Vec3 = tuple[float, float, float]
 
-# §2.1: inertia about the COM in FRD (SolidWorks values rotated into FRD by the reference).
-_X8_INERTIA: tuple[Vec3, Vec3, Vec3] = (
-    (0.0227199, -6.557e-6, -1.003498e-3),
-    (-6.557e-6, 0.0220205, 5.658e-6),
-    (-1.003498e-3, 5.658e-6, 0.0161469),
-)
-
-# §2.2: physical motor positions (x fwd, y right) in simulator numbering 1..8; 5..8 sit coaxially below 1..4.
-# §14 #17: taken relative to the COM. The table is point-symmetric, so equal thrusts give no moment.
-_X8_MOTOR_XY: tuple[tuple[float, float], ...] = (
-    (-0.087606, -0.108592),
-    (+0.088127, -0.108345),
-    (+0.087606, +0.108592),
-    (-0.088127, +0.108345),
-    (-0.087606, -0.108592),
-    (+0.088127, -0.108345),
-    (+0.087606, +0.108592),
-    (-0.088127, +0.108345),
-)
-
-_X8_SPIN: tuple[int, ...] = (1, -1, 1, -1, -1, 1, -1, 1)
-
-# §2.1 table at t = 0 (level, yaw 0): composite COM at NED (0.0063, 0, 0.0573), tracking marker at
-# NED (0.0293, 0, -0.04925), rope attachment A at NED (0.0078, 0, 0.0437). Offsets are those differences.
-_COM0_NED: Vec3 = (0.0063, 0.0, 0.0573)
-_MARKER0_NED: Vec3 = (0.0293, 0.0, -0.04925)
-_ATTACH0_NED: Vec3 = (0.0078, 0.0, 0.0437)
-
-
-def _offset(a: Vec3, b: Vec3) -> Vec3:
-    return (round(a[0] - b[0], 10), round(a[1] - b[1], 10), round(a[2] - b[2], 10))
-
-
-_MARKER_OFFSET: Vec3 = _offset(_MARKER0_NED, _COM0_NED)
-_ATTACH_OFFSET: Vec3 = _offset(_ATTACH0_NED, _COM0_NED)
+_X8 = load_airframe("x8")
+"""The default vehicle, the paper's X8. Its offsets are the §2.1 table's differences at t = 0 (level, yaw 0):
+composite COM at NED (0.0063, 0, 0.0573), tracking marker at (0.0293, 0, -0.04925), rope attachment at
+(0.0078, 0, 0.0437); the motor table is point-symmetric (§14 #17), so equal thrusts give no moment."""
 
 
 def _fail(cls: str, name: str, rule: str, value: object) -> ValueError:
@@ -83,33 +55,63 @@ def _vector(cls: str, name: str, value: Sequence[float], n: int) -> tuple[float,
 
 @dataclass(frozen=True)
 class VehicleParams:
-    """Rigid-body X8 as flown by the plant (§14 #4: 2.025 kg with the §2.1 inertia).
+    """Rigid-body multirotor as flown by the plant (default: the X8, §14 #4: 2.025 kg with the §2.1 inertia).
 
     Motor thrusts act along -z_body at `motor_positions` (relative to the COM, FRD). The thrust-plane height is
     left out on purpose: a force along z_body applied anywhere on the body z line produces the same moment.
     """
 
-    mass: float = 2.025
+    mass: float = _X8.mass
     """kg; the controller's m̂ too, so a payload-free hover is trimmed exactly."""
-    inertia: tuple[Vec3, Vec3, Vec3] = _X8_INERTIA
-    """kg m², about the COM, FRD, full 3×3 (the 1e-3 product of inertia couples roll and yaw)."""
-    motor_positions: tuple[tuple[float, float], ...] = _X8_MOTOR_XY
-    """(x, y) in m from the COM, FRD, motors 1..8 in simulator numbering."""
-    spin: tuple[int, ...] = _X8_SPIN
+    inertia: tuple[Vec3, Vec3, Vec3] = _X8.inertia
+    """kg m², about the COM, FRD, full 3×3 (the X8's 1e-3 product of inertia couples roll and yaw)."""
+    motor_positions: tuple[tuple[float, float], ...] = tuple(
+        m.position for m in _X8.motors
+    )
+    """(x, y) in m from the COM, FRD, motors 1..n in the airframe file's order."""
+    spin: tuple[int, ...] = tuple(m.spin for m in _X8.motors)
     """+1 = CCW; sets the sign of each motor's reaction torque tau_z = -s * reaction_arm * T."""
-    reaction_arm: float = 0.03529
+    reaction_arm: float = _X8.reaction_torque_coefficient
     """m; K_tau / K_omega (§2.4). Deliberately not the mixer's 0.01 (§14 #16)."""
-    drag_coefficient: float = 0.05488
+    drag_coefficient: float = _X8.drag_coefficient
     """kg/m; k_d in F_b = -k_d |v_b| (v_bx, v_by, 0) at the COM (§2.5, intended axes per §14 #2)."""
     gravity: float = 9.80665
     """m/s², along +z NED."""
-    initial_marker_position: Vec3 = _MARKER0_NED
+    initial_marker_position: Vec3 = _X8.initial_marker_position
     """NED, m; where the tracking marker starts (level, yaw 0, at rest; §14 #18)."""
-    marker_offset: Vec3 = _MARKER_OFFSET
+    marker_offset: Vec3 = _X8.marker_offset
     """FRD, m, from the COM to the tracking (Pixhawk) marker whose p, v the controller sees."""
-    rope_attachment_offset: Vec3 = _ATTACH_OFFSET
-    """FRD, m, from the COM to the rope attachment A (15 mm below the frame COM, i.e. above the composite COM)."""
-    n_motors: ClassVar[int] = 8
+    rope_attachment_offset: Vec3 = _X8.rope_attachment_offset
+    """FRD, m, from the COM to the rope attachment A (X8: 15 mm below the frame COM, above the composite COM)."""
+    efficiency: tuple[float, ...] = field(
+        default=tuple(m.efficiency for m in _X8.motors)
+    )
+    """Per motor, delivered / commanded thrust (1 = healthy, 0 = failed); the controller is not told."""
+    airframe: str = _X8.name
+    """The airframe file's name, for the run's JSON."""
+
+    @classmethod
+    def from_airframe(cls, af: Airframe, **changes: object) -> VehicleParams:
+        """The plant's parameters of an airframe (``changes``: other fields, e.g. a moved start position)."""
+        values: dict[str, object] = {
+            "mass": af.mass,
+            "inertia": af.inertia,
+            "motor_positions": tuple(m.position for m in af.motors),
+            "spin": tuple(m.spin for m in af.motors),
+            "reaction_arm": af.reaction_torque_coefficient,
+            "drag_coefficient": af.drag_coefficient,
+            "initial_marker_position": af.initial_marker_position,
+            "marker_offset": af.marker_offset,
+            "rope_attachment_offset": af.rope_attachment_offset,
+            "efficiency": tuple(m.efficiency for m in af.motors),
+            "airframe": af.name,
+        }
+        values.update(changes)
+        return cls(**values)  # type: ignore[arg-type]
+
+    @property
+    def n_motors(self) -> int:
+        return len(self.motor_positions)
 
     def __post_init__(self) -> None:
         cls = "VehicleParams"
@@ -141,11 +143,11 @@ class VehicleParams:
         object.__setattr__(
             self, "inertia", tuple(tuple(float(x) for x in row) for row in j)
         )
-        if len(self.motor_positions) != self.n_motors:
+        if len(self.motor_positions) < 4:
             raise _fail(
                 cls,
                 "motor_positions",
-                f"must hold {self.n_motors} (x, y) pairs",
+                "must hold at least 4 (x, y) pairs",
                 self.motor_positions,
             )
         object.__setattr__(
@@ -162,6 +164,16 @@ class VehicleParams:
                 cls, "spin", f"must be {self.n_motors} values, each +1 or -1", self.spin
             )
         object.__setattr__(self, "spin", tuple(int(s) for s in spin))
+        eff = tuple(self.efficiency)
+        if len(eff) != self.n_motors:
+            raise _fail(
+                cls, "efficiency", f"must be {self.n_motors} values", self.efficiency
+            )
+        object.__setattr__(
+            self,
+            "efficiency",
+            tuple(_non_negative(cls, f"efficiency[{i}]", e) for i, e in enumerate(eff)),
+        )
         object.__setattr__(
             self, "reaction_arm", _non_negative(cls, "reaction_arm", self.reaction_arm)
         )
