@@ -267,7 +267,10 @@ class RequestedThrustInBand(Claim):
 
 
 def claim_requested_thrust_in_band(
-    runs: Runs, run_ids: list[str], thrust_cut: float = THRUST_TRANSIENT_CUT
+    runs: Runs,
+    run_ids: list[str],
+    thrust_cut: float = THRUST_TRANSIENT_CUT,
+    band: tuple[float, float] = (THRUST_MIN, THRUST_MAX),
 ) -> RequestedThrustInBand | NotDecided:
     """C4: every motor's *requested* (pre-saturation) thrust stays within [THRUST_MIN, THRUST_MAX] N.
 
@@ -292,8 +295,8 @@ def claim_requested_thrust_in_band(
     return RequestedThrustInBand(
         holds=whole_ok,
         holds_after_transient=after_ok,
-        statement=f"requested thrust of every motor within [{THRUST_MIN}, {THRUST_MAX}] N",
-        band=[THRUST_MIN, THRUST_MAX],
+        statement=f"requested thrust of every motor within [{band[0]}, {band[1]}] N",
+        band=[band[0], band[1]],
         transient_cut=float(thrust_cut),
         runs=per_run,
     )
@@ -370,12 +373,14 @@ def evaluate_claims(
     *,
     t_cut: float = L2_TRANSIENT_CUT,
     thrust_cut: float = THRUST_TRANSIENT_CUT,
+    band: tuple[float, float] = (THRUST_MIN, THRUST_MAX),
 ) -> dict[str, Claim]:
-    """C1–C5 over the paper runs (``"<condition>/<controller>"`` keys); baseline runs are ignored."""
+    """C1–C5 over the paper runs (``"<condition>/<controller>"`` keys); baseline runs are ignored. ``band``: the
+    flown airframe's thrust limits (the runs' metrics were computed against it)."""
     return {
         "C1": claim_funnel_beats_classical(runs, "nominal"),
         "C2": claim_funnel_beats_classical(runs, "offnominal"),
         "C3": claim_offnominal_funnel_beats_nominal_classical(runs, t_cut),
-        "C4": claim_requested_thrust_in_band(runs, PAPER_RUN_IDS, thrust_cut),
+        "C4": claim_requested_thrust_in_band(runs, PAPER_RUN_IDS, thrust_cut, band),
         "C5": claim_funnel_constraint(runs, ["nominal/funnel", "offnominal/funnel"]),
     }

@@ -16,7 +16,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from sim import metrics
-from sim.results import FloatArray, RunData
+from sim.results import FloatArray, RunData, runs_airframe, thrust_band
 from sim.runs import CONDITIONS
 
 
@@ -166,13 +166,23 @@ def fig4_errors(runs: Mapping[str, RunData], path: Path) -> Path:
     )
 
 
-def fig5_thrust(runs: Mapping[str, RunData], condition: str, path: Path) -> Path:
+def fig5_thrust(
+    runs: Mapping[str, RunData],
+    condition: str,
+    path: Path,
+    band: tuple[float, float] = (metrics.THRUST_MIN, metrics.THRUST_MAX),
+) -> Path:
     """Fig. 5: total thrust u1, then each motor's applied (solid) and requested (dotted) thrust with the band."""
     cruns = [
         r for r in _runs_of(runs, condition) if r.controller in ("funnel", "classical")
     ]
-    fig = plt.figure(figsize=(12, 13))
-    grid = fig.add_gridspec(5, 2, height_ratios=[1.3, 1, 1, 1, 1])
+    n_motors = max(
+        [metrics.motor_count(r.columns) for r in _runs_of(runs, condition)] or [8]
+    )
+    rows = (n_motors + 1) // 2
+    fig = plt.figure(figsize=(12, 2.6 * (rows + 1)))
+    grid = fig.add_gridspec(rows + 1, 2, height_ratios=[1.3] + [1] * rows)
+    band_lo, band_hi = band
     ax = fig.add_subplot(grid[0, :])
     for r in _runs_of(runs, condition):
         if r.has("u.thrust"):
@@ -185,12 +195,10 @@ def fig5_thrust(runs: Mapping[str, RunData], condition: str, path: Path) -> Path
         ax.legend(fontsize=7)
     else:
         _empty(ax, "not run")
-    for m in range(metrics.N_MOTORS):
+    for m in range(n_motors):
         axm = fig.add_subplot(grid[1 + m // 2, m % 2], sharex=ax)
-        axm.axhspan(
-            metrics.THRUST_MIN, metrics.THRUST_MAX, color="tab:green", alpha=0.08
-        )
-        for lim in (metrics.THRUST_MIN, metrics.THRUST_MAX):
+        axm.axhspan(band_lo, band_hi, color="tab:green", alpha=0.08)
+        for lim in (band_lo, band_hi):
             axm.axhline(lim, color="tab:green", lw=0.8, ls="--")
         for r in cruns:
             applied, requested = f"motor.thrust[{m + 1}]", f"motor.requested[{m + 1}]"
@@ -202,7 +210,7 @@ def fig5_thrust(runs: Mapping[str, RunData], condition: str, path: Path) -> Path
         axm.set_ylabel(f"T{m + 1} [N]")
         axm.grid(alpha=0.3)
         lo = min(
-            [metrics.THRUST_MIN - 0.5]
+            [band_lo - 0.5]
             + [
                 float(np.nanmin(r.col(f"motor.requested[{m + 1}]")))
                 for r in cruns
@@ -210,7 +218,7 @@ def fig5_thrust(runs: Mapping[str, RunData], condition: str, path: Path) -> Path
             ]
         )
         hi = max(
-            [metrics.THRUST_MAX + 0.5]
+            [band_hi + 0.5]
             + [
                 float(np.nanmax(r.col(f"motor.requested[{m + 1}]")))
                 for r in cruns
@@ -218,11 +226,11 @@ def fig5_thrust(runs: Mapping[str, RunData], condition: str, path: Path) -> Path
             ]
         )
         axm.set_ylim(max(lo, -15.0), min(hi, 25.0))
-        if m >= 6:
+        if m >= n_motors - 2:
             axm.set_xlabel("t [s]")
     fig.suptitle(
         f"Fig. 5 — thrust, {CONDITION_TITLE[condition]}: solid = applied (after saturation), dotted = requested "
-        f"(mixer output), band [{metrics.THRUST_MIN}, {metrics.THRUST_MAX}] N"
+        f"(mixer output), band [{band_lo}, {band_hi}] N"
     )
     return _save(fig, path)
 
@@ -305,11 +313,12 @@ def fig7_funnel(runs: Mapping[str, RunData], path: Path) -> Path:
 
 
 def make_figures(runs: Mapping[str, RunData], fig_dir: Path) -> list[Path]:
+    band = thrust_band(runs_airframe(dict(runs)))
     return [
         fig3_paths(runs, fig_dir / "fig3_path.png"),
         fig4_errors(runs, fig_dir / "fig4_error.png"),
-        fig5_thrust(runs, "nominal", fig_dir / "fig5_thrust_nominal.png"),
-        fig5_thrust(runs, "offnominal", fig_dir / "fig5_thrust_offnominal.png"),
+        fig5_thrust(runs, "nominal", fig_dir / "fig5_thrust_nominal.png", band),
+        fig5_thrust(runs, "offnominal", fig_dir / "fig5_thrust_offnominal.png", band),
         fig6_l2(runs, fig_dir / "fig6_l2.png"),
         fig7_funnel(runs, fig_dir / "fig7_funnel.png"),
     ]

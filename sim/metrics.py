@@ -45,9 +45,17 @@ USER_ERROR = "error.user_norm"
 TIME = "time"
 
 
-def thrust_columns(kind: str) -> list[str]:
-    """``motor.<kind>[1..8]`` column names (kind: thrust, requested, command)."""
-    return [f"motor.{kind}[{i}]" for i in range(1, N_MOTORS + 1)]
+def thrust_columns(kind: str, n_motors: int = N_MOTORS) -> list[str]:
+    """``motor.<kind>[1..n]`` column names (kind: thrust, requested, command); n = 8 for the X8."""
+    return [f"motor.{kind}[{i}]" for i in range(1, n_motors + 1)]
+
+
+def motor_count(log: Mapping[str, object]) -> int:
+    """How many ``motor.thrust[i]`` columns (i = 1, 2, … without a gap) a run logged: its airframe's motors."""
+    n = 0
+    while f"motor.thrust[{n + 1}]" in log:
+        n += 1
+    return n
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -141,7 +149,7 @@ def thrust_band_stats(
     lo: float = THRUST_MIN,
     hi: float = THRUST_MAX,
 ) -> BandStats:
-    """Requested (pre-saturation) thrusts, shape (n, 8), against the band over t ≥ ``t_from``."""
+    """Requested (pre-saturation) thrusts, shape (samples, motors), against the band over t ≥ ``t_from``."""
     t_ = np.asarray(t, dtype=float)
     r = np.atleast_2d(np.asarray(requested, dtype=float))
     keep = t_ >= t_from - 1e-12
@@ -227,10 +235,12 @@ def run_metrics(
     wall_time: float | None = None,
     t_cut: float = L2_TRANSIENT_CUT,
     thrust_cut: float = THRUST_TRANSIENT_CUT,
+    band: tuple[float, float] = (THRUST_MIN, THRUST_MAX),
 ) -> RunMetrics:
     """Metrics of one run from its logged columns (``time``, ``error.norm``, ``error.user_norm``,
     ``motor.thrust[i]``, ``motor.requested[i]``, optionally ``funnel.H``, ``funnel.weighted_error``,
-    ``funnel.diameter``). Rows with a NaN time or error (a diverged last row) are dropped."""
+    ``funnel.diameter``). Rows with a NaN time or error (a diverged last row) are dropped. ``band``: the airframe's
+    per-motor thrust limits (N); the motor count is that of the logged columns."""
     t = np.asarray(log[TIME], dtype=float)
     e = np.asarray(log[ERROR], dtype=float)
     valid = np.isfinite(t) & np.isfinite(e)
@@ -241,10 +251,12 @@ def run_metrics(
         return values
 
     user = column(USER_ERROR) if USER_ERROR in log else np.full_like(t, math.nan)
-    thrust = np.column_stack([column(c) for c in thrust_columns("thrust")])
-    requested = np.column_stack([column(c) for c in thrust_columns("requested")])
+    n = motor_count(log) or N_MOTORS
+    thrust = np.column_stack([column(c) for c in thrust_columns("thrust", n)])
+    requested = np.column_stack([column(c) for c in thrust_columns("requested", n)])
+    lo, hi = band
 
-    whole = thrust_band_stats(t, requested, 0.0)
+    whole = thrust_band_stats(t, requested, 0.0, lo, hi)
     total = column("u.thrust") if "u.thrust" in log else None
     thrust_stats = ThrustStats(
         applied_min=_min(thrust),
@@ -253,7 +265,7 @@ def run_metrics(
         requested_max=_max(requested),
         saturated_fraction=whole.saturated_fraction,
         whole_run=whole,
-        after_transient=thrust_band_stats(t, requested, thrust_cut),
+        after_transient=thrust_band_stats(t, requested, thrust_cut, lo, hi),
         total_min=_min(total) if total is not None else None,
         total_max=_max(total) if total is not None else None,
     )

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from sim.airframe import DEFAULT_AIRFRAME, Airframe, AirframeError, load_airframe
 from sim.metrics import ERROR
 from sim.run_record import Divergence, RunRecord
 from sim.runs import ALL_RUNS, Condition, ControllerName
@@ -49,6 +50,11 @@ class RunData:
     def failure_is_software(self) -> bool:
         d = self.record.divergence
         return d is not None and d.is_software
+
+    @property
+    def airframe(self) -> str:
+        """The airframe the run flew (name or file, as given); runs written before airframes existed: the X8."""
+        return str(self.record.config.get("airframe") or DEFAULT_AIRFRAME)
 
     def col(self, name: str) -> FloatArray:
         return self.columns[name]
@@ -114,3 +120,30 @@ def load_runs(out_dir: Path) -> dict[str, RunData]:
         if run is not None:
             runs[run.run_id] = run
     return runs
+
+
+def runs_airframe(runs: dict[str, RunData]) -> Airframe:
+    """The one airframe every run flew (nominal, without the runs' plant-only overrides), for the report's
+    thrust band and title; runs of different airframes in one directory are refused."""
+    names = sorted({r.airframe for r in runs.values()}) or [DEFAULT_AIRFRAME]
+    if len(names) > 1:
+        raise ReportError(
+            f"runs of different airframes ({', '.join(names)}) in one results directory; "
+            "write each airframe's runs to its own --out"
+        )
+    try:
+        return load_airframe(names[0])
+    except AirframeError as exc:
+        raise ReportError(f"cannot read the runs' airframe: {exc}") from exc
+
+
+def thrust_band(af: Airframe) -> tuple[float, float]:
+    """(thrust_min, thrust_max) in N shared by every motor of ``af`` (the band the claims and figures use)."""
+    bands = {(m.thrust_min, m.thrust_max) for m in af.motors}
+    if len(bands) > 1:
+        raise ReportError(
+            f"{af.path}: the motors have different thrust limits {sorted(bands)}; the report compares every "
+            "motor with one band"
+        )
+    (band,) = bands
+    return band

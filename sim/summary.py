@@ -15,9 +15,10 @@ from pathlib import Path
 from typing import ClassVar
 
 from sim import metrics
+from sim.airframe import DEFAULT_AIRFRAME, Airframe
 from sim.claims import Claim, RunSummary, evaluate_claims
 from sim.records import JsonRecord, finite_or_none, fmt
-from sim.results import RunData
+from sim.results import RunData, runs_airframe, thrust_band
 from sim.run_record import Divergence
 from sim.runs import ALL_RUNS
 
@@ -79,9 +80,11 @@ class RunEntry(JsonRecord):
         return "| " + " | ".join(cells) + " |"
 
 
-def run_summary(run: RunData) -> tuple[RunEntry, RunSummary]:
-    """The run's entry of ``summary.json`` and what the claims need of it."""
-    m = metrics.run_metrics(run.columns, wall_time=run.record.wall_total())
+def run_summary(
+    run: RunData, band: tuple[float, float] = (metrics.THRUST_MIN, metrics.THRUST_MAX)
+) -> tuple[RunEntry, RunSummary]:
+    """The run's entry of ``summary.json`` and what the claims need of it (``band``: the airframe's, N)."""
+    m = metrics.run_metrics(run.columns, wall_time=run.record.wall_total(), band=band)
     entry = RunEntry(
         diverged=run.diverged,
         divergence=run.divergence,
@@ -201,18 +204,24 @@ class Summary(JsonRecord):
     runs: dict[str, RunEntry]
     claims: dict[str, Claim]
     figures: list[str] = field(default_factory=list)
+    airframe: Mapping[str, object] = field(default_factory=dict)
+    """The vehicle flown: name, file, motor count (the claims are the paper's, about the X8)."""
 
     def markdown(self) -> str:
+        name = str(self.airframe.get("name", DEFAULT_AIRFRAME))
+        band = self.conventions["thrust_band_N"]
+        lo, hi = band if isinstance(band, list | tuple) else ("?", "?")
         lines = [
-            "# Funnel MRAC on the X8: summary",
+            f"# Funnel MRAC on the {_vehicle_title(name)}: summary",
             "",
             (
                 f"Created {self.created}. ‖e‖ = ‖x − x_ref‖ (the claims' error); ‖e_user‖ = "
                 "‖[p; v] − [p_user; v_user]‖ (beside). L2 = √∫‖e‖²dt. Thrusts in N; *requested* is the mixer "
-                f"output before saturation, band [{metrics.THRUST_MIN}, {metrics.THRUST_MAX}] N; 'sat.' = "
+                f"output before saturation, band [{lo}, {hi}] N; 'sat.' = "
                 "fraction of steps with any motor's request outside the band."
             ),
             "",
+            *_other_vehicle_note(self.airframe),
             (
                 "| run | status | RMS ‖e‖ | max ‖e‖ | L2 ‖e‖ | RMS ‖e_user‖ | L2 ‖e_user‖ | applied min–max "
                 "| requested min–max | sat. whole / after cut | min H | wall s | RTF |"
@@ -266,16 +275,44 @@ class Summary(JsonRecord):
         return js, md
 
 
+def _vehicle_title(name: str) -> str:
+    return "X8" if name == DEFAULT_AIRFRAME else f"{name} airframe"
+
+
+def _other_vehicle_note(airframe: Mapping[str, object]) -> list[str]:
+    """For a vehicle other than the X8: which claims are checked, and that they are checked on another vehicle."""
+    name = str(airframe.get("name", DEFAULT_AIRFRAME))
+    if name == DEFAULT_AIRFRAME:
+        return []
+    return [
+        (
+            f"**Another vehicle.** The paper's claims C1–C5 are about the X8. Here all five are checked on the "
+            f"{name} airframe ({airframe.get('file')}, {airframe.get('motors')} motors) with the X8's criteria "
+            "unchanged (same run pairs, cut times and thresholds) and this airframe's thrust band and gains: "
+            "what holds or fails here says how the law carries over to this vehicle, not whether the paper's X8 "
+            "results reproduce (that is `python -m sim all` on the X8)."
+        ),
+        "",
+    ]
+
+
+def _airframe_record(af: Airframe) -> dict[str, object]:
+    return {"name": af.name, "file": af.path, "motors": af.n_motors}
+
+
 def summarize(runs: Mapping[str, RunData]) -> Summary:
+    af = runs_airframe(dict(runs))
+    band = thrust_band(af)
     entries: dict[str, RunEntry] = {}
     claim_inputs: dict[str, RunSummary] = {}
     for rid, run in runs.items():
-        entries[rid], claim_inputs[rid] = run_summary(run)
+        entries[rid], claim_inputs[rid] = run_summary(run, band)
     return Summary(
         created=time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        conventions=CONVENTIONS,
+        conventions={**CONVENTIONS, "thrust_band_N": [band[0], band[1]]},
         missing_runs=[f"{c}/{k}" for c, k in ALL_RUNS if f"{c}/{k}" not in runs],
         shared_gains=shared_gains_check(runs),
         runs=entries,
-        claims=evaluate_claims(claim_inputs),
+        claims=evaluate_claims(claim_inputs, band=band),
+        airframe=_airframe_record(af),
     )
