@@ -113,6 +113,28 @@ class FmuAirframeMismatch(ValueError):
     """The controller FMU was built for another motor count than the run's airframe."""
 
 
+def fmu_motor_count(fmu_path: Path | str) -> int:
+    """How many ``motor.thrust[i]`` outputs the FMU's modelDescription declares (its airframe's motors)."""
+    from fmpy import read_model_description
+
+    md = read_model_description(str(fmu_path), validate=False)
+    return sum(
+        1
+        for v in md.modelVariables
+        if v.causality == "output" and v.name.startswith("motor.thrust[")
+    )
+
+
+def check_fmu_airframe(fmu_path: Path | str, airframe: str) -> None:
+    """Refuse, before anything runs, an FMU built for another motor count than ``airframe``'s."""
+    n, declared = load_airframe(airframe).n_motors, fmu_motor_count(fmu_path)
+    if n != declared:
+        raise FmuAirframeMismatch(
+            f"{fmu_path} has {declared} motor.thrust outputs but airframe {airframe!r} has {n} motors: "
+            f"fly it with its own FMU (`{make_fmu_command(airframe)}`, then --fmu {default_fmu(airframe)})"
+        )
+
+
 class SimulationDiverged(RuntimeError):
     """A run stopped early; the partial CSV is at ``csv_path``."""
 

@@ -511,6 +511,21 @@ class X8Plant:
         else:
             self._mbs.SetLoadParameter(self._load_dist_ball, "loadVector", fb)
 
+    @property
+    def efficiency(self) -> tuple[float, ...]:
+        """Each motor's delivered / commanded thrust now (the airframe's, or as `set_efficiency` changed it)."""
+        e = self._efficiency
+        return (1.0,) * self.n_motors if e is None else tuple(e)
+
+    def set_efficiency(self, efficiency: Sequence[float]) -> None:
+        """Change each motor's delivered / commanded thrust from the next step on (a motor failing in flight)."""
+        eff = [float(e) for e in efficiency]
+        if len(eff) != self.n_motors or not all(0.0 <= e <= 1.0 for e in eff):
+            raise ValueError(
+                f"efficiency must be {self.n_motors} numbers in [0, 1], got {efficiency!r}"
+            )
+        self._efficiency = None if all(e == 1.0 for e in eff) else eff
+
     def step(self, thrusts: Sequence[float]) -> PlantState:
         """Hold the n motor thrusts (N, airframe file order, along -z_body) for one step and advance by `step` s."""
         if self._ran:

@@ -47,8 +47,9 @@ def _cluster_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--fmu",
         type=Path,
-        default=Path("build/FunnelMRAC.fmu"),
-        help="controller FMU (make fmu)",
+        default=None,
+        help="controller FMU (default: the campaign airframe's, build/FunnelMRAC.fmu for the X8 (`make fmu`), "
+        "build/FunnelMRAC-<name>.fmu otherwise (`make fmu AIRFRAME=<name>`))",
     )
 
 
@@ -109,14 +110,18 @@ def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
 
 def _sweep_main(args: argparse.Namespace) -> int:
     from sim.campaign.execute import Interrupted
-    from sim.campaign.spec import SpecError
+    from sim.campaign.spec import SpecError, campaign_airframe
     from sim.campaign.sweep import prepare, sweep
+    from sim.master import check_fmu_airframe, default_fmu, make_fmu_command
 
     try:
         opts = _options(args)
+        airframe = campaign_airframe(args.spec)
+        args.fmu = args.fmu or default_fmu(airframe)
         if not args.fmu.is_file():
-            log.error("%s not found: run `make fmu`", args.fmu)
+            log.error("%s not found: run `%s`", args.fmu, make_fmu_command(airframe))
             return EXIT_SOFTWARE
+        check_fmu_airframe(args.fmu, airframe)
         campaign, store, fmu_bytes = prepare(
             args.spec, args.fmu, args.out, args.keep_series
         )
@@ -147,6 +152,7 @@ def _tune_main(args: argparse.Namespace) -> int:
 
     try:
         opts = _options(args)
+        args.fmu = args.fmu or Path("build/FunnelMRAC.fmu")
         if not args.fmu.is_file():
             log.error("%s not found: run `make fmu`", args.fmu)
             return EXIT_SOFTWARE

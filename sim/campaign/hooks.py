@@ -3,9 +3,12 @@
 * Sensor (``measure``): the FMU sees the plant state of ``delay_steps`` steps ago (the initial state until then)
   plus seeded white noise: N(0, σ²) on each position, velocity and rate component, and a random rotation
   exp(δ), δ ~ N(0, σ² I₃) in body axes, composed onto the attitude quaternion.
-* Actuator (``actuate``): from ``motor_fault_time`` on, motor i delivers k × its commanded thrust. Scaling the
-  command before the plant is physically what a weaker motor/propeller does (same command, less thrust); the
-  controller is not told, and the log keeps what it commanded.
+* Actuator (``actuate``): from ``motor_fault_time`` on, motor i delivers k × its commanded thrust: the plant's
+  efficiency of that motor (the airframe file's ``motors[i].efficiency``) is set to k, from the start through the
+  airframe override, later by ``X8Plant.set_efficiency``. That is physically what a weaker motor/propeller does
+  (same command, less thrust); the controller is not told, and the log keeps what it commanded.
+* Airframe: the scenario's airframe with its plant-only overrides (mass and inertia scale), as
+  :func:`sim.master.plant_vehicle` builds it; the controller FMU keeps its nominal airframe.
 * Plant: payload, rope and floor from the scenario, the initial position offset moves the whole vehicle (and the
   hanging rope and ball with it), the wind enters the drag law (:mod:`.wind`). The initial *velocity* offset is an
   impulse over the first communication step on the vehicle and on the ball (the rope's mass split between them):
@@ -25,9 +28,10 @@ from numpy.typing import NDArray
 
 from sim.campaign.scenario import Scenario
 from sim.campaign.wind import air_velocity_function
+from sim.master import plant_vehicle
 from sim.plant import X8Plant
 from sim.runs import RunConfig
-from sim.vehicle import PayloadParams, VehicleParams
+from sim.vehicle import PayloadParams
 
 IMPULSE_GAIN = 1.5
 """Velocity change per F h / m of a force held over one step, measured on this plant (module docstring)."""
@@ -94,6 +98,7 @@ class ScenarioModels:
         self.sensor = Sensor(sc)
         self.plant: X8Plant | None = None
         self._impulse: tuple[list[float], list[float]] | None = None
+        self._faulted = False
 
     @property
     def measure(self) -> Sensor | None:
@@ -101,7 +106,7 @@ class ScenarioModels:
 
     def build_plant(self, config: RunConfig) -> X8Plant:
         sc = self.sc
-        base = VehicleParams()
+        base = plant_vehicle(config)
         start = (
             *np.asarray(base.initial_marker_position),
             sc.offset_n,
@@ -150,7 +155,15 @@ class ScenarioModels:
             else:
                 self.plant.set_disturbance()
                 self._impulse = None
-        if sc.motor_fault_index and t >= sc.motor_fault_time - 1e-12:
-            thrusts = thrusts.copy()
-            thrusts[sc.motor_fault_index - 1] *= sc.motor_fault_efficiency
+        if (
+            sc.motor_fault_index
+            and sc.motor_fault_time > 0.0  # from t = 0: already in the airframe
+            and self.plant is not None
+            and t >= sc.motor_fault_time - 1e-12
+            and not self._faulted
+        ):
+            eff = list(self.plant.efficiency)
+            eff[sc.motor_fault_index - 1] = sc.motor_fault_efficiency
+            self.plant.set_efficiency(eff)
+            self._faulted = True
         return thrusts

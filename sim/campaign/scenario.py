@@ -14,6 +14,7 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
+from sim.airframe import DEFAULT_AIRFRAME, INERTIA_SCALE, AirframeError, load_airframe
 from sim.runs import DEFAULT_FLOOR_Z_NED, RunConfig
 from sim.vehicle import PayloadParams
 
@@ -47,8 +48,10 @@ FIELDS: dict[str, FieldSpec] = {
     "wind_d": FieldSpec(float, -5.0, 5.0, "m/s", "mean wind, NED down"),
     "gust_intensity": FieldSpec(float, 0.0, 5.0, "m/s", "Dryden σ_u = σ_v (horizontal gust RMS); 0 = no gusts"),
     "gust_altitude": FieldSpec(float, 1.0, 300.0, "m", "altitude of the Dryden low-altitude scale lengths"),
-    "motor_fault_index": FieldSpec(int, 0, 8, "", "faulty motor 1..8 (simulator numbering); 0 = none"),
-    "motor_fault_efficiency": FieldSpec(float, 0.0, 1.0, "", "thrust delivered / commanded by the faulty motor"),
+    "motor_fault_index": FieldSpec(int, 0, 16, "", "faulty motor 1..n (airframe file order); 0 = none"),
+    "motor_fault_efficiency": FieldSpec(float, 0.0, 1.0, "", "the faulty motor's efficiency (delivered / commanded)"),
+    "mass_scale": FieldSpec(float, 0.2, 5.0, "", "plant mass = this × the airframe file's (controller not told)"),
+    "inertia_scale": FieldSpec(float, 0.2, 5.0, "", "plant inertia tensor = this × the file's (not told either)"),
     "motor_fault_time": FieldSpec(float, 0.0, 60.0, "s", "time the fault starts"),
     "offset_n": FieldSpec(float, -2.0, 2.0, "m", "initial position offset, NED north"),
     "offset_e": FieldSpec(float, -2.0, 2.0, "m", "initial position offset, NED east"),
@@ -65,10 +68,16 @@ FIELDS: dict[str, FieldSpec] = {
 }  # fmt: skip
 
 
+AIRFRAME = "airframe"
+"""The one text field: which airframe the campaign flies (its top-level ``airframe = "quad"``)."""
+
+
 @dataclass(frozen=True)
 class Scenario:
     """Defaults: the paper's off-nominal plant (reference ball and rope), still air, no fault, no noise, 2 s."""
 
+    airframe: str = DEFAULT_AIRFRAME
+    """A name in config/airframes/ (or a file); the FMU flying it must be built for it (same motor count)."""
     duration: float = 2.0
     step: float = 0.005
     ball_mass: float = PayloadParams().ball_mass
@@ -94,11 +103,19 @@ class Scenario:
     noise_attitude: float = 0.0
     noise_rate: float = 0.0
     delay_steps: int = 0
+    mass_scale: float = 1.0
+    inertia_scale: float = 1.0
     seed: int = 0
 
     def __post_init__(self) -> None:
         for f in fields(self):
             _check(f.name, getattr(self, f.name), "scenario")
+        n = load_airframe(self.airframe).n_motors
+        if self.motor_fault_index > n:
+            raise ScenarioError(
+                f"motor_fault_index = {self.motor_fault_index} but airframe {self.airframe!r} has {n} motors: "
+                f"allowed 0..{n}"
+            )
         if self.duration < self.step:
             raise ScenarioError(
                 f"duration = {self.duration!r} s is shorter than step = {self.step!r} s: allowed duration ≥ step"
@@ -125,6 +142,8 @@ class Scenario:
             }
             floor += self.rope_length - REFERENCE_ROPE_LENGTH
         return RunConfig(
+            airframe=self.airframe,
+            airframe_overrides=self.airframe_overrides(),
             condition="offnominal" if self.has_payload else "nominal",
             controller=controller,  # type: ignore[arg-type]
             duration=self.duration,
@@ -136,11 +155,48 @@ class Scenario:
             payload_overrides=overrides,
         )
 
+    def airframe_overrides(self) -> dict[str, float]:
+        """The plant-only changes to the airframe file (sim.airframe.load_airframe): mass and inertia scale, and a
+        motor failed from t = 0 (a later fault is switched on in flight by the hooks)."""
+        out: dict[str, float] = {}
+        if self.mass_scale != 1.0:
+            out["mass"] = load_airframe(self.airframe).mass * self.mass_scale
+        if self.inertia_scale != 1.0:
+            out[INERTIA_SCALE] = self.inertia_scale
+        if self.motor_fault_index and self.motor_fault_time == 0.0:
+            out[f"motors[{self.motor_fault_index - 1}].efficiency"] = (
+                self.motor_fault_efficiency
+            )
+        return out
+
     def as_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        """The fields by name; the airframe fields only when not at their defaults, so that the run ids and derived
+        seeds of campaigns written before airframes existed stay what they were."""
+        return {
+            k: v
+            for k, v in asdict(self).items()
+            if k not in _LATER_DEFAULTS or v != _LATER_DEFAULTS[k]
+        }
+
+
+_LATER_DEFAULTS: dict[str, object] = {
+    AIRFRAME: DEFAULT_AIRFRAME,
+    "mass_scale": 1.0,
+    "inertia_scale": 1.0,
+}
 
 
 def _check(name: str, value: object, where: str) -> Any:
+    if name == AIRFRAME:
+        if not isinstance(value, str):
+            raise ScenarioError(
+                f"{where}: airframe = {value!r} must be an airframe name or file"
+            )
+        try:
+            load_airframe(value)
+        except AirframeError as exc:
+            raise ScenarioError(f"{where}: {exc}") from None
+        return value
     spec = FIELDS.get(name)
     if spec is None:
         raise ScenarioError(
@@ -172,7 +228,7 @@ def scenario_from_mapping(
     for name, value in values.items():
         _check(name, value, where)
     clean: dict[str, Any] = {
-        k: (float(v) if FIELDS[k].kind is float else int(v))  # type: ignore[arg-type, call-overload]
+        k: v if k == AIRFRAME else (float(v) if FIELDS[k].kind is float else int(v))  # type: ignore[arg-type, call-overload]
         for k, v in values.items()
     }
     try:

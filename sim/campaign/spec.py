@@ -2,6 +2,7 @@
 
 ```toml
 controllers = ["funnel", "classical"]     # any of funnel, classical, baseline
+airframe = "x8"                           # optional: config/airframes/<name>.json (its FMU: --fmu)
 replicates = 1                            # noise/gust seeds per design point
 [gains]                                   # optional, per controller; default: the FMU's built-in gains
 funnel = "config/gains/funnel.json"
@@ -29,6 +30,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from sim.airframe import DEFAULT_AIRFRAME, AirframeError, load_airframe
 from sim.campaign.scenario import (
     FIELDS,
     ScenarioError,
@@ -47,6 +49,7 @@ TOP_KEYS = {
     "base",
     "design",
     "description",
+    "airframe",
 }
 DESIGN_KEYS = {"kind", "fields", "samples", "seed"}
 
@@ -147,6 +150,26 @@ def check_base(where: str, base: Any) -> dict[str, Any]:
     except ScenarioError as exc:
         raise SpecError(str(exc)) from None
     return dict(base)
+
+
+def check_airframe(where: str, value: Any) -> str:
+    """The campaign's airframe (a name in config/airframes/ or a file), refused with the known names."""
+    if not isinstance(value, str):
+        raise SpecError(
+            f"{where}.airframe must be an airframe name or file, got {value!r}"
+        )
+    try:
+        load_airframe(value)
+    except AirframeError as exc:
+        raise SpecError(f"{where}.airframe: {exc}") from None
+    return value
+
+
+def campaign_airframe(path: Path) -> str:
+    """The airframe a campaign file names (default the X8), to pick its FMU before the campaign is loaded."""
+    return check_airframe(
+        str(path), load_document(path).get("airframe", DEFAULT_AIRFRAME)
+    )
 
 
 def _positive_int(where: str, value: Any, hi: int = 100_000) -> int:
@@ -309,7 +332,10 @@ def load_campaign(
     )
     replicates = _positive_int(f"{where}.replicates", doc.get("replicates", 1), 1000)
     gains = read_gains(where, doc.get("gains"), controllers, root)
-    base = check_base(where, doc.get("base"))
+    airframe = check_airframe(where, doc.get("airframe", DEFAULT_AIRFRAME))
+    base = {**check_base(where, doc.get("base"))}
+    if airframe != DEFAULT_AIRFRAME:
+        base["airframe"] = airframe
     points, swept = design_points(where, doc.get("design"))
     name = doc.get("name", path.stem)
     if not isinstance(name, str) or not name or "/" in name:

@@ -43,6 +43,7 @@ SCHEMA = pa.schema(
         ("set", _S),
         ("generation", _I),
         ("candidate", _I),
+        ("sc.airframe", _S),  # null = the X8 (campaigns before airframes existed)
         *[(f"sc.{k}", _I if f.kind is int else _F) for k, f in FIELDS.items()],
         ("status", _S),
         ("cause", _S),

@@ -54,14 +54,30 @@ def test_sensor_delay_and_noise() -> None:
 
 
 def test_motor_fault_scales_one_motor_from_its_time() -> None:
-    m = ScenarioModels(
-        Scenario(motor_fault_index=3, motor_fault_efficiency=0.25, motor_fault_time=1.0)
+    sc = Scenario(
+        ball_mass=0.0,
+        motor_fault_index=3,
+        motor_fault_efficiency=0.25,
+        motor_fault_time=1.0,
     )
+    m = ScenarioModels(sc)
+    plant = m.build_plant(sc.mission_config("funnel"))
     t = np.full(8, 4.0)
     np.testing.assert_array_equal(m.actuate(0.5, t), t)
+    assert plant.efficiency == (1.0,) * 8
     after = m.actuate(1.0, t)
-    assert after[2] == 1.0 and np.all(np.delete(after, 2) == 4.0)
-    assert np.all(t == 4.0)  # the commanded vector is not modified
+    # the plant delivers k T from the fault on; the controller's command (and the log) is untouched
+    assert plant.efficiency == (1.0, 1.0, 0.25, 1.0, 1.0, 1.0, 1.0, 1.0)
+    np.testing.assert_array_equal(after, t)
+    assert np.all(t == 4.0)
+
+
+def test_a_fault_from_t0_is_the_airframe_efficiency() -> None:
+    sc = Scenario(motor_fault_index=2, motor_fault_efficiency=0.0, motor_fault_time=0.0)
+    config = sc.mission_config("funnel")
+    assert config.airframe_overrides == {"motors[1].efficiency": 0.0}
+    plant = ScenarioModels(sc).build_plant(config)
+    assert plant.efficiency == (1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
 
 
 @pytest.mark.parametrize("ball_mass", [0.0, 0.53])
