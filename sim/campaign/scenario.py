@@ -170,8 +170,11 @@ class Scenario:
         return out
 
     def as_dict(self) -> dict[str, Any]:
-        """The fields by name; the airframe fields only when not at their defaults, so that the run ids and derived
-        seeds of campaigns written before airframes existed stay what they were."""
+        return asdict(self)
+
+    def identity(self) -> dict[str, Any]:
+        """What the run id and the derived seed hash: the fields, the airframe ones only when not at their
+        defaults, so that the ids and seeds of campaigns written before airframes existed stay what they were."""
         return {
             k: v
             for k, v in asdict(self).items()
@@ -242,7 +245,7 @@ def scenario_from_mapping(
                      rope_youngs_modulus=d.rope_youngs_modulus)  # fmt: skip
     if derive_seed and "seed" not in values:
         digest = hashlib.sha256(
-            json.dumps(sc.as_dict(), sort_keys=True).encode()
+            json.dumps(sc.identity(), sort_keys=True).encode()
         ).digest()
         sc = replace(sc, seed=int.from_bytes(digest[:4], "little"))
     return sc

@@ -299,14 +299,15 @@ def make_tasks(
     """(scenario values, labels) × controllers → tasks with complete, seeded scenarios."""
     tasks = []
     for values, labels in scenarios:
-        full = scenario_from_mapping(values, campaign).as_dict()
-        sid = scenario_id(full)
+        sc = scenario_from_mapping(values, campaign)
+        full, ident = sc.as_dict(), sc.identity()
+        sid = scenario_id(ident)
         for c in controllers:
             gname, gbytes = gains.get(c, ("", None))
             gsha = sha256_bytes(gbytes) if gbytes is not None else ""
             tasks.append(
                 RunTask(
-                    run_id=run_id(c, full, gsha, fmu_sha),
+                    run_id=run_id(c, ident, gsha, fmu_sha),
                     campaign=campaign,
                     controller=c,
                     scenario=full,

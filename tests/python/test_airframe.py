@@ -191,4 +191,5 @@ def test_a_campaign_scenario_flies_its_airframe_with_plant_only_changes() -> Non
     with pytest.raises(ScenarioError, match="airframe 'quad' has 4 motors"):
         Scenario(airframe="quad", motor_fault_index=5)
     # defaults stay out of the scenario's dict: ids of campaigns written before airframes are unchanged
-    assert "airframe" not in Scenario().as_dict()
+    assert "airframe" not in Scenario().identity()
+    assert Scenario().as_dict()["airframe"] == "x8"
