@@ -1,8 +1,10 @@
-"""``python -m sim.plant_fmu.build``: package the exudyn plant as ``build/X8Plant.fmu`` with pythonfmu.
+"""``python -m sim.plant_fmu.build``: package the exudyn plant as ``build/X8Plant.fmu`` with pythonfmu
+(``--airframe quad --out build/X8Plant-quad.fmu``: the plant of another airframe, its own thrust inputs).
 
-The FMU carries the slave script and a copy of the plant's modules (``sim/plant.py``, ``sim/vehicle.py``) in
-resources/; pythonfmu's ``binaries/linux64/X8Plant.so`` runs them in the Python of the process that loads the FMU
-(see the README, "Use it in your FMI toolchain"). pythonfmu writes no units, so they are added to the
+The FMU carries the slave script, a copy of the plant's modules (``sim/plant.py``, ``sim/vehicle.py``,
+``sim/airframe.py``), the airframe files it needs (``config/airframes/``) and ``plant_airframe.txt`` naming its
+airframe in resources/; pythonfmu's ``binaries/linux64/X8Plant.so`` runs them in the Python of the process that
+loads the FMU (see the README, "Use it in your FMI toolchain"). pythonfmu writes no units, so they are added to the
 modelDescription afterwards from the slave's variable table.
 """
 
@@ -18,10 +20,12 @@ from pathlib import Path
 
 from pythonfmu.builder import FmuBuilder
 
+from sim.airframe import DEFAULT_AIRFRAME, AirframeError, airframe_path, load_airframe
+
 HERE = Path(__file__).resolve().parent
 SIM = HERE.parent
 SLAVE = HERE / "x8plant_slave.py"
-PLANT_MODULES = ("__init__.py", "plant.py", "vehicle.py")
+PLANT_MODULES = ("__init__.py", "plant.py", "vehicle.py", "airframe.py")
 DEFAULT_OUT = Path("build/X8Plant.fmu")
 
 
@@ -60,10 +64,11 @@ def complete_model_description(
     return xml
 
 
-def build(out: Path = DEFAULT_OUT) -> Path:
-    """Write the FMU to ``out`` and return its path."""
-    from sim.plant_fmu.x8plant_slave import UNITS  # the same table the slave registers
+def build(out: Path = DEFAULT_OUT, airframe: str = DEFAULT_AIRFRAME) -> Path:
+    """Write the plant FMU of ``airframe`` (a name in config/airframes/ or a file) to ``out``; return its path."""
+    from sim.plant_fmu.x8plant_slave import AIRFRAME_RESOURCE, units
 
+    af = load_airframe(airframe)  # refused here, before anything is packaged
     out = out.resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="x8plant_fmu_") as tmp:
@@ -71,11 +76,20 @@ def build(out: Path = DEFAULT_OUT) -> Path:
         stage.mkdir()
         for name in PLANT_MODULES:
             shutil.copy2(SIM / name, stage / name)
+        # sim/airframe.py finds named airframes in ../config/airframes: the X8 (the default vehicle) and this one
+        frames = Path(tmp) / "config" / "airframes"
+        frames.mkdir(parents=True)
+        shutil.copy2(
+            airframe_path(DEFAULT_AIRFRAME), frames / f"{DEFAULT_AIRFRAME}.json"
+        )
+        shutil.copy2(airframe_path(airframe), frames / f"{af.name}.json")
+        named = Path(tmp) / AIRFRAME_RESOURCE
+        named.write_text(af.name + "\n")
         raw = Path(tmp) / "raw.fmu"
         FmuBuilder.build_FMU(
             SLAVE,
             dest=raw,
-            project_files=[stage],
+            project_files=[stage, frames.parent, named],
             canGetAndSetFMUstate=False,
             needsExecutionTool=True,
         )
@@ -90,7 +104,7 @@ def build(out: Path = DEFAULT_OUT) -> Path:
                     continue
                 data = src.read(info)
                 if info.filename == "modelDescription.xml":
-                    data = complete_model_description(data, UNITS)
+                    data = complete_model_description(data, units(af.n_motors))
                 dst.writestr(info.filename, data)
         tmp_out.replace(out)
     return out
@@ -101,8 +115,16 @@ def main(argv: list[str] | None = None) -> int:
         prog="python -m sim.plant_fmu.build", description=__doc__.splitlines()[0]
     )
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    parser.add_argument(
+        "--airframe",
+        default=DEFAULT_AIRFRAME,
+        help="the plant's vehicle: a name in config/airframes/ or a file (default x8)",
+    )
     args = parser.parse_args(argv)
-    print(build(args.out))
+    try:
+        print(build(args.out, args.airframe))
+    except AirframeError as exc:
+        parser.error(str(exc))
     return 0
 
 

@@ -1,4 +1,8 @@
-"""pythonfmu slave: the exudyn X8 plant (sim.plant.X8Plant) behind the FMI 2.0 Co-Simulation interface.
+"""pythonfmu slave: the exudyn plant (sim.plant.X8Plant) behind the FMI 2.0 Co-Simulation interface.
+
+The vehicle is the airframe named in resources/plant_airframe.txt (written by the packager, ``--airframe``; absent:
+the X8): the motor count is structural in FMI 2.0, so one plant FMU is built per airframe, its thrust inputs
+``motor.thrust[1..n]`` matching that airframe's controller FMU.
 
 One fmi2DoStep(t, h) = one ``X8Plant.step(thrusts)`` with the thrusts the master set before the call, held over
 [t, t + h]; the outputs are then the plant state at t + h. Before the first step (initialization mode and right
@@ -20,19 +24,28 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, fields
+from pathlib import Path
 
 import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
 from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, ScalarVariable
 
+from sim.airframe import DEFAULT_AIRFRAME, load_airframe
 from sim.plant import PlantDivergence, PlantState
 from sim.plant import X8Plant as _Plant
-from sim.vehicle import PayloadParams
+from sim.vehicle import PayloadParams, VehicleParams
 
-THRUST_NAMES = tuple(f"motor.thrust[{i}]" for i in range(1, 9))
-_HOVER_THRUST = 2.025 * 9.80665 / 8.0
-"""N; the X8's hover share per motor, the thrust inputs' start value (an engine that never sets them hovers)."""
+AIRFRAME_RESOURCE = "plant_airframe.txt"
+"""resources/ file naming the plant's airframe (a name in resources/config/airframes/)."""
+
+
+def thrust_inputs(n_motors: int) -> tuple[str, ...]:
+    return tuple(f"motor.thrust[{i}]" for i in range(1, n_motors + 1))
+
+
+THRUST_NAMES = thrust_inputs(8)
+"""The X8's."""
 
 
 @dataclass(frozen=True)
@@ -203,39 +216,51 @@ PARAMETERS: tuple[Parameter, ...] = (
     ),
 )
 
-UNITS: dict[str, str] = {
-    **{n: "N" for n in THRUST_NAMES},
-    **{s.name: s.unit for s in OUTPUTS},
-    **{p.name: p.unit for p in PARAMETERS},
-}
-"""Variable → unit, for the packager (pythonfmu writes no units; ``build`` adds them to the modelDescription)."""
+
+def units(n_motors: int = 8) -> dict[str, str]:
+    """Variable → unit, for the packager (pythonfmu writes no units; ``build`` adds them to the modelDescription)."""
+    return {
+        **{n: "N" for n in thrust_inputs(n_motors)},
+        **{s.name: s.unit for s in OUTPUTS},
+        **{p.name: p.unit for p in PARAMETERS},
+    }
+
+
+UNITS = units(8)
 
 
 class X8Plant(Fmi2Slave):
     author = "funnel-mrac project"
-    description = (
-        "exudyn multibody plant of the X8 octocopter (optionally with a rope-slung ball) for the FunnelMRAC "
-        "controller FMU: thrust inputs, measurement outputs with the same names as its inputs"
-    )
 
     def __init__(self, **kwargs: object) -> None:
         super().__init__(**kwargs)
+        named = Path(str(self.resources or "")) / AIRFRAME_RESOURCE
+        airframe = named.read_text().strip() if named.is_file() else DEFAULT_AIRFRAME
+        self._vehicle = VehicleParams.from_airframe(load_airframe(airframe))
+        n = self._vehicle.n_motors
+        # the thrust inputs start at the hover share: an engine that never sets them hovers
+        hover = self._vehicle.weight / n
+        self.description = (
+            f"exudyn multibody plant of the {airframe} airframe ({n} motors; optionally with a rope-slung ball) "
+            "for the FunnelMRAC controller FMU: thrust inputs, measurement outputs with the same names as its "
+            "inputs"
+        )
         self._plant: _Plant | None = None
         self._initialized = (
             False  # after fmi2ExitInitializationMode: parameters are frozen
         )
         self._failure: str | None = None
-        self._thrust = np.full(8, _HOVER_THRUST)
+        self._thrust = np.full(n, hover)
         self._params: dict[str, float | int | bool] = {
             p.name: p.start for p in PARAMETERS
         }
         self._state: PlantState | None = None
         self._out = np.zeros(len(OUTPUTS))
-        for i, name in enumerate(THRUST_NAMES):
+        for i, name in enumerate(thrust_inputs(n)):
             self.register_variable(
                 Real(
                     name,
-                    start=_HOVER_THRUST,
+                    start=hover,
                     causality=Fmi2Causality.input,
                     variability=Fmi2Variability.continuous,
                     description=f"motor {i + 1} thrust along −z body, held over the step",
@@ -337,6 +362,7 @@ class X8Plant(Fmi2Slave):
         tol = float(p["newton_tolerance"])
         try:
             plant = _Plant(
+                vehicle=self._vehicle,
                 payload=payload,
                 step=step,
                 initial_thrust=None,
