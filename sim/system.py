@@ -146,9 +146,9 @@ def flight_divergence(run: EngineRun, config: RunConfig) -> str | None:
 
 
 def _initial_position(config: RunConfig) -> NDArray[np.float64]:
-    from sim.vehicle import VehicleParams
+    from sim.master import plant_vehicle
 
-    return np.asarray(VehicleParams().initial_marker_position, dtype=float)
+    return np.asarray(plant_vehicle(config).initial_marker_position, dtype=float)
 
 
 def _fly_fmpy(ssp: Path, config: RunConfig, gauss_seidel: bool) -> EngineRun:
@@ -319,11 +319,16 @@ class MasterRun:
 
 def fly_master(config: RunConfig, out_dir: Path) -> MasterRun:
     """sim/master.py's run of the same configuration (plant positions at t_k)."""
-    from sim.master import SimulationDiverged, run_mission
+    from sim.master import SimulationDiverged, default_fmu, run_mission
 
     t0 = time.perf_counter()
     try:
-        result = run_mission(config, out_dir=out_dir, progress=False)
+        result = run_mission(
+            config,
+            fmu_path=default_fmu(config.airframe),
+            out_dir=out_dir,
+            progress=False,
+        )
         log = result.log
     except SimulationDiverged as exc:
         # the partial log up to the divergence (genfromtxt drops the dots from the column names)
@@ -379,13 +384,19 @@ def _runs(args: argparse.Namespace) -> list[RunConfig]:
         if args.condition in ("paper", c) and args.controller in ("paper", k)
     ]
     return [
-        RunConfig(condition=c, controller=k, duration=args.duration) for c, k in runs
+        RunConfig(
+            condition=c, controller=k, duration=args.duration, airframe=args.airframe
+        )
+        for c, k in runs
     ]
 
 
 def run(args: argparse.Namespace) -> int:
     """The ``system`` subcommand: fly, compare, print and write the engine × run table; returns an exit status."""
+    from sim.system_ssp import ssp_path
+
     engines = list(ENGINES) if args.engine == "all" else [args.engine]
+    args.ssp = args.ssp or ssp_path(args.airframe)
     rows: list[dict[str, object]] = []
     out = Path(args.out) / "system"
     out.mkdir(parents=True, exist_ok=True)

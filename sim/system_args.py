@@ -44,8 +44,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--ssp",
         type=Path,
-        default=Path("build/FunnelMRAC-X8.ssp"),
-        help="the SSP (default build/FunnelMRAC-X8.ssp, `make ssp`)",
+        default=None,
+        help="the SSP (default build/FunnelMRAC-X8.ssp, `make ssp`; another airframe's: "
+        "build/FunnelMRAC-<name>.ssp, `python -m sim.system_ssp --airframe <name>`)",
+    )
+    p.add_argument(
+        "--airframe",
+        default="x8",
+        help="the vehicle of the SSP's runs (a name in config/airframes/; default x8)",
     )
     p.add_argument(
         "--out", type=Path, default=Path("results"), help="results directory"

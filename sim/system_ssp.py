@@ -1,4 +1,5 @@
-"""The closed loop as an SSP 1.0 package: ``build/FunnelMRAC-X8.ssp`` (``make ssp``), written with pyssp-standard.
+"""The closed loop as an SSP 1.0 package: ``build/FunnelMRAC-X8.ssp`` (``make ssp``), written with pyssp-standard;
+``--airframe quad``: build/FunnelMRAC-quad.ssp from that airframe's two FMUs (its motor count in the connections).
 
 Contents: both FMUs in resources/, and one SSD per paper run (condition × controller). ``SystemStructure.ssd`` is
 the default run (nominal, funnel); ``<condition>-<controller>.ssd`` are the run variants (an SSP archive may hold
@@ -39,7 +40,15 @@ from pyssp_standard.ssp import SSP
 from pyssp_standard.ssv import SSVElem
 from pyssp_standard.standard import ModelicaStandard
 
-from sim.master import CONTROLLER_CODES, INPUT_NAMES, THRUST_NAMES
+from sim.airframe import DEFAULT_AIRFRAME, load_airframe
+from sim.master import (
+    CONTROLLER_CODES,
+    INPUT_NAMES,
+    THRUST_NAMES,
+    default_fmu,
+    make_fmu_command,
+    thrust_names,
+)
 from sim.runs import PAPER_RUNS, RunConfig
 
 DEFAULT_SSP = Path("build/FunnelMRAC-X8.ssp")
@@ -135,17 +144,36 @@ def _connectors(
     return out
 
 
-def _system(config: RunConfig) -> System:
-    system = System(name="FunnelMRAC_X8")
+def plant_fmu_path(airframe: str) -> Path:
+    """The plant FMU of an airframe: build/X8Plant.fmu for the X8, build/X8Plant-<name>.fmu otherwise."""
+    name = load_airframe(airframe).name
+    return PLANT_FMU if name == DEFAULT_AIRFRAME else Path(f"build/X8Plant-{name}.fmu")
+
+
+def ssp_path(airframe: str) -> Path:
+    name = load_airframe(airframe).name
+    return (
+        DEFAULT_SSP
+        if name == DEFAULT_AIRFRAME
+        else Path(f"build/FunnelMRAC-{name}.ssp")
+    )
+
+
+def _system(config: RunConfig, controller_fmu: str, plant_fmu: str) -> System:
+    af = load_airframe(config.airframe)
+    thrusts = thrust_names(af.n_motors)
+    system = System(
+        name="FunnelMRAC_X8" if af.name == DEFAULT_AIRFRAME else f"FunnelMRAC_{af.name}"
+    )
     ctl = Component()
     ctl.name, ctl.component_type = CONTROLLER, "application/x-fmu-sharedlibrary"
-    ctl.source = f"resources/{CONTROLLER_FMU.name}"
-    ctl.connectors = _connectors(INPUT_NAMES, (*THRUST_NAMES, *CONTROLLER_LOGGED))
+    ctl.source = f"resources/{controller_fmu}"
+    ctl.connectors = _connectors(INPUT_NAMES, (*thrusts, *CONTROLLER_LOGGED))
     ctl.parameter_bindings = [_binding("controller", controller_parameters(config))]
     plant = Component()
     plant.name, plant.component_type = PLANT, "application/x-fmu-sharedlibrary"
-    plant.source = f"resources/{PLANT_FMU.name}"
-    plant.connectors = _connectors(THRUST_NAMES, (*INPUT_NAMES, *PLANT_LOGGED))
+    plant.source = f"resources/{plant_fmu}"
+    plant.connectors = _connectors(thrusts, (*INPUT_NAMES, *PLANT_LOGGED))
     plant.parameter_bindings = [_binding("plant", plant_parameters(config))]
     system.elements = [ctl, plant]
     system.connections = [
@@ -156,7 +184,7 @@ def _system(config: RunConfig) -> System:
                 end_element=PLANT,
                 end_connector=n,
             )
-            for n in THRUST_NAMES
+            for n in thrusts
         ),
         *(
             Connection(
@@ -171,18 +199,26 @@ def _system(config: RunConfig) -> System:
     return system
 
 
-def _fill_ssd(ssd: SSD, config: RunConfig) -> None:
-    ssd.name = f"FunnelMRAC-X8 {config.run_id}"
+def _fill_ssd(ssd: SSD, config: RunConfig, fmus: tuple[str, str]) -> None:
+    name = load_airframe(config.airframe).name
+    ssd.name = (
+        f"FunnelMRAC-{'X8' if name == DEFAULT_AIRFRAME else name} {config.run_id}"
+    )
     ssd.version = "1.0"
-    ssd.system = _system(config)
+    ssd.system = _system(config, *fmus)
     exp = DefaultExperiment()
     exp.start_time, exp.stop_time = 0.0, config.stop_time
     ssd.default_experiment = exp
 
 
-def paper_configs(duration: float | None = None) -> list[RunConfig]:
+def paper_configs(
+    duration: float | None = None, airframe: str = DEFAULT_AIRFRAME
+) -> list[RunConfig]:
     kwargs = {} if duration is None else {"duration": duration}
-    return [RunConfig(condition=c, controller=k, **kwargs) for c, k in PAPER_RUNS]  # type: ignore[arg-type]
+    return [
+        RunConfig(condition=c, controller=k, airframe=airframe, **kwargs)  # type: ignore[arg-type]
+        for c, k in PAPER_RUNS
+    ]
 
 
 def write_ssp(
@@ -193,21 +229,33 @@ def write_ssp(
 ) -> Path:
     """Write the SSP (default: the four paper runs, the first one as SystemStructure.ssd) and validate it."""
     runs = list(configs) if configs is not None else paper_configs()
-    for fmu in (controller_fmu, plant_fmu):
+    airframe = runs[0].airframe
+    if any(
+        load_airframe(c.airframe).name != load_airframe(airframe).name for c in runs
+    ):
+        raise ValueError("one SSP holds the runs of one airframe")
+    for fmu, how in (
+        (controller_fmu, make_fmu_command(airframe)),
+        (
+            plant_fmu,
+            f"python -m sim.plant_fmu.build --airframe {airframe} --out {plant_fmu}",
+        ),
+    ):
         if not fmu.is_file():
             raise FileNotFoundError(
-                f"{fmu} is missing: run `make fmu plant-fmu` (or `make ssp`) first"
+                f"{fmu} is missing: run `{how}` (for the X8: `make ssp`) first"
             )
+    fmus = (controller_fmu.name, plant_fmu.name)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.unlink(missing_ok=True)
     with SSP(out, mode="w") as ssp:
         ssp.add_resource(controller_fmu)
         ssp.add_resource(plant_fmu)
         with ssp.system_structure as ssd:
-            _fill_ssd(ssd, runs[0])
+            _fill_ssd(ssd, runs[0], fmus)
         for config in runs:
             with ssp.variants[variant_name(config.condition, config.controller)] as ssd:
-                _fill_ssd(ssd, config)
+                _fill_ssd(ssd, config, fmus)
     validate_ssp(out)
     return out
 
@@ -263,9 +311,24 @@ def main(argv: list[str] | None = None) -> int:
         prog="python -m sim.system_ssp",
         description="Write and validate build/FunnelMRAC-X8.ssp from build/FunnelMRAC.fmu and build/X8Plant.fmu.",
     )
-    parser.add_argument("--out", type=Path, default=DEFAULT_SSP)
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="default build/FunnelMRAC-X8.ssp (X8), build/FunnelMRAC-<name>.ssp",
+    )
+    parser.add_argument(
+        "--airframe",
+        default=DEFAULT_AIRFRAME,
+        help="its controller FMU build/FunnelMRAC[-<name>].fmu and plant FMU build/X8Plant[-<name>].fmu",
+    )
     args = parser.parse_args(argv)
-    path = write_ssp(args.out)
+    path = write_ssp(
+        args.out or ssp_path(args.airframe),
+        paper_configs(airframe=args.airframe),
+        default_fmu(args.airframe),
+        plant_fmu_path(args.airframe),
+    )
     print(f"{path}: {', '.join(validate_ssp(path))} valid against SSP 1.0")
     return 0
 
