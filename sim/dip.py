@@ -30,11 +30,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 from numpy.typing import NDArray
 
+from sim.airframe import load_airframe
 from sim.metrics import THRUST_MIN
 
 Table = dict[str, NDArray[np.float64]]
 ROOT = Path(__file__).resolve().parent.parent
-# Mixer rows (roll, pitch, yaw signs) and arms of the shipped gains (src/mixer.rs, reference §2.3).
+# The X8's mixer rows (roll, pitch, yaw signs; reference §2.3); this diagnostic is the X8's (issue 12).
 SIGNS = np.array(
     [
         [1, -1, -1],
@@ -88,13 +89,10 @@ def analyse(
         gains["outer"]["k_p"][2],
         gains["outer"]["k_d"][2],
     )
-    arms = np.array(
-        [
-            gains["mixer"]["arm_y"],
-            gains["mixer"]["arm_x"],
-            gains["mixer"]["yaw_coefficient"],
-        ]
-    )
+    # the X8's mixer arms l_y, l_x and c_t: its airframe file (the gains files no longer carry a mixer)
+    x8 = load_airframe("x8")
+    lx, ly = (abs(c) for c in x8.motors[0].mixer_position)
+    arms = np.array([ly, lx, x8.yaw_torque_coefficient])
     # e_z = x_z − x_ref,z; μ_PD,z = m̂(v̇_ref,z − K_P e_p,z − K_D e_v,z), so the feed-forward is what remains.
     r["feedback.z"] = -mass * (
         kp * (logged["plant.pos.z"][keep] - logged["ref.pos.z"][keep])
