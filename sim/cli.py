@@ -177,7 +177,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--condition",
         choices=CONDITIONS,
         required=True,
-        help="nominal: X8 alone; offnominal: + rope and ball",
+        help="nominal: the vehicle alone; offnominal: + rope and ball",
     )
     run.add_argument(
         "--controller",

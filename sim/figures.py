@@ -68,9 +68,9 @@ def _save(fig: Figure, path: Path) -> Path:
 
 
 def _empty(ax: Axes, text: str) -> None:
-    ax.text(
-        0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, color="0.4"
-    )
+    # a 3-D axes' text() wants (x, y, z): its 2-D text in axes coordinates is text2D
+    put = getattr(ax, "text2D", ax.text)
+    put(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, color="0.4")
 
 
 def fig3_paths(runs: Mapping[str, RunData], path: Path) -> Path:
@@ -107,7 +107,8 @@ def fig3_paths(runs: Mapping[str, RunData], path: Path) -> Path:
         ax.set_ylabel("y east [m]")
         ax.set_zlabel("altitude −z [m]")
         ax.set_title(f"({'ab'[i]}) {CONDITION_TITLE[cond]}")
-        ax.legend(loc="upper left", fontsize=7)
+        if cruns:
+            ax.legend(loc="upper left", fontsize=7)
     fig.suptitle("Fig. 3 — lemniscate mission: user trajectory vs flown path")
     return _save(fig, path)
 

@@ -129,6 +129,8 @@ def _write_run(
     duration: float = 3.0,
     diverged_at: float | None = None,
     late_saturation: bool = False,
+    airframe: str | None = None,
+    motors: int = 8,
 ) -> None:
     """A master-shaped CSV + sidecar: ‖e‖ constant, a circle flown 1 cm off the user path, hover thrust."""
     condition, controller = run_id.split("/")
@@ -143,7 +145,7 @@ def _write_run(
     cols["error.norm"] = np.full_like(t, error)
     cols["error.user_norm"] = np.full_like(t, 2 * error)
     cols["u.thrust"] = np.full_like(t, 19.86)
-    for i in range(1, 9):
+    for i in range(1, motors + 1):
         req = np.full_like(t, 2.48)
         if late_saturation:
             req[t.size // 2] = 11.0
@@ -182,6 +184,8 @@ def _write_run(
         "wall_time": {"total": 1.25, "fmu": 0.2, "plant": 0.9, "logging": 0.1},
         "real_time_factor": float(t.size * h) / 1.25,
     }
+    if airframe is not None:
+        meta["airframe"] = airframe
     path.with_suffix(".json").write_text(json.dumps(meta))
 
 
@@ -242,6 +246,33 @@ def test_report_on_fabricated_runs_writes_summary_and_figures(
         "fig7_funnel.png",
     ]
     assert all((tmp_path / "figures" / f).stat().st_size > 10_000 for f in figures)
+
+
+def test_the_report_of_another_airframe_says_its_claims_are_the_x8s(
+    tmp_path: Path,
+) -> None:
+    for run_id, e in (("nominal/funnel", 0.02), ("nominal/classical", 0.04)):
+        _write_run(tmp_path, run_id, e, airframe="quad", motors=4, late_saturation=True)
+    assert cli.main(["report", "--out", str(tmp_path)]) == cli.EXIT_OK
+    md = (tmp_path / "summary.md").read_text()
+    assert md.startswith("# Funnel MRAC on the quad airframe: summary")
+    assert "The paper's claims C1–C5 are about the X8" in md
+    assert "checked on the quad airframe" in md and "4 motors" in md
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["airframe"]["name"] == "quad" and summary["airframe"]["motors"] == 4
+    # the 4 logged motors, one request of 11 N each: outside the quad's band
+    band = summary["runs"]["nominal/funnel"]["thrust"]["whole_run"]
+    assert band["violating_steps"] == 1 and band["violating_motor_samples"] == 4
+    assert summary["conventions"]["thrust_band_N"] == [0.6275, 10.625]
+
+
+def test_runs_of_two_airframes_in_one_directory_are_refused(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    _write_run(tmp_path, "nominal/funnel", 0.02, airframe="quad", motors=4)
+    _write_run(tmp_path, "nominal/classical", 0.04)
+    assert cli.main(["report", "--out", str(tmp_path)]) == cli.EXIT_SOFTWARE
+    assert "runs of different airframes (quad, x8)" in caplog.text
 
 
 def test_report_names_a_corrupt_csv(
