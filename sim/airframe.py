@@ -156,6 +156,8 @@ def load_airframe(
         raise AirframeError(f"{where}: not valid JSON: {exc}") from None
     if overrides:
         raw = apply_overrides(raw, overrides, where)
+        # a value refused now may be the override's, not the file's: say both
+        where = f"{where} with the overrides {dict(overrides)}"
     return parse_airframe(raw, where)
 
 
