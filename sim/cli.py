@@ -296,10 +296,29 @@ def main(argv: Sequence[str] | None = None) -> int:
         from sim.system import run as run_system
 
         return run_system(args)
-    from sim.master import default_fmu
+    from sim.master import (
+        FmuAirframeMismatch,
+        check_fmu_airframe,
+        default_fmu,
+        make_fmu_command,
+    )
 
     args.fmu = args.fmu or default_fmu(args.airframe)
     args.out = args.out or results_dir(args.airframe)
+    # once, before any run: the FMU is there and built for this airframe's motor count
+    if not args.fmu.is_file():
+        log.error(
+            "%s not found: build the controller FMU of airframe %r with `%s`",
+            args.fmu,
+            args.airframe,
+            make_fmu_command(args.airframe),
+        )
+        return EXIT_SOFTWARE
+    try:
+        check_fmu_airframe(args.fmu, args.airframe)
+    except FmuAirframeMismatch as exc:
+        log.error("%s", exc)
+        return EXIT_SOFTWARE
     try:
         if args.command == "run":
             configs = [_config(args, args.condition, args.controller)]

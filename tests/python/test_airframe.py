@@ -193,3 +193,22 @@ def test_a_campaign_scenario_flies_its_airframe_with_plant_only_changes() -> Non
     # defaults stay out of the scenario's dict: ids of campaigns written before airframes are unchanged
     assert "airframe" not in Scenario().identity()
     assert Scenario().as_dict()["airframe"] == "x8"
+
+
+def test_the_fmu_of_another_airframe_is_refused_before_any_run(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    x8_fmu = Path(__file__).resolve().parents[2] / "build" / "FunnelMRAC.fmu"
+    if not x8_fmu.is_file():
+        pytest.fail(f"{x8_fmu} is missing: run `make fmu` first", pytrace=False)
+    out = tmp_path / "results"
+    argv = ["all", "--airframe", "quad", "--out", str(out), "--no-progress"]
+    assert cli.main([*argv, "--fmu", str(x8_fmu)]) == cli.EXIT_SOFTWARE
+    assert "has 8 motor.thrust outputs but airframe 'quad' has 4 motors" in caplog.text
+    assert "make fmu AIRFRAME=quad" in caplog.text
+    caplog.clear()
+    missing = tmp_path / "FunnelMRAC-quad.fmu"
+    assert cli.main([*argv, "--fmu", str(missing)]) == cli.EXIT_SOFTWARE
+    assert f"{missing} not found" in caplog.text
+    assert "`make fmu AIRFRAME=quad`" in caplog.text
+    assert not out.exists()
