@@ -1,27 +1,29 @@
 //! fmi2Get*/fmi2Set* on the model: value-reference lookup, the per-variable set rules and the dispatch
 //! from each variable's role to the value it stands for.
-use crate::flat::{first_non_finite, flatten, input_range, real_slots, RealSlot, N_REAL_OUTPUTS};
-use crate::logging::{Failure, FmiResult, Status};
-use crate::machine::MachineState;
+use crate::flat::{first_non_finite, flatten, real_slots, RealSlot, N_REAL_OUTPUTS};
+use crate::logging::{bail, fail, Failure, FmiResult, Status};
+use crate::machine::{allowed, Func, MachineState};
 use crate::model::{Model, ModelData};
 use crate::values::Overridable;
-use crate::vars::{self, BaseType, Causality, FileParameter, Output, ReferenceSource, Role, Var, VarType};
+use crate::vars::{
+    self, BaseType, Causality, FileParameter, Role, Var, VarType, CONTROLLER_KIND_TYPE, REFERENCE_SOURCE_TYPE,
+};
 
 impl Model {
     fn lookup(function: &str, vr: u32, base: BaseType) -> FmiResult<&'static Var> {
         let var = vars::by_vr(vr).ok_or_else(|| {
-            Failure::error(format!(
+            fail!(
                 "{function}: unknown value reference {vr} (the modelDescription defines 0..{})",
                 vars::variables().len() - 1
-            ))
+            )
         })?;
         if var.ty.base() != base {
-            return Err(Failure::error(format!(
+            bail!(
                 "{function}: value reference {vr} is `{}`, a {} variable; use fmi2Get/Set{}",
                 var.name,
                 var.ty.base(),
                 var.ty.base()
-            )));
+            );
         }
         Ok(var)
     }
@@ -31,32 +33,24 @@ impl Model {
         let state = self.data.machine;
         let ok = match var.causality {
             Causality::Output => {
-                return Err(Failure::error(format!(
-                    "{function}: `{}` is an output and cannot be set",
-                    var.name
-                )))
+                bail!("{function}: `{}` is an output and cannot be set", var.name)
             }
             // FMI 2.0.5 note 1 reads as "not in instantiated" for inputs (they have no `initial`), but
             // fmpy's simulate_fmu sets input start values there, and accepting them loses nothing.
-            Causality::Input => matches!(
+            Causality::Input => allowed(Func::SetValues, state),
+            Causality::Parameter => matches!(
                 state,
-                MachineState::Instantiated | MachineState::InitializationMode | MachineState::StepComplete
+                MachineState::Instantiated | MachineState::InitializationMode
             ),
-            Causality::Parameter => {
-                matches!(
-                    state,
-                    MachineState::Instantiated | MachineState::InitializationMode
-                )
-            }
         };
-        if ok {
-            return Ok(());
+        if !ok {
+            bail!(
+                "{function}: cannot set `{}` in state {state}: fixed parameters can be set only before \
+                   fmi2ExitInitializationMode",
+                var.name
+            );
         }
-        Err(Failure::error(format!(
-            "{function}: cannot set `{}` in state {}: fixed parameters can be set only before fmi2ExitInitializationMode",
-            var.name,
-            state
-        )))
+        Ok(())
     }
 
     // The get/set functions run every tick: they check every value reference first (so a bad one changes
@@ -120,6 +114,8 @@ impl Model {
         Ok(Status::Ok)
     }
 
+    /// Why `vr` has no Real slot (out of line: it keeps fmi2GetReal's loop short).
+    #[cold]
     fn not_real(function: &str, vr: u32) -> Failure {
         Self::lookup(function, vr, BaseType::Real)
             .expect_err("a value reference without a Real slot fails the lookup")
@@ -128,28 +124,20 @@ impl Model {
     /// The every-tick case, inputs only, without per-variable dispatch; anything else takes the general
     /// path (which also words the errors).
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> FmiResult {
-        let slots = real_slots();
-        let settable = matches!(
-            self.data.machine,
-            MachineState::Instantiated | MachineState::InitializationMode | MachineState::StepComplete
-        );
-        let fast = settable
-            && vrs
-                .iter()
-                .zip(values)
-                .all(|(vr, x)| match slots.get(*vr as usize) {
-                    Some(RealSlot::Input(i)) => {
-                        let (lo, hi) = input_range(*i as usize);
-                        x.is_finite() && lo <= *x && *x <= hi
-                    }
-                    _ => false,
-                });
-        if !fast {
+        let table = vars::variables();
+        let settable = allowed(Func::SetValues, self.data.machine);
+        let input_in_range = |(vr, x): (&u32, &f64)| {
+            table.get(*vr as usize).is_some_and(|v| {
+                let (lo, hi) = v.range.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+                matches!(v.role, Role::Input(_)) && x.is_finite() && lo <= *x && *x <= hi
+            })
+        };
+        if !(settable && vrs.iter().zip(values).all(input_in_range)) {
             return self.set_real_general(vrs, values);
         }
         for (vr, x) in vrs.iter().zip(values) {
-            if let Some(RealSlot::Input(i)) = slots.get(*vr as usize) {
-                self.data.inputs.0[*i as usize] = *x;
+            if let Role::Input(i) = table[*vr as usize].role {
+                self.data.inputs.0[i as usize] = *x;
             }
         }
         if self.data.machine == MachineState::InitializationMode && !vrs.is_empty() {
@@ -160,15 +148,15 @@ impl Model {
 
     fn set_real_general(&mut self, vrs: &[u32], values: &[f64]) -> FmiResult {
         let finite = |var: &Var, value: f64| match (value.is_finite(), var.range) {
-            (false, _) => Err(Failure::error(format!(
+            (false, _) => Err(fail!(
                 "fmi2SetReal: `{}` = {value} rejected: the value must be finite; nothing was stored",
                 var.name
-            ))),
-            (true, Some((min, max))) if !(min..=max).contains(&value) => Err(Failure::error(format!(
+            )),
+            (true, Some((min, max))) if !(min..=max).contains(&value) => Err(fail!(
                 "fmi2SetReal: `{}` = {value} rejected: outside the declared [{min:e}, {max:e}], far outside \
                  any flight; nothing was stored",
                 var.name
-            ))),
+            )),
             _ => Ok(()),
         };
         self.set_all(
@@ -178,17 +166,14 @@ impl Model {
             values,
             finite,
             |m, role, value| match role {
-                Role::Input(input) => {
-                    m.data.inputs.0[input.slot()] = value;
+                Role::Input(i) => {
+                    m.data.inputs.0[i as usize] = value;
                     if m.data.machine == MachineState::InitializationMode {
                         m.clear_output();
                     }
                 }
                 Role::Gain(g) => {
-                    m.data.parameters.gains[g as usize] = Overridable {
-                        value,
-                        set_by_master: true,
-                    };
+                    m.data.parameters.gains[g as usize] = Overridable::set(value);
                     m.invalidate_configuration();
                 }
                 _ => unreachable!("only Real roles pass the type check"),
@@ -202,9 +187,7 @@ impl Model {
                 Role::Controller => m.data.parameters.controller.value,
                 Role::Reference => m.data.parameters.reference,
                 Role::YawReference => m.data.parameters.yaw_reference.value,
-                Role::Output(Output::EtaCase) => {
-                    m.output_source("fmi2GetInteger")?.diagnostics.eta_case as i32
-                }
+                Role::EtaCase => m.output_source("fmi2GetInteger")?.diagnostics.eta_case as i32,
                 _ => unreachable!("only Integer roles pass the type check"),
             })
         })
@@ -212,12 +195,12 @@ impl Model {
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> FmiResult {
         let item = |var: &Var, value: i32| match var.ty {
-            VarType::Enumeration(ty) if ty.item(value).is_none() => Err(Failure::error(format!(
+            VarType::Enumeration(ty) if ty.item(value).is_none() => Err(fail!(
                 "fmi2SetInteger: `{}` = {value} is not an item of {}: use one of {}; nothing was stored",
                 var.name,
                 ty.name,
                 ty.listing()
-            ))),
+            )),
             _ => Ok(()),
         };
         self.set_all(
@@ -228,19 +211,9 @@ impl Model {
             item,
             |m, role, value| {
                 match role {
-                    Role::Controller => {
-                        m.data.parameters.controller = Overridable {
-                            value,
-                            set_by_master: true,
-                        }
-                    }
+                    Role::Controller => m.data.parameters.controller = Overridable::set(value),
                     Role::Reference => m.data.parameters.reference = value,
-                    Role::YawReference => {
-                        m.data.parameters.yaw_reference = Overridable {
-                            value,
-                            set_by_master: true,
-                        }
-                    }
+                    Role::YawReference => m.data.parameters.yaw_reference = Overridable::set(value),
                     _ => unreachable!("only settable Integer roles pass check_settable"),
                 }
                 m.invalidate_configuration();
@@ -303,11 +276,7 @@ impl Model {
 /// within its declared range, known enumeration values and finite outputs. (The controller state's own
 /// invariants are the core's to check.)
 pub fn validate_restored(data: &ModelData) -> FmiResult<()> {
-    let fail = |what: String| {
-        Err(Failure::error(format!(
-            "fmi2SetFMUstate: the state is refused: {what}"
-        )))
-    };
+    let fail = |what: String| Err(fail!("fmi2SetFMUstate: the state is refused: {what}"));
     for (what, t) in [("time", data.time), ("startTime", data.start_time)] {
         if !t.is_finite() {
             return fail(format!("its {what} is {t}"));
@@ -320,8 +289,8 @@ pub fn validate_restored(data: &ModelData) -> FmiResult<()> {
         return fail(format!("its stopTime is {stop}"));
     }
     for v in vars::variables() {
-        if let Role::Input(input) = v.role {
-            let x = data.inputs.get(input);
+        if let Role::Input(i) = v.role {
+            let x = data.inputs.0[i as usize];
             if !x.is_finite() || v.range.is_some_and(|(lo, hi)| !(lo..=hi).contains(&x)) {
                 return fail(format!(
                     "input `{}` = {x} is not finite or outside its declared range",
@@ -331,8 +300,8 @@ pub fn validate_restored(data: &ModelData) -> FmiResult<()> {
         }
     }
     let p = &data.parameters;
-    if vars::controller_kind_from_value(p.controller.value).is_none()
-        || ReferenceSource::from_value(p.reference).is_none()
+    if CONTROLLER_KIND_TYPE.item(p.controller.value).is_none()
+        || REFERENCE_SOURCE_TYPE.item(p.reference).is_none()
     {
         return fail(format!(
             "controller = {} / reference = {} is not an enumeration item",

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use funnel_mrac::{ConfigError, ControllerKind, Gains, Mission, StepError};
 
-use crate::logging::{Failure, FmiResult, Logger};
+use crate::logging::{fail, Failure, FmiResult, Logger};
 use crate::values::Parameters;
 use crate::vars::GainParameter;
 
@@ -42,9 +42,9 @@ impl Resources {
     fn resolve(&self, parameter: &str, value: &str) -> FmiResult<PathBuf> {
         let path = match value.strip_prefix("file:") {
             Some(_) => crate::uri::file_uri_to_path(value).ok_or_else(|| {
-                Failure::error(format!(
+                fail!(
                     "parameter {parameter} = \"{value}\" is not a valid file URI; give a path or file:///absolute/path"
-                ))
+                )
             })?,
             None => PathBuf::from(value),
         };
@@ -52,10 +52,10 @@ impl Resources {
             return if path.is_file() {
                 Ok(path)
             } else {
-                Err(Failure::error(format!(
+                Err(fail!(
                     "parameter {parameter} = \"{value}\": {}",
                     not_a_file(&path)
-                )))
+                ))
             };
         }
         let bases = std::env::current_dir().ok().into_iter().chain(self.dir.clone());
@@ -66,10 +66,10 @@ impl Resources {
             }
             tried.push(not_a_file(&candidate));
         }
-        Err(Failure::error(format!(
+        Err(fail!(
             "parameter {parameter} = \"{value}\": not found ({}); give an absolute path",
             tried.join(" and ")
-        )))
+        ))
     }
 
     /// A default file from resources/, or `None` (with a warning) when the master gave no usable resource
@@ -92,6 +92,20 @@ impl Resources {
         }
     }
 
+    /// The file a file parameter names; when it is empty, the default resource (`None`: the built-in copy).
+    fn file(
+        &self,
+        parameter: &str,
+        value: &str,
+        default: &str,
+        logger: &Logger,
+    ) -> FmiResult<Option<PathBuf>> {
+        match value {
+            "" => Ok(self.default_file(default, logger)),
+            _ => self.resolve(parameter, value).map(Some),
+        }
+    }
+
     /// The gains for `kind` and a description of where they came from (for messages).
     pub fn load_gains(
         &self,
@@ -99,19 +113,15 @@ impl Resources {
         kind: ControllerKind,
         logger: &Logger,
     ) -> FmiResult<(Gains, String)> {
-        let path = if p.gains_file.is_empty() {
-            self.default_file(&default_gains_resource(kind), logger)
-        } else {
-            Some(self.resolve("gains_file", &p.gains_file)?)
-        };
-        let Some(path) = path else {
+        let Some(path) = self.file("gains_file", &p.gains_file, &default_gains_resource(kind), logger)?
+        else {
             return Ok((Gains::reference(kind), "the built-in default gains".to_string()));
         };
         let invalid = |field: &str, rule: &str| {
-            Failure::error(format!(
+            fail!(
                 "gains file {} (parameter gains_file) is invalid: `{field}`: {rule}",
                 path.display()
-            ))
+            )
         };
         let text = std::fs::read_to_string(&path).map_err(|e| {
             invalid(
@@ -124,23 +134,18 @@ impl Resources {
     }
 
     pub fn load_mission(&self, p: &Parameters, logger: &Logger) -> FmiResult<Mission> {
-        let path = if p.mission_file.is_empty() {
-            self.default_file(DEFAULT_MISSION_RESOURCE, logger)
-        } else {
-            Some(self.resolve("mission_file", &p.mission_file)?)
-        };
-        let Some(path) = path else {
+        let Some(path) = self.file("mission_file", &p.mission_file, DEFAULT_MISSION_RESOURCE, logger)? else {
             return Ok(
                 Mission::from_json_str(funnel_mrac::DEFAULT_MISSION).expect("the built-in mission is valid")
             );
         };
         Mission::from_file(&path).map_err(|e| {
-            Failure::error(format!(
+            fail!(
                 "mission file {} (parameter mission_file) is invalid: `{}`: {}",
                 path.display(),
                 e.field,
                 e.rule
-            ))
+            )
         })
     }
 }
@@ -198,5 +203,5 @@ pub fn step_failure(function: &str, e: &StepError) -> Failure {
         ),
         other => other.to_string(),
     };
-    Failure::error(format!("{function}: {what}"))
+    fail!("{function}: {what}")
 }
