@@ -15,9 +15,7 @@ from sim.master import RunResult, default_fmu, run_mission
 from sim.runs import RunConfig
 
 REPO = Path(__file__).resolve().parents[2]
-AIRFRAMES = (
-    "x8",
-)  # the quad joins when its FMU (make fmu AIRFRAME=quad) is built by make test
+AIRFRAMES = ("x8", "quad")
 
 
 def _fmu(airframe: str) -> Path:

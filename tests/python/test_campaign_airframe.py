@@ -16,9 +16,7 @@ from sim.campaign.sweep import prepare, sweep
 from sim.master import default_fmu
 
 REPO = Path(__file__).resolve().parents[2]
-AIRFRAME = (
-    "x8"  # the quad joins when its FMU (make fmu AIRFRAME=quad) is built by make test
-)
+AIRFRAME = "quad"  # the X8's campaigns: test_campaign.py
 
 SPEC = """
 controllers = ["funnel"]
