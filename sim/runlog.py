@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from operator import attrgetter
 from pathlib import Path
 from typing import TYPE_CHECKING, cast
 
@@ -32,6 +33,9 @@ PLANT_COLUMNS: tuple[str, ...] = (
 )  # fmt: skip
 """Plant signals at t_k; ball and rope columns are NaN without payload (same header for every run)."""
 
+
+_STATE_ARRAYS = ("position", "velocity", "quaternion", "omega", "com_position")
+"""PlantState arrays in the order of their columns (then ``ball_position`` when the run carries a ball)."""
 
 _TIME, _POS, _EULER, _OMEGA, _TENSION, _STRETCH = (
     PLANT_COLUMNS.index(c)
@@ -182,36 +186,13 @@ class RunLog:
                 self._fill_plant()
             return
         with_ball = n_none == 0
+        fields = _STATE_ARRAYS + (("ball_position",) if with_ball else ())
         width = 19 if with_ball else 16
-        if with_ball:
-            # (one cast of the list: a subscripted type inside the comprehension is built anew every row)
-            arrays = cast(
-                list[NDArray[np.float64]],
-                [
-                    a
-                    for st in states
-                    for a in (
-                        st.position,
-                        st.velocity,
-                        st.quaternion,
-                        st.omega,
-                        st.com_position,
-                        st.ball_position,
-                    )
-                ],
-            )
-        else:
-            arrays = [
-                a
-                for st in states
-                for a in (
-                    st.position,
-                    st.velocity,
-                    st.quaternion,
-                    st.omega,
-                    st.com_position,
-                )
-            ]
+        arrays_of = attrgetter(*fields)  # C-level, one call per state
+        # (one cast of the list: a subscripted type inside the comprehension is built anew every row)
+        arrays = cast(
+            list[NDArray[np.float64]], [a for st in states for a in arrays_of(st)]
+        )
         block = _stack(arrays).reshape(len(states), width)
         in_order = ks == list(range(len(ks)))
         rows = self._data[: len(ks)] if in_order else self._data[ks]

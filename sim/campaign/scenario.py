@@ -189,17 +189,22 @@ _LATER_DEFAULTS: dict[str, object] = {
 }
 
 
+def check_airframe(where: str, value: object) -> str:
+    """An airframe name in config/airframes/ or a file, loaded once so a bad one is refused before any run."""
+    if not isinstance(value, str):
+        raise ScenarioError(
+            f"{where}: airframe = {value!r} must be an airframe name or file"
+        )
+    try:
+        load_airframe(value)
+    except AirframeError as exc:
+        raise ScenarioError(f"{where}: {exc}") from None
+    return value
+
+
 def _check(name: str, value: object, where: str) -> Any:
     if name == AIRFRAME:
-        if not isinstance(value, str):
-            raise ScenarioError(
-                f"{where}: airframe = {value!r} must be an airframe name or file"
-            )
-        try:
-            load_airframe(value)
-        except AirframeError as exc:
-            raise ScenarioError(f"{where}: {exc}") from None
-        return value
+        return check_airframe(where, value)
     spec = FIELDS.get(name)
     if spec is None:
         raise ScenarioError(

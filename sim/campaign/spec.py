@@ -30,12 +30,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sim.airframe import DEFAULT_AIRFRAME, AirframeError, load_airframe
+from sim.airframe import DEFAULT_AIRFRAME
 from sim.campaign.scenario import (
     FIELDS,
     ScenarioError,
     check_field,
     scenario_from_mapping,
+)
+from sim.campaign.scenario import (
+    check_airframe as check_scenario_airframe,
 )
 from sim.campaign.worker import RunTask
 from sim.runs import CONTROLLERS
@@ -154,15 +157,10 @@ def check_base(where: str, base: Any) -> dict[str, Any]:
 
 def check_airframe(where: str, value: Any) -> str:
     """The campaign's airframe (a name in config/airframes/ or a file), refused with the known names."""
-    if not isinstance(value, str):
-        raise SpecError(
-            f"{where}.airframe must be an airframe name or file, got {value!r}"
-        )
     try:
-        load_airframe(value)
-    except AirframeError as exc:
-        raise SpecError(f"{where}.airframe: {exc}") from None
-    return value
+        return check_scenario_airframe(f"{where}.airframe", value)
+    except ScenarioError as exc:
+        raise SpecError(str(exc)) from None
 
 
 def campaign_airframe(path: Path) -> str:
