@@ -1,9 +1,10 @@
 //! fmi2Get*/fmi2Set* on the model: value-reference lookup, the per-variable set rules and the dispatch
 //! from each variable's role to the value it stands for.
+use crate::clock::{times_match, MAX_TICK};
 use crate::flat::{first_non_finite, flatten, real_slots, RealSlot, N_REAL_OUTPUTS};
 use crate::logging::{bail, fail, Failure, FmiResult, Status};
 use crate::machine::{allowed, Func, MachineState};
-use crate::model::{times_match, Model, ModelData, MAX_TICK};
+use crate::model::{Model, ModelData};
 use crate::values::Overridable;
 use crate::vars::{
     self, BaseType, Causality, FileParameter, Role, Var, VarType, CONTROLLER_KIND_TYPE, REFERENCE_SOURCE_TYPE,

@@ -10,6 +10,7 @@
 //! * [`logging`]: fmi2Status, failures and the category-filtered logger;
 //! * [`ffi`], [`abi`]: the 34 exported `fmi2*` functions and their C side, the only places with `unsafe`;
 //! * [`unload`]: lazily built globals, released at dlclose;
+//! * [`clock`]: communication time against the controller's tick (tolerance, sub-ticks, the longest step);
 //! * [`machine`]: the FMI state machine; [`snapshot`]: the serialized FMU state format;
 //! * [`model_description`], [`docs`], [`package`], [`uri`]: generated files, the archive, `file:` URIs.
 // The crate name is fixed by FMI: the library must be called <modelIdentifier>.so.
@@ -18,6 +19,7 @@
 pub mod abi;
 pub mod access;
 pub mod airframe;
+pub mod clock;
 pub mod docs;
 pub mod ffi;
 pub mod flat;

@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use FunnelMRAC::model::MAX_COMMUNICATION_STEP;
+use FunnelMRAC::clock::MAX_COMMUNICATION_STEP;
 
 /// The log records about the communication step.
 fn step_warnings(fmu: &Fmu) -> Vec<Record> {
