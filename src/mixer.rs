@@ -71,6 +71,7 @@ impl Mixer {
     }
 
     /// B⁺u, before saturation. Each sum starts from its first term so that a −0 stays −0, as before.
+    #[inline]
     pub fn allocate(&self, u: [f64; 4]) -> MotorValues {
         let scaled = [0, 1, 2, 3].map(|k| u[k] / self.row_scale[k]);
         let mut out = MotorValues::zeros(self.count);
@@ -91,10 +92,19 @@ impl Mixer {
         u
     }
 
+    #[inline]
     pub fn saturate(&self, thrusts: &MotorValues) -> MotorValues {
         let mut out = *thrusts;
-        for (i, t) in out.iter_mut().enumerate() {
-            *t = t.clamp(self.thrust_min[i], self.thrust_max[i]);
+        let limits = self.thrust_min.iter().zip(self.thrust_max.iter());
+        // f64::clamp without its assert (lo ≤ hi is checked once, by the airframe's validation); NaN stays NaN.
+        for (t, (lo, hi)) in out.iter_mut().zip(limits) {
+            *t = if *t < *lo {
+                *lo
+            } else if *t > *hi {
+                *hi
+            } else {
+                *t
+            };
         }
         out
     }
@@ -106,6 +116,7 @@ impl Mixer {
 
     /// Normalized motor command for a thrust in N, clamped to [0, 1]: the X8's fit covers 0.3–9.5 N and exceeds 1
     /// near the simulator's 10.625 N ceiling (quirk 19).
+    #[inline]
     pub fn command(&self, thrust: f64) -> f64 {
         self.command_polynomial
             .iter()

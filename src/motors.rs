@@ -21,6 +21,7 @@ pub struct MotorValues {
 
 impl MotorValues {
     /// `len` zeros. Panics if `len > MAX_MOTORS`: the airframe's validation keeps counts within it.
+    #[inline]
     pub fn zeros(len: usize) -> Self {
         assert!(len <= MAX_MOTORS, "{len} motors exceed MAX_MOTORS = {MAX_MOTORS}");
         Self {
@@ -30,6 +31,7 @@ impl MotorValues {
     }
 
     /// The first `MAX_MOTORS` values of `values` (all of them for any valid airframe).
+    #[inline]
     pub fn from_slice(values: &[f64]) -> Self {
         let len = values.len().min(MAX_MOTORS);
         let mut out = Self::zeros(len);
@@ -37,6 +39,7 @@ impl MotorValues {
         out
     }
 
+    #[inline]
     pub fn map(&self, f: impl Fn(f64) -> f64) -> Self {
         let mut out = *self;
         out.iter_mut().for_each(|v| *v = f(*v));
@@ -50,14 +53,18 @@ impl Default for MotorValues {
     }
 }
 
+// `#[inline]` on these small accessors: the FMU crate reads motor values every tick, and without it they are
+// out-of-line calls across the crate boundary (callgrind: ≈ 2 calls a tick).
 impl Deref for MotorValues {
     type Target = [f64];
+    #[inline]
     fn deref(&self) -> &[f64] {
         &self.values[..self.len]
     }
 }
 
 impl DerefMut for MotorValues {
+    #[inline]
     fn deref_mut(&mut self) -> &mut [f64] {
         &mut self.values[..self.len]
     }

@@ -2,11 +2,12 @@
 //! `[f64; N_REAL_OUTPUTS]` in table order, so that reading one is an array index ([`Role::Output`]).
 use funnel_mrac::controller::StepOutput;
 
+use crate::airframe::MOTORS;
 use crate::unload::Global;
 use crate::vars::{self, Role};
 
 /// Number of Real outputs (every output but the Integer `funnel.case`): three per motor and 28 more.
-pub const N_REAL_OUTPUTS: usize = 3 * crate::airframe::MOTORS + 28;
+pub const N_REAL_OUTPUTS: usize = 3 * MOTORS + 28;
 
 /// A tick's Real outputs, in table order.
 pub type FlatOutputs = [f64; N_REAL_OUTPUTS];
@@ -58,28 +59,32 @@ pub fn flatten(out: &StepOutput) -> FlatOutputs {
         n.kr,
         n.theta,
     ];
-    let parts: [&[f64]; 9] = [
-        &out.motor_thrust,
-        &out.motor_requested,
-        &out.motor_command,
-        &[out.thrust],
-        out.moment.as_slice(),
-        d.x_ref.as_slice(),
-        d.user.pos.as_slice(),
-        d.user.vel.as_slice(),
-        &scalars,
-    ];
+    // Every piece has a length known at compile time (the motor groups are the built-in airframe's), so
+    // each copy compiles to plain moves; slices of run-time length cost a memcpy call each, every tick.
     let mut flat = [0.0; N_REAL_OUTPUTS];
     let mut at = 0;
-    for part in parts {
-        flat[at..at + part.len()].copy_from_slice(part);
-        at += part.len();
-    }
+    put::<MOTORS>(&mut flat, &mut at, &out.motor_thrust);
+    put::<MOTORS>(&mut flat, &mut at, &out.motor_requested);
+    put::<MOTORS>(&mut flat, &mut at, &out.motor_command);
+    put::<1>(&mut flat, &mut at, &[out.thrust]);
+    put::<3>(&mut flat, &mut at, out.moment.as_slice());
+    put::<6>(&mut flat, &mut at, d.x_ref.as_slice());
+    put::<3>(&mut flat, &mut at, d.user.pos.as_slice());
+    put::<3>(&mut flat, &mut at, d.user.vel.as_slice());
+    put::<12>(&mut flat, &mut at, &scalars);
     debug_assert!(
         at == N_REAL_OUTPUTS && crate::table::reads_outputs(out, &flat),
         "flatten follows the table's output rows"
     );
     flat
+}
+
+/// Copies the first N values of `part` to `flat[at..]`; `part` is shorter only if the airframe in force has
+/// fewer motors than the interface, which configuration refuses.
+#[inline(always)]
+fn put<const N: usize>(flat: &mut FlatOutputs, at: &mut usize, part: &[f64]) {
+    flat[*at..*at + N].copy_from_slice(&part[..N]);
+    *at += N;
 }
 
 /// The first non-finite output, in the order the tick computes them, so that the message names the
