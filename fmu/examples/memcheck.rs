@@ -277,18 +277,8 @@ unsafe fn life_cycle(api: &Api, setup: &Setup, k: usize) {
     expect("fmi2GetFMUstate", (api.get_state)(c, &mut state), &[OK]);
     step(2, &mut t);
     expect("fmi2GetFMUstate (update)", (api.get_state)(c, &mut state), &[OK]);
-    let mut size = 0;
-    expect(
-        "fmi2SerializedFMUstateSize",
-        (api.state_size)(c, state, &mut size),
-        &[OK],
-    );
-    let mut bytes = vec![0u8; size];
-    expect(
-        "fmi2SerializeFMUstate",
-        (api.serialize)(c, state, bytes.as_mut_ptr(), size),
-        &[OK],
-    );
+    let bytes = serialized(api, c, state);
+    let size = bytes.len();
     let mut restored: C = std::ptr::null_mut();
     expect(
         "fmi2DeSerializeFMUstate",
@@ -322,6 +312,23 @@ enum Mode {
 ///
 /// # Safety
 /// `api` is loaded.
+/// The serialized bytes of an FMU state (fmi2SerializedFMUstateSize, then fmi2SerializeFMUstate).
+unsafe fn serialized(api: &Api, c: C, state: C) -> Vec<u8> {
+    let mut size = 0;
+    expect(
+        "fmi2SerializedFMUstateSize",
+        (api.state_size)(c, state, &mut size),
+        &[OK],
+    );
+    let mut bytes = vec![0u8; size];
+    expect(
+        "fmi2SerializeFMUstate",
+        (api.serialize)(c, state, bytes.as_mut_ptr(), size),
+        &[OK],
+    );
+    bytes
+}
+
 unsafe fn fresh(api: &Api, setup: &Setup, mode: Mode) -> C {
     let c = setup.instantiate(api);
     if matches!(mode, Mode::Initialization | Mode::Stepping) {
@@ -428,18 +435,8 @@ unsafe fn illegal(api: &Api, setup: &Setup) {
     expect("fmi2DoStep", (api.do_step)(c, 0.0, 0.005, 1), &[OK, WARNING]);
     let mut state: C = std::ptr::null_mut();
     expect("fmi2GetFMUstate", (api.get_state)(c, &mut state), &[OK]);
-    let mut size = 0;
-    expect(
-        "fmi2SerializedFMUstateSize",
-        (api.state_size)(c, state, &mut size),
-        &[OK],
-    );
-    let mut bytes = vec![0u8; size];
-    expect(
-        "fmi2SerializeFMUstate",
-        (api.serialize)(c, state, bytes.as_mut_ptr(), size),
-        &[OK],
-    );
+    let bytes = serialized(api, c, state);
+    let size = bytes.len();
     expect("fmi2FreeFMUstate", (api.free_state)(c, &mut state), &[OK]);
     let mut null_state: C = std::ptr::null_mut();
     expect(
