@@ -136,6 +136,13 @@ def _shown(p: Path) -> str:
         return str(p)
 
 
+def built_for(airframe: str, x8: Path, pattern: str) -> Path:
+    """A build artefact of an airframe: the X8's keeps its original name ``x8``; another airframe's is
+    ``pattern`` with ``{name}`` filled in (as the Makefile names ``make fmu AIRFRAME=<name>``'s FMU)."""
+    name = load_airframe(airframe).name
+    return x8 if name == DEFAULT_AIRFRAME else Path(pattern.format(name=name))
+
+
 def load_airframe(
     source: str | Path = DEFAULT_AIRFRAME,
     overrides: Mapping[str, float] | None = None,

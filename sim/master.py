@@ -44,7 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 from tqdm import tqdm
 
-from sim.airframe import DEFAULT_AIRFRAME, load_airframe
+from sim.airframe import DEFAULT_AIRFRAME, built_for, load_airframe
 from sim.fmu_slave import FmuError, FmuNotFoundError, FmuSlave
 from sim.plant import PlantDivergence, PlantState, X8Plant
 from sim.run_record import (
@@ -96,12 +96,7 @@ FMU_LOG_CATEGORIES: Mapping[str, tuple[str, ...] | None] = {
 
 def default_fmu(airframe: str) -> Path:
     """The controller FMU built for an airframe: build/FunnelMRAC.fmu for the X8, build/FunnelMRAC-<name>.fmu else."""
-    name = load_airframe(airframe).name
-    return (
-        DEFAULT_FMU
-        if name == DEFAULT_AIRFRAME
-        else Path(f"build/FunnelMRAC-{name}.fmu")
-    )
+    return built_for(airframe, DEFAULT_FMU, "build/FunnelMRAC-{name}.fmu")
 
 
 def make_fmu_command(airframe: str) -> str:

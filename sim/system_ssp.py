@@ -40,7 +40,7 @@ from pyssp_standard.ssp import SSP
 from pyssp_standard.ssv import SSVElem
 from pyssp_standard.standard import ModelicaStandard
 
-from sim.airframe import DEFAULT_AIRFRAME, load_airframe
+from sim.airframe import DEFAULT_AIRFRAME, built_for, load_airframe
 from sim.master import (
     CONTROLLER_CODES,
     INPUT_NAMES,
@@ -146,17 +146,11 @@ def _connectors(
 
 def plant_fmu_path(airframe: str) -> Path:
     """The plant FMU of an airframe: build/X8Plant.fmu for the X8, build/X8Plant-<name>.fmu otherwise."""
-    name = load_airframe(airframe).name
-    return PLANT_FMU if name == DEFAULT_AIRFRAME else Path(f"build/X8Plant-{name}.fmu")
+    return built_for(airframe, PLANT_FMU, "build/X8Plant-{name}.fmu")
 
 
 def ssp_path(airframe: str) -> Path:
-    name = load_airframe(airframe).name
-    return (
-        DEFAULT_SSP
-        if name == DEFAULT_AIRFRAME
-        else Path(f"build/FunnelMRAC-{name}.ssp")
-    )
+    return built_for(airframe, DEFAULT_SSP, "build/FunnelMRAC-{name}.ssp")
 
 
 def _system(config: RunConfig, controller_fmu: str, plant_fmu: str) -> System:
