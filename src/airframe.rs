@@ -180,12 +180,8 @@ impl Airframe {
         }
         for (i, m) in self.motors.iter().enumerate() {
             let field = |name: &str| format!("motors[{i}].{name}");
-            for (k, v) in m.position.iter().enumerate() {
-                Check::finite(&field(&format!("position[{k}]")), *v)?;
-            }
-            for (k, v) in m.mixer_position.iter().enumerate() {
-                Check::finite(&field(&format!("mixer_position[{k}]")), *v)?;
-            }
+            Check::all_finite(&field("position"), &m.position)?;
+            Check::all_finite(&field("mixer_position"), &m.mixer_position)?;
             if m.spin != 1 && m.spin != -1 {
                 return Err(ConfigError::new(
                     field("spin"),
@@ -211,18 +207,14 @@ impl Airframe {
                 "must hold at least one coefficient (highest power first)",
             ));
         }
-        for (k, c) in self.command_polynomial.iter().enumerate() {
-            Check::finite(&format!("command_polynomial[{k}]"), *c)?;
-        }
+        Check::all_finite("command_polynomial", &self.command_polynomial)?;
         Check::non_negative("drag_coefficient", self.drag_coefficient)?;
         for (name, v) in [
             ("initial_marker_position", &self.initial_marker_position),
             ("marker_offset", &self.marker_offset),
             ("rope_attachment_offset", &self.rope_attachment_offset),
         ] {
-            for (k, x) in v.iter().enumerate() {
-                Check::finite(&format!("{name}[{k}]"), *x)?;
-            }
+            Check::all_finite(name, v)?;
         }
         Ok(())
     }

@@ -366,6 +366,13 @@ impl Check {
         }
     }
 
+    pub(crate) fn all_finite(field: &str, values: &[f64]) -> Result<(), ConfigError> {
+        for (i, v) in values.iter().enumerate() {
+            Self::finite(&format!("{field}[{i}]"), *v)?;
+        }
+        Ok(())
+    }
+
     pub(crate) fn all_positive(field: &str, values: &[f64]) -> Result<(), ConfigError> {
         for (i, v) in values.iter().enumerate() {
             Self::positive(&format!("{field}[{i}]"), *v)?;
