@@ -39,11 +39,11 @@ $(VENV)/.installed: sim/requirements.txt pyproject.toml
 	$(VENV)/bin/pip install --disable-pip-version-check -q -r sim/requirements.txt -e .
 	touch $@
 
-# Release build of the cdylib, then the packager (fmu/src/bin/package-fmu.rs) zips modelDescription.xml,
+# Release build of the cdylib, then the packager (fmu/tools/src/bin/package-fmu.rs) zips modelDescription.xml,
 # binaries/linux64/FunnelMRAC.so, resources/ and documentation/ into $(FMU).
 fmu:
 	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) build --release -p funnel-mrac-fmu
-	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) run --release -q -p funnel-mrac-fmu --bin package-fmu -- --out $(FMU)
+	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) run --release -q -p funnel-mrac-fmu-tools --bin package-fmu -- --out $(FMU)
 
 .PHONY: fmu-quad
 fmu-quad:
@@ -66,7 +66,8 @@ rust-lint:
 # The importer tests in tests/fmu-import load $(FMU), so it is built first.
 rust-test: fmu
 	$(CARGO) test --workspace
-	FUNNEL_MRAC_AIRFRAME=quad $(CARGO) test -q -p funnel-mrac-fmu --test generated_files --test airframe
+	FUNNEL_MRAC_AIRFRAME=quad $(CARGO) test -q -p funnel-mrac-fmu --test table --test airframe
+	FUNNEL_MRAC_AIRFRAME=quad $(CARGO) test -q -p funnel-mrac-fmu-tools --test generated_files
 
 fmu-check: venv fmu fmu-quad
 	$(VENV)/bin/fmpy validate $(FMU)

@@ -10,8 +10,8 @@ use std::path::{Path, PathBuf};
 
 use libloading::Library;
 
+use fmu_tools::package::resource_files;
 use FunnelMRAC::ffi::{CallbackFunctions, LoggerFn};
-use FunnelMRAC::package::resource_files;
 use FunnelMRAC::vars;
 
 type C = *mut c_void;

@@ -12,7 +12,10 @@
 //! * [`unload`]: lazily built globals, released at dlclose;
 //! * [`clock`]: communication time against the controller's tick (tolerance, sub-ticks, the longest step);
 //! * [`machine`]: the FMI state machine; [`snapshot`]: the serialized FMU state format;
-//! * [`model_description`], [`docs`], [`package`], [`uri`]: generated files, the archive, `file:` URIs.
+//! * [`uri`]: `file:` URIs.
+//!
+//! The modelDescription renderer, the docs generator and the packager are build-time tools over the same
+//! table, in their own crate (fmu/tools, `funnel-mrac-fmu-tools`).
 // The crate name is fixed by FMI: the library must be called <modelIdentifier>.so.
 #![allow(non_snake_case)]
 
@@ -20,14 +23,11 @@ pub mod abi;
 pub mod access;
 pub mod airframe;
 pub mod clock;
-pub mod docs;
 pub mod ffi;
 pub mod flat;
 pub mod logging;
 pub mod machine;
 pub mod model;
-pub mod model_description;
-pub mod package;
 pub mod resources;
 pub mod snapshot;
 pub mod table;

@@ -8,13 +8,8 @@ pub use crate::table::variables;
 
 /// The modelIdentifier: the shared library's file name and the model name.
 pub const MODEL_IDENTIFIER: &str = "FunnelMRAC";
-pub fn model_description() -> String {
-    let vehicle = match crate::airframe::NAME {
-        "x8" => "the X8 octocopter".to_string(),
-        name => format!("the airframe `{name}` ({} motors)", crate::airframe::MOTORS),
-    };
-    format!("Robust multi-constraint funnel MRAC flight controller for {vehicle} (Theorem IV.1)")
-}
+/// The FMU's version (the modelDescription's `version`; part of the GUID).
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
 /// DefaultExperiment of the paper's mission: 21.5 s at the controller's 200 Hz.
 pub const DEFAULT_START_TIME: f64 = 0.0;
@@ -301,13 +296,6 @@ pub struct Var {
     pub range: Option<(f64, f64)>,
 }
 
-impl Var {
-    /// 1-based position in `<ModelVariables>`, as ModelStructure refers to it.
-    pub fn index(&self) -> usize {
-        self.vr as usize + 1
-    }
-}
-
 /// The variable with value reference `vr`.
 pub fn by_vr(vr: u32) -> Option<&'static Var> {
     variables().get(vr as usize)
@@ -324,21 +312,10 @@ pub fn by_role(role: Role) -> &'static Var {
         .expect("every role has a row in the table")
 }
 
-/// The units used by any variable, in declaration order.
-pub fn units_in_use() -> Vec<Unit> {
-    let mut units: Vec<Unit> = variables().iter().filter_map(|v| v.unit).collect();
-    units.sort();
-    units.dedup();
-    units
-}
-
 /// Everything the GUID must change with: the identity, the capabilities, the enumerations and every
 /// row's interface attributes, one per line.
 fn interface_text() -> String {
-    let mut lines = vec![
-        MODEL_IDENTIFIER.to_string(),
-        env!("CARGO_PKG_VERSION").to_string(),
-    ];
+    let mut lines = vec![MODEL_IDENTIFIER.to_string(), VERSION.to_string()];
     // The X8's interface predates the airframe files; any other airframe's name is part of its identity.
     if crate::airframe::NAME != "x8" {
         lines.push(format!("airframe={}", crate::airframe::NAME));

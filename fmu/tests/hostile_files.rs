@@ -71,7 +71,7 @@ fn a_non_local_resource_location_is_named_in_the_fallback_warning() {
 
 /// The shipped funnel gains with `edit` applied, written to a scratch file.
 fn edited_gains(name: &str, edit: impl FnOnce(&mut serde_json::Value)) -> std::path::PathBuf {
-    let (_, bytes) = FunnelMRAC::package::resource_files()
+    let (_, bytes) = fmu_tools::package::resource_files()
         .into_iter()
         .find(|(p, _)| p.ends_with("funnel.json"))
         .expect("the funnel gains ship as a resource");
@@ -116,7 +116,7 @@ fn configure_with_gains_bytes(name: &str, bytes: &[u8]) -> Vec<String> {
 }
 
 fn shipped_funnel_gains() -> String {
-    let (_, bytes) = FunnelMRAC::package::resource_files()
+    let (_, bytes) = fmu_tools::package::resource_files()
         .into_iter()
         .find(|(p, _)| p.ends_with("funnel.json"))
         .expect("the funnel gains ship as a resource");
@@ -242,7 +242,7 @@ fn an_indefinite_q_is_named_with_its_smallest_eigenvalue() {
 /// reports vehicle.mass = 3, one that falls back to the built-in copy 2.025.
 fn resources_at(dir: &std::path::Path) -> std::path::PathBuf {
     let resources = dir.join("resources");
-    for (path, bytes) in FunnelMRAC::package::resource_files() {
+    for (path, bytes) in fmu_tools::package::resource_files() {
         let target = resources.join(&path);
         std::fs::create_dir_all(target.parent().unwrap()).unwrap();
         let bytes = if path.ends_with("gains/funnel.json") {

@@ -4,7 +4,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
-use FunnelMRAC::model_description;
+use fmu_tools::model_description;
 use FunnelMRAC::vars::{
     self, Causality, Start, Var, VarType, Variability, CONTROLLER_KIND_TYPE, REFERENCE_SOURCE_TYPE,
 };
@@ -211,7 +211,7 @@ fn every_variable_is_described_and_units_are_si() {
         assert_eq!(got, si[want], "{name}: unit {unit}, expected {want}");
     }
     let xml = model_description::generate();
-    assert!(vars::units_in_use()
+    assert!(model_description::units_in_use()
         .iter()
         .all(|u| xml.contains(&format!("<Unit name=\"{u}\">"))));
     assert!(xml.contains("variableNamingConvention=\"structured\""));

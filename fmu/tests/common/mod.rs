@@ -5,9 +5,9 @@ use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
+use fmu_tools::package::resource_files;
 use FunnelMRAC::ffi::{self, CallbackFunctions, Fmi2Component, Fmi2FmuState, LoggerFn};
 use FunnelMRAC::machine::MachineState;
-use FunnelMRAC::package::resource_files;
 use FunnelMRAC::vars;
 
 pub const OK: c_int = 0;

@@ -6,16 +6,18 @@ use funnel_mrac::{ControllerKind, DEFAULT_MISSION};
 use zip::write::FileOptions;
 use zip::CompressionMethod;
 
-use crate::airframe;
-use crate::resources::{default_gains_resource, DEFAULT_MISSION_RESOURCE};
-use crate::vars::MODEL_IDENTIFIER;
+use FunnelMRAC::airframe;
+use FunnelMRAC::resources::{default_gains_resource, DEFAULT_MISSION_RESOURCE};
+use FunnelMRAC::vars::MODEL_IDENTIFIER;
+
 use crate::{docs, model_description};
 
 /// The workspace root, where the committed generated files live (relative paths in this crate are to it).
 pub fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("fmu/ sits inside the workspace")
+        .ancestors()
+        .nth(2)
+        .expect("fmu/tools/ sits inside the workspace")
         .to_path_buf()
 }
 

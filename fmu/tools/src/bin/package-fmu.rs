@@ -5,9 +5,9 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use fmu_tools::model_description;
+use fmu_tools::package::{fmu_entries, workspace_root, write_zip};
 use funnel_mrac::{Controller, ControllerKind};
-use FunnelMRAC::model_description;
-use FunnelMRAC::package::{fmu_entries, workspace_root, write_zip};
 use FunnelMRAC::vars::MODEL_IDENTIFIER;
 
 struct Args {
@@ -66,7 +66,7 @@ fn run() -> Result<(), String> {
         .map(|(_, b)| b.as_slice());
     if std::fs::read(&committed).ok().as_deref() != generated {
         eprintln!(
-            "warning: {} differs from the table; run `cargo run -p funnel-mrac-fmu --bin write-model-description`",
+            "warning: {} differs from the table; run `cargo run -p funnel-mrac-fmu-tools --bin write-model-description`",
             committed.display()
         );
     }

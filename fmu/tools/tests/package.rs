@@ -1,8 +1,9 @@
 //! The archive layout the packager writes (FMI 2.0.5 §2.3).
 use std::io::Read as _;
 
-use FunnelMRAC::package::{fmu_entries, write_zip};
-use FunnelMRAC::{model_description, vars};
+use fmu_tools::model_description;
+use fmu_tools::package::{fmu_entries, write_zip};
+use FunnelMRAC::vars;
 
 #[test]
 fn the_archive_has_the_fmi_layout_deflated_with_forward_slashes() {

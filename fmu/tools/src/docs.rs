@@ -5,13 +5,13 @@ use std::fmt::Write as _;
 
 use strum::{EnumMessage, VariantArray};
 
-use crate::vars::{self, Causality, LogCategory, Start, Var, VarType};
+use FunnelMRAC::vars::{self, Causality, LogCategory, Start, Var, VarType};
 
 /// Where the README is committed, relative to the workspace root.
 pub const README_PATH: &str = "fmu/README.md";
-const SOURCE: &str = include_str!("../README.md");
+const SOURCE: &str = include_str!("../../README.md");
 const BEGIN: &str = "<!-- BEGIN interface: generated from fmu/src/table.rs by \
-                     `cargo run -p funnel-mrac-fmu --bin write-model-description`; do not edit -->";
+                     `cargo run -p funnel-mrac-fmu-tools --bin write-model-description`; do not edit -->";
 const END: &str = "<!-- END interface -->";
 
 fn start_text(v: &Var) -> String {

@@ -7,18 +7,36 @@ use std::fmt::Write as _;
 
 use strum::{EnumMessage, VariantArray};
 
-use crate::vars::{
-    self, Causality, Initial, LogCategory, Var, VarType, CAPABILITIES, DEFAULT_START_TIME, DEFAULT_STEP_SIZE,
-    DEFAULT_STOP_TIME, ENUM_TYPES, MODEL_IDENTIFIER,
+use FunnelMRAC::airframe;
+use FunnelMRAC::vars::{
+    self, Causality, Initial, LogCategory, Unit, Var, VarType, CAPABILITIES, DEFAULT_START_TIME,
+    DEFAULT_STEP_SIZE, DEFAULT_STOP_TIME, ENUM_TYPES, MODEL_IDENTIFIER, VERSION,
 };
 
 /// Where the committed copy lives, relative to the workspace root: `modelDescription/` for the X8,
 /// `modelDescription/<airframe>/` for any other airframe.
 pub fn committed_path() -> String {
-    match crate::airframe::NAME {
+    match airframe::NAME {
         "x8" => "modelDescription/modelDescription.xml".to_string(),
         name => format!("modelDescription/{name}/modelDescription.xml"),
     }
+}
+
+/// The model's `description` attribute.
+pub fn model_description() -> String {
+    let vehicle = match airframe::NAME {
+        "x8" => "the X8 octocopter".to_string(),
+        name => format!("the airframe `{name}` ({} motors)", airframe::MOTORS),
+    };
+    format!("Robust multi-constraint funnel MRAC flight controller for {vehicle} (Theorem IV.1)")
+}
+
+/// The units used by any variable, in declaration order.
+pub fn units_in_use() -> Vec<Unit> {
+    let mut units: Vec<Unit> = vars::variables().iter().filter_map(|v| v.unit).collect();
+    units.sort();
+    units.dedup();
+    units
 }
 
 /// XML attribute escaping (`& < > "`).
@@ -81,9 +99,9 @@ pub fn generate() -> String {
          author=\"funnel-mrac\" version=\"{}\" generationTool=\"funnel-mrac-fmu {}\" \
          variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">",
         vars::guid(),
-        escape(&crate::vars::model_description()),
-        env!("CARGO_PKG_VERSION"),
-        env!("CARGO_PKG_VERSION"),
+        escape(&model_description()),
+        VERSION,
+        VERSION,
     );
     let _ = write!(out, "  <CoSimulation modelIdentifier=\"{MODEL_IDENTIFIER}\"");
     for (flag, on) in CAPABILITIES {
@@ -92,7 +110,7 @@ pub fn generate() -> String {
     out.push_str("/>\n");
 
     out.push_str("  <UnitDefinitions>\n");
-    for unit in vars::units_in_use() {
+    for unit in units_in_use() {
         let _ = write!(
             out,
             "    <Unit name=\"{}\">\n      <BaseUnit",
@@ -146,7 +164,11 @@ pub fn generate() -> String {
     // After fmi2DoStep(t, h) the outputs depend on the inputs set before that call, not on inputs set
     // afterwards: there is no direct feedthrough at a communication point, hence the empty lists.
     for v in vars.iter().filter(|v| v.causality == Causality::Output) {
-        let _ = writeln!(out, "      <Unknown index=\"{}\" dependencies=\"\"/>", v.index());
+        let _ = writeln!(
+            out,
+            "      <Unknown index=\"{}\" dependencies=\"\"/>",
+            v.vr as usize + 1
+        );
     }
     out.push_str("    </Outputs>\n    <InitialUnknowns>\n");
     // In initialization mode the outputs are computed from the inputs and parameters: the dependency
@@ -155,7 +177,7 @@ pub fn generate() -> String {
         .iter()
         .filter(|v| v.causality == Causality::Output && v.initial == Some(Initial::Calculated))
     {
-        let _ = writeln!(out, "      <Unknown index=\"{}\"/>", v.index());
+        let _ = writeln!(out, "      <Unknown index=\"{}\"/>", v.vr as usize + 1);
     }
     out.push_str("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
     out

@@ -4,8 +4,8 @@
 //! `--check` only compares and exits 1 when a committed file is stale.
 use std::process::ExitCode;
 
-use FunnelMRAC::package::workspace_root;
-use FunnelMRAC::{docs, model_description};
+use fmu_tools::package::workspace_root;
+use fmu_tools::{docs, model_description};
 
 fn main() -> ExitCode {
     let check = std::env::args().skip(1).any(|a| a == "--check");
@@ -32,7 +32,9 @@ fn main() -> ExitCode {
             continue;
         }
         if check {
-            eprintln!("{relative}: stale; run `cargo run -p funnel-mrac-fmu --bin write-model-description`");
+            eprintln!(
+                "{relative}: stale; run `cargo run -p funnel-mrac-fmu-tools --bin write-model-description`"
+            );
             stale = true;
             continue;
         }
