@@ -45,64 +45,35 @@ pub enum Func {
 
 use MachineState::*;
 
-const LIVE: &[MachineState] = &[Instantiated, InitializationMode, StepComplete, Terminated, Error];
-
-/// The allowed-state table, one row per function.
-const TABLE: [(Func, &[MachineState]); 16] = [
-    (Func::SetDebugLogging, LIVE),
-    (
-        Func::FreeInstance,
-        &[
-            Instantiated,
-            InitializationMode,
-            StepComplete,
-            Terminated,
-            Error,
-            Fatal,
-        ],
-    ),
-    (Func::SetupExperiment, &[Instantiated]),
-    (Func::EnterInitializationMode, &[Instantiated]),
-    (Func::ExitInitializationMode, &[InitializationMode]),
-    (Func::Terminate, &[StepComplete]),
-    (Func::Reset, LIVE),
-    (
-        Func::GetValues,
-        &[InitializationMode, StepComplete, Terminated, Error],
-    ),
-    (Func::SetValues, &[Instantiated, InitializationMode, StepComplete]),
-    (Func::FmuState, LIVE),
-    (
-        Func::GetDirectionalDerivative,
-        &[InitializationMode, StepComplete, Terminated, Error],
-    ),
-    (
-        Func::SetRealInputDerivatives,
-        &[Instantiated, InitializationMode, StepComplete],
-    ),
-    (Func::GetRealOutputDerivatives, &[StepComplete, Terminated, Error]),
-    (Func::DoStep, &[StepComplete]),
-    (Func::CancelStep, &[]),
-    (Func::GetStatus, &[StepComplete, Terminated]),
-];
-
-/// [`TABLE`] as one bit mask per function, built at compile time: the guard of every call is one load.
-const ALLOWED: [u8; 16] = {
-    let mut bits = [0u8; 16];
-    let mut row = 0;
-    while row < TABLE.len() {
-        let (func, states) = TABLE[row];
-        let mut i = 0;
-        while i < states.len() {
-            bits[func as usize] |= 1 << states[i] as u8;
-            i += 1;
-        }
-        row += 1;
+/// A set of states as a bit mask.
+const fn states(list: &[MachineState]) -> u8 {
+    let (mut bits, mut i) = (0, 0);
+    while i < list.len() {
+        bits |= 1 << list[i] as u8;
+        i += 1;
     }
     bits
-};
+}
 
-/// Is `func` legal in `state`?
+const LIVE: u8 = states(&[Instantiated, InitializationMode, StepComplete, Terminated, Error]);
+const READABLE: u8 = states(&[InitializationMode, StepComplete, Terminated, Error]);
+const SETTABLE: u8 = states(&[Instantiated, InitializationMode, StepComplete]);
+const STEPPED: u8 = states(&[StepComplete, Terminated]);
+
+/// Is `func` legal in `state`? The allowed-state table, one set per function, as bit masks fixed at compile
+/// time: the guard of every call is one load.
 pub fn allowed(func: Func, state: MachineState) -> bool {
-    ALLOWED[func as usize] & (1 << state as u8) != 0
+    let legal = match func {
+        Func::SetDebugLogging | Func::Reset | Func::FmuState => LIVE,
+        Func::FreeInstance => LIVE | const { states(&[Fatal]) },
+        Func::SetupExperiment | Func::EnterInitializationMode => const { states(&[Instantiated]) },
+        Func::ExitInitializationMode => const { states(&[InitializationMode]) },
+        Func::Terminate | Func::DoStep => const { states(&[StepComplete]) },
+        Func::GetValues | Func::GetDirectionalDerivative => READABLE,
+        Func::SetValues | Func::SetRealInputDerivatives => SETTABLE,
+        Func::GetRealOutputDerivatives => STEPPED | const { states(&[Error]) },
+        Func::CancelStep => 0,
+        Func::GetStatus => STEPPED,
+    };
+    legal & (1 << state as u8) != 0
 }

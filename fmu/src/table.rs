@@ -13,12 +13,14 @@ use crate::vars::{
     CONTROLLER_KIND_TYPE, REFERENCE_SOURCE_TYPE, YAW_REFERENCE_TYPE,
 };
 
-/// The members of a group: `name.x` … for a component list, `name[1]` … `name[n]` for an array.
+/// The members of a group: `name.x` … for a component list, `name[1]` … `name[n]` for an array, or the
+/// gain parameters, each named by itself.
 #[derive(Clone, Copy)]
 enum Members {
     One,
     Dot(&'static [&'static str]),
     Indexed(usize),
+    Gains,
 }
 
 /// What a group's variables are. Inputs and Real outputs are numbered in table order as they expand.
@@ -27,6 +29,8 @@ enum Kind {
     Input,
     /// A Real output: the tick stage that computes it (see [`Role::Output`]) and member `i` of a tick.
     Output(u8, fn(&StepOutput, usize) -> f64),
+    /// A gain parameter: its unit and start (the shipped funnel gains) come from the parameter.
+    Gain,
     Fixed(Role),
 }
 
@@ -125,23 +129,11 @@ static GROUPS: &[Group] = &[
     g("reference", One, VarType::Enumeration(&REFERENCE_SOURCE_TYPE), Fixed(Role::Reference), None, &[Start::Integer(1)], "user trajectory source: the mission file, or the cmd.* inputs"),
     g("gains_file", One, VarType::String, Fixed(Role::File(FileParameter::Gains)), None, &[Start::String("")], "gains JSON file; empty = resources/gains/<controller>.json; relative paths are tried in the working directory, then in resources/"),
     g("mission_file", One, VarType::String, Fixed(Role::File(FileParameter::Mission)), None, &[Start::String("")], "mission JSON file; empty = resources/missions/lemniscate.json; relative paths as for gains_file"),
-];
-
-#[rustfmt::skip]
-static LATER_GROUPS: &[Group] = &[
+    g("", Gains, Real, Kind::Gain, None, NONE, "{}; overrides the gains file when set (start = the shipped funnel gains)"),
+    // Added after the first release: at the end, so that no earlier value reference moves.
     g("funnel.warn_on_violation", One, VarType::Boolean, Fixed(Role::WarnOnViolation), None, &[Start::Boolean(true)], "true: a funnel violation (H ≤ 0) makes fmi2DoStep return fmi2Warning; false: it is logged as an event (logEvents) and the step returns fmi2OK, for masters that stop at the first warning"),
     g("yaw_reference", One, VarType::Enumeration(&YAW_REFERENCE_TYPE), Fixed(Role::YawReference), None, &[Start::Integer(1)], "yaw reference: smooth (C², default) or tangent_step (the reference simulator's steps); when set it overrides the gains file's `yaw_reference` field"),
 ];
-
-impl GainParameter {
-    fn unit(self) -> Option<Unit> {
-        match self {
-            Self::UMax | Self::UMin | Self::DuMin => Some(Newton),
-            Self::VehicleMass => Some(Kilogram),
-            _ => None,
-        }
-    }
-}
 
 /// Causality, variability and `initial` follow from the role.
 fn attributes(role: Role) -> (Causality, Variability, Option<Initial>) {
@@ -172,55 +164,56 @@ fn members(group: &Group) -> Vec<(String, String)> {
         Indexed(n) => (1..=n)
             .map(|m| (format!("{}[{m}]", group.name), m.to_string()))
             .collect(),
+        Gains => GainParameter::VARIANTS
+            .iter()
+            .map(|p| (p.to_string(), p.get_message().unwrap_or_default().to_string()))
+            .collect(),
     }
 }
 
-fn push(
-    vars: &mut Vec<Var>,
-    name: String,
-    ty: VarType,
-    role: Role,
-    unit: Option<Unit>,
-    start: Option<Start>,
-) {
-    let (causality, variability, initial) = attributes(role);
-    // Value references are the row numbers: unique in every base type by construction, and `vr + 1` is
-    // the ModelStructure index.
-    let vr = vars.len() as u32;
-    let (description, range) = (String::new(), None);
-    vars.push(Var {
-        name,
-        vr,
-        ty,
-        causality,
-        variability,
-        initial,
-        unit,
-        description,
-        start,
-        role,
-        range,
-    });
-}
-
-fn expand(vars: &mut Vec<Var>, groups: &[Group]) {
+fn build() -> Vec<Var> {
+    // The gain parameters start at the shipped funnel gains, so their rows come from the core's data.
+    let defaults = crate::airframe::default_gains(ControllerKind::Funnel);
+    let mut vars: Vec<Var> = Vec::new();
     let count = |vars: &[Var], f: fn(&Role) -> bool| vars.iter().filter(|v| f(&v.role)).count() as u8;
-    for group in groups {
+    for group in GROUPS {
         for (i, (name, member)) in members(group).into_iter().enumerate() {
+            let (mut unit, mut start) = (group.unit, group.start.get(i).or(group.start.first()).cloned());
             let role = match group.kind {
-                In => Role::Input(count(vars, |r| matches!(r, Role::Input(_)))),
+                In => Role::Input(count(&vars, |r| matches!(r, Role::Input(_)))),
                 Out(rank, _) => Role::Output {
-                    flat: count(vars, |r| matches!(r, Role::Output { .. })),
+                    flat: count(&vars, |r| matches!(r, Role::Output { .. })),
                     rank,
                 },
+                Kind::Gain => {
+                    let p = GainParameter::VARIANTS[i];
+                    let x = p
+                        .read(&defaults)
+                        .expect("the shipped funnel gains set every overridable scalar");
+                    (unit, start) = (p.unit(), Some(Start::Real(x)));
+                    Role::Gain(p)
+                }
                 Fixed(role) => role,
             };
-            let start = group.start.get(i).or(group.start.first()).cloned();
-            push(vars, name, group.ty, role, group.unit, start);
-            let var = vars.last_mut().expect("pushed");
-            (var.description, var.range) = (group.description.replace("{}", &member), group.range);
+            let (causality, variability, initial) = attributes(role);
+            vars.push(Var {
+                name,
+                // Value references are the row numbers: unique in every base type by construction, and
+                // `vr + 1` is the ModelStructure index.
+                vr: vars.len() as u32,
+                ty: group.ty,
+                causality,
+                variability,
+                initial,
+                unit,
+                description: group.description.replace("{}", &member),
+                start,
+                role,
+                range: group.range,
+            });
         }
     }
+    vars
 }
 
 /// Whether `flat` holds what the table's output rows read from `out`, in order: debug builds check
@@ -228,7 +221,7 @@ fn expand(vars: &mut Vec<Var>, groups: &[Group]) {
 pub(crate) fn reads_outputs(out: &StepOutput, flat: &[f64]) -> bool {
     let mut at = 0;
     for group in GROUPS {
-        let (Out(_, read), n) = (group.kind, members_len(group)) else {
+        let (Out(_, read), n) = (group.kind, members(group).len()) else {
             continue;
         };
         let row = flat.get(at..at + n);
@@ -242,40 +235,6 @@ pub(crate) fn reads_outputs(out: &StepOutput, flat: &[f64]) -> bool {
         at += n;
     }
     at == flat.len()
-}
-
-fn members_len(group: &Group) -> usize {
-    match group.members {
-        One => 1,
-        Dot(names) => names.len(),
-        Indexed(n) => n,
-    }
-}
-
-fn build() -> Vec<Var> {
-    let mut vars = Vec::new();
-    expand(&mut vars, GROUPS);
-    // The gain parameters start at the shipped funnel gains, so their rows come from the core's data.
-    let defaults = crate::airframe::default_gains(ControllerKind::Funnel);
-    for p in GainParameter::VARIANTS.iter().copied() {
-        let start = p
-            .read(&defaults)
-            .expect("the shipped funnel gains set every overridable scalar");
-        push(
-            &mut vars,
-            p.to_string(),
-            Real,
-            Role::Gain(p),
-            p.unit(),
-            Some(Start::Real(start)),
-        );
-        let what = p.get_message().unwrap_or_default();
-        vars.last_mut().expect("pushed").description =
-            format!("{what}; overrides the gains file when set (start = the shipped funnel gains)");
-    }
-    // Added after the first release: at the end, so that no earlier value reference moves.
-    expand(&mut vars, LATER_GROUPS);
-    vars
 }
 
 pub(crate) static TABLE: Global<Vec<Var>> = Global::new();

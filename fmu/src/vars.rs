@@ -2,7 +2,7 @@
 //! types, the lookups and the GUID. Names come from strum derives so that each is written once.
 use crate::unload::Global;
 
-use strum::{Display, EnumMessage, EnumString, IntoStaticStr, VariantArray};
+use strum::{Display, EnumMessage, EnumProperty, EnumString, IntoStaticStr, VariantArray};
 
 pub use crate::table::variables;
 
@@ -41,7 +41,7 @@ pub enum LogCategory {
 }
 
 /// SI units used by the variables; each is declared in `<UnitDefinitions>` with its base-unit exponents.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Display, IntoStaticStr)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Display, IntoStaticStr, EnumString)]
 #[rustfmt::skip]
 pub enum Unit {
     #[strum(serialize = "m")] Metre,
@@ -231,7 +231,7 @@ impl std::fmt::Display for Start {
 
 /// The Real parameters that override one scalar of the gains file. The name is the variable name and
 /// also the field path of the core's `ConfigError`, so a validation failure parses back into one.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Display, EnumString, EnumMessage, VariantArray)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Display, EnumString, EnumMessage, EnumProperty, VariantArray)]
 #[rustfmt::skip]
 pub enum GainParameter {
     #[strum(serialize = "funnel.eta_max", message = "η_max of the funnel H = η_max − η² − eᵀMe (eq. 9)")] EtaMax,
@@ -240,11 +240,18 @@ pub enum GainParameter {
     #[strum(serialize = "funnel.delta3", message = "δ3: upper bound η² ≤ η_max − δ3 (eq. 16d); must exceed δ2 and e_min")] Delta3,
     #[strum(serialize = "funnel.diameter0", message = "initial funnel diameter η_max − η(t0)², in [δ3, η_max − δ1]")] Diameter0,
     #[strum(serialize = "funnel.e_min", message = "e_min: η is frozen while ‖e‖ ≤ e_min (eq. 16e)")] EMin,
-    #[strum(serialize = "funnel.u_max", message = "u_max of ξ (eq. 18)")] UMax,
-    #[strum(serialize = "funnel.u_min", message = "u_min of ξ (eq. 18)")] UMin,
-    #[strum(serialize = "funnel.du_min", message = "Δu_min of ξ (eq. 18)")] DuMin,
+    #[strum(serialize = "funnel.u_max", message = "u_max of ξ (eq. 18)", props(unit = "N"))] UMax,
+    #[strum(serialize = "funnel.u_min", message = "u_min of ξ (eq. 18)", props(unit = "N"))] UMin,
+    #[strum(serialize = "funnel.du_min", message = "Δu_min of ξ (eq. 18)", props(unit = "N"))] DuMin,
     #[strum(serialize = "funnel.nu", message = "ν of λ_sat (eq. 13); must be < λmin(Q)")] Nu,
-    #[strum(serialize = "vehicle.mass", message = "m̂, the vehicle mass the controller assumes")] VehicleMass,
+    #[strum(serialize = "vehicle.mass", message = "m̂, the vehicle mass the controller assumes", props(unit = "kg"))] VehicleMass,
+}
+
+impl GainParameter {
+    pub fn unit(self) -> Option<Unit> {
+        self.get_str("unit")
+            .map(|u| u.parse().expect("a gain's unit is a declared Unit"))
+    }
 }
 
 /// The String parameters.
