@@ -12,17 +12,11 @@ use std::sync::OnceLock;
 pub static LIVE_INSTANCES: AtomicUsize = AtomicUsize::new(0);
 
 /// A `OnceLock` that the library's unload hook empties.
-pub struct Global<T>(UnsafeCell<OnceLock<T>>);
+pub(crate) struct Global<T>(UnsafeCell<OnceLock<T>>);
 
 // SAFETY: every access but `release` goes through the `OnceLock`, which is Sync for Send + Sync data;
 // `release` runs only at unload (see there).
 unsafe impl<T: Send + Sync> Sync for Global<T> {}
-
-impl<T> Default for Global<T> {
-    fn default() -> Self {
-        Self::new()
-    }
-}
 
 impl<T> Global<T> {
     pub const fn new() -> Self {

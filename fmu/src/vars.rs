@@ -40,7 +40,8 @@ pub enum LogCategory {
     #[strum(serialize = "logAll", message = "every message")] All,
 }
 
-/// SI units used by the variables; each is declared in `<UnitDefinitions>` with its base-unit exponents.
+/// SI units used by the variables, declared in `<UnitDefinitions>` (their base-unit exponents are the renderer's,
+/// fmu/tools/src/model_description.rs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Display, IntoStaticStr, EnumString)]
 #[rustfmt::skip]
 pub enum Unit {
@@ -54,22 +55,6 @@ pub enum Unit {
     #[strum(serialize = "kg")] Kilogram,
 }
 
-impl Unit {
-    /// (base unit, exponent) pairs of `<BaseUnit>`.
-    pub fn base_units(self) -> &'static [(&'static str, i32)] {
-        match self {
-            Self::Metre => &[("m", 1)],
-            Self::MetrePerSecond => &[("m", 1), ("s", -1)],
-            Self::MetrePerSecondSquared => &[("m", 1), ("s", -2)],
-            Self::Radian => &[("rad", 1)],
-            Self::RadianPerSecond => &[("rad", 1), ("s", -1)],
-            Self::Newton => &[("kg", 1), ("m", 1), ("s", -2)],
-            Self::NewtonMetre => &[("kg", 1), ("m", 2), ("s", -2)],
-            Self::Kilogram => &[("kg", 1)],
-        }
-    }
-}
-
 /// An FMI enumeration type (`<TypeDefinitions>`); item values start at 1.
 #[derive(Debug, PartialEq, Eq)]
 pub struct EnumType {
@@ -78,13 +63,6 @@ pub struct EnumType {
 }
 
 impl EnumType {
-    pub fn value_of(&self, item: &str) -> Option<i32> {
-        self.items
-            .iter()
-            .position(|(n, _)| *n == item)
-            .map(|i| i as i32 + 1)
-    }
-
     pub fn item(&self, value: i32) -> Option<&'static str> {
         usize::try_from(value - 1)
             .ok()
@@ -95,11 +73,11 @@ impl EnumType {
     /// The item of a core enum (whose serde name is the item name) as its value.
     pub fn value<T: serde::Serialize>(&self, x: T) -> i32 {
         let name = serde_json::to_value(x).ok();
-        let item = name
-            .as_ref()
-            .and_then(|n| n.as_str())
-            .and_then(|n| self.value_of(n));
-        item.unwrap_or_else(|| panic!("every {} is an item", self.name))
+        let position = self
+            .items
+            .iter()
+            .position(|(n, _)| name.as_ref().and_then(|v| v.as_str()) == Some(n));
+        position.map_or_else(|| panic!("every {} is an item", self.name), |i| i as i32 + 1)
     }
 
     /// The core enum an item value stands for; `None` for a value that is no item.
@@ -209,24 +187,13 @@ pub enum Initial {
     Calculated,
 }
 
-/// A start value; it displays as the modelDescription writes it (unescaped).
+/// A start value.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Start {
     Real(f64),
     Integer(i32),
     Boolean(bool),
     String(&'static str),
-}
-
-impl std::fmt::Display for Start {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::Real(x) => write!(f, "{x}"),
-            Self::Integer(i) => write!(f, "{i}"),
-            Self::Boolean(b) => write!(f, "{b}"),
-            Self::String(s) => f.write_str(s),
-        }
-    }
 }
 
 /// The Real parameters that override one scalar of the gains file. The name is the variable name and

@@ -205,7 +205,7 @@ fn every_variable_is_described_and_units_are_si() {
     for (name, want) in expected {
         let unit = var(&name).unit.unwrap_or_else(|| panic!("{name} has no unit"));
         let mut got = [0; 4];
-        for (base, exponent) in unit.base_units() {
+        for (base, exponent) in model_description::base_units(unit) {
             got[["kg", "m", "s", "rad"].iter().position(|b| b == base).unwrap()] = *exponent;
         }
         assert_eq!(got, si[want], "{name}: unit {unit}, expected {want}");

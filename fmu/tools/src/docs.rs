@@ -22,7 +22,7 @@ fn start_text(v: &Var) -> String {
         }
         (Some(Start::String("")), _) => "\"\" (default)".to_string(),
         (Some(Start::String(s)), _) => format!("\"{s}\""),
-        (Some(start), _) => start.to_string(),
+        (Some(start), _) => crate::model_description::start_text(start),
     }
 }
 

@@ -9,7 +9,7 @@ use strum::{EnumMessage, VariantArray};
 
 use FunnelMRAC::airframe;
 use FunnelMRAC::vars::{
-    self, Causality, Initial, LogCategory, Unit, Var, VarType, CAPABILITIES, DEFAULT_START_TIME,
+    self, Causality, Initial, LogCategory, Start, Unit, Var, VarType, CAPABILITIES, DEFAULT_START_TIME,
     DEFAULT_STEP_SIZE, DEFAULT_STOP_TIME, ENUM_TYPES, MODEL_IDENTIFIER, VERSION,
 };
 
@@ -37,6 +37,30 @@ pub fn units_in_use() -> Vec<Unit> {
     units.sort();
     units.dedup();
     units
+}
+
+/// (base unit, exponent) pairs of a unit's `<BaseUnit>`.
+pub fn base_units(unit: Unit) -> &'static [(&'static str, i32)] {
+    match unit {
+        Unit::Metre => &[("m", 1)],
+        Unit::MetrePerSecond => &[("m", 1), ("s", -1)],
+        Unit::MetrePerSecondSquared => &[("m", 1), ("s", -2)],
+        Unit::Radian => &[("rad", 1)],
+        Unit::RadianPerSecond => &[("rad", 1), ("s", -1)],
+        Unit::Newton => &[("kg", 1), ("m", 1), ("s", -2)],
+        Unit::NewtonMetre => &[("kg", 1), ("m", 2), ("s", -2)],
+        Unit::Kilogram => &[("kg", 1)],
+    }
+}
+
+/// A start value as the modelDescription writes it (unescaped).
+pub fn start_text(start: &Start) -> String {
+    match start {
+        Start::Real(x) => x.to_string(),
+        Start::Integer(i) => i.to_string(),
+        Start::Boolean(b) => b.to_string(),
+        Start::String(s) => s.to_string(),
+    }
 }
 
 /// XML attribute escaping (`& < > "`).
@@ -79,7 +103,7 @@ fn scalar_variable(out: &mut String, v: &Var) {
         let _ = write!(out, " min=\"{min:e}\" max=\"{max:e}\"");
     }
     if let Some(start) = &v.start {
-        let _ = write!(out, " start=\"{}\"", escape(&start.to_string()));
+        let _ = write!(out, " start=\"{}\"", escape(&start_text(start)));
     }
     out.push_str("/>\n    </ScalarVariable>\n");
 }
@@ -116,7 +140,7 @@ pub fn generate() -> String {
             "    <Unit name=\"{}\">\n      <BaseUnit",
             escape(unit.into())
         );
-        for (base, exponent) in unit.base_units() {
+        for (base, exponent) in base_units(unit) {
             let _ = write!(out, " {base}=\"{exponent}\"");
         }
         out.push_str("/>\n    </Unit>\n");
