@@ -63,6 +63,13 @@ pub struct EnumType {
 }
 
 impl EnumType {
+    pub fn value_of(&self, item: &str) -> Option<i32> {
+        self.items
+            .iter()
+            .position(|(n, _)| *n == item)
+            .map(|i| i as i32 + 1)
+    }
+
     pub fn item(&self, value: i32) -> Option<&'static str> {
         usize::try_from(value - 1)
             .ok()
@@ -73,11 +80,11 @@ impl EnumType {
     /// The item of a core enum (whose serde name is the item name) as its value.
     pub fn value<T: serde::Serialize>(&self, x: T) -> i32 {
         let name = serde_json::to_value(x).ok();
-        let position = self
-            .items
-            .iter()
-            .position(|(n, _)| name.as_ref().and_then(|v| v.as_str()) == Some(n));
-        position.map_or_else(|| panic!("every {} is an item", self.name), |i| i as i32 + 1)
+        let item = name
+            .as_ref()
+            .and_then(|n| n.as_str())
+            .and_then(|n| self.value_of(n));
+        item.unwrap_or_else(|| panic!("every {} is an item", self.name))
     }
 
     /// The core enum an item value stands for; `None` for a value that is no item.
