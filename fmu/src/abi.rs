@@ -126,12 +126,10 @@ pub fn guarded(
     let status = match outcome {
         Ok(Ok(status)) => status,
         Ok(Err(failure)) => {
-            let category = if failure.status == Status::Fatal {
-                LogCategory::StatusFatal
-            } else if failure.status == Status::Discard {
-                LogCategory::StatusWarning
-            } else {
-                LogCategory::StatusError
+            let category = match failure.status {
+                Status::Fatal => LogCategory::StatusFatal,
+                Status::Discard => LogCategory::StatusWarning,
+                _ => LogCategory::StatusError,
             };
             let _ = catch_unwind(AssertUnwindSafe(|| {
                 inst.model.logger.log(failure.status, category, &failure.message)

@@ -19,7 +19,7 @@ pub use crate::abi::{
 use crate::logging::{bail, fail, Failure, FmiResult, LogSink, Logger, Status};
 use crate::machine::{Func, MachineState};
 use crate::model::{Model, Snapshot};
-use crate::resources::resources_from_uri;
+use crate::resources::Resources;
 use crate::snapshot;
 use crate::vars::{self, LogCategory};
 
@@ -95,21 +95,20 @@ fn instantiate(
     }
     // SAFETY: as above.
     let uri = unsafe { string_arg(resource_location, "fmuResourceLocation", F) }.ok();
-    let resources = uri.as_deref().and_then(resources_from_uri);
+    let dir = uri.as_deref().and_then(crate::uri::file_uri_to_path);
     let logger = Logger::new(
         sink.map(|s| Box::new(s) as Box<dyn LogSink>),
         logging_on == FMI2_TRUE,
     );
-    if let (Some(uri), None) = (&uri, &resources) {
+    if let (Some(uri), None) = (&uri, &dir) {
         logger.warning(&format!(
             "fmuResourceLocation \"{uri}\" is not a local file: URI; the built-in default files will be used"
         ));
     }
-    let mut model = Model::new(instance_name, resources, logger);
-    model.resources.location = uri;
+    let resources = Resources { dir, location: uri };
     Some(Box::new(Instance {
         magic: INSTANCE_MAGIC,
-        model,
+        model: Model::new(instance_name, resources, logger),
         string_buffer: Vec::new(),
     }))
 }

@@ -3,8 +3,6 @@
 //!
 //! The FFI layer (`ffi.rs`) only converts pointers to slices and strings and calls in here, so the whole
 //! behaviour is testable without C.
-use std::path::PathBuf;
-
 use funnel_mrac::controller::{ControllerState, StepOutput};
 use funnel_mrac::{Airframe, Controller, ControllerKind, Gains, Mission, ReferenceInput};
 use serde::{Deserialize, Serialize};
@@ -73,13 +71,10 @@ pub struct Model {
 }
 
 impl Model {
-    pub fn new(instance_name: String, resources: Option<PathBuf>, logger: Logger) -> Self {
+    pub fn new(instance_name: String, resources: Resources, logger: Logger) -> Self {
         Self {
             instance_name,
-            resources: Resources {
-                dir: resources,
-                location: None,
-            },
+            resources,
             logger,
             data: ModelData::default(),
             controller: None,

@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use funnel_mrac::{Airframe, ConfigError, ControllerKind, Gains, Mission, StepError};
+use strum::VariantArray;
 
 use crate::logging::{fail, Failure, FmiResult, Logger};
 use crate::values::Parameters;
@@ -13,11 +14,6 @@ pub fn default_gains_resource(kind: ControllerKind) -> String {
     format!("gains/{}.json", kind.name())
 }
 pub const DEFAULT_MISSION_RESOURCE: &str = "missions/lemniscate.json";
-
-/// The resources directory named by `fmuResourceLocation`, if it is a local absolute `file:` URI.
-pub fn resources_from_uri(uri: &str) -> Option<PathBuf> {
-    crate::uri::file_uri_to_path(uri).filter(|p: &PathBuf| Path::new(p).is_absolute())
-}
 
 /// The instance's resources directory and the file lookups relative to it.
 pub struct Resources {
@@ -172,7 +168,13 @@ impl Resources {
 /// Explains a validation failure in terms of the FMU's parameters: the core's field path is a gain
 /// parameter's name when one stands for it.
 pub fn config_failure(p: &Parameters, e: &ConfigError, gains_source: &str) -> Failure {
-    let set: Vec<String> = p.set_gains().map(|(g, value)| format!("{g} = {value}")).collect();
+    let gain = |g: GainParameter| p.gains[g as usize];
+    let set: Vec<String> = GainParameter::VARIANTS
+        .iter()
+        .copied()
+        .filter(|g| gain(*g).set_by_master)
+        .map(|g| format!("{g} = {}", gain(g).value))
+        .collect();
     let set_note = if set.is_empty() {
         String::new()
     } else {
@@ -180,9 +182,9 @@ pub fn config_failure(p: &Parameters, e: &ConfigError, gains_source: &str) -> Fa
     };
     let rule = &e.rule;
     let message = match e.field.parse::<GainParameter>().ok() {
-        Some(g) if p.gain(g).set_by_master => format!(
+        Some(g) if gain(g).set_by_master => format!(
             "fmi2ExitInitializationMode: parameter {g} = {} is invalid: {rule}{set_note}; set a valid value before fmi2ExitInitializationMode",
-            p.gain(g).value
+            gain(g).value
         ),
         Some(g) => format!(
             "fmi2ExitInitializationMode: {g} from {gains_source} is invalid: {rule}{set_note}; fix the file or set the parameter {g}"

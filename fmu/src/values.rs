@@ -130,19 +130,6 @@ impl Default for Parameters {
 }
 
 impl Parameters {
-    pub fn gain(&self, g: GainParameter) -> Overridable<f64> {
-        self.gains[g as usize]
-    }
-
-    /// The gain parameters the master set, with their values.
-    pub fn set_gains(&self) -> impl Iterator<Item = (GainParameter, f64)> + '_ {
-        GainParameter::VARIANTS
-            .iter()
-            .map(|g| (*g, self.gain(*g)))
-            .filter(|(_, o)| o.set_by_master)
-            .map(|(g, o)| (g, o.value))
-    }
-
     pub fn reference_source(&self) -> ReferenceSource {
         // Every tick: parsed by strum, without the allocation of `EnumType::decode`.
         let item = REFERENCE_SOURCE_TYPE.item(self.reference);
