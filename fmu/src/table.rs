@@ -221,7 +221,7 @@ fn build() -> Vec<Var> {
 pub(crate) fn reads_outputs(out: &StepOutput, flat: &[f64]) -> bool {
     let mut at = 0;
     for group in GROUPS {
-        let (Out(_, read), n) = (group.kind, members(group).len()) else {
+        let (Out(_, read), n) = (group.kind, members_len(group)) else {
             continue;
         };
         let row = flat.get(at..at + n);
@@ -235,6 +235,16 @@ pub(crate) fn reads_outputs(out: &StepOutput, flat: &[f64]) -> bool {
         at += n;
     }
     at == flat.len()
+}
+
+/// `members(group).len()` without building the names: the check above runs every tick.
+fn members_len(group: &Group) -> usize {
+    match group.members {
+        One => 1,
+        Dot(names) => names.len(),
+        Indexed(n) => n,
+        Gains => GainParameter::VARIANTS.len(),
+    }
 }
 
 pub(crate) static TABLE: Global<Vec<Var>> = Global::new();
