@@ -15,7 +15,7 @@ use crate::vars::{
 pub const N_INPUTS: usize = 23;
 
 /// Where each input group starts in [`InputValues`]: the table's order of the inputs (pos, vel, quat,
-/// omega, cmd.pos, cmd.vel, cmd.acc, cmd.yaw), checked by fmu/tests/generated_files.rs.
+/// omega, cmd.pos, cmd.vel, cmd.acc, cmd.yaw), checked by fmu/tests/table.rs.
 const POS: usize = 0;
 const VEL: usize = 3;
 const QUAT: usize = 6;

@@ -1,6 +1,7 @@
 //! The interface of issue 3 as the modelDescription declares it: names, types, causality, variability,
 //! start values and units (moved from tests/python/test_fmu_interface.py; the XML rendering of these rows
-//! is checked by generated_files.rs and by fmpy validate / fmutool in tests/python/test_fmu_validation.py).
+//! is checked by fmu/tools/tests/generated_files.rs and by fmpy validate / fmutool in
+//! tests/python/test_fmu_validation.py).
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
