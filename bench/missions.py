@@ -2,7 +2,8 @@
 
 Per run and repetition: wall time (``Timers.total``: FMU load and setup, the loop, the CSV write), the real-time
 factor (simulated seconds per wall second) and the share of that same run's wall time spent in the FMU + fmpy
-calls, in the plant, and in logging (per-step log rows plus the CSV write). Repetitions are interleaved
+calls, in the plant, in logging (per-step log rows plus the CSV write) and in the master's own per-step checks
+and input packing. Repetitions are interleaved
 (all four runs, then again) so that a slow spell of the machine does not land on one run only.
 """
 
@@ -16,7 +17,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from bench.stats import Summary
-from sim.master import PLANT_DRIVER, SimulationDiverged, run_mission
+from sim.master import LOOP_PARTS, PLANT_DRIVER, SimulationDiverged, run_mission
 from sim.runs import PAPER_RUNS, RunConfig, parse_run_id
 
 RUN_IDS: tuple[str, ...] = tuple(f"{c}/{k}" for c, k in PAPER_RUNS)
@@ -29,6 +30,7 @@ class Sample:
     fmu_s: float
     plant_s: float
     logging_s: float
+    master_s: float
     cpu_s: float
     """Process CPU time during the run: ≈ wall_s when the pinned core was not shared with other processes."""
 
@@ -48,13 +50,9 @@ class MissionFigures:
     def as_dict(self) -> dict[str, object]:
         if not self.samples:
             return {"diverged": self.diverged, "repetitions": 0}
-        shares = {
-            p: Summary.of(s.share(p) for s in self.samples)
-            for p in ("fmu", "plant", "logging")
-        }
+        shares = {p: Summary.of(s.share(p) for s in self.samples) for p in LOOP_PARTS}
         other = Summary.of(
-            1.0 - s.share("fmu") - s.share("plant") - s.share("logging")
-            for s in self.samples
+            1.0 - sum(s.share(p) for p in LOOP_PARTS) for s in self.samples
         )
         return {
             "wall_s": Summary.of(s.wall_s for s in self.samples).as_dict(),
@@ -63,6 +61,7 @@ class MissionFigures:
             "share_fmu": shares["fmu"].median,
             "share_plant": shares["plant"].median,
             "share_logging": shares["logging"].median,
+            "share_master": shares["master"].median,
             "share_other": other.median,
             "shares": {k: v.as_dict() for k, v in shares.items()}
             | {"other": other.as_dict()},
@@ -104,6 +103,7 @@ def time_run(config: RunConfig, fmu: Path, out_dir: Path) -> Sample:
         fmu_s=t.fmu,
         plant_s=t.plant,
         logging_s=t.logging + t.write,
+        master_s=t.master,
         cpu_s=cpu,
     )
 

@@ -85,6 +85,7 @@ def profile_run(
             "share_fmu": sample.share("fmu"),
             "share_plant": sample.share("plant"),
             "share_logging": sample.share("logging"),
+            "share_master": sample.share("master"),
         },
         "text": str(text_path),
         "html": str(html_path),

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from bench.targets import Check, evaluate
+from sim.master import LOOP_PARTS
 
 SUMMARY_KEYS = ("median", "min", "max")
 REQUIRED: Mapping[str, Sequence[str]] = {
@@ -29,7 +30,14 @@ REQUIRED: Mapping[str, Sequence[str]] = {
         "offnominal/classical",
     ),
 }
-MISSION_KEYS = ("wall_s", "rtf", "share_fmu", "share_plant", "share_logging")
+MISSION_KEYS = (
+    "wall_s",
+    "rtf",
+    "share_fmu",
+    "share_plant",
+    "share_logging",
+    "share_master",
+)
 
 
 def _is_summary(x: object) -> bool:
@@ -198,7 +206,7 @@ def rows(doc: Mapping[str, Any], checks: Sequence[Check]) -> list[Row]:
                 _summary_row(f"{run_id} RTF on CPU time (info)", "×", m["rtf_cpu"])
             )
         shares = m.get("shares") or {}
-        for part in ("fmu", "plant", "logging"):
+        for part in LOOP_PARTS:
             s = shares.get(part)
             pct = None if s is None else {k: 100 * s[k] for k in SUMMARY_KEYS}
             check = {

@@ -161,28 +161,37 @@ class _Stop(Exception):
         self.divergence = Divergence(time, cause, detail)
 
 
+LOOP_PARTS = ("fmu", "plant", "logging", "master")
+"""The parts a run's stepping loop is timed in (:class:`Timers`)."""
+
+
 @dataclass
 class Timers:
-    """Wall-clock seconds (perf_counter) spent in each part of a run."""
+    """Wall-clock seconds (perf_counter) spent in each part of a run.
+
+    ``logging`` is the per-step log rows (``write`` the CSV at the end); ``master`` is the master's own per-step
+    work between plant and FMU: its plant-state checks, packing the FMU inputs, checking the thrusts and the error
+    bound, the progress bar."""
 
     setup: float = 0.0
     fmu: float = 0.0
     plant: float = 0.0
     logging: float = 0.0
+    master: float = 0.0
     write: float = 0.0
     total: float = 0.0
 
     def as_dict(self) -> dict[str, object]:
-        loop = self.fmu + self.plant + self.logging
+        loop = self.fmu + self.plant + self.logging + self.master
         shares = {
-            k: (getattr(self, k) / loop if loop > 0 else math.nan)
-            for k in ("fmu", "plant", "logging")
+            k: (getattr(self, k) / loop if loop > 0 else math.nan) for k in LOOP_PARTS
         }
         return {
             "setup": self.setup,
             "fmu": self.fmu,
             "plant": self.plant,
             "logging": self.logging,
+            "master": self.master,
             "write": self.write,
             "loop": loop,
             "total": self.total,
@@ -442,6 +451,7 @@ def run_mission(
             t0 = pc()
             t_k = k * h
             runlog.record_plant(k, state)
+            ta = pc()
             _check_state(state, floor, config.has_payload)
             _fill_inputs(meas, state)
             t1 = pc()
@@ -452,6 +462,7 @@ def run_mission(
             iv = slave.get_integer(ints) if ints is not None else None
             t2 = pc()
             runlog.record_fmu(k, reals, iv)
+            tb = pc()
             thrusts: list[float] = reals[
                 thrust_at
             ].tolist()  # a copy the plant may keep
@@ -474,16 +485,17 @@ def run_mission(
                 bar.update(20 if k + 20 <= n else n - k)
             t3 = pc()
             timers.fmu += t2 - t1
-            timers.logging += (t1 - t0) + (t3 - t2)
+            timers.logging += (ta - t0) + (tb - t2)
+            timers.master += (t1 - ta) + (t3 - tb)
             return thrusts
 
         try:
             t0 = pc()
-            fmu_before, log_before = timers.fmu, timers.logging
+            outside_plant = timers.fmu + timers.logging + timers.master
             try:
                 plant.run(n, tick)
             finally:
-                inside = (timers.fmu - fmu_before) + (timers.logging - log_before)
+                inside = timers.fmu + timers.logging + timers.master - outside_plant
                 timers.plant += pc() - t0 - inside
         except PlantDivergence as exc:
             divergence = Divergence(float(exc.time), str(exc.cause), str(exc))

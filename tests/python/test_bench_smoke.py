@@ -15,6 +15,7 @@ from pathlib import Path
 from bench.report import schema_problems
 from bench.stats import Summary
 from bench.targets import evaluate, plant_scaling
+from sim.master import LOOP_PARTS
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -62,7 +63,7 @@ def test_quick_bench_writes_every_figure(tmp_path: Path) -> None:
     for run_id, m in doc["missions"].items():
         assert m["diverged"] == [], run_id
         assert _positive_summary(m["wall_s"]) and _positive_summary(m["rtf"])
-        parts = m["share_fmu"] + m["share_plant"] + m["share_logging"]
+        parts = sum(m[f"share_{p}"] for p in LOOP_PARTS)
         assert 0.0 < parts <= 1.0 + 1e-9, (run_id, parts)
     replay = doc["plant_replay"]
     assert replay["repetitions"] >= 1 and _positive_summary(replay["wall_s"])

@@ -15,6 +15,7 @@ import pytest
 from sim.fmu_slave import FmuError
 from sim.master import (
     INPUT_NAMES,
+    LOOP_PARTS,
     THRUST_NAMES,
     RunResult,
     SimulationDiverged,
@@ -118,7 +119,7 @@ def test_two_seconds_of_the_mission(
     meta = json.loads(result.json_path.read_text())
     assert meta["diverged"] is False and meta["steps_completed"] == n
     assert meta["fmu"]["parameters"]["controller"] == controller
-    assert set(meta["wall_time"]["shares_of_loop"]) == {"fmu", "plant", "logging"}
+    assert set(meta["wall_time"]["shares_of_loop"]) == set(LOOP_PARTS)
     assert meta["wall_time"]["total"] > 0 and meta["real_time_factor"] > 0
     assert meta["versions"]["exudyn"] and meta["versions"]["fmpy"]
     assert len(meta["initial_thrust"]) == 8
