@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- Generated from fmu/src/table.rs by the write-model-description binary of funnel-mrac-fmu; do not edit. -->
+<!-- Generated from fmu/src/table.rs by the write-model-description binary of funnel-mrac-fmu-tools; do not edit. -->
 <fmiModelDescription fmiVersion="2.0" modelName="FunnelMRAC" guid="{3579509f-ee20-5291-b892-de2ad01fd448}" description="Robust multi-constraint funnel MRAC flight controller for the airframe `quad` (4 motors) (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FunnelMRAC"
     needsExecutionTool="false"

@@ -115,7 +115,7 @@ pub fn generate() -> String {
     out.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     // XML comments may not contain "--", so the command is named, not quoted.
     out.push_str(
-        "<!-- Generated from fmu/src/table.rs by the write-model-description binary of funnel-mrac-fmu; do not edit. -->\n",
+        "<!-- Generated from fmu/src/table.rs by the write-model-description binary of funnel-mrac-fmu-tools; do not edit. -->\n",
     );
     let _ = writeln!(
         out,
