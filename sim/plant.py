@@ -139,70 +139,121 @@ class PlantInputError(PlantDivergence, ValueError):
     """
 
 
-def _clamp_constraint(
-    mbs: exu.MainSystem,
-    t: float,
-    itemNumber: int,
-    q: Sequence[float],
-    q_t: Sequence[float],
-    velocityLevel: bool,
-) -> list[float]:
-    """Rope end tangent ∥ ball z axis: g = [e_x·s, e_y·s] = 0.
+def _add_rope(
+    mbs: exu.MainSystem, p: PayloadParams, attach0: np.ndarray, g: float
+) -> dict[str, list[int]]:
+    """The ANCF rope hanging straight down from attach0, pre-stretched to its static hanging strain.
 
-    q = ball (position, Euler parameters e0..e3) then end node (position, slope s), absolute values. e_x, e_y are the
-    first two columns of the ball's rotation matrix. Written on plain floats: exudyn calls this (and the Jacobian)
-    at every residual evaluation, so numpy's per-call overhead would dominate the rope's cost.
+    Pre-stretch: each node to the strain eps(s) = (m_ball + mu (L - s)) g / EA and the displacement u(s) = ∫ eps, so
+    the undamped-ish rope does not ring at its ≈ 300 Hz axial mode.
     """
-    e0, e1, e2, e3 = q[3:7]
-    s0, s1, s2 = q[10:13]
-    return [
-        (e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3) * s0
-        + 2.0 * ((e1 * e2 + e0 * e3) * s1 + (e1 * e3 - e0 * e2) * s2),
-        2.0 * ((e1 * e2 - e0 * e3) * s0 + (e2 * e3 + e0 * e1) * s2)
-        + (e0 * e0 - e1 * e1 + e2 * e2 - e3 * e3) * s1,
-    ]
+    ea, ei, mu, length = (
+        p.axial_stiffness,
+        p.bending_stiffness,
+        p.mass_per_length,
+        p.length,
+    )
+    template = eii.ObjectANCFCable(
+        massPerLength=mu,
+        axialStiffness=ea,
+        bendingStiffness=ei,
+        axialDamping=p.damping * ea,
+        bendingDamping=p.damping * ei,
+    )
+    rope = beams.GenerateBeamElementsAlongLine(
+        mbs,
+        attach0,
+        attach0 + np.array([0.0, 0.0, length]),
+        p.elements,
+        template,
+        gravity=[0.0, 0.0, g],
+    )
+
+    def strain(s: float) -> float:
+        return (p.ball_mass + mu * (length - s)) * g / ea
+
+    def stretch(s: float) -> float:
+        return (p.ball_mass * s + mu * (length * s - 0.5 * s * s)) * g / ea
+
+    for i, node in enumerate(rope["nodes"]):
+        s = length * i / p.elements
+        mbs.SetNodeParameter(
+            node, "initialCoordinates", [0.0, 0.0, stretch(s), 0.0, 0.0, strain(s)]
+        )
+    return rope
 
 
-def _clamp_jacobian(
-    mbs: exu.MainSystem,
-    t: float,
-    itemNumber: int,
-    q: Sequence[float],
-    q_t: Sequence[float],
-    velocityLevel: bool,
+def _add_clamped_ball(mbs: exu.MainSystem, p: PayloadParams, end: int, g: float) -> None:
+    """The clamped ball as a constant generalized mass on the end node's (r, s), with its weight (module docstring).
+
+    Centre c = r + R·s, so T = ½ m |ṙ + R ṡ|² + ½ I_b |ṡ|² (I_b = 2/5 m R²) and the weight does the virtual work
+    δc·(0, 0, m g) = δr·(0, 0, m g) + R δs·(0, 0, m g).
+    """
+    m, r = p.ball_mass, p.ball_radius
+    eye = np.eye(3)
+    mass = np.block(
+        [[m * eye, m * r * eye], [m * r * eye, (m * r * r + 0.4 * m * r * r) * eye]]
+    )
+    weight = m * g
+    mbs.AddObject(
+        eii.ObjectGenericODE2(
+            nodeNumbers=[end],
+            massMatrix=mass,
+            forceVector=[0.0, 0.0, weight, 0.0, 0.0, r * weight],
+        )
+    )
+
+
+def _clamped_hanging_state(
+    p: PayloadParams, attach0: np.ndarray, g: float
 ) -> list[list[float]]:
-    """Analytic 2 × 13 derivative of `_clamp_constraint` (exudyn needs it also for the reaction forces)."""
-    e0, e1, e2, e3 = q[3:7]
-    s0, s1, s2 = q[10:13]
-    a = 2.0 * (e0 * s0 + e3 * s1 - e2 * s2)
-    b = 2.0 * (e1 * s0 + e2 * s1 + e3 * s2)
-    c = 2.0 * (-e2 * s0 + e1 * s1 - e0 * s2)
-    d = 2.0 * (-e3 * s0 + e0 * s1 + e1 * s2)
-    ex = [
-        e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3,
-        2.0 * (e1 * e2 + e0 * e3),
-        2.0 * (e1 * e3 - e0 * e2),
-    ]
-    ey = [
-        2.0 * (e1 * e2 - e0 * e3),
-        e0 * e0 - e1 * e1 + e2 * e2 - e3 * e3,
-        2.0 * (e2 * e3 + e0 * e1),
-    ]
-    return [
-        [0.0, 0.0, 0.0, a, b, c, d, 0.0, 0.0, 0.0, *ex],
-        [0.0, 0.0, 0.0, d, -c, b, -a, 0.0, 0.0, 0.0, *ey],
-    ]
+    """Each rope node's coordinates (displacements) in the static equilibrium of rope + clamped ball hanging from a
+    fixed attach0.
+
+    The analytic pre-stretch is the equilibrium of the rope alone under an end force; the clamped ball also loads
+    the end slope (R·m g, module docstring), and starting away from that equilibrium makes the rope ring axially.
+    """
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    ground = mbs.CreateGround()
+    rope = _add_rope(mbs, p, attach0, g)
+    nodes = rope["nodes"]
+    _add_clamped_ball(mbs, p, nodes[-1], g)
+    mbs.AddObject(
+        eii.SphericalJoint(
+            markerNumbers=[
+                mbs.AddMarker(
+                    eii.MarkerBodyPosition(bodyNumber=ground, localPosition=list(attach0))
+                ),
+                mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=nodes[0])),
+            ],
+            constrainedAxes=[1, 1, 1],
+        )
+    )
+    mbs.Assemble()
+    ss = exu.SimulationSettings()
+    ss.solution.file.write = False
+    ss.staticSolver.verboseMode = 0
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    if not mbs.SolveStatic(ss):
+        raise RuntimeError("the hanging rope + clamped ball found no static equilibrium")
+    out = cast(_NodeOutput, mbs.GetNodeOutput)
+    return [out(n, _OV.Coordinates).tolist() for n in nodes]
 
 
 _STIFF_ELEMENT = 5e6
 """N/m, EI/l_e³ above which exudyn's default Newton tolerance stalls at round-off (module docstring)."""
+_CLAMPED_TOLERANCE = 1e-7
+"""With the clamped ball 1e-8 stalled at round-off in both off-nominal missions at t ≈ 15.64 s (module docstring)."""
 
 
 def _default_newton_tolerance(payload: PayloadParams | None) -> float:
     if payload is None:
         return 1e-8
     element = payload.length / payload.elements
-    return 1e-6 if payload.bending_stiffness / element**3 > _STIFF_ELEMENT else 1e-8
+    if payload.bending_stiffness / element**3 > _STIFF_ELEMENT:
+        return 1e-6
+    return _CLAMPED_TOLERANCE if payload.clamped else 1e-8
 
 
 class X8Plant:
@@ -357,6 +408,7 @@ class X8Plant:
         self._rope_nodes: list[int] = []
         self._rope_first_element = None
         self._load_dist_ball = None
+        self._ball_loads: list[int] = []  # the clamped ball's 6 coordinate loads
         if p is not None:
             self._build_payload(mbs, p, com0, gvec)
 
@@ -385,56 +437,15 @@ class X8Plant:
     ) -> None:
         v = self.vehicle
         attach0 = com0 + np.array(v.rope_attachment_offset)
-        ea, ei, mu, length, g = (
-            p.axial_stiffness,
-            p.bending_stiffness,
-            p.mass_per_length,
-            p.length,
-            v.gravity,
-        )
-        template = eii.ObjectANCFCable(
-            massPerLength=mu,
-            axialStiffness=ea,
-            bendingStiffness=ei,
-            axialDamping=p.damping * ea,
-            bendingDamping=p.damping * ei,
-        )
-        rope = beams.GenerateBeamElementsAlongLine(
-            mbs,
-            attach0,
-            attach0 + np.array([0.0, 0.0, length]),
-            p.elements,
-            template,
-            gravity=gvec,
-        )
+        g, length = v.gravity, p.length
+        rope = _add_rope(mbs, p, attach0, g)
         self._rope_nodes = list(rope["nodes"])
         self._rope_first_element = rope["elements"][0]
-
-        # Clean start: pre-stretch each node to the static hanging strain eps(s) = (m_ball + mu (L - s)) g / EA and
-        # the displacement u(s) = ∫ eps, so the undamped-ish rope does not ring at its ≈ 300 Hz axial mode.
-        def strain(s: float) -> float:
-            return (p.ball_mass + mu * (length - s)) * g / ea
-
-        def stretch(s: float) -> float:
-            return (p.ball_mass * s + mu * (length * s - 0.5 * s * s)) * g / ea
-
-        for i, node in enumerate(self._rope_nodes):
-            s = length * i / p.elements
-            mbs.SetNodeParameter(
-                node, "initialCoordinates", [0.0, 0.0, stretch(s), 0.0, 0.0, strain(s)]
-            )
-
-        ball_centre0 = attach0 + np.array(
-            [0.0, 0.0, length + stretch(length) + p.ball_radius]
-        )
-        ball = mbs.CreateRigidBody(
-            inertia=InertiaSphere(p.ball_mass, p.ball_radius),
-            referencePosition=ball_centre0,
-            gravity=gvec,
-            nodeType=exu.NodeType.RotationEulerParameters,
-            returnDict=True,
-        )
-        self._ball_body, self._ball_node = ball["bodyNumber"], ball["nodeNumber"]
+        if p.clamped:
+            for node, q in zip(
+                self._rope_nodes, _clamped_hanging_state(p, attach0, g), strict=True
+            ):
+                mbs.SetNodeParameter(node, "initialCoordinates", q)
 
         m_attach = mbs.AddMarker(
             eii.MarkerBodyPosition(
@@ -447,7 +458,22 @@ class X8Plant:
                 markerNumbers=[m_attach, m_first], constrainedAxes=[1, 1, 1]
             )
         )
-        m_last = mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=self._rope_nodes[-1]))
+        end = self._rope_nodes[-1]
+        if p.clamped:
+            _add_clamped_ball(mbs, p, end, g)
+            self._add_ball_loads(mbs, p, end)
+            return
+        u_end = float(mbs.GetNodeParameter(end, "initialCoordinates")[2])
+        ball = mbs.CreateRigidBody(
+            inertia=InertiaSphere(p.ball_mass, p.ball_radius),
+            referencePosition=attach0
+            + np.array([0.0, 0.0, length + u_end + p.ball_radius]),
+            gravity=gvec,
+            nodeType=exu.NodeType.RotationEulerParameters,
+            returnDict=True,
+        )
+        self._ball_body, self._ball_node = ball["bodyNumber"], ball["nodeNumber"]
+        m_last = mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=end))
         m_ball_top = mbs.AddMarker(
             eii.MarkerBodyPosition(
                 bodyNumber=self._ball_body, localPosition=[0.0, 0.0, -p.ball_radius]
@@ -458,23 +484,6 @@ class X8Plant:
                 markerNumbers=[m_last, m_ball_top], constrainedAxes=[1, 1, 1]
             )
         )
-        if p.clamped:
-            # Rigid markers are not allowed on slope nodes, so the clamp is a coordinate-level user constraint.
-            mq_ball = mbs.AddMarker(
-                eii.MarkerNodeCoordinates(nodeNumber=self._ball_node)
-            )
-            mq_end = mbs.AddMarker(
-                eii.MarkerNodeCoordinates(nodeNumber=self._rope_nodes[-1])
-            )
-            mbs.AddObject(
-                eii.ObjectConnectorCoordinateVector(
-                    markerNumbers=[mq_ball, mq_end],
-                    scalingMarker0=np.zeros((2, 7)),
-                    scalingMarker1=np.zeros((2, 6)),
-                    constraintUserFunction=_clamp_constraint,
-                    jacobianUserFunction=_clamp_jacobian,
-                )
-            )
         m_ball = mbs.AddMarker(
             eii.MarkerBodyPosition(
                 bodyNumber=self._ball_body, localPosition=list(_ZERO3)
@@ -483,6 +492,32 @@ class X8Plant:
         self._load_dist_ball = mbs.AddLoad(
             eii.LoadForceVector(markerNumber=m_ball, loadVector=list(_ZERO3))
         )
+
+    def _add_ball_loads(self, mbs: exu.MainSystem, p: PayloadParams, end: int) -> None:
+        """The disturbance force F at the clamped ball's centre, as its virtual work F on r and R·F on s."""
+        self._ball_radius = p.ball_radius
+        self._end_reference = [
+            float(x) for x in mbs.GetNodeParameter(end, "referenceCoordinates")
+        ]
+        self._ball_loads = [
+            mbs.AddLoad(
+                eii.LoadCoordinate(
+                    markerNumber=mbs.AddMarker(
+                        eii.MarkerNodeCoordinate(nodeNumber=end, coordinate=i)
+                    ),
+                    load=0.0,
+                )
+            )
+            for i in range(6)
+        ]
+
+    def _set_ball_force(self, force: Sequence[float]) -> None:
+        fx, fy, fz = (float(f) for f in force)
+        r = self._ball_radius
+        for load, value in zip(
+            self._ball_loads, (fx, fy, fz, r * fx, r * fy, r * fz), strict=True
+        ):
+            self._mbs.SetLoadParameter(load, "load", value)
 
     # ----------------------------------------------------------------------------------------------------------------
     # public API
@@ -505,7 +540,9 @@ class X8Plant:
         fu = self._checked_vector("uav_force", uav_force)
         fb = self._checked_vector("ball_force", ball_force)
         self._mbs.SetLoadParameter(self._load_dist_uav, "loadVector", fu)
-        if self._load_dist_ball is None:
+        if self._ball_loads:
+            self._set_ball_force(fb.tolist())
+        elif self._load_dist_ball is None:
             if any(fb):
                 raise ValueError("ball_force needs a payload; this plant has none")
         else:
@@ -730,20 +767,27 @@ class X8Plant:
         ball = tension = stretch = None
         t = self.time
         if self.payload is not None:
-            ball = out(self._ball_node, _OV.Position)
             axial = mbs.GetObjectOutputBody(
                 self._rope_first_element, _OV.ForceLocal, _ORIGIN
             )
             tension = float(
                 cast(float, axial)
             )  # a scalar for a cable, whatever the stub says
-            (ax, ay, az), (bx, by, bz) = (
-                out(self._rope_nodes[0], _OV.Position).tolist(),
-                out(self._rope_nodes[-1], _OV.Position).tolist(),
-            )
+            ax, ay, az = out(self._rope_nodes[0], _OV.Position).tolist()
+            if self._ball_loads:  # clamped: c = r + R·s of the end node
+                q = out(self._rope_nodes[-1], _OV.Coordinates).tolist()
+                ref, rad = self._end_reference, self._ball_radius
+                bx, by, bz = q[0] + ref[0], q[1] + ref[1], q[2] + ref[2]
+                b0 = bx + rad * (q[3] + ref[3])
+                b1 = by + rad * (q[4] + ref[4])
+                b2 = bz + rad * (q[5] + ref[5])
+                ball = np.array((b0, b1, b2))
+            else:
+                bx, by, bz = out(self._rope_nodes[-1], _OV.Position).tolist()
+                ball = out(self._ball_node, _OV.Position)
+                b0, b1, b2 = ball.tolist()
             dx, dy, dz = bx - ax, by - ay, bz - az
             stretch = math.sqrt(dx * dx + dy * dy + dz * dz) / self.payload.length
-            b0, b1, b2 = ball.tolist()
             total += tension + b0 + b1 + b2
             if (
                 check

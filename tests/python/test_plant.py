@@ -322,12 +322,14 @@ def test_solver_failure_in_run_raises_divergence() -> None:
     assert 0.0 < info.value.time < 1.0
 
 
-def test_newton_tolerance_is_loosened_only_for_stiff_rope_elements() -> None:
+def test_newton_tolerance_is_loosened_for_stiff_rope_elements_and_the_clamped_ball() -> None:
     # EI/l_e³: reference rope 2.5e6 N/m at 10 elements (exudyn's 1e-8 works), 2.0e7 at 20 (1e-8 stalls).
     assert X8Plant().newton_tolerance == 1e-8
-    assert X8Plant(payload=PayloadParams(elements=10)).newton_tolerance == 1e-8
+    assert X8Plant(payload=PayloadParams(elements=10)).newton_tolerance == 1e-7
+    pinned = PayloadParams(elements=10, clamped=False)
+    assert X8Plant(payload=pinned).newton_tolerance == 1e-8
     assert X8Plant(payload=PayloadParams(elements=20)).newton_tolerance == 1e-6
-    soft = PayloadParams(elements=40, youngs_modulus=2e7)
+    soft = PayloadParams(elements=40, youngs_modulus=2e7, clamped=False)
     assert X8Plant(payload=soft).newton_tolerance == 1e-8
     assert X8Plant(newton_tolerance=1e-5).newton_tolerance == 1e-5
 
