@@ -183,7 +183,9 @@ def _add_rope(
     return rope
 
 
-def _add_clamped_ball(mbs: exu.MainSystem, p: PayloadParams, end: int, g: float) -> None:
+def _add_clamped_ball(
+    mbs: exu.MainSystem, p: PayloadParams, end: int, g: float
+) -> None:
     """The clamped ball as a constant generalized mass on the end node's (r, s), with its weight (module docstring).
 
     Centre c = r + R·s, so T = ½ m |ṙ + R ṡ|² + ½ I_b |ṡ|² (I_b = 2/5 m R²) and the weight does the virtual work
@@ -223,7 +225,9 @@ def _clamped_hanging_state(
         eii.SphericalJoint(
             markerNumbers=[
                 mbs.AddMarker(
-                    eii.MarkerBodyPosition(bodyNumber=ground, localPosition=list(attach0))
+                    eii.MarkerBodyPosition(
+                        bodyNumber=ground, localPosition=list(attach0)
+                    )
                 ),
                 mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=nodes[0])),
             ],
@@ -236,7 +240,9 @@ def _clamped_hanging_state(
     ss.staticSolver.verboseMode = 0
     ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
     if not mbs.SolveStatic(ss):
-        raise RuntimeError("the hanging rope + clamped ball found no static equilibrium")
+        raise RuntimeError(
+            "the hanging rope + clamped ball found no static equilibrium"
+        )
     out = cast(_NodeOutput, mbs.GetNodeOutput)
     return [out(n, _OV.Coordinates).tolist() for n in nodes]
 

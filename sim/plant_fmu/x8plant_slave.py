@@ -209,7 +209,8 @@ PARAMETERS: tuple[Parameter, ...] = (
         Real,
         "",
         0.0,
-        "exudyn's relative Newton tolerance; 0 = automatic (1e-8, 1e-7 with the clamped ball, 1e-6 for a stiff rope element)",
+        "exudyn's relative Newton tolerance; 0 = automatic "
+        "(1e-8, 1e-7 with the clamped ball, 1e-6 for a stiff rope element)",
     ),
     Parameter(
         "spectral_radius", Real, "", 0.9, "generalized-α ρ∞ of the solver, in [0, 1]"

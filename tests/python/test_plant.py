@@ -322,7 +322,7 @@ def test_solver_failure_in_run_raises_divergence() -> None:
     assert 0.0 < info.value.time < 1.0
 
 
-def test_newton_tolerance_is_loosened_for_stiff_rope_elements_and_the_clamped_ball() -> None:
+def test_newton_tolerance_is_loosened_for_stiff_elements_and_the_clamped_ball() -> None:
     # EI/l_e³: reference rope 2.5e6 N/m at 10 elements (exudyn's 1e-8 works), 2.0e7 at 20 (1e-8 stalls).
     assert X8Plant().newton_tolerance == 1e-8
     assert X8Plant(payload=PayloadParams(elements=10)).newton_tolerance == 1e-7
@@ -407,20 +407,3 @@ def test_non_finite_state_is_refused_with_the_cause() -> None:
     with pytest.raises(PlantDivergence, match="no longer finite") as info:
         plant._read_state()
     assert info.value.cause == PlantDivergence.NON_FINITE
-
-
-def _end_tangent_to_ball_axis(plant: X8Plant) -> float:
-    """rad between the rope's end tangent and the ball's body z axis."""
-    mbs = plant._mbs
-    slope = mbs.GetNodeOutput(plant._rope_nodes[-1], OV.Coordinates)[3:] + np.array(
-        [0.0, 0.0, 1.0]
-    )
-    axis = mbs.GetNodeOutput(plant._ball_node, OV.RotationMatrix).reshape(3, 3)[:, 2]
-    return math.atan2(float(np.linalg.norm(np.cross(slope, axis))), float(slope @ axis))
-
-
-def test_clamped_rope_end_stays_along_the_ball_axis() -> None:
-    clamped = _tilting_flight_with_payload(120)
-    pinned = _tilting_flight_with_payload(120, clamped=False)
-    assert _end_tangent_to_ball_axis(clamped) < 1e-6
-    assert _end_tangent_to_ball_axis(pinned) > 1e-4
