@@ -139,118 +139,103 @@ class PlantInputError(PlantDivergence, ValueError):
     """
 
 
-def _add_rope(
-    mbs: exu.MainSystem, p: PayloadParams, attach0: np.ndarray, g: float
-) -> dict[str, list[int]]:
-    """The ANCF rope hanging straight down from attach0, pre-stretched to its static hanging strain.
-
-    Pre-stretch: each node to the strain eps(s) = (m_ball + mu (L - s)) g / EA and the displacement u(s) = ∫ eps, so
-    the undamped-ish rope does not ring at its ≈ 300 Hz axial mode.
-    """
-    ea, ei, mu, length = (
-        p.axial_stiffness,
-        p.bending_stiffness,
-        p.mass_per_length,
-        p.length,
-    )
-    template = eii.ObjectANCFCable(
-        massPerLength=mu,
-        axialStiffness=ea,
-        bendingStiffness=ei,
-        axialDamping=p.damping * ea,
-        bendingDamping=p.damping * ei,
-    )
-    rope = beams.GenerateBeamElementsAlongLine(
-        mbs,
-        attach0,
-        attach0 + np.array([0.0, 0.0, length]),
-        p.elements,
-        template,
-        gravity=[0.0, 0.0, g],
-    )
-
-    def strain(s: float) -> float:
-        return (p.ball_mass + mu * (length - s)) * g / ea
-
-    def stretch(s: float) -> float:
-        return (p.ball_mass * s + mu * (length * s - 0.5 * s * s)) * g / ea
-
-    for i, node in enumerate(rope["nodes"]):
-        s = length * i / p.elements
-        mbs.SetNodeParameter(
-            node, "initialCoordinates", [0.0, 0.0, stretch(s), 0.0, 0.0, strain(s)]
-        )
-    return rope
-
-
 def _add_clamped_ball(
     mbs: exu.MainSystem, p: PayloadParams, end: int, g: float
-) -> None:
-    """The clamped ball as a constant generalized mass on the end node's (r, s), with its weight (module docstring).
+) -> tuple[int, int]:
+    """The ball rigidly clamped to the rope's end node: its mass on (r, û) with û = s/|s| exact (module docstring).
 
-    Centre c = r + R·s, so T = ½ m |ṙ + R ṡ|² + ½ I_b |ṡ|² (I_b = 2/5 m R²) and the weight does the virtual work
-    δc·(0, 0, m g) = δr·(0, 0, m g) + R δs·(0, 0, m g).
+    Returns the ball's object (an `ObjectGenericODE2` on the end node and an auxiliary node) and the auxiliary node.
     """
-    m, r = p.ball_mass, p.ball_radius
-    eye = np.eye(3)
-    mass = np.block(
-        [[m * eye, m * r * eye], [m * r * eye, (m * r * r + 0.4 * m * r * r) * eye]]
+    m, radius = p.ball_mass, p.ball_radius
+    # û is carried by 7 auxiliary coordinates a = (p, q, l) with p = l + û and q = l − û componentwise, l = |s|: then
+    # s = l û reads s_i = (p_i² − q_i²)/4, which exudyn's coordinate constraint expresses in C++ (linear terms plus
+    # squares of single coordinates); the 7 equations (3 of s, 2 making p_i + q_i the same for all i, l = (p_0 + q_0)/2
+    # and l² = |s|²) fix a uniquely from s near the start (û = +s/|s|): Jacobian regular while |s| ≠ 0.
+    s0 = [
+        float(x) + float(y)
+        for x, y in zip(
+            mbs.GetNodeParameter(end, "referenceCoordinates")[3:],
+            mbs.GetNodeParameter(end, "initialCoordinates")[3:],
+            strict=True,
+        )
+    ]
+    length = math.sqrt(s0[0] * s0[0] + s0[1] * s0[1] + s0[2] * s0[2])
+    u0 = [x / length for x in s0]
+    aux = mbs.AddNode(
+        eii.NodeGenericODE2(
+            referenceCoordinates=[0.0] * 7,
+            initialCoordinates=[length + x for x in u0]
+            + [length - x for x in u0]
+            + [length],
+            initialCoordinates_t=[0.0] * 7,
+            numberOfODE2Coordinates=7,
+        )
     )
-    weight = m * g
-    mbs.AddObject(
+    # Coordinates of the object: r 0-2, s 3-5 (end node), p 6-8, q 9-11, l 12 (aux); c = r + R û, û = (p − q)/2.
+    eye, zero = np.eye(3), np.zeros((3, 3))
+    centre = np.hstack(
+        [eye, zero, 0.5 * radius * eye, -0.5 * radius * eye, np.zeros((3, 1))]
+    )
+    tangent = np.hstack([zero, zero, 0.5 * eye, -0.5 * eye, np.zeros((3, 1))])
+    mass = m * centre.T @ centre + 0.4 * m * radius * radius * tangent.T @ tangent
+    ball = mbs.AddObject(
         eii.ObjectGenericODE2(
-            nodeNumbers=[end],
+            nodeNumbers=[end, aux],
             massMatrix=mass,
-            forceVector=[0.0, 0.0, weight, 0.0, 0.0, r * weight],
+            forceVector=_ball_force(radius, (0.0, 0.0, m * g)),
         )
     )
-
-
-def _clamped_hanging_state(
-    p: PayloadParams, attach0: np.ndarray, g: float
-) -> list[list[float]]:
-    """Each rope node's coordinates (displacements) in the static equilibrium of rope + clamped ball hanging from a
-    fixed attach0.
-
-    The analytic pre-stretch is the equilibrium of the rope alone under an end force; the clamped ball also loads
-    the end slope (R·m g, module docstring), and starting away from that equilibrium makes the rope ring axially.
-    """
-    sc = exu.SystemContainer()
-    mbs = sc.AddSystem()
-    ground = mbs.CreateGround()
-    rope = _add_rope(mbs, p, attach0, g)
-    nodes = rope["nodes"]
-    _add_clamped_ball(mbs, p, nodes[-1], g)
+    linear, squares = np.zeros((7, 13)), np.zeros((7, 13))
+    for i in range(3):  # (p_i² − q_i²)/4 − s_i
+        squares[i, 6 + i], squares[i, 9 + i], linear[i, 3 + i] = 0.25, -0.25, -1.0
+    linear[3, [6, 9, 7, 10]] = [1.0, 1.0, -1.0, -1.0]  # p_0 + q_0 − p_1 − q_1
+    linear[4, [7, 10, 8, 11]] = [1.0, 1.0, -1.0, -1.0]  # p_1 + q_1 − p_2 − q_2
+    linear[5, [12, 6, 9]] = [1.0, -0.5, -0.5]  # l − (p_0 + q_0)/2
+    squares[6, 12], squares[6, 3:6] = 1.0, -1.0  # l² − |s|²
+    # One marker over the object's 13 coordinates against ground: a second node marker would double exudyn's
+    # per-call allocations (module docstring, "Payload").
+    ground = mbs.AddNode(eii.NodePointGround())
     mbs.AddObject(
-        eii.SphericalJoint(
+        eii.ObjectConnectorCoordinateVector(
             markerNumbers=[
-                mbs.AddMarker(
-                    eii.MarkerBodyPosition(
-                        bodyNumber=ground, localPosition=list(attach0)
-                    )
-                ),
-                mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=nodes[0])),
+                mbs.AddMarker(eii.MarkerNodeCoordinates(nodeNumber=ground)),
+                mbs.AddMarker(eii.MarkerObjectODE2Coordinates(objectNumber=ball)),
             ],
-            constrainedAxes=[1, 1, 1],
+            scalingMarker0=np.zeros((7, 0)),
+            scalingMarker1=linear,
+            quadraticTermMarker0=np.zeros((7, 0)),
+            quadraticTermMarker1=squares,
+            offset=[0.0] * 7,
         )
     )
-    mbs.Assemble()
-    ss = exu.SimulationSettings()
-    ss.solution.file.write = False
-    ss.staticSolver.verboseMode = 0
-    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
-    if not mbs.SolveStatic(ss):
-        raise RuntimeError(
-            "the hanging rope + clamped ball found no static equilibrium"
-        )
-    out = cast(_NodeOutput, mbs.GetNodeOutput)
-    return [out(n, _OV.Coordinates).tolist() for n in nodes]
+    return ball, aux
+
+
+def _ball_force(radius: float, force: Sequence[float]) -> list[float]:
+    """Generalized force of F at the clamped ball's centre on (r, s, p, q, l): δc·F with c = r + R (p − q)/2."""
+    fx, fy, fz = force
+    h = 0.5 * radius
+    return [
+        fx,
+        fy,
+        fz,
+        0.0,
+        0.0,
+        0.0,
+        h * fx,
+        h * fy,
+        h * fz,
+        -h * fx,
+        -h * fy,
+        -h * fz,
+        0.0,
+    ]
 
 
 _STIFF_ELEMENT = 5e6
 """N/m, EI/l_e³ above which exudyn's default Newton tolerance stalls at round-off (module docstring)."""
 _CLAMPED_TOLERANCE = 1e-7
-"""With the clamped ball 1e-8 stalled at round-off in both off-nominal missions at t ≈ 15.64 s (module docstring)."""
+"""The clamped ball's auxiliary coordinates raise the round-off floor: at 1e-8 Newton stalled (module docstring)."""
 
 
 def _default_newton_tolerance(payload: PayloadParams | None) -> float:
@@ -414,7 +399,10 @@ class X8Plant:
         self._rope_nodes: list[int] = []
         self._rope_first_element = None
         self._load_dist_ball = None
-        self._ball_loads: list[int] = []  # the clamped ball's 6 coordinate loads
+        self._clamped_ball = self._ball_aux = (
+            None  # the clamped ball's object and auxiliary node
+        )
+        self._ball_weight = _ZERO3
         if p is not None:
             self._build_payload(mbs, p, com0, gvec)
 
@@ -443,15 +431,44 @@ class X8Plant:
     ) -> None:
         v = self.vehicle
         attach0 = com0 + np.array(v.rope_attachment_offset)
-        g, length = v.gravity, p.length
-        rope = _add_rope(mbs, p, attach0, g)
+        ea, ei, mu, length, g = (
+            p.axial_stiffness,
+            p.bending_stiffness,
+            p.mass_per_length,
+            p.length,
+            v.gravity,
+        )
+        template = eii.ObjectANCFCable(
+            massPerLength=mu,
+            axialStiffness=ea,
+            bendingStiffness=ei,
+            axialDamping=p.damping * ea,
+            bendingDamping=p.damping * ei,
+        )
+        rope = beams.GenerateBeamElementsAlongLine(
+            mbs,
+            attach0,
+            attach0 + np.array([0.0, 0.0, length]),
+            p.elements,
+            template,
+            gravity=gvec,
+        )
         self._rope_nodes = list(rope["nodes"])
         self._rope_first_element = rope["elements"][0]
-        if p.clamped:
-            for node, q in zip(
-                self._rope_nodes, _clamped_hanging_state(p, attach0, g), strict=True
-            ):
-                mbs.SetNodeParameter(node, "initialCoordinates", q)
+
+        # Clean start: pre-stretch each node to the static hanging strain eps(s) = (m_ball + mu (L - s)) g / EA and
+        # the displacement u(s) = ∫ eps, so the undamped-ish rope does not ring at its ≈ 300 Hz axial mode.
+        def strain(s: float) -> float:
+            return (p.ball_mass + mu * (length - s)) * g / ea
+
+        def stretch(s: float) -> float:
+            return (p.ball_mass * s + mu * (length * s - 0.5 * s * s)) * g / ea
+
+        for i, node in enumerate(self._rope_nodes):
+            s = length * i / p.elements
+            mbs.SetNodeParameter(
+                node, "initialCoordinates", [0.0, 0.0, stretch(s), 0.0, 0.0, strain(s)]
+            )
 
         m_attach = mbs.AddMarker(
             eii.MarkerBodyPosition(
@@ -466,14 +483,13 @@ class X8Plant:
         )
         end = self._rope_nodes[-1]
         if p.clamped:
-            _add_clamped_ball(mbs, p, end, g)
-            self._add_ball_loads(mbs, p, end)
+            self._clamped_ball, self._ball_aux = _add_clamped_ball(mbs, p, end, g)
+            self._ball_weight = (0.0, 0.0, p.ball_mass * g)
             return
-        u_end = float(mbs.GetNodeParameter(end, "initialCoordinates")[2])
         ball = mbs.CreateRigidBody(
             inertia=InertiaSphere(p.ball_mass, p.ball_radius),
             referencePosition=attach0
-            + np.array([0.0, 0.0, length + u_end + p.ball_radius]),
+            + np.array([0.0, 0.0, length + stretch(length) + p.ball_radius]),
             gravity=gvec,
             nodeType=exu.NodeType.RotationEulerParameters,
             returnDict=True,
@@ -499,32 +515,6 @@ class X8Plant:
             eii.LoadForceVector(markerNumber=m_ball, loadVector=list(_ZERO3))
         )
 
-    def _add_ball_loads(self, mbs: exu.MainSystem, p: PayloadParams, end: int) -> None:
-        """The disturbance force F at the clamped ball's centre, as its virtual work F on r and R·F on s."""
-        self._ball_radius = p.ball_radius
-        self._end_reference = [
-            float(x) for x in mbs.GetNodeParameter(end, "referenceCoordinates")
-        ]
-        self._ball_loads = [
-            mbs.AddLoad(
-                eii.LoadCoordinate(
-                    markerNumber=mbs.AddMarker(
-                        eii.MarkerNodeCoordinate(nodeNumber=end, coordinate=i)
-                    ),
-                    load=0.0,
-                )
-            )
-            for i in range(6)
-        ]
-
-    def _set_ball_force(self, force: Sequence[float]) -> None:
-        fx, fy, fz = (float(f) for f in force)
-        r = self._ball_radius
-        for load, value in zip(
-            self._ball_loads, (fx, fy, fz, r * fx, r * fy, r * fz), strict=True
-        ):
-            self._mbs.SetLoadParameter(load, "load", value)
-
     # ----------------------------------------------------------------------------------------------------------------
     # public API
     @property
@@ -546,8 +536,14 @@ class X8Plant:
         fu = self._checked_vector("uav_force", uav_force)
         fb = self._checked_vector("ball_force", ball_force)
         self._mbs.SetLoadParameter(self._load_dist_uav, "loadVector", fu)
-        if self._ball_loads:
-            self._set_ball_force(fb.tolist())
+        if self._clamped_ball is not None:
+            assert self.payload is not None
+            f = [float(x) + w for x, w in zip(fb, self._ball_weight, strict=True)]
+            self._mbs.SetObjectParameter(
+                self._clamped_ball,
+                "forceVector",
+                _ball_force(self.payload.ball_radius, f),
+            )
         elif self._load_dist_ball is None:
             if any(fb):
                 raise ValueError("ball_force needs a payload; this plant has none")
@@ -779,21 +775,22 @@ class X8Plant:
             tension = float(
                 cast(float, axial)
             )  # a scalar for a cable, whatever the stub says
-            ax, ay, az = out(self._rope_nodes[0], _OV.Position).tolist()
-            if self._ball_loads:  # clamped: c = r + R·s of the end node
-                q = out(self._rope_nodes[-1], _OV.Coordinates).tolist()
-                ref, rad = self._end_reference, self._ball_radius
-                bx, by, bz = q[0] + ref[0], q[1] + ref[1], q[2] + ref[2]
-                b0 = bx + rad * (q[3] + ref[3])
-                b1 = by + rad * (q[4] + ref[4])
-                b2 = bz + rad * (q[5] + ref[5])
-                ball = np.array((b0, b1, b2))
-            else:
-                bx, by, bz = out(self._rope_nodes[-1], _OV.Position).tolist()
-                ball = out(self._ball_node, _OV.Position)
-                b0, b1, b2 = ball.tolist()
+            (ax, ay, az), (bx, by, bz) = (
+                out(self._rope_nodes[0], _OV.Position).tolist(),
+                out(self._rope_nodes[-1], _OV.Position).tolist(),
+            )
             dx, dy, dz = bx - ax, by - ay, bz - az
             stretch = math.sqrt(dx * dx + dy * dy + dz * dz) / self.payload.length
+            if self._ball_aux is None:
+                ball = out(self._ball_node, _OV.Position)
+                b0, b1, b2 = ball.tolist()
+            else:  # c = r + R û, û = (p − q)/2
+                a = out(self._ball_aux, _OV.Coordinates).tolist()
+                h = 0.5 * self.payload.ball_radius
+                b0 = bx + h * (a[0] - a[3])
+                b1 = by + h * (a[1] - a[4])
+                b2 = bz + h * (a[2] - a[5])
+                ball = np.array((b0, b1, b2))
             total += tension + b0 + b1 + b2
             if (
                 check

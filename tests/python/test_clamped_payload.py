@@ -1,11 +1,10 @@
-"""The product's clamped ball (a generalized mass on the rope end node, c = r + R·s) against the exact rigid ball
-clamped by a Python constraint (tests/python/clamp_reference.py).
+"""The product's clamped ball (rope end node + auxiliary unit tangent, exudyn-only equations) against the exact rigid
+ball clamped by a Python constraint (tests/python/clamp_reference.py).
 
-The bound, from sim/plant.py ("Payload"): the two differ by where the ball sits, c_new − c_exact = R (|s| − 1) ŝ,
-with |s| − 1 the end slope's stretch, which the linear coupling loads with R·m g (≈ 3.3e-4 instead of the rope's
-strain 1.7e-5), and by the lever arm it changes, a relative O(R (|s| − 1) / (L + R)) change of the swing, whose
-phase error grows with the swing's amplitude A, frequency ω and duration t. So
-|Δc| ≤ R δ + A ω t R δ / (L + R), δ = max (|s| − 1) of the new model over the run.
+Both have the same equations of motion (sim/plant.py, "Payload": the rigid ball's spin about the rope axis stays
+zero, which the product leaves out); what differs is Newton's stopping point (relative tolerance 1e-7 against 1e-8)
+and round-off. The bound 1e-7 m is the issue's 1e-6 m with a margin of 10 (measured: ≤ 2e-8 m); the linear
+"ball on r + R·s" formulation considered first misses it by 90× (9e-6 m in the swing below).
 """
 
 from __future__ import annotations
@@ -22,85 +21,101 @@ from sim.vehicle import PayloadParams, VehicleParams
 G = 9.80665
 VEHICLE = VehicleParams()
 OV = exu.OutputVariableType
+POSITION_BOUND = 1e-7
+"""m (module docstring)."""
+TENSION_BOUND = 1e-4
+"""N, 2e-5 of the rope's load (measured: ≤ 1.2e-6 N)."""
 
 
-def _end_stretch(plant: X8Plant) -> float:
-    q = plant._mbs.GetNodeOutput(plant._rope_nodes[-1], OV.Coordinates)
-    return float(np.linalg.norm(q[3:] + np.array([0.0, 0.0, 1.0]))) - 1.0
-
-
-def _swing(plant: X8Plant, n: int) -> tuple[list[PlantState], float]:
-    """A 1 N lateral push on the ball for 4 steps, then a free swing, UAV held; the states and max end stretch."""
-    hover = np.full(8, VEHICLE.mass * G / 8.0)
+def _fly(plant: X8Plant, thrusts: np.ndarray, n: int) -> list[PlantState]:
+    """A 1 N lateral push on the ball for 4 steps, then n − 4 more steps at `thrusts`."""
     plant.set_disturbance(ball_force=(0.0, 1.0, 0.0))
-    states, stretch = [plant.state()], 0.0
+    states = [plant.state()]
     for k in range(n):
         if k == 4:
             plant.set_disturbance()
-        states.append(plant.step(hover))
-        stretch = max(stretch, _end_stretch(plant))
-    return states, stretch
+        states.append(plant.step(thrusts))
+    return states
 
 
-def test_clamped_ball_swings_like_the_rigid_ball_within_the_derived_bound() -> None:
-    payload, n = PayloadParams(), 300
-    new, delta = _swing(X8Plant(payload=payload, hold_uav=True), n)
-    ref, _ = _swing(rigid_ball_clamped_plant(payload, hold_uav=True), n)
-    assert ref[0].ball_position is not None
-    y0 = ref[0].ball_position[1]
-    amplitude = max(abs(s.ball_position[1] - y0) for s in ref)  # type: ignore[index]
+def _worst(new: list[PlantState], ref: list[PlantState]) -> tuple[float, float, float]:
+    """max |Δ UAV position|, |Δ ball position|, |Δ rope tension| over the two runs."""
+    uav = ball = tension = 0.0
+    for a, b in zip(new, ref, strict=True):
+        assert a.ball_position is not None and b.ball_position is not None
+        assert a.rope_tension is not None and b.rope_tension is not None
+        uav = max(uav, float(np.abs(a.position - b.position).max()))
+        ball = max(ball, float(np.abs(a.ball_position - b.ball_position).max()))
+        tension = max(tension, abs(a.rope_tension - b.rope_tension))
+    return uav, ball, tension
+
+
+def test_clamped_ball_swings_like_the_rigid_ball() -> None:
+    payload = PayloadParams()
+    hover = np.full(8, VEHICLE.mass * G / 8.0)
+    new = _fly(X8Plant(payload=payload, hold_uav=True), hover, 300)
+    ref = _fly(rigid_ball_clamped_plant(payload, hold_uav=True), hover, 300)
+    y0 = ref[0].ball_position[1]  # type: ignore[index]
+    swing = max(abs(s.ball_position[1] - y0) for s in ref)  # type: ignore[index]
     assert (
-        0.002 < amplitude < 0.02
-    )  # a real swing, small enough for the linear argument
-    r, length = payload.ball_radius, payload.length
-    omega = 2.0 * math.pi * 1.32  # the compound pendulum (§11)
-    bound = r * delta + amplitude * omega * (n * 0.005) * r * delta / (length + r)
-    diff = max(
-        float(np.abs(a.ball_position - b.ball_position).max())  # type: ignore[operator]
-        for a, b in zip(new, ref, strict=True)
-    )
-    assert diff <= bound, f"ball differs by {diff:.3g} m, bound {bound:.3g} m"
-    assert (
-        diff > 0.5 * r * delta
-    )  # the offset really is the end-slope stretch (not a test that cannot fail)
-    weight = payload.total_mass * G
-    tension = max(
-        abs(a.rope_tension - b.rope_tension)  # type: ignore[operator]
-        for a, b in zip(new, ref, strict=True)
-    )
-    assert tension < 1e-3 * weight
+        0.002 < swing < 0.02
+    )  # it really swings (a 1.5-s run of the 1.32-Hz pendulum)
+    _, ball, tension = _worst(new, ref)
+    assert ball < POSITION_BOUND
+    assert tension < TENSION_BOUND
 
 
 def test_free_flight_with_the_clamped_ball_follows_the_rigid_ball() -> None:
-    # Uneven thrust rolls and yaws the vehicle and swings the ball; the UAV is free.
+    # Uneven thrust rolls and yaws the free vehicle and swings the ball; the push adds the ball's disturbance load.
     payload = PayloadParams()
     thrusts = np.full(8, (VEHICLE.mass + payload.total_mass) * G / 8.0)
     thrusts[[0, 1, 4, 5]] += 0.15
     thrusts[[1, 3]] += 0.1
-    runs = []
-    for plant in (X8Plant(payload=payload), rigid_ball_clamped_plant(payload)):
-        states = [plant.step(thrusts) for _ in range(120)]
-        runs.append((states, _end_stretch(plant)))
-    (new, delta), (ref, _) = runs
+    new_plant, ref_plant = X8Plant(payload=payload), rigid_ball_clamped_plant(payload)
+    new, ref = _fly(new_plant, thrusts, 200), _fly(ref_plant, thrusts, 200)
     assert np.abs(ref[-1].omega).max() > 0.05  # it really rotates
-    r = payload.ball_radius
-    ball = max(
-        float(np.abs(a.ball_position - b.ball_position).max())
-        for a, b in zip(new, ref, strict=True)
-    )  # type: ignore[operator]
-    uav = max(
-        float(np.abs(a.com_position - b.com_position).max())
-        for a, b in zip(new, ref, strict=True)
+    uav, ball, tension = _worst(new, ref)
+    assert uav < POSITION_BOUND
+    assert ball < POSITION_BOUND
+    assert tension < TENSION_BOUND
+    # What lets the product drop the ball's spin: the rigid ball does not spin about its (rope) axis (zero in
+    # exact arithmetic; 2e-6 of the swing rate here, from Newton's tolerance).
+    mbs = ref_plant._mbs
+    axis = mbs.GetNodeOutput(ref_plant._ball_node, OV.RotationMatrix).reshape(3, 3)[
+        :, 2
+    ]
+    spin = float(mbs.GetNodeOutput(ref_plant._ball_node, OV.AngularVelocity) @ axis)
+    swing_rate = float(
+        np.linalg.norm(mbs.GetNodeOutput(ref_plant._ball_node, OV.AngularVelocity))
     )
+    assert swing_rate > 0.1 and abs(spin) < 1e-5 * swing_rate
 
-    assert ball <= 2.0 * r * delta
-    # External forces are the same, so the system's centre of mass moves the same: the UAV recoils by the mass ratio.
-    assert uav <= payload.ball_mass / VEHICLE.mass * 2.0 * r * delta
+
+def test_the_product_ball_sits_on_the_unit_end_tangent() -> None:
+    payload = PayloadParams(elements=4)
+    plant = X8Plant(payload=payload)
+    thrusts = np.full(8, (VEHICLE.mass + payload.total_mass) * G / 8.0)
+    thrusts[[0, 1, 4, 5]] += 0.15
+    plant.run(120, lambda s: thrusts)
+    mbs = plant._mbs
+    q = mbs.GetNodeOutput(plant._rope_nodes[-1], OV.Coordinates)
+    r, s = (
+        mbs.GetNodeOutput(plant._rope_nodes[-1], OV.Position),
+        q[3:] + np.array([0.0, 0.0, 1.0]),
+    )
+    arm = plant.state().ball_position - r  # type: ignore[operator]
+    assert abs(float(np.linalg.norm(arm)) - payload.ball_radius) < 1e-12
+    assert float(np.linalg.norm(np.cross(arm, s))) < 1e-12 * float(np.linalg.norm(s))
+    assert float(arm @ s) > 0.0  # below the rope end, not above it
+    assert (
+        abs(float(np.linalg.norm(s)) - 1.0) > 1e-6
+    )  # the slope is not unit: the normalisation is real
 
 
 def _end_tangent_to_ball_axis(plant: X8Plant) -> float:
     """rad between the rope's end tangent and the rigid ball's body z axis, after a tilting flight."""
-    thrusts = np.full(8, (VEHICLE.mass + plant.payload.total_mass) * G / 8.0)  # type: ignore[union-attr]
+    assert plant.payload is not None
+    thrusts = np.full(8, (VEHICLE.mass + plant.payload.total_mass) * G / 8.0)
     thrusts[[0, 1, 4, 5]] += 0.15
     plant.run(120, lambda s: thrusts)
     mbs = plant._mbs

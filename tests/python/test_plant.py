@@ -290,15 +290,15 @@ def _rolling_thrust(payload: PayloadParams) -> np.ndarray:
 def test_solver_failure_in_step_raises_divergence_and_keeps_the_last_good_state() -> (
     None
 ):
-    # A 0.05 s communication step cannot follow the stiff rope through a roll: with the pinned ball Newton fails
-    # even with cut steps (at t = 2.55 s with exudyn 1.13.6; the clamped ball rides on to an overstretched rope).
-    payload = PayloadParams(clamped=False)
-    plant = X8Plant(payload=payload, step=0.05)
+    # A 0.1 s communication step cannot follow the stiff rope through a roll: Newton fails even with cut steps
+    # (at t = 1.9 s with exudyn 1.13.6).
+    payload = PayloadParams()
+    plant = X8Plant(payload=payload, step=0.1)
     thrusts = _rolling_thrust(payload)
     with pytest.raises(
         PlantDivergence, match=r"diverged at t = [\d.]+ s: the step to t"
     ) as info:
-        for _ in range(60):
+        for _ in range(25):
             plant.step(thrusts)
     err = info.value
     assert err.cause == PlantDivergence.SOLVER
@@ -317,13 +317,14 @@ def test_solver_failure_in_run_raises_divergence() -> None:
     plant = X8Plant(payload=payload, step=0.1)
     thrusts = _rolling_thrust(payload)
     with pytest.raises(PlantDivergence, match=r"diverged at t = [\d.]+ s") as info:
-        plant.run(25, lambda s: thrusts)  # fails at t = 1.9 s (exudyn 1.13.6)
+        plant.run(10, lambda s: thrusts)
     assert info.value.cause == PlantDivergence.SOLVER
-    assert 0.0 < info.value.time < 2.5
+    assert 0.0 < info.value.time < 1.0
 
 
 def test_newton_tolerance_is_loosened_for_stiff_elements_and_the_clamped_ball() -> None:
-    # EI/l_e³: reference rope 2.5e6 N/m at 10 elements (exudyn's 1e-8 works), 2.0e7 at 20 (1e-8 stalls).
+    # EI/l_e³: reference rope 2.5e6 N/m at 10 elements (exudyn's 1e-8 works), 2.0e7 at 20 (1e-8 stalls); the clamped
+    # ball's auxiliary coordinates stall 1e-8 too (sim/plant.py, "Newton tolerance").
     assert X8Plant().newton_tolerance == 1e-8
     assert X8Plant(payload=PayloadParams(elements=10)).newton_tolerance == 1e-7
     pinned = PayloadParams(elements=10, clamped=False)
