@@ -15,12 +15,28 @@ substeps). The quadratic drag −k_d‖v_b‖(v_bx, v_by, 0) is held the same wa
 controller saw: at flight speeds (≤ 3 m/s, ≈ 0.4 N) it changes far less over 5 ms than the thrusts do, and an
 in-solver drag would need a Python callback in every Newton iteration.
 
-**Payload.** ANCF cable (`ObjectANCFCable`, `exudyn.beams.GenerateBeamElementsAlongLine`), first node pinned to A,
-last node pinned to the ball top and its tangent clamped to the ball's vertical axis by a coordinate constraint with
-Python constraint and Jacobian functions: exudyn 1.13.6 has no item that does it in C++ (docs/performance.md,
-"Plant", says what was tried). The rope starts pre-stretched to its static hanging strain, so the stiff rope does
-not ring at its ≈ 300 Hz axial mode, and the solver's initial accelerations include the first thrust
-(`initial_thrust`, or the first `step`).
+**Payload.** ANCF cable (`ObjectANCFCable`, `exudyn.beams.GenerateBeamElementsAlongLine`), first node pinned to A.
+The rope starts pre-stretched to its static hanging strain, so the stiff rope does not ring at its ≈ 300 Hz axial
+mode, and the solver's initial accelerations include the first thrust (`initial_thrust`, or the first `step`).
+
+*Clamped* (`clamped=True`, the product, as the reference): the ball is rigidly fixed to the last node with its axis
+along the rope's end tangent, so its centre is c = r + R û, û = s/|s| (r, s: the end node's position and slope;
+R the radius). A clamped sphere does not spin about û (isotropic inertia; neither the clamp's reaction torques nor
+the loads at its centre have a component along û; it starts at rest), so its kinetic energy is exactly
+½ m |ṙ + R dû/dt|² + ½ I_b |dû/dt|², I_b = 2/5 m R². The plant carries û in 7 auxiliary coordinates a = (p, q, l),
+p = l + û and q = l − û per component, l = |s|: then s = l û reads s_i = (p_i² − q_i²)/4, and the 7 equations
+(those 3, p_i + q_i equal for all i, l = (p_0 + q_0)/2, l² = |s|²) are one `ObjectConnectorCoordinateVector` with
+constant linear and squared-coordinate terms: exudyn's C++, no user function. c and û are linear in (r, p, q), so
+the ball is a constant 13 × 13 mass matrix on (end node, a) (`ObjectGenericODE2`), and its weight and disturbance
+force F enter as their virtual work δc·F. These are the equations of motion of a rigid ball clamped by
+g = [e_x·s, e_y·s] = 0 (its body axes e_x, e_y ⊥ s), which the plant used to evaluate in Python inside every Newton
+iteration (now the test reference, tests/python/clamp_reference.py): the off-nominal missions agree with those
+flights to 1.5e-8 m (docs/performance.md, "The clamp in C++"). Not taken: c = r + R s without the normalisation,
+linear in the node's coordinates with no extra equation and 23 % cheaper, but the ball's R·F then loads the end
+slope's stretch, which a 10-element cable resists with only ≈ 2 EA l_e / 15 ≈ 470 N m: |s| − 1 = 3.3e-4 instead of
+the rope's 1.7e-5, the ball hangs 8e-6 m low and the funnel mission moved by 4.5e-5 m.
+
+*Pinned* (`clamped=False`): a rigid ball (Euler parameters) on a spherical joint at its top, free to rotate.
 
 **Stepping.** Implicit generalized-α (ρ∞ = 0.9; 1.0 diverged with a stiff rope; explicit integrators reject the
 rope's joints and would need h ≲ 1e-6 s). Two drivers over the same model, same results (tested):
@@ -36,7 +52,10 @@ rope's joints and would need h ≲ 1e-6 s). Two drivers over the same model, sam
 **Newton tolerance.** With 20 or 40 elements of the reference rope (EI/l_e³ = 2e7 and 1.6e8 N/m) exudyn's default
 relative tolerance 1e-8 lies below the residual's round-off floor: Newton stalls and the run fails at any step size.
 1e-6 removes that (1e-7 still failed at 40 elements) and moves a 10-element flight by < 3 µm, so `newton_tolerance`
-defaults to 1e-8 while EI/l_e³ ≤ 5e6 N/m (the reference rope at 10 elements: 2.5e6) and to 1e-6 above it.
+defaults to 1e-8 while EI/l_e³ ≤ 5e6 N/m (the reference rope at 10 elements: 2.5e6) and to 1e-6 above it. The
+clamped ball's auxiliary coordinates raise that floor as well: at 1e-8 the off-nominal funnel mission stalled at
+t = 8.4 s (residual 8.3e-8 after 25 iterations), so a clamped ball gets 1e-7, which moved the classical mission (the
+one that flew through at 1e-8) by ≤ 1e-9 m.
 
 **Input lag.** Generalized-α carries its algorithmic acceleration across a load jump, so a held thrust acts
 h/(2·substeps) late: a +1 N thrust step on the X8 alone, held 0.5 s, moved it like an exact solution delayed by
