@@ -32,9 +32,10 @@ force F enter as their virtual work δc·F. These are the equations of motion of
 g = [e_x·s, e_y·s] = 0 (its body axes e_x, e_y ⊥ s), which the plant used to evaluate in Python inside every Newton
 iteration (now the test reference, tests/python/clamp_reference.py): the off-nominal missions agree with those
 flights to 1.5e-8 m (docs/performance.md, "The clamp in C++"). Not taken: c = r + R s without the normalisation,
-linear in the node's coordinates with no extra equation and 23 % cheaper, but the ball's R·F then loads the end
-slope's stretch, which a 10-element cable resists with only ≈ 2 EA l_e / 15 ≈ 470 N m: |s| − 1 = 3.3e-4 instead of
-the rope's 1.7e-5, the ball hangs 8e-6 m low and the funnel mission moved by 4.5e-5 m.
+linear in the node's coordinates with no extra equation and 18 % fewer instructions per step, but the ball's R·F
+then loads the end slope's stretch, which the cable resists only weakly (≈ 400 N m per unit stretch at 10
+elements): |s| − 1 = 3.3e-4 instead of the rope's 1.7e-5, the ball hangs 8e-6 m low, and the funnel mission moved
+by 4.5e-5 m.
 
 *Pinned* (`clamped=False`): a rigid ball (Euler parameters) on a spherical joint at its top, free to rotate.
 
