@@ -419,9 +419,9 @@ class X8Plant:
         self._rope_nodes: list[int] = []
         self._rope_first_element = None
         self._load_dist_ball = None
-        self._clamped_ball = self._ball_aux = (
-            None  # the clamped ball's object and auxiliary node
-        )
+        # The clamped ball's object and auxiliary node, and its weight (N, NED) for its generalized force.
+        self._clamped_ball: int | None = None
+        self._ball_aux: int | None = None
         self._ball_weight = _ZERO3
         if p is not None:
             self._build_payload(mbs, p, com0, gvec)
