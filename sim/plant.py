@@ -212,8 +212,8 @@ def _add_clamped_ball(
     linear[4, [7, 10, 8, 11]] = [1.0, 1.0, -1.0, -1.0]  # p_1 + q_1 − p_2 − q_2
     linear[5, [12, 6, 9]] = [1.0, -0.5, -0.5]  # l − (p_0 + q_0)/2
     squares[6, 12], squares[6, 3:6] = 1.0, -1.0  # l² − |s|²
-    # One marker over the object's 13 coordinates against ground: a second node marker would double exudyn's
-    # per-call allocations (module docstring, "Payload").
+    # One marker over the object's 13 coordinates against ground: two node markers allocated twice as much per call
+    # in exudyn, enough for its allocation warning (docs/performance.md, "The clamp in C++").
     ground = mbs.AddNode(eii.NodePointGround())
     mbs.AddObject(
         eii.ObjectConnectorCoordinateVector(
@@ -233,21 +233,14 @@ def _add_clamped_ball(
 
 def _ball_force(radius: float, force: Sequence[float]) -> list[float]:
     """Generalized force of F at the clamped ball's centre on (r, s, p, q, l): δc·F with c = r + R (p − q)/2."""
-    fx, fy, fz = force
     h = 0.5 * radius
     return [
-        fx,
-        fy,
-        fz,
+        *force,
         0.0,
         0.0,
         0.0,
-        h * fx,
-        h * fy,
-        h * fz,
-        -h * fx,
-        -h * fy,
-        -h * fz,
+        *(h * f for f in force),
+        *(-h * f for f in force),
         0.0,
     ]
 
