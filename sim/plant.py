@@ -15,12 +15,29 @@ substeps). The quadratic drag −k_d‖v_b‖(v_bx, v_by, 0) is held the same wa
 controller saw: at flight speeds (≤ 3 m/s, ≈ 0.4 N) it changes far less over 5 ms than the thrusts do, and an
 in-solver drag would need a Python callback in every Newton iteration.
 
-**Payload.** ANCF cable (`ObjectANCFCable`, `exudyn.beams.GenerateBeamElementsAlongLine`), first node pinned to A,
-last node pinned to the ball top and its tangent clamped to the ball's vertical axis by a coordinate constraint with
-Python constraint and Jacobian functions: exudyn 1.13.6 has no item that does it in C++ (docs/performance.md,
-"Plant", says what was tried). The rope starts pre-stretched to its static hanging strain, so the stiff rope does
-not ring at its ≈ 300 Hz axial mode, and the solver's initial accelerations include the first thrust
-(`initial_thrust`, or the first `step`).
+**Payload.** ANCF cable (`ObjectANCFCable`, `exudyn.beams.GenerateBeamElementsAlongLine`), first node pinned to A.
+The rope starts pre-stretched to its static hanging strain, so the stiff rope does not ring at its ≈ 300 Hz axial
+mode, and the solver's initial accelerations include the first thrust (`initial_thrust`, or the first `step`).
+
+*Clamped* (`clamped=True`, the product, as the reference): the ball is rigidly fixed to the last node with its axis
+along the rope's end tangent, so its centre is c = r + R û, û = s/|s| (r, s: the end node's position and slope;
+R the radius). A clamped sphere does not spin about û (isotropic inertia; neither the clamp's reaction torques nor
+the loads at its centre have a component along û; it starts at rest), so its kinetic energy is exactly
+½ m |ṙ + R dû/dt|² + ½ I_b |dû/dt|², I_b = 2/5 m R². The plant carries û in 7 auxiliary coordinates a = (p, q, l),
+p = l + û and q = l − û per component, l = |s|: then s = l û reads s_i = (p_i² − q_i²)/4, and the 7 equations
+(those 3, p_i + q_i equal for all i, l = (p_0 + q_0)/2, l² = |s|²) are one `ObjectConnectorCoordinateVector` with
+constant linear and squared-coordinate terms: exudyn's C++, no user function. c and û are linear in (r, p, q), so
+the ball is a constant 13 × 13 mass matrix on (end node, a) (`ObjectGenericODE2`), and its weight and disturbance
+force F enter as their virtual work δc·F. These are the equations of motion of a rigid ball clamped by
+g = [e_x·s, e_y·s] = 0 (its body axes e_x, e_y ⊥ s), which the plant used to evaluate in Python inside every Newton
+iteration (now the test reference, tests/python/clamp_reference.py): the off-nominal missions agree with those
+flights to 1.5e-8 m (docs/performance.md, "The clamp in C++"). Not taken: c = r + R s without the normalisation,
+linear in the node's coordinates with no extra equation and 18 % fewer instructions per step, but the ball's R·F
+then loads the end slope's stretch, which the cable resists only weakly (≈ 400 N m per unit stretch at 10
+elements): |s| − 1 = 3.3e-4 instead of the rope's 1.7e-5, the ball hangs 8e-6 m low, and the funnel mission moved
+by 4.5e-5 m.
+
+*Pinned* (`clamped=False`): a rigid ball (Euler parameters) on a spherical joint at its top, free to rotate.
 
 **Stepping.** Implicit generalized-α (ρ∞ = 0.9; 1.0 diverged with a stiff rope; explicit integrators reject the
 rope's joints and would need h ≲ 1e-6 s). Two drivers over the same model, same results (tested):
@@ -36,7 +53,10 @@ rope's joints and would need h ≲ 1e-6 s). Two drivers over the same model, sam
 **Newton tolerance.** With 20 or 40 elements of the reference rope (EI/l_e³ = 2e7 and 1.6e8 N/m) exudyn's default
 relative tolerance 1e-8 lies below the residual's round-off floor: Newton stalls and the run fails at any step size.
 1e-6 removes that (1e-7 still failed at 40 elements) and moves a 10-element flight by < 3 µm, so `newton_tolerance`
-defaults to 1e-8 while EI/l_e³ ≤ 5e6 N/m (the reference rope at 10 elements: 2.5e6) and to 1e-6 above it.
+defaults to 1e-8 while EI/l_e³ ≤ 5e6 N/m (the reference rope at 10 elements: 2.5e6) and to 1e-6 above it. The
+clamped ball's auxiliary coordinates raise that floor as well: at 1e-8 the off-nominal funnel mission stalled at
+t = 8.4 s (residual 8.3e-8 after 25 iterations), so a clamped ball gets 1e-7, which moved the classical mission (the
+one that flew through at 1e-8) by ≤ 1e-9 m.
 
 **Input lag.** Generalized-α carries its algorithmic acceleration across a load jump, so a held thrust acts
 h/(2·substeps) late: a +1 N thrust step on the X8 alone, held 0.5 s, moved it like an exact solution delayed by
@@ -139,70 +159,105 @@ class PlantInputError(PlantDivergence, ValueError):
     """
 
 
-def _clamp_constraint(
-    mbs: exu.MainSystem,
-    t: float,
-    itemNumber: int,
-    q: Sequence[float],
-    q_t: Sequence[float],
-    velocityLevel: bool,
-) -> list[float]:
-    """Rope end tangent ∥ ball z axis: g = [e_x·s, e_y·s] = 0.
+def _add_clamped_ball(
+    mbs: exu.MainSystem, p: PayloadParams, end: int, g: float
+) -> tuple[int, int]:
+    """The ball rigidly clamped to the rope's end node: its mass on (r, û) with û = s/|s| exact (module docstring).
 
-    q = ball (position, Euler parameters e0..e3) then end node (position, slope s), absolute values. e_x, e_y are the
-    first two columns of the ball's rotation matrix. Written on plain floats: exudyn calls this (and the Jacobian)
-    at every residual evaluation, so numpy's per-call overhead would dominate the rope's cost.
+    Returns the ball's object (an `ObjectGenericODE2` on the end node and an auxiliary node) and the auxiliary node.
     """
-    e0, e1, e2, e3 = q[3:7]
-    s0, s1, s2 = q[10:13]
-    return [
-        (e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3) * s0
-        + 2.0 * ((e1 * e2 + e0 * e3) * s1 + (e1 * e3 - e0 * e2) * s2),
-        2.0 * ((e1 * e2 - e0 * e3) * s0 + (e2 * e3 + e0 * e1) * s2)
-        + (e0 * e0 - e1 * e1 + e2 * e2 - e3 * e3) * s1,
+    m, radius = p.ball_mass, p.ball_radius
+    # û is carried by 7 auxiliary coordinates a = (p, q, l) with p = l + û and q = l − û componentwise, l = |s|: then
+    # s = l û reads s_i = (p_i² − q_i²)/4, which exudyn's coordinate constraint expresses in C++ (linear terms plus
+    # squares of single coordinates); the 7 equations (3 of s, 2 making p_i + q_i the same for all i, l = (p_0 + q_0)/2
+    # and l² = |s|²) fix a uniquely from s near the start (û = +s/|s|): Jacobian regular while |s| ≠ 0.
+    s0 = [
+        float(x) + float(y)
+        for x, y in zip(
+            mbs.GetNodeParameter(end, "referenceCoordinates")[3:],
+            mbs.GetNodeParameter(end, "initialCoordinates")[3:],
+            strict=True,
+        )
     ]
+    length = math.sqrt(s0[0] * s0[0] + s0[1] * s0[1] + s0[2] * s0[2])
+    u0 = [x / length for x in s0]
+    aux = mbs.AddNode(
+        eii.NodeGenericODE2(
+            referenceCoordinates=[0.0] * 7,
+            initialCoordinates=[length + x for x in u0]
+            + [length - x for x in u0]
+            + [length],
+            initialCoordinates_t=[0.0] * 7,
+            numberOfODE2Coordinates=7,
+        )
+    )
+    # Coordinates of the object: r 0-2, s 3-5 (end node), p 6-8, q 9-11, l 12 (aux); c = r + R û, û = (p − q)/2.
+    eye, zero = np.eye(3), np.zeros((3, 3))
+    centre = np.hstack(
+        [eye, zero, 0.5 * radius * eye, -0.5 * radius * eye, np.zeros((3, 1))]
+    )
+    tangent = np.hstack([zero, zero, 0.5 * eye, -0.5 * eye, np.zeros((3, 1))])
+    mass = m * centre.T @ centre + 0.4 * m * radius * radius * tangent.T @ tangent
+    ball = mbs.AddObject(
+        eii.ObjectGenericODE2(
+            nodeNumbers=[end, aux],
+            massMatrix=mass,
+            forceVector=_ball_force(radius, (0.0, 0.0, m * g)),
+        )
+    )
+    linear, squares = np.zeros((7, 13)), np.zeros((7, 13))
+    for i in range(3):  # (p_i² − q_i²)/4 − s_i
+        squares[i, 6 + i], squares[i, 9 + i], linear[i, 3 + i] = 0.25, -0.25, -1.0
+    linear[3, [6, 9, 7, 10]] = [1.0, 1.0, -1.0, -1.0]  # p_0 + q_0 − p_1 − q_1
+    linear[4, [7, 10, 8, 11]] = [1.0, 1.0, -1.0, -1.0]  # p_1 + q_1 − p_2 − q_2
+    linear[5, [12, 6, 9]] = [1.0, -0.5, -0.5]  # l − (p_0 + q_0)/2
+    squares[6, 12], squares[6, 3:6] = 1.0, -1.0  # l² − |s|²
+    # One marker over the object's 13 coordinates against ground: two node markers allocated twice as much per call
+    # in exudyn, enough for its allocation warning (docs/performance.md, "The clamp in C++").
+    ground = mbs.AddNode(eii.NodePointGround())
+    mbs.AddObject(
+        eii.ObjectConnectorCoordinateVector(
+            markerNumbers=[
+                mbs.AddMarker(eii.MarkerNodeCoordinates(nodeNumber=ground)),
+                mbs.AddMarker(eii.MarkerObjectODE2Coordinates(objectNumber=ball)),
+            ],
+            scalingMarker0=np.zeros((7, 0)),
+            scalingMarker1=linear,
+            quadraticTermMarker0=np.zeros((7, 0)),
+            quadraticTermMarker1=squares,
+            offset=[0.0] * 7,
+        )
+    )
+    return ball, aux
 
 
-def _clamp_jacobian(
-    mbs: exu.MainSystem,
-    t: float,
-    itemNumber: int,
-    q: Sequence[float],
-    q_t: Sequence[float],
-    velocityLevel: bool,
-) -> list[list[float]]:
-    """Analytic 2 × 13 derivative of `_clamp_constraint` (exudyn needs it also for the reaction forces)."""
-    e0, e1, e2, e3 = q[3:7]
-    s0, s1, s2 = q[10:13]
-    a = 2.0 * (e0 * s0 + e3 * s1 - e2 * s2)
-    b = 2.0 * (e1 * s0 + e2 * s1 + e3 * s2)
-    c = 2.0 * (-e2 * s0 + e1 * s1 - e0 * s2)
-    d = 2.0 * (-e3 * s0 + e0 * s1 + e1 * s2)
-    ex = [
-        e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3,
-        2.0 * (e1 * e2 + e0 * e3),
-        2.0 * (e1 * e3 - e0 * e2),
-    ]
-    ey = [
-        2.0 * (e1 * e2 - e0 * e3),
-        e0 * e0 - e1 * e1 + e2 * e2 - e3 * e3,
-        2.0 * (e2 * e3 + e0 * e1),
-    ]
+def _ball_force(radius: float, force: Sequence[float]) -> list[float]:
+    """Generalized force of F at the clamped ball's centre on (r, s, p, q, l): δc·F with c = r + R (p − q)/2."""
+    h = 0.5 * radius
     return [
-        [0.0, 0.0, 0.0, a, b, c, d, 0.0, 0.0, 0.0, *ex],
-        [0.0, 0.0, 0.0, d, -c, b, -a, 0.0, 0.0, 0.0, *ey],
+        *force,
+        0.0,
+        0.0,
+        0.0,
+        *(h * f for f in force),
+        *(-h * f for f in force),
+        0.0,
     ]
 
 
 _STIFF_ELEMENT = 5e6
 """N/m, EI/l_e³ above which exudyn's default Newton tolerance stalls at round-off (module docstring)."""
+_CLAMPED_TOLERANCE = 1e-7
+"""The clamped ball's auxiliary coordinates raise the round-off floor: at 1e-8 Newton stalled (module docstring)."""
 
 
 def _default_newton_tolerance(payload: PayloadParams | None) -> float:
     if payload is None:
         return 1e-8
     element = payload.length / payload.elements
-    return 1e-6 if payload.bending_stiffness / element**3 > _STIFF_ELEMENT else 1e-8
+    if payload.bending_stiffness / element**3 > _STIFF_ELEMENT:
+        return 1e-6
+    return _CLAMPED_TOLERANCE if payload.clamped else 1e-8
 
 
 class X8Plant:
@@ -357,6 +412,10 @@ class X8Plant:
         self._rope_nodes: list[int] = []
         self._rope_first_element = None
         self._load_dist_ball = None
+        # The clamped ball's object and auxiliary node, and its weight (N, NED) for its generalized force.
+        self._clamped_ball: int | None = None
+        self._ball_aux: int | None = None
+        self._ball_weight = _ZERO3
         if p is not None:
             self._build_payload(mbs, p, com0, gvec)
 
@@ -424,18 +483,6 @@ class X8Plant:
                 node, "initialCoordinates", [0.0, 0.0, stretch(s), 0.0, 0.0, strain(s)]
             )
 
-        ball_centre0 = attach0 + np.array(
-            [0.0, 0.0, length + stretch(length) + p.ball_radius]
-        )
-        ball = mbs.CreateRigidBody(
-            inertia=InertiaSphere(p.ball_mass, p.ball_radius),
-            referencePosition=ball_centre0,
-            gravity=gvec,
-            nodeType=exu.NodeType.RotationEulerParameters,
-            returnDict=True,
-        )
-        self._ball_body, self._ball_node = ball["bodyNumber"], ball["nodeNumber"]
-
         m_attach = mbs.AddMarker(
             eii.MarkerBodyPosition(
                 bodyNumber=self._uav_body, localPosition=list(v.rope_attachment_offset)
@@ -447,7 +494,21 @@ class X8Plant:
                 markerNumbers=[m_attach, m_first], constrainedAxes=[1, 1, 1]
             )
         )
-        m_last = mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=self._rope_nodes[-1]))
+        end = self._rope_nodes[-1]
+        if p.clamped:
+            self._clamped_ball, self._ball_aux = _add_clamped_ball(mbs, p, end, g)
+            self._ball_weight = (0.0, 0.0, p.ball_mass * g)
+            return
+        ball = mbs.CreateRigidBody(
+            inertia=InertiaSphere(p.ball_mass, p.ball_radius),
+            referencePosition=attach0
+            + np.array([0.0, 0.0, length + stretch(length) + p.ball_radius]),
+            gravity=gvec,
+            nodeType=exu.NodeType.RotationEulerParameters,
+            returnDict=True,
+        )
+        self._ball_body, self._ball_node = ball["bodyNumber"], ball["nodeNumber"]
+        m_last = mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=end))
         m_ball_top = mbs.AddMarker(
             eii.MarkerBodyPosition(
                 bodyNumber=self._ball_body, localPosition=[0.0, 0.0, -p.ball_radius]
@@ -458,23 +519,6 @@ class X8Plant:
                 markerNumbers=[m_last, m_ball_top], constrainedAxes=[1, 1, 1]
             )
         )
-        if p.clamped:
-            # Rigid markers are not allowed on slope nodes, so the clamp is a coordinate-level user constraint.
-            mq_ball = mbs.AddMarker(
-                eii.MarkerNodeCoordinates(nodeNumber=self._ball_node)
-            )
-            mq_end = mbs.AddMarker(
-                eii.MarkerNodeCoordinates(nodeNumber=self._rope_nodes[-1])
-            )
-            mbs.AddObject(
-                eii.ObjectConnectorCoordinateVector(
-                    markerNumbers=[mq_ball, mq_end],
-                    scalingMarker0=np.zeros((2, 7)),
-                    scalingMarker1=np.zeros((2, 6)),
-                    constraintUserFunction=_clamp_constraint,
-                    jacobianUserFunction=_clamp_jacobian,
-                )
-            )
         m_ball = mbs.AddMarker(
             eii.MarkerBodyPosition(
                 bodyNumber=self._ball_body, localPosition=list(_ZERO3)
@@ -505,7 +549,15 @@ class X8Plant:
         fu = self._checked_vector("uav_force", uav_force)
         fb = self._checked_vector("ball_force", ball_force)
         self._mbs.SetLoadParameter(self._load_dist_uav, "loadVector", fu)
-        if self._load_dist_ball is None:
+        if self._clamped_ball is not None:
+            assert self.payload is not None
+            f = [float(x) + w for x, w in zip(fb, self._ball_weight, strict=True)]
+            self._mbs.SetObjectParameter(
+                self._clamped_ball,
+                "forceVector",
+                _ball_force(self.payload.ball_radius, f),
+            )
+        elif self._load_dist_ball is None:
             if any(fb):
                 raise ValueError("ball_force needs a payload; this plant has none")
         else:
@@ -730,7 +782,6 @@ class X8Plant:
         ball = tension = stretch = None
         t = self.time
         if self.payload is not None:
-            ball = out(self._ball_node, _OV.Position)
             axial = mbs.GetObjectOutputBody(
                 self._rope_first_element, _OV.ForceLocal, _ORIGIN
             )
@@ -743,7 +794,16 @@ class X8Plant:
             )
             dx, dy, dz = bx - ax, by - ay, bz - az
             stretch = math.sqrt(dx * dx + dy * dy + dz * dz) / self.payload.length
-            b0, b1, b2 = ball.tolist()
+            if self._ball_aux is None:
+                ball = out(self._ball_node, _OV.Position)
+                b0, b1, b2 = ball.tolist()
+            else:  # c = r + R û, û = (p − q)/2
+                a = out(self._ball_aux, _OV.Coordinates).tolist()
+                h = 0.5 * self.payload.ball_radius
+                b0 = bx + h * (a[0] - a[3])
+                b1 = by + h * (a[1] - a[4])
+                b2 = bz + h * (a[2] - a[5])
+                ball = np.array((b0, b1, b2))
             total += tension + b0 + b1 + b2
             if (
                 check
