@@ -245,6 +245,39 @@ def _ball_force(radius: float, force: Sequence[float]) -> list[float]:
     ]
 
 
+Quaternion = tuple[float, float, float, float]
+
+
+def _quaternion(r: Sequence[float], near: Quaternion) -> Quaternion:
+    """The unit quaternion (w, x, y, z) of a row-major rotation matrix, of the two signs the one nearer ``near``
+    (Shepperd: the largest of the four candidate divisors, so no cancellation near any rotation).
+
+    The UAV's rotation-vector node has no quaternion coordinates of its own; choosing the sign by the previous
+    step's quaternion keeps it continuous, as integrated Euler parameters are: the mission yaws through ±180°,
+    where a fixed w ≥ 0 would flip it."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
+    trace = r00 + r11 + r22
+    if not math.isfinite(trace + r01 + r02 + r10 + r12 + r20 + r21):
+        return (
+            math.nan,
+        ) * 4  # a diverged state: the caller's finiteness check reports it
+    if trace > 0.0:
+        s = 2.0 * math.sqrt(trace + 1.0)
+        q = (0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s)
+    elif r00 > r11 and r00 > r22:
+        s = 2.0 * math.sqrt(1.0 + r00 - r11 - r22)
+        q = ((r21 - r12) / s, 0.25 * s, (r01 + r10) / s, (r02 + r20) / s)
+    elif r11 > r22:
+        s = 2.0 * math.sqrt(1.0 + r11 - r00 - r22)
+        q = ((r02 - r20) / s, (r01 + r10) / s, 0.25 * s, (r12 + r21) / s)
+    else:
+        s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
+        q = ((r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s)
+    if q[0] * near[0] + q[1] * near[1] + q[2] * near[2] + q[3] * near[3] >= 0.0:
+        return q
+    return (-q[0], -q[1], -q[2], -q[3])
+
+
 _STIFF_ELEMENT = 5e6
 """N/m, EI/l_e³ above which exudyn's default Newton tolerance stalls at round-off (module docstring)."""
 _CLAMPED_TOLERANCE = 1e-7
@@ -353,6 +386,12 @@ class X8Plant:
         self._marker_offset = tuple(vehicle.marker_offset)
         self._kd = vehicle.drag_coefficient
         self._rot: list[float] = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+        self._quat: Quaternion = (
+            1.0,
+            0.0,
+            0.0,
+            0.0,
+        )  # the sign reference of the next state's quaternion
         self._v_com: list[float] = [0.0, 0.0, 0.0]
         self._air_velocity = air_velocity
 
@@ -376,7 +415,10 @@ class X8Plant:
             inertia=RigidBodyInertia(v.mass, inertiaTensor=v.inertia_matrix),
             referencePosition=com0,
             gravity=gvec,
-            nodeType=exu.NodeType.RotationEulerParameters,
+            # A rotation-vector (Lie group) node: its mass matrix is constant, so with the cable's and the
+            # clamped ball's exudyn builds the system mass matrix once instead of every step (Euler parameters make
+            # it configuration-dependent): 0.87× the instructions of an off-nominal mission step.
+            nodeType=exu.NodeType.RotationRotationVector,
             returnDict=True,
         )
         self._uav_body, self._uav_node = uav["bodyNumber"], uav["nodeNumber"]
@@ -758,10 +800,7 @@ class X8Plant:
         v_com = out(node, _OV.Velocity)
         r = out(node, _OV.RotationMatrix).tolist()
         omega = out(node, _OV.AngularVelocityLocal)
-        quat = out(node, _OV.Coordinates)[3:7]
-        quat[0] += (
-            1.0  # Euler-parameter displacements are relative to the reference (1, 0, 0, 0)
-        )
+        quat = self._quat = _quaternion(r, self._quat)
         cx, cy, cz = com.tolist()
         vx, vy, vz = self._v_com = v_com.tolist()
         wx, wy, wz = omega.tolist()
@@ -777,7 +816,7 @@ class X8Plant:
         qz = vz + r[6] * ux + r[7] * uy + r[8] * uz
         # One sum is finite iff every term is (NaN and ±inf propagate; overflow to inf is divergence too).
         # (tolist and float adds: ndarray.sum costs ≈ 1.5 µs a call here)
-        e0, e1, e2, e3 = quat.tolist()
+        e0, e1, e2, e3 = quat
         total = px + py + pz + qx + qy + qz + wx + wy + wz + e0 + e1 + e2 + e3
         ball = tension = stretch = None
         t = self.time
@@ -823,7 +862,7 @@ class X8Plant:
             t,
             np.array((px, py, pz)),
             np.array((qx, qy, qz)),
-            quat,
+            np.array(quat),
             omega,
             com,
             ball,
