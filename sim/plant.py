@@ -5,7 +5,11 @@ stepped by a co-simulation master.
 interface: positions and velocities are NED, body rates and loads are FRD, quaternions are (w, x, y, z) body → NED.
 p and v are those of the tracking (Pixhawk) marker, not of the COM (reference §1).
 
-**Loads.** One rigid body (the airframe file's mass and full inertia tensor; the X8: 2.025 kg, §2.1). The n thrusts
+**Loads.** One rigid body (the airframe file's mass and full inertia tensor; the X8: 2.025 kg, §2.1) on a
+rotation-vector (Lie group) node, whose mass matrix is constant: with the cable's and the clamped ball's constant
+too, exudyn builds the system mass matrix once, not every step as Euler parameters made it (0.86× the
+instructions of a mission step; the flights moved ≤ 6.2e-7 m, docs/performance.md). The quaternion handed out is
+computed from the node's rotation matrix, its sign kept continuous. The n thrusts
 act along −z_body at the motors' physical (x, y) positions, each times its `efficiency` (a failed motor delivers
 k_i·T_i; the controller is not told); for a rigid body that is exactly one body-fixed force −Σk_i·T_i and one
 body-fixed torque Σ r_i × (0, 0, −k_i·T_i) + (0, 0, −s_i·c·k_i·T_i) at the COM (c = reaction_torque_coefficient,

@@ -290,9 +290,10 @@ def _rolling_thrust(payload: PayloadParams) -> np.ndarray:
 def test_solver_failure_in_step_raises_divergence_and_keeps_the_last_good_state() -> (
     None
 ):
-    # A 0.1 s communication step cannot follow the stiff rope through a roll: Newton fails even with cut steps
-    # (at t = 1.9 s with exudyn 1.13.6).
-    payload = PayloadParams()
+    # A 0.1 s communication step cannot follow the stiff rope and the freely turning (pinned) ball through a roll:
+    # Newton fails even with cut steps (at t = 1.6 s with exudyn 1.13.6). The clamped ball on the UAV's Lie-group
+    # node no longer fails there: it overstretches the rope at 0.1 s and flies through at 0.05 and 0.2 s.
+    payload = PayloadParams(clamped=False)
     plant = X8Plant(payload=payload, step=0.1)
     thrusts = _rolling_thrust(payload)
     with pytest.raises(
