@@ -12,7 +12,7 @@ import exudyn as exu
 import numpy as np
 import pytest
 
-from sim.plant import PlantDivergence, PlantInputError, PlantState, X8Plant
+from sim.plant import PlantDivergence, PlantInputError, PlantState, X8Plant, _quaternion
 from sim.vehicle import PayloadParams, VehicleParams
 
 G = 9.80665
@@ -409,3 +409,46 @@ def test_non_finite_state_is_refused_with_the_cause() -> None:
     with pytest.raises(PlantDivergence, match="no longer finite") as info:
         plant._read_state()
     assert info.value.cause == PlantDivergence.NON_FINITE
+
+
+def _rotation(q: np.ndarray) -> list[float]:
+    w, x, y, z = q
+    return [
+        1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y),
+    ]  # fmt: skip
+
+
+def test_quaternion_from_the_rotation_matrix_takes_the_sign_nearer_the_previous_one() -> (
+    None
+):
+    rng = np.random.default_rng(7)
+    # random rotations, plus the four branches' worst cases: 180° about each axis and the identity
+    qs = [q / np.linalg.norm(q) for q in rng.normal(size=(2000, 4))]
+    qs += [np.array(q, dtype=float) for q in np.eye(4)]
+    for q in qs:
+        for near in (q, -q):
+            got = np.array(_quaternion(_rotation(q), tuple(near)))
+            assert np.allclose(got, near, atol=1e-12), (q, near, got)
+    assert all(
+        math.isnan(c) for c in _quaternion([math.nan] + [0.0] * 8, (1.0, 0.0, 0.0, 0.0))
+    )
+    assert all(
+        math.isnan(c)
+        for c in _quaternion([math.inf, -math.inf] + [0.0] * 7, (1.0, 0.0, 0.0, 0.0))
+    )
+
+
+def test_the_quaternion_stays_continuous_through_a_half_turn_of_yaw() -> None:
+    # Yawing through ±180° (the mission does): integrated Euler parameters pass to w < 0 continuously, and so
+    # must the quaternion read from the Lie-group node's rotation matrix.
+    plant = X8Plant(step=0.005)
+    hover = plant.vehicle.mass * plant.vehicle.gravity / len(plant.vehicle.spin)
+    yawing = [hover * (1.0 + 0.02 * s) for s in plant.vehicle.spin]
+    previous = plant.state().quaternion
+    for _ in range(2000):
+        q = plant.step(yawing).quaternion
+        assert float(np.dot(q, previous)) > 0.99, (plant.time, previous, q)
+        previous = q
+    assert previous[0] < 0.0, "the test must yaw beyond 180°"
