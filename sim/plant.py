@@ -262,9 +262,8 @@ def _quaternion(r: Sequence[float], near: Quaternion) -> Quaternion:
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
     trace = r00 + r11 + r22
     if not math.isfinite(trace + r01 + r02 + r10 + r12 + r20 + r21):
-        return (
-            math.nan,
-        ) * 4  # a diverged state: the caller's finiteness check reports it
+        # a diverged state: the caller's finiteness check reports it
+        return (math.nan, math.nan, math.nan, math.nan)
     if trace > 0.0:
         s = 2.0 * math.sqrt(trace + 1.0)
         q = (0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s)
@@ -390,12 +389,8 @@ class X8Plant:
         self._marker_offset = tuple(vehicle.marker_offset)
         self._kd = vehicle.drag_coefficient
         self._rot: list[float] = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
-        self._quat: Quaternion = (
-            1.0,
-            0.0,
-            0.0,
-            0.0,
-        )  # the sign reference of the next state's quaternion
+        # the sign reference of the next state's quaternion
+        self._quat: Quaternion = (1.0, 0.0, 0.0, 0.0)
         self._v_com: list[float] = [0.0, 0.0, 0.0]
         self._air_velocity = air_velocity
 
@@ -421,7 +416,7 @@ class X8Plant:
             gravity=gvec,
             # A rotation-vector (Lie group) node: its mass matrix is constant, so with the cable's and the
             # clamped ball's exudyn builds the system mass matrix once instead of every step (Euler parameters make
-            # it configuration-dependent): 0.87× the instructions of an off-nominal mission step.
+            # it configuration-dependent): 0.86× the instructions of an off-nominal mission step.
             nodeType=exu.NodeType.RotationRotationVector,
             returnDict=True,
         )
