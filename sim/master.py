@@ -181,8 +181,13 @@ class Timers:
     write: float = 0.0
     total: float = 0.0
 
+    @property
+    def loop(self) -> float:
+        """Seconds in the stepping loop: the sum of the parts."""
+        return float(sum(getattr(self, k) for k in LOOP_PARTS))
+
     def as_dict(self) -> dict[str, object]:
-        loop = self.fmu + self.plant + self.logging + self.master
+        loop = self.loop
         shares = {
             k: (getattr(self, k) / loop if loop > 0 else math.nan) for k in LOOP_PARTS
         }
@@ -491,11 +496,12 @@ def run_mission(
 
         try:
             t0 = pc()
-            outside_plant = timers.fmu + timers.logging + timers.master
+            before = timers.loop
             try:
                 plant.run(n, tick)
             finally:
-                inside = timers.fmu + timers.logging + timers.master - outside_plant
+                # the callbacks' own parts, timed inside plant.run
+                inside = timers.loop - before
                 timers.plant += pc() - t0 - inside
         except PlantDivergence as exc:
             divergence = Divergence(float(exc.time), str(exc.cause), str(exc))
