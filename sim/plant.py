@@ -453,10 +453,9 @@ class X8Plant:
         self._rope_nodes: list[int] = []
         self._rope_first_element = None
         self._load_dist_ball = None
-        # The clamped ball's object and auxiliary node, and its weight (N, NED) for its generalized force.
+        # The clamped ball's object and auxiliary node.
         self._clamped_ball: int | None = None
         self._ball_aux: int | None = None
-        self._ball_weight = _ZERO3
         if p is not None:
             self._build_payload(mbs, p, com0, gvec)
 
@@ -538,7 +537,6 @@ class X8Plant:
         end = self._rope_nodes[-1]
         if p.clamped:
             self._clamped_ball, self._ball_aux = _add_clamped_ball(mbs, p, end, g)
-            self._ball_weight = (0.0, 0.0, p.ball_mass * g)
             return
         ball = mbs.CreateRigidBody(
             inertia=InertiaSphere(p.ball_mass, p.ball_radius),
@@ -592,7 +590,9 @@ class X8Plant:
         self._mbs.SetLoadParameter(self._load_dist_uav, "loadVector", fu)
         if self._clamped_ball is not None:
             assert self.payload is not None
-            f = [float(x) + w for x, w in zip(fb, self._ball_weight, strict=True)]
+            # its force vector also carries its weight (NED)
+            weight = (0.0, 0.0, self.payload.ball_mass * self.vehicle.gravity)
+            f = [float(x) + w for x, w in zip(fb, weight, strict=True)]
             self._mbs.SetObjectParameter(
                 self._clamped_ball,
                 "forceVector",
