@@ -11,6 +11,7 @@ import math
 import exudyn as exu
 import numpy as np
 import pytest
+from exudyn.rigidBodyUtilities import EulerParameters2RotationMatrix
 
 from sim.plant import PlantDivergence, PlantInputError, PlantState, X8Plant, _quaternion
 from sim.vehicle import PayloadParams, VehicleParams
@@ -411,15 +412,6 @@ def test_non_finite_state_is_refused_with_the_cause() -> None:
     assert info.value.cause == PlantDivergence.NON_FINITE
 
 
-def _rotation(q: np.ndarray) -> list[float]:
-    w, x, y, z = q
-    return [
-        1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
-        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
-        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y),
-    ]  # fmt: skip
-
-
 def test_quaternion_from_the_rotation_matrix_takes_the_sign_nearer_the_previous_one() -> (
     None
 ):
@@ -429,7 +421,8 @@ def test_quaternion_from_the_rotation_matrix_takes_the_sign_nearer_the_previous_
     qs += [np.array(q, dtype=float) for q in np.eye(4)]
     for q in qs:
         for near in (q, -q):
-            got = np.array(_quaternion(_rotation(q), tuple(near)))
+            rotation = EulerParameters2RotationMatrix(q).ravel().tolist()
+            got = np.array(_quaternion(rotation, tuple(near)))
             assert np.allclose(got, near, atol=1e-12), (q, near, got)
     assert all(
         math.isnan(c) for c in _quaternion([math.nan] + [0.0] * 8, (1.0, 0.0, 0.0, 0.0))
