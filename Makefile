@@ -19,7 +19,7 @@ SSP := build/FunnelMRAC-X8.ssp
 # instruction counts per tick (callgrind).
 DEBS := libgl1 libclang-dev valgrind
 
-.PHONY: all debs venv fmu sim test rust-test rust-lint fmu-check py-test py-lint py-typecheck bench clean
+.PHONY: all debs venv fmu flight-csv sim test rust-test rust-lint fmu-check py-test py-lint py-typecheck bench clean
 
 all: fmu
 
@@ -44,6 +44,10 @@ $(VENV)/.installed: sim/requirements.txt pyproject.toml
 fmu:
 	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) build --release -p funnel-mrac-fmu
 	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) run --release -q -p funnel-mrac-fmu-tools --bin package-fmu -- --out $(FMU)
+
+# The master's CSV writer (sim/flight-csv): sim.csv_writer runs target/release/flight-csv, or falls back to numpy.
+flight-csv:
+	$(CARGO) build --release -q -p funnel-mrac-flight-csv
 
 .PHONY: fmu-quad
 fmu-quad:
@@ -83,7 +87,7 @@ py-lint: venv
 py-typecheck: venv
 	$(VENV)/bin/mypy
 
-py-test: venv fmu fmu-quad ssp
+py-test: venv fmu fmu-quad ssp flight-csv
 	$(PY) -m pytest -q tests/python
 
 # valgrind memcheck over the released library, driven through dlopen by fmu/examples/memcheck.rs: 200 life
@@ -107,12 +111,12 @@ fuzz-smoke:
 
 test: rust-lint rust-test fmu-check memcheck fuzz-smoke py-lint py-typecheck py-test
 
-sim: venv fmu
+sim: venv fmu flight-csv
 	$(PY) -m sim all
 
 # Benchmarks are not tests: bench/ (python -m bench) runs cargo bench, the C-ABI harness, the fmpy and plant
 # timings and the missions, and writes build/bench.json.
-bench: venv fmu
+bench: venv fmu flight-csv
 	$(PY) -m bench
 
 clean:

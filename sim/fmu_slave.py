@@ -26,7 +26,7 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
-from typing import Self
+from typing import Self, cast
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -48,6 +48,8 @@ _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _WARNING = 1
 """Statuses above fmi2Warning are failures (what fmpy's wrappers raise on)."""
 _HOT = ("fmi2SetReal", "fmi2GetReal", "fmi2GetInteger", "fmi2DoStep")
+_INTO = ("fmi2GetReal", "fmi2GetInteger")
+"""Getters also bound with a plain address for their value array (:meth:`FmuSlave.get_real_into`)."""
 _LEVEL = (
     logging.INFO,
     logging.WARNING,
@@ -106,6 +108,16 @@ LOG_ROUTER = LogRouter()
 _LOGGER_THUNK = fmi2CallbackLoggerTYPE(LOG_ROUTER)
 _ALLOCATE = fmi2CallbackAllocateMemoryTYPE(calloc)
 _FREE = fmi2CallbackFreeMemoryTYPE(free)
+
+
+def _addressed(dll: ctypes.CDLL, name: str) -> Callable[..., int]:
+    """A second binding of fmi2Get{Real,Integer} whose value array is a plain address (an int): a master writing
+    outputs straight into its own preallocated rows pays no ctypes pointer object per call. ``dll[name]`` makes a
+    new function object, so fmpy's binding (and its argument types) stays as it is."""
+    f = dll[name]
+    f.argtypes = (ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p)
+    f.restype = ctypes.c_int
+    return cast(Callable[..., int], f)
 
 
 def callbacks_for(env: int) -> fmi2CallbackFunctions:
@@ -339,6 +351,7 @@ class FmuSlave:
             raise FmuError("fmi2Instantiate", None, [*self.messages, str(exc)]) from exc
         self._fmu = fmu
         self._hot = {name: fmu._functions[name] for name in _HOT}
+        self._hot |= {f"{name}@": _addressed(fmu.dll, name) for name in _INTO}
         self._component = fmu.component
 
     @property
@@ -372,7 +385,7 @@ class FmuSlave:
             raise RuntimeError("FMU not instantiated")
         status = self._hot[function](self._component, *args)
         if status > _WARNING:
-            raise FmuError(function, status, list(self.messages))
+            raise FmuError(function.rstrip("@"), status, list(self.messages))
 
     def do_step(self, t: float, h: float) -> None:
         self._hot_call("fmi2DoStep", t, h, 1)
@@ -458,6 +471,15 @@ class FmuSlave:
         """Current values of ``block``'s Real variables; the returned array is the block's buffer (copy to keep)."""
         self._hot_call("fmi2GetReal", block._vr, block.n, block._ptr)
         return block.buffer  # type: ignore[return-value]
+
+    def get_real_into(self, block: RealBlock, address: int) -> None:
+        """fmi2GetReal of ``block``'s variables into the ``block.n`` doubles at ``address``: memory the caller owns
+        and keeps alive (a row of :class:`sim.runlog.RunLog`)."""
+        self._hot_call("fmi2GetReal@", block._vr, block.n, address)
+
+    def get_integer_into(self, block: RealBlock, address: int) -> None:
+        """fmi2GetInteger of ``block``'s variables into the ``block.n`` int32 at ``address`` (as get_real_into)."""
+        self._hot_call("fmi2GetInteger@", block._vr, block.n, address)
 
     def get_integer(self, block: RealBlock) -> NDArray[np.int32]:
         self._hot_call("fmi2GetInteger", block._vr, block.n, block._ptr)

@@ -463,10 +463,13 @@ def run_mission(
             # meas is the input block's own buffer: set_real sends it without a copy
             slave.set_real(inputs, meas if measure is None else measure(t_k, meas))
             slave.do_step(t_k, h)
-            reals = slave.get_real(outputs)
-            iv = slave.get_integer(ints) if ints is not None else None
+            # the outputs land in the log's row k itself: no copy per step
+            slave.get_real_into(outputs, runlog.real_address(k))
+            if ints is not None:
+                slave.get_integer_into(ints, runlog.integer_address(k))
             t2 = pc()
-            runlog.record_fmu(k, reals, iv)
+            runlog.commit_fmu(k)
+            reals = runlog.fmu_reals(k)
             tb = pc()
             thrusts: list[float] = reals[
                 thrust_at

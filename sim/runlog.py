@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from sim import g10
+from sim import csv_writer
 from sim.plant import PlantState
 
 if TYPE_CHECKING:
@@ -117,10 +117,8 @@ def _stack(arrays: list[NDArray[np.float64]]) -> NDArray[np.float64]:
     return np.concatenate(arrays).astype(np.float64, copy=False)
 
 
-CSV_FLOAT_FORMAT = g10.FORMAT
+CSV_FLOAT_FORMAT = csv_writer.FORMAT
 """printf format of every CSV value (NaN is written ``nan``)."""
-_CSV_BLOCK_ROWS = 256
-"""Rows per formatting call: the block's working arrays stay in cache; the per-call cost is small beside it."""
 
 
 class RunLog:
@@ -140,6 +138,21 @@ class RunLog:
         self._n_plant = len(PLANT_COLUMNS)
         self._real = slice(self._n_plant, self._n_plant + len(real_names))
         self._int = slice(self._real.stop, self._real.stop + len(integer_names))
+        # The FMU writes its outputs of step k straight into row k (real_address, integer_address): Integers
+        # into an int32 block of their own, copied into the float log when it is read. _fmu_rows lists the rows
+        # whose outputs are complete; the FMU columns of every other row read NaN, whatever a failed call wrote.
+        self._ints: NDArray[np.int32] = np.zeros(
+            (n_rows, len(integer_names)), dtype=np.int32
+        )
+        self._fmu_rows: list[int] = []
+        self._fmu_filled = 0
+        self._row_bytes = self._data.strides[0]
+        self._real_base = (
+            self._data.ctypes.data + self._real.start * self._data.itemsize
+        )
+        self._int_base = self._ints.ctypes.data
+        self._int_row_bytes = self._ints.strides[0]
+        self._real_rows = self._data[:, self._real]
 
     def record_plant(self, k: int, state: PlantState) -> None:
         """Log the plant columns of row k.
@@ -152,19 +165,47 @@ class RunLog:
         if k >= self.rows:
             self.rows = k + 1
 
+    def real_address(self, k: int) -> int:
+        """Address of row k's FMU Real outputs: fmi2GetReal writes them there (in ``real_names`` order)."""
+        return self._real_base + k * self._row_bytes
+
+    def integer_address(self, k: int) -> int:
+        """Address of row k's Integer outputs (int32, in ``integer_names`` order), for fmi2GetInteger."""
+        return self._int_base + k * self._int_row_bytes
+
+    def fmu_reals(self, k: int) -> NDArray[np.float64]:
+        """Row k's Real outputs (a view)."""
+        row: NDArray[np.float64] = self._real_rows[k]
+        return row
+
+    def commit_fmu(self, k: int) -> None:
+        """Row k's outputs are complete (written at :meth:`real_address` / :meth:`integer_address`)."""
+        self._fmu_rows.append(k)
+
     def record_fmu(
         self, k: int, reals: NDArray[np.float64], integers: NDArray[np.int32] | None
     ) -> None:
-        self._data[k, self._real] = reals
+        """Log row k's outputs from arrays (a master that does not let the FMU write into the log)."""
+        self._real_rows[k] = reals
         if integers is not None:
-            self._data[k, self._int] = integers
+            self._ints[k] = integers
+        self.commit_fmu(k)
 
     @property
     def data(self) -> NDArray[np.float64]:
         """The (rows allocated, columns) log; rows not recorded are NaN."""
         if self._pending:
             self._fill_plant()
+        if self._fmu_filled != len(self._fmu_rows):
+            self._fill_fmu()
         return self._data
+
+    def _fill_fmu(self) -> None:
+        done = np.zeros(self._data.shape[0], dtype=bool)
+        done[self._fmu_rows] = True
+        self._data[~done, self._real] = np.nan
+        self._data[done, self._int] = self._ints[done]
+        self._fmu_filled = len(self._fmu_rows)
 
     def _fill_plant(self) -> None:
         ks, states = self._pending_k, self._pending
@@ -216,13 +257,13 @@ class RunLog:
         return {name: filled[:, i] for i, name in enumerate(self.columns)}
 
     def write_csv(self, path: Path) -> None:
-        """The filled rows as CSV, every value ``%.10g`` (the format of the files before the log was sped up),
-        formatted by :func:`sim.g10.format_rows` (numpy; CPython's ``%`` for the few values it leaves)."""
+        """The filled rows as CSV, every value ``%.10g`` (the format of the files before the log was sped up), by
+        :func:`sim.csv_writer.write`; the file appears complete or not at all."""
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(path.suffix + ".tmp")
-        rows = self.data[: self.rows]
-        with tmp.open("wb") as fh:
-            fh.write((",".join(self.columns) + "\n").encode("utf-8"))
-            for start in range(0, rows.shape[0], _CSV_BLOCK_ROWS):
-                fh.write(g10.format_rows(rows[start : start + _CSV_BLOCK_ROWS]))
+        try:
+            csv_writer.write(tmp, self.columns, self.data[: self.rows])
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
         tmp.replace(path)

@@ -1,11 +1,38 @@
-"""sim.g10 writes every value byte for byte as CPython's ``%.10g`` (what the CSVs always held)."""
+"""Both CSV formatters, the compiled ``flight-csv`` and sim.g10 (numpy), write every value byte for byte as CPython's
+``%.10g`` (what the CSVs always held)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from pathlib import Path
+
 import numpy as np
 import pytest
+from numpy.typing import NDArray
 
+from sim import csv_writer
 from sim.g10 import FORMAT, format_rows
+
+Formatter = Callable[[NDArray[np.float64]], bytes]
+
+
+def _flight_csv(tmp: Path) -> Formatter:
+    exe = csv_writer.program()
+    if exe is None:
+        pytest.fail(f"{csv_writer.BUILT_PROGRAM} is not built (make flight-csv)")
+
+    def run(rows: NDArray[np.float64]) -> bytes:
+        names = [f"c{i}" for i in range(rows.shape[1])]
+        out = tmp / "rows.csv"
+        csv_writer.write(out, names, rows)
+        return out.read_bytes().split(b"\n", 1)[1]
+
+    return run
+
+
+@pytest.fixture(params=["flight-csv", "g10"])
+def formatter(request: pytest.FixtureRequest, tmp_path: Path) -> Formatter:
+    return _flight_csv(tmp_path) if request.param == "flight-csv" else format_rows
 
 
 def _cpython(rows: np.ndarray) -> bytes:
@@ -40,7 +67,9 @@ def _boundaries() -> np.ndarray:
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_every_kind_of_value_is_written_as_cpython_writes_it(seed: int) -> None:
+def test_every_kind_of_value_is_written_as_cpython_writes_it(
+    seed: int, formatter: Formatter
+) -> None:
     rng = np.random.default_rng(seed)
     n = 60_000
     logmag = rng.uniform(-25.0, 25.0, size=n)
@@ -64,10 +93,18 @@ def test_every_kind_of_value_is_written_as_cpython_writes_it(seed: int) -> None:
     cols = 13
     values = values[: values.size // cols * cols].reshape(-1, cols)
     for block in (values[:1], values[:7], values):
-        assert format_rows(block) == _cpython(block)
+        assert formatter(block) == _cpython(block)
 
 
-def test_one_column_and_no_rows() -> None:
+def test_one_column_and_no_rows(formatter: Formatter) -> None:
     col = np.array([[1.5], [-0.0], [np.nan], [1e-7]])
-    assert format_rows(col) == b"1.5\n-0\nnan\n1e-07\n"
-    assert format_rows(np.zeros((0, 5))) == b""
+    assert formatter(col) == b"1.5\n-0\nnan\n1e-07\n"
+    assert formatter(np.zeros((0, 5))) == b""
+
+
+def test_random_bit_patterns_are_written_as_cpython_writes_them(
+    formatter: Formatter,
+) -> None:
+    bits = np.random.default_rng(5).integers(0, 2**64, size=65_000, dtype=np.uint64)
+    values = bits.view(np.float64).reshape(-1, 13)
+    assert formatter(values) == _cpython(values)
