@@ -31,13 +31,6 @@ pub const MAX_VALUE_LEN: usize = 17;
 /// memcpy call per value), so the longest copy, 10 digits at offset 11, sets the size.
 const SCRATCH: usize = 32;
 
-/// Appends `%.10g` of `x` to `out`. NaN of either sign is written `nan`, as CPython writes it.
-pub fn push_g10(out: &mut Vec<u8>, x: f64) {
-    let mut text = [0u8; SCRATCH];
-    let n = g10(&mut text, x);
-    out.extend_from_slice(&text[..n]);
-}
-
 /// `%.10g` of `x` into `text`; returns its length.
 #[inline(always)]
 fn g10(text: &mut [u8; SCRATCH], x: f64) -> usize {
@@ -123,6 +116,22 @@ const PAIRS: [[u8; 2]; 100] = {
     pairs
 };
 
+/// "0000" ..= "9999": a 10-digit significand is 1 + 4 + 1 + 4 digits, two divisions and two lookups.
+static QUADS: [[u8; 4]; 10_000] = {
+    let mut quads = [[0u8; 4]; 10_000];
+    let mut i = 0;
+    while i < 10_000 {
+        quads[i] = [
+            b'0' + (i / 1000) as u8,
+            b'0' + (i / 100 % 10) as u8,
+            b'0' + (i / 10 % 10) as u8,
+            b'0' + (i % 10) as u8,
+        ];
+        i += 1;
+    }
+    quads
+};
+
 /// `%g`'s layout of r·10^(X−9) into `text`: fixed point for −4 ≤ X < 10, else d.ddde±XX; trailing zeros dropped.
 /// Returns the length written.
 #[inline(always)]
@@ -130,13 +139,15 @@ fn layout(text: &mut [u8; SCRATCH - 1], r: u64, exponent: i32) -> usize {
     // the 10 digits, then 10 '0' so that a fixed 10-byte window can start at any digit
     let mut digits = [b'0'; 2 * DIGITS as usize];
     let (high, low) = ((r / 100_000) as u32, (r % 100_000) as u32);
-    for (half, mut v) in digits[..10].chunks_exact_mut(5).zip([high, low]) {
-        half[4] = b'0' + (v % 10) as u8;
-        v /= 10;
-        half[2..4].copy_from_slice(&PAIRS[(v % 100) as usize]);
-        half[0..2].copy_from_slice(&PAIRS[(v / 100) as usize]);
-    }
-    let significant = DIGITS as usize - trailing_decimal_zeros(r).min(DIGITS as usize - 1);
+    digits[0] = b'0' + (high / 10_000) as u8;
+    digits[1..5].copy_from_slice(&QUADS[(high % 10_000) as usize]);
+    digits[5] = b'0' + (low / 10_000) as u8;
+    digits[6..10].copy_from_slice(&QUADS[(low % 10_000) as usize]);
+    // r ≥ 10⁹: the first digit is not 0
+    let significant = 1 + digits[..DIGITS as usize]
+        .iter()
+        .rposition(|&d| d != b'0')
+        .unwrap_or(0);
     let window = |from: usize| -> [u8; 10] { digits[from..from + 10].try_into().expect("fixed size") };
     if (-4..DIGITS).contains(&exponent) {
         if exponent < 0 {
@@ -172,34 +183,30 @@ fn layout(text: &mut [u8; SCRATCH - 1], r: u64, exponent: i32) -> usize {
     }
 }
 
-fn trailing_decimal_zeros(mut r: u64) -> usize {
-    let mut n = 0;
-    while r != 0 && r % 10 == 0 {
-        r /= 10;
-        n += 1;
-    }
-    n
+/// Bytes `format_rows` may need for `values`: every value at its longest with its separator, and room for the
+/// last value's fixed-size scratch window.
+pub fn text_capacity(values: usize) -> usize {
+    values * (MAX_VALUE_LEN + 1) + SCRATCH
 }
 
-/// Appends `values` (row-major, `columns` a row) as CSV lines: values joined by `,`, each line ended by `\n`.
-pub fn push_rows(out: &mut Vec<u8>, values: &[f64], columns: usize) {
+/// `values` (row-major, `columns` a row) as CSV lines into `text` (at least [`text_capacity`] bytes; what it
+/// held is overwritten): values joined by `,`, each line ended by `\n`. Returns the length of the text.
+pub fn format_rows(text: &mut [u8], values: &[f64], columns: usize) -> usize {
+    assert!(text.len() >= text_capacity(values.len()), "text buffer too small");
     if columns == 0 {
-        return;
+        return 0;
     }
-    let start = out.len();
-    // every value at its longest with its separator, and room for the last fixed-size scratch window
-    out.resize(start + values.len() * (MAX_VALUE_LEN + 1) + SCRATCH, 0);
-    let mut at = start;
+    let mut at = 0;
     for row in values.chunks(columns) {
         for &x in row {
-            let text: &mut [u8; SCRATCH] = (&mut out[at..at + SCRATCH]).try_into().expect("fixed size");
-            at += g10(text, x);
-            out[at] = b',';
+            let scratch: &mut [u8; SCRATCH] = (&mut text[at..at + SCRATCH]).try_into().expect("fixed size");
+            at += g10(scratch, x);
+            text[at] = b',';
             at += 1;
         }
-        out[at - 1] = b'\n';
+        text[at - 1] = b'\n';
     }
-    out.truncate(at);
+    at
 }
 
 /// Why a log could not be written.
@@ -236,7 +243,7 @@ pub fn convert(input: impl Read, mut output: impl Write, columns: usize) -> Resu
     let row_bytes = 8 * columns;
     let mut raw = vec![0u8; BLOCK_ROWS * row_bytes];
     let mut values = vec![0f64; BLOCK_ROWS * columns];
-    let mut text = Vec::new();
+    let mut text = vec![0u8; text_capacity(values.len())];
     let (mut rows, mut bytes) = (0, 0);
     loop {
         let filled = read_full(&mut input, &mut raw)?;
@@ -248,9 +255,8 @@ pub fn convert(input: impl Read, mut output: impl Write, columns: usize) -> Resu
         for (v, b) in block.iter_mut().zip(raw.chunks_exact(8)) {
             *v = f64::from_le_bytes(b.try_into().expect("chunks of 8"));
         }
-        text.clear();
-        push_rows(&mut text, block, columns);
-        output.write_all(&text)?;
+        let n = format_rows(&mut text, block, columns);
+        output.write_all(&text[..n])?;
         rows += filled / row_bytes;
         if filled < raw.len() {
             break;
@@ -279,9 +285,9 @@ mod tests {
     use super::*;
 
     fn text_of(x: f64) -> String {
-        let mut out = Vec::new();
-        push_g10(&mut out, x);
-        String::from_utf8(out).unwrap()
+        let mut text = [0u8; SCRATCH];
+        let n = g10(&mut text, x);
+        String::from_utf8(text[..n].to_vec()).unwrap()
     }
 
     #[test]
