@@ -76,7 +76,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, cast
 
 import exudyn as exu
@@ -118,7 +118,8 @@ def _dot8(a: Sequence[float], b: Sequence[float]) -> float:
 
 @dataclass(frozen=True)
 class PlantState:
-    """Snapshot handed to the controller and the master's log; arrays are fresh copies, safe to keep."""
+    """Snapshot handed to the controller and the master's log; its arrays are fresh (views of one fresh vector
+    when the plant made it), safe to keep."""
 
     time: float
     """s since the start."""
@@ -138,6 +139,67 @@ class PlantState:
     """N, axial force of the first rope element at the UAV end; negative means compression (slack rope)."""
     rope_stretch: float | None
     """End-to-end distance over the unstretched length (1.0 = nominal; < 1 when bowed)."""
+    packed: np.ndarray | None = field(default=None, repr=False, compare=False)
+    """Every value in one float64 vector, :data:`PACKED_FIELDS` order (the arrays above are views of it), as the
+    plant hands states out: the master's log stacks a mission's states in one call (:meth:`pack` for the rest)."""
+
+    @classmethod
+    def from_packed(
+        cls,
+        packed: np.ndarray,
+        tension: float | None = None,
+        stretch: float | None = None,
+    ) -> PlantState:
+        """The state whose values are ``packed`` (tension and stretch also as the floats they were)."""
+        ball = packed[17:20] if packed.shape[0] == PACKED_WIDTH_WITH_BALL else None
+        return cls(
+            float(packed[0]),
+            packed[1:4],
+            packed[4:7],
+            packed[7:11],
+            packed[11:14],
+            packed[14:17],
+            ball,
+            tension,
+            stretch,
+            packed,
+        )
+
+    def pack(self) -> np.ndarray:
+        """The :attr:`packed` vector (built from the fields when the state was made from them)."""
+        if self.packed is not None:
+            return self.packed
+        parts: list[Sequence[float] | np.ndarray] = [
+            (self.time,),
+            self.position,
+            self.velocity,
+            self.quaternion,
+            self.omega,
+            self.com_position,
+        ]
+        if self.ball_position is not None:
+            rope = (
+                math.nan if self.rope_tension is None else self.rope_tension,
+                math.nan if self.rope_stretch is None else self.rope_stretch,
+            )
+            parts += [self.ball_position, rope]
+        return np.concatenate(parts).astype(np.float64, copy=False)
+
+
+PACKED_FIELDS = (
+    "time",
+    "position",
+    "velocity",
+    "quaternion",
+    "omega",
+    "com_position",
+    "ball_position",
+    "rope_tension",
+    "rope_stretch",
+)
+"""The order of :attr:`PlantState.packed`: 1 + 3 + 3 + 4 + 3 + 3 = 17 values, then 3 + 1 + 1 with a ball."""
+PACKED_WIDTH = 17
+PACKED_WIDTH_WITH_BALL = 22
 
 
 class PlantDivergence(RuntimeError):
@@ -789,7 +851,7 @@ class X8Plant:
 
         The initial state is not checked: a master must get to log it before a bound it violates stops the run.
 
-        The kinematics run on plain floats; only the arrays handed out are numpy (one small allocation each).
+        The kinematics run on plain floats; what is handed out is one numpy vector (PlantState.packed) and views.
         """
         mbs, node = self._mbs, self._uav_node
         out = cast(
@@ -817,7 +879,7 @@ class X8Plant:
         # (tolist and float adds: ndarray.sum costs ≈ 1.5 µs a call here)
         e0, e1, e2, e3 = quat
         total = px + py + pz + qx + qy + qz + wx + wy + wz + e0 + e1 + e2 + e3
-        ball = tension = stretch = None
+        tension = stretch = None
         t = self.time
         if self.payload is not None:
             axial = mbs.GetObjectOutputBody(
@@ -833,15 +895,13 @@ class X8Plant:
             dx, dy, dz = bx - ax, by - ay, bz - az
             stretch = math.sqrt(dx * dx + dy * dy + dz * dz) / self.payload.length
             if self._ball_aux is None:
-                ball = out(self._ball_node, _OV.Position)
-                b0, b1, b2 = ball.tolist()
+                b0, b1, b2 = out(self._ball_node, _OV.Position).tolist()
             else:  # c = r + R û, û = (p − q)/2
                 a = out(self._ball_aux, _OV.Coordinates).tolist()
                 h = 0.5 * self.payload.ball_radius
                 b0 = bx + h * (a[0] - a[3])
                 b1 = by + h * (a[1] - a[4])
                 b2 = bz + h * (a[2] - a[5])
-                ball = np.array((b0, b1, b2))
             total += tension + b0 + b1 + b2
             if (
                 check
@@ -857,17 +917,12 @@ class X8Plant:
             raise self._divergence(
                 PlantDivergence.NON_FINITE, t, "the state is no longer finite"
             )
-        return PlantState(
-            t,
-            np.array((px, py, pz)),
-            np.array((qx, qy, qz)),
-            np.array(quat),
-            omega,
-            com,
-            ball,
-            tension,
-            stretch,
-        )
+        # one vector for the whole state (its fields are views of it): see PlantState.packed
+        values = [t, px, py, pz, qx, qy, qz, e0, e1, e2, e3, wx, wy, wz, cx, cy, cz]
+        if self.payload is not None:
+            values += (b0, b1, b2, tension, stretch)
+        packed = np.array(values)
+        return PlantState.from_packed(packed, tension, stretch)
 
     def _divergence(self, cause: str, t: float, what: str) -> PlantDivergence:
         hint = "a smaller step or more substeps"

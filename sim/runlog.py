@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from operator import attrgetter
 from pathlib import Path
 from typing import TYPE_CHECKING, cast
 
@@ -15,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sim import csv_writer
-from sim.plant import PlantState
+from sim.plant import PACKED_WIDTH, PACKED_WIDTH_WITH_BALL, PlantState
 
 if TYPE_CHECKING:
     from typing_extensions import Buffer  # collections.abc.Buffer from Python 3.12 on
@@ -34,22 +33,11 @@ PLANT_COLUMNS: tuple[str, ...] = (
 """Plant signals at t_k; ball and rope columns are NaN without payload (same header for every run)."""
 
 
-_STATE_ARRAYS = ("position", "velocity", "quaternion", "omega", "com_position")
-"""PlantState arrays in the order of their columns (then ``ball_position`` when the run carries a ball)."""
-
-_TIME, _POS, _EULER, _OMEGA, _TENSION, _STRETCH = (
-    PLANT_COLUMNS.index(c)
-    for c in (
-        "time",
-        "plant.pos.x",
-        "plant.euler.roll",
-        "plant.omega.x",
-        "plant.rope.tension",
-        "plant.rope.stretch",
-    )
+_TIME, _EULER, _OMEGA = (
+    PLANT_COLUMNS.index(c) for c in ("time", "plant.euler.roll", "plant.omega.x")
 )
-# _fill_plant copies pos, vel, quat | Euler | omega, com, ball as blocks: contiguous in PLANT_COLUMNS, and
-# tests/python/test_runlog.py checks every column against the per-step row it replaced.
+# PlantState.packed is these columns without the Euler angles: time … quaternion, then omega … stretch.
+assert _EULER == 11 and len(PLANT_COLUMNS) - 3 == PACKED_WIDTH_WITH_BALL
 
 
 def quaternion_to_euler(
@@ -102,19 +90,15 @@ def euler_columns(
     return roll, pitch, yaw
 
 
-def _stack(arrays: list[NDArray[np.float64]]) -> NDArray[np.float64]:
-    """The arrays end to end as one float64 vector. bytes.join reads each array's buffer directly (≈ 50 ns an
-    array against ≈ 150 ns in np.concatenate), which is right for C-contiguous float64 arrays, as the plant's are
-    (the first state's are checked; a size that does not add up fails the caller's reshape)."""
-    if all(a.dtype == np.float64 and a.flags.c_contiguous for a in arrays[:6]):
-        try:
-            # numpy's stubs do not declare the buffer protocol of ndarray
-            return np.frombuffer(
-                b"".join(cast("list[Buffer]", arrays)), dtype=np.float64
-            )
-        except BufferError:
-            pass
-    return np.concatenate(arrays).astype(np.float64, copy=False)
+def _stack(vectors: list[NDArray[np.float64]], width: int) -> NDArray[np.float64]:
+    """The vectors as the rows of one (n, width) float64 matrix. bytes.join reads each vector's buffer directly
+    (≈ 50 ns a vector against ≈ 150 ns in np.stack); PlantState.packed vectors are C-contiguous float64."""
+    try:
+        # numpy's stubs do not declare the buffer protocol of ndarray
+        flat = np.frombuffer(b"".join(cast("list[Buffer]", vectors)), dtype=np.float64)
+    except BufferError:
+        return np.stack(vectors).astype(np.float64, copy=False)
+    return flat.reshape(len(vectors), width)
 
 
 CSV_FLOAT_FORMAT = csv_writer.FORMAT
@@ -210,42 +194,30 @@ class RunLog:
     def _fill_plant(self) -> None:
         ks, states = self._pending_k, self._pending
         self._pending_k, self._pending = [], []
-        balls = [st.ball_position for st in states]
-        n_none = sum(1 for b in balls if b is None)
+        packed = [st.pack() for st in states]
+        widths = {p.shape[0] for p in packed}
         if (
-            0 < n_none < len(states)
-        ):  # a mix (no master does this): each kind on its own
-            for keep in (True, False):
-                self._pending_k = [
-                    k for k, b in zip(ks, balls, strict=True) if (b is None) is keep
-                ]
-                self._pending = [
-                    st
-                    for st, b in zip(states, balls, strict=True)
-                    if (b is None) is keep
-                ]
+            len(widths) > 1
+        ):  # with and without ball (no master does this): each kind on its own
+            for width in widths:
+                chosen = [i for i, p in enumerate(packed) if p.shape[0] == width]
+                self._pending_k = [ks[i] for i in chosen]
+                self._pending = [states[i] for i in chosen]
                 self._fill_plant()
             return
-        with_ball = n_none == 0
-        fields = _STATE_ARRAYS + (("ball_position",) if with_ball else ())
-        width = 19 if with_ball else 16
-        arrays_of = attrgetter(*fields)  # C-level, one call per state
-        # (one cast of the list: a subscripted type inside the comprehension is built anew every row)
-        arrays = cast(
-            list[NDArray[np.float64]], [a for st in states for a in arrays_of(st)]
-        )
-        block = _stack(arrays).reshape(len(states), width)
+        width = widths.pop() if widths else PACKED_WIDTH
+        if width not in (PACKED_WIDTH, PACKED_WIDTH_WITH_BALL) or any(
+            p.dtype != np.float64 or not p.flags.c_contiguous for p in packed[:1]
+        ):
+            raise ValueError(f"plant states of {width} values: not a PlantState.packed")
+        block = _stack(packed, width)
         in_order = ks == list(range(len(ks)))
         rows = self._data[: len(ks)] if in_order else self._data[ks]
-        rows[:, _TIME] = [st.time for st in states]
-        rows[:, _POS:_EULER] = block[:, 0:10]
+        rows[:, _TIME:_EULER] = block[:, :_EULER]
         rows[:, _EULER], rows[:, _EULER + 1], rows[:, _EULER + 2] = euler_columns(
-            block[:, 6:10]
+            block[:, 7:11]
         )
-        rows[:, _OMEGA : _OMEGA + width - 10] = block[:, 10:]
-        if with_ball:
-            rows[:, _TENSION] = [st.rope_tension for st in states]
-            rows[:, _STRETCH] = [st.rope_stretch for st in states]
+        rows[:, _OMEGA : _OMEGA + width - _EULER] = block[:, _EULER:]
         if not in_order:
             self._data[ks] = rows
 
