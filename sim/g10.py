@@ -1,7 +1,8 @@
-"""CSV text of a float64 matrix with every value exactly as printf ``%.10g`` writes it, vectorised in numpy.
+"""CSV text of a float64 matrix with every value exactly as printf ``%.10g`` writes it, vectorised in numpy: the
+fallback of :mod:`sim.csv_writer` where the compiled ``flight-csv`` (≈ 10× faster, the same scheme) is not built.
 
-CPython's ``%`` costs ≈ 250 ns per value (≈ 0.08 s for a mission's 335 400 values), which alone was more than the
-logging budget of a mission. Here most values never become Python objects:
+CPython's ``%`` costs ≈ 250 ns per value (≈ 0.08 s for a mission's 335 400 values). Here (≈ 150 ns a value) most
+values never become Python objects:
 
 * the 10 significant digits come from one scaling by an exact power of ten and ``rint``: x·10^k with 10^k exact
   (k ≤ 22) is rounded once, so the scaled value is within 2⁻²⁰ of the exact decimal product (it is < 10¹⁰ < 2³⁴);
@@ -13,7 +14,7 @@ logging budget of a mission. Here most values never become Python objects:
 * everything else — the exponent style (|x| < 1e-4 or ≥ 1e10 after rounding), ±Inf, values near a tie — is
   formatted by CPython's ``%`` one value at a time; NaN is written ``nan`` (as CPython writes every NaN).
 
-``tests/python/test_g10.py`` checks the bytes against CPython on millions of values of every kind.
+``tests/python/test_csv_format.py`` checks the bytes of both writers against CPython on millions of values.
 """
 
 from __future__ import annotations
