@@ -2,15 +2,20 @@
 (``--airframe quad --out build/X8Plant-quad.fmu``: the plant of another airframe, its own thrust inputs).
 
 The FMU carries the slave script, a copy of the plant's modules (``sim/plant.py``, ``sim/vehicle.py``,
-``sim/airframe.py``), the airframe files it needs (``config/airframes/``) and ``plant_airframe.txt`` naming its
-airframe in resources/; pythonfmu's ``binaries/linux64/X8Plant.so`` runs them in the Python of the process that
-loads the FMU (see the README, "Use it in your FMI toolchain"). pythonfmu writes no units, so they are added to the
-modelDescription afterwards from the slave's variable table.
+``sim/airframe.py``) as the package :data:`PACKAGE`, the airframe files it needs (``config/airframes/``) and
+``plant_airframe.txt`` naming its airframe in resources/; pythonfmu's ``binaries/linux64/X8Plant.so`` runs them
+in the Python of the process that loads the FMU (see the README, "Use it in your FMI toolchain"). pythonfmu writes
+no units, so they are added to the modelDescription afterwards from the slave's variable table.
+
+The copies are not a package named ``sim``: pythonfmu puts resources/ first on ``sys.path`` and leaves it there, so
+a ``sim`` in it would shadow this project's in every process the loading one starts afterwards (a Dask worker
+importing ``sim.campaign`` found only the three plant modules).
 """
 
 from __future__ import annotations
 
 import argparse
+import re
 import shutil
 import sys
 import tempfile
@@ -26,6 +31,16 @@ HERE = Path(__file__).resolve().parent
 SIM = HERE.parent
 SLAVE = HERE / "x8plant_slave.py"
 PLANT_MODULES = ("__init__.py", "plant.py", "vehicle.py", "airframe.py")
+PACKAGE = "x8plant_sim"
+"""The package the FMU's copies of the plant modules form (their ``from sim.`` imports rewritten to it)."""
+_SIM_IMPORT = re.compile(r"^(\s*)from sim\.", re.MULTILINE)
+
+
+def _copy_as_package(source: Path, dest: Path) -> None:
+    """``source`` with its imports of ``sim.…`` rewritten to :data:`PACKAGE`."""
+    dest.write_text(_SIM_IMPORT.sub(rf"\1from {PACKAGE}.", source.read_text()))
+
+
 DEFAULT_OUT = Path("build/X8Plant.fmu")
 
 
@@ -72,10 +87,13 @@ def build(out: Path = DEFAULT_OUT, airframe: str = DEFAULT_AIRFRAME) -> Path:
     out = out.resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="x8plant_fmu_") as tmp:
-        stage = Path(tmp) / "sim"
+        stage = Path(tmp) / PACKAGE
         stage.mkdir()
         for name in PLANT_MODULES:
-            shutil.copy2(SIM / name, stage / name)
+            _copy_as_package(SIM / name, stage / name)
+        slave = Path(tmp) / "script" / SLAVE.name
+        slave.parent.mkdir()
+        _copy_as_package(SLAVE, slave)
         # sim/airframe.py finds named airframes in ../config/airframes: the X8 (the default vehicle) and this one
         frames = Path(tmp) / "config" / "airframes"
         frames.mkdir(parents=True)
@@ -86,13 +104,20 @@ def build(out: Path = DEFAULT_OUT, airframe: str = DEFAULT_AIRFRAME) -> Path:
         named = Path(tmp) / AIRFRAME_RESOURCE
         named.write_text(af.name + "\n")
         raw = Path(tmp) / "raw.fmu"
-        FmuBuilder.build_FMU(
-            SLAVE,
-            dest=raw,
-            project_files=[stage, frames.parent, named],
-            canGetAndSetFMUstate=False,
-            needsExecutionTool=True,
-        )
+        # pythonfmu imports the slave to read its variables: the staged package must be importable meanwhile
+        sys.path.insert(0, tmp)
+        try:
+            FmuBuilder.build_FMU(
+                slave,
+                dest=raw,
+                project_files=[stage, frames.parent, named],
+                canGetAndSetFMUstate=False,
+                needsExecutionTool=True,
+            )
+        finally:
+            sys.path.remove(tmp)
+            for module in [m for m in sys.modules if m.split(".")[0] == PACKAGE]:
+                del sys.modules[module]
         tmp_out = out.with_suffix(".fmu.tmp")
         with (
             zipfile.ZipFile(raw) as src,

@@ -235,9 +235,14 @@ class X8Plant(Fmi2Slave):
 
     def __init__(self, **kwargs: object) -> None:
         super().__init__(**kwargs)
-        named = Path(str(self.resources or "")) / AIRFRAME_RESOURCE
+        resources = Path(str(self.resources or ""))
+        named = resources / AIRFRAME_RESOURCE
         airframe = named.read_text().strip() if named.is_file() else DEFAULT_AIRFRAME
-        self._vehicle = VehicleParams.from_airframe(load_airframe(airframe))
+        # this FMU's own file, by path: the plant modules may have been imported from another FMU's resources/
+        # (a process imports them once), which may since have been removed
+        packaged = resources / "config" / "airframes" / f"{airframe}.json"
+        source = packaged if packaged.is_file() else airframe
+        self._vehicle = VehicleParams.from_airframe(load_airframe(source))
         n = self._vehicle.n_motors
         # the thrust inputs start at the hover share: an engine that never sets them hovers
         hover = self._vehicle.weight / n

@@ -100,3 +100,46 @@ def test_plant_fmu_reports_a_diverging_step_with_time_and_cause(
     errors = [line for line in log if line.startswith("3:")]
     assert errors and "diverged at t = 0.005 s" in errors[0], log
     assert "rope_overstretch" in errors[0]
+
+
+_SHADOW_CHECK = """
+import multiprocessing, sys
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+def campaign_importable():
+    import sim.campaign  # noqa: F401
+    return sys.modules["sim"].__file__
+
+if __name__ == "__main__":
+    fmu = sys.argv[1]
+    md = read_model_description(fmu)
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu),
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName="p")
+    slave.instantiate()
+    slave.freeInstance()
+    # a fresh interpreter with this one's sys.path, as a Dask worker gets it
+    with multiprocessing.get_context("spawn").Pool(1) as pool:
+        print(pool.apply(campaign_importable))
+"""
+
+
+def test_loading_the_plant_fmu_does_not_shadow_the_sim_package(
+    plant_fmu: Path, tmp_path: Path
+) -> None:
+    """pythonfmu leaves the FMU's resources/ first on sys.path: its copy of the plant modules must not be a
+    package named ``sim``, or processes started afterwards import it instead of this project's."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "check.py"
+    script.write_text(_SHADOW_CHECK)
+    run = subprocess.run(
+        [sys.executable, str(script), str(plant_fmu.resolve())],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=Path.cwd(),
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert run.stdout.strip() == str(Path("sim/__init__.py").resolve())
