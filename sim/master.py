@@ -464,9 +464,13 @@ def run_mission(
             slave.set_real(inputs, meas if measure is None else measure(t_k, meas))
             slave.do_step(t_k, h)
             # the outputs land in the log's row k itself: no copy per step
-            slave.get_real_into(outputs, runlog.real_address(k))
-            if ints is not None:
-                slave.get_integer_into(ints, runlog.integer_address(k))
+            try:
+                slave.get_real_into(outputs, runlog.real_address(k))
+                if ints is not None:
+                    slave.get_integer_into(ints, runlog.integer_address(k))
+            except FmuError:
+                runlog.discard_fmu(k)
+                raise
             t2 = pc()
             runlog.commit_fmu(k)
             reals = runlog.fmu_reals(k)

@@ -123,8 +123,7 @@ class RunLog:
         self._real = slice(self._n_plant, self._n_plant + len(real_names))
         self._int = slice(self._real.stop, self._real.stop + len(integer_names))
         # The FMU writes its outputs of step k straight into row k (real_address, integer_address): Integers
-        # into an int32 block of their own, copied into the float log when it is read. _fmu_rows lists the rows
-        # whose outputs are complete; the FMU columns of every other row read NaN, whatever a failed call wrote.
+        # into an int32 block of their own, copied into the float log for the rows committed (commit_fmu).
         self._ints: NDArray[np.int32] = np.zeros(
             (n_rows, len(integer_names)), dtype=np.int32
         )
@@ -166,6 +165,11 @@ class RunLog:
         """Row k's outputs are complete (written at :meth:`real_address` / :meth:`integer_address`)."""
         self._fmu_rows.append(k)
 
+    def discard_fmu(self, k: int) -> None:
+        """Row k's outputs are not to be trusted (the call writing them failed): NaN, as if never written."""
+        self._real_rows[k] = np.nan
+        self._ints[k] = 0
+
     def record_fmu(
         self, k: int, reals: NDArray[np.float64], integers: NDArray[np.int32] | None
     ) -> None:
@@ -185,10 +189,7 @@ class RunLog:
         return self._data
 
     def _fill_fmu(self) -> None:
-        done = np.zeros(self._data.shape[0], dtype=bool)
-        done[self._fmu_rows] = True
-        self._data[~done, self._real] = np.nan
-        self._data[done, self._int] = self._ints[done]
+        self._data[self._fmu_rows, self._int] = self._ints[self._fmu_rows]
         self._fmu_filled = len(self._fmu_rows)
 
     def _fill_plant(self) -> None:

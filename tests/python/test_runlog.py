@@ -151,3 +151,28 @@ def test_batch_euler_angles_are_bit_for_bit_the_scalar_ones() -> None:
         expected = np.array(quaternion_to_euler(row))
         got = np.array([roll[i], pitch[i], yaw[i]])
         assert got.tobytes() == expected.tobytes(), (row, got, expected)
+
+
+def test_outputs_the_fmu_writes_into_its_rows() -> None:
+    """The FMU writes its outputs straight into row k; Integers count once committed, and the outputs of a call
+    that failed are discarded to NaN."""
+    import ctypes
+
+    rng = np.random.default_rng(5)
+    log = RunLog(3, ["r1", "r2"], ["i1"])
+    r1, i1 = log.columns.index("r1"), log.columns.index("i1")
+    for k in range(2):
+        log.record_plant(k, _state(k, rng, ball=False))
+        reals = np.array([k + 0.25, k + 0.5])
+        ints = np.array([k + 7], dtype=np.int32)
+        ctypes.memmove(log.real_address(k), reals.ctypes.data, reals.nbytes)
+        ctypes.memmove(log.integer_address(k), ints.ctypes.data, ints.nbytes)
+        if k == 0:
+            log.commit_fmu(0)
+            assert log.fmu_reals(0).tolist() == [0.25, 0.5]
+            assert log.data[0, i1] == 7.0  # read mid-run
+    log.discard_fmu(1)
+    data = log.data
+    assert data[0, r1 : r1 + 2].tolist() == [0.25, 0.5] and data[0, i1] == 7.0
+    assert np.isnan(data[1, r1:]).all()
+    assert data[1, 0] == 0.005  # its plant columns are there
