@@ -36,8 +36,8 @@ PLANT_COLUMNS: tuple[str, ...] = (
 _TIME, _EULER, _OMEGA = (
     PLANT_COLUMNS.index(c) for c in ("time", "plant.euler.roll", "plant.omega.x")
 )
-# PlantState.packed is these columns without the Euler angles: time … quaternion, then omega … stretch.
-assert _EULER == 11 and len(PLANT_COLUMNS) - 3 == PACKED_WIDTH_WITH_BALL
+# PlantState.packed is these columns without the Euler angles: time … quaternion, then omega … stretch
+# (tests/python/test_runlog.py checks the two layouts against each other).
 
 
 def quaternion_to_euler(

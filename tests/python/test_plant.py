@@ -445,3 +445,26 @@ def test_the_quaternion_stays_continuous_through_a_half_turn_of_yaw() -> None:
         assert float(np.dot(q, previous)) > 0.99, (plant.time, previous, q)
         previous = q
     assert previous[0] < 0.0, "the test must yaw beyond 180°"
+
+
+@pytest.mark.parametrize("payload", [None, PayloadParams()])
+def test_a_state_is_one_packed_vector_with_its_fields_as_views(
+    payload: PayloadParams | None,
+) -> None:
+    plant = X8Plant(payload=payload, hold_uav=payload is not None)
+    s = steps(plant, HOVER, 3)
+    assert s.packed is not None and s.pack() is s.packed
+    fields = (s.position, s.velocity, s.quaternion, s.omega, s.com_position)
+    arrays = (*fields, *(() if s.ball_position is None else (s.ball_position,)))
+    assert all(np.shares_memory(a, s.packed) for a in arrays)
+    # the same state built from its fields packs to the same values
+    copied = PlantState(
+        s.time,
+        *(a.copy() for a in fields),
+        None if s.ball_position is None else s.ball_position.copy(),
+        s.rope_tension,
+        s.rope_stretch,
+    )
+    assert copied.packed is None
+    assert copied.pack().tobytes() == s.packed.tobytes()
+    assert s.packed.shape == ((17,) if payload is None else (22,))

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.master import INPUT_NAMES, _inputs
-from sim.plant import PlantState
+from sim.plant import PACKED_FIELDS, PACKED_WIDTH_WITH_BALL, PlantState
 from sim.runlog import PLANT_COLUMNS, RunLog, euler_columns, quaternion_to_euler
 
 
@@ -176,3 +176,21 @@ def test_outputs_the_fmu_writes_into_its_rows() -> None:
     assert data[0, r1 : r1 + 2].tolist() == [0.25, 0.5] and data[0, i1] == 7.0
     assert np.isnan(data[1, r1:]).all()
     assert data[1, 0] == 0.005  # its plant columns are there
+
+
+def test_the_plant_columns_are_the_packed_state_with_euler_angles_after_the_quaternion() -> (
+    None
+):
+    prefix = {"time": "time", "position": "plant.pos.", "velocity": "plant.vel.",
+              "quaternion": "plant.quat.", "omega": "plant.omega.", "com_position": "plant.com.",
+              "ball_position": "plant.ball.", "rope_tension": "plant.rope.tension",
+              "rope_stretch": "plant.rope.stretch"}  # fmt: skip
+    width = {"time": 1, "quaternion": 4, "rope_tension": 1, "rope_stretch": 1}
+    slots = [prefix[f] for f in PACKED_FIELDS for _ in range(width.get(f, 3))]
+    columns = [c for c in PLANT_COLUMNS if not c.startswith("plant.euler.")]
+    assert len(slots) == len(columns) == PACKED_WIDTH_WITH_BALL
+    assert all(c.startswith(p) for c, p in zip(columns, slots, strict=True))
+    assert (
+        PLANT_COLUMNS.index("plant.euler.roll")
+        == PLANT_COLUMNS.index("plant.quat.z") + 1
+    )
