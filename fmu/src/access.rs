@@ -38,7 +38,7 @@ impl Model {
             }
             // FMI 2.0.5 note 1 reads as "not in instantiated" for inputs (they have no `initial`), but
             // fmpy's simulate_fmu sets input start values there, and accepting them loses nothing.
-            Causality::Input => allowed(Func::SetValues, state),
+            Causality::Input => allowed(Func::SET_VALUES, state),
             Causality::Parameter => matches!(
                 state,
                 MachineState::Instantiated | MachineState::InitializationMode
@@ -126,7 +126,7 @@ impl Model {
     /// path (which also words the errors).
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> FmiResult {
         let table = vars::variables();
-        let settable = allowed(Func::SetValues, self.data.machine);
+        let settable = allowed(Func::SET_VALUES, self.data.machine);
         let input_in_range = |(vr, x): (&u32, &f64)| {
             table.get(*vr as usize).is_some_and(|v| {
                 let (lo, hi) = v.range.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));

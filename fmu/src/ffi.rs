@@ -129,7 +129,7 @@ named!(fn fmi2Instantiate(instance_name: *const c_char, fmu_type: c_int, fmu_gui
 });
 
 named!(fn fmi2FreeInstance(c: Fmi2Component), |name| {
-    let status = guarded(c, name, Func::FreeInstance, |inst| {
+    let status = guarded(c, name, Func::FREE_INSTANCE, |inst| {
         inst.model.logger.event("freeing the instance");
         Ok(Status::Ok)
     });
@@ -146,7 +146,7 @@ named!(fn fmi2FreeInstance(c: Fmi2Component), |name| {
 });
 
 export!(fn fmi2SetDebugLogging(c, logging_on: Fmi2Boolean, n: usize, categories: *const *const c_char)
-    as SetDebugLogging, |inst, name| {
+    as SET_DEBUG_LOGGING, |inst, name| {
     // SAFETY: the master passes `n` category strings, each NUL-terminated.
     let ptrs = unsafe { slice(categories, n, "categories", name) }?;
     let names = ptrs
@@ -158,17 +158,17 @@ export!(fn fmi2SetDebugLogging(c, logging_on: Fmi2Boolean, n: usize, categories:
 });
 
 export!(fn fmi2SetupExperiment(c, _tolerance_defined: Fmi2Boolean, _tolerance: f64, start_time: f64,
-    stop_time_defined: Fmi2Boolean, stop_time: f64) as SetupExperiment, |inst, _name| {
+    stop_time_defined: Fmi2Boolean, stop_time: f64) as SETUP_EXPERIMENT, |inst, _name| {
     let stop = (stop_time_defined == FMI2_TRUE).then_some(stop_time);
     inst.model.setup_experiment(start_time, stop)
 });
 
-export!(fn fmi2EnterInitializationMode(c) as EnterInitializationMode,
+export!(fn fmi2EnterInitializationMode(c) as ENTER_INITIALIZATION_MODE,
     |inst, _name| inst.model.enter_initialization_mode());
-export!(fn fmi2ExitInitializationMode(c) as ExitInitializationMode,
+export!(fn fmi2ExitInitializationMode(c) as EXIT_INITIALIZATION_MODE,
     |inst, _name| inst.model.exit_initialization_mode());
-export!(fn fmi2Terminate(c) as Terminate, |inst, _name| inst.model.terminate());
-export!(fn fmi2Reset(c) as Reset, |inst, _name| inst.model.reset());
+export!(fn fmi2Terminate(c) as TERMINATE, |inst, _name| inst.model.terminate());
+export!(fn fmi2Reset(c) as RESET, |inst, _name| inst.model.reset());
 
 // -------------------------------------------------------------------------------------------------
 // Get / Set
@@ -184,16 +184,16 @@ macro_rules! values {
     )*};
 }
 values! {
-    fmi2GetReal: GetValues, *mut f64, slice_mut, get_real;
-    fmi2GetInteger: GetValues, *mut c_int, slice_mut, get_integer;
-    fmi2GetBoolean: GetValues, *mut Fmi2Boolean, slice_mut, get_boolean;
-    fmi2SetReal: SetValues, *const f64, slice, set_real;
-    fmi2SetInteger: SetValues, *const c_int, slice, set_integer;
-    fmi2SetBoolean: SetValues, *const Fmi2Boolean, slice, set_boolean;
+    fmi2GetReal: GET_VALUES, *mut f64, slice_mut, get_real;
+    fmi2GetInteger: GET_VALUES, *mut c_int, slice_mut, get_integer;
+    fmi2GetBoolean: GET_VALUES, *mut Fmi2Boolean, slice_mut, get_boolean;
+    fmi2SetReal: SET_VALUES, *const f64, slice, set_real;
+    fmi2SetInteger: SET_VALUES, *const c_int, slice, set_integer;
+    fmi2SetBoolean: SET_VALUES, *const Fmi2Boolean, slice, set_boolean;
 }
 
 export!(fn fmi2GetString(c, vr: *const Fmi2ValueReference, nvr: usize, value: *mut *const c_char)
-    as GetValues, |inst, name| {
+    as GET_VALUES, |inst, name| {
     // SAFETY: the master passes arrays of `nvr` elements.
     let (vrs, values) = unsafe { (slice(vr, nvr, "vr", name)?, slice_mut(value, nvr, "value", name)?) };
     let strings = inst.model.get_string(vrs)?;
@@ -205,7 +205,7 @@ export!(fn fmi2GetString(c, vr: *const Fmi2ValueReference, nvr: usize, value: *m
 });
 
 export!(fn fmi2SetString(c, vr: *const Fmi2ValueReference, nvr: usize, value: *const *const c_char)
-    as SetValues, |inst, name| {
+    as SET_VALUES, |inst, name| {
     // SAFETY: the master passes arrays of `nvr` elements, each a NUL-terminated string.
     let (vrs, ptrs) = unsafe { (slice(vr, nvr, "vr", name)?, slice(value, nvr, "value", name)?) };
     let values = ptrs
@@ -236,7 +236,7 @@ fn new_state(snapshot: Snapshot) -> Fmi2FmuState {
     })) as Fmi2FmuState
 }
 
-export!(fn fmi2GetFMUstate(c, state: *mut Fmi2FmuState) as FmuState, |inst, name| {
+export!(fn fmi2GetFMUstate(c, state: *mut Fmi2FmuState) as FMU_STATE, |inst, name| {
     if state.is_null() {
         bail!("{name}: the FMUstate pointer is NULL");
     }
@@ -258,13 +258,13 @@ export!(fn fmi2GetFMUstate(c, state: *mut Fmi2FmuState) as FmuState, |inst, name
     Ok(Status::Ok)
 });
 
-export!(fn fmi2SetFMUstate(c, state: Fmi2FmuState) as FmuState, |inst, name| {
+export!(fn fmi2SetFMUstate(c, state: Fmi2FmuState) as FMU_STATE, |inst, name| {
     // SAFETY: the master passes a state it got from this FMU.
     let saved = unsafe { state_ref(state, name) }?;
     inst.model.restore(&saved.snapshot)
 });
 
-export!(fn fmi2FreeFMUstate(c, state: *mut Fmi2FmuState) as FmuState, |_inst, name| {
+export!(fn fmi2FreeFMUstate(c, state: *mut Fmi2FmuState) as FMU_STATE, |_inst, name| {
     // SAFETY: a non-NULL `state` points to the master's fmi2FMUstate variable.
     let ptr = if state.is_null() { std::ptr::null_mut() } else { unsafe { *state } };
     if ptr.is_null() {
@@ -281,14 +281,14 @@ export!(fn fmi2FreeFMUstate(c, state: *mut Fmi2FmuState) as FmuState, |_inst, na
     Ok(Status::Ok)
 });
 
-export!(fn fmi2SerializedFMUstateSize(c, state: Fmi2FmuState, size: *mut usize) as FmuState, |_inst, name| {
+export!(fn fmi2SerializedFMUstateSize(c, state: Fmi2FmuState, size: *mut usize) as FMU_STATE, |_inst, name| {
     // SAFETY: the master passes a state it got from this FMU.
     let saved = unsafe { state_ref(state, name) }?;
     // SAFETY: a non-null `size` points to the master's size_t.
     unsafe { write_out(size, snapshot::encode(&saved.snapshot).len(), "size", name) }
 });
 
-export!(fn fmi2SerializeFMUstate(c, state: Fmi2FmuState, bytes: *mut u8, size: usize) as FmuState, |_inst, name| {
+export!(fn fmi2SerializeFMUstate(c, state: Fmi2FmuState, bytes: *mut u8, size: usize) as FMU_STATE, |_inst, name| {
     // SAFETY: the master passes a state it got from this FMU.
     let saved = unsafe { state_ref(state, name) }?;
     let blob = snapshot::encode(&saved.snapshot);
@@ -304,7 +304,7 @@ export!(fn fmi2SerializeFMUstate(c, state: Fmi2FmuState, bytes: *mut u8, size: u
     Ok(Status::Ok)
 });
 
-export!(fn fmi2DeSerializeFMUstate(c, bytes: *const u8, size: usize, state: *mut Fmi2FmuState) as FmuState, |inst, name| {
+export!(fn fmi2DeSerializeFMUstate(c, bytes: *const u8, size: usize, state: *mut Fmi2FmuState) as FMU_STATE, |inst, name| {
     if state.is_null() {
         bail!("{name}: the FMUstate pointer is NULL");
     }
@@ -328,19 +328,19 @@ fn unsupported(function: &str, why: &str) -> FmiResult {
 
 export!(fn fmi2GetDirectionalDerivative(c, _v_unknown: *const Fmi2ValueReference, _n_unknown: usize,
     _v_known: *const Fmi2ValueReference, _n_known: usize, _dv_known: *const f64, _dv_unknown: *mut f64)
-    as GetDirectionalDerivative, |_, name| unsupported(name, "providesDirectionalDerivative = false"));
+    as GET_DIRECTIONAL_DERIVATIVE, |_, name| unsupported(name, "providesDirectionalDerivative = false"));
 
 export!(fn fmi2SetRealInputDerivatives(c, _vr: *const Fmi2ValueReference, _nvr: usize, _order: *const c_int,
-    _value: *const f64) as SetRealInputDerivatives, |_, name| unsupported(name, "canInterpolateInputs = false"));
+    _value: *const f64) as SET_REAL_INPUT_DERIVATIVES, |_, name| unsupported(name, "canInterpolateInputs = false"));
 
 export!(fn fmi2GetRealOutputDerivatives(c, _vr: *const Fmi2ValueReference, _nvr: usize, _order: *const c_int,
-    _value: *mut f64) as GetRealOutputDerivatives, |_, name| unsupported(name, "maxOutputDerivativeOrder = 0"));
+    _value: *mut f64) as GET_REAL_OUTPUT_DERIVATIVES, |_, name| unsupported(name, "maxOutputDerivativeOrder = 0"));
 
 export!(fn fmi2DoStep(c, current_communication_point: f64, communication_step_size: f64,
-    _no_set_fmu_state_prior_to_current_point: Fmi2Boolean) as DoStep,
+    _no_set_fmu_state_prior_to_current_point: Fmi2Boolean) as DO_STEP,
     |inst, _name| inst.model.do_step(current_communication_point, communication_step_size));
 
-export!(fn fmi2CancelStep(c) as CancelStep, |_, name| unsupported(name, "steps are never asynchronous"));
+export!(fn fmi2CancelStep(c) as CANCEL_STEP, |_, name| unsupported(name, "steps are never asynchronous"));
 
 fn discard(function: &str, kind: c_int) -> FmiResult {
     let message = format!(
@@ -353,12 +353,12 @@ fn discard(function: &str, kind: c_int) -> FmiResult {
     })
 }
 
-export!(fn fmi2GetStatus(c, kind: c_int, _value: *mut Fmi2Status) as GetStatus, |_, name| discard(name, kind));
-export!(fn fmi2GetIntegerStatus(c, kind: c_int, _value: *mut c_int) as GetStatus, |_, name| discard(name, kind));
-export!(fn fmi2GetStringStatus(c, kind: c_int, _value: *mut *const c_char) as GetStatus,
+export!(fn fmi2GetStatus(c, kind: c_int, _value: *mut Fmi2Status) as GET_STATUS, |_, name| discard(name, kind));
+export!(fn fmi2GetIntegerStatus(c, kind: c_int, _value: *mut c_int) as GET_STATUS, |_, name| discard(name, kind));
+export!(fn fmi2GetStringStatus(c, kind: c_int, _value: *mut *const c_char) as GET_STATUS,
     |_, name| discard(name, kind));
 
-export!(fn fmi2GetRealStatus(c, kind: c_int, value: *mut f64) as GetStatus, |inst, name| {
+export!(fn fmi2GetRealStatus(c, kind: c_int, value: *mut f64) as GET_STATUS, |inst, name| {
     if kind != STATUS_KIND_LAST_SUCCESSFUL_TIME {
         return discard(name, kind);
     }
@@ -366,7 +366,7 @@ export!(fn fmi2GetRealStatus(c, kind: c_int, value: *mut f64) as GetStatus, |ins
     unsafe { write_out(value, inst.model.time(), "value", name) }
 });
 
-export!(fn fmi2GetBooleanStatus(c, kind: c_int, value: *mut Fmi2Boolean) as GetStatus, |_, name| {
+export!(fn fmi2GetBooleanStatus(c, kind: c_int, value: *mut Fmi2Boolean) as GET_STATUS, |_, name| {
     if kind != STATUS_KIND_TERMINATED {
         return discard(name, kind);
     }

@@ -20,29 +20,6 @@ pub enum MachineState {
     Fatal,
 }
 
-/// Every exported function that takes an instance, with the states it is legal in (FMI 2.0.5 §4.2.4,
-/// restricted to the reachable states; the per-variable rules of notes 1, 3 and 6 are the model's).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Func {
-    SetDebugLogging,
-    FreeInstance,
-    SetupExperiment,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    Terminate,
-    Reset,
-    GetValues,
-    SetValues,
-    FmuState,
-    GetDirectionalDerivative,
-    SetRealInputDerivatives,
-    GetRealOutputDerivatives,
-    DoStep,
-    /// Legal only in stepInProgress, which this FMU never enters.
-    CancelStep,
-    GetStatus,
-}
-
 use MachineState::*;
 
 /// A set of states as a bit mask.
@@ -55,25 +32,38 @@ const fn states(list: &[MachineState]) -> u8 {
     bits
 }
 
+/// The states an exported function is legal in (FMI 2.0.5 §4.2.4, restricted to the reachable states; the
+/// per-variable rules of notes 1, 3 and 6 are the model's): one set per function, a bit mask fixed at
+/// compile time, so that the guard of every call is one load.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Func(u8);
+
 const LIVE: u8 = states(&[Instantiated, InitializationMode, StepComplete, Terminated, Error]);
 const READABLE: u8 = states(&[InitializationMode, StepComplete, Terminated, Error]);
 const SETTABLE: u8 = states(&[Instantiated, InitializationMode, StepComplete]);
 const STEPPED: u8 = states(&[StepComplete, Terminated]);
 
-/// Is `func` legal in `state`? The allowed-state table, one set per function, as bit masks fixed at compile
-/// time: the guard of every call is one load.
+impl Func {
+    pub const SET_DEBUG_LOGGING: Self = Self(LIVE);
+    pub const FREE_INSTANCE: Self = Self(LIVE | states(&[Fatal]));
+    pub const SETUP_EXPERIMENT: Self = Self(states(&[Instantiated]));
+    pub const ENTER_INITIALIZATION_MODE: Self = Self(states(&[Instantiated]));
+    pub const EXIT_INITIALIZATION_MODE: Self = Self(states(&[InitializationMode]));
+    pub const TERMINATE: Self = Self(states(&[StepComplete]));
+    pub const RESET: Self = Self(LIVE);
+    pub const GET_VALUES: Self = Self(READABLE);
+    pub const SET_VALUES: Self = Self(SETTABLE);
+    pub const FMU_STATE: Self = Self(LIVE);
+    pub const GET_DIRECTIONAL_DERIVATIVE: Self = Self(READABLE);
+    pub const SET_REAL_INPUT_DERIVATIVES: Self = Self(SETTABLE);
+    pub const GET_REAL_OUTPUT_DERIVATIVES: Self = Self(STEPPED | states(&[Error]));
+    pub const DO_STEP: Self = Self(states(&[StepComplete]));
+    /// Legal only in stepInProgress, which this FMU never enters.
+    pub const CANCEL_STEP: Self = Self(0);
+    pub const GET_STATUS: Self = Self(STEPPED);
+}
+
+/// Is `func` legal in `state`?
 pub fn allowed(func: Func, state: MachineState) -> bool {
-    let legal = match func {
-        Func::SetDebugLogging | Func::Reset | Func::FmuState => LIVE,
-        Func::FreeInstance => LIVE | const { states(&[Fatal]) },
-        Func::SetupExperiment | Func::EnterInitializationMode => const { states(&[Instantiated]) },
-        Func::ExitInitializationMode => const { states(&[InitializationMode]) },
-        Func::Terminate | Func::DoStep => const { states(&[StepComplete]) },
-        Func::GetValues | Func::GetDirectionalDerivative => READABLE,
-        Func::SetValues | Func::SetRealInputDerivatives => SETTABLE,
-        Func::GetRealOutputDerivatives => STEPPED | const { states(&[Error]) },
-        Func::CancelStep => 0,
-        Func::GetStatus => STEPPED,
-    };
-    legal & (1 << state as u8) != 0
+    func.0 & (1 << state as u8) != 0
 }

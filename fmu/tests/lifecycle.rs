@@ -573,7 +573,7 @@ fn messages_escape_hash_and_keep_percent_literal() {
 fn a_panic_becomes_fatal_and_never_unwinds_into_the_master() {
     let mut fmu = Fmu::new();
     fmu.initialize(|_| {});
-    let status = ffi::guarded(fmu.c, "fmi2Test", Func::GetValues, |_| panic!("injected"));
+    let status = ffi::guarded(fmu.c, "fmi2Test", Func::GET_VALUES, |_| panic!("injected"));
     assert_eq!(status, FATAL);
     assert_eq!(fmu.state(), MachineState::Fatal);
     let fatal = fmu.log().into_iter().find(|r| r.status == FATAL).unwrap();
