@@ -7,11 +7,11 @@ use crate::machine::{allowed, Func, MachineState};
 use crate::model::{Model, ModelData};
 use crate::values::Overridable;
 use crate::vars::{
-    self, BaseType, Causality, FileParameter, Role, Var, VarType, CONTROLLER_KIND_TYPE, REFERENCE_SOURCE_TYPE,
+    self, Causality, FileParameter, Role, Var, VarType, CONTROLLER_KIND_TYPE, REFERENCE_SOURCE_TYPE,
 };
 
 impl Model {
-    fn lookup(function: &str, vr: u32, base: BaseType) -> FmiResult<&'static Var> {
+    fn lookup(function: &str, vr: u32, base: VarType) -> FmiResult<&'static Var> {
         let var = vars::by_vr(vr).ok_or_else(|| {
             fail!(
                 "{function}: unknown value reference {vr} (the modelDescription defines 0..{})",
@@ -60,7 +60,7 @@ impl Model {
     fn get_all<T>(
         &mut self,
         function: &str,
-        base: BaseType,
+        base: VarType,
         vrs: &[u32],
         values: &mut [T],
         read: impl Fn(&mut Self, &'static Var) -> FmiResult<T>,
@@ -77,7 +77,7 @@ impl Model {
     fn set_all<T: Copy>(
         &mut self,
         function: &str,
-        base: BaseType,
+        base: VarType,
         vrs: &[u32],
         values: &[T],
         check: impl Fn(&Var, T) -> FmiResult<()>,
@@ -118,7 +118,7 @@ impl Model {
     /// Why `vr` has no Real slot (out of line: it keeps fmi2GetReal's loop short).
     #[cold]
     fn not_real(function: &str, vr: u32) -> Failure {
-        Self::lookup(function, vr, BaseType::Real)
+        Self::lookup(function, vr, VarType::Real)
             .expect_err("a value reference without a Real slot fails the lookup")
     }
 
@@ -162,7 +162,7 @@ impl Model {
         };
         self.set_all(
             "fmi2SetReal",
-            BaseType::Real,
+            VarType::Real,
             vrs,
             values,
             finite,
@@ -183,7 +183,7 @@ impl Model {
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> FmiResult {
-        self.get_all("fmi2GetInteger", BaseType::Integer, vrs, values, |m, var| {
+        self.get_all("fmi2GetInteger", VarType::Integer, vrs, values, |m, var| {
             Ok(match var.role {
                 Role::Controller => m.data.parameters.controller.value,
                 Role::Reference => m.data.parameters.reference,
@@ -206,7 +206,7 @@ impl Model {
         };
         self.set_all(
             "fmi2SetInteger",
-            BaseType::Integer,
+            VarType::Integer,
             vrs,
             values,
             item,
@@ -224,7 +224,7 @@ impl Model {
 
     pub fn get_string(&mut self, vrs: &[u32]) -> FmiResult<Vec<String>> {
         let mut values = vec![String::new(); vrs.len()];
-        self.get_all("fmi2GetString", BaseType::String, vrs, &mut values, |m, var| {
+        self.get_all("fmi2GetString", VarType::String, vrs, &mut values, |m, var| {
             Ok(m.file_parameter(var.role).clone())
         })?;
         Ok(values)
@@ -234,7 +234,7 @@ impl Model {
         let values: Vec<&String> = values.iter().collect();
         self.set_all(
             "fmi2SetString",
-            BaseType::String,
+            VarType::String,
             vrs,
             &values,
             |_, _| Ok(()),
@@ -254,7 +254,7 @@ impl Model {
     }
 
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> FmiResult {
-        self.get_all("fmi2GetBoolean", BaseType::Boolean, vrs, values, |m, _| {
+        self.get_all("fmi2GetBoolean", VarType::Boolean, vrs, values, |m, _| {
             Ok(i32::from(m.data.parameters.warn_on_violation))
         })
     }
@@ -262,7 +262,7 @@ impl Model {
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> FmiResult {
         self.set_all(
             "fmi2SetBoolean",
-            BaseType::Boolean,
+            VarType::Boolean,
             vrs,
             values,
             |_, _| Ok(()),

@@ -152,23 +152,13 @@ pub enum VarType {
 }
 
 impl VarType {
-    pub fn base(self) -> BaseType {
+    /// The value space of the fmi2Get/Set functions: an Enumeration is read and written as an Integer.
+    pub fn base(self) -> VarType {
         match self {
-            Self::Real => BaseType::Real,
-            Self::Integer | Self::Enumeration(_) => BaseType::Integer,
-            Self::Boolean => BaseType::Boolean,
-            Self::String => BaseType::String,
+            Self::Enumeration(_) => Self::Integer,
+            other => other,
         }
     }
-}
-
-/// The value spaces of the fmi2Get/Set functions.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Display)]
-pub enum BaseType {
-    Real,
-    Integer,
-    Boolean,
-    String,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Display)]

@@ -367,20 +367,20 @@ impl Run {
     /// buffers of n entries or NULL ones. Valid: real buffers, and for Get a state with outputs to read.
     fn bulk(&mut self, f: u8, n: usize, null: bool) -> (c_int, bool) {
         let c = self.fmu.c;
-        let of_type = |base: FunnelMRAC::vars::BaseType| -> Vec<u32> {
+        let of_type = |base: FunnelMRAC::vars::VarType| -> Vec<u32> {
             FunnelMRAC::vars::variables()
                 .iter()
                 .filter(|v| v.ty.base() == base)
                 .map(|v| v.vr)
                 .collect()
         };
-        use FunnelMRAC::vars::BaseType;
+        use FunnelMRAC::vars::VarType;
         let base = [
-            BaseType::Real,
-            BaseType::Integer,
-            BaseType::Boolean,
-            BaseType::String,
-            BaseType::Real,
+            VarType::Real,
+            VarType::Integer,
+            VarType::Boolean,
+            VarType::String,
+            VarType::Real,
         ][f as usize % 5];
         let pool = if f == 4 {
             MEASUREMENT.iter().map(|name| common::vr(name)).collect()
