@@ -50,11 +50,8 @@ pub struct ModelData {
     pub long_step_warned: bool,
 }
 
-/// A saved FMU state: a full copy of the model data, controller state included.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Snapshot {
-    pub data: ModelData,
-}
+/// A saved FMU state: a full copy of the model data, its `controller_state` filled in.
+pub type Snapshot = ModelData;
 
 /// One FMU instance.
 pub struct Model {
@@ -423,13 +420,13 @@ impl Model {
     pub fn snapshot(&self) -> Snapshot {
         let mut data = self.data.clone();
         data.controller_state = self.controller.as_ref().map(|c| c.state().clone());
-        Snapshot { data }
+        data
     }
 
     /// Restores a snapshot; the controller is rebuilt only when its configuration differs.
     pub fn restore(&mut self, snapshot: &Snapshot) -> FmiResult {
-        validate_restored(&snapshot.data)?;
-        let mut data = snapshot.data.clone();
+        validate_restored(snapshot)?;
+        let mut data = snapshot.clone();
         let state = data.controller_state.take();
         let controller = match (&data.configuration, state) {
             (Some(config), Some(state)) => {

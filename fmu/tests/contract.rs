@@ -963,7 +963,7 @@ fn a_tick_with_non_finite_outputs_is_an_error_and_the_outputs_stay_finite() {
     let state = fmu.get_state();
     let mut snapshot = FunnelMRAC::snapshot::decode(&fmu.serialize(state)).unwrap();
     fmu.free_state(state);
-    snapshot.data.controller_state.as_mut().unwrap().outer.x_ref[0] = 1e200;
+    snapshot.controller_state.as_mut().unwrap().outer.x_ref[0] = 1e200;
     let (status, forged) = fmu.deserialize(&FunnelMRAC::snapshot::encode(&snapshot));
     assert_eq!(status, OK, "the checksum is valid");
     assert_eq!(ffi::fmi2SetFMUstate(fmu.c, forged), OK, "{}", fmu.last_error());
@@ -1070,7 +1070,7 @@ fn forged_states_are_validated_like_inputs() {
     ];
     for (label, forge, named) in forgeries {
         let mut forged = good.clone();
-        forge(&mut forged.data);
+        forge(&mut forged);
         let (status, st) = fmu.deserialize(&FunnelMRAC::snapshot::encode(&forged));
         assert_eq!(status, OK, "{label}: the checksum is valid");
         assert_eq!(ffi::fmi2SetFMUstate(fmu.c, st), ERROR, "{label} was restored");

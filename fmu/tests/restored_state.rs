@@ -33,7 +33,7 @@ fn assert_each_refused(forgeries: &[(&str, Forge, &str, &str)]) {
     let (mut fmu, state, good, t, expected) = saved();
     for (label, forge, quantity, rule) in forgeries {
         let mut forged = good.clone();
-        forge(&mut forged.data);
+        forge(&mut forged);
         fmu.clear_log();
         let (status, st) = fmu.deserialize(&encode(&forged));
         assert_eq!(status, OK, "{label}: the checksum is valid, the blob decodes");
