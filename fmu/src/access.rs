@@ -12,7 +12,7 @@ use crate::vars::{
 
 impl Model {
     fn lookup(function: &str, vr: u32, base: VarType) -> FmiResult<&'static Var> {
-        let var = vars::by_vr(vr).ok_or_else(|| {
+        let var = vars::variables().get(vr as usize).ok_or_else(|| {
             fail!(
                 "{function}: unknown value reference {vr} (the modelDescription defines 0..{})",
                 vars::variables().len() - 1
@@ -99,7 +99,7 @@ impl Model {
         let slots = real_slots();
         let slot = |vr: &u32| slots.get(*vr as usize).copied().unwrap_or(RealSlot::NotReal);
         if self.flat.is_none() && vrs.iter().any(|vr| matches!(slot(vr), RealSlot::Output(_))) {
-            self.flat_outputs(F)?;
+            self.output_source(F)?; // computes `flat` with the outputs
         }
         let (inputs, gains) = (&self.data.inputs.0, &self.data.parameters.gains);
         // Without outputs computed, no output was asked for (checked above).

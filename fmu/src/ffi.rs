@@ -254,7 +254,7 @@ export!(fn fmi2GetFMUstate(c, state: *mut Fmi2FmuState) as FMU_STATE, |inst, nam
             (*(existing as *mut StateBox)).snapshot = snapshot;
         }
     }
-    inst.model.logger.event(&format!("FMU state saved at t = {} s", inst.model.time()));
+    inst.model.logger.event(&format!("FMU state saved at t = {} s", inst.model.data.time));
     Ok(Status::Ok)
 });
 
@@ -363,7 +363,7 @@ export!(fn fmi2GetRealStatus(c, kind: c_int, value: *mut f64) as GET_STATUS, |in
         return discard(name, kind);
     }
     // SAFETY: a non-null `value` points to the master's fmi2Real.
-    unsafe { write_out(value, inst.model.time(), "value", name) }
+    unsafe { write_out(value, inst.model.data.time, "value", name) }
 });
 
 export!(fn fmi2GetBooleanStatus(c, kind: c_int, value: *mut Fmi2Boolean) as GET_STATUS, |_, name| {
@@ -384,5 +384,5 @@ pub fn machine_state(c: Fmi2Component) -> Option<MachineState> {
         return None;
     }
     // SAFETY: as above.
-    Some(unsafe { (*ptr).model.machine() })
+    Some(unsafe { (*ptr).model.data.machine })
 }

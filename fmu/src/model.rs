@@ -79,10 +79,6 @@ impl Model {
         }
     }
 
-    pub fn machine(&self) -> MachineState {
-        self.data.machine
-    }
-
     /// Moves the state machine after a call's result: fmi2Error and fmi2Fatal are sticky.
     pub fn after_call(&mut self, status: Status) {
         match status {
@@ -395,12 +391,6 @@ impl Model {
         (self.data.output, self.flat) = (None, None);
     }
 
-    /// The Real outputs, flat; in initialization mode they are computed on demand.
-    pub(crate) fn flat_outputs(&mut self, function: &str) -> FmiResult<&FlatOutputs> {
-        self.output_source(function)?;
-        Ok(self.flat.as_ref().expect("set with data.output"))
-    }
-
     /// Outputs need a computed tick; in initialization mode it is computed on demand.
     pub(crate) fn output_source(&mut self, function: &str) -> FmiResult<&StepOutput> {
         if self.data.machine == MachineState::InitializationMode {
@@ -463,9 +453,5 @@ impl Model {
             self.data.machine, self.data.time
         ));
         Ok(Status::Ok)
-    }
-
-    pub fn time(&self) -> f64 {
-        self.data.time
     }
 }

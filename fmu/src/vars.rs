@@ -267,11 +267,6 @@ pub struct Var {
     pub range: Option<(f64, f64)>,
 }
 
-/// The variable with value reference `vr`.
-pub fn by_vr(vr: u32) -> Option<&'static Var> {
-    variables().get(vr as usize)
-}
-
 pub fn by_name(name: &str) -> Option<&'static Var> {
     variables().iter().find(|v| v.name == name)
 }
