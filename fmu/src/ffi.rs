@@ -76,9 +76,9 @@ fn instantiate(
         sink.inspect(|sink| sink.log(Status::Error, LogCategory::StatusError, &message));
         None
     };
-    let Some(instance_name) = instance_name.filter(|n| !n.is_empty()) else {
+    if instance_name.is_none_or(|n| n.is_empty()) {
         return fail(sink, format!("{F}: instanceName must be a non-empty string"));
-    };
+    }
     if fmu_type != FMI2_COSIMULATION {
         let why = format!("{F}: fmuType {fmu_type} requested; this FMU implements Co-Simulation (1) only");
         return fail(sink, why);
@@ -108,7 +108,7 @@ fn instantiate(
     let resources = Resources { dir, location: uri };
     Some(Box::new(Instance {
         magic: INSTANCE_MAGIC,
-        model: Model::new(instance_name, resources, logger),
+        model: Model::new(resources, logger),
         string_buffer: Vec::new(),
     }))
 }

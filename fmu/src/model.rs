@@ -55,7 +55,6 @@ pub type Snapshot = ModelData;
 
 /// One FMU instance.
 pub struct Model {
-    pub instance_name: String,
     pub resources: Resources,
     pub logger: Logger,
     pub data: ModelData,
@@ -68,9 +67,8 @@ pub struct Model {
 }
 
 impl Model {
-    pub fn new(instance_name: String, resources: Resources, logger: Logger) -> Self {
+    pub fn new(resources: Resources, logger: Logger) -> Self {
         Self {
-            instance_name,
             resources,
             logger,
             data: ModelData::default(),
