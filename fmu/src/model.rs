@@ -50,15 +50,11 @@ pub struct ModelData {
     pub long_step_warned: bool,
 }
 
-/// A saved FMU state: a full copy of the model data, controller state included.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Snapshot {
-    pub data: ModelData,
-}
+/// A saved FMU state: a full copy of the model data, its `controller_state` filled in.
+pub type Snapshot = ModelData;
 
 /// One FMU instance.
 pub struct Model {
-    pub instance_name: String,
     pub resources: Resources,
     pub logger: Logger,
     pub data: ModelData,
@@ -71,19 +67,14 @@ pub struct Model {
 }
 
 impl Model {
-    pub fn new(instance_name: String, resources: Resources, logger: Logger) -> Self {
+    pub fn new(resources: Resources, logger: Logger) -> Self {
         Self {
-            instance_name,
             resources,
             logger,
             data: ModelData::default(),
             controller: None,
             flat: None,
         }
-    }
-
-    pub fn machine(&self) -> MachineState {
-        self.data.machine
     }
 
     /// Moves the state machine after a call's result: fmi2Error and fmi2Fatal are sticky.
@@ -398,12 +389,6 @@ impl Model {
         (self.data.output, self.flat) = (None, None);
     }
 
-    /// The Real outputs, flat; in initialization mode they are computed on demand.
-    pub(crate) fn flat_outputs(&mut self, function: &str) -> FmiResult<&FlatOutputs> {
-        self.output_source(function)?;
-        Ok(self.flat.as_ref().expect("set with data.output"))
-    }
-
     /// Outputs need a computed tick; in initialization mode it is computed on demand.
     pub(crate) fn output_source(&mut self, function: &str) -> FmiResult<&StepOutput> {
         if self.data.machine == MachineState::InitializationMode {
@@ -423,13 +408,13 @@ impl Model {
     pub fn snapshot(&self) -> Snapshot {
         let mut data = self.data.clone();
         data.controller_state = self.controller.as_ref().map(|c| c.state().clone());
-        Snapshot { data }
+        data
     }
 
     /// Restores a snapshot; the controller is rebuilt only when its configuration differs.
     pub fn restore(&mut self, snapshot: &Snapshot) -> FmiResult {
-        validate_restored(&snapshot.data)?;
-        let mut data = snapshot.data.clone();
+        validate_restored(snapshot)?;
+        let mut data = snapshot.clone();
         let state = data.controller_state.take();
         let controller = match (&data.configuration, state) {
             (Some(config), Some(state)) => {
@@ -466,9 +451,5 @@ impl Model {
             self.data.machine, self.data.time
         ));
         Ok(Status::Ok)
-    }
-
-    pub fn time(&self) -> f64 {
-        self.data.time
     }
 }
