@@ -586,14 +586,15 @@ impl Controller {
             }
         };
         let rotation = rotation_from_quaternion(&quaternion);
+        // The yaw shaper and the inner loop both need them: three libm calls, taken once.
+        let attitude = euler_from_rotation(&rotation);
         let mut yaw_shaper = self.state.yaw_shaper;
-        let initial_yaw = euler_from_rotation(&rotation).z;
         self.yaw_reference
-            .apply(&mut yaw_shaper, &mut user, yaw_kind, initial_yaw, h);
+            .apply(&mut yaw_shaper, &mut user, yaw_kind, attitude.z, h);
         let outer = self.outer_loop(measurement, &rotation, &user, h);
         let extraction = self.extract_thrust_and_tilt(&outer.mu_raw, user.yaw);
         let funnel = self.funnel_update(&outer, extraction.thrust, h);
-        let inner = self.inner_loop(measurement.omega, &rotation, &extraction, &user, h);
+        let inner = self.inner_loop(measurement.omega, &attitude, &extraction, &user, h);
         let allocation = self.allocate(extraction.thrust, &inner.moment);
 
         let state = &self.state.outer;
@@ -779,7 +780,7 @@ impl Controller {
     fn inner_loop(
         &self,
         omega: Vector3<f64>,
-        rotation: &Matrix3<f64>,
+        attitude: &Vector3<f64>,
         extraction: &Extraction,
         user: &TrajectorySample,
         h: f64,
@@ -792,7 +793,7 @@ impl Controller {
 
         let inner = &self.inner;
         let istate = &self.state.inner;
-        let attitude = euler_from_rotation(rotation);
+        let attitude = *attitude;
         let attitude_ref = Vector3::new(roll_ref, pitch_ref, user.yaw);
         let attitude_ref_rate = Vector3::new(roll_d.rate, pitch_d.rate, user.yaw_rate);
         let attitude_ref_acc = Vector3::new(roll_d.acceleration, pitch_d.acceleration, user.yaw_acc);

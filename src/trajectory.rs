@@ -181,12 +181,34 @@ fn derivative_row(tau: f64, k: usize) -> [f64; NC] {
     row
 }
 
+/// `FALLING[k][i]` = [`falling`]`(i, k)`, tabulated because [`eval_poly`] runs every tick; the products are
+/// small integers, so the table holds exactly the values `falling` computes (a test checks it).
+const FALLING: [[f64; NC]; NC] = {
+    let mut table = [[0.0; NC]; NC];
+    let mut k = 0;
+    while k < NC {
+        let mut i = k;
+        while i < NC {
+            let mut product = 1u64;
+            let mut v = i - k + 1;
+            while v <= i {
+                product *= v as u64;
+                v += 1;
+            }
+            table[k][i] = product as f64;
+            i += 1;
+        }
+        k += 1;
+    }
+    table
+};
+
 /// Evaluate the `k`-th derivative of a polynomial with coefficients `c` (lowest first) at `τ`.
 fn eval_poly(c: &[f64; NC], tau: f64, k: usize) -> f64 {
     // Horner on the derivative's coefficients.
     let mut acc = 0.0;
     for i in (k..NC).rev() {
-        acc = acc * tau + falling(i, k) * c[i];
+        acc = acc * tau + FALLING[k][i] * c[i];
     }
     acc
 }
@@ -444,5 +466,20 @@ impl Trajectory {
             peak_a = peak_a.max(a.norm());
         }
         (peak_v, peak_a)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{falling, FALLING};
+
+    #[test]
+    fn the_falling_factorial_table_holds_exactly_what_falling_computes() {
+        for (k, row) in FALLING.iter().enumerate() {
+            for (i, value) in row.iter().enumerate() {
+                assert_eq!(value.to_bits(), falling(i, k).to_bits(), "FALLING[{k}][{i}]");
+            }
+        }
+        assert_eq!(FALLING[3][7], 210.0, "d³/dτ³ τ⁷ = 7·6·5 τ⁴");
     }
 }
