@@ -218,15 +218,71 @@ impl<const N: usize, const M: usize, const R: usize> AdaptiveLaw<N, M, R> {
         (rate, active)
     }
 
-    /// One forward-Euler step K̂ ← K̂ + h·K̂̇, each block then confined to its projection set
-    /// ([`EllipsoidProjection::confine`]: the discrete counterpart of Theorem III.1's invariance).
-    pub fn integrate(&self, gains: &mut Gains<N, M, R>, rates: &Gains<N, M, R>, h: f64) {
-        gains.kx += rates.kx * h;
-        gains.kr += rates.kr * h;
-        gains.theta += rates.theta * h;
-        self.projection_kx.confine(gains.kx.as_mut_slice());
-        self.projection_kr.confine(gains.kr.as_mut_slice());
-        self.projection_theta.confine(gains.theta.as_mut_slice());
+    /// One forward-Euler step K̂ ← K̂ + h·K̂̇ of the law, in place, each block then confined to its projection set
+    /// ([`EllipsoidProjection::confine`]: the discrete counterpart of Theorem III.1's invariance); returns which
+    /// projections acted. The same arithmetic as [`Self::rates`] followed by the Euler step: each block's rate
+    /// reads only that block, so the blocks are advanced one after the other without a copy of the rates.
+    #[allow(clippy::too_many_arguments)]
+    pub fn advance(
+        &self,
+        gains: &mut Gains<N, M, R>,
+        x: &SVector<f64, N>,
+        r: &SVector<f64, M>,
+        phi: &SVector<f64, R>,
+        g: &SMatrix<f64, 1, M>,
+        dead_zone: f64,
+        h: f64,
+    ) -> ProjectionFlags {
+        let g_norm = g.norm();
+        let kx = self.advance_block(
+            &mut gains.kx,
+            x,
+            &self.gamma_x,
+            g,
+            -dead_zone,
+            g_norm,
+            &self.projection_kx,
+            h,
+        );
+        let kr = self.advance_block(
+            &mut gains.kr,
+            r,
+            &self.gamma_r,
+            g,
+            -dead_zone,
+            g_norm,
+            &self.projection_kr,
+            h,
+        );
+        let theta = self.advance_block(
+            &mut gains.theta,
+            phi,
+            &self.gamma_theta,
+            g,
+            dead_zone,
+            g_norm,
+            &self.projection_theta,
+            h,
+        );
+        ProjectionFlags { kx, kr, theta }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn advance_block<const B: usize>(
+        &self,
+        gain: &mut SMatrix<f64, B, M>,
+        regressor: &SVector<f64, B>,
+        gamma: &SVector<f64, B>,
+        g: &SMatrix<f64, 1, M>,
+        signed_dead_zone: f64,
+        g_norm: f64,
+        projection: &EllipsoidProjection,
+        h: f64,
+    ) -> bool {
+        let (rate, active) = self.block(gain, regressor, gamma, g, signed_dead_zone, g_norm, projection);
+        *gain += rate * h;
+        projection.confine(gain.as_mut_slice());
+        active
     }
 
     pub fn norms(gains: &Gains<N, M, R>) -> GainNorms {
@@ -238,7 +294,7 @@ impl<const N: usize, const M: usize, const R: usize> AdaptiveLaw<N, M, R> {
     }
 
     /// A restored state's gains: every entry finite and each block inside its projection set (the invariant
-    /// [`Self::integrate`] keeps). `field` names the gains in the state (e.g. `outer.gains`); the error
+    /// [`Self::advance`] keeps). `field` names the gains in the state (e.g. `outer.gains`); the error
     /// names the block (`outer.gains.kx`) and the rule.
     pub fn check_gains(&self, field: &str, gains: &Gains<N, M, R>) -> Result<(), InvalidState> {
         let blocks = [

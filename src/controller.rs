@@ -712,9 +712,7 @@ impl Controller {
         let mut gains = state.gains.clone();
         let mut projection = ProjectionFlags::default();
         if self.kind != ControllerKind::Baseline {
-            let rates = outer.law.rates(&state.gains, &x, &r, &phi, &g, dead_zone);
-            outer.law.integrate(&mut gains, &rates.rates, h);
-            projection = rates.projection;
+            projection = outer.law.advance(&mut gains, &x, &r, &phi, &g, dead_zone, h);
         }
         OuterLoop {
             e,
@@ -839,11 +837,9 @@ impl Controller {
         if self.kind != ControllerKind::Baseline {
             let g_rot: SMatrix<f64, 1, 3> = e_rot.transpose() * inner.p;
             let dz = inner.law.dead_zone.factor(e_rot.norm());
-            let rates = inner
+            projection = inner
                 .law
-                .rates(&istate.gains, &omega, &r_rot, &phi_rot, &g_rot, dz);
-            inner.law.integrate(&mut gains, &rates.rates, h);
-            projection = rates.projection;
+                .advance(&mut gains, &omega, &r_rot, &phi_rot, &g_rot, dz, h);
         }
         let euler_step = |s: &DifferentiatorState, d: &DifferentiatorState| DifferentiatorState {
             x1: s.x1 + d.x1 * h,

@@ -197,3 +197,50 @@ fn e_modification_pulls_every_gain_block_toward_zero() {
     let rested = law(true).rates(&gains, &x, &r, &phi, &g, 0.0).rates;
     assert_eq!(rested, AdaptiveLaw::<6, 3, 6>::zero_gains());
 }
+
+/// `advance` updates the blocks in place, one after the other; it must be exactly `rates` followed by the
+/// Euler step and the confinement, also where the projection and the confinement act.
+#[test]
+fn advance_is_exactly_rates_then_euler_step_then_confinement() {
+    for e_modification in [false, true] {
+        let law = law(e_modification);
+        let gains = AdaptiveGains {
+            kx: SMatrix::<f64, 6, 3>::from_fn(|i, j| 4.0 * (i as f64 - 2.5) + 1.5 * j as f64),
+            // Just outside its bound 2.5 (as a discrete step can leave it): the confinement pulls it back.
+            kr: SMatrix::<f64, 3, 3>::from_fn(|i, j| if i == j { 1.45 } else { 0.2 }),
+            theta: SMatrix::<f64, 6, 3>::from_fn(|i, j| 1.1 - 0.3 * (i + j) as f64),
+        };
+        let x = SVector::<f64, 6>::from_fn(|i, _| 0.7 - 0.4 * i as f64);
+        let r = SVector::<f64, 3>::new(-3.0, 1.0, 30.0);
+        let phi = SVector::<f64, 6>::from_fn(|i, _| 0.5 * i as f64 - 1.0);
+        // With r, drives K̂r outward (also against the e-modification's pull), so its projection acts.
+        let g = SMatrix::<f64, 1, 3>::new(-0.3, 2.0, -0.5);
+        let h = 0.001;
+
+        let rates = law.rates(&gains, &x, &r, &phi, &g, 0.8);
+        let mut expected = gains.clone();
+        expected.kx += rates.rates.kx * h;
+        expected.kr += rates.rates.kr * h;
+        expected.theta += rates.rates.theta * h;
+        let [pkx, pkr, ptheta] = law.projections();
+        let confined = [
+            pkx.confine(expected.kx.as_mut_slice()),
+            pkr.confine(expected.kr.as_mut_slice()),
+            ptheta.confine(expected.theta.as_mut_slice()),
+        ];
+
+        let mut advanced = gains.clone();
+        let flags = law.advance(&mut advanced, &x, &r, &phi, &g, 0.8, h);
+        assert_eq!(flags, rates.projection);
+        let bits = |m: &[f64]| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(advanced.kx.as_slice()), bits(expected.kx.as_slice()));
+        assert_eq!(bits(advanced.kr.as_slice()), bits(expected.kr.as_slice()));
+        assert_eq!(bits(advanced.theta.as_slice()), bits(expected.theta.as_slice()));
+        // The case must exercise both corrections, or it proves nothing about them.
+        assert!(
+            flags.kx || flags.kr || flags.theta,
+            "no projection acted: {flags:?}"
+        );
+        assert!(confined.iter().any(|c| *c), "no confinement acted");
+    }
+}
