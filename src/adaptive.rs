@@ -218,14 +218,16 @@ impl<const N: usize, const M: usize, const R: usize> AdaptiveLaw<N, M, R> {
         (rate, active)
     }
 
-    /// One forward-Euler step K̂ ← K̂ + h·K̂̇ of the law, in place, each block then confined to its projection set
-    /// ([`EllipsoidProjection::confine`]: the discrete counterpart of Theorem III.1's invariance); returns which
-    /// projections acted. The same arithmetic as [`Self::rates`] followed by the Euler step: each block's rate
-    /// reads only that block, so the blocks are advanced one after the other without a copy of the rates.
+    /// One forward-Euler step `next` = K̂ + h·K̂̇ of the law from `gains` = K̂, each block then confined to its
+    /// projection set ([`EllipsoidProjection::confine`]: the discrete counterpart of Theorem III.1's invariance);
+    /// returns which projections acted. The same arithmetic as [`Self::rates`] followed by the Euler step: each
+    /// block's rate reads only that block, so the blocks are advanced one after the other, written straight
+    /// into the next state without a copy of the rates or of the gains.
     #[allow(clippy::too_many_arguments)]
     pub fn advance(
         &self,
-        gains: &mut Gains<N, M, R>,
+        gains: &Gains<N, M, R>,
+        next: &mut Gains<N, M, R>,
         x: &SVector<f64, N>,
         r: &SVector<f64, M>,
         phi: &SVector<f64, R>,
@@ -235,7 +237,8 @@ impl<const N: usize, const M: usize, const R: usize> AdaptiveLaw<N, M, R> {
     ) -> ProjectionFlags {
         let g_norm = g.norm();
         let kx = self.advance_block(
-            &mut gains.kx,
+            &gains.kx,
+            &mut next.kx,
             x,
             &self.gamma_x,
             g,
@@ -245,7 +248,8 @@ impl<const N: usize, const M: usize, const R: usize> AdaptiveLaw<N, M, R> {
             h,
         );
         let kr = self.advance_block(
-            &mut gains.kr,
+            &gains.kr,
+            &mut next.kr,
             r,
             &self.gamma_r,
             g,
@@ -255,7 +259,8 @@ impl<const N: usize, const M: usize, const R: usize> AdaptiveLaw<N, M, R> {
             h,
         );
         let theta = self.advance_block(
-            &mut gains.theta,
+            &gains.theta,
+            &mut next.theta,
             phi,
             &self.gamma_theta,
             g,
@@ -270,7 +275,8 @@ impl<const N: usize, const M: usize, const R: usize> AdaptiveLaw<N, M, R> {
     #[allow(clippy::too_many_arguments)]
     fn advance_block<const B: usize>(
         &self,
-        gain: &mut SMatrix<f64, B, M>,
+        gain: &SMatrix<f64, B, M>,
+        next: &mut SMatrix<f64, B, M>,
         regressor: &SVector<f64, B>,
         gamma: &SVector<f64, B>,
         g: &SMatrix<f64, 1, M>,
@@ -280,8 +286,8 @@ impl<const N: usize, const M: usize, const R: usize> AdaptiveLaw<N, M, R> {
         h: f64,
     ) -> bool {
         let (rate, active) = self.block(gain, regressor, gamma, g, signed_dead_zone, g_norm, projection);
-        *gain += rate * h;
-        projection.confine(gain.as_mut_slice());
+        *next = gain + rate * h;
+        projection.confine(next.as_mut_slice());
         active
     }
 

@@ -197,7 +197,6 @@ struct OuterLoop {
     constraint: FunnelConstraint,
     dead_zone: f64,
     projection: ProjectionFlags,
-    next: OuterState,
 }
 
 /// The safety-scaled force and the thrust and tilt references extracted from it.
@@ -222,15 +221,12 @@ struct FunnelUpdate {
     next_eta: f64,
 }
 
-/// The inner loop's moment, what it plots, and its next state (with the reference differentiators').
+/// The inner loop's moment and what it plots.
 struct InnerLoop {
     moment: Vector3<f64>,
     attitude: Vector3<f64>,
     attitude_ref: Vector3<f64>,
     projection: ProjectionFlags,
-    next: InnerState,
-    next_roll_ref_differentiator: DifferentiatorState,
-    next_pitch_ref_differentiator: DifferentiatorState,
 }
 
 /// Per-motor thrusts requested by the mixer, after saturation, and as normalized commands.
@@ -288,7 +284,10 @@ pub struct Controller {
     mixer: Mixer,
     trajectory: Option<Trajectory>,
     yaw_reference: YawReference,
-    state: ControllerState,
+    state: Box<ControllerState>,
+    /// The buffer [`Controller::step`] writes the next state into before it swaps it with `state`: a tick then
+    /// copies neither the state nor its gain blocks (`None` only while a tick has it).
+    spare: Option<Box<ControllerState>>,
 }
 
 fn diag3(field: &str, v: &[f64; 3], allow_zero: bool) -> Result<Vector3<f64>, ConfigError> {
@@ -515,9 +514,11 @@ impl Controller {
             mixer: Mixer::new(airframe)?,
             trajectory,
             yaw_reference: gains.yaw_reference,
-            state: ControllerState::initial(None),
+            state: Box::new(ControllerState::initial(None)),
+            spare: None,
         };
         controller.reset();
+        controller.spare = Some(controller.state.clone());
         Ok(controller)
     }
 
@@ -555,12 +556,12 @@ impl Controller {
 
     /// Replaces the state (FMU state restore). The caller guarantees it came from a controller with the same gains.
     pub fn set_state(&mut self, state: ControllerState) {
-        self.state = state;
+        *self.state = state;
     }
 
     /// Back to t = 0 with the initial state.
     pub fn reset(&mut self) {
-        self.state = ControllerState::initial(self.funnel.as_ref().map(|f| f.eta_initial));
+        *self.state = ControllerState::initial(self.funnel.as_ref().map(|f| f.eta_initial));
     }
 
     /// Computes the tick's output and the next state without committing it.
@@ -570,6 +571,20 @@ impl Controller {
         reference: &ReferenceInput,
         h: f64,
     ) -> Result<(StepOutput, ControllerState), StepError> {
+        let mut next = (*self.state).clone();
+        let output = self.tick(measurement, reference, h, &mut next)?;
+        Ok((output, next))
+    }
+
+    /// The tick: its output, and every field of `next` overwritten with the state advanced by h (what `next`
+    /// held before is not read). On `Err`, returned before any computation, `next` is untouched.
+    fn tick(
+        &self,
+        measurement: &Measurement,
+        reference: &ReferenceInput,
+        h: f64,
+        next: &mut ControllerState,
+    ) -> Result<StepOutput, StepError> {
         if !(h.is_finite() && h > 0.0) {
             return Err(StepError::BadStep { h });
         }
@@ -591,10 +606,10 @@ impl Controller {
         let mut yaw_shaper = self.state.yaw_shaper;
         self.yaw_reference
             .apply(&mut yaw_shaper, &mut user, yaw_kind, attitude.z, h);
-        let outer = self.outer_loop(measurement, &rotation, &user, h);
+        let outer = self.outer_loop(measurement, &rotation, &user, h, &mut next.outer);
         let extraction = self.extract_thrust_and_tilt(&outer.mu_raw, user.yaw);
         let funnel = self.funnel_update(&outer, extraction.thrust, h);
-        let inner = self.inner_loop(measurement.omega, &attitude, &extraction, &user, h);
+        let inner = self.inner_loop(measurement.omega, &attitude, &extraction, &user, h, next);
         let allocation = self.allocate(extraction.thrust, &inner.moment);
 
         let state = &self.state.outer;
@@ -633,36 +648,30 @@ impl Controller {
             attitude_ref: inner.attitude_ref,
             rate_ref: self.state.inner.rate_ref,
         };
-        let next = ControllerState {
-            time: self.state.time + h,
-            outer: outer.next,
-            eta: funnel.as_ref().map(|f| f.next_eta),
-            lambda_sat_eigenvector: funnel.as_ref().and_then(|f| f.eigenvector),
-            inner: inner.next,
-            roll_ref_differentiator: inner.next_roll_ref_differentiator,
-            pitch_ref_differentiator: inner.next_pitch_ref_differentiator,
-            held_yaw,
-            yaw_shaper,
-        };
-        let output = StepOutput {
+        next.time = self.state.time + h;
+        next.eta = funnel.as_ref().map(|f| f.next_eta);
+        next.lambda_sat_eigenvector = funnel.as_ref().and_then(|f| f.eigenvector);
+        next.held_yaw = held_yaw;
+        next.yaw_shaper = yaw_shaper;
+        Ok(StepOutput {
             motor_thrust: allocation.thrust,
             motor_requested: allocation.requested,
             motor_command: allocation.command,
             thrust: extraction.thrust,
             moment: inner.moment,
             diagnostics: diag,
-        };
-        Ok((output, next))
+        })
     }
 
     /// Outer MRAC loop (reference §5, eqs. (2), (19), (20)): reference model, μ = μ_PD + μ_ad, the funnel's
-    /// constraint H and V_e at this error, and the adapted gains.
+    /// constraint H and V_e at this error; every field of `next` is overwritten with the state advanced by h.
     fn outer_loop(
         &self,
         measurement: &Measurement,
         rotation: &Matrix3<f64>,
         user: &TrajectorySample,
         h: f64,
+        next: &mut OuterState,
     ) -> OuterLoop {
         let outer = &self.outer;
         let state = &self.state.outer;
@@ -709,11 +718,17 @@ impl Controller {
         // g = eᵀ(P + V_e M)B / H with B = [0; I].
         let g: SMatrix<f64, 1, 3> = (e.transpose() * weighting).fixed_columns::<3>(3) / constraint.h;
         let dead_zone = outer.law.dead_zone.factor(e.norm());
-        let mut gains = state.gains.clone();
         let mut projection = ProjectionFlags::default();
         if self.kind != ControllerKind::Baseline {
-            projection = outer.law.advance(&mut gains, &x, &r, &phi, &g, dead_zone, h);
+            projection = outer
+                .law
+                .advance(&state.gains, &mut next.gains, &x, &r, &phi, &g, dead_zone, h);
+        } else {
+            next.gains.clone_from(&state.gains);
         }
+        next.x_ref = state.x_ref + x_ref_dot * h;
+        next.command_integral = state.command_integral + (p_ref - user.pos) * h;
+        next.previous_error = Some(e);
         OuterLoop {
             e,
             e_dot,
@@ -723,12 +738,6 @@ impl Controller {
             constraint,
             dead_zone,
             projection,
-            next: OuterState {
-                x_ref: state.x_ref + x_ref_dot * h,
-                command_integral: state.command_integral + (p_ref - user.pos) * h,
-                gains,
-                previous_error: Some(e),
-            },
         }
     }
 
@@ -774,7 +783,8 @@ impl Controller {
         })
     }
 
-    /// Reference differentiators for φ_ref, θ_ref and the inner angle/rate MRAC loop (reference §8).
+    /// Reference differentiators for φ_ref, θ_ref and the inner angle/rate MRAC loop (reference §8); every
+    /// field of `next.inner` and of the differentiator states in `next` is overwritten with them advanced by h.
     fn inner_loop(
         &self,
         omega: Vector3<f64>,
@@ -782,6 +792,7 @@ impl Controller {
         extraction: &Extraction,
         user: &TrajectorySample,
         h: f64,
+        next: &mut ControllerState,
     ) -> InnerLoop {
         let (roll_ref, pitch_ref) = (extraction.roll_ref, extraction.pitch_ref);
         let roll_state = &self.state.roll_ref_differentiator;
@@ -832,33 +843,38 @@ impl Controller {
         );
         let moment_ad = AdaptiveLaw::<3, 3, 6>::control(&istate.gains, &omega, &r_rot, &phi_rot);
         let moment = moment_pi + omega.cross(&(self.inertia * omega)) + moment_ad;
-        let mut gains = istate.gains.clone();
         let mut projection = ProjectionFlags::default();
         if self.kind != ControllerKind::Baseline {
             let g_rot: SMatrix<f64, 1, 3> = e_rot.transpose() * inner.p;
             let dz = inner.law.dead_zone.factor(e_rot.norm());
-            projection = inner
-                .law
-                .advance(&mut gains, &omega, &r_rot, &phi_rot, &g_rot, dz, h);
+            projection = inner.law.advance(
+                &istate.gains,
+                &mut next.inner.gains,
+                &omega,
+                &r_rot,
+                &phi_rot,
+                &g_rot,
+                dz,
+                h,
+            );
+        } else {
+            next.inner.gains.clone_from(&istate.gains);
         }
         let euler_step = |s: &DifferentiatorState, d: &DifferentiatorState| DifferentiatorState {
             x1: s.x1 + d.x1 * h,
             x2: s.x2 + d.x2 * h,
         };
+        next.inner.angle_error_integral = istate.angle_error_integral + angle_error * h;
+        next.inner.rate_ref = istate.rate_ref + rate_ref_dot * h;
+        next.inner.rate_ref_integral = istate.rate_ref_integral + (istate.rate_ref - rate_command) * h;
+        next.inner.rate_error_integral = istate.rate_error_integral + e_rot * h;
+        next.roll_ref_differentiator = euler_step(roll_state, &roll_d.state_dot);
+        next.pitch_ref_differentiator = euler_step(pitch_state, &pitch_d.state_dot);
         InnerLoop {
             moment,
             attitude,
             attitude_ref,
             projection,
-            next: InnerState {
-                angle_error_integral: istate.angle_error_integral + angle_error * h,
-                rate_ref: istate.rate_ref + rate_ref_dot * h,
-                rate_ref_integral: istate.rate_ref_integral + (istate.rate_ref - rate_command) * h,
-                rate_error_integral: istate.rate_error_integral + e_rot * h,
-                gains,
-            },
-            next_roll_ref_differentiator: euler_step(roll_state, &roll_d.state_dot),
-            next_pitch_ref_differentiator: euler_step(pitch_state, &pitch_d.state_dot),
         }
     }
 
@@ -880,9 +896,14 @@ impl Controller {
         reference: &ReferenceInput,
         h: f64,
     ) -> Result<StepOutput, StepError> {
-        let (output, next) = self.evaluate(measurement, reference, h)?;
-        self.state = next;
-        Ok(output)
+        // The spare buffer is always there between ticks; only a tick that panicked could have lost it.
+        let mut next = self.spare.take().unwrap_or_else(|| self.state.clone());
+        let result = self.tick(measurement, reference, h, &mut next);
+        if result.is_ok() {
+            std::mem::swap(&mut self.state, &mut next);
+        }
+        self.spare = Some(next);
+        result
     }
 }
 

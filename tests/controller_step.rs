@@ -2,7 +2,9 @@
 //! exactly where they should; the optional e-modification pulls the gains toward zero.
 use funnel_mrac::adaptive::AdaptiveLaw;
 use funnel_mrac::config::{DeadZoneConfig, EModificationConfig, ProjectionConfig};
-use funnel_mrac::controller::{AdaptiveGains, EtaCase, Measurement, ReferenceInput, StepError};
+use funnel_mrac::controller::{
+    AdaptiveGains, ControllerState, EtaCase, Measurement, ReferenceInput, StepError,
+};
 use funnel_mrac::{Airframe, Controller, ControllerKind, Gains, Mission, DEFAULT_MISSION};
 use nalgebra::{SMatrix, SVector, Vector3};
 
@@ -91,6 +93,64 @@ fn evaluate_is_pure_and_step_commits_what_evaluate_computed() {
     assert_eq!(controller.state(), &next);
     controller.reset();
     assert_eq!(controller.state(), &before);
+}
+
+/// Every number of `state` moved by a distinct small amount, so that no field equals the initial state's.
+fn perturbed(state: &ControllerState) -> ControllerState {
+    fn walk(v: &mut serde_json::Value, k: &mut usize) {
+        match v {
+            serde_json::Value::Number(n) => {
+                *k += 1;
+                *v = serde_json::json!(n.as_f64().unwrap() + 1e-4 * (1 + *k % 17) as f64);
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(|x| walk(x, k)),
+            serde_json::Value::Object(o) => o.values_mut().for_each(|x| walk(x, k)),
+            _ => {}
+        }
+    }
+    let mut value = serde_json::to_value(state).unwrap();
+    walk(&mut value, &mut 0);
+    serde_json::from_value(value).unwrap()
+}
+
+/// `step` writes the next state into a spare buffer that holds an older state: every field must be overwritten.
+/// The state is restored from another run, every number perturbed, so that the spare buffer (still the initial
+/// state) differs from it in every field; step's state must then be evaluate's next state, bitwise, every tick.
+#[test]
+fn step_commits_exactly_what_evaluate_computes_on_every_tick_of_every_law() {
+    let measurement = |k: usize| {
+        let mut m = hover_measurement();
+        m.position.x += 0.02 * (0.05 * k as f64).sin();
+        m.velocity.y = 0.1 * (0.03 * k as f64).cos();
+        m.omega = Vector3::new(0.01, -0.02, 0.005) * (k % 7) as f64;
+        m
+    };
+    for kind in [
+        ControllerKind::Funnel,
+        ControllerKind::Classical,
+        ControllerKind::Baseline,
+    ] {
+        let mut other = mission_controller(kind);
+        for k in 0..300 {
+            other
+                .step(&measurement(k), &ReferenceInput::Mission, 0.005)
+                .unwrap();
+        }
+        let mut controller = mission_controller(kind);
+        controller.set_state(perturbed(other.state()));
+        for k in 300..400 {
+            let m = measurement(k);
+            let (out, next) = controller.evaluate(&m, &ReferenceInput::Mission, 0.005).unwrap();
+            let stepped = controller.step(&m, &ReferenceInput::Mission, 0.005).unwrap();
+            assert_eq!(stepped, out, "{kind:?} tick {k}: output");
+            // Debug formatting prints every f64 exactly, so equal strings are equal bits (NaN included).
+            assert_eq!(
+                format!("{:?}", controller.state()),
+                format!("{next:?}"),
+                "{kind:?} tick {k}: state"
+            );
+        }
+    }
 }
 
 #[test]
@@ -198,7 +258,7 @@ fn e_modification_pulls_every_gain_block_toward_zero() {
     assert_eq!(rested, AdaptiveLaw::<6, 3, 6>::zero_gains());
 }
 
-/// `advance` updates the blocks in place, one after the other; it must be exactly `rates` followed by the
+/// `advance` writes the blocks into the next gains one after the other; it must be exactly `rates` followed by the
 /// Euler step and the confinement, also where the projection and the confinement act.
 #[test]
 fn advance_is_exactly_rates_then_euler_step_then_confinement() {
@@ -229,8 +289,10 @@ fn advance_is_exactly_rates_then_euler_step_then_confinement() {
             ptheta.confine(expected.theta.as_mut_slice()),
         ];
 
-        let mut advanced = gains.clone();
-        let flags = law.advance(&mut advanced, &x, &r, &phi, &g, 0.8, h);
+        // Whatever `next` held before is overwritten.
+        let mut advanced = AdaptiveLaw::<6, 3, 6>::zero_gains();
+        advanced.kr[(1, 2)] = f64::NAN;
+        let flags = law.advance(&gains, &mut advanced, &x, &r, &phi, &g, 0.8, h);
         assert_eq!(flags, rates.projection);
         let bits = |m: &[f64]| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(advanced.kx.as_slice()), bits(expected.kx.as_slice()));
