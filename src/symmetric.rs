@@ -159,6 +159,8 @@ fn certified_from_warm_start(a: &Matrix6<f64>, warm: &Vector6<f64>) -> Option<Sm
 
 /// The Rayleigh quotient xᵀAx of x normalized, and that unit x: an upper bound of λ_min(A) for any
 /// non-zero x, so it can settle "λ_min < threshold" without a solve. `None` for a zero or non-finite x.
+// Every funnel tick, on the matrix λ_sat has just formed (inlined with it).
+#[inline(always)]
 pub fn rayleigh_quotient(a: &Matrix6<f64>, x: &Vector6<f64>) -> Option<(f64, Vector6<f64>)> {
     let x = unit(x)?;
     Some((x.dot(&(a * x)), x))
