@@ -288,6 +288,8 @@ pub struct Controller {
     /// The buffer [`Controller::step`] writes the next state into before it swaps it with `state`: a tick then
     /// copies neither the state nor its gain blocks (`None` only while a tick has it).
     spare: Option<Box<ControllerState>>,
+    /// Whether `spare` holds the state a [`Controller::prepare`] computed from `state`, for [`Controller::commit`].
+    prepared: bool,
 }
 
 fn diag3(field: &str, v: &[f64; 3], allow_zero: bool) -> Result<Vector3<f64>, ConfigError> {
@@ -516,6 +518,7 @@ impl Controller {
             yaw_reference: gains.yaw_reference,
             state: Box::new(ControllerState::initial(None)),
             spare: None,
+            prepared: false,
         };
         controller.reset();
         controller.spare = Some(controller.state.clone());
@@ -556,12 +559,15 @@ impl Controller {
 
     /// Replaces the state (FMU state restore). The caller guarantees it came from a controller with the same gains.
     pub fn set_state(&mut self, state: ControllerState) {
+        self.prepared = false;
         *self.state = state;
     }
 
     /// Back to t = 0 with the initial state.
     pub fn reset(&mut self) {
-        *self.state = ControllerState::initial(self.funnel.as_ref().map(|f| f.eta_initial));
+        self.set_state(ControllerState::initial(
+            self.funnel.as_ref().map(|f| f.eta_initial),
+        ));
     }
 
     /// Computes the tick's output and the next state without committing it.
@@ -896,14 +902,39 @@ impl Controller {
         reference: &ReferenceInput,
         h: f64,
     ) -> Result<StepOutput, StepError> {
+        let result = self.prepare(measurement, reference, h);
+        self.commit();
+        result
+    }
+
+    /// The tick of [`Self::step`] without advancing the state: the next state waits in a spare buffer until
+    /// [`Self::commit`] adopts it. A caller that may still refuse the tick after seeing its output (the FMU,
+    /// on a non-finite output) so needs no copy of the state, as [`Self::evaluate`] makes.
+    #[inline]
+    pub fn prepare(
+        &mut self,
+        measurement: &Measurement,
+        reference: &ReferenceInput,
+        h: f64,
+    ) -> Result<StepOutput, StepError> {
         // The spare buffer is always there between ticks; only a tick that panicked could have lost it.
         let mut next = self.spare.take().unwrap_or_else(|| self.state.clone());
         let result = self.tick(measurement, reference, h, &mut next);
-        if result.is_ok() {
-            std::mem::swap(&mut self.state, &mut next);
-        }
         self.spare = Some(next);
+        self.prepared = result.is_ok();
         result
+    }
+
+    /// Adopts the state the last [`Self::prepare`] computed; `false`, and the state unchanged, when there is
+    /// none: no prepare since the last commit, a refused one, or the state was set or reset since.
+    pub fn commit(&mut self) -> bool {
+        match (std::mem::take(&mut self.prepared), self.spare.as_mut()) {
+            (true, Some(next)) => {
+                std::mem::swap(&mut self.state, next);
+                true
+            }
+            _ => false,
+        }
     }
 }
 

@@ -153,6 +153,47 @@ fn step_commits_exactly_what_evaluate_computes_on_every_tick_of_every_law() {
     }
 }
 
+/// `prepare` computes the tick without advancing the state; `commit` adopts exactly evaluate's next state, once,
+/// and nothing after a refused prepare or a change of state in between.
+#[test]
+fn prepare_then_commit_is_evaluate_then_set_state() {
+    let mut controller = mission_controller(ControllerKind::Funnel);
+    for _ in 0..20 {
+        controller
+            .step(&hover_measurement(), &ReferenceInput::Mission, 0.005)
+            .unwrap();
+    }
+    let before = controller.state().clone();
+    let (out, next) = controller
+        .evaluate(&hover_measurement(), &ReferenceInput::Mission, 0.005)
+        .unwrap();
+    let prepared = controller
+        .prepare(&hover_measurement(), &ReferenceInput::Mission, 0.005)
+        .unwrap();
+    assert_eq!(prepared, out);
+    assert_eq!(controller.state(), &before, "prepare must not advance the state");
+    assert!(controller.commit());
+    assert_eq!(controller.state(), &next);
+    assert!(!controller.commit(), "a prepared state is adopted once");
+    assert_eq!(controller.state(), &next);
+
+    controller
+        .prepare(&hover_measurement(), &ReferenceInput::Mission, 0.005)
+        .unwrap();
+    controller.set_state(before.clone());
+    assert!(!controller.commit(), "set_state discards what was prepared");
+    assert_eq!(controller.state(), &before);
+
+    controller
+        .prepare(&hover_measurement(), &ReferenceInput::Mission, 0.005)
+        .unwrap();
+    assert!(controller
+        .prepare(&hover_measurement(), &ReferenceInput::Mission, -1.0)
+        .is_err());
+    assert!(!controller.commit(), "a refused prepare leaves nothing to commit");
+    assert_eq!(controller.state(), &before);
+}
+
 #[test]
 fn set_state_restores_a_run_bit_identically() {
     let mut a = mission_controller(ControllerKind::Funnel);

@@ -106,7 +106,7 @@ impl Controller {
     /// controller keeps its state.
     pub fn restore_state(&mut self, state: ControllerState) -> Result<(), InvalidState> {
         state.validate(self)?;
-        *self.state = state;
+        self.set_state(state);
         Ok(())
     }
 }
