@@ -335,8 +335,9 @@ impl Model {
         let mut status = Status::Ok;
         for tick in 0..ticks {
             let controller = self.controller.as_mut().expect(CONFIGURED);
-            let failure = match controller.evaluate(&measurement, &reference, dt) {
-                Ok((output, next)) => {
+            // The tick waits in the controller's spare buffer until its outputs pass the check.
+            let failure = match controller.prepare(&measurement, &reference, dt) {
+                Ok(output) => {
                     let flat = flatten(&output);
                     let failure = first_non_finite(&flat).map(|(name, x)| {
                         let t = tc + tick as f64 * dt;
@@ -347,7 +348,7 @@ impl Model {
                         )
                     });
                     if failure.is_none() {
-                        controller.set_state(next);
+                        controller.commit();
                         (self.data.output, self.flat) = (Some(output), Some(flat));
                     }
                     failure
