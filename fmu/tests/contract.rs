@@ -971,6 +971,9 @@ fn a_tick_with_non_finite_outputs_is_an_error_and_the_outputs_stay_finite() {
     let last = fmu.outputs();
     for k in 3..8 {
         hold(&fmu, &measurement(k));
+        let before = fmu.get_state();
+        let state_before = fmu.serialize(before);
+        fmu.free_state(before);
         let status = fmu.do_step(H);
         let outputs = fmu.outputs();
         if status == ERROR {
@@ -980,6 +983,17 @@ fn a_tick_with_non_finite_outputs_is_an_error_and_the_outputs_stay_finite() {
                 bits(&[outputs]),
                 bits(&[last]),
                 "the outputs keep their last finite values"
+            );
+            // The instance is in the error state now; everything else is as before the refused step.
+            let after = fmu.get_state();
+            let mut refused = FunnelMRAC::snapshot::decode(&fmu.serialize(after)).unwrap();
+            fmu.free_state(after);
+            let before = FunnelMRAC::snapshot::decode(&state_before).unwrap();
+            refused.machine = before.machine;
+            assert_eq!(
+                format!("{refused:?}"),
+                format!("{before:?}"),
+                "the refused tick's state is not adopted"
             );
             return;
         }
