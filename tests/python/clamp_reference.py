@@ -20,6 +20,22 @@ from sim.plant import X8Plant
 from sim.vehicle import PayloadParams
 
 
+def _ball_axes(q: Sequence[float]) -> tuple[list[float], list[float]]:
+    """e_x, e_y: the first two columns of the ball's rotation matrix, from its Euler parameters q[3:7]."""
+    e0, e1, e2, e3 = q[3:7]
+    ex = [
+        e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3,
+        2.0 * (e1 * e2 + e0 * e3),
+        2.0 * (e1 * e3 - e0 * e2),
+    ]
+    ey = [
+        2.0 * (e1 * e2 - e0 * e3),
+        e0 * e0 - e1 * e1 + e2 * e2 - e3 * e3,
+        2.0 * (e2 * e3 + e0 * e1),
+    ]
+    return ex, ey
+
+
 def _clamp_constraint(
     mbs: exu.MainSystem,
     t: float,
@@ -30,16 +46,14 @@ def _clamp_constraint(
 ) -> list[float]:
     """Rope end tangent ∥ ball z axis: g = [e_x·s, e_y·s] = 0.
 
-    q = ball (position, Euler parameters e0..e3) then end node (position, slope s), absolute values; e_x, e_y are
-    the first two columns of the ball's rotation matrix.
+    q = ball (position, Euler parameters e0..e3) then end node (position, slope s), absolute values (see
+    `_ball_axes`).
     """
-    e0, e1, e2, e3 = q[3:7]
-    s0, s1, s2 = q[10:13]
+    ex, ey = _ball_axes(q)
+    s = q[10:13]
     return [
-        (e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3) * s0
-        + 2.0 * ((e1 * e2 + e0 * e3) * s1 + (e1 * e3 - e0 * e2) * s2),
-        2.0 * ((e1 * e2 - e0 * e3) * s0 + (e2 * e3 + e0 * e1) * s2)
-        + (e0 * e0 - e1 * e1 + e2 * e2 - e3 * e3) * s1,
+        ex[0] * s[0] + ex[1] * s[1] + ex[2] * s[2],
+        ey[0] * s[0] + ey[1] * s[1] + ey[2] * s[2],
     ]
 
 
@@ -58,16 +72,7 @@ def _clamp_jacobian(
     b = 2.0 * (e1 * s0 + e2 * s1 + e3 * s2)
     c = 2.0 * (-e2 * s0 + e1 * s1 - e0 * s2)
     d = 2.0 * (-e3 * s0 + e0 * s1 + e1 * s2)
-    ex = [
-        e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3,
-        2.0 * (e1 * e2 + e0 * e3),
-        2.0 * (e1 * e3 - e0 * e2),
-    ]
-    ey = [
-        2.0 * (e1 * e2 - e0 * e3),
-        e0 * e0 - e1 * e1 + e2 * e2 - e3 * e3,
-        2.0 * (e2 * e3 + e0 * e1),
-    ]
+    ex, ey = _ball_axes(q)
     return [
         [0.0, 0.0, 0.0, a, b, c, d, 0.0, 0.0, 0.0, *ex],
         [0.0, 0.0, 0.0, d, -c, b, -a, 0.0, 0.0, 0.0, *ey],
