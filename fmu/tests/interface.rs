@@ -5,18 +5,13 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
+mod documented;
+
+use documented::{motors, real_inputs, real_outputs, xyz, FUNNEL_SCALARS, INTEGER_OUTPUT};
 use fmu_tools::model_description;
 use FunnelMRAC::vars::{
     self, Causality, Start, Var, VarType, Variability, CONTROLLER_KIND_TYPE, REFERENCE_SOURCE_TYPE,
 };
-
-fn xyz(prefix: &str) -> Vec<String> {
-    ["x", "y", "z"].iter().map(|a| format!("{prefix}.{a}")).collect()
-}
-
-fn motors(prefix: &str) -> Vec<String> {
-    (1..=8).map(|m| format!("{prefix}[{m}]")).collect()
-}
 
 fn var(name: &str) -> &'static Var {
     vars::by_name(name).unwrap_or_else(|| panic!("{name}: missing"))
@@ -28,64 +23,6 @@ fn names(causality: Causality) -> BTreeSet<String> {
         .filter(|v| v.causality == causality)
         .map(|v| v.name.clone())
         .collect()
-}
-
-const FUNNEL_SCALARS: [&str; 10] = [
-    "funnel.eta_max",
-    "funnel.delta1",
-    "funnel.delta2",
-    "funnel.delta3",
-    "funnel.diameter0",
-    "funnel.e_min",
-    "funnel.u_max",
-    "funnel.u_min",
-    "funnel.du_min",
-    "funnel.nu",
-];
-
-fn real_inputs() -> Vec<String> {
-    let mut n = [
-        xyz("pos"),
-        xyz("vel"),
-        vec![],
-        xyz("omega"),
-        xyz("cmd.pos"),
-        xyz("cmd.vel"),
-        xyz("cmd.acc"),
-    ]
-    .concat();
-    n.extend(["quat.w", "quat.x", "quat.y", "quat.z", "cmd.yaw"].map(String::from));
-    n
-}
-
-fn real_outputs() -> Vec<String> {
-    let mut n = [
-        motors("motor.thrust"),
-        motors("motor.requested"),
-        motors("motor.command"),
-        xyz("u.moment"),
-    ]
-    .concat();
-    n.extend([xyz("ref.pos"), xyz("ref.vel"), xyz("user.pos"), xyz("user.vel")].concat());
-    n.extend(
-        [
-            "u.thrust",
-            "user.yaw",
-            "error.norm",
-            "error.user_norm",
-            "funnel.weighted_error",
-            "funnel.diameter",
-            "funnel.eta",
-            "funnel.H",
-            "funnel.xi",
-            "funnel.lambda_sat",
-            "adapt.norm.Kx",
-            "adapt.norm.Kr",
-            "adapt.norm.Theta",
-        ]
-        .map(String::from),
-    );
-    n
 }
 
 #[test]
@@ -115,7 +52,7 @@ fn outputs_are_the_issue_list() {
         (VarType::Integer, Causality::Output)
     );
     let mut expected: BTreeSet<String> = real_outputs().into_iter().collect();
-    expected.insert("funnel.case".into());
+    expected.insert(INTEGER_OUTPUT.into());
     assert_eq!(names(Causality::Output), expected);
 }
 
