@@ -189,7 +189,9 @@ class RunLog:
         return self._data
 
     def _fill_fmu(self) -> None:
-        self._data[self._fmu_rows, self._int] = self._ints[self._fmu_rows]
+        # only the rows committed since the last fill: `data` may be read during a run as well as at its end
+        new = self._fmu_rows[self._fmu_filled :]
+        self._data[new, self._int] = self._ints[new]
         self._fmu_filled = len(self._fmu_rows)
 
     def _fill_plant(self) -> None:
