@@ -8,6 +8,7 @@ use crate::model::{Model, ModelData};
 use crate::values::Overridable;
 use crate::vars::{
     self, Causality, FileParameter, Role, Var, VarType, CONTROLLER_KIND_TYPE, REFERENCE_SOURCE_TYPE,
+    YAW_REFERENCE_TYPE,
 };
 
 impl Model {
@@ -184,10 +185,11 @@ impl Model {
 
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> FmiResult {
         self.get_all("fmi2GetInteger", VarType::Integer, vrs, values, |m, var| {
+            let p = &m.data.parameters;
             Ok(match var.role {
-                Role::Controller => m.data.parameters.controller.value,
-                Role::Reference => m.data.parameters.reference,
-                Role::YawReference => m.data.parameters.yaw_reference.value,
+                Role::Controller => CONTROLLER_KIND_TYPE.value(p.controller.value),
+                Role::Reference => REFERENCE_SOURCE_TYPE.value(p.reference),
+                Role::YawReference => YAW_REFERENCE_TYPE.value(p.yaw_reference.value),
                 Role::EtaCase => m.output_source("fmi2GetInteger")?.diagnostics.eta_case as i32,
                 _ => unreachable!("only Integer roles pass the type check"),
             })
@@ -211,10 +213,16 @@ impl Model {
             values,
             item,
             |m, role, value| {
+                const ITEM: &str = "checked to be an item above";
+                let p = &mut m.data.parameters;
                 match role {
-                    Role::Controller => m.data.parameters.controller = Overridable::set(value),
-                    Role::Reference => m.data.parameters.reference = value,
-                    Role::YawReference => m.data.parameters.yaw_reference = Overridable::set(value),
+                    Role::Controller => {
+                        p.controller = Overridable::set(CONTROLLER_KIND_TYPE.decode(value).expect(ITEM))
+                    }
+                    Role::Reference => p.reference = REFERENCE_SOURCE_TYPE.decode(value).expect(ITEM),
+                    Role::YawReference => {
+                        p.yaw_reference = Overridable::set(YAW_REFERENCE_TYPE.decode(value).expect(ITEM))
+                    }
                     _ => unreachable!("only settable Integer roles pass check_settable"),
                 }
                 m.invalidate_configuration();
@@ -275,8 +283,8 @@ impl Model {
 
 /// A restored state is checked like the inputs it carries: finite times, a time the instance can continue
 /// from (in [startTime, stopTime], the controller's matching it), every Real input finite and within its
-/// declared range, known enumeration values and finite outputs. (The controller state's own invariants are
-/// the core's to check: `ControllerState::validate`, called by `Model::restore`.)
+/// declared range, and finite outputs. (An enumeration value that is no item does not decode; the controller
+/// state's own invariants are the core's to check: `ControllerState::validate`, called by `Model::restore`.)
 pub fn validate_restored(data: &ModelData) -> FmiResult<()> {
     let fail = |what: String| Err(fail!("fmi2SetFMUstate: the state is refused: {what}"));
     for (what, t) in [("time", data.time), ("startTime", data.start_time)] {
@@ -320,15 +328,6 @@ pub fn validate_restored(data: &ModelData) -> FmiResult<()> {
                 ));
             }
         }
-    }
-    let p = &data.parameters;
-    if CONTROLLER_KIND_TYPE.item(p.controller.value).is_none()
-        || REFERENCE_SOURCE_TYPE.item(p.reference).is_none()
-    {
-        return fail(format!(
-            "controller = {} / reference = {} is not an enumeration item",
-            p.controller.value, p.reference
-        ));
     }
     if let Some((name, x)) = data
         .output

@@ -15,9 +15,7 @@ use crate::logging::{bail, fail, Failure, FmiResult, Logger, Status};
 use crate::machine::{allowed, Func, MachineState};
 use crate::resources::{config_failure, step_failure, Resources};
 use crate::values::{InputValues, Parameters};
-use crate::vars::{
-    GainParameter, ReferenceSource, CONTROLLER_KIND_TYPE, DEFAULT_STEP_SIZE, YAW_REFERENCE_TYPE,
-};
+use crate::vars::{GainParameter, ReferenceSource, DEFAULT_STEP_SIZE};
 
 /// The configuration in force: what the controller was built from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -169,15 +167,13 @@ impl Model {
         }
         let mut status = Status::Ok;
         let p = self.data.parameters.clone();
-        let kind = p.controller_kind();
+        let kind = p.controller.value;
         let (mut gains, source) = self.resources.load_gains(&p, kind, &self.logger)?;
         if p.controller.set_by_master {
             gains.controller = kind;
         }
         if p.yaw_reference.set_by_master {
-            gains.yaw_reference = YAW_REFERENCE_TYPE
-                .decode(p.yaw_reference.value)
-                .expect("validated by fmi2SetInteger");
+            gains.yaw_reference = p.yaw_reference.value;
         }
         for g in GainParameter::VARIANTS.iter().copied() {
             let o = p.gains[g as usize];
@@ -195,7 +191,7 @@ impl Model {
                 status = Status::Warning;
             }
         }
-        let reference = p.reference_source();
+        let reference = p.reference;
         let mission = match reference {
             ReferenceSource::Mission => Some(self.resources.load_mission(&p, &self.logger)?),
             ReferenceSource::External => {
@@ -232,8 +228,8 @@ impl Model {
     fn publish_values_in_force(&mut self) {
         let gains = &self.data.configuration.as_ref().expect("configured").gains;
         let params = &mut self.data.parameters;
-        params.controller.value = CONTROLLER_KIND_TYPE.value(gains.controller);
-        params.yaw_reference.value = YAW_REFERENCE_TYPE.value(gains.yaw_reference);
+        params.controller.value = gains.controller;
+        params.yaw_reference.value = gains.yaw_reference;
         for g in GainParameter::VARIANTS.iter().copied() {
             if let Some(x) = g.read(gains) {
                 params.gains[g as usize].value = x;
@@ -242,7 +238,7 @@ impl Model {
     }
 
     fn reference_input(&self) -> ReferenceInput {
-        match self.data.parameters.reference_source() {
+        match self.data.parameters.reference {
             ReferenceSource::Mission => ReferenceInput::Mission,
             ReferenceSource::External => ReferenceInput::External(self.data.inputs.external_reference()),
         }

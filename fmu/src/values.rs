@@ -1,14 +1,14 @@
 //! The values an instance stores: the Real inputs and the parameters, with their start values from the
 //! table and the mapping of gain parameters onto the core's `Gains`.
 use funnel_mrac::controller::Measurement;
-use funnel_mrac::{ControllerKind, ExternalReference, Gains};
+use funnel_mrac::{ControllerKind, ExternalReference, Gains, YawReference};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use strum::VariantArray;
 
 use crate::vars::{
-    self, FileParameter, GainParameter, ReferenceSource, Role, Start, CONTROLLER_KIND_TYPE,
-    REFERENCE_SOURCE_TYPE,
+    self, EnumType, FileParameter, GainParameter, ReferenceSource, Role, Start, CONTROLLER_KIND_TYPE,
+    REFERENCE_SOURCE_TYPE, YAW_REFERENCE_TYPE,
 };
 
 /// Number of Real inputs.
@@ -89,12 +89,12 @@ impl<T> Overridable<T> {
     }
 }
 
-/// The parameters.
+/// The parameters; the enumerations as the core's types, converted to their FMI items only at get/set.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Parameters {
-    pub controller: Overridable<i32>,
-    pub reference: i32,
-    pub yaw_reference: Overridable<i32>,
+    pub controller: Overridable<ControllerKind>,
+    pub reference: ReferenceSource,
+    pub yaw_reference: Overridable<YawReference>,
     pub gains_file: String,
     pub mission_file: String,
     pub warn_on_violation: bool,
@@ -106,18 +106,22 @@ impl Default for Parameters {
     /// The start values of the table.
     fn default() -> Self {
         let start = |role| vars::by_role(role).start.clone();
-        let int = |role| match start(role) {
-            Some(Start::Integer(x)) => x,
-            _ => unreachable!("enumeration parameters have an Integer start"),
-        };
+        fn item<T: serde::de::DeserializeOwned>(ty: &EnumType, start: Option<Start>) -> T {
+            let value = match start {
+                Some(Start::Integer(x)) => x,
+                _ => unreachable!("enumeration parameters have an Integer start"),
+            };
+            ty.decode(value)
+                .expect("an enumeration's start is one of its items")
+        }
         let string = |role| match start(role) {
             Some(Start::String(s)) => s.to_string(),
             _ => unreachable!("file parameters have a String start"),
         };
         Self {
-            controller: Overridable::start(int(Role::Controller)),
-            reference: int(Role::Reference),
-            yaw_reference: Overridable::start(int(Role::YawReference)),
+            controller: Overridable::start(item(&CONTROLLER_KIND_TYPE, start(Role::Controller))),
+            reference: item(&REFERENCE_SOURCE_TYPE, start(Role::Reference)),
+            yaw_reference: Overridable::start(item(&YAW_REFERENCE_TYPE, start(Role::YawReference))),
             gains_file: string(Role::File(FileParameter::Gains)),
             mission_file: string(Role::File(FileParameter::Mission)),
             warn_on_violation: matches!(start(Role::WarnOnViolation), Some(Start::Boolean(true))),
@@ -126,21 +130,6 @@ impl Default for Parameters {
                 _ => unreachable!("gain parameters have a Real start"),
             }),
         }
-    }
-}
-
-impl Parameters {
-    pub fn reference_source(&self) -> ReferenceSource {
-        // Every tick: parsed by strum, without the allocation of `EnumType::decode`.
-        let item = REFERENCE_SOURCE_TYPE.item(self.reference);
-        item.and_then(|i| i.parse().ok())
-            .expect("validated by fmi2SetInteger")
-    }
-
-    pub fn controller_kind(&self) -> ControllerKind {
-        CONTROLLER_KIND_TYPE
-            .decode(self.controller.value)
-            .expect("validated by fmi2SetInteger")
     }
 }
 

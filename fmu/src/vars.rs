@@ -132,7 +132,8 @@ pub static YAW_REFERENCE_TYPE: EnumType = EnumType {
 pub static ENUM_TYPES: [&EnumType; 3] = [&CONTROLLER_KIND_TYPE, &REFERENCE_SOURCE_TYPE, &YAW_REFERENCE_TYPE];
 
 /// Where the user trajectory comes from (parameter `reference`); the names are the enumeration items.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, Display, EnumString)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, Display)]
+#[serde(rename_all = "lowercase")]
 #[strum(serialize_all = "lowercase")]
 pub enum ReferenceSource {
     Mission,

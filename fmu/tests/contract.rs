@@ -1059,8 +1059,8 @@ fn warn_on_violation_false_turns_the_funnel_warning_into_an_event() {
 }
 
 /// Issue 11 finding 6: a forged state (valid checksum) is validated like an input on fmi2SetFMUstate:
-/// absurd or non-finite inputs, a non-finite time and unknown enumeration values are refused with
-/// fmi2Error (never a panic) naming what is wrong, and the instance restores a good state afterwards.
+/// absurd or non-finite inputs and a non-finite time are refused with fmi2Error (never a panic) naming what
+/// is wrong, and the instance restores a good state afterwards. (Unknown enumeration values: the next test.)
 #[test]
 fn forged_states_are_validated_like_inputs() {
     let mut fmu = Fmu::new();
@@ -1071,11 +1071,10 @@ fn forged_states_are_validated_like_inputs() {
     let t = fmu.time;
     let expected = fmu.run(3, 5);
     type Forge = fn(&mut FunnelMRAC::model::ModelData);
-    let forgeries: [(&str, Forge, &str); 5] = [
+    let forgeries: [(&str, Forge, &str); 4] = [
         ("pos.x = 1e155", |d| d.inputs.0[0] = 1e155, "`pos.x`"),
         ("vel.y = NaN", |d| d.inputs.0[4] = f64::NAN, "`vel.y`"),
         ("time = NaN", |d| d.time = f64::NAN, "time"),
-        ("reference = 7", |d| d.parameters.reference = 7, "reference = 7"),
         (
             "an infinite thrust output",
             |d| d.output.as_mut().unwrap().thrust = f64::INFINITY,
@@ -1099,4 +1098,57 @@ fn forged_states_are_validated_like_inputs() {
         assert_eq!(bits(&fmu.run(3, 5)), bits(&expected), "{label}");
     }
     fmu.free_state(state);
+}
+
+/// The enumeration parameters are stored as the core's types, so a state cannot hold a value that is no item:
+/// one is forged in the bytes (the byte where `reference = mission` and `= external` differ, set to 7, the
+/// checksum resealed) and fmi2DeSerializeFMUstate refuses it with fmi2Error; a good state restores afterwards.
+#[test]
+fn a_state_with_an_unknown_enumeration_value_does_not_decode() {
+    use FunnelMRAC::snapshot::{decode, encode};
+    let mut fmu = Fmu::new();
+    fmu.initialize(|_| {});
+    fmu.run(0, 3);
+    let state = fmu.get_state();
+    let blob = fmu.serialize(state);
+    let t = fmu.time;
+    let expected = fmu.run(3, 5);
+    let mut external = decode(&blob).unwrap();
+    external.parameters.reference = FunnelMRAC::vars::ReferenceSource::External;
+    let other = encode(&external);
+    let payload_at = blob.len() - decode_payload_len(&blob);
+    let differing: Vec<usize> = (payload_at..blob.len())
+        .filter(|&i| blob[i] != other[i])
+        .collect();
+    assert_eq!(
+        differing.len(),
+        1,
+        "the reference is one byte of the payload: {differing:?}"
+    );
+    let mut forged = blob.clone();
+    forged[differing[0]] = 7;
+    let crc = crc32fast::hash(&forged[payload_at..]);
+    forged[payload_at - 4..payload_at].copy_from_slice(&crc.to_le_bytes());
+    let (status, st) = fmu.deserialize(&forged);
+    assert_eq!(status, ERROR, "a state with reference = 7 was accepted");
+    assert!(st.is_null());
+    assert!(
+        fmu.last_error().contains("does not decode"),
+        "{}",
+        fmu.last_error()
+    );
+    assert_eq!(
+        ffi::fmi2SetFMUstate(fmu.c, state),
+        OK,
+        "the good state restores afterwards"
+    );
+    fmu.time = t;
+    assert_eq!(bits(&fmu.run(3, 5)), bits(&expected));
+    fmu.free_state(state);
+}
+
+/// The payload length a blob's header announces (the 8 bytes before the CRC, which precedes the payload).
+fn decode_payload_len(blob: &[u8]) -> usize {
+    let at = FunnelMRAC::snapshot::MAGIC.len() + 4 + 2 + vars::guid().len();
+    u64::from_le_bytes(blob[at..at + 8].try_into().unwrap()) as usize
 }
