@@ -95,13 +95,11 @@ pub fn first_non_finite(flat: &FlatOutputs) -> Option<(&'static str, f64)> {
         return None;
     }
     let outputs = vars::variables().iter().filter_map(|v| match v.role {
-        Role::Output { flat: i, rank } => Some((rank, v.name.as_str(), flat[i as usize])),
+        Role::Output { flat: i, stage } => Some((stage, v.name.as_str(), flat[i as usize])),
         _ => None,
     });
-    (0..=5).find_map(|stage| {
-        outputs
-            .clone()
-            .find(|(rank, _, x)| *rank == stage && !x.is_finite())
-            .map(|(_, name, x)| (name, x))
-    })
+    outputs
+        .filter(|(_, _, x)| !x.is_finite())
+        .min_by_key(|(stage, _, _)| *stage)
+        .map(|(_, name, x)| (name, x))
 }

@@ -9,7 +9,7 @@ use strum::{EnumMessage, VariantArray};
 
 use crate::vars::Unit::*;
 use crate::vars::{
-    Causality, FileParameter, GainParameter, Initial, Role, Start, Unit, Var, VarType, Variability,
+    Causality, FileParameter, GainParameter, Initial, Role, Stage, Start, Unit, Var, VarType, Variability,
     CONTROLLER_KIND_TYPE, REFERENCE_SOURCE_TYPE, YAW_REFERENCE_TYPE,
 };
 
@@ -27,8 +27,8 @@ enum Members {
 #[derive(Clone, Copy)]
 enum Kind {
     Input,
-    /// A Real output: the tick stage that computes it (see [`Role::Output`]) and member `i` of a tick.
-    Output(u8, fn(&StepOutput, usize) -> f64),
+    /// A Real output: the tick stage that computes it and member `i` of a tick.
+    Output(Stage, fn(&StepOutput, usize) -> f64),
     /// A gain parameter: its unit and start (the shipped funnel gains) come from the parameter.
     Gain,
     Fixed(Role),
@@ -80,6 +80,7 @@ impl Group {
 
 use Kind::{Fixed, Input as In, Output as Out};
 use Members::*;
+use Stage::*;
 use VarType::{Integer, Real};
 const XYZ: Members = Dot(&["x", "y", "z"]);
 /// The motors of the airframe the FMU is built for.
@@ -103,28 +104,28 @@ static GROUPS: &[Group] = &[
     g("cmd.vel", XYZ, Real, In, Some(MetrePerSecond), ZERO, "external reference velocity, NED {} (used only when reference = external)").within(1e3),
     g("cmd.acc", XYZ, Real, In, Some(MetrePerSecondSquared), ZERO, "external reference acceleration, NED {} (used only when reference = external)").within(1e4),
     g("cmd.yaw", One, Real, In, Some(Radian), ZERO, "external reference yaw (used only when reference = external)").within(1e6),
-    g("motor.thrust", MOTORS, Real, Out(5, |o, m| o.motor_thrust[m]), Some(Newton), NONE, "motor {} thrust after saturation"),
-    g("motor.requested", MOTORS, Real, Out(5, |o, m| o.motor_requested[m]), Some(Newton), NONE, "motor {} thrust the mixer requests, before saturation"),
-    g("motor.command", MOTORS, Real, Out(5, |o, m| o.motor_command[m]), None, NONE, "motor {} normalized motor command 0–1"),
-    g("u.thrust", One, Real, Out(4, |o, _| o.thrust), Some(Newton), NONE, "collective thrust u1"),
-    g("u.moment", XYZ, Real, Out(4, |o, i| o.moment[i]), Some(NewtonMetre), NONE, "body moment, FRD {}"),
-    g("ref.pos", XYZ, Real, Out(0, |o, i| o.diagnostics.x_ref[i]), Some(Metre), NONE, "reference-model position p_ref, NED {}"),
-    g("ref.vel", XYZ, Real, Out(0, |o, i| o.diagnostics.x_ref[3 + i]), Some(MetrePerSecond), NONE, "reference-model velocity v_ref, NED {}"),
-    g("user.pos", XYZ, Real, Out(0, |o, i| o.diagnostics.user.pos[i]), Some(Metre), NONE, "user trajectory position (mission sample or cmd.pos), NED {}"),
-    g("user.vel", XYZ, Real, Out(0, |o, i| o.diagnostics.user.vel[i]), Some(MetrePerSecond), NONE, "user trajectory velocity (mission sample or cmd.vel), NED {}"),
-    g("user.yaw", One, Real, Out(0, |o, _| o.diagnostics.user.yaw), Some(Radian), NONE, "user yaw reference"),
-    g("error.norm", One, Real, Out(1, |o, _| o.diagnostics.error_norm), None, NONE, "‖x − x_ref‖, x = [p; v]"),
-    g("error.user_norm", One, Real, Out(1, |o, _| o.diagnostics.user_error_norm), None, NONE, "‖[p; v] − [p_user; v_user]‖, the tracking error"),
-    g("funnel.weighted_error", One, Real, Out(2, |o, _| o.diagnostics.weighted_error), None, NONE, "eᵀMe (0 without funnel)"),
-    g("funnel.diameter", One, Real, Out(2, |o, _| o.diagnostics.diameter), None, NONE, "funnel diameter η_max − η² (1 without funnel)"),
-    g("funnel.eta", One, Real, Out(2, |o, _| o.diagnostics.eta), None, NONE, "η (0 without funnel)"),
-    g("funnel.H", One, Real, Out(2, |o, _| o.diagnostics.constraint), None, NONE, "funnel constraint H(t, e) of eq. (9), must stay > 0 (1 without funnel)"),
-    g("funnel.xi", One, Real, Out(2, |o, _| o.diagnostics.xi), None, NONE, "ξ of eq. (18) (0 without funnel)"),
-    g("funnel.lambda_sat", One, Real, Out(2, |o, _| o.diagnostics.lambda_sat), None, NONE, "λ_sat of eq. (13) (0 without funnel)"),
+    g("motor.thrust", MOTORS, Real, Out(Motors, |o, m| o.motor_thrust[m]), Some(Newton), NONE, "motor {} thrust after saturation"),
+    g("motor.requested", MOTORS, Real, Out(Motors, |o, m| o.motor_requested[m]), Some(Newton), NONE, "motor {} thrust the mixer requests, before saturation"),
+    g("motor.command", MOTORS, Real, Out(Motors, |o, m| o.motor_command[m]), None, NONE, "motor {} normalized motor command 0–1"),
+    g("u.thrust", One, Real, Out(Control, |o, _| o.thrust), Some(Newton), NONE, "collective thrust u1"),
+    g("u.moment", XYZ, Real, Out(Control, |o, i| o.moment[i]), Some(NewtonMetre), NONE, "body moment, FRD {}"),
+    g("ref.pos", XYZ, Real, Out(Reference, |o, i| o.diagnostics.x_ref[i]), Some(Metre), NONE, "reference-model position p_ref, NED {}"),
+    g("ref.vel", XYZ, Real, Out(Reference, |o, i| o.diagnostics.x_ref[3 + i]), Some(MetrePerSecond), NONE, "reference-model velocity v_ref, NED {}"),
+    g("user.pos", XYZ, Real, Out(Reference, |o, i| o.diagnostics.user.pos[i]), Some(Metre), NONE, "user trajectory position (mission sample or cmd.pos), NED {}"),
+    g("user.vel", XYZ, Real, Out(Reference, |o, i| o.diagnostics.user.vel[i]), Some(MetrePerSecond), NONE, "user trajectory velocity (mission sample or cmd.vel), NED {}"),
+    g("user.yaw", One, Real, Out(Reference, |o, _| o.diagnostics.user.yaw), Some(Radian), NONE, "user yaw reference"),
+    g("error.norm", One, Real, Out(Errors, |o, _| o.diagnostics.error_norm), None, NONE, "‖x − x_ref‖, x = [p; v]"),
+    g("error.user_norm", One, Real, Out(Errors, |o, _| o.diagnostics.user_error_norm), None, NONE, "‖[p; v] − [p_user; v_user]‖, the tracking error"),
+    g("funnel.weighted_error", One, Real, Out(Funnel, |o, _| o.diagnostics.weighted_error), None, NONE, "eᵀMe (0 without funnel)"),
+    g("funnel.diameter", One, Real, Out(Funnel, |o, _| o.diagnostics.diameter), None, NONE, "funnel diameter η_max − η² (1 without funnel)"),
+    g("funnel.eta", One, Real, Out(Funnel, |o, _| o.diagnostics.eta), None, NONE, "η (0 without funnel)"),
+    g("funnel.H", One, Real, Out(Funnel, |o, _| o.diagnostics.constraint), None, NONE, "funnel constraint H(t, e) of eq. (9), must stay > 0 (1 without funnel)"),
+    g("funnel.xi", One, Real, Out(Funnel, |o, _| o.diagnostics.xi), None, NONE, "ξ of eq. (18) (0 without funnel)"),
+    g("funnel.lambda_sat", One, Real, Out(Funnel, |o, _| o.diagnostics.lambda_sat), None, NONE, "λ_sat of eq. (13) (0 without funnel)"),
     g("funnel.case", One, Integer, Fixed(Role::EtaCase), None, NONE, "η-law case: 0 inactive, 1..5 = (16a)..(16e)"),
-    g("adapt.norm.Kx", One, Real, Out(3, |o, _| o.diagnostics.outer_gain_norms.kx), None, NONE, "Frobenius norm of the outer-loop adaptive gain K̂x"),
-    g("adapt.norm.Kr", One, Real, Out(3, |o, _| o.diagnostics.outer_gain_norms.kr), None, NONE, "Frobenius norm of the outer-loop adaptive gain K̂r"),
-    g("adapt.norm.Theta", One, Real, Out(3, |o, _| o.diagnostics.outer_gain_norms.theta), None, NONE, "Frobenius norm of the outer-loop adaptive gain Θ̂"),
+    g("adapt.norm.Kx", One, Real, Out(AdaptiveGains, |o, _| o.diagnostics.outer_gain_norms.kx), None, NONE, "Frobenius norm of the outer-loop adaptive gain K̂x"),
+    g("adapt.norm.Kr", One, Real, Out(AdaptiveGains, |o, _| o.diagnostics.outer_gain_norms.kr), None, NONE, "Frobenius norm of the outer-loop adaptive gain K̂r"),
+    g("adapt.norm.Theta", One, Real, Out(AdaptiveGains, |o, _| o.diagnostics.outer_gain_norms.theta), None, NONE, "Frobenius norm of the outer-loop adaptive gain Θ̂"),
     g("controller", One, VarType::Enumeration(&CONTROLLER_KIND_TYPE), Fixed(Role::Controller), None, &[Start::Integer(1)], "control law; when set it overrides the gains file's `controller` field"),
     g("reference", One, VarType::Enumeration(&REFERENCE_SOURCE_TYPE), Fixed(Role::Reference), None, &[Start::Integer(1)], "user trajectory source: the mission file, or the cmd.* inputs"),
     g("gains_file", One, VarType::String, Fixed(Role::File(FileParameter::Gains)), None, &[Start::String("")], "gains JSON file; empty = resources/gains/<controller>.json; relative paths are tried in the working directory, then in resources/"),
@@ -181,9 +182,9 @@ fn build() -> Vec<Var> {
             let (mut unit, mut start) = (group.unit, group.start.get(i).or(group.start.first()).cloned());
             let role = match group.kind {
                 In => Role::Input(count(&vars, |r| matches!(r, Role::Input(_)))),
-                Out(rank, _) => Role::Output {
+                Out(stage, _) => Role::Output {
                     flat: count(&vars, |r| matches!(r, Role::Output { .. })),
-                    rank,
+                    stage,
                 },
                 Kind::Gain => {
                     let p = GainParameter::VARIANTS[i];

@@ -219,6 +219,18 @@ impl GainParameter {
     }
 }
 
+/// The stages of a tick in the order it computes them, so that a non-finite output is reported by its cause
+/// (the earliest stage) rather than by what it spread to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Stage {
+    Reference,
+    Errors,
+    Funnel,
+    AdaptiveGains,
+    Control,
+    Motors,
+}
+
 /// The String parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FileParameter {
@@ -231,12 +243,10 @@ pub enum FileParameter {
 pub enum Role {
     /// Index into `InputValues`: the inputs' order in the table.
     Input(u8),
-    /// A Real output: its index into `FlatOutputs` and the stage of the tick that computes it (0 reference,
-    /// 1 errors, 2 funnel, 3 adaptive gains, 4 control, 5 motors), so that a non-finite cause is named
-    /// rather than what it spread to.
+    /// A Real output: its index into `FlatOutputs` and the stage of the tick that computes it.
     Output {
         flat: u8,
-        rank: u8,
+        stage: Stage,
     },
     /// The Integer output `funnel.case`.
     EtaCase,

@@ -951,6 +951,32 @@ fn measurements_outside_the_declared_range_are_refused_naming_the_variable() {
     assert_usable_after_reset(&mut fmu);
 }
 
+/// The refusal names the cause: of several non-finite outputs, the one of the earliest stage of the tick,
+/// though the motors (the last stage, where a NaN reference spreads to) come first in the table.
+#[test]
+fn the_non_finite_output_named_is_of_the_earliest_stage() {
+    use FunnelMRAC::flat::{first_non_finite, N_REAL_OUTPUTS};
+    let slot = |name: &str| match vars::by_name(name).unwrap().role {
+        vars::Role::Output { flat, .. } => flat as usize,
+        other => panic!("{name} is {other:?}, not a Real output"),
+    };
+    let mut flat = [0.0; N_REAL_OUTPUTS];
+    assert_eq!(first_non_finite(&flat), None);
+    for (name, value) in [
+        ("motor.thrust[1]", f64::NAN),
+        ("u.thrust", f64::INFINITY),
+        ("adapt.norm.Kx", f64::NAN),
+        ("funnel.eta", f64::NEG_INFINITY),
+        ("error.norm", f64::NAN),
+        ("user.yaw", f64::NAN),
+        ("ref.pos.y", f64::NAN),
+    ] {
+        flat[slot(name)] = value;
+        let named = first_non_finite(&flat).map(|(n, _)| n);
+        assert_eq!(named, Some(name), "after {name} = {value} became non-finite");
+    }
+}
+
 /// Issue 11 finding 6: a forged state (valid checksum) whose reference-model state is absurd but finite
 /// (no invariant bounds it) makes the next tick compute non-finite outputs: the step is refused with
 /// fmi2Error naming the first non-finite quantity, and the outputs keep their last finite values — never a
