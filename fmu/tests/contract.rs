@@ -1097,10 +1097,20 @@ fn forged_states_are_validated_like_inputs() {
     let t = fmu.time;
     let expected = fmu.run(3, 5);
     type Forge = fn(&mut FunnelMRAC::model::ModelData);
-    let forgeries: [(&str, Forge, &str); 4] = [
+    let forgeries: [(&str, Forge, &str); 6] = [
         ("pos.x = 1e155", |d| d.inputs.0[0] = 1e155, "`pos.x`"),
         ("vel.y = NaN", |d| d.inputs.0[4] = f64::NAN, "`vel.y`"),
         ("time = NaN", |d| d.time = f64::NAN, "time"),
+        (
+            "stopTime = inf",
+            |d| d.stop_time = Some(f64::INFINITY),
+            "its stopTime is inf",
+        ),
+        (
+            "stopTime before startTime",
+            |d| d.stop_time = Some(-1.0),
+            "its stopTime is -1",
+        ),
         (
             "an infinite thrust output",
             |d| d.output.as_mut().unwrap().thrust = f64::INFINITY,

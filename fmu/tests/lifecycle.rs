@@ -329,6 +329,12 @@ fn invalid_parameters_fail_exit_initialization_naming_the_parameter_and_rule() {
         );
         assert_eq!(fmu.setup(0.0, None), OK);
         assert_eq!(fmu.enter(), OK);
+        // Reading a parameter needs no configuration: the invalid value reads back as set until the exit.
+        assert_eq!(
+            fmu.get_real(name).to_bits(),
+            value.to_bits(),
+            "{name} in initialization mode"
+        );
         assert_eq!(fmu.exit(), ERROR, "{name} = {value}");
         let msg = fmu.last_error();
         assert!(
@@ -360,6 +366,15 @@ fn parameters_override_the_gains_and_read_back_the_value_in_force() {
     assert_eq!(fmu.get_real("funnel.delta3"), 0.2);
     assert_eq!(fmu.get_real("funnel.diameter0"), 0.3);
     fmu.run(0, 5);
+    // A parameter and an input in one fmi2SetReal call (initialization mode): both are stored.
+    let mut mixed = Fmu::new();
+    mixed.initialize(|f| {
+        assert_eq!(f.set_reals(&["pos.z", "vehicle.mass"], &[-0.5, 2.1]), OK);
+    });
+    assert_eq!(
+        (mixed.get_real("pos.z"), mixed.get_real("vehicle.mass")),
+        (-0.5, 2.1)
+    );
     // η(t0) = √(η_max − diameter0); the funnel outputs show the override from the first tick on.
     let mut plain = Fmu::new();
     plain.initialize(|_| {});
@@ -464,6 +479,7 @@ fn external_reference_follows_the_cmd_inputs() {
     assert_eq!(fmu.get_real("user.pos.x"), 0.3);
     assert_eq!(fmu.get_real("user.pos.z"), -1.0);
     assert_eq!(fmu.get_real("user.vel.y"), 0.2);
+    assert_eq!(fmu.get_integer("reference"), 2, "the reference source reads back");
     // The default smooth yaw reference leaves the measured yaw (0) at rest and has not reached cmd.yaw yet.
     let yaw = fmu.get_real("user.yaw");
     assert!(yaw > 0.0 && yaw < 0.1, "user.yaw = {yaw} after 10 ticks");
