@@ -284,6 +284,15 @@ fn do_step_checks_the_step_size_and_the_communication_point() {
     let mut last = 0.0;
     assert_eq!(ffi::fmi2GetRealStatus(fmu.c, 2, &mut last), OK);
     assert!((last - t).abs() < 1e-9);
+    // 1e-9 s off at t = 0.25 s is 4e-9 relative, beyond the 1e-9 tolerance.
+    assert_eq!(ffi::fmi2DoStep(fmu.c, last + 1e-9, H, 0), ERROR);
+    assert!(
+        fmu.last_error().contains("does not match"),
+        "{}",
+        fmu.last_error()
+    );
+    assert_eq!(fmu.reset(), OK);
+    fmu.initialize(|_| {});
     let mut terminated = 7;
     assert_eq!(ffi::fmi2GetBooleanStatus(fmu.c, 3, &mut terminated), OK);
     assert_eq!(terminated, 0);

@@ -129,6 +129,13 @@ fn controller_invariants_are_checked_on_restore() {
             "must equal the communication time minus startTime",
         ),
         (
+            // 5e-6 of the time, beyond the 1e-6 relative drift the tick sums are allowed.
+            "the controller time off by 1e-6 s at t = 0.2 s",
+            |d| d.controller_state.as_mut().unwrap().time += 1e-6,
+            "controller time",
+            "must equal the communication time minus startTime",
+        ),
+        (
             "a communication time before startTime",
             |d| d.time = d.start_time - 1.0,
             "time -1 s",
@@ -141,4 +148,17 @@ fn controller_invariants_are_checked_on_restore() {
             "is beyond its stopTime 10 s",
         ),
     ]);
+}
+
+/// The controller sums its ticks while the instance adopts the master's clock: a drift far below 1e-6 of the
+/// time, as rounding makes it, restores.
+#[test]
+fn a_controller_time_within_rounding_of_the_communication_time_restores() {
+    let (fmu, state, mut snapshot, _, _) = saved();
+    snapshot.controller_state.as_mut().unwrap().time += 1e-12;
+    let (status, st) = fmu.deserialize(&encode(&snapshot));
+    assert_eq!(status, OK);
+    assert_eq!(ffi::fmi2SetFMUstate(fmu.c, st), OK, "{}", fmu.last_error());
+    fmu.free_state(st);
+    fmu.free_state(state);
 }
