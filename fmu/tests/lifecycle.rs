@@ -648,11 +648,66 @@ fn instances_in_threads_match_a_single_instance() {
 
 #[test]
 fn unsupported_optional_functions_report_why() {
-    let mut fmu = Fmu::new();
-    fmu.initialize(|_| {});
-    let status: c_int = ffi::fmi2GetDirectionalDerivative(fmu.c, null(), 0, null(), 0, null(), null_mut());
-    assert_eq!(status, ERROR);
-    assert!(fmu.last_error().contains("providesDirectionalDerivative"));
+    type Call = fn(&Fmu) -> c_int;
+    let calls: [(Call, &str); 3] = [
+        (
+            |f| ffi::fmi2GetDirectionalDerivative(f.c, null(), 0, null(), 0, null(), null_mut()),
+            "providesDirectionalDerivative = false",
+        ),
+        (
+            |f| ffi::fmi2SetRealInputDerivatives(f.c, null(), 0, null(), null()),
+            "canInterpolateInputs = false",
+        ),
+        (
+            |f| ffi::fmi2GetRealOutputDerivatives(f.c, null(), 0, null(), null_mut()),
+            "maxOutputDerivativeOrder = 0",
+        ),
+    ];
+    // In stepComplete, where each is legal: the error says it is not supported, and why.
+    for (call, why) in calls {
+        let mut fmu = Fmu::new();
+        fmu.initialize(|_| {});
+        assert_eq!(call(&fmu), ERROR);
+        let error = fmu.last_error();
+        assert!(
+            error.contains("is not supported") && error.contains(why),
+            "{error}"
+        );
+    }
+}
+
+/// fmi2FreeInstance is legal in every state, the fatal one included: it logs no error.
+#[test]
+fn an_instance_frees_without_error_in_every_state() {
+    type Reach = fn(&mut Fmu);
+    let states: [(&str, Reach); 6] = [
+        ("instantiated", |_| {}),
+        ("initializationMode", |f| {
+            assert_eq!(f.setup(0.0, None), OK);
+            assert_eq!(f.enter(), OK);
+        }),
+        ("stepComplete", |f| f.initialize(|_| {})),
+        ("terminated", |f| {
+            f.initialize(|_| {});
+            assert_eq!(ffi::fmi2Terminate(f.c), OK);
+        }),
+        ("error", |f| assert_eq!(f.do_step(-1.0), ERROR)),
+        ("fatal", |f| {
+            let status = ffi::guarded(f.c, "fmi2Test", Func::RESET, |_| panic!("injected"));
+            assert_eq!(status, FATAL);
+        }),
+    ];
+    for (state, reach) in states {
+        let mut fmu = Fmu::new();
+        reach(&mut fmu);
+        fmu.clear_log();
+        let log = fmu.free();
+        assert!(log.iter().all(|r| r.status < ERROR), "{state}: {log:?}");
+        assert!(
+            log.iter().any(|r| r.message.contains("freeing the instance")),
+            "{state}: {log:?}"
+        );
+    }
 }
 
 #[test]

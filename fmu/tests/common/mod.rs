@@ -410,6 +410,15 @@ impl Fmu {
     }
 }
 
+impl Fmu {
+    /// Frees the instance (fmi2FreeInstance) and returns what it logged.
+    pub fn free(mut self) -> Vec<Record> {
+        ffi::fmi2FreeInstance(self.c);
+        self.c = std::ptr::null_mut();
+        self.log()
+    }
+}
+
 impl Drop for Fmu {
     fn drop(&mut self) {
         ffi::fmi2FreeInstance(self.c);
