@@ -23,6 +23,10 @@ pub(crate) fn sub_ticks(h: f64) -> usize {
 /// X8 every paper run flies to 12.5 ms, one falls at 15 ms); a longer one is flown but logged once per run.
 pub const MAX_COMMUNICATION_STEP: f64 = 2.0 * MAX_TICK;
 
+/// The most ticks one fmi2DoStep flies (5,000 s of simulated time, about 2 s of computing): a longer step is
+/// refused rather than hanging the master (a step of 1e6 s is 400 s of computing, one of 1e300 s never ends).
+pub const MAX_TICKS_PER_STEP: usize = 1_000_000;
+
 pub(crate) fn times_match(a: f64, b: f64) -> bool {
     (a - b).abs() <= TIME_RELATIVE_TOLERANCE * a.abs().max(b.abs()) + TIME_ABSOLUTE_TOLERANCE
 }

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use strum::VariantArray;
 
 use crate::access::validate_restored;
-use crate::clock::{sub_ticks, times_match, MAX_COMMUNICATION_STEP, MAX_TICK};
+use crate::clock::{sub_ticks, times_match, MAX_COMMUNICATION_STEP, MAX_TICK, MAX_TICKS_PER_STEP};
 use crate::flat::{first_non_finite, flatten, FlatOutputs};
 use crate::logging::{bail, fail, Failure, FmiResult, Logger, Status};
 use crate::machine::{allowed, Func, MachineState};
@@ -320,6 +320,14 @@ impl Model {
         let measurement = self.data.inputs.measurement();
         let reference = self.reference_input();
         let ticks = sub_ticks(h);
+        if ticks > MAX_TICKS_PER_STEP {
+            bail!(
+                "fmi2DoStep: communicationStepSize {h} s would take {:.3e} controller ticks of {MAX_TICK} s with \
+                 the inputs held; one step may take at most {MAX_TICKS_PER_STEP}. Use a communication step of at \
+                 most {MAX_COMMUNICATION_STEP} s (fmu/README.md, \"The communication step\")",
+                h / MAX_TICK
+            );
+        }
         let dt = h / ticks as f64;
         const CONFIGURED: &str = "stepComplete implies a configured controller";
         // A refused step has no side effects: state, outputs and the warning latch are as before it. A

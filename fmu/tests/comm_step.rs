@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use FunnelMRAC::clock::MAX_COMMUNICATION_STEP;
+use FunnelMRAC::clock::{MAX_COMMUNICATION_STEP, MAX_TICKS_PER_STEP};
 
 /// The log records about the communication step.
 fn step_warnings(fmu: &Fmu) -> Vec<Record> {
@@ -65,6 +65,33 @@ fn steps_up_to_the_bound_are_not_logged() {
             step_warnings(&fmu).is_empty(),
             "h = {h}: {:?}",
             step_warnings(&fmu)
+        );
+    }
+}
+
+/// Without a stopTime nothing else bounds a step: one of more than MAX_TICKS_PER_STEP ticks is refused at once,
+/// naming the step and the bound, rather than hanging the master; nothing is flown.
+#[test]
+fn a_step_of_more_ticks_than_the_bound_is_refused_without_flying() {
+    assert_eq!(MAX_TICKS_PER_STEP, 1_000_000);
+    // The finite case first: without the bound it fails (after flying) instead of never returning.
+    for h in [(MAX_TICKS_PER_STEP + 1) as f64 * H, 1e300] {
+        let mut fmu = Fmu::new();
+        assert_eq!(fmu.setup(0.0, None), OK);
+        assert_eq!(fmu.enter(), OK);
+        assert_eq!(fmu.set_reals(&MEASUREMENT, &measurement(0)), OK);
+        assert!(fmu.exit() <= WARNING);
+        let before = fmu.outputs();
+        assert_eq!(fmu.do_step(h), ERROR, "h = {h}");
+        let error = fmu.last_error();
+        assert!(
+            error.contains(&format!("communicationStepSize {h} s")) && error.contains("at most 1000000"),
+            "{error}"
+        );
+        assert_eq!(
+            bits(&[fmu.outputs()]),
+            bits(&[before]),
+            "h = {h}: nothing was flown"
         );
     }
 }
