@@ -983,17 +983,7 @@ fn the_non_finite_output_named_is_of_the_earliest_stage() {
 /// NaN motor command with a success status. (An absurd η is refused on restore: restored_state.rs.)
 #[test]
 fn a_tick_with_non_finite_outputs_is_an_error_and_the_outputs_stay_finite() {
-    let mut fmu = Fmu::new();
-    fmu.initialize(|_| {});
-    fmu.run(0, 3);
-    let state = fmu.get_state();
-    let mut snapshot = FunnelMRAC::snapshot::decode(&fmu.serialize(state)).unwrap();
-    fmu.free_state(state);
-    snapshot.controller_state.as_mut().unwrap().outer.x_ref[0] = 1e200;
-    let (status, forged) = fmu.deserialize(&FunnelMRAC::snapshot::encode(&snapshot));
-    assert_eq!(status, OK, "the checksum is valid");
-    assert_eq!(ffi::fmi2SetFMUstate(fmu.c, forged), OK, "{}", fmu.last_error());
-    fmu.free_state(forged);
+    let mut fmu = restored_forgery(|d| d.controller_state.as_mut().unwrap().outer.x_ref[0] = 1e200);
     let last = fmu.outputs();
     for k in 3..8 {
         hold(&fmu, &measurement(k));
@@ -1029,6 +1019,60 @@ fn a_tick_with_non_finite_outputs_is_an_error_and_the_outputs_stay_finite() {
         );
     }
     panic!("x_ref = 1e200 flew on: the forgery needs a stronger defect");
+}
+
+/// An instance 3 ticks into the mission, restored from a state forged by `forge` (valid checksum).
+fn restored_forgery(forge: fn(&mut FunnelMRAC::model::ModelData)) -> Fmu {
+    let mut fmu = Fmu::new();
+    fmu.initialize(|_| {});
+    fmu.run(0, 3);
+    let state = fmu.get_state();
+    let mut snapshot = FunnelMRAC::snapshot::decode(&fmu.serialize(state)).unwrap();
+    fmu.free_state(state);
+    forge(&mut snapshot);
+    let (status, forged) = fmu.deserialize(&FunnelMRAC::snapshot::encode(&snapshot));
+    assert_eq!(status, OK, "the checksum is valid");
+    assert_eq!(ffi::fmi2SetFMUstate(fmu.c, forged), OK, "{}", fmu.last_error());
+    fmu.free_state(forged);
+    fmu
+}
+
+/// A step of several ticks refused at a later one leaves no trace either: the ticks before it are rolled back
+/// (state, outputs), and the message names the refused tick's time. The forgery, a yaw-shaper acceleration of
+/// 1e200 rad/s² (finite, so restored), overflows the moments only after a few ticks.
+#[test]
+fn a_step_of_several_ticks_refused_at_a_later_tick_is_rolled_back() {
+    let mut fmu = restored_forgery(|d| d.controller_state.as_mut().unwrap().yaw_shaper.offset[2] = 1e200);
+    let (tc, h) = (fmu.time, 20.0 * H);
+    hold(&fmu, &measurement(3));
+    let last = fmu.outputs();
+    let before = fmu.get_state();
+    let state_before = FunnelMRAC::snapshot::decode(&fmu.serialize(before)).unwrap();
+    fmu.free_state(before);
+    assert_eq!(fmu.do_step(h), ERROR);
+    let msg = fmu.last_error();
+    let t: f64 = msg
+        .split_once("the tick at t = ")
+        .and_then(|(_, rest)| rest.split_once(" s")?.0.parse().ok())
+        .unwrap_or_else(|| panic!("no tick time in {msg}"));
+    assert!(
+        t > tc + 0.5 * H && t < tc + h,
+        "refused at t = {t}, not a later tick of [{tc}, {tc} + {h}]"
+    );
+    assert_eq!(
+        bits(&[fmu.outputs()]),
+        bits(&[last]),
+        "the outputs are the last step's"
+    );
+    let after = fmu.get_state();
+    let mut refused = FunnelMRAC::snapshot::decode(&fmu.serialize(after)).unwrap();
+    fmu.free_state(after);
+    refused.machine = state_before.machine;
+    assert_eq!(
+        format!("{refused:?}"),
+        format!("{state_before:?}"),
+        "the earlier ticks are rolled back"
+    );
 }
 
 fn first_violation_status(warn_on_violation: Option<bool>) -> (Vec<c_int>, Fmu) {

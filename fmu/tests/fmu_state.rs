@@ -342,3 +342,23 @@ fn forged_blobs_are_refused_and_a_good_one_still_restores() {
         );
     }
 }
+
+/// A state saved before the controller was configured (instantiated, with a parameter set) restores into a
+/// flown instance: back to instantiated with that parameter, and it initializes and flies as a fresh one.
+#[test]
+fn a_state_saved_before_configuration_restores() {
+    let mut fmu = Fmu::new();
+    assert_eq!(fmu.set_real("vehicle.mass", 2.5), OK);
+    let early = fmu.get_state();
+    fmu.initialize(|_| {});
+    fmu.run(0, 5);
+    assert_eq!(ffi::fmi2SetFMUstate(fmu.c, early), OK, "{}", fmu.last_error());
+    fmu.free_state(early);
+    assert_eq!(fmu.state(), MachineState::Instantiated);
+    fmu.time = 0.0;
+    fmu.initialize(|_| {});
+    assert_eq!(fmu.get_real("vehicle.mass"), 2.5);
+    let mut fresh = Fmu::new();
+    fresh.initialize(|f| assert_eq!(f.set_real("vehicle.mass", 2.5), OK));
+    assert_eq!(bits(&fmu.run(0, 5)), bits(&fresh.run(0, 5)));
+}

@@ -310,6 +310,34 @@ fn do_step_checks_the_step_size_and_the_communication_point() {
 }
 
 #[test]
+fn setup_experiment_and_do_step_refuse_times_that_cannot_be_flown() {
+    for (start, stop, needle) in [
+        (f64::NAN, None, "startTime must be finite"),
+        (1.0, Some(0.5), "stopTime must be finite and >= startTime"),
+        (
+            0.0,
+            Some(f64::INFINITY),
+            "stopTime must be finite and >= startTime",
+        ),
+    ] {
+        let mut fmu = Fmu::new();
+        assert_eq!(fmu.setup(start, stop), ERROR, "{start} .. {stop:?}");
+        assert!(fmu.last_error().contains(needle), "{}", fmu.last_error());
+    }
+    // A step whose end overflows is refused before anything is flown.
+    let mut fmu = Fmu::new();
+    assert_eq!(fmu.setup(1e308, None), OK);
+    assert_eq!(fmu.enter(), OK);
+    assert!(fmu.exit() <= WARNING);
+    assert_eq!(fmu.do_step(1e308), ERROR);
+    assert!(
+        fmu.last_error().contains("would end at a non-finite time"),
+        "{}",
+        fmu.last_error()
+    );
+}
+
+#[test]
 fn do_step_refuses_to_pass_the_stop_time() {
     let mut fmu = Fmu::new();
     assert_eq!(fmu.setup(0.0, Some(0.01)), OK);
@@ -319,6 +347,50 @@ fn do_step_refuses_to_pass_the_stop_time() {
     assert_eq!(fmu.do_step(H), OK);
     assert_eq!(fmu.do_step(H), ERROR);
     assert!(fmu.last_error().contains("stopTime"));
+    // A step that ends beyond stopTime by rounding only (libcosim's nanoseconds) is flown.
+    let mut fmu = Fmu::new();
+    assert_eq!(fmu.setup(0.0, Some(0.01)), OK);
+    assert_eq!(fmu.enter(), OK);
+    assert!(fmu.exit() <= WARNING);
+    assert_eq!(fmu.do_step(H), OK);
+    assert_eq!(fmu.do_step(H * (1.0 + 1e-12)), OK, "{}", fmu.last_error());
+}
+
+/// A parameter set after the outputs were computed in initialization mode rebuilds the controller: the
+/// outputs follow it.
+#[test]
+fn a_parameter_set_after_outputs_were_read_in_initialization_mode_takes_effect() {
+    let mut fmu = Fmu::new();
+    assert_eq!(fmu.setup(0.0, None), OK);
+    assert_eq!(fmu.enter(), OK);
+    assert_eq!(fmu.set_reals(&MEASUREMENT, &measurement(0)), OK);
+    let light = fmu.get_real("u.thrust");
+    assert_eq!(fmu.set_real("vehicle.mass", 1.5 * start_real("vehicle.mass")), OK);
+    let heavy = fmu.get_real("u.thrust");
+    assert!(
+        heavy > 1.2 * light,
+        "u.thrust {light} N, then {heavy} N with 1.5 times the mass"
+    );
+}
+
+/// With reference = external a mission file is not read: set, it is ignored with a warning; left empty, the
+/// initialization is clean.
+#[test]
+fn a_mission_file_with_the_external_reference_is_ignored_with_a_warning() {
+    for (mission_file, expected) in [("", OK), ("missions/lemniscate.json", WARNING)] {
+        let mut fmu = Fmu::new();
+        assert_eq!(fmu.set_integer("reference", 2), OK);
+        assert_eq!(fmu.set_string("mission_file", mission_file), OK);
+        assert_eq!(fmu.setup(0.0, None), OK);
+        assert_eq!(fmu.enter(), OK);
+        assert_eq!(fmu.set_reals(&MEASUREMENT, &measurement(0)), OK);
+        assert_eq!(fmu.exit(), expected, "mission_file = {mission_file:?}");
+        let warned = fmu
+            .messages(WARNING)
+            .iter()
+            .any(|m| m.contains("mission_file") && m.contains("ignored"));
+        assert_eq!(warned, expected == WARNING, "{:?}", fmu.log());
+    }
 }
 
 #[test]
