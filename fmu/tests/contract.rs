@@ -951,6 +951,31 @@ fn measurements_outside_the_declared_range_are_refused_naming_the_variable() {
     assert_usable_after_reset(&mut fmu);
 }
 
+/// A core refusal of a non-finite measurement or reference names the FMU inputs that feed the field. (The
+/// FMU refuses such inputs when they are set or restored, so no flight reaches it: the table is checked here.)
+#[test]
+fn a_core_non_finite_field_is_reported_as_the_inputs_that_feed_it() {
+    use funnel_mrac::StepError;
+    use FunnelMRAC::resources::step_failure;
+    for (field, inputs) in [
+        ("position", "pos.*"),
+        ("quaternion", "quat.*"),
+        ("omega", "omega.*"),
+        ("reference.acceleration", "cmd.acc.*"),
+        ("reference.yaw", "cmd.yaw"),
+    ] {
+        let failure = step_failure(
+            "fmi2DoStep",
+            &StepError::NonFinite {
+                field,
+                value: f64::NAN,
+            },
+        );
+        let expected = format!("fmi2DoStep: input {inputs} is not finite (NaN)");
+        assert_eq!(failure.message, expected, "{field}");
+    }
+}
+
 /// The refusal names the cause: of several non-finite outputs, the one of the earliest stage of the tick,
 /// though the motors (the last stage, where a NaN reference spreads to) come first in the table.
 #[test]

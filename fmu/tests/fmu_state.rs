@@ -164,6 +164,22 @@ fn every_corrupted_or_truncated_blob_is_refused() {
         assert_eq!(status, ERROR, "a blob truncated to {len} bytes was accepted");
         assert_eq!(ffi::fmi2Reset(fmu.c), OK);
     }
+    // The messages say where the blob ends: inside the format version, and right after the header.
+    assert_eq!(fmu.deserialize(&blob[..10]).0, ERROR);
+    let error = fmu.last_error();
+    assert!(
+        error.contains("10 bytes end before the format version (needs 4 bytes at offset 8)"),
+        "{error}"
+    );
+    assert_eq!(ffi::fmi2Reset(fmu.c), OK);
+    assert_eq!(fmu.deserialize(&blob[..header]).0, ERROR);
+    let error = fmu.last_error();
+    let announced = blob.len() - header;
+    assert!(
+        error.contains(&format!("announces {announced} payload bytes but 0 follow")),
+        "{error}"
+    );
+    assert_eq!(ffi::fmi2Reset(fmu.c), OK);
     let mut padded = blob.clone();
     padded.push(0);
     assert_eq!(fmu.deserialize(&padded).0, ERROR);

@@ -34,6 +34,17 @@ fn a_directory_as_gains_file_is_reported_as_a_directory() {
 }
 
 #[test]
+fn a_device_as_gains_file_is_reported_as_not_a_regular_file() {
+    let errors = configure_with_gains_file("/dev/null");
+    assert!(
+        errors
+            .iter()
+            .any(|m| m.contains("/dev/null is not a regular file")),
+        "{errors:?}"
+    );
+}
+
+#[test]
 fn a_symlink_loop_as_gains_file_is_reported_as_such() {
     let dir = scratch("loop");
     let (a, b) = (dir.join("a.json"), dir.join("b.json"));
