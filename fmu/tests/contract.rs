@@ -951,6 +951,49 @@ fn measurements_outside_the_declared_range_are_refused_naming_the_variable() {
     assert_usable_after_reset(&mut fmu);
 }
 
+/// Each measurement input reaches the core field it names: with every component of a general attitude and
+/// motion non-zero, the first tick's Real outputs are the core controller's, bit for bit, and changing any one
+/// input changes them.
+#[test]
+fn every_measurement_input_reaches_the_core_field_it_names() {
+    use funnel_mrac::controller::Measurement;
+    use funnel_mrac::{Controller, ControllerKind, Mission, ReferenceInput};
+    use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+    let q = UnitQuaternion::from_quaternion(Quaternion::new(0.9, 0.1, -0.2, 0.3));
+    let m: [f64; 13] = [
+        0.03, -0.02, -0.05, 0.2, -0.1, 0.05, q.w, q.i, q.j, q.k, 0.02, -0.03, 0.04,
+    ];
+    let fmu_outputs = |m: &[f64; 13]| {
+        let mut fmu = Fmu::new();
+        fmu.initialize(|f| assert_eq!(f.set_reals(&MEASUREMENT, m), OK));
+        fmu.outputs()
+    };
+    let gains = FunnelMRAC::airframe::default_gains(ControllerKind::Funnel);
+    let airframe = FunnelMRAC::airframe::embedded().unwrap();
+    let mission = Mission::from_json_str(funnel_mrac::DEFAULT_MISSION).unwrap();
+    let core = Controller::new(&gains, &airframe, Some(&mission)).unwrap();
+    let v = |i: usize| Vector3::new(m[i], m[i + 1], m[i + 2]);
+    let measurement = Measurement {
+        position: v(0),
+        velocity: v(3),
+        quaternion: [m[6], m[7], m[8], m[9]],
+        omega: v(10),
+    };
+    let (output, _) = core.evaluate(&measurement, &ReferenceInput::Mission, H).unwrap();
+    let expected = FunnelMRAC::flat::flatten(&output).to_vec();
+    let outputs = bits(&[fmu_outputs(&m)]);
+    assert_eq!(outputs, bits(&[expected]), "the FMU's first tick is the core's");
+    for (i, name) in MEASUREMENT.iter().enumerate() {
+        let mut other = m;
+        other[i] *= 1.01;
+        if (6..10).contains(&i) {
+            let n = other[6..10].iter().map(|x| x * x).sum::<f64>().sqrt();
+            other[6..10].iter_mut().for_each(|x| *x /= n);
+        }
+        assert_ne!(bits(&[fmu_outputs(&other)]), outputs, "{name} changes nothing");
+    }
+}
+
 /// A core refusal of a non-finite measurement or reference names the FMU inputs that feed the field. (The
 /// FMU refuses such inputs when they are set or restored, so no flight reaches it: the table is checked here.)
 #[test]

@@ -93,6 +93,22 @@ fn edited_gains(name: &str, edit: impl FnOnce(&mut serde_json::Value)) -> std::p
     path
 }
 
+/// A funnel scalar the file breaks (the master did not set it) is blamed on the file, with both ways out.
+#[test]
+fn a_funnel_rule_broken_by_the_file_names_the_file_and_the_parameter() {
+    let path = edited_gains("rule", |j| j["funnel"]["delta3"] = 0.05.into());
+    let errors = configure_with_gains_file(path.to_str().unwrap());
+    let file = path.display().to_string();
+    assert_one_contains(
+        &errors,
+        &[
+            &format!("funnel.delta3 from {file} is invalid"),
+            "fix the file or set the parameter funnel.delta3",
+        ],
+    );
+    let _ = std::fs::remove_dir_all(path.parent().unwrap());
+}
+
 #[test]
 fn a_number_given_as_a_string_is_named_by_its_json_path() {
     let path = edited_gains("string", |j| j["funnel"]["eta_max"] = "0.3".into());
