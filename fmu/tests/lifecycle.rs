@@ -302,6 +302,12 @@ fn do_step_checks_the_step_size_and_the_communication_point() {
         DISCARD,
         "no asynchronous steps"
     );
+    let why = fmu.log().pop().unwrap();
+    assert_eq!(
+        (why.status, why.category.as_str()),
+        (DISCARD, "logStatusWarning"),
+        "{why:?}"
+    );
     assert_eq!(
         fmu.state(),
         MachineState::StepComplete,
@@ -677,6 +683,12 @@ fn a_panic_becomes_fatal_and_never_unwinds_into_the_master() {
     assert_eq!(fatal.category, "logStatusFatal");
     assert!(fatal.message.contains("injected"));
     assert_eq!(fmu.do_step(H), FATAL, "nothing but fmi2FreeInstance after fatal");
+    let why = fmu.log().pop().unwrap();
+    assert_eq!(
+        (why.status, why.category.as_str()),
+        (FATAL, "logStatusFatal"),
+        "{why:?}"
+    );
     assert_eq!(fmu.reset(), FATAL);
     // Drop frees the instance, which stays legal.
 }
