@@ -219,7 +219,8 @@ fn build() -> Vec<Var> {
 
 /// Whether `flat` holds what the table's output rows read from `out`, in order: debug builds check
 /// `flat::flatten` against it every tick, so that the table stays the one source of the output order.
-pub(crate) fn reads_outputs(out: &StepOutput, flat: &[f64]) -> bool {
+#[doc(hidden)] // public for fmu/tests/table.rs, which checks that it can fail
+pub fn reads_outputs(out: &StepOutput, flat: &[f64]) -> bool {
     let mut at = 0;
     for group in GROUPS {
         let (Out(_, read), n) = (group.kind, members_len(group)) else {
