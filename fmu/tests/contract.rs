@@ -956,9 +956,7 @@ fn measurements_outside_the_declared_range_are_refused_naming_the_variable() {
 /// input changes them.
 #[test]
 fn every_measurement_input_reaches_the_core_field_it_names() {
-    use funnel_mrac::controller::Measurement;
-    use funnel_mrac::{Controller, ControllerKind, Mission, ReferenceInput};
-    use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+    use nalgebra::{Quaternion, UnitQuaternion};
     let q = UnitQuaternion::from_quaternion(Quaternion::new(0.9, 0.1, -0.2, 0.3));
     let m: [f64; 13] = [
         0.03, -0.02, -0.05, 0.2, -0.1, 0.05, q.w, q.i, q.j, q.k, 0.02, -0.03, 0.04,
@@ -968,19 +966,7 @@ fn every_measurement_input_reaches_the_core_field_it_names() {
         fmu.initialize(|f| assert_eq!(f.set_reals(&MEASUREMENT, m), OK));
         fmu.outputs()
     };
-    let gains = FunnelMRAC::airframe::default_gains(ControllerKind::Funnel);
-    let airframe = FunnelMRAC::airframe::embedded().unwrap();
-    let mission = Mission::from_json_str(funnel_mrac::DEFAULT_MISSION).unwrap();
-    let core = Controller::new(&gains, &airframe, Some(&mission)).unwrap();
-    let v = |i: usize| Vector3::new(m[i], m[i + 1], m[i + 2]);
-    let measurement = Measurement {
-        position: v(0),
-        velocity: v(3),
-        quaternion: [m[6], m[7], m[8], m[9]],
-        omega: v(10),
-    };
-    let (output, _) = core.evaluate(&measurement, &ReferenceInput::Mission, H).unwrap();
-    let expected = FunnelMRAC::flat::flatten(&output).to_vec();
+    let expected = FunnelMRAC::flat::flatten(&core_first_tick(&m)).to_vec();
     let outputs = bits(&[fmu_outputs(&m)]);
     assert_eq!(outputs, bits(&[expected]), "the FMU's first tick is the core's");
     for (i, name) in MEASUREMENT.iter().enumerate() {
@@ -1024,10 +1010,6 @@ fn a_core_non_finite_field_is_reported_as_the_inputs_that_feed_it() {
 #[test]
 fn the_non_finite_output_named_is_of_the_earliest_stage() {
     use FunnelMRAC::flat::{first_non_finite, N_REAL_OUTPUTS};
-    let slot = |name: &str| match vars::by_name(name).unwrap().role {
-        vars::Role::Output { flat, .. } => flat as usize,
-        other => panic!("{name} is {other:?}, not a Real output"),
-    };
     let mut flat = [0.0; N_REAL_OUTPUTS];
     assert_eq!(first_non_finite(&flat), None);
     for (name, value) in [
@@ -1039,7 +1021,7 @@ fn the_non_finite_output_named_is_of_the_earliest_stage() {
         ("user.yaw", f64::NAN),
         ("ref.pos.y", f64::NAN),
     ] {
-        flat[slot(name)] = value;
+        flat[flat_slot(name)] = value;
         let named = first_non_finite(&flat).map(|(n, _)| n);
         assert_eq!(named, Some(name), "after {name} = {value} became non-finite");
     }
@@ -1264,7 +1246,7 @@ fn a_state_with_an_unknown_enumeration_value_does_not_decode() {
     let mut external = decode(&blob).unwrap();
     external.parameters.reference = FunnelMRAC::vars::ReferenceSource::External;
     let other = encode(&external);
-    let payload_at = blob.len() - decode_payload_len(&blob);
+    let payload_at = state_header_len();
     let differing: Vec<usize> = (payload_at..blob.len())
         .filter(|&i| blob[i] != other[i])
         .collect();
@@ -1293,10 +1275,4 @@ fn a_state_with_an_unknown_enumeration_value_does_not_decode() {
     fmu.time = t;
     assert_eq!(bits(&fmu.run(3, 5)), bits(&expected));
     fmu.free_state(state);
-}
-
-/// The payload length a blob's header announces (the 8 bytes before the CRC, which precedes the payload).
-fn decode_payload_len(blob: &[u8]) -> usize {
-    let at = FunnelMRAC::snapshot::MAGIC.len() + 4 + 2 + vars::guid().len();
-    u64::from_le_bytes(blob[at..at + 8].try_into().unwrap()) as usize
 }

@@ -5,7 +5,6 @@ use common::*;
 use FunnelMRAC::ffi;
 use FunnelMRAC::machine::MachineState;
 use FunnelMRAC::snapshot::{FORMAT_VERSION, MAGIC};
-use FunnelMRAC::vars;
 
 /// An instance 60 ticks into a run with a non-default parameter.
 fn warmed_up() -> Fmu {
@@ -145,7 +144,7 @@ fn every_corrupted_or_truncated_blob_is_refused() {
     let state = fmu.get_state();
     let blob = fmu.serialize(state);
     fmu.free_state(state);
-    let header = MAGIC.len() + 4 + 2 + vars::guid().len() + 8 + 4;
+    let header = state_header_len();
     assert!(blob.len() > header);
 
     // Every byte of the header and a stride through the payload, each flipped.
@@ -192,7 +191,7 @@ fn specific_blob_defects_are_named() {
     let state = fmu.get_state();
     let blob = fmu.serialize(state);
     let guid_at = MAGIC.len() + 4 + 2;
-    let payload_at = guid_at + vars::guid().len() + 12;
+    let payload_at = state_header_len();
     let check = |bytes: &[u8], needle: &str| {
         assert_eq!(fmu.deserialize(bytes).0, ERROR);
         let msg = fmu.last_error();

@@ -2,7 +2,10 @@
 //! per Real input (moved from generated_files.rs, now in fmu/tools, which checks the files rendered from it).
 use FunnelMRAC::values::N_INPUTS;
 
+mod common;
 mod documented;
+
+use common::{core_first_tick, flat_slot};
 use FunnelMRAC::vars::{self, Role};
 
 #[test]
@@ -44,26 +47,14 @@ fn every_input_has_its_own_slot() {
 /// accepts flatten's buffer and refuses one with two outputs swapped or one missing.
 #[test]
 fn the_flatten_check_refuses_a_buffer_out_of_table_order() {
-    use funnel_mrac::controller::Measurement;
-    use funnel_mrac::{Controller, ControllerKind, Mission, ReferenceInput};
-    use nalgebra::Vector3;
-    let gains = FunnelMRAC::airframe::default_gains(ControllerKind::Funnel);
-    let airframe = FunnelMRAC::airframe::embedded().unwrap();
-    let mission = Mission::from_json_str(funnel_mrac::DEFAULT_MISSION).unwrap();
-    let core = Controller::new(&gains, &airframe, Some(&mission)).unwrap();
-    let measurement = Measurement {
-        position: Vector3::new(0.1, -0.2, -0.3),
-        velocity: Vector3::new(0.2, 0.1, -0.1),
-        quaternion: [1.0, 0.0, 0.0, 0.0],
-        omega: Vector3::new(0.01, -0.02, 0.03),
-    };
-    let (out, _) = core
-        .evaluate(&measurement, &ReferenceInput::Mission, 0.005)
-        .unwrap();
+    let m = [
+        0.1, -0.2, -0.3, 0.2, 0.1, -0.1, 1.0, 0.0, 0.0, 0.0, 0.01, -0.02, 0.03,
+    ];
+    let out = core_first_tick(&m);
     let flat = FunnelMRAC::flat::flatten(&out);
     assert!(FunnelMRAC::table::reads_outputs(&out, &flat));
     let mut swapped = flat;
-    let (u, m) = (vr_slot("u.thrust"), vr_slot("motor.thrust[1]"));
+    let (u, m) = (flat_slot("u.thrust"), flat_slot("motor.thrust[1]"));
     swapped.swap(u, m);
     assert_ne!(
         swapped[u], flat[u],
@@ -71,11 +62,4 @@ fn the_flatten_check_refuses_a_buffer_out_of_table_order() {
     );
     assert!(!FunnelMRAC::table::reads_outputs(&out, &swapped));
     assert!(!FunnelMRAC::table::reads_outputs(&out, &flat[..flat.len() - 1]));
-}
-
-fn vr_slot(name: &str) -> usize {
-    match vars::by_name(name).unwrap().role {
-        Role::Output { flat, .. } => flat as usize,
-        other => panic!("{name} is {other:?}"),
-    }
 }

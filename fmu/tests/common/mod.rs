@@ -404,18 +404,16 @@ impl Fmu {
         assert!(state.is_null(), "fmi2FreeFMUstate must clear the pointer");
     }
 
-    pub fn reset(&mut self) -> c_int {
-        self.time = 0.0;
-        ffi::fmi2Reset(self.c)
-    }
-}
-
-impl Fmu {
     /// Frees the instance (fmi2FreeInstance) and returns what it logged.
     pub fn free(mut self) -> Vec<Record> {
         ffi::fmi2FreeInstance(self.c);
         self.c = std::ptr::null_mut();
         self.log()
+    }
+
+    pub fn reset(&mut self) -> c_int {
+        self.time = 0.0;
+        ffi::fmi2Reset(self.c)
     }
 }
 
@@ -426,6 +424,41 @@ impl Drop for Fmu {
             let _ = std::fs::remove_dir_all(dir);
         }
     }
+}
+
+/// The first tick of the core controller in the FMU's default configuration (the shipped funnel gains, the
+/// built-in airframe and mission) for a measurement in [`MEASUREMENT`] order: what the FMU must output.
+pub fn core_first_tick(m: &[f64; 13]) -> funnel_mrac::controller::StepOutput {
+    use funnel_mrac::controller::Measurement;
+    use funnel_mrac::{Controller, ControllerKind, Mission, ReferenceInput};
+    let gains = FunnelMRAC::airframe::default_gains(ControllerKind::Funnel);
+    let airframe = FunnelMRAC::airframe::embedded().unwrap();
+    let mission = Mission::from_json_str(funnel_mrac::DEFAULT_MISSION).unwrap();
+    let core = Controller::new(&gains, &airframe, Some(&mission)).unwrap();
+    let v = |i: usize| nalgebra::Vector3::new(m[i], m[i + 1], m[i + 2]);
+    let measurement = Measurement {
+        position: v(0),
+        velocity: v(3),
+        quaternion: [m[6], m[7], m[8], m[9]],
+        omega: v(10),
+    };
+    core.evaluate(&measurement, &ReferenceInput::Mission, H)
+        .unwrap()
+        .0
+}
+
+/// A Real output's index into the flat output buffer.
+pub fn flat_slot(name: &str) -> usize {
+    match vars::by_name(name).unwrap().role {
+        vars::Role::Output { flat, .. } => flat as usize,
+        other => panic!("{name} is {other:?}, not a Real output"),
+    }
+}
+
+/// Bytes before the payload of a serialized state: magic, format version, GUID length and GUID, payload
+/// length, CRC-32 (fmu/src/snapshot.rs).
+pub fn state_header_len() -> usize {
+    FunnelMRAC::snapshot::MAGIC.len() + 4 + 2 + vars::guid().len() + 8 + 4
 }
 
 /// Bit patterns, for exact comparisons that also distinguish ±0 and NaN payloads.
