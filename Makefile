@@ -13,7 +13,8 @@ FMU := build/FunnelMRAC$(if $(filter-out x8,$(AIRFRAME_NAME)),-$(AIRFRAME_NAME))
 QUAD_FMU := build/FunnelMRAC-quad.fmu
 PLANT_FMU := build/X8Plant.fmu
 SSP := build/FunnelMRAC-X8.ssp
-# Debian packages the build needs; installed only when missing (CI runs as root). libgl1: exudyn's wheel links
+# Debian packages the build needs; installed only when missing (CI runs as root). Every target that compiles or
+# runs anything depends on `debs` first (tests/python/test_makefile.py checks each target's dry run). libgl1: exudyn's wheel links
 # libGL.so.1 (-> libGLX, libX11) even when nothing is drawn. libclang-dev: the fmi crate (the Rust importer of
 # bench/c-abi and tests/fmu-import) runs bindgen on the official FMI headers. valgrind: make bench's
 # instruction counts per tick (callgrind).
@@ -34,41 +35,41 @@ debs:
 # The pins (requirements.txt), then this checkout as an editable package (pyproject.toml): `python -m sim` and the
 # console script `funnel-sim` both run the working tree.
 venv: debs $(VENV)/.installed
-$(VENV)/.installed: sim/requirements.txt pyproject.toml
+$(VENV)/.installed: sim/requirements.txt pyproject.toml | debs
 	python3 -m venv $(VENV)
 	$(VENV)/bin/pip install --disable-pip-version-check -q -r sim/requirements.txt -e .
 	touch $@
 
 # Release build of the cdylib, then the packager (fmu/tools/src/bin/package-fmu.rs) zips modelDescription.xml,
 # binaries/linux64/FunnelMRAC.so, resources/ and documentation/ into $(FMU).
-fmu:
+fmu: debs
 	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) build --release -p funnel-mrac-fmu
 	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) run --release -q -p funnel-mrac-fmu-tools --bin package-fmu -- --out $(FMU)
 
 # The master's CSV writer (sim/flight-csv): sim.csv_writer runs target/release/flight-csv, or falls back to numpy.
-flight-csv:
+flight-csv: debs
 	$(CARGO) build --release -q -p funnel-mrac-flight-csv
 
 .PHONY: fmu-quad
-fmu-quad:
+fmu-quad: debs
 	$(MAKE) --no-print-directory fmu AIRFRAME=quad
 
 # The exudyn plant as an FMU (pythonfmu; sim/plant_fmu/), then the closed loop as an SSP with both FMUs and one
 # SSD variant per paper run (sim/system_ssp.py); `python -m sim system` flies it in libcosim and fmpy.
 .PHONY: plant-fmu ssp
-plant-fmu: venv
+plant-fmu: debs venv
 	$(PY) -m sim.plant_fmu.build --out $(PLANT_FMU)
 	$(VENV)/bin/fmpy validate $(PLANT_FMU)
 
-ssp: venv fmu plant-fmu
+ssp: debs venv fmu plant-fmu
 	$(PY) -m sim.system_ssp --out $(SSP)
 
-rust-lint:
+rust-lint: debs
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
 
 # The importer tests in tests/fmu-import load $(FMU), so it is built first.
-rust-test: fmu
+rust-test: debs fmu
 	$(CARGO) test --workspace
 	FUNNEL_MRAC_AIRFRAME=quad $(CARGO) test -q -p funnel-mrac-fmu --test table --test airframe
 	FUNNEL_MRAC_AIRFRAME=quad $(CARGO) test -q -p funnel-mrac-fmu-tools --test generated_files
@@ -103,20 +104,20 @@ memcheck: debs fmu
 # The C-ABI state-machine fuzzer (fmu/tests/fuzz.rs) at ≥ 1,000,000 calls (make test runs it at ≥ 10,000);
 # prints calls/s and any failing sequence, shrunk.
 .PHONY: fuzz fuzz-smoke
-fuzz:
+fuzz: debs
 	FUZZ_CASES=1600 $(CARGO) test --release -q -p funnel-mrac-fmu --test fuzz -- --nocapture
 
-fuzz-smoke:
+fuzz-smoke: debs
 	$(CARGO) test --release -q -p funnel-mrac-fmu --test fuzz -- --nocapture
 
-test: rust-lint rust-test fmu-check memcheck fuzz-smoke py-lint py-typecheck py-test
+test: debs rust-lint rust-test fmu-check memcheck fuzz-smoke py-lint py-typecheck py-test
 
-sim: venv fmu flight-csv
+sim: debs venv fmu flight-csv
 	$(PY) -m sim all
 
 # Benchmarks are not tests: bench/ (python -m bench) runs cargo bench, the C-ABI harness, the fmpy and plant
 # timings and the missions, and writes build/bench.json.
-bench: venv fmu flight-csv
+bench: debs venv fmu flight-csv
 	$(PY) -m bench
 
 clean:
