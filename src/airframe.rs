@@ -10,7 +10,7 @@ use std::path::Path;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
-use crate::config::{parse_json, Check};
+use crate::config::{parse_json, parse_value, Check};
 use crate::error::ConfigError;
 use crate::motors::MAX_MOTORS;
 use crate::symmetric::symmetric_positive_definite;
@@ -22,13 +22,11 @@ pub const MIN_MOTORS: usize = 4;
 /// independent thrust or moment (a well-built multirotor has ≈ 1).
 const MIN_RELATIVE_SINGULAR_VALUE: f64 = 1e-6;
 
+/// Rounding allowance of the triangle inequality J₁ + J₂ ≥ J₃ of the principal moments, relative to J₃: a flat
+/// body has J₁ + J₂ = J₃ exactly, which its eigenvalues miss by a few ulps.
+const PRINCIPAL_MOMENTS_RTOL: f64 = 1e-9;
+
 const AXES: [&str; 4] = ["thrust", "roll", "pitch", "yaw"];
-const AXIS_FIELDS: [&str; 4] = [
-    "",
-    "motors[].mixer_position[1] (y)",
-    "motors[].mixer_position[0] (x)",
-    "motors[].spin",
-];
 
 /// The shipped airframes, by name.
 pub const SHIPPED_AIRFRAMES: [(&str, &str); 2] = [
@@ -91,6 +89,14 @@ impl Airframe {
         Ok(airframe)
     }
 
+    /// [`Self::from_json_str`] for a document already read as JSON (a file with a plant's overrides applied):
+    /// the same rules, the numbers exactly as in `value`.
+    pub fn from_json_value(value: serde_json::Value) -> Result<Self, ConfigError> {
+        let airframe: Self = parse_value(value, "airframe")?;
+        airframe.validate()?;
+        Ok(airframe)
+    }
+
     pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|e| {
             ConfigError::new(
@@ -126,35 +132,47 @@ impl Airframe {
         self.motors.len()
     }
 
-    /// Every rule, including that the mixer's layout can produce thrust and three independent moments.
+    /// Every rule, including that both layouts, the mixer's and the plant's, can produce thrust and three
+    /// independent moments.
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.check_fields()?;
-        let (s, _) = self.scaled_effectiveness()?;
-        check_rank(&s)
+        for layout in [Layout::Mixer, Layout::Plant] {
+            let (s, _) = self.scaled(layout)?;
+            check_rank(&s, layout)?;
+        }
+        Ok(())
     }
 
     /// Columns of the effectiveness matrix B (4 × n, thrusts → [u1, u2, u3, u4]): (1, −y_i, x_i, −σ_i c_t) for
     /// `mixer_position` (x_i, y_i) and spin σ_i.
     pub fn effectiveness_columns(&self) -> Vec<[f64; 4]> {
-        let c_t = self.yaw_torque_coefficient;
-        self.motors
-            .iter()
-            .map(|m| {
-                let [x, y] = m.mixer_position;
-                [1.0, -y, x, -f64::from(m.spin) * c_t]
-            })
-            .collect()
+        self.columns(Layout::Mixer)
     }
 
     /// The effectiveness matrix B as D·S with D = diag(row maxima), so that S's rows have comparable size.
     /// Returns (S, D).
     pub fn scaled_effectiveness(&self) -> Result<(DMatrix<f64>, [f64; 4]), ConfigError> {
-        let columns = self.effectiveness_columns();
+        self.scaled(Layout::Mixer)
+    }
+
+    fn columns(&self, layout: Layout) -> Vec<[f64; 4]> {
+        let c = layout.yaw_coefficient(self);
+        self.motors
+            .iter()
+            .map(|m| {
+                let [x, y] = layout.position(m);
+                [1.0, -y, x, -f64::from(m.spin) * c]
+            })
+            .collect()
+    }
+
+    fn scaled(&self, layout: Layout) -> Result<(DMatrix<f64>, [f64; 4]), ConfigError> {
+        let columns = self.columns(layout);
         let mut row_scale = [0.0; 4];
         for (k, scale) in row_scale.iter_mut().enumerate() {
             *scale = columns.iter().fold(0.0f64, |acc, c| acc.max(c[k].abs()));
             if !(*scale > 0.0 && scale.is_finite()) {
-                return Err(singular(k, "every motor contributes 0"));
+                return Err(singular(layout, k, "every motor contributes 0"));
             }
         }
         let s = DMatrix::from_fn(4, columns.len(), |k, i| columns[i][k] / row_scale[k]);
@@ -162,15 +180,31 @@ impl Airframe {
     }
 
     fn check_fields(&self) -> Result<(), ConfigError> {
-        if self.name.trim().is_empty() {
-            return Err(ConfigError::new("name", "must not be empty"));
+        let word = |c: char| c.is_ascii_alphanumeric() || c == '-' || c == '_';
+        if self.name.is_empty() || !self.name.chars().all(word) {
+            return Err(ConfigError::new(
+                "name",
+                format!(
+                    "must be a word of letters, digits, - or _ (it names the FMU and the results directory), got {:?}",
+                    self.name
+                ),
+            ));
         }
         Check::positive("mass", self.mass)?;
-        symmetric_positive_definite(
-            "inertia",
-            &nalgebra::DMatrix::from_fn(3, 3, |i, j| self.inertia[i][j]),
-            false,
-        )?;
+        let inertia = DMatrix::from_fn(3, 3, |i, j| self.inertia[i][j]);
+        symmetric_positive_definite("inertia", &inertia, false)?;
+        // A rigid body's principal moments obey J₁ + J₂ ≥ J₃ (each is a sum of two of the three second moments of
+        // its mass): a tensor that breaks it is a typo, not a vehicle, and the plant would fly it regardless.
+        let mut moments: Vec<f64> = inertia.symmetric_eigen().eigenvalues.iter().copied().collect();
+        moments.sort_by(f64::total_cmp);
+        if moments[0] + moments[1] < moments[2] * (1.0 - PRINCIPAL_MOMENTS_RTOL) {
+            return Err(ConfigError::new(
+                "inertia",
+                format!(
+                    "must satisfy the triangle inequality of principal moments (J1 + J2 >= J3), got {moments:?}"
+                ),
+            ));
+        }
         let n = self.motors.len();
         if !(MIN_MOTORS..=MAX_MOTORS).contains(&n) {
             return Err(ConfigError::new(
@@ -220,15 +254,64 @@ impl Airframe {
     }
 }
 
-fn singular(axis: usize, why: &str) -> ConfigError {
-    let hint = match AXIS_FIELDS[axis] {
+/// The two views of where the motors push (module doc): the mixer's, which the allocation inverts, and the plant's,
+/// which it flies. Each must produce thrust and three independent moments.
+#[derive(Debug, Clone, Copy)]
+enum Layout {
+    Mixer,
+    Plant,
+}
+
+impl Layout {
+    fn position(self, m: &Motor) -> [f64; 2] {
+        match self {
+            Self::Mixer => m.mixer_position,
+            Self::Plant => m.position,
+        }
+    }
+
+    fn yaw_coefficient(self, airframe: &Airframe) -> f64 {
+        match self {
+            Self::Mixer => airframe.yaw_torque_coefficient,
+            Self::Plant => airframe.reaction_torque_coefficient,
+        }
+    }
+
+    /// What its message calls it and the fields that make each axis's row (none for thrust, which is 1 per motor).
+    fn names(self) -> (&'static str, [&'static str; 4]) {
+        match self {
+            Self::Mixer => (
+                "the layout",
+                [
+                    "",
+                    "motors[].mixer_position[1] (y)",
+                    "motors[].mixer_position[0] (x)",
+                    "motors[].spin",
+                ],
+            ),
+            Self::Plant => (
+                "the plant's layout (motors[].position, reaction_torque_coefficient)",
+                [
+                    "",
+                    "motors[].position[1] (y)",
+                    "motors[].position[0] (x)",
+                    "motors[].spin",
+                ],
+            ),
+        }
+    }
+}
+
+fn singular(layout: Layout, axis: usize, why: &str) -> ConfigError {
+    let (what, fields) = layout.names();
+    let hint = match fields[axis] {
         "" => String::new(),
         f => format!("; check {f}"),
     };
     ConfigError::new(
         "motors",
         format!(
-            "the layout cannot produce an independent {} {}: {why}{hint}",
+            "{what} cannot produce an independent {} {}: {why}{hint}",
             AXES[axis],
             if axis == 0 { "force" } else { "moment" }
         ),
@@ -236,7 +319,7 @@ fn singular(axis: usize, why: &str) -> ConfigError {
 }
 
 /// Full row rank of S; if not, names the moment whose row lies (nearly) in the span of the others.
-fn check_rank(s: &DMatrix<f64>) -> Result<(), ConfigError> {
+fn check_rank(s: &DMatrix<f64>, layout: Layout) -> Result<(), ConfigError> {
     let sv = s.clone().svd(false, false).singular_values;
     let (largest, smallest) = (sv.max(), sv.min());
     if smallest > MIN_RELATIVE_SINGULAR_VALUE * largest {
@@ -255,6 +338,7 @@ fn check_rank(s: &DMatrix<f64>) -> Result<(), ConfigError> {
         .min_by(|a, b| independence(*a).total_cmp(&independence(*b)))
         .unwrap_or(3);
     Err(singular(
+        layout,
         axis,
         &format!(
             "the effectiveness matrix has relative singular value {:.1e}",

@@ -271,17 +271,8 @@ pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(text: &str, what: &str)
     let syntax = |e: &serde_json::Error| syntax_at(what, e);
     let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
         let (path, inner) = (e.path().to_string(), e.inner());
-        let text = inner.to_string();
-        if let Some(name) = text
-            .strip_prefix("missing field `")
-            .and_then(|t| t.split('`').next())
-        {
-            let field = if path == "." {
-                name.to_string()
-            } else {
-                format!("{path}.{name}")
-            };
-            return ConfigError::new(field, format!("is missing from the {what} file"));
+        if let Some(missing) = missing_field(&path, inner, what) {
+            return missing;
         }
         if path == "." {
             return syntax(inner);
@@ -305,6 +296,38 @@ pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(text: &str, what: &str)
     })?;
     de.end().map_err(|e| syntax(&e))?;
     Ok(value)
+}
+
+/// Deserializes a document already read as JSON (an airframe file with a plant's overrides applied): a value of
+/// the wrong shape is reported at its JSON path as by [`parse_json`], without a line and column (there is no text).
+pub(crate) fn parse_value<T: serde::de::DeserializeOwned>(
+    value: serde_json::Value,
+    what: &str,
+) -> Result<T, ConfigError> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let (path, inner) = (e.path().to_string(), e.inner());
+        missing_field(&path, inner, what).unwrap_or_else(|| {
+            let field = if path == "." { what.to_string() } else { path };
+            ConfigError::new(field, json_rule(inner))
+        })
+    })
+}
+
+/// serde's "missing field `x`" at `path` as the error of the field `path.x`.
+fn missing_field(path: &str, inner: &serde_json::Error, what: &str) -> Option<ConfigError> {
+    let text = inner.to_string();
+    let name = text
+        .strip_prefix("missing field `")
+        .and_then(|t| t.split('`').next())?;
+    let field = if path == "." {
+        name.to_string()
+    } else {
+        format!("{path}.{name}")
+    };
+    Some(ConfigError::new(
+        field,
+        format!("is missing from the {what} file"),
+    ))
 }
 
 /// serde's "invalid type: string \"0.3\", expected f64" as "expected a number, found the string \"0.3\"".

@@ -150,6 +150,17 @@ fn non_finite_and_out_of_range_numbers_are_refused() {
         "inertia",
         "symmetric",
     );
+    // Positive definite, but no rigid body has J_zz above J_xx + J_yy.
+    refused(
+        "inertia breaking the triangle inequality",
+        |v| v["inertia"] = json!([[1e-3, 0.0, 0.0], [0.0, 1e-3, 0.0], [0.0, 0.0, 5e-3]]),
+        "inertia",
+        "triangle inequality of principal moments",
+    );
+    // A flat plate is on the boundary, and its rounding must not refuse it.
+    let mut plate = shipped_json("quad");
+    plate["inertia"] = json!([[0.003, 0.0, 0.0], [0.0, 0.004, 0.0], [0.0, 0.0, 0.007]]);
+    Airframe::from_json_str(&plate.to_string()).unwrap();
     refused(
         "efficiency 1.5",
         |v| v["motors"][0]["efficiency"] = json!(1.5),
@@ -190,6 +201,22 @@ fn layouts_that_cannot_produce_a_moment_are_refused() {
         "motors",
         "independent roll moment",
     );
+    // The plant's layout is held to the same rule: a file whose mixer is fine but whose motors sit on a line
+    // could not be flown by the plant.
+    let err = refused(
+        "physical positions all on the x axis",
+        |v| {
+            for m in v["motors"].as_array_mut().unwrap() {
+                m["position"][1] = json!(0.0);
+            }
+        },
+        "motors",
+        "independent roll moment",
+    );
+    assert!(
+        err.rule.contains("the plant's layout") && err.rule.contains("motors[].position[1]"),
+        "{err}"
+    );
     // Four motors on one diagonal line: roll and pitch are the same moment.
     refused(
         "motors on a line",
@@ -202,6 +229,19 @@ fn layouts_that_cannot_produce_a_moment_are_refused() {
         "motors",
         "moment",
     );
+}
+
+#[test]
+fn a_name_that_is_not_a_word_is_refused() {
+    // It names the FMU (FunnelMRAC-<name>.fmu) and the results directory.
+    for name in ["", "my quad", "../quad"] {
+        refused(
+            name,
+            |v| v["name"] = json!(name),
+            "name",
+            "a word of letters, digits, - or _",
+        );
+    }
 }
 
 #[test]
