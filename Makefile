@@ -20,7 +20,7 @@ SSP := build/FunnelMRAC-X8.ssp
 # instruction counts per tick (callgrind).
 DEBS := libgl1 libclang-dev valgrind
 
-.PHONY: all debs venv fmu flight-csv sim test rust-test rust-lint fmu-check py-test py-lint py-typecheck bench clean
+.PHONY: all debs venv fmu flight-csv funnel-mrac sim test rust-test rust-lint fmu-check py-test py-lint py-typecheck bench clean
 
 all: fmu
 
@@ -33,8 +33,9 @@ debs:
 	fi
 
 # The pins (requirements.txt), then this checkout as an editable package (pyproject.toml): `python -m sim` and the
-# console script `funnel-sim` both run the working tree.
-venv: debs $(VENV)/.installed
+# console script `funnel-sim` both run the working tree. The airframe checker comes with it: sim.airframe asks it
+# about every airframe file, so every target that runs the venv's Python has it through `venv`.
+venv: debs funnel-mrac $(VENV)/.installed
 $(VENV)/.installed: sim/requirements.txt pyproject.toml | debs
 	python3 -m venv $(VENV)
 	$(VENV)/bin/pip install --disable-pip-version-check -q -r sim/requirements.txt -e .
@@ -49,6 +50,10 @@ fmu: debs
 # The master's CSV writer (sim/flight-csv): sim.csv_writer runs target/release/flight-csv, or falls back to numpy.
 flight-csv: debs
 	$(CARGO) build --release -q -p funnel-mrac-flight-csv
+
+# The core's airframe checks as a program (cli/, `funnel-mrac check-airframe FILE --json`), which sim.airframe runs.
+funnel-mrac: debs
+	$(CARGO) build --release -q -p funnel-mrac-cli
 
 .PHONY: fmu-quad
 fmu-quad: debs

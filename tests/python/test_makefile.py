@@ -12,6 +12,7 @@ from __future__ import annotations
 import re
 import shlex
 import subprocess
+from functools import cache
 from pathlib import Path
 
 import pytest
@@ -62,6 +63,7 @@ def first_needing_packages(dry_run: list[str]) -> int | None:
     return next((i for i, line in enumerate(dry_run) if needs_packages(line)), None)
 
 
+@cache  # two checks read each target's dry run
 def dry_run(target: str) -> list[str]:
     proc = subprocess.run(
         ["make", "-n", "--no-print-directory", target],
@@ -99,6 +101,7 @@ def test_the_makefile_declares_the_entry_points() -> None:
         "fuzz",
         "ssp",
         "flight-csv",
+        "funnel-mrac",
     ):
         assert name in targets
 
@@ -110,6 +113,45 @@ def test_the_makefile_declares_the_entry_points() -> None:
 def test_every_target_checks_its_packages_before_it_builds_or_runs(target: str) -> None:
     problem = package_check_problem(target, dry_run(target))
     assert problem is None, problem
+
+
+# sim.airframe runs the airframe checker (cli/) on every airframe it loads, and the venv's Python imports it.
+CHECKER_BUILD = "cargo build --release -q -p funnel-mrac-cli"
+
+
+def checker_problem(target: str, lines: list[str]) -> str | None:
+    """Why `target`'s dry run would run the project's Python before the airframe checker is built, or None."""
+    first = next(
+        (i for i, line in enumerate(lines) if program(line) == ".venv/bin/python"),
+        None,
+    )
+    if first is None:
+        return None
+    if not any(CHECKER_BUILD in line for line in lines[:first]):
+        return (
+            f"`make {target}` runs `{lines[first][:100]}` (dry-run line {first + 1}) before it builds the "
+            f"airframe checker (`{CHECKER_BUILD}`): make `{target}` depend on `venv` or `funnel-mrac`"
+        )
+    return None
+
+
+@pytest.mark.parametrize(
+    "target",
+    [t for t in declared_targets(MAKEFILE.read_text()) if t not in NO_PACKAGES_NEEDED],
+)
+def test_every_target_builds_the_airframe_checker_before_it_runs_python(
+    target: str,
+) -> None:
+    problem = checker_problem(target, dry_run(target))
+    assert problem is None, problem
+
+
+def test_a_target_running_python_without_the_checker_is_caught() -> None:
+    late = [".venv/bin/python -m sim all", CHECKER_BUILD]
+    problem = checker_problem("sim", late)
+    assert problem is not None and "`sim`" in problem and "funnel-mrac-cli" in problem
+    assert checker_problem("sim", late[::-1]) is None
+    assert checker_problem("py-lint", [".venv/bin/ruff check sim"]) is None
 
 
 def test_a_target_without_the_package_check_is_caught() -> None:
