@@ -11,7 +11,6 @@ slower; the first such write logs a warning that says how to build it.
 from __future__ import annotations
 
 import logging
-import os
 import subprocess
 from functools import cache
 from pathlib import Path
@@ -21,14 +20,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sim import g10
+from sim.programs import RELEASE_DIR, workspace_program
 
 FORMAT = g10.FORMAT
 """printf format of every value (NaN is written ``nan``)."""
 PROGRAM_ENV = "FUNNEL_MRAC_FLIGHT_CSV"
 """Environment variable naming the ``flight-csv`` program to use instead of the workspace's release build."""
-BUILT_PROGRAM = (
-    Path(__file__).resolve().parent.parent / "target" / "release" / "flight-csv"
-)
+BUILT_PROGRAM = RELEASE_DIR / "flight-csv"
 _BLOCK_ROWS = 256
 """Rows per :func:`sim.g10.format_rows` call when that writer is used: its working arrays stay in cache."""
 
@@ -42,22 +40,14 @@ class CsvWriteError(RuntimeError):
 @cache
 def program() -> Path | None:
     """The ``flight-csv`` to run, or None (with one warning) when there is none."""
-    named = os.environ.get(PROGRAM_ENV)
-    if named:
-        path = Path(named)
-        if not (path.is_file() and os.access(path, os.X_OK)):
-            raise CsvWriteError(
-                f"{PROGRAM_ENV}={named} is not an executable file; unset it to use {BUILT_PROGRAM}"
-            )
-        return path
-    if BUILT_PROGRAM.is_file():
-        return BUILT_PROGRAM
-    log.warning(
-        "%s is not built: flight logs are written by sim.g10 (same bytes, ≈ 10× slower); "
-        "build it with `make flight-csv` (cargo build --release -p funnel-mrac-flight-csv)",
-        BUILT_PROGRAM,
-    )
-    return None
+    exe = workspace_program(PROGRAM_ENV, BUILT_PROGRAM, CsvWriteError)
+    if exe is None:
+        log.warning(
+            "%s is not built: flight logs are written by sim.g10 (same bytes, ≈ 10× slower); "
+            "build it with `make flight-csv` (cargo build --release -p funnel-mrac-flight-csv)",
+            BUILT_PROGRAM,
+        )
+    return exe
 
 
 def write(path: Path, columns: list[str], rows: NDArray[np.float64]) -> None:

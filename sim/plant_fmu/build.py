@@ -2,14 +2,16 @@
 (``--airframe quad --out build/X8Plant-quad.fmu``: the plant of another airframe, its own thrust inputs).
 
 The FMU carries the slave script, a copy of the plant's modules (``sim/plant.py``, ``sim/vehicle.py``,
-``sim/airframe.py``) as the package :data:`PACKAGE`, the airframe files it needs (``config/airframes/``) and
-``plant_airframe.txt`` naming its airframe in resources/; pythonfmu's ``binaries/linux64/X8Plant.so`` runs them
-in the Python of the process that loads the FMU (see the README, "Use it in your FMI toolchain"). pythonfmu writes
-no units, so they are added to the modelDescription afterwards from the slave's variable table.
+``sim/airframe.py`` and the ``sim/programs.py`` it imports) as the package :data:`PACKAGE`, the airframe files it
+needs (``config/airframes/``) with the checker's verdicts on them (``config/airframes/checked/``: the FMU has no
+``funnel-mrac`` to run, and its files are fixed when it is built) and ``plant_airframe.txt`` naming its airframe in
+resources/; pythonfmu's ``binaries/linux64/X8Plant.so`` runs them in the Python of the process that loads the FMU
+(see the README, "Use it in your FMI toolchain"). pythonfmu writes no units, so they are added to the
+modelDescription afterwards from the slave's variable table.
 
 The copies are not a package named ``sim``: pythonfmu puts resources/ first on ``sys.path`` and leaves it there, so
 a ``sim`` in it would shadow this project's in every process the loading one starts afterwards (a Dask worker
-importing ``sim.campaign`` found only the three plant modules).
+importing ``sim.campaign`` found only the plant modules).
 """
 
 from __future__ import annotations
@@ -25,12 +27,18 @@ from pathlib import Path
 
 from pythonfmu.builder import FmuBuilder
 
-from sim.airframe import DEFAULT_AIRFRAME, AirframeError, airframe_path, load_airframe
+from sim.airframe import (
+    DEFAULT_AIRFRAME,
+    AirframeError,
+    airframe_path,
+    load_airframe,
+    save_verdict,
+)
 
 HERE = Path(__file__).resolve().parent
 SIM = HERE.parent
 SLAVE = HERE / "x8plant_slave.py"
-PLANT_MODULES = ("__init__.py", "plant.py", "vehicle.py", "airframe.py")
+PLANT_MODULES = ("__init__.py", "plant.py", "vehicle.py", "airframe.py", "programs.py")
 PACKAGE = "x8plant_sim"
 """The package the FMU's copies of the plant modules form (their ``from sim.`` imports rewritten to it)."""
 _SIM_IMPORT = re.compile(r"^(\s*)from sim\.", re.MULTILINE)
@@ -101,6 +109,8 @@ def build(out: Path = DEFAULT_OUT, airframe: str = DEFAULT_AIRFRAME) -> Path:
             airframe_path(DEFAULT_AIRFRAME), frames / f"{DEFAULT_AIRFRAME}.json"
         )
         shutil.copy2(airframe_path(airframe), frames / f"{af.name}.json")
+        for packaged in sorted(frames.glob("*.json")):
+            save_verdict(packaged)
         named = Path(tmp) / AIRFRAME_RESOURCE
         named.write_text(af.name + "\n")
         raw = Path(tmp) / "raw.fmu"

@@ -5,15 +5,19 @@ from __future__ import annotations
 
 import json
 import math
+import subprocess
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
-from sim import cli
+from sim import airframe, cli
 from sim.airframe import (
     AirframeError,
+    CheckerError,
+    airframe_path,
     known_airframes,
     load_airframe,
 )
@@ -43,6 +47,67 @@ def test_the_shipped_airframes_load() -> None:
     # the X8 file is the plant's default vehicle, number for number
     assert VehicleParams.from_airframe(x8) == VehicleParams()
     assert VehicleParams.from_airframe(quad).mass == pytest.approx(1.05748)
+
+
+@pytest.mark.parametrize("name", ["x8", "quad"])
+def test_the_plant_flies_the_files_numbers_bit_for_bit(name: str) -> None:
+    """The checker's normalized airframe carries each number of the file as Python reads it (the plant's
+    numbers did not move when the checks moved to the core)."""
+    raw = json.loads(airframe_path(name).read_text())
+    loaded = asdict(load_airframe(name))
+    for key in raw.keys() - {"source"}:
+        # through JSON: tuples become lists, and == on floats is exact
+        assert json.loads(json.dumps(loaded[key])) == raw[key], key
+
+
+def _counting_checker(monkeypatch: pytest.MonkeyPatch) -> list[list[str]]:
+    calls: list[list[str]] = []
+    run = subprocess.run
+
+    def counted(args: list[str], **kwargs: Any) -> Any:
+        calls.append(args)
+        return run(args, **kwargs)
+
+    monkeypatch.setattr(airframe.subprocess, "run", counted)
+    return calls
+
+
+def test_each_document_is_checked_once_per_process(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    doc = _x8()
+    doc["description"] = f"a copy in {tmp_path}"  # bytes no earlier test checked
+    path = _write(tmp_path, doc)
+    calls = _counting_checker(monkeypatch)
+    first, again = load_airframe(str(path)), load_airframe(str(path))
+    assert first == again and len(calls) == 1
+    heavier = load_airframe(str(path), {"mass": 2.5})
+    assert heavier.mass == 2.5 and len(calls) == 2
+    assert calls[1][-3:] == ["--set", "mass=2.5", "--json"]
+    load_airframe(str(path), {"mass": 2.5})
+    assert len(calls) == 2
+
+
+def test_a_missing_checker_says_how_to_build_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    doc = _x8()
+    doc["description"] = f"unchecked in {tmp_path}"
+    path = _write(tmp_path, doc)
+    monkeypatch.setattr(airframe, "BUILT_PROGRAM", tmp_path / "funnel-mrac")
+    monkeypatch.delenv(airframe.PROGRAM_ENV, raising=False)
+    airframe.program.cache_clear()
+    try:
+        with pytest.raises(CheckerError, match=r"is not built.*`make funnel-mrac`"):
+            load_airframe(str(path))
+        monkeypatch.setenv(airframe.PROGRAM_ENV, str(tmp_path / "elsewhere"))
+        with pytest.raises(
+            CheckerError, match=r"FUNNEL_MRAC_CLI=.* is not an executable"
+        ):
+            load_airframe(str(path))
+        load_airframe("x8")  # checked earlier in this process: no checker needed
+    finally:
+        airframe.program.cache_clear()
 
 
 def _spin0(d: dict[str, Any]) -> None:
@@ -90,18 +155,19 @@ def _three_motors(d: dict[str, Any]) -> None:
     d["motors"] = d["motors"][:3]
 
 
+# The core's messages (src/airframe.rs, through `funnel-mrac check-airframe`): `JSON path`: rule.
 BAD: list[tuple[str, Any, str]] = [
-    ("spin", _spin0, "motors[2].spin must be +1 or -1, got 0"),
-    ("missing", _no_mass, "missing field(s) mass"),
-    ("unknown", _typo, "unknown field(s) mas; allowed:"),
-    ("non-finite", _nan_mass, "mass must be finite, got nan"),
-    ("limits", _max_below_min, "motors[1].thrust_max must be > thrust_min (0.6275), got 0.5"),
-    ("asymmetric", _asymmetric, "inertia must be symmetric"),
-    ("not positive definite", _not_pd, "inertia must be positive definite"),
-    ("no yaw", _same_spin, "cannot produce thrust, roll, pitch and yaw moments independently"),
-    ("efficiency", _efficiency, "motors[5].efficiency must lie in [0, 1] (delivered / commanded), got 1.5"),
-    ("vector", _short_position, "motors[0].position must be a list of 2 numbers, got [0.1]"),
-    ("count", _three_motors, "motors must be a list of at least 4 motors"),
+    ("spin", _spin0, "`motors[2].spin`: must be +1 (counter-clockwise) or -1 (clockwise), got 0"),
+    ("missing", _no_mass, "`mass`: is missing from the airframe file"),
+    ("unknown", _typo, "`mas`: unknown field `mas`, expected one of `name`, `description`"),
+    ("non-finite", _nan_mass, "`mass`: invalid JSON at line 1"),
+    ("limits", _max_below_min, "`motors[1].thrust_max`: must be > thrust_min (0.6275), got 0.5"),
+    ("asymmetric", _asymmetric, "`inertia`: must be symmetric"),
+    ("not positive definite", _not_pd, "`inertia`: must be positive definite"),
+    ("no yaw", _same_spin, "`motors`: the layout cannot produce an independent yaw moment"),
+    ("efficiency", _efficiency, "`motors[5].efficiency`: must be within [0, 1] (1 = healthy), got 1.5"),
+    ("vector", _short_position, "`motors[0].position`: invalid length 1, expected an array of length 2"),
+    ("count", _three_motors, "`motors`: must list 4 to 12 motors, got 3"),
 ]  # fmt: skip
 
 
@@ -129,7 +195,10 @@ def test_a_bad_airframe_is_refused_before_anything_runs(
     with pytest.raises(SystemExit) as info:
         cli.main([*argv, str(path), "--out", str(out), "--no-progress"])
     assert info.value.code == cli.EXIT_USAGE
-    assert "motors[2].spin must be +1 or -1, got 0" in capsys.readouterr().err
+    assert (
+        "`motors[2].spin`: must be +1 (counter-clockwise) or -1 (clockwise), got 0"
+        in (capsys.readouterr().err)
+    )
     assert not out.exists()  # nothing flew, nothing was written
     with pytest.raises(AirframeError, match=r"motors\[2\]\.spin"):
         RunConfig(condition="nominal", controller="funnel", airframe=str(path))
@@ -155,12 +224,16 @@ def test_overrides_change_the_plant_and_are_checked() -> None:
     )
     assert af.mass == 1.5 and af.motors[3].efficiency == 0.0
     np.testing.assert_array_equal(np.array(af.inertia), 2.0 * np.array(base.inertia))
-    with pytest.raises(AirframeError, match=r"motors has 4 entries \(0\.\.3\)"):
+    with pytest.raises(AirframeError, match=r"`motors` has 4 entries \(0\.\.3\)"):
         load_airframe("quad", {"motors[4].efficiency": 0.5})
-    with pytest.raises(AirframeError, match="no field 'masss'"):
+    with pytest.raises(AirframeError, match="there is no field `masss`"):
         load_airframe("quad", {"masss": 1.0})
-    with pytest.raises(AirframeError, match="mass must be > 0"):
+    with pytest.raises(
+        AirframeError, match=r"with the overrides .*`mass`: must be > 0"
+    ):
         load_airframe("x8", {"mass": -1.0})
+    with pytest.raises(AirframeError, match='must be a number, got "True"'):
+        load_airframe("x8", {"mass": True})
 
 
 def test_the_plant_is_built_from_the_runs_airframe() -> None:
