@@ -4,7 +4,7 @@ The parameters are frozen dataclasses so that a plant, once built, cannot drift 
 with it, and so that a bad number fails loudly at construction instead of as a solver divergence seconds later.
 All vectors are in the vehicle's FRD body axes (x forward, y right, z down) unless a name says NED.
 :class:`VehicleParams` defaults to the X8 of ``config/airframes/x8.json``; :meth:`VehicleParams.from_airframe`
-builds any other (sim.airframe reads and checks the file).
+builds any other (sim.airframe reads the file, the controller core checks it: the vehicle's rules are the airframe's).
 """
 
 from __future__ import annotations
@@ -33,6 +33,13 @@ def _positive(cls: str, name: str, value: float) -> float:
     v = float(value)
     if not (math.isfinite(v) and v > 0.0):
         raise _fail(cls, name, "must be a finite number > 0", value)
+    return v
+
+
+def _finite(cls: str, name: str, value: float) -> float:
+    v = float(value)
+    if not math.isfinite(v):
+        raise _fail(cls, name, "must be a finite number", value)
     return v
 
 
@@ -114,42 +121,18 @@ class VehicleParams:
         return len(self.motor_positions)
 
     def __post_init__(self) -> None:
+        # What makes these numbers a vehicle (mass > 0, a symmetric positive-definite inertia, ±1 spins, a layout
+        # that spans the moments, efficiencies in [0, 1]) is the airframe's rule, decided by the core for every file
+        # and override (sim.airframe); here only what the plant's arithmetic needs: finite numbers, the shapes, one
+        # entry per motor in each per-motor tuple.
         cls = "VehicleParams"
-        object.__setattr__(self, "mass", _positive(cls, "mass", self.mass))
-        try:
-            j = np.array(self.inertia, dtype=float)
-        except (TypeError, ValueError):
-            raise _fail(
-                cls, "inertia", "must be a 3x3 matrix of finite numbers", self.inertia
-            ) from None
-        if j.shape != (3, 3) or not np.all(np.isfinite(j)):
-            raise _fail(
-                cls, "inertia", "must be a 3x3 matrix of finite numbers", self.inertia
-            )
-        if not np.allclose(
-            j, j.T, rtol=0.0, atol=1e-12 * max(1.0, float(np.abs(j).max()))
-        ):
-            raise _fail(cls, "inertia", "must be symmetric", self.inertia)
-        ev = np.linalg.eigvalsh(j)
-        if ev[0] <= 0.0:
-            raise _fail(cls, "inertia", "must be positive definite", self.inertia)
-        if ev[0] + ev[1] < ev[2] * (1.0 - 1e-9):
-            raise _fail(
-                cls,
-                "inertia",
-                "must satisfy the triangle inequality of principal moments",
-                self.inertia,
-            )
-        object.__setattr__(
-            self, "inertia", tuple(tuple(float(x) for x in row) for row in j)
+        object.__setattr__(self, "mass", _finite(cls, "mass", self.mass))
+        rows = tuple(
+            _vector(cls, f"inertia[{i}]", row, 3) for i, row in enumerate(self.inertia)
         )
-        if len(self.motor_positions) < 4:
-            raise _fail(
-                cls,
-                "motor_positions",
-                "must hold at least 4 (x, y) pairs",
-                self.motor_positions,
-            )
+        if len(rows) != 3:
+            raise _fail(cls, "inertia", "must be a 3x3 matrix", self.inertia)
+        object.__setattr__(self, "inertia", rows)
         object.__setattr__(
             self,
             "motor_positions",
@@ -158,30 +141,18 @@ class VehicleParams:
                 for i, p in enumerate(self.motor_positions)
             ),
         )
-        spin = tuple(self.spin)
-        if len(spin) != self.n_motors or any(s not in (1, -1) for s in spin):
-            raise _fail(
-                cls, "spin", f"must be {self.n_motors} values, each +1 or -1", self.spin
-            )
-        object.__setattr__(self, "spin", tuple(int(s) for s in spin))
-        eff = tuple(self.efficiency)
-        if len(eff) != self.n_motors:
-            raise _fail(
-                cls, "efficiency", f"must be {self.n_motors} values", self.efficiency
-            )
+        for name in ("spin", "efficiency"):
+            values = tuple(getattr(self, name))
+            if len(values) != self.n_motors:
+                raise _fail(cls, name, f"must be {self.n_motors} values", values)
+        object.__setattr__(self, "spin", tuple(int(s) for s in self.spin))
         object.__setattr__(
             self,
             "efficiency",
-            tuple(_non_negative(cls, f"efficiency[{i}]", e) for i, e in enumerate(eff)),
+            _vector(cls, "efficiency", self.efficiency, self.n_motors),
         )
-        object.__setattr__(
-            self, "reaction_arm", _non_negative(cls, "reaction_arm", self.reaction_arm)
-        )
-        object.__setattr__(
-            self,
-            "drag_coefficient",
-            _non_negative(cls, "drag_coefficient", self.drag_coefficient),
-        )
+        for name in ("reaction_arm", "drag_coefficient"):
+            object.__setattr__(self, name, _finite(cls, name, getattr(self, name)))
         object.__setattr__(self, "gravity", _positive(cls, "gravity", self.gravity))
         for name in (
             "initial_marker_position",

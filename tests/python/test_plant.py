@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from exudyn.rigidBodyUtilities import EulerParameters2RotationMatrix
 
+from sim.airframe import AirframeError, load_airframe
 from sim.plant import PlantDivergence, PlantInputError, PlantState, X8Plant, _quaternion
 from sim.vehicle import PayloadParams, VehicleParams
 
@@ -278,8 +279,14 @@ def test_bad_payload_parameters_name_the_field(
 
 
 def test_bad_inertia_is_refused() -> None:
-    with pytest.raises(ValueError, match=r"VehicleParams\.inertia must be symmetric"):
-        VehicleParams(inertia=((1.0, 0.1, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)))
+    # the plant's own check: numbers it can compute with
+    with pytest.raises(
+        ValueError, match=r"VehicleParams\.inertia\[1\] must be 3 finite numbers"
+    ):
+        VehicleParams(inertia=((1.0, 0.0, 0.0), (0.0, math.inf, 0.0), (0.0, 0.0, 1.0)))
+    # a vehicle's rules are the airframe's: the core refuses an asymmetric one on the plant's way in
+    with pytest.raises(AirframeError, match=r"`inertia`: must be symmetric"):
+        VehicleParams.from_airframe(load_airframe("x8", {"inertia[0][1]": 0.1}))
 
 
 def _rolling_thrust(payload: PayloadParams) -> np.ndarray:
