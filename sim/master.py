@@ -47,6 +47,7 @@ from tqdm import tqdm
 from sim.airframe import DEFAULT_AIRFRAME, built_for, load_airframe
 from sim.fmu_slave import FmuError, FmuNotFoundError, FmuSlave
 from sim.plant import PlantDivergence, PlantState, X8Plant
+from sim.rope_series import RopeLog, series_path
 from sim.run_record import (
     Divergence,
     FmuRecord,
@@ -356,6 +357,7 @@ def run_mission(
     measure: SignalHook | None = None,
     actuate: SignalHook | None = None,
     slave_factory: SlaveFactory | None = None,
+    rope_series: bool = False,
 ) -> RunResult:
     """Fly one run and write ``<out_dir>/<condition>/<controller>.csv`` and ``.json``.
 
@@ -368,6 +370,8 @@ def run_mission(
     measure: sensor model, applied to the 13 FMU inputs (INPUT_NAMES order) at every step; the log keeps the true
       plant state. actuate: actuator model, applied to the n commanded thrusts before the plant (a motor at
       efficiency k delivering k·T); the log keeps what the controller commanded.
+    rope_series: with a payload, also log the rope's node positions every step and write them beside the CSV
+      (``<controller>.rope.parquet``, :mod:`sim.rope_series`; the CSV is the same either way), for the animation.
     Raises :class:`SimulationDiverged` (after writing the partial log) or :class:`sim.fmu_slave.FmuNotFoundError`.
     """
     if fmu_logging not in FMU_LOG_CATEGORIES:
@@ -379,8 +383,9 @@ def run_mission(
     out = Path(out_dir)
     csv_path = out / config.condition / f"{config.controller}.csv"
     json_path = csv_path.with_suffix(".json")
+    rope_path = series_path(csv_path)
     # A run that fails before it flies must not leave an older run's files to be reported as its result.
-    for stale in (csv_path, json_path):
+    for stale in (csv_path, json_path, rope_path):
         stale.unlink(missing_ok=True)
     n, h = config.n_steps, config.step
 
@@ -421,6 +426,9 @@ def run_mission(
         )
         err_idx = real_names.index("error.norm") if "error.norm" in real_names else None
         runlog = RunLog(n, real_names, int_names)
+        rope_log = (
+            RopeLog(n, plant.rope_nodes) if rope_series and plant.rope_nodes else None
+        )
         params = _resolve_parameters(slave, config.parameters())
 
         categories = FMU_LOG_CATEGORIES[fmu_logging]
@@ -456,6 +464,8 @@ def run_mission(
             t0 = pc()
             t_k = k * h
             runlog.record_plant(k, state)
+            if rope_log is not None:
+                rope_log.record(k, state.time, plant.rope_node_positions())
             ta = pc()
             _check_state(state, floor, config.has_payload)
             _fill_inputs(meas, state)
@@ -525,6 +535,8 @@ def run_mission(
 
     t_w = time.perf_counter()
     runlog.write_csv(csv_path)
+    if rope_log is not None:
+        rope_log.series().write(rope_path)
     timers.write = time.perf_counter() - t_w
     timers.total = time.perf_counter() - t_start
     steps_done = k_box[0]

@@ -513,6 +513,9 @@ class X8Plant:
 
         self._ball_node = self._ball_body = None
         self._rope_nodes: list[int] = []
+        # rope_node_positions' (node, axis) → coordinate index, and the nodes' reference positions
+        self._rope_index: NDArray[np.intp] | None = None
+        self._rope_reference: NDArray[np.float64] = np.zeros((0, 3))
         self._rope_first_element = None
         self._load_dist_ball = None
         # The clamped ball's object and auxiliary node.
@@ -639,6 +642,33 @@ class X8Plant:
     def state(self) -> PlantState:
         """The state at `time` (start of the next step), as the controller should see it."""
         return self._state
+
+    @property
+    def rope_nodes(self) -> int:
+        """How many nodes the rope has (elements + 1, the first at the vehicle); 0 without payload."""
+        return len(self._rope_nodes)
+
+    def rope_node_positions(self) -> NDArray[np.float64]:
+        """NED positions (m) of the rope's nodes now, from the vehicle end to the ball, shape (rope_nodes, 3).
+
+        Inside `run`'s controller callback this is the start-of-step configuration, the one its state is read
+        from. For the animation's rope (sim.rope_series), not for the controller. Read as reference + current
+        coordinates from one copy of the system's coordinate vector: what GetNodeOutput(node, Position) returns,
+        at ≈ 1/5 of the cost of asking each node (≈ 11 µs against 57 µs a step for 11 nodes)."""
+        if self._rope_index is None:
+            mbs = self._mbs
+            self._rope_reference = np.array(
+                [
+                    mbs.GetNodeParameter(n, "referenceCoordinates")[:3]
+                    for n in self._rope_nodes
+                ]
+            ).reshape(-1, 3)
+            starts = [mbs.GetNodeODE2Index(n) for n in self._rope_nodes]
+            self._rope_index = np.array(
+                [[i, i + 1, i + 2] for i in starts], dtype=np.intp
+            ).reshape(-1, 3)
+        q: NDArray[np.float64] = np.asarray(self._mbs.systemData.GetODE2Coordinates())
+        return self._rope_reference + q[self._rope_index]
 
     def set_disturbance(
         self, uav_force: Sequence[float] = _ZERO3, ball_force: Sequence[float] = _ZERO3
