@@ -17,8 +17,9 @@ SSP := build/FunnelMRAC-X8.ssp
 # runs anything depends on `debs` first (tests/python/test_makefile.py checks each target's dry run). libgl1: exudyn's wheel links
 # libGL.so.1 (-> libGLX, libX11) even when nothing is drawn. libclang-dev: the fmi crate (the Rust importer of
 # bench/c-abi and tests/fmu-import) runs bindgen on the official FMI headers. valgrind: make bench's
-# instruction counts per tick (callgrind).
-DEBS := libgl1 libclang-dev valgrind
+# instruction counts per tick (callgrind). ffmpeg: `python -m sim animate` encodes its MP4 (H.264) with it, for
+# make sim's report.
+DEBS := libgl1 libclang-dev valgrind ffmpeg
 
 .PHONY: all debs venv fmu flight-csv funnel-mrac sim test rust-test rust-lint fmu-check py-test py-lint py-typecheck bench clean
 

@@ -1,4 +1,4 @@
-"""``python -m sim``: fly one run, all six runs + the report, or only the report.
+"""``python -m sim``: fly one run, all six runs + the report, only the report, or animate a run.
 
 Exit status: 0 when every requested run was flown (a run whose plant diverged, or a claim that does not hold, is a
 finding reported in the summary, not a failure); 1 when a run could not be done for a software reason (no FMU, an
@@ -166,7 +166,7 @@ def build_parser() -> argparse.ArgumentParser:
         "3 (run) the run diverged.",
     )
     sub = parser.add_subparsers(
-        dest="command", metavar="{run,all,report}", required=True
+        dest="command", metavar="{run,all,report,animate}", required=True
     )
     run = sub.add_parser(
         "run",
@@ -192,12 +192,16 @@ def build_parser() -> argparse.ArgumentParser:
         description="Fly nominal and offnominal × funnel, classical, baseline, then write the report.",
     )
     _add_run_options(every)
+    _add_animation_option(every)
     rep = sub.add_parser(
         "report",
-        help="figures and summary from existing runs",
-        description="Recompute metrics and claims from <out>/*/*.csv; write figures and summary.",
+        help="figures, summary and report.html from existing runs",
+        description="Recompute metrics and claims from <out>/*/*.csv; write figures, summary and the "
+        "self-contained <out>/report.html (with the off-nominal funnel animation).",
     )
     _add_common(rep)
+    _add_animation_option(rep)
+    _add_animate_parser(sub)
     from sim.system_args import add_system_parser  # issue 13: the SSP in FMI engines
 
     add_system_parser(sub)
@@ -205,6 +209,93 @@ def build_parser() -> argparse.ArgumentParser:
 
     register_campaigns(sub, _add_common)
     return parser
+
+
+def _add_animation_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--no-animation",
+        action="store_true",
+        help="do not render the off-nominal funnel animation for report.html (one already rendered for "
+        "the same flight is still embedded)",
+    )
+
+
+def _add_animate_parser(sub: argparse._SubParsersAction) -> None:
+    from sim.animation import CAMERAS, DEFAULT_FPS
+
+    an = sub.add_parser(
+        "animate",
+        help="a run as a video: vehicle, rope and ball, funnel and thrusts",
+        description="Render a run as an MP4 (H.264, ffmpeg): the vehicle from its airframe file with each rotor "
+        "coloured by its thrust in the band (red while the request is outside it), the rope and the ball, the "
+        "user and flown paths; beside it the funnel and the thrusts with a moving cursor.",
+    )
+    an.add_argument(
+        "run",
+        type=Path,
+        help="the run's CSV (e.g. results/offnominal/funnel.csv) or a directory holding one run",
+    )
+    an.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="the MP4 to write (default: beside the CSV, <controller>.mp4)",
+    )
+    an.add_argument(
+        "--fps",
+        type=_positive_int("fps"),
+        default=DEFAULT_FPS,
+        help=f"frames per second of video (default {DEFAULT_FPS})",
+    )
+    an.add_argument(
+        "--speed",
+        type=_positive_float("speed"),
+        default=1.0,
+        help="simulated seconds per second of video (default 1 = real time)",
+    )
+    an.add_argument(
+        "--camera",
+        choices=CAMERAS,
+        default="follow",
+        help="follow: a box around the vehicle (default); fixed: the whole mission",
+    )
+    an.add_argument(
+        "--gif",
+        action="store_true",
+        help="also a GIF beside the MP4 (smaller, 15 frames/s)",
+    )
+    an.add_argument("--no-progress", action="store_true", help="no progress bar")
+    an.add_argument("-v", "--verbose", action="store_true", help="debug logging")
+
+
+def _animate(args: argparse.Namespace) -> int:
+    from sim.animation import (
+        AnimationError,
+        AnimationOptions,
+        default_output,
+        render,
+        run_csv,
+    )
+
+    try:
+        csv_path = run_csv(args.run)
+        options = AnimationOptions(
+            fps=args.fps,
+            speed=args.speed,
+            camera=args.camera,
+            gif=args.gif,
+            progress=not args.no_progress and sys.stderr.isatty(),
+        )
+    except (AnimationError, ValueError) as exc:
+        log.error("%s", exc)
+        return EXIT_USAGE
+    try:
+        written = render(csv_path, args.out or default_output(csv_path), options)
+    except (AnimationError, OSError) as exc:
+        log.error("animation failed: %s", exc)
+        return EXIT_SOFTWARE
+    print(f"animation: {', '.join(str(p) for p in written)}")
+    return EXIT_OK
 
 
 def _configure_logging(verbose: bool) -> None:
@@ -244,6 +335,7 @@ def _fly(args: argparse.Namespace, config: RunConfig) -> int:
             out_dir=args.out,
             progress=not args.no_progress,
             fmu_logging="all" if args.verbose else "warnings",
+            rope_series=True,  # for `python -m sim animate`; the CSV is the same without it
         )
     except SimulationDiverged as exc:
         log.warning("%s", exc)
@@ -263,13 +355,14 @@ def _fly(args: argparse.Namespace, config: RunConfig) -> int:
     return EXIT_OK
 
 
-def _report(out: Path) -> int:
+def _report(out: Path, animate: bool = True, progress: bool = False) -> int:
+    from sim.html_page import PageError
     from sim.report import build_report
     from sim.results import ReportError
 
     try:
-        rep = build_report(out)
-    except (ReportError, OSError) as exc:
+        rep = build_report(out, html=True, animate=animate, progress=progress)
+    except (ReportError, PageError, OSError) as exc:
         log.error("report failed: %s", exc)
         return EXIT_SOFTWARE
     verdicts = ", ".join(
@@ -281,7 +374,16 @@ def _report(out: Path) -> int:
         f"figures: {rep.figures[0].parent}/ ({', '.join(p.name for p in rep.figures)})"
     )
     print(f"claims: {verdicts}")
+    if rep.animation is not None:
+        print(f"animation: {rep.animation}")
+    elif rep.animation_problem is not None:
+        log.warning("no animation in the report: %s", rep.animation_problem)
+    print(f"report: {rep.html}")
     return EXIT_OK
+
+
+def _progress(args: argparse.Namespace) -> bool:
+    return not args.no_progress and sys.stderr.isatty()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -291,7 +393,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if hasattr(args, "campaign_main"):  # sweep, tune (sim.campaign.cli)
         return int(args.campaign_main(args))
     if args.command == "report":
-        return _report(args.out)
+        return _report(args.out, not args.no_animation, _progress(args))
+    if args.command == "animate":
+        return _animate(args)
     if args.command == "system":
         from sim.system import run as run_system
 
@@ -332,7 +436,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     software = [
         c.run_id for c, s in zip(configs, statuses, strict=True) if s == EXIT_SOFTWARE
     ]
-    rep = _report(args.out)
+    rep = _report(args.out, not args.no_animation, _progress(args))
     if software:
         log.error("runs that could not be done: %s", ", ".join(software))
         return EXIT_SOFTWARE

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 from sim.airframe import DEFAULT_AIRFRAME, Airframe, AirframeError, load_airframe
 from sim.metrics import ERROR
 from sim.run_record import Divergence, RunRecord
-from sim.runs import ALL_RUNS, Condition, ControllerName
+from sim.runs import ALL_RUNS, Condition, ControllerName, parse_run_id
 
 FloatArray = NDArray[np.float64]
 
@@ -98,9 +98,19 @@ def load_run(
 ) -> RunData | None:
     """The run's CSV + sidecar, or None when it was not run."""
     csv_path = out_dir / condition / f"{controller}.csv"
-    json_path = csv_path.with_suffix(".json")
     if not csv_path.is_file():
         return None
+    return read_run(csv_path, condition, controller)
+
+
+def read_run(
+    csv_path: Path,
+    condition: Condition | None = None,
+    controller: ControllerName | None = None,
+) -> RunData:
+    """The run of a master CSV and its sidecar, wherever it lies; condition and controller default to what the
+    sidecar records (``run`` = ``<condition>/<controller>``). Raises :class:`ReportError` naming the file."""
+    json_path = csv_path.with_suffix(".json")
     if not json_path.is_file():
         raise ReportError(f"{csv_path} has no sidecar {json_path.name}; rerun the run")
     try:
@@ -110,6 +120,11 @@ def load_run(
         record = RunRecord.from_json(raw)
     except (OSError, ValueError) as exc:  # json.JSONDecodeError is a ValueError
         raise ReportError(f"cannot read {json_path}: {exc}; rerun the run") from exc
+    if condition is None or controller is None:
+        try:
+            condition, controller = parse_run_id(record.run)
+        except ValueError as exc:
+            raise ReportError(f"{json_path}: {exc}") from None
     return RunData(condition, controller, read_csv(csv_path), record, csv_path)
 
 

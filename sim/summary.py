@@ -207,34 +207,37 @@ class Summary(JsonRecord):
     airframe: Mapping[str, object] = field(default_factory=dict)
     """The vehicle flown: name, file, motor count (the claims are the paper's, about the X8)."""
 
-    def markdown(self) -> str:
+    def title(self) -> str:
         name = str(self.airframe.get("name", DEFAULT_AIRFRAME))
+        return f"Funnel MRAC on the {_vehicle_title(name)}: summary"
+
+    def conventions_text(self) -> str:
         band = self.conventions["thrust_band_N"]
         lo, hi = band if isinstance(band, list | tuple) else ("?", "?")
-        lines = [
-            f"# Funnel MRAC on the {_vehicle_title(name)}: summary",
-            "",
-            (
-                f"Created {self.created}. ‖e‖ = ‖x − x_ref‖ (the claims' error); ‖e_user‖ = "
-                "‖[p; v] − [p_user; v_user]‖ (beside). L2 = √∫‖e‖²dt. Thrusts in N; *requested* is the mixer "
-                f"output before saturation, band [{lo}, {hi}] N; 'sat.' = "
-                "fraction of steps with any motor's request outside the band."
-            ),
-            "",
-            *_other_vehicle_note(self.airframe),
+        return (
+            f"Created {self.created}. ‖e‖ = ‖x − x_ref‖ (the claims' error); ‖e_user‖ = "
+            "‖[p; v] − [p_user; v_user]‖ (beside). L2 = √∫‖e‖²dt. Thrusts in N; *requested* is the mixer "
+            f"output before saturation, band [{lo}, {hi}] N; 'sat.' = "
+            "fraction of steps with any motor's request outside the band."
+        )
+
+    def vehicle_note(self) -> list[str]:
+        """For a vehicle other than the X8, the paragraph saying its claims are the X8's (and a blank line)."""
+        return _other_vehicle_note(self.airframe)
+
+    def run_table(self) -> list[str]:
+        """The runs as a markdown table, one row each."""
+        return [
             (
                 "| run | status | RMS ‖e‖ | max ‖e‖ | L2 ‖e‖ | RMS ‖e_user‖ | L2 ‖e_user‖ | applied min–max "
                 "| requested min–max | sat. whole / after cut | min H | wall s | RTF |"
             ),
             "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
             *(r.markdown_row(rid) for rid, r in self.runs.items()),
-            "",
-            yaw_reference_line(self.runs),
-            "",
-            self.shared_gains.markdown(),
         ]
-        if self.missing_runs:
-            lines += ["", f"Not run: {', '.join(self.missing_runs)}."]
+
+    def eta_case_table(self) -> list[str]:
+        """Each funnel run's share of steps in each case of the η law, with its caption; [] without funnel runs."""
         case_lines = [
             f"| {rid} | "
             + " | ".join(
@@ -245,18 +248,37 @@ class Summary(JsonRecord):
             for rid, r in self.runs.items()
             if rid.endswith("/funnel") and r.metrics.eta_case_fraction
         ]
-        if case_lines:
-            lines += [
-                "",
-                (
-                    "Share of steps in each case of the η law (16a H ≤ δ2, 16b σ_nom, 16c η at √δ1, "
-                    "16d η at √(η_max − δ3), 16e ‖e‖ ≤ e_min):"
-                ),
-                "",
-                "| run | 16a | 16b | 16c | 16d | 16e |",
-                "|---|---|---|---|---|---|",
-                *case_lines,
-            ]
+        if not case_lines:
+            return []
+        return [
+            (
+                "Share of steps in each case of the η law (16a H ≤ δ2, 16b σ_nom, 16c η at √δ1, "
+                "16d η at √(η_max − δ3), 16e ‖e‖ ≤ e_min):"
+            ),
+            "",
+            "| run | 16a | 16b | 16c | 16d | 16e |",
+            "|---|---|---|---|---|---|",
+            *case_lines,
+        ]
+
+    def markdown(self) -> str:
+        lines = [
+            f"# {self.title()}",
+            "",
+            self.conventions_text(),
+            "",
+            *self.vehicle_note(),
+            *self.run_table(),
+            "",
+            yaw_reference_line(self.runs),
+            "",
+            self.shared_gains.markdown(),
+        ]
+        if self.missing_runs:
+            lines += ["", f"Not run: {', '.join(self.missing_runs)}."]
+        eta = self.eta_case_table()
+        if eta:
+            lines += ["", *eta]
         lines += ["", "## Claims", ""]
         for cid, c in self.claims.items():
             verdict = "HOLDS" if c.holds else "DOES NOT HOLD"

@@ -112,6 +112,7 @@ def _sweep_main(args: argparse.Namespace) -> int:
     from sim.campaign.execute import Interrupted
     from sim.campaign.spec import SpecError, campaign_airframe
     from sim.campaign.sweep import prepare, sweep
+    from sim.html_page import REPORT_NAME
     from sim.master import check_fmu_airframe, default_fmu, make_fmu_command
 
     try:
@@ -138,6 +139,7 @@ def _sweep_main(args: argparse.Namespace) -> int:
         f"{campaign.name}: {res['flown']} flown, {res['skipped']} skipped, {res['rows']} rows -> {store.parts}"
     )
     print(f"summary: {res['summary']}")
+    print(f"report: {Path(str(res['summary'])).with_name(REPORT_NAME)}")
     print(
         f"funnel < classical on RMS ‖e‖: {comp['funnel_beats_classical_rms']}/{comp['pairs_both_completed']}; "  # type: ignore[index]
         f"C5 held: {comp['c5_held']}/{comp['funnel_runs']}"  # type: ignore[index]
@@ -149,6 +151,7 @@ def _tune_main(args: argparse.Namespace) -> int:
     from sim.campaign.execute import Interrupted
     from sim.campaign.spec import SpecError
     from sim.campaign.tune import load_tuning, tune
+    from sim.html_page import REPORT_NAME
 
     try:
         opts = _options(args)
@@ -171,4 +174,5 @@ def _tune_main(args: argparse.Namespace) -> int:
         return EXIT_INTERRUPTED
     print(f"best gains: {res['best_gains']}")
     print(f"summary: {res['summary']}")
+    print(f"report: {Path(res['summary']).with_name(REPORT_NAME)}")
     return EXIT_OK

@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from sim.html_page import markdown_page
+
 METRICS: tuple[tuple[str, str], ...] = (
     ("rms_e", "RMS ‖e‖"),
     ("max_e", "max ‖e‖"),
@@ -267,6 +269,7 @@ def write_summary(
     figs = _figures(rows, swept, directory / "figures") if rows and figures else []
     md = directory / "summary.md"
     md.write_text(_markdown(name, rows, comp, swept, figs))
+    markdown_page(md)  # report.html: the same, self-contained (figures embedded)
     (directory / "summary.json").write_text(
         json.dumps(comp, indent=2, default=str) + "\n"
     )

@@ -63,6 +63,7 @@ from sim.campaign.spec import (
 )
 from sim.campaign.store import RunStore
 from sim.campaign.worker import RunTask
+from sim.html_page import markdown_page
 from sim.runs import CONTROLLERS
 
 log = logging.getLogger("sim.campaign.tune")
@@ -661,6 +662,7 @@ def _write_summary(d: Path, job: TuningJob, state: Mapping[str, Any], best: Mapp
         lines += [""] + [f"![{p.stem}]({p.name})" for p in figs]
     md = d / "summary.md"
     md.write_text("\n".join(lines) + "\n")
+    markdown_page(md)  # report.html: the same, self-contained (figures embedded)
     (d / "summary.json").write_text(json.dumps({"validation": validation, "best": best, "infeasible": len(infeasible),
                                                 "candidates": len(cands)}, indent=2, default=str) + "\n")  # fmt: skip
     return md

@@ -113,6 +113,10 @@ def test_four_runs_then_resume_skips_them(cluster: Any, tmp_path: Path) -> None:
     d = tmp_path / "out" / "campaigns" / "four"
     assert (d / "summary.md").read_text().count("funnel beats classical on RMS") == 1
     assert (d / "figures" / "divergence_map.png").is_file()
+    # report.html: the summary as one page, both figures inside it (alt = the figure's name)
+    page = (d / "report.html").read_text()
+    assert page.count('src="data:image/png;base64,') == 2
+    assert 'alt="metrics_vs_ball_mass"' in page and 'alt="divergence_map"' in page
     assert (d / "hashes.json").read_text().count(rows[0]["fmu_sha256"]) == 1
 
     again, rows2 = _sweep(cluster, spec, tmp_path / "out")

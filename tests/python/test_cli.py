@@ -51,7 +51,7 @@ def test_module_entry_point() -> None:
         timeout=60,
     )
     assert proc.returncode == 0, proc.stderr
-    assert "{run,all,report}" in proc.stdout
+    assert "{run,all,report,animate}" in proc.stdout
 
 
 def test_the_console_script_is_the_command_line() -> None:
@@ -246,6 +246,15 @@ def test_report_on_fabricated_runs_writes_summary_and_figures(
         "fig7_funnel.png",
     ]
     assert all((tmp_path / "figures" / f).stat().st_size > 10_000 for f in figures)
+
+    # report.html: the same, on one page with the figures inside it; the fabricated off-nominal funnel run has no
+    # vehicle state to animate, and the page says so instead of showing a broken video
+    assert str(tmp_path / "report.html") in out
+    page = (tmp_path / "report.html").read_text()
+    assert page.count('<img src="data:image/png;base64,') == 6
+    assert page.count("<tr><td>C") == 5 and "<video" not in page
+    assert "No animation of offnominal/funnel (" in page
+    assert "has no row with the vehicle" in page
 
 
 def test_the_report_of_another_airframe_says_its_claims_are_the_x8s(
