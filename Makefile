@@ -18,8 +18,9 @@ SSP := build/FunnelMRAC-X8.ssp
 # libGL.so.1 (-> libGLX, libX11) even when nothing is drawn. libclang-dev: the fmi crate (the Rust importer of
 # bench/c-abi and tests/fmu-import) runs bindgen on the official FMI headers. valgrind: make bench's
 # instruction counts per tick (callgrind). ffmpeg: `python -m sim animate` encodes its MP4 (H.264) with it, for
-# make sim's report.
-DEBS := libgl1 libclang-dev valgrind ffmpeg
+# make sim's report. chromium: the browser test of the HTML reports (tests/python/test_report_browser.py) drives
+# Debian's Chromium through Playwright, which is not allowed to download a browser of its own.
+DEBS := libgl1 libclang-dev valgrind ffmpeg chromium
 
 .PHONY: all debs venv fmu flight-csv funnel-mrac sim test rust-test rust-lint fmu-check py-test py-lint py-typecheck bench clean
 
