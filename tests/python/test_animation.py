@@ -96,13 +96,12 @@ def test_animate_writes_a_real_time_mp4_and_a_gif(
     assert frames.size == 15
     assert video_duration(out) == pytest.approx(frames.size / 30, abs=1e-3)
     assert out.with_suffix(".gif").stat().st_size > 10_000
-    # --speed 0.5: twice as long
-    slow = x8_run.with_name("slow.mp4")
-    args = ["animate", str(x8_run), "--out", str(slow), "--speed", "0.5", "--fps", "20"]
+    # --speed 4 at 10 frames/s: a frame every 0.4 simulated seconds
+    fast = x8_run.with_name("fast.mp4")
+    args = ["animate", str(x8_run), "--out", str(fast), "--speed", "4", "--fps", "10"]
     assert cli.main([*args, "--camera", "fixed", "--no-progress"]) == cli.EXIT_OK
-    assert video_duration(slow) == pytest.approx(
-        frame_times(0.495, 20, 0.5).size / 20, abs=1e-3
-    )
+    assert frame_times(0.495, 10, 4.0).tolist() == [0.0, 0.4]
+    assert video_duration(fast) == pytest.approx(2 / 10, abs=1e-3)
 
 
 def _red_pixels(scene: Scene) -> int:

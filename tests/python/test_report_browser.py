@@ -1,5 +1,5 @@
 """The HTML reports in a real browser: Debian's Chromium (``make debs``), driven by Playwright with its executable
-path (Playwright may not download a browser here). A run report (a 1-s off-nominal funnel run, with its
+path (Playwright may not download a browser here). A run report (a 0.5-s off-nominal funnel run, with its
 animation) and a campaign report (4 runs of 0.2 s on a one-worker local cluster) are opened from disk and checked
 as a person would see them: no console error, no request leaving the file, every image decoded, the video loaded
 with the run's duration, the five claims. Screenshots for a person: ``build/report-browser/*.png``.
@@ -23,7 +23,7 @@ REPO = Path(__file__).resolve().parents[2]
 FMU = REPO / "build" / "FunnelMRAC.fmu"
 CHROMIUM = Path("/usr/bin/chromium")
 SCREENSHOTS = REPO / "build" / "report-browser"
-RUN_SECONDS = 1.0
+RUN_SECONDS = 0.5
 # Chromium as root, headless, with nothing that reaches for the network (this machine has none).
 CHROMIUM_ARGS = [
     "--no-sandbox",
