@@ -18,6 +18,7 @@ from sim.animation import (
     frame_times,
     frames_at,
     load_flight,
+    quaternion_matrices,
     video_duration,
 )
 from sim.animation_scene import OUT_OF_BAND, Scene
@@ -167,3 +168,20 @@ def test_bad_runs_are_named(
     with pytest.raises(SystemExit) as exc:
         cli.main(["animate", str(x8_run), "--speed", "0"])
     assert exc.value.code == cli.EXIT_USAGE
+
+
+def test_the_vehicle_is_drawn_in_the_attitude_the_plant_flew() -> None:
+    """quaternion_matrices inverts the plant's rotation matrix → quaternion (sim.plant._quaternion)."""
+    from sim.plant import _quaternion
+
+    rng = np.random.default_rng(26)
+    for _ in range(50):
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        angle = rng.uniform(-np.pi, np.pi)
+        k = np.array(
+            [[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]]
+        )
+        r = np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k  # Rodrigues
+        q = np.array([_quaternion(r.ravel().tolist(), (1.0, 0.0, 0.0, 0.0))])
+        np.testing.assert_allclose(quaternion_matrices(q)[0], r, atol=1e-12)
