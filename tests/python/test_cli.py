@@ -25,7 +25,7 @@ from sim.summary import shared_gains_check
 REPO = Path(__file__).resolve().parents[2]
 
 
-@pytest.mark.parametrize("command", [[], ["run"], ["all"], ["report"]])
+@pytest.mark.parametrize("command", [[], ["run"], ["all"], ["report"], ["animate"]])
 def test_help_of_every_command(
     command: list[str], capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -39,6 +39,9 @@ def test_help_of_every_command(
             assert option in out
     if command == ["run"]:
         assert "--condition" in out and "--controller" in out
+    if command == ["animate"]:
+        for option in ("--out", "--fps", "--speed", "--camera", "--gif"):
+            assert option in out
 
 
 def test_module_entry_point() -> None:
