@@ -1,14 +1,15 @@
-//! The core's modules form an acyclic graph: no module of `src/` reaches itself through `crate::` paths.
+//! The modules of the core (`src/`) and of the FMU glue (`fmu/src/`) each form an acyclic graph: no module
+//! reaches itself through `crate::` paths.
 //!
 //! Read from the sources (every `crate::<module>` mention, in `use` lines or inline paths, counts), so the
-//! check also covers modules added later. The crate root only declares and re-exports and is left out.
+//! check also covers modules added later. A crate root only declares and re-exports and is left out.
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 /// Module → the sibling modules its file mentions as `crate::<name>`.
 fn graph(src: &Path) -> BTreeMap<String, BTreeSet<String>> {
     let mut graph = BTreeMap::new();
-    for entry in std::fs::read_dir(src).expect("src/ is readable") {
+    for entry in std::fs::read_dir(src).unwrap_or_else(|e| panic!("{}: {e}", src.display())) {
         let path = entry.expect("directory entry").path();
         let name = match path.file_stem().and_then(|s| s.to_str()) {
             Some(name) if path.extension().is_some_and(|e| e == "rs") && name != "lib" => name.to_string(),
@@ -79,6 +80,39 @@ fn core_modules_import_no_module_that_imports_them_back() {
     );
     if let Some(cycle) = find_cycle(&graph) {
         panic!("import cycle in src/: {}", cycle.join(" → "));
+    }
+}
+
+fn fmu_graph() -> BTreeMap<String, BTreeSet<String>> {
+    graph(&Path::new(env!("CARGO_MANIFEST_DIR")).join("fmu/src"))
+}
+
+#[test]
+fn fmu_modules_import_no_module_that_imports_them_back() {
+    let graph = fmu_graph();
+    assert!(
+        graph.get("model").is_some_and(|deps| deps.contains("machine")),
+        "the scan must see model → machine"
+    );
+    if let Some(cycle) = find_cycle(&graph) {
+        panic!("import cycle in fmu/src/: {}", cycle.join(" → "));
+    }
+}
+
+#[test]
+fn the_cycle_check_finds_a_back_edge_in_the_fmu_graph() {
+    // The cycles issue 24 removed, put back one at a time: each must be found, through the module it adds.
+    for (from, to) in [("vocabulary", "table"), ("global", "flat"), ("model", "access")] {
+        let mut graph = fmu_graph();
+        graph
+            .get_mut(from)
+            .expect("a module of fmu/src")
+            .insert(to.to_string());
+        let cycle = find_cycle(&graph).unwrap_or_else(|| panic!("{from} → {to} closes a cycle"));
+        assert!(
+            cycle.contains(&from.to_string()) && cycle.contains(&to.to_string()),
+            "{cycle:?}"
+        );
     }
 }
 

@@ -1,5 +1,7 @@
-//! The C side of the FMI boundary: the fmi2 types, the master's logger, what the opaque pointers point
-//! to, the call guard and the pointer-to-slice conversions.
+//! The C side of the FMI boundary, shared by the FMI 2.0 (`ffi.rs`) and FMI 3.0 (`fmi3.rs`) exports: the fmi2
+//! types, the master's logger, what the opaque pointers point to, the call guard, the export macros, the
+//! pointer-to-slice conversions, and the bodies of the functions both interfaces share (freeing an instance,
+//! the FMU-state functions).
 //!
 //! Every function taking an instance goes through [`guarded`]: instance pointer check, the state-machine
 //! guard, `catch_unwind` (a panic becomes fmi2Fatal and never unwinds into the master), logging of every
@@ -10,6 +12,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use crate::logging::{bail, fail, FmiResult, LogSink, Status};
 use crate::machine::Func;
 use crate::model::{Model, Snapshot};
+use crate::snapshot;
 use crate::vars::LogCategory;
 
 pub type Fmi2Component = *mut c_void;
@@ -80,6 +83,28 @@ impl LogSink for CLogSink {
         }
     }
 }
+
+/// An exported function whose name is written once: the body sees it, through `stringify!`, as `$name`.
+macro_rules! named {
+    (fn $f:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)?, |$name:ident| $body:expr) => {
+        #[no_mangle]
+        pub extern "C" fn $f($($arg: $ty),*) $(-> $ret)? {
+            let $name = stringify!($f);
+            $body
+        }
+    };
+}
+
+/// An exported function that takes an instance: its name reaches the guard (and the body, as `$name`).
+macro_rules! export {
+    (fn $f:ident($c:ident $(, $arg:ident: $ty:ty)* $(,)?) as $func:ident, |$inst:pat_param, $name:ident| $body:expr) => {
+        $crate::abi::named!(fn $f($c: $crate::abi::Fmi2Component $(, $arg: $ty)*) -> $crate::abi::Fmi2Status, |$name| {
+            $crate::abi::guarded($c, $name, $crate::machine::Func::$func, |$inst| $body)
+        });
+    };
+}
+
+pub(crate) use {export, named};
 
 pub const INSTANCE_MAGIC: u64 = 0x464d_5241_4349_4e53; // "FMRACINS"
 pub const STATE_MAGIC: u64 = 0x464d_5241_4353_5441; // "FMRACSTA"
@@ -203,5 +228,141 @@ pub unsafe fn write_out<T>(ptr: *mut T, value: T, what: &str, function: &str) ->
         bail!("{function}: {what} is NULL");
     }
     *ptr = value;
+    Ok(Status::Ok)
+}
+
+/// Hands a new instance to the master, counted as live (see `unload.rs`).
+pub fn into_component(instance: Box<Instance>) -> Fmi2Component {
+    crate::unload::LIVE_INSTANCES.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    Box::into_raw(instance) as Fmi2Component
+}
+
+/// fmi2FreeInstance / fmi3FreeInstance.
+pub fn free_instance(c: Fmi2Component, name: &str) {
+    let status = guarded(c, name, Func::FREE_INSTANCE, |inst| {
+        inst.model.logger.event("freeing the instance");
+        Ok(Status::Ok)
+    });
+    if status <= Status::Warning as Fmi2Status || status == Status::Fatal as Fmi2Status {
+        let ptr = c as *mut Instance;
+        // SAFETY: `guarded` verified the pointer; it came from Box::into_raw in `into_component`.
+        // Clearing the magic first makes a second free of the same pointer fail the check (best effort).
+        let _ = catch_unwind(AssertUnwindSafe(|| unsafe {
+            (*ptr).magic = 0;
+            drop(Box::from_raw(ptr));
+        }));
+        crate::unload::LIVE_INSTANCES.fetch_sub(1, std::sync::atomic::Ordering::SeqCst);
+    }
+}
+
+/// # Safety
+/// `state` must be NULL or a pointer returned by fmi2GetFMUstate/fmi2DeSerializeFMUstate and not freed.
+pub unsafe fn state_ref<'a>(state: Fmi2FmuState, function: &str) -> FmiResult<&'a StateBox> {
+    let ptr = state as *const StateBox;
+    if ptr.is_null() || (*ptr).magic != STATE_MAGIC {
+        bail!("{function}: FMUstate is not a state of this FMU (NULL or freed)");
+    }
+    Ok(&*ptr)
+}
+
+pub fn new_state(snapshot: Snapshot) -> Fmi2FmuState {
+    Box::into_raw(Box::new(StateBox {
+        magic: STATE_MAGIC,
+        snapshot,
+    })) as Fmi2FmuState
+}
+
+/// Get FMU state: a new state, or the master's earlier one overwritten in place.
+///
+/// # Safety
+/// A non-null `state` points to the master's FMU-state variable.
+pub unsafe fn get_fmu_state(inst: &mut Instance, state: *mut Fmi2FmuState, name: &str) -> FmiResult {
+    if state.is_null() {
+        bail!("{name}: the FMUstate pointer is NULL");
+    }
+    let snapshot = inst.model.snapshot();
+    let existing = *state;
+    if existing.is_null() {
+        *state = new_state(snapshot);
+    } else {
+        // A non-NULL state is one we returned earlier: FMI says to overwrite it in place.
+        // Checked by state_ref; exclusive because the master hands it back to us.
+        state_ref(existing, name)?;
+        (*(existing as *mut StateBox)).snapshot = snapshot;
+    }
+    inst.model
+        .logger
+        .event(&format!("FMU state saved at t = {} s", inst.model.data.time));
+    Ok(Status::Ok)
+}
+
+/// # Safety
+/// As for [`state_ref`].
+pub unsafe fn set_fmu_state(inst: &mut Instance, state: Fmi2FmuState, name: &str) -> FmiResult {
+    let saved = state_ref(state, name)?;
+    inst.model.restore(&saved.snapshot)
+}
+
+/// # Safety
+/// A non-null `state` points to the master's FMU-state variable, which holds NULL or one of our states.
+pub unsafe fn free_fmu_state(state: *mut Fmi2FmuState, name: &str) -> FmiResult {
+    let ptr = if state.is_null() {
+        std::ptr::null_mut()
+    } else {
+        *state
+    };
+    if ptr.is_null() {
+        return Ok(Status::Ok);
+    }
+    // Checked by state_ref; the box came from Box::into_raw in new_state.
+    state_ref(ptr, name)?;
+    let boxed = ptr as *mut StateBox;
+    (*boxed).magic = 0;
+    drop(Box::from_raw(boxed));
+    *state = std::ptr::null_mut();
+    Ok(Status::Ok)
+}
+
+/// # Safety
+/// As for [`state_ref`]; a non-null `size` points to the master's size_t.
+pub unsafe fn serialized_state_size(state: Fmi2FmuState, size: *mut usize, name: &str) -> FmiResult {
+    let saved = state_ref(state, name)?;
+    write_out(size, snapshot::encode(&saved.snapshot).len(), "size", name)
+}
+
+/// # Safety
+/// As for [`state_ref`]; a non-null `bytes` points to `size` writable bytes.
+pub unsafe fn serialize_state(state: Fmi2FmuState, bytes: *mut u8, size: usize, name: &str) -> FmiResult {
+    let saved = state_ref(state, name)?;
+    let blob = snapshot::encode(&saved.snapshot);
+    if size != blob.len() {
+        bail!(
+            "{name}: the buffer has {size} bytes, the state needs exactly {} (ask fmi2SerializedFMUstateSize)",
+            blob.len()
+        );
+    }
+    let out = slice_mut(bytes, size, "serializedState", name)?;
+    out.copy_from_slice(&blob);
+    Ok(Status::Ok)
+}
+
+/// # Safety
+/// A non-null `bytes` points to `size` bytes; a non-null `state` to the master's FMU-state variable.
+pub unsafe fn deserialize_state(
+    inst: &mut Instance,
+    bytes: *const u8,
+    size: usize,
+    state: *mut Fmi2FmuState,
+    name: &str,
+) -> FmiResult {
+    if state.is_null() {
+        bail!("{name}: the FMUstate pointer is NULL");
+    }
+    let blob = slice(bytes, size, "serializedState", name)?;
+    let snapshot =
+        snapshot::decode(blob).map_err(|e| fail!("{name}: the {size}-byte state was rejected: {}", e.0))?;
+    // A fresh state every time: the incoming value may be uninitialized.
+    *state = new_state(snapshot);
+    inst.model.logger.event("FMU state deserialized");
     Ok(Status::Ok)
 }

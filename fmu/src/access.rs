@@ -1,10 +1,9 @@
 //! fmi2Get*/fmi2Set* on the model: value-reference lookup, the per-variable set rules and the dispatch
 //! from each variable's role to the value it stands for.
-use crate::clock::{times_match, MAX_TICK};
-use crate::flat::{first_non_finite, flatten, real_slots, RealSlot, N_REAL_OUTPUTS};
+use crate::flat::{real_slots, RealSlot, N_REAL_OUTPUTS};
 use crate::logging::{bail, fail, Failure, FmiResult, Status};
 use crate::machine::{allowed, Func, MachineState};
-use crate::model::{Model, ModelData};
+use crate::model::Model;
 use crate::values::Overridable;
 use crate::vars::{
     self, Causality, FileParameter, Role, Var, VarType, CONTROLLER_KIND_TYPE, REFERENCE_SOURCE_TYPE,
@@ -142,8 +141,8 @@ impl Model {
                 self.data.inputs.0[i as usize] = *x;
             }
         }
-        if self.data.machine == MachineState::InitializationMode && !vrs.is_empty() {
-            self.clear_output();
+        if !vrs.is_empty() {
+            self.input_changed();
         }
         Ok(Status::Ok)
     }
@@ -170,9 +169,7 @@ impl Model {
             |m, role, value| match role {
                 Role::Input(i) => {
                     m.data.inputs.0[i as usize] = value;
-                    if m.data.machine == MachineState::InitializationMode {
-                        m.clear_output();
-                    }
+                    m.input_changed();
                 }
                 Role::Gain(g) => {
                     m.data.parameters.gains[g as usize] = Overridable::set(value);
@@ -198,12 +195,9 @@ impl Model {
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> FmiResult {
         let item = |var: &Var, value: i32| match var.ty {
-            VarType::Enumeration(ty) if ty.item(value).is_none() => Err(fail!(
-                "fmi2SetInteger: `{}` = {value} is not an item of {}: use one of {}; nothing was stored",
-                var.name,
-                ty.name,
-                ty.listing()
-            )),
+            VarType::Enumeration(ty) if ty.item(value).is_none() => {
+                Err(not_an_item("fmi2SetInteger", var, i64::from(value)))
+            }
             _ => Ok(()),
         };
         self.set_all(
@@ -281,60 +275,14 @@ impl Model {
     }
 }
 
-/// A restored state is checked like the inputs it carries: finite times, a time the instance can continue
-/// from (in [startTime, stopTime], the controller's matching it), every Real input finite and within its
-/// declared range, and finite outputs. (An enumeration value that is no item does not decode; the controller
-/// state's own invariants are the core's to check: `ControllerState::validate`, called by `Model::restore`.)
-pub fn validate_restored(data: &ModelData) -> FmiResult<()> {
-    let fail = |what: String| Err(fail!("fmi2SetFMUstate: the state is refused: {what}"));
-    for (what, t) in [("time", data.time), ("startTime", data.start_time)] {
-        if !t.is_finite() {
-            return fail(format!("its {what} is {t}"));
-        }
-    }
-    if let Some(stop) = data
-        .stop_time
-        .filter(|s| !(s.is_finite() && *s >= data.start_time))
-    {
-        return fail(format!("its stopTime is {stop}"));
-    }
-    // The time must be one the instance can continue from: in [startTime, stopTime], and the controller's
-    // (the mission is sampled at it) the time elapsed since startTime.
-    let (t, t0) = (data.time, data.start_time);
-    if t < t0 && !times_match(t, t0) {
-        return fail(format!("its time {t} s is before its startTime {t0} s"));
-    }
-    if let Some(stop) = data.stop_time.filter(|stop| t > *stop && !times_match(t, *stop)) {
-        return fail(format!("its time {t} s is beyond its stopTime {stop} s"));
-    }
-    if let Some(ct) = data.controller_state.as_ref().map(|c| c.time) {
-        // The controller sums its ticks while the instance adopts the master's clock at every step (accepted
-        // within 1e-9 relative): rounding lets them drift apart, by far less than 1e-6 of the time.
-        const CLOCK_TOLERANCE: f64 = 1e-6;
-        if (t0 + ct - t).abs() > CLOCK_TOLERANCE * t.abs().max(ct.abs()).max(MAX_TICK) {
-            return fail(format!(
-                "its controller time {ct} s must equal the communication time minus startTime ({} s)",
-                t - t0
-            ));
-        }
-    }
-    for v in vars::variables() {
-        if let Role::Input(i) = v.role {
-            let x = data.inputs.0[i as usize];
-            if !x.is_finite() || v.range.is_some_and(|(lo, hi)| !(lo..=hi).contains(&x)) {
-                return fail(format!(
-                    "input `{}` = {x} is not finite or outside its declared range",
-                    v.name
-                ));
-            }
-        }
-    }
-    if let Some((name, x)) = data
-        .output
-        .as_ref()
-        .and_then(|out| first_non_finite(&flatten(out)))
-    {
-        return fail(format!("output `{name}` = {x}"));
-    }
-    Ok(())
+/// The refusal of an enumeration value that is no item (FMI 3.0 sets them as Int64, FMI 2.0 as Integer).
+pub fn not_an_item(function: &str, var: &Var, value: i64) -> Failure {
+    let (name, listing) = match var.ty {
+        VarType::Enumeration(ty) => (ty.name.to_string(), ty.listing()),
+        other => (other.to_string(), String::new()),
+    };
+    fail!(
+        "{function}: `{}` = {value} is not an item of {name}: use one of {listing}; nothing was stored",
+        var.name
+    )
 }

@@ -9,39 +9,18 @@ use std::ffi::{c_char, c_int};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use crate::abi::{
-    c_string, slice, slice_mut, string_arg, write_out, CLogSink, Instance, StateBox, INSTANCE_MAGIC,
-    STATE_MAGIC, STATUS_KIND_LAST_SUCCESSFUL_TIME, STATUS_KIND_TERMINATED,
+    self, c_string, export, named, slice, slice_mut, string_arg, write_out, CLogSink, Instance,
+    INSTANCE_MAGIC, STATUS_KIND_LAST_SUCCESSFUL_TIME, STATUS_KIND_TERMINATED,
 };
 pub use crate::abi::{
     guarded, CallbackFunctions, Fmi2Boolean, Fmi2Component, Fmi2FmuState, Fmi2Status, Fmi2ValueReference,
     LoggerFn, FMI2_COSIMULATION, FMI2_TRUE,
 };
-use crate::logging::{bail, fail, Failure, FmiResult, LogSink, Logger, Status};
-use crate::machine::{Func, MachineState};
-use crate::model::{Model, Snapshot};
+use crate::logging::{fail, Failure, FmiResult, LogSink, Logger, Status};
+use crate::machine::MachineState;
+use crate::model::Model;
 use crate::resources::Resources;
-use crate::snapshot;
 use crate::vars::{self, LogCategory};
-
-/// An exported function whose name is written once: the body sees it, through `stringify!`, as `$name`.
-macro_rules! named {
-    (fn $f:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)?, |$name:ident| $body:expr) => {
-        #[no_mangle]
-        pub extern "C" fn $f($($arg: $ty),*) $(-> $ret)? {
-            let $name = stringify!($f);
-            $body
-        }
-    };
-}
-
-/// An exported function that takes an instance: its name reaches the guard (and the body, as `$name`).
-macro_rules! export {
-    (fn $f:ident($c:ident $(, $arg:ident: $ty:ty)* $(,)?) as $func:ident, |$inst:pat_param, $name:ident| $body:expr) => {
-        named!(fn $f($c: Fmi2Component $(, $arg: $ty)*) -> Fmi2Status, |$name| {
-            guarded($c, $name, Func::$func, |$inst| $body)
-        });
-    };
-}
 
 // -------------------------------------------------------------------------------------------------
 // Inquiry
@@ -120,30 +99,12 @@ named!(fn fmi2Instantiate(instance_name: *const c_char, fmu_type: c_int, fmu_gui
         instantiate(instance_name, fmu_type, fmu_guid, fmu_resource_location, functions, logging_on, name)
     }));
     match made {
-        Ok(Some(instance)) => {
-            crate::unload::LIVE_INSTANCES.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-            Box::into_raw(instance) as Fmi2Component
-        }
+        Ok(Some(instance)) => abi::into_component(instance),
         _ => std::ptr::null_mut(),
     }
 });
 
-named!(fn fmi2FreeInstance(c: Fmi2Component), |name| {
-    let status = guarded(c, name, Func::FREE_INSTANCE, |inst| {
-        inst.model.logger.event("freeing the instance");
-        Ok(Status::Ok)
-    });
-    if status <= Status::Warning as Fmi2Status || status == Status::Fatal as Fmi2Status {
-        let ptr = c as *mut Instance;
-        // SAFETY: `guarded` verified the pointer; it came from Box::into_raw in fmi2Instantiate.
-        // Clearing the magic first makes a second free of the same pointer fail the check (best effort).
-        let _ = catch_unwind(AssertUnwindSafe(|| unsafe {
-            (*ptr).magic = 0;
-            drop(Box::from_raw(ptr));
-        }));
-        crate::unload::LIVE_INSTANCES.fetch_sub(1, std::sync::atomic::Ordering::SeqCst);
-    }
-});
+named!(fn fmi2FreeInstance(c: Fmi2Component), |name| abi::free_instance(c, name));
 
 export!(fn fmi2SetDebugLogging(c, logging_on: Fmi2Boolean, n: usize, categories: *const *const c_char)
     as SET_DEBUG_LOGGING, |inst, name| {
@@ -219,104 +180,34 @@ export!(fn fmi2SetString(c, vr: *const Fmi2ValueReference, nvr: usize, value: *c
 // -------------------------------------------------------------------------------------------------
 // FMU state
 
-/// # Safety
-/// `state` must be NULL or a pointer returned by fmi2GetFMUstate/fmi2DeSerializeFMUstate and not freed.
-unsafe fn state_ref<'a>(state: Fmi2FmuState, function: &str) -> FmiResult<&'a StateBox> {
-    let ptr = state as *const StateBox;
-    if ptr.is_null() || (*ptr).magic != STATE_MAGIC {
-        bail!("{function}: FMUstate is not a state of this FMU (NULL or freed)");
-    }
-    Ok(&*ptr)
-}
-
-fn new_state(snapshot: Snapshot) -> Fmi2FmuState {
-    Box::into_raw(Box::new(StateBox {
-        magic: STATE_MAGIC,
-        snapshot,
-    })) as Fmi2FmuState
-}
-
 export!(fn fmi2GetFMUstate(c, state: *mut Fmi2FmuState) as FMU_STATE, |inst, name| {
-    if state.is_null() {
-        bail!("{name}: the FMUstate pointer is NULL");
-    }
-    let snapshot = inst.model.snapshot();
-    // SAFETY: `state` points to the master's fmi2FMUstate variable.
-    let existing = unsafe { *state };
-    if existing.is_null() {
-        // SAFETY: as above.
-        unsafe { *state = new_state(snapshot) };
-    } else {
-        // A non-NULL state is one we returned earlier: FMI says to overwrite it in place.
-        // SAFETY: checked by state_ref; exclusive because the master hands it back to us.
-        unsafe {
-            state_ref(existing, name)?;
-            (*(existing as *mut StateBox)).snapshot = snapshot;
-        }
-    }
-    inst.model.logger.event(&format!("FMU state saved at t = {} s", inst.model.data.time));
-    Ok(Status::Ok)
+    // SAFETY: the master passes a pointer to its fmi2FMUstate variable.
+    unsafe { abi::get_fmu_state(inst, state, name) }
 });
 
 export!(fn fmi2SetFMUstate(c, state: Fmi2FmuState) as FMU_STATE, |inst, name| {
     // SAFETY: the master passes a state it got from this FMU.
-    let saved = unsafe { state_ref(state, name) }?;
-    inst.model.restore(&saved.snapshot)
+    unsafe { abi::set_fmu_state(inst, state, name) }
 });
 
 export!(fn fmi2FreeFMUstate(c, state: *mut Fmi2FmuState) as FMU_STATE, |_inst, name| {
     // SAFETY: a non-NULL `state` points to the master's fmi2FMUstate variable.
-    let ptr = if state.is_null() { std::ptr::null_mut() } else { unsafe { *state } };
-    if ptr.is_null() {
-        return Ok(Status::Ok);
-    }
-    // SAFETY: checked by state_ref; the box came from Box::into_raw here.
-    unsafe {
-        state_ref(ptr, name)?;
-        let boxed = ptr as *mut StateBox;
-        (*boxed).magic = 0;
-        drop(Box::from_raw(boxed));
-        *state = std::ptr::null_mut();
-    }
-    Ok(Status::Ok)
+    unsafe { abi::free_fmu_state(state, name) }
 });
 
 export!(fn fmi2SerializedFMUstateSize(c, state: Fmi2FmuState, size: *mut usize) as FMU_STATE, |_inst, name| {
-    // SAFETY: the master passes a state it got from this FMU.
-    let saved = unsafe { state_ref(state, name) }?;
-    // SAFETY: a non-null `size` points to the master's size_t.
-    unsafe { write_out(size, snapshot::encode(&saved.snapshot).len(), "size", name) }
+    // SAFETY: the master passes a state it got from this FMU and a pointer to its size_t.
+    unsafe { abi::serialized_state_size(state, size, name) }
 });
 
 export!(fn fmi2SerializeFMUstate(c, state: Fmi2FmuState, bytes: *mut u8, size: usize) as FMU_STATE, |_inst, name| {
-    // SAFETY: the master passes a state it got from this FMU.
-    let saved = unsafe { state_ref(state, name) }?;
-    let blob = snapshot::encode(&saved.snapshot);
-    if size != blob.len() {
-        bail!(
-            "{name}: the buffer has {size} bytes, the state needs exactly {} (ask fmi2SerializedFMUstateSize)",
-            blob.len()
-        );
-    }
-    // SAFETY: the master passes a buffer of `size` bytes.
-    let out = unsafe { slice_mut(bytes, size, "serializedState", name) }?;
-    out.copy_from_slice(&blob);
-    Ok(Status::Ok)
+    // SAFETY: the master passes a state it got from this FMU and a buffer of `size` bytes.
+    unsafe { abi::serialize_state(state, bytes, size, name) }
 });
 
 export!(fn fmi2DeSerializeFMUstate(c, bytes: *const u8, size: usize, state: *mut Fmi2FmuState) as FMU_STATE, |inst, name| {
-    if state.is_null() {
-        bail!("{name}: the FMUstate pointer is NULL");
-    }
-    // SAFETY: the master passes a buffer of `size` bytes.
-    let blob = unsafe { slice(bytes, size, "serializedState", name) }?;
-    let snapshot = snapshot::decode(blob)
-        .map_err(|e| fail!("{name}: the {size}-byte state was rejected: {}", e.0))?;
-    // A fresh state every time: the incoming value may be uninitialized.
-    // SAFETY: `state` points to the master's fmi2FMUstate variable.
-    unsafe { *state = new_state(snapshot) };
-    inst.model.logger.event("FMU state deserialized");
-    Ok(Status::Ok)
+    // SAFETY: the master passes a buffer of `size` bytes and a pointer to its fmi2FMUstate variable.
+    unsafe { abi::deserialize_state(inst, bytes, size, state, name) }
 });
 
 // -------------------------------------------------------------------------------------------------

@@ -3,7 +3,7 @@
 use funnel_mrac::controller::StepOutput;
 
 use crate::airframe::MOTORS;
-use crate::unload::Global;
+use crate::global::Global;
 use crate::vars::{self, Role};
 
 /// Number of Real outputs (every output but the Integer `funnel.case`): three per motor and 28 more.

@@ -1,7 +1,7 @@
 //! fmi2Status, the failure a call returns, and the logger with the categories the master enabled.
 use strum::VariantArray;
 
-use crate::vars::LogCategory;
+use crate::vocabulary::LogCategory;
 
 /// fmi2Status.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]

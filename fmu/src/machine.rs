@@ -1,4 +1,6 @@
-//! The Co-Simulation state machine of FMI 2.0.5 §4.2.4: one allowed-state set per function, one guard.
+//! The Co-Simulation state machine of FMI 2.0.5 §4.2.4, and of FMI 3.0 §4.2 with its Event Mode: one
+//! allowed-state set per function, one guard. FMI 3.0's Step Mode is `StepComplete`; an FMI 2.0 instance never
+//! enters `EventMode`, so the sets that include it answer exactly as before for FMI 2.0.
 //!
 //! `stepInProgress`, `stepFailed` and `stepCanceled` are not modelled: this FMU never returns
 //! fmi2Pending or fmi2Discard from fmi2DoStep, so those states cannot be entered.
@@ -18,6 +20,9 @@ pub enum MachineState {
     Error,
     /// After fmi2Fatal (a caught panic): only FreeInstance is legal.
     Fatal,
+    /// FMI 3.0 Event Mode (after fmi3ExitInitializationMode or fmi3EnterEventMode with eventModeUsed): the
+    /// importer sets the measurements, activates the tick and reads the thrusts of that tick.
+    EventMode,
 }
 
 use MachineState::*;
@@ -38,9 +43,16 @@ const fn states(list: &[MachineState]) -> u8 {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Func(u8);
 
-const LIVE: u8 = states(&[Instantiated, InitializationMode, StepComplete, Terminated, Error]);
-const READABLE: u8 = states(&[InitializationMode, StepComplete, Terminated, Error]);
-const SETTABLE: u8 = states(&[Instantiated, InitializationMode, StepComplete]);
+const LIVE: u8 = states(&[
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    Terminated,
+    Error,
+    EventMode,
+]);
+const READABLE: u8 = states(&[InitializationMode, StepComplete, Terminated, Error, EventMode]);
+const SETTABLE: u8 = states(&[Instantiated, InitializationMode, StepComplete, EventMode]);
 const STEPPED: u8 = states(&[StepComplete, Terminated]);
 
 impl Func {
@@ -49,7 +61,7 @@ impl Func {
     pub const SETUP_EXPERIMENT: Self = Self(states(&[Instantiated]));
     pub const ENTER_INITIALIZATION_MODE: Self = Self(states(&[Instantiated]));
     pub const EXIT_INITIALIZATION_MODE: Self = Self(states(&[InitializationMode]));
-    pub const TERMINATE: Self = Self(states(&[StepComplete]));
+    pub const TERMINATE: Self = Self(states(&[StepComplete, EventMode]));
     pub const RESET: Self = Self(LIVE);
     pub const GET_VALUES: Self = Self(READABLE);
     pub const SET_VALUES: Self = Self(SETTABLE);
@@ -61,6 +73,14 @@ impl Func {
     /// Legal only in stepInProgress, which this FMU never enters.
     pub const CANCEL_STEP: Self = Self(0);
     pub const GET_STATUS: Self = Self(STEPPED);
+    // FMI 3.0 only.
+    pub const ENTER_EVENT_MODE: Self = Self(states(&[StepComplete]));
+    pub const ENTER_STEP_MODE: Self = Self(states(&[EventMode]));
+    pub const UPDATE_DISCRETE_STATES: Self = Self(states(&[EventMode]));
+    pub const SET_CLOCK: Self = Self(states(&[EventMode]));
+    /// The functions of another interface type (Model Exchange, Scheduled Execution) and the unsupported
+    /// optional ones: callable in every live state, where they answer why they are refused.
+    pub const ANY_LIVE: Self = Self(LIVE);
 }
 
 /// Is `func` legal in `state`?

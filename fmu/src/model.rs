@@ -8,14 +8,13 @@ use funnel_mrac::{Airframe, Controller, ControllerKind, Gains, Mission, Referenc
 use serde::{Deserialize, Serialize};
 use strum::VariantArray;
 
-use crate::access::validate_restored;
 use crate::clock::{sub_ticks, times_match, MAX_COMMUNICATION_STEP, MAX_TICK, MAX_TICKS_PER_STEP};
 use crate::flat::{first_non_finite, flatten, FlatOutputs};
 use crate::logging::{bail, fail, Failure, FmiResult, Logger, Status};
 use crate::machine::{allowed, Func, MachineState};
 use crate::resources::{config_failure, step_failure, Resources};
 use crate::values::{InputValues, Parameters};
-use crate::vars::{GainParameter, ReferenceSource, DEFAULT_STEP_SIZE};
+use crate::vars::{self, GainParameter, ReferenceSource, Role, DEFAULT_STEP_SIZE};
 
 /// The configuration in force: what the controller was built from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -51,6 +50,16 @@ pub struct ModelData {
 /// A saved FMU state: a full copy of the model data, its `controller_state` filled in.
 pub type Snapshot = ModelData;
 
+/// Which FMI interface an instance was created through.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interface {
+    Fmi2,
+    /// FMI 3.0 Co-Simulation; `event_mode_used` as given to fmi3InstantiateCoSimulation.
+    Fmi3 {
+        event_mode_used: bool,
+    },
+}
+
 /// One FMU instance.
 pub struct Model {
     pub resources: Resources,
@@ -62,17 +71,39 @@ pub struct Model {
     controller: Option<Box<Controller>>,
     /// `data.output` flattened for fmi2GetReal; `Some` exactly when `data.output` is.
     pub(crate) flat: Option<FlatOutputs>,
+    pub interface: Interface,
+    /// FMI 3.0 Event Mode: the importer activated the clock `tick`, so the outputs are the tick at the current
+    /// time from the inputs now set (computed when read, again after any input is set).
+    tick_active: bool,
+    /// The controller's spare buffer holds the tick at the current time, prepared in Event Mode from the
+    /// inputs still set, with dt = one tick: the next fmi3DoStep of one tick adopts it instead of computing it
+    /// again. Cleared by any input set; never part of an FMU state.
+    preview: bool,
 }
 
 impl Model {
     pub fn new(resources: Resources, logger: Logger) -> Self {
+        Self::with_interface(resources, logger, Interface::Fmi2)
+    }
+
+    pub fn with_interface(resources: Resources, logger: Logger, interface: Interface) -> Self {
         Self {
             resources,
             logger,
             data: ModelData::default(),
             controller: None,
             flat: None,
+            interface,
+            tick_active: false,
+            preview: false,
         }
+    }
+
+    fn event_mode_used(&self) -> bool {
+        self.interface
+            == Interface::Fmi3 {
+                event_mode_used: true,
+            }
     }
 
     /// Moves the state machine after a call's result: fmi2Error and fmi2Fatal are sticky.
@@ -129,7 +160,11 @@ impl Model {
         self.ensure_initial_output()?;
         self.publish_values_in_force();
         self.data.time = self.data.start_time;
-        self.data.machine = MachineState::StepComplete;
+        self.data.machine = if self.event_mode_used() {
+            MachineState::EventMode
+        } else {
+            MachineState::StepComplete
+        };
         status = status.max(self.check_constraint());
         let c = self.data.configuration.as_ref().expect("configured above");
         self.logger.event(&format!(
@@ -153,8 +188,68 @@ impl Model {
         self.data = ModelData::default();
         self.controller = None;
         self.flat = None;
+        (self.tick_active, self.preview) = (false, false);
         self.logger.event("reset to the instantiated state");
         Ok(Status::Ok)
+    }
+
+    // ---------------------------------------------------------------------------------------------
+    // FMI 3.0 Event Mode (fmu/README.md, "FMI 3.0"): the tick at time t can be computed in the event at t, so
+    // that the importer reads the thrusts from the measurements it just set; fmi3DoStep(t, h) then flies the
+    // step exactly as fmi2DoStep does (adopting the tick already computed when it is the same one).
+
+    pub fn enter_event_mode(&mut self, function: &str) -> FmiResult {
+        if !self.event_mode_used() {
+            bail!("{function}: the instance was instantiated with eventModeUsed = false, so it has no Event Mode");
+        }
+        self.data.machine = MachineState::EventMode;
+        Ok(Status::Ok)
+    }
+
+    pub fn enter_step_mode(&mut self) -> FmiResult {
+        self.tick_active = false;
+        self.data.machine = MachineState::StepComplete;
+        Ok(Status::Ok)
+    }
+
+    /// fmi3SetClock of `tick`: activating it makes the outputs the tick at the current time.
+    pub fn set_tick(&mut self, active: bool) -> FmiResult {
+        if active && !self.tick_active {
+            self.clear_output();
+        }
+        self.tick_active = active;
+        Ok(Status::Ok)
+    }
+
+    /// fmi3UpdateDiscreteStates: computes the active tick (its outputs stay readable) and deactivates the clock.
+    pub fn update_discrete_states(&mut self, function: &str) -> FmiResult {
+        if self.tick_active {
+            self.output_source(function)?;
+            self.tick_active = false;
+        }
+        Ok(Status::Ok)
+    }
+
+    /// The tick at the current time from the inputs set, prepared (not committed) with dt = one tick.
+    fn preview_tick(&mut self, function: &str) -> FmiResult<()> {
+        let (measurement, reference) = (self.data.inputs.measurement(), self.reference_input());
+        let controller = self
+            .controller
+            .as_mut()
+            .expect("Event Mode implies a configured controller");
+        let output = controller
+            .prepare(&measurement, &reference, MAX_TICK)
+            .map_err(|e| step_failure(function, &e))?;
+        let flat = flatten(&output);
+        if let Some((name, x)) = first_non_finite(&flat) {
+            bail!(
+                "{function}: the tick at t = {} s computes a non-finite `{name}` ({x}) from the inputs set (are the \
+                 inputs far outside any flight?)",
+                self.data.time
+            );
+        }
+        (self.data.output, self.flat, self.preview) = (Some(output), Some(flat), true);
+        Ok(())
     }
 
     // ---------------------------------------------------------------------------------------------
@@ -337,8 +432,14 @@ impl Model {
             (state, self.data.output, self.flat, self.data.constraint_warned)
         });
         let mut status = Status::Ok;
+        // The tick Event Mode computed from these inputs at this time is this step's, if the step is one tick.
+        let previewed = std::mem::take(&mut self.preview) && ticks == 1 && dt == MAX_TICK;
         for tick in 0..ticks {
             let controller = self.controller.as_mut().expect(CONFIGURED);
+            if previewed && controller.commit() {
+                status = status.max(self.check_constraint());
+                continue;
+            }
             // The tick waits in the controller's spare buffer until its outputs pass the check.
             let failure = match controller.prepare(&measurement, &reference, dt) {
                 Ok(output) => {
@@ -389,7 +490,16 @@ impl Model {
         self.clear_output();
     }
 
-    /// The inputs changed in initialization mode: the outputs are recomputed when next read.
+    /// An input was set: a tick prepared in Event Mode is stale, and with the clock active (or in
+    /// initialization mode) the outputs are recomputed when next read.
+    pub(crate) fn input_changed(&mut self) {
+        self.preview = false;
+        if self.tick_active || self.data.machine == MachineState::InitializationMode {
+            self.clear_output();
+        }
+    }
+
+    /// The outputs are recomputed when next read.
     pub(crate) fn clear_output(&mut self) {
         (self.data.output, self.flat) = (None, None);
     }
@@ -398,6 +508,9 @@ impl Model {
     pub(crate) fn output_source(&mut self, function: &str) -> FmiResult<&StepOutput> {
         if self.data.machine == MachineState::InitializationMode {
             self.ensure_initial_output()?;
+        }
+        if self.tick_active && self.data.output.is_none() {
+            self.preview_tick(function)?;
         }
         self.data.output.as_ref().ok_or_else(|| {
             fail!(
@@ -419,6 +532,13 @@ impl Model {
     /// Restores a snapshot; the controller is rebuilt only when its configuration differs.
     pub fn restore(&mut self, snapshot: &Snapshot) -> FmiResult {
         validate_restored(snapshot)?;
+        if snapshot.machine == MachineState::EventMode && !self.event_mode_used() {
+            bail!(
+                "fmi2SetFMUstate: the state is refused: it was saved in eventMode, which this instance does not \
+                 have (FMI 3.0 with eventModeUsed = true only)"
+            );
+        }
+        (self.tick_active, self.preview) = (false, false);
         let mut data = snapshot.clone();
         let state = data.controller_state.take();
         let controller = match (&data.configuration, state) {
@@ -457,4 +577,62 @@ impl Model {
         ));
         Ok(Status::Ok)
     }
+}
+
+/// A restored state is checked like the inputs it carries: finite times, a time the instance can continue
+/// from (in [startTime, stopTime], the controller's matching it), every Real input finite and within its
+/// declared range, and finite outputs. (An enumeration value that is no item does not decode; the controller
+/// state's own invariants are the core's to check: `ControllerState::validate`, called by `Model::restore`.)
+pub fn validate_restored(data: &ModelData) -> FmiResult<()> {
+    let fail = |what: String| Err(fail!("fmi2SetFMUstate: the state is refused: {what}"));
+    for (what, t) in [("time", data.time), ("startTime", data.start_time)] {
+        if !t.is_finite() {
+            return fail(format!("its {what} is {t}"));
+        }
+    }
+    if let Some(stop) = data
+        .stop_time
+        .filter(|s| !(s.is_finite() && *s >= data.start_time))
+    {
+        return fail(format!("its stopTime is {stop}"));
+    }
+    // The time must be one the instance can continue from: in [startTime, stopTime], and the controller's
+    // (the mission is sampled at it) the time elapsed since startTime.
+    let (t, t0) = (data.time, data.start_time);
+    if t < t0 && !times_match(t, t0) {
+        return fail(format!("its time {t} s is before its startTime {t0} s"));
+    }
+    if let Some(stop) = data.stop_time.filter(|stop| t > *stop && !times_match(t, *stop)) {
+        return fail(format!("its time {t} s is beyond its stopTime {stop} s"));
+    }
+    if let Some(ct) = data.controller_state.as_ref().map(|c| c.time) {
+        // The controller sums its ticks while the instance adopts the master's clock at every step (accepted
+        // within 1e-9 relative): rounding lets them drift apart, by far less than 1e-6 of the time.
+        const CLOCK_TOLERANCE: f64 = 1e-6;
+        if (t0 + ct - t).abs() > CLOCK_TOLERANCE * t.abs().max(ct.abs()).max(MAX_TICK) {
+            return fail(format!(
+                "its controller time {ct} s must equal the communication time minus startTime ({} s)",
+                t - t0
+            ));
+        }
+    }
+    for v in vars::variables() {
+        if let Role::Input(i) = v.role {
+            let x = data.inputs.0[i as usize];
+            if !x.is_finite() || v.range.is_some_and(|(lo, hi)| !(lo..=hi).contains(&x)) {
+                return fail(format!(
+                    "input `{}` = {x} is not finite or outside its declared range",
+                    v.name
+                ));
+            }
+        }
+    }
+    if let Some((name, x)) = data
+        .output
+        .as_ref()
+        .and_then(|out| first_non_finite(&flatten(out)))
+    {
+        return fail(format!("output `{name}` = {x}"));
+    }
+    Ok(())
 }

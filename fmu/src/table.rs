@@ -4,11 +4,11 @@
 use funnel_mrac::controller::StepOutput;
 use funnel_mrac::ControllerKind;
 
-use crate::unload::Global;
+use crate::global::Global;
 use strum::{EnumMessage, VariantArray};
 
-use crate::vars::Unit::*;
-use crate::vars::{
+use crate::vocabulary::Unit::*;
+use crate::vocabulary::{
     Causality, FileParameter, GainParameter, Initial, Role, Stage, Start, Unit, Var, VarType, Variability,
     CONTROLLER_KIND_TYPE, REFERENCE_SOURCE_TYPE, YAW_REFERENCE_TYPE,
 };
@@ -251,7 +251,7 @@ fn members_len(group: &Group) -> usize {
 
 pub(crate) static TABLE: Global<Vec<Var>> = Global::new();
 
-/// The table, built once per load of the library (released at unload, see [`crate::unload`]).
+/// The table, built once per load of the library (released at unload, see `unload.rs`).
 pub fn variables() -> &'static [Var] {
     TABLE.get_or_init(build)
 }

@@ -89,7 +89,8 @@ impl S {
             MachineState::StepComplete => S::StepComplete,
             MachineState::Terminated => S::Terminated,
             MachineState::Error => S::Error,
-            MachineState::Fatal => return None,
+            // An FMI 2.0 instance never enters FMI 3.0's Event Mode: the reference model has no such state.
+            MachineState::Fatal | MachineState::EventMode => return None,
         })
     }
 }

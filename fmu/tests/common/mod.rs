@@ -1,6 +1,8 @@
 //! Drives the exported `fmi2*` functions through the rlib, as a C master would, with a capturing logger.
 #![allow(dead_code)]
 
+pub mod fmi3;
+
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
