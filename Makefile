@@ -10,6 +10,8 @@ CARGO ?= cargo
 AIRFRAME ?= x8
 AIRFRAME_NAME := $(basename $(notdir $(AIRFRAME)))
 FMU := build/FunnelMRAC$(if $(filter-out x8,$(AIRFRAME_NAME)),-$(AIRFRAME_NAME)).fmu
+# The FMI 3.0 Co-Simulation FMU of the same library and table (`make fmu3`): build/FunnelMRAC-fmi3.fmu for the X8.
+FMU3 := $(FMU:.fmu=-fmi3.fmu)
 QUAD_FMU := build/FunnelMRAC-quad.fmu
 PLANT_FMU := build/X8Plant.fmu
 SSP := build/FunnelMRAC-X8.ssp
@@ -22,7 +24,7 @@ SSP := build/FunnelMRAC-X8.ssp
 # Debian's Chromium through Playwright, which is not allowed to download a browser of its own.
 DEBS := libgl1 libclang-dev valgrind ffmpeg chromium
 
-.PHONY: all debs venv fmu flight-csv funnel-mrac sim test rust-test rust-lint fmu-check py-test py-lint py-typecheck bench clean
+.PHONY: all debs venv fmu fmu3 flight-csv funnel-mrac sim test rust-test rust-lint fmu-check py-test py-lint py-typecheck bench clean
 
 all: fmu
 
@@ -48,6 +50,11 @@ $(VENV)/.installed: sim/requirements.txt pyproject.toml | debs
 fmu: debs
 	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) build --release -p funnel-mrac-fmu
 	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) run --release -q -p funnel-mrac-fmu-tools --bin package-fmu -- --out $(FMU)
+
+# The same release library packed as FMI 3.0 (package-fmu --fmi3): its modelDescription, binaries/x86_64-linux/.
+fmu3: debs
+	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) build --release -p funnel-mrac-fmu
+	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) run --release -q -p funnel-mrac-fmu-tools --bin package-fmu -- --fmi3 --out $(FMU3)
 
 # The master's CSV writer (sim/flight-csv): sim.csv_writer runs target/release/flight-csv, or falls back to numpy.
 flight-csv: debs

@@ -1,13 +1,16 @@
-//! Writes modelDescription.xml from the variable table.
+//! Writes modelDescription.xml from the variable table, for FMI 2.0 ([`generate`]) and FMI 3.0
+//! ([`generate_fmi3`]); the two share every row, unit, enumeration and log category.
 //!
 //! Hand-written rather than via fmi-schema: that crate always emits empty ModelStructure lists (invalid
-//! against the XSD) and cannot put units on variables. The output is deterministic (no generation date)
-//! so that the committed copy can be compared byte for byte.
+//! against the XSD) and cannot put units on variables (fmu/README.md, "FMI 3.0", for the FMI 3.0 side). The
+//! output is deterministic (no generation date) so that the committed copy can be compared byte for byte.
 use std::fmt::Write as _;
 
 use strum::{EnumMessage, VariantArray};
 
 use FunnelMRAC::airframe;
+use FunnelMRAC::dialect::{self, fmi3_text, CAPABILITIES_FMI3, TICK_INTERVAL, TICK_VR, TIME_VR};
+use FunnelMRAC::fmi3::Fmi3Type;
 use FunnelMRAC::vars::{
     self, Causality, Initial, LogCategory, Start, Unit, Var, VarType, CAPABILITIES, DEFAULT_START_TIME,
     DEFAULT_STEP_SIZE, DEFAULT_STOP_TIME, ENUM_TYPES, MODEL_IDENTIFIER, VERSION,
@@ -19,6 +22,15 @@ pub fn committed_path() -> String {
     match airframe::NAME {
         "x8" => "modelDescription/modelDescription.xml".to_string(),
         name => format!("modelDescription/{name}/modelDescription.xml"),
+    }
+}
+
+/// Where the committed FMI 3.0 copy lives: `modelDescription/fmi3/` for the X8, `modelDescription/fmi3/<airframe>/`
+/// for any other airframe.
+pub fn committed_path_fmi3() -> String {
+    match airframe::NAME {
+        "x8" => "modelDescription/fmi3/modelDescription.xml".to_string(),
+        name => format!("modelDescription/fmi3/{name}/modelDescription.xml"),
     }
 }
 
@@ -133,19 +145,7 @@ pub fn generate() -> String {
     }
     out.push_str("/>\n");
 
-    out.push_str("  <UnitDefinitions>\n");
-    for unit in units_in_use() {
-        let _ = write!(
-            out,
-            "    <Unit name=\"{}\">\n      <BaseUnit",
-            escape(unit.into())
-        );
-        for (base, exponent) in base_units(unit) {
-            let _ = write!(out, " {base}=\"{exponent}\"");
-        }
-        out.push_str("/>\n    </Unit>\n");
-    }
-    out.push_str("  </UnitDefinitions>\n");
+    unit_definitions(&mut out);
 
     out.push_str("  <TypeDefinitions>\n");
     for ty in ENUM_TYPES {
@@ -162,20 +162,7 @@ pub fn generate() -> String {
     }
     out.push_str("  </TypeDefinitions>\n");
 
-    out.push_str("  <LogCategories>\n");
-    for c in LogCategory::VARIANTS {
-        let _ = writeln!(
-            out,
-            "    <Category name=\"{}\" description=\"{}\"/>",
-            c,
-            escape(c.get_message().unwrap_or_default())
-        );
-    }
-    out.push_str("  </LogCategories>\n");
-    let _ = writeln!(
-        out,
-        "  <DefaultExperiment startTime=\"{DEFAULT_START_TIME}\" stopTime=\"{DEFAULT_STOP_TIME}\" stepSize=\"{DEFAULT_STEP_SIZE}\"/>"
-    );
+    log_categories_and_experiment(&mut out, |text| text.to_string());
 
     out.push_str("  <ModelVariables>\n");
     for (i, v) in vars.iter().enumerate() {
@@ -204,5 +191,175 @@ pub fn generate() -> String {
         let _ = writeln!(out, "      <Unknown index=\"{}\"/>", v.vr as usize + 1);
     }
     out.push_str("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
+    out
+}
+
+fn unit_definitions(out: &mut String) {
+    out.push_str("  <UnitDefinitions>\n");
+    for unit in units_in_use() {
+        let _ = write!(
+            out,
+            "    <Unit name=\"{}\">\n      <BaseUnit",
+            escape(unit.into())
+        );
+        for (base, exponent) in base_units(unit) {
+            let _ = write!(out, " {base}=\"{exponent}\"");
+        }
+        out.push_str("/>\n    </Unit>\n");
+    }
+    out.push_str("  </UnitDefinitions>\n");
+}
+
+/// `<LogCategories>` and `<DefaultExperiment>`; `text` puts a description in the interface's terms.
+fn log_categories_and_experiment(out: &mut String, text: impl Fn(&str) -> String) {
+    out.push_str("  <LogCategories>\n");
+    for c in LogCategory::VARIANTS {
+        let _ = writeln!(
+            out,
+            "    <Category name=\"{}\" description=\"{}\"/>",
+            c,
+            escape(&text(c.get_message().unwrap_or_default()))
+        );
+    }
+    out.push_str("  </LogCategories>\n");
+    let _ = writeln!(
+        out,
+        "  <DefaultExperiment startTime=\"{DEFAULT_START_TIME}\" stopTime=\"{DEFAULT_STOP_TIME}\" stepSize=\"{DEFAULT_STEP_SIZE}\"/>"
+    );
+}
+
+/// The FMI 3.0 `<Float64Type>` that carries a unit. A Float64 variable names its unit through its declared type
+/// rather than a `unit` attribute: both are FMI 3.0, and the `fmi` crate's schema (0.8) refuses the attribute.
+pub fn unit_type_name(unit: Unit) -> String {
+    format!("{unit:?}")
+}
+
+/// One row as an FMI 3.0 variable element: the type is the element, a String's start a child element.
+fn variable_fmi3(out: &mut String, v: &Var) {
+    let element = match v.ty {
+        VarType::Enumeration(_) => "Enumeration",
+        other => Fmi3Type::of(other).name(),
+    };
+    let _ = write!(
+        out,
+        "    <{element} name=\"{}\" valueReference=\"{}\" description=\"{}\" causality=\"{}\" variability=\"{}\"",
+        escape(&v.name),
+        v.vr,
+        escape(&fmi3_text(&v.description)),
+        v.causality,
+        v.variability
+    );
+    if let Some(initial) = v.initial {
+        let _ = write!(out, " initial=\"{initial}\"");
+    }
+    if let VarType::Enumeration(ty) = v.ty {
+        let _ = write!(out, " declaredType=\"{}\"", ty.name);
+    }
+    if let Some(unit) = v.unit {
+        let _ = write!(out, " declaredType=\"{}\"", unit_type_name(unit));
+    }
+    if let Some((min, max)) = v.range {
+        let _ = write!(out, " min=\"{min:e}\" max=\"{max:e}\"");
+    }
+    match &v.start {
+        Some(Start::String(s)) => {
+            let _ = writeln!(out, ">\n      <Start value=\"{}\"/>\n    </{element}>", escape(s));
+        }
+        Some(start) => {
+            let _ = writeln!(out, " start=\"{}\"/>", escape(&start_text(start)));
+        }
+        None => out.push_str("/>\n"),
+    }
+}
+
+/// The complete FMI 3.0 modelDescription.xml text: the same rows as [`generate`], plus `time` and the clock
+/// `tick` (fmu/README.md, "FMI 3.0").
+pub fn generate_fmi3() -> String {
+    let vars = vars::variables();
+    let mut out = String::new();
+    out.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    out.push_str(
+        "<!-- Generated from fmu/src/table.rs by the write-model-description binary of funnel-mrac-fmu-tools; do not edit. -->\n",
+    );
+    let _ = writeln!(
+        out,
+        "<fmiModelDescription fmiVersion=\"3.0\" modelName=\"{MODEL_IDENTIFIER}\" instantiationToken=\"{}\" \
+         description=\"{}\" author=\"funnel-mrac\" version=\"{}\" generationTool=\"funnel-mrac-fmu {}\" \
+         variableNamingConvention=\"structured\">",
+        dialect::instantiation_token(),
+        escape(&model_description()),
+        VERSION,
+        VERSION,
+    );
+    let _ = write!(out, "  <CoSimulation modelIdentifier=\"{MODEL_IDENTIFIER}\"");
+    for (flag, on) in CAPABILITIES_FMI3 {
+        let _ = write!(out, "\n    {flag}=\"{on}\"");
+    }
+    out.push_str("/>\n");
+    unit_definitions(&mut out);
+    out.push_str("  <TypeDefinitions>\n");
+    for unit in units_in_use() {
+        let _ = writeln!(
+            out,
+            "    <Float64Type name=\"{}\" unit=\"{}\"/>",
+            unit_type_name(unit),
+            escape(unit.into())
+        );
+    }
+    for ty in ENUM_TYPES {
+        let _ = writeln!(out, "    <EnumerationType name=\"{}\">", ty.name);
+        for (i, (item, description)) in ty.items.iter().enumerate() {
+            let _ = writeln!(
+                out,
+                "      <Item name=\"{item}\" value=\"{}\" description=\"{}\"/>",
+                i + 1,
+                escape(description)
+            );
+        }
+        out.push_str("    </EnumerationType>\n");
+    }
+    out.push_str("  </TypeDefinitions>\n");
+    log_categories_and_experiment(&mut out, fmi3_text);
+
+    out.push_str("  <ModelVariables>\n");
+    let _ = writeln!(
+        out,
+        "    <Float64 name=\"time\" valueReference=\"{TIME_VR}\" description=\"simulation time\" \
+         causality=\"independent\" variability=\"continuous\"/>"
+    );
+    for v in vars {
+        variable_fmi3(&mut out, v);
+    }
+    let _ = writeln!(
+        out,
+        "    <Clock name=\"tick\" valueReference=\"{TICK_VR}\" description=\"the controller's tick: activated in \
+         Event Mode at time t, the outputs are the tick at t from the inputs set in that event\" causality=\"input\" \
+         variability=\"discrete\" intervalVariability=\"constant\" intervalDecimal=\"{TICK_INTERVAL}\"/>"
+    );
+    out.push_str("  </ModelVariables>\n");
+
+    out.push_str("  <ModelStructure>\n");
+    // In Event Mode the tick at t reads the inputs set in that event, so every output depends on the inputs
+    // (without Event Mode, outputs after fmi3DoStep(t, h) depend on the inputs set before the call, as in FMI 2.0).
+    let inputs: Vec<String> = vars
+        .iter()
+        .filter(|v| v.causality == Causality::Input)
+        .map(|v| v.vr.to_string())
+        .collect();
+    let inputs = inputs.join(" ");
+    for v in vars.iter().filter(|v| v.causality == Causality::Output) {
+        let _ = writeln!(
+            out,
+            "    <Output valueReference=\"{}\" dependencies=\"{inputs}\"/>",
+            v.vr
+        );
+    }
+    for v in vars
+        .iter()
+        .filter(|v| v.causality == Causality::Output && v.initial == Some(Initial::Calculated))
+    {
+        let _ = writeln!(out, "    <InitialUnknown valueReference=\"{}\"/>", v.vr);
+    }
+    out.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
     out
 }

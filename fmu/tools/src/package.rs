@@ -50,11 +50,47 @@ pub fn resource_files() -> Vec<(String, Vec<u8>)> {
     ]
 }
 
+/// The FMI version of an archive: which modelDescription it carries and where its binary goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Standard {
+    Fmi2,
+    Fmi3,
+}
+
+impl Standard {
+    pub fn model_description(self) -> String {
+        match self {
+            Self::Fmi2 => model_description::generate(),
+            Self::Fmi3 => model_description::generate_fmi3(),
+        }
+    }
+
+    /// The committed copy of [`Self::model_description`], relative to the workspace root.
+    pub fn committed_path(self) -> String {
+        match self {
+            Self::Fmi2 => model_description::committed_path(),
+            Self::Fmi3 => model_description::committed_path_fmi3(),
+        }
+    }
+
+    /// The platform folder under binaries/: FMI 2.0's `linux64`, FMI 3.0's platform tuple.
+    pub fn platform(self) -> &'static str {
+        match self {
+            Self::Fmi2 => "linux64",
+            Self::Fmi3 => "x86_64-linux",
+        }
+    }
+}
+
 /// Every archive entry except the shared library: (archive path, bytes).
 pub fn archive_files() -> Vec<(String, Vec<u8>)> {
+    archive_files_for(Standard::Fmi2)
+}
+
+pub fn archive_files_for(standard: Standard) -> Vec<(String, Vec<u8>)> {
     let mut files = vec![(
         "modelDescription.xml".to_string(),
-        model_description::generate().into_bytes(),
+        standard.model_description().into_bytes(),
     )];
     files.extend(
         resource_files()
@@ -70,8 +106,14 @@ pub fn archive_files() -> Vec<(String, Vec<u8>)> {
 
 /// Every archive entry, with the shared library (the release cdylib's bytes) under its FMI name.
 pub fn fmu_entries(library: Vec<u8>) -> Vec<(String, Vec<u8>)> {
-    let mut entries = archive_files();
-    entries.insert(1, (format!("binaries/linux64/{MODEL_IDENTIFIER}.so"), library));
+    fmu_entries_for(Standard::Fmi2, library)
+}
+
+/// The same for either standard: one library exports both the fmi2* and the fmi3* functions.
+pub fn fmu_entries_for(standard: Standard, library: Vec<u8>) -> Vec<(String, Vec<u8>)> {
+    let mut entries = archive_files_for(standard);
+    let binary = format!("binaries/{}/{MODEL_IDENTIFIER}.so", standard.platform());
+    entries.insert(1, (binary, library));
     entries
 }
 

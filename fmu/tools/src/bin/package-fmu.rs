@@ -1,28 +1,32 @@
 //! Packs build/FunnelMRAC.fmu: modelDescription.xml, binaries/linux64/FunnelMRAC.so (the release cdylib,
 //! renamed), resources/ (default gains for every controller kind and the mission) and documentation/.
 //!
-//! Usage: `package-fmu --out build/FunnelMRAC.fmu [--library target/release/libFunnelMRAC.so]`.
+//! Usage: `package-fmu --out build/FunnelMRAC.fmu [--fmi3] [--library target/release/libFunnelMRAC.so]`;
+//! `--fmi3` writes the FMI 3.0 Co-Simulation FMU (the FMI 3.0 modelDescription, binaries/x86_64-linux/) of the
+//! same library.
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use fmu_tools::model_description;
-use fmu_tools::package::{fmu_entries, workspace_root, write_zip};
+use fmu_tools::package::{fmu_entries_for, workspace_root, write_zip, Standard};
 use funnel_mrac::{Controller, ControllerKind};
 use FunnelMRAC::vars::MODEL_IDENTIFIER;
 
 struct Args {
     out: PathBuf,
     library: PathBuf,
+    standard: Standard,
 }
 
 fn parse_args() -> Result<Args, String> {
     let mut out = None;
     let mut library = None;
+    let mut standard = Standard::Fmi2;
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         match arg.as_str() {
             "--out" => out = args.next().map(PathBuf::from),
             "--library" => library = args.next().map(PathBuf::from),
+            "--fmi3" => standard = Standard::Fmi3,
             other => return Err(format!("unknown argument {other:?}")),
         }
     }
@@ -33,7 +37,11 @@ fn parse_args() -> Result<Args, String> {
             .unwrap_or_else(|| workspace_root().join("target"));
         target.join("release").join(format!("lib{MODEL_IDENTIFIER}.so"))
     });
-    Ok(Args { out, library })
+    Ok(Args {
+        out,
+        library,
+        standard,
+    })
 }
 
 fn run() -> Result<(), String> {
@@ -58,8 +66,8 @@ fn run() -> Result<(), String> {
             )
         })?;
     }
-    let entries = fmu_entries(so);
-    let committed = workspace_root().join(model_description::committed_path());
+    let entries = fmu_entries_for(args.standard, so);
+    let committed = workspace_root().join(args.standard.committed_path());
     let generated = entries
         .iter()
         .find(|(name, _)| name == "modelDescription.xml")

@@ -1,5 +1,5 @@
-//! Writes modelDescription/modelDescription.xml and the interface section of fmu/README.md from the
-//! variable table.
+//! Writes modelDescription/modelDescription.xml, its FMI 3.0 twin modelDescription/fmi3/modelDescription.xml and
+//! the interface section of fmu/README.md from the variable table.
 //!
 //! `--check` only compares and exits 1 when a committed file is stale.
 use std::process::ExitCode;
@@ -19,7 +19,13 @@ fn main() -> ExitCode {
         }
     };
     // The README documents the X8's interface; another airframe's build writes only its modelDescription.
-    let mut files = vec![(model_description::committed_path(), model_description::generate())];
+    let mut files = vec![
+        (model_description::committed_path(), model_description::generate()),
+        (
+            model_description::committed_path_fmi3(),
+            model_description::generate_fmi3(),
+        ),
+    ];
     if FunnelMRAC::airframe::NAME == "x8" {
         files.push((docs::README_PATH.to_string(), readme));
     }
