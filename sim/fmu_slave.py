@@ -1,8 +1,10 @@
-"""Thin typed wrapper over fmpy's FMU2Slave for the controller FMU.
+"""Thin typed wrapper over fmpy's FMU2Slave and FMU3Slave for the controller FMU (FMI 2.0 or 3.0 Co-Simulation).
 
 * The FMU is read (modelDescription, validated) and extracted once per :class:`FmuSlave`; the directory goes away
   with :meth:`FmuSlave.close`.
-* Variables are looked up by name; value references always come from the modelDescription.
+* Variables are looked up by name; value references always come from the modelDescription. An FMI 3.0 FMU's types
+  are reported in FMI 2.0's words (Float64 → Real, Int32 → Integer; Enumeration, Boolean, String as they are), so a
+  master is written once for both; FMI 3.0 without Event Mode behaves as FMI 2.0 (fmu/README.md, "FMI 3.0").
 * The FMU's log messages go to Python ``logging`` (logger ``sim.fmu``) through fmpy's native logger proxy, which
   does the printf formatting ctypes cannot; the last messages are kept so an :class:`FmuError` can quote them.
   The proxy stores *one* Python callback in a C global, so every instance shares one process-lifetime callback
@@ -40,6 +42,11 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
     free,
 )
+from fmpy.fmi3 import (
+    FMU3Slave,
+    fmi3IntermediateUpdateCallback,
+    fmi3LogMessageCallback,
+)
 from fmpy.logging import addLoggerProxy
 from numpy.typing import NDArray
 
@@ -50,6 +57,16 @@ _WARNING = 1
 _HOT = ("fmi2SetReal", "fmi2GetReal", "fmi2GetInteger", "fmi2DoStep")
 _INTO = ("fmi2GetReal", "fmi2GetInteger")
 """Getters also bound with a plain address for their value array (:meth:`FmuSlave.get_real_into`)."""
+_FMI3 = {
+    "fmi2SetReal": "fmi3SetFloat64",
+    "fmi2GetReal": "fmi3GetFloat64",
+    "fmi2GetInteger": "fmi3GetInt32",
+    "fmi2DoStep": "fmi3DoStep",
+}
+"""The FMI 3.0 function behind each per-step call; they take nValues after the value array (every variable here is
+a scalar, so nValues is the count of value references), and fmi3DoStep reports through four out-parameters."""
+_FMI3_TYPES = {"Float64": "Real", "Int32": "Integer"}
+"""FMI 3.0 types in FMI 2.0's words (the rest keep their names)."""
 _LEVEL = (
     logging.INFO,
     logging.WARNING,
@@ -106,16 +123,30 @@ class LogRouter:
 LOG_ROUTER = LogRouter()
 # Kept alive for the whole process: fmpy's proxy keeps a pointer to it in a C global.
 _LOGGER_THUNK = fmi2CallbackLoggerTYPE(LOG_ROUTER)
+
+
+def _log3(
+    env: int | None, status: int, category: bytes | None, message: bytes | None
+) -> None:
+    """FMI 3.0's logger is not variadic and names no instance: straight to the router, no proxy."""
+    LOG_ROUTER(env, None, status, category, message)
+
+
+_LOGGER3_THUNK = fmi3LogMessageCallback(_log3)
+_NO_INTERMEDIATE_UPDATE = fmi3IntermediateUpdateCallback()
+"""A NULL callback: the FMU provides no intermediate update."""
 _ALLOCATE = fmi2CallbackAllocateMemoryTYPE(calloc)
 _FREE = fmi2CallbackFreeMemoryTYPE(free)
 
 
 def _addressed(dll: ctypes.CDLL, name: str) -> Callable[..., int]:
-    """A second binding of fmi2Get{Real,Integer} whose value array is a plain address (an int): a master writing
-    outputs straight into its own preallocated rows pays no ctypes pointer object per call. ``dll[name]`` makes a
-    new function object, so fmpy's binding (and its argument types) stays as it is."""
+    """A second binding of fmi2Get{Real,Integer} (or fmi3GetFloat64/Int32) whose value array is a plain address (an
+    int): a master writing outputs straight into its own preallocated rows pays no ctypes pointer object per call.
+    ``dll[name]`` makes a new function object, so fmpy's binding (and its argument types) stays as it is."""
     f = dll[name]
     f.argtypes = (ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p)
+    if name.startswith("fmi3"):
+        f.argtypes += (ctypes.c_size_t,)
     f.restype = ctypes.c_int
     return cast(Callable[..., int], f)
 
@@ -191,6 +222,8 @@ class RealBlock:
         self.n = len(vrs)
         self._vr = (ctypes.c_uint * self.n)(*vrs)
         self.integer = integer
+        self.n_values: tuple[int, ...] = ()
+        """The extra nValues argument of FMI 3.0's get/set (set by :meth:`FmuSlave.real_block`)."""
         self.buffer: NDArray[np.float64] | NDArray[np.int32] = np.zeros(
             self.n, dtype=np.int32 if integer else float
         )
@@ -225,6 +258,7 @@ class FmuSlave:
                 None,
                 [f"{self.path} is not a Co-Simulation FMU"],
             )
+        self.fmi3 = str(self.model_description.fmiVersion).startswith("3.")
         self.instance_name = instance_name
         self.log = logging.getLogger(logger_name)
         self.messages: deque[str] = deque(maxlen=keep_messages)
@@ -237,7 +271,7 @@ class FmuSlave:
             self.variables[v.name] = Variable(
                 name=v.name,
                 vr=int(v.valueReference),
-                type=str(v.type),
+                type=_FMI3_TYPES.get(str(v.type), str(v.type)),
                 causality=str(v.causality),
                 variability=str(v.variability),
                 initial=None if v.initial is None else str(v.initial),
@@ -245,11 +279,21 @@ class FmuSlave:
                 items=items,
             )
         self._unzip_dir: str | None = extract(str(self.path))
-        self._fmu: FMU2Slave | None = None
+        self._fmu: FMU2Slave | FMU3Slave | None = None
         self._hot: dict[str, Callable[..., int]] = {}
         self._component: object = None
         self._callbacks: fmi2CallbackFunctions | None = None
         self._env: int | None = None
+        self._experiment: tuple[float, float | None] = (0.0, None)
+        # fmi3DoStep's out-parameters, allocated once: eventHandlingNeeded, terminateSimulation, earlyReturn,
+        # lastSuccessfulTime.
+        self._step_out = (
+            ctypes.c_bool(),
+            ctypes.c_bool(),
+            ctypes.c_bool(),
+            ctypes.c_double(),
+        )
+        self._step_refs = tuple(ctypes.byref(x) for x in self._step_out)
 
     # ------------------------------------------------------------------------------------------------------------
     # Model description queries
@@ -257,6 +301,7 @@ class FmuSlave:
 
     @property
     def guid(self) -> str:
+        """The GUID (FMI 2.0) or instantiationToken (FMI 3.0)."""
         return str(self.model_description.guid)
 
     @property
@@ -288,7 +333,7 @@ class FmuSlave:
         bad = [n for n in names if self.variable(n).type != "Real"]
         if bad:
             raise TypeError(f"not Real variables: {', '.join(bad)}")
-        return RealBlock(names, [self.variables[n].vr for n in names])
+        return self._sized(RealBlock(names, [self.variables[n].vr for n in names]))
 
     def integer_block(self, names: Sequence[str]) -> RealBlock:
         bad = [
@@ -296,7 +341,14 @@ class FmuSlave:
         ]
         if bad:
             raise TypeError(f"not Integer/Enumeration variables: {', '.join(bad)}")
-        return RealBlock(names, [self.variables[n].vr for n in names], integer=True)
+        return self._sized(
+            RealBlock(names, [self.variables[n].vr for n in names], integer=True)
+        )
+
+    def _sized(self, block: RealBlock) -> RealBlock:
+        """FMI 3.0's get/set take nValues after the value array (the count, every variable being a scalar)."""
+        block.n_values = (block.n,) if self.fmi3 else ()
+        return block
 
     # ------------------------------------------------------------------------------------------------------------
     # Life cycle
@@ -324,7 +376,7 @@ class FmuSlave:
         except FMICallException as exc:
             raise self._error(exc) from exc
 
-    def _require(self) -> FMU2Slave:
+    def _require(self) -> FMU2Slave | FMU3Slave:
         if self._fmu is None:
             raise RuntimeError("FMU not instantiated")
         return self._fmu
@@ -333,26 +385,54 @@ class FmuSlave:
         if self._fmu is not None:
             raise RuntimeError("FMU already instantiated")
         self._env = LOG_ROUTER.register(self._on_log)
-        cb = callbacks_for(self._env)
-        self._callbacks = cb
-        fmu = FMU2Slave(
+        kind = FMU3Slave if self.fmi3 else FMU2Slave
+        fmu = kind(
             guid=self.guid,
             unzipDirectory=self._unzip_dir,
             modelIdentifier=self.model_identifier,
             instanceName=self.instance_name,
         )
+        function = "fmi3InstantiateCoSimulation" if self.fmi3 else "fmi2Instantiate"
         try:
-            fmu.instantiate(visible=False, callbacks=cb, loggingOn=logging_on)
+            if isinstance(fmu, FMU3Slave):
+                self._instantiate3(fmu, logging_on)
+            else:
+                self._callbacks = callbacks_for(self._env)
+                fmu.instantiate(
+                    visible=False, callbacks=self._callbacks, loggingOn=logging_on
+                )
         except (
             Exception
-        ) as exc:  # fmpy raises a bare Exception when fmi2Instantiate returns NULL
+        ) as exc:  # fmpy raises a bare Exception when instantiation returns NULL
             fmu.freeLibrary()
             LOG_ROUTER.unregister(self._env)
-            raise FmuError("fmi2Instantiate", None, [*self.messages, str(exc)]) from exc
+            raise FmuError(function, None, [*self.messages, str(exc)]) from exc
         self._fmu = fmu
-        self._hot = {name: fmu._functions[name] for name in _HOT}
-        self._hot |= {f"{name}@": _addressed(fmu.dll, name) for name in _INTO}
+        names = {name: _FMI3[name] if self.fmi3 else name for name in _HOT}
+        self._hot = {name: fmu._functions[real] for name, real in names.items()}
+        self._hot |= {f"{name}@": _addressed(fmu.dll, names[name]) for name in _INTO}
         self._component = fmu.component
+
+    def _instantiate3(self, fmu: FMU3Slave, logging_on: bool) -> None:
+        """fmi3InstantiateCoSimulation without Event Mode, with this instance's environment id (fmpy's own
+        instantiate passes none, so the router could not tell instances apart)."""
+        resources = str(Path(fmu.unzipDirectory) / "resources") + "/"
+        fmu.component = fmu.fmi3InstantiateCoSimulation(
+            self.instance_name.encode("utf-8"),
+            self.guid.encode("utf-8"),
+            resources.encode("utf-8"),
+            False,
+            logging_on,
+            False,
+            False,
+            None,
+            0,
+            ctypes.c_void_p(self._env),
+            _LOGGER3_THUNK,
+            _NO_INTERMEDIATE_UPDATE,
+        )
+        if not fmu.component:
+            raise Exception("fmi3InstantiateCoSimulation returned NULL")
 
     @property
     def log_categories(self) -> list[str]:
@@ -371,9 +451,18 @@ class FmuSlave:
     def setup_experiment(
         self, start_time: float = 0.0, stop_time: float | None = None
     ) -> None:
+        """``fmi2SetupExperiment``; FMI 3.0 takes the times at fmi3EnterInitializationMode: kept until then."""
+        if self.fmi3:
+            self._require()
+            self._experiment = (start_time, stop_time)
+            return
         self._call("setupExperiment", None, start_time, stop_time)
 
     def enter_initialization_mode(self) -> None:
+        if self.fmi3:
+            start, stop = self._experiment
+            self._call("enterInitializationMode", None, start, stop)
+            return
         self._call("enterInitializationMode")
 
     def exit_initialization_mode(self) -> None:
@@ -385,9 +474,14 @@ class FmuSlave:
             raise RuntimeError("FMU not instantiated")
         status = self._hot[function](self._component, *args)
         if status > _WARNING:
-            raise FmuError(function.rstrip("@"), status, list(self.messages))
+            name = function.rstrip("@")
+            name = _FMI3.get(name, name) if self.fmi3 else name
+            raise FmuError(name, status, list(self.messages))
 
     def do_step(self, t: float, h: float) -> None:
+        if self.fmi3:
+            self._hot_call("fmi2DoStep", t, h, True, *self._step_refs)
+            return
         self._hot_call("fmi2DoStep", t, h, 1)
 
     def terminate(self) -> None:
@@ -437,9 +531,14 @@ class FmuSlave:
         for name, value in values.items():
             v = self.variable(name)
             if v.type == "Real":
-                self._call("setReal", [v.vr], [float(value)])
+                self._call(
+                    "setFloat64" if self.fmi3 else "setReal", [v.vr], [float(value)]
+                )
+            elif v.type == "Enumeration" and self.fmi3:
+                self._call("setInt64", [v.vr], [self._integer_value(v, value)])
             elif v.type in ("Integer", "Enumeration"):
-                self._call("setInteger", [v.vr], [self._integer_value(v, value)])
+                setter = "setInt32" if self.fmi3 else "setInteger"
+                self._call(setter, [v.vr], [self._integer_value(v, value)])
             elif v.type == "Boolean":
                 self._call("setBoolean", [v.vr], [bool(value)])
             elif v.type == "String":
@@ -465,24 +564,26 @@ class FmuSlave:
         """Set ``block``'s variables (in block order) from ``values`` (``block.buffer`` itself is sent as is)."""
         if values is not block.buffer:
             block.buffer[:] = values
-        self._hot_call("fmi2SetReal", block._vr, block.n, block._ptr)
+        self._hot_call("fmi2SetReal", block._vr, block.n, block._ptr, *block.n_values)
 
     def get_real(self, block: RealBlock) -> NDArray[np.float64]:
         """Current values of ``block``'s Real variables; the returned array is the block's buffer (copy to keep)."""
-        self._hot_call("fmi2GetReal", block._vr, block.n, block._ptr)
+        self._hot_call("fmi2GetReal", block._vr, block.n, block._ptr, *block.n_values)
         return block.buffer  # type: ignore[return-value]
 
     def get_real_into(self, block: RealBlock, address: int) -> None:
         """fmi2GetReal of ``block``'s variables into the ``block.n`` doubles at ``address``: memory the caller owns
         and keeps alive (a row of :class:`sim.runlog.RunLog`)."""
-        self._hot_call("fmi2GetReal@", block._vr, block.n, address)
+        self._hot_call("fmi2GetReal@", block._vr, block.n, address, *block.n_values)
 
     def get_integer_into(self, block: RealBlock, address: int) -> None:
         """fmi2GetInteger of ``block``'s variables into the ``block.n`` int32 at ``address`` (as get_real_into)."""
-        self._hot_call("fmi2GetInteger@", block._vr, block.n, address)
+        self._hot_call("fmi2GetInteger@", block._vr, block.n, address, *block.n_values)
 
     def get_integer(self, block: RealBlock) -> NDArray[np.int32]:
-        self._hot_call("fmi2GetInteger", block._vr, block.n, block._ptr)
+        self._hot_call(
+            "fmi2GetInteger", block._vr, block.n, block._ptr, *block.n_values
+        )
         return block.buffer  # type: ignore[return-value]
 
     def get_string(self, name: str) -> str:
