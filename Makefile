@@ -82,15 +82,17 @@ rust-lint: debs
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
 
-# The importer tests in tests/fmu-import load $(FMU), so it is built first.
-rust-test: debs fmu
+# The importer tests in tests/fmu-import load $(FMU) and $(FMU3), so they are built first.
+rust-test: debs fmu fmu3
 	$(CARGO) test --workspace
 	FUNNEL_MRAC_AIRFRAME=quad $(CARGO) test -q -p funnel-mrac-fmu --test table --test airframe
 	FUNNEL_MRAC_AIRFRAME=quad $(CARGO) test -q -p funnel-mrac-fmu-tools --test generated_files
 
-fmu-check: venv fmu fmu-quad
+fmu-check: venv fmu fmu3 fmu-quad
 	$(VENV)/bin/fmpy validate $(FMU)
 	$(VENV)/bin/fmutool -input $(FMU) -check
+	$(VENV)/bin/fmpy validate $(FMU3)
+	$(VENV)/bin/fmutool -input $(FMU3) -check
 	$(VENV)/bin/fmpy validate $(QUAD_FMU)
 	$(VENV)/bin/fmutool -input $(QUAD_FMU) -check
 
@@ -102,7 +104,7 @@ py-lint: venv
 py-typecheck: venv
 	$(VENV)/bin/mypy
 
-py-test: venv fmu fmu-quad ssp flight-csv
+py-test: venv fmu fmu3 fmu-quad ssp flight-csv
 	$(PY) -m pytest -q tests/python
 
 # valgrind memcheck over the released library, driven through dlopen by fmu/examples/memcheck.rs: 200 life
@@ -115,14 +117,14 @@ memcheck: debs fmu
 	valgrind -q --leak-check=full --show-leak-kinds=definite,indirect --errors-for-leak-kinds=definite,indirect \
 	  --error-exitcode=1 target/release/examples/memcheck target/release/libFunnelMRAC.so 200 20
 
-# The C-ABI state-machine fuzzer (fmu/tests/fuzz.rs) at ≥ 1,000,000 calls (make test runs it at ≥ 10,000);
-# prints calls/s and any failing sequence, shrunk.
+# The C-ABI state-machine fuzzers, FMI 2.0 (fmu/tests/fuzz.rs) and FMI 3.0 (fmu/tests/fuzz3.rs), at ≥ 1,000,000
+# calls each (make test runs each at ≥ 10,000); they print calls/s and any failing sequence, shrunk.
 .PHONY: fuzz fuzz-smoke
 fuzz: debs
-	FUZZ_CASES=1600 $(CARGO) test --release -q -p funnel-mrac-fmu --test fuzz -- --nocapture
+	FUZZ_CASES=1600 $(CARGO) test --release -q -p funnel-mrac-fmu --test fuzz --test fuzz3 -- --nocapture
 
 fuzz-smoke: debs
-	$(CARGO) test --release -q -p funnel-mrac-fmu --test fuzz -- --nocapture
+	$(CARGO) test --release -q -p funnel-mrac-fmu --test fuzz --test fuzz3 -- --nocapture
 
 test: debs rust-lint rust-test fmu-check memcheck fuzz-smoke py-lint py-typecheck py-test
 
