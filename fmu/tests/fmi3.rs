@@ -71,7 +71,7 @@ fn in_event_mode_the_tick_at_t_is_read_in_the_event_and_the_step_flies_that_tick
         // fmi2DoStep(t_k, h).
         assert_eq!(
             bits(&[fmu.outputs()]),
-            bits(&[after_step.clone()]),
+            bits(std::slice::from_ref(after_step)),
             "tick {k} in the event"
         );
         assert_eq!(fmu.update_discrete_states(), (OK, false, false));
@@ -88,7 +88,7 @@ fn in_event_mode_the_tick_at_t_is_read_in_the_event_and_the_step_flies_that_tick
         );
         assert_eq!(
             bits(&[fmu.outputs()]),
-            bits(&[after_step.clone()]),
+            bits(std::slice::from_ref(after_step)),
             "tick {k} after the step"
         );
         assert_eq!(f3::fmi3EnterEventMode(fmu.c), OK);
@@ -110,7 +110,11 @@ fn event_mode_without_the_clock_flies_like_fmi2() {
         assert_eq!(f3::fmi3EnterEventMode(fmu.c), OK);
         assert_eq!(fmu.update_discrete_states().0, OK);
         assert_eq!(f3::fmi3EnterStepMode(fmu.c), OK);
-        assert_eq!(bits(&[fmu.outputs()]), bits(&[after_step.clone()]), "tick {k}");
+        assert_eq!(
+            bits(&[fmu.outputs()]),
+            bits(std::slice::from_ref(after_step)),
+            "tick {k}"
+        );
     }
 }
 

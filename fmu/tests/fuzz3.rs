@@ -164,7 +164,7 @@ fn absent(c: f3::Fmi3Instance, i: usize, vr: u32) -> c_int {
         4 => pair!(fmi3GetUInt16, fmi3SetUInt16, 0u16),
         5 => pair!(fmi3GetUInt32, fmi3SetUInt32, 0u32),
         6 => pair!(fmi3GetUInt64, fmi3SetUInt64, 0u64),
-        _ if i % 2 == 0 => f3::fmi3GetBinary(c, &vr, 1, &mut 0, &mut std::ptr::null(), 1),
+        _ if i.is_multiple_of(2) => f3::fmi3GetBinary(c, &vr, 1, &mut 0, &mut std::ptr::null(), 1),
         _ => f3::fmi3SetBinary(c, &vr, 1, &0, &std::ptr::null(), 1),
     }
 }
@@ -342,7 +342,7 @@ impl Run {
                 self.in_error = 0;
                 self.one(&Op::Reset)?;
                 self.recoveries += 1;
-                if self.recoveries % 4 != 0 {
+                if !self.recoveries.is_multiple_of(4) {
                     let enter = Op::Enter {
                         valid: true,
                         start: 0.0,

@@ -10,7 +10,6 @@ use std::path::PathBuf;
 use fmi::fmi3::import::Fmi3Import;
 use fmi::fmi3::instance::InstanceCS;
 use fmi::fmi3::{CoSimulation, Common, Fmi3Error, Fmi3Model, Fmi3Res, GetSet};
-use fmi::schema::fmi3::AbstractVariableTrait;
 use fmi::traits::FmiImport;
 use fmi::EventFlags;
 

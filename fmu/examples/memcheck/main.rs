@@ -1,10 +1,13 @@
 //! The memcheck driver (`make memcheck` runs it under valgrind): loads the released library with dlopen, as a
-//! master does, and exercises it — (a) full instance life cycles with every parameter type and the FMU-state
-//! functions, (b) load/unload cycles of the library, (c) illegal calls and corrupt states. valgrind, not this
+//! master does, and exercises it through its FMI 2.0 and its FMI 3.0 functions (`fmi3.rs`) — (a) full instance
+//! life cycles with every parameter type and the FMU-state functions, (b) load/unload cycles of the library,
+//! (c) illegal calls and corrupt states. valgrind, not this
 //! program, decides pass or fail (errors and definitely/indirectly lost bytes fail the run); the program only
 //! aborts when a call returns a status other than the one FMI prescribes, so a silent misbehaviour is no pass.
 //!
 //! Usage: memcheck <path to FunnelMRAC.so> [cycles] [loads]
+mod fmi3;
+
 use std::ffi::{c_char, c_int, c_void, CString};
 use std::path::{Path, PathBuf};
 
@@ -504,31 +507,43 @@ fn main() {
         guid: CString::new(vars::guid()).expect("no NUL"),
         callbacks: callbacks(),
     };
+    let setup3 = fmi3::Setup3::new(&dir);
     {
         let api = Api::load(&library);
+        let api3 = fmi3::Api3::load(&library);
         for k in 0..cycles {
             // SAFETY: the library is loaded for the whole loop.
-            unsafe { life_cycle(&api, &setup, k) };
+            unsafe {
+                life_cycle(&api, &setup, k);
+                fmi3::life_cycle(&api3, &setup3, k);
+            }
         }
         // SAFETY: as above.
-        unsafe { illegal(&api, &setup) };
+        unsafe {
+            illegal(&api, &setup);
+            fmi3::illegal(&api3, &setup3);
+        }
     }
     // (b) Every load runs one life cycle (the first also the illegal-call cases), then unloads: a process-global allocation
     // inside the library that nothing releases shows up as lost bytes per load.
     for k in 0..loads {
         let api = Api::load(&library);
-        // SAFETY: `api` keeps the library loaded for these calls.
+        let api3 = fmi3::Api3::load(&library);
+        // SAFETY: `api` and `api3` keep the library loaded for these calls.
         unsafe {
             life_cycle(&api, &setup, k);
+            fmi3::life_cycle(&api3, &setup3, k);
             if k == 0 {
                 illegal(&api, &setup);
+                fmi3::illegal(&api3, &setup3);
             }
         }
         // To find where a leak per load comes from: unloaded code has no symbols in valgrind's report.
         if std::env::var_os("MEMCHECK_KEEP_LOADED").is_some() {
             std::mem::forget(api);
+            std::mem::forget(api3);
         }
     }
     let _ = std::fs::remove_dir_all(dir.parent().expect("a temporary folder"));
-    println!("memcheck driver: {cycles} life cycles and {loads} load/unload cycles, with the illegal-call and corrupt-state cases, completed");
+    println!("memcheck driver: {cycles} life cycles and {loads} load/unload cycles, each through FMI 2.0 and FMI 3.0, with the illegal-call and corrupt-state cases, completed");
 }
