@@ -509,7 +509,9 @@ impl Model {
         if self.data.machine == MachineState::InitializationMode {
             self.ensure_initial_output()?;
         }
-        if self.tick_active && self.data.output.is_none() {
+        // In Event Mode the outputs are cleared only by activating the tick (or an input set while it is active):
+        // they are that tick's, even if the clock was deactivated before they were read.
+        if self.data.machine == MachineState::EventMode && self.data.output.is_none() {
             self.preview_tick(function)?;
         }
         self.data.output.as_ref().ok_or_else(|| {

@@ -136,6 +136,10 @@ fn inputs_set_after_the_clock_are_the_ones_the_tick_reads() {
         again[thrust].to_bits(),
         core_first_tick(&other).motor_thrust[0].to_bits()
     );
+    // Deactivated before anything was read, the outputs are still that tick's.
+    assert_eq!(fmu.set_reals(&MEASUREMENT, &measurement(0)), OK);
+    assert_eq!(f3::fmi3SetClock(fmu.c, &TICK_VR, 1, &0u8), OK);
+    assert_eq!(fmu.outputs()[thrust].to_bits(), first[thrust].to_bits());
 }
 
 #[test]
