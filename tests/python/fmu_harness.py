@@ -17,6 +17,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import fmpy
 import numpy as np
 from fmpy import read_model_description
 from fmpy.model_description import ModelDescription, ModelVariable
@@ -99,6 +100,24 @@ FMI2_CS_FUNCTIONS: frozenset[str] = frozenset(
         "fmi2GetStringStatus",
     }
 )
+
+
+def _fmi3_functions() -> frozenset[str]:
+    """Every function of FMI 3.0 (all interface types), read from the official fmi3Functions.h that fmpy ships:
+    one ``FMI3_Export <type> <name>;`` line per function."""
+    header = Path(fmpy.__file__).parent / "c-code" / "fmi3Functions.h"
+    lines = header.read_text(encoding="utf-8").splitlines()
+    names = {
+        line.split()[-1].rstrip(";")
+        for line in lines
+        if line.startswith("FMI3_Export ")
+    }
+    assert names, f"no FMI3_Export lines in {header}"
+    return frozenset(names)
+
+
+#: Every function of FMI 3.0: the FMI 3.0 FMU (the same library) exports each one.
+FMI3_FUNCTIONS: frozenset[str] = _fmi3_functions()
 
 
 @dataclass(frozen=True)

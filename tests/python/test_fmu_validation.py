@@ -22,6 +22,7 @@ import pytest
 from fmpy.validation import validate_fmu
 from fmu_harness import (
     FMI2_CS_FUNCTIONS,
+    FMI3_FUNCTIONS,
     MODEL_IDENTIFIER,
     REPO_ROOT,
     STEP_SIZE,
@@ -114,7 +115,8 @@ def test_shared_library_is_named_after_the_model_identifier(fmu_info: FmuInfo) -
     )
 
 
-def test_exports_exactly_the_34_fmi2_functions(fmu_info: FmuInfo) -> None:
+def test_exports_exactly_the_fmi2_and_fmi3_functions(fmu_info: FmuInfo) -> None:
+    """The 34 of FMI 2.0 CS and, for the FMI 3.0 FMU packed from the same library, every FMI 3.0 function."""
     assert shutil.which("nm"), (
         "nm is missing: install binutils (apt-get install -y binutils)"
     )
@@ -130,15 +132,19 @@ def test_exports_exactly_the_34_fmi2_functions(fmu_info: FmuInfo) -> None:
     assert set(fmi2) == FMI2_CS_FUNCTIONS, (
         f"missing: {sorted(FMI2_CS_FUNCTIONS - set(fmi2))}, unexpected: {sorted(set(fmi2) - FMI2_CS_FUNCTIONS)}"
     )
-    others = sorted(set(exported) - FMI2_CS_FUNCTIONS)
+    fmi3 = {s for s in exported if s.startswith("fmi3")}
+    assert fmi3 == FMI3_FUNCTIONS, (
+        f"missing: {sorted(FMI3_FUNCTIONS - fmi3)}, unexpected: {sorted(fmi3 - FMI3_FUNCTIONS)}"
+    )
+    others = sorted(set(exported) - FMI2_CS_FUNCTIONS - FMI3_FUNCTIONS)
     assert not others, f"the library exports more than the FMI functions: {others}"
     functions = {
         line.split()[2].split("@")[0]
         for line in nm.stdout.splitlines()
         if " T " in line
     }
-    assert FMI2_CS_FUNCTIONS <= functions, (
-        "every fmi2* export must be a function in .text"
+    assert FMI2_CS_FUNCTIONS | FMI3_FUNCTIONS <= functions, (
+        "every fmi2* and fmi3* export must be a function in .text"
     )
 
 
