@@ -4,10 +4,15 @@ refresh them, and a partial campaign summarises what it has).
 The paper's comparisons, generalised over the scenarios: for every scenario flown by both controllers, does funnel
 beat classical on RMS ‖e‖ (C1/C2's metric) and on L2; over the funnel runs, did C5 (eᵀMe < η_max − η² at every
 step) hold; per controller, did the requested thrust stay in the band (C4) and how often did the run diverge.
+
+A campaign that varies the loop's latency (:data:`LATENCY_FIELDS`) also gets its delay margin (:func:`latency_margins`):
+per controller, condition and compensation, the largest true latency up to which every run still flies the mission,
+and every run whose declared latency is not the true one beside the runs that declared it right and not at all.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -105,6 +110,360 @@ def comparisons(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
+LATENCY_FIELDS = (
+    "delay_steps",
+    "actuator_delay_steps",
+    "actuator_latency",
+    "declared_latency",
+)
+"""The scenario fields that make up a run's true latency (the first three) and the latency declared to the FMU."""
+RMS_FACTOR = 2.0
+"""A latency still "flies" only with RMS ‖e‖ ≤ this × the same controller's and condition's zero-latency run."""
+_CONDITION_SKIP = frozenset({*(f"sc.{f}" for f in LATENCY_FIELDS), "sc.seed"})
+_TIME_TOL = 1e-9
+
+
+def true_latency(r: dict[str, Any]) -> float:
+    """s from the measured instant to the thrust acting: measurement and actuator delay (a null column is 0)."""
+    step = _num(r.get("sc.step"))
+    ticks = (r.get("sc.delay_steps") or 0) + (r.get("sc.actuator_delay_steps") or 0)
+    return float(ticks * step + (r.get("sc.actuator_latency") or 0.0))
+
+
+def declared_latency(r: dict[str, Any]) -> float:
+    return float(r.get("sc.declared_latency") or 0.0)
+
+
+def _condition(r: dict[str, Any]) -> tuple[tuple[str, Any], ...]:
+    """What a run flew besides its latency: every scenario column but the latency fields and the seed."""
+    return tuple(
+        sorted((k, r[k]) for k in r if k.startswith("sc.") and k not in _CONDITION_SKIP)
+    )
+
+
+def _condition_labels(keys: Sequence[tuple[tuple[str, Any], ...]]) -> dict[Any, str]:
+    """Each condition named by the scenario fields that differ between the conditions (``ball_mass 0.53`` …)."""
+    varying = sorted(
+        {k for key in keys for k, v in key if len({dict(o).get(k) for o in keys}) > 1}
+    )
+    out = {}
+    for key in keys:
+        d = dict(key)
+        out[key] = ", ".join(f"{k[3:]} {d[k]:g}" if isinstance(d[k], float | int) else f"{k[3:]} {d[k]}"
+                             for k in varying) or "as in [base]"  # fmt: skip
+    return out
+
+
+def _c5_held(r: dict[str, Any]) -> bool:
+    return bool(r["c5_violations"] == 0 and _num(r["c5_margin_min"]) > 0)
+
+
+def _verdict(r: dict[str, Any], reference: dict[str, Any] | None) -> tuple[bool, str]:
+    """Does this run still fly the mission (completed; C5 held for the funnel; RMS ‖e‖ ≤ RMS_FACTOR × the
+    zero-latency run's), and if not, why."""
+    if r["status"] != "completed":
+        return False, f"{r['status']} {_num(r['stop_time']):.3g} s ({r['cause']})"
+    if r["controller"] == "funnel" and not _c5_held(r):
+        return False, "C5 violated"
+    if reference is None or reference["status"] != "completed":
+        return False, "no completed zero-latency run to compare with"
+    ratio = _num(r["rms_e"]) / _num(reference["rms_e"])
+    if not ratio <= RMS_FACTOR:
+        return False, f"RMS ‖e‖ {ratio:.2f}× the zero-latency run's"
+    return True, ""
+
+
+def delay_kind(r: dict[str, Any]) -> str:
+    """Where the run's latency sits: ``measurement``, ``actuator``, ``measurement + actuator`` or ``none``."""
+    meas = bool(r.get("sc.delay_steps"))
+    act = bool(r.get("sc.actuator_delay_steps") or r.get("sc.actuator_latency"))
+    return {
+        (False, False): "none",
+        (True, False): "measurement",
+        (False, True): "actuator",
+    }.get((meas, act), "measurement + actuator")
+
+
+def latency_margins(rows: Sequence[dict[str, Any]]) -> dict[str, Any] | None:
+    """The delay margin of each controller, condition and delay kind (:func:`delay_kind`), uncompensated (declared
+    0) and compensated (declared = true latency), and every run that declared a wrong latency; None when the
+    campaign varies no latency.
+
+    The margin is the largest flown true latency up to which *every* flown latency flies (:func:`_verdict`): a run
+    that flies again beyond the first failure does not extend it (it is listed, ``flies_beyond``)."""
+    rows = [r for r in rows if r["status"] != "error"]
+    if not any(true_latency(r) > 0 or declared_latency(r) > 0 for r in rows):
+        return None
+    conditions = sorted({_condition(r) for r in rows}, key=repr)
+    label = _condition_labels(conditions)
+    reference: dict[tuple[str, Any], dict[str, Any]] = {}
+    by_key: dict[tuple[Any, ...], dict[str, Any]] = {}
+    for r in rows:
+        key = (r["controller"], _condition(r))
+        if true_latency(r) == 0.0 and declared_latency(r) == 0.0:
+            reference[key] = r
+        by_key[
+            (
+                *key,
+                delay_kind(r),
+                round(true_latency(r), 9),
+                round(declared_latency(r), 9),
+            )
+        ] = r
+    margins: list[dict[str, Any]] = []
+    kinds = sorted({delay_kind(r) for r in rows} - {"none"})
+    for ctrl in sorted({r["controller"] for r in rows}):
+        for cond in conditions:
+            ref = reference.get((ctrl, cond))
+            for kind in kinds:
+                for mode in ("uncompensated", "compensated"):
+                    series = sorted(
+                        (
+                            r
+                            for r in rows
+                            if r["controller"] == ctrl
+                            and _condition(r) == cond
+                            and delay_kind(r) in (kind, "none")
+                            and (
+                                declared_latency(r) == 0.0
+                                if mode == "uncompensated"
+                                else abs(declared_latency(r) - true_latency(r))
+                                < _TIME_TOL
+                            )
+                        ),
+                        key=true_latency,
+                    )
+                    if not any(true_latency(r) > 0 for r in series):
+                        continue
+                    margins.append(_margin(ctrl, label[cond], kind, mode, series, ref))
+    wrong: list[dict[str, Any]] = []
+    for r in rows:
+        tau, dec = true_latency(r), declared_latency(r)
+        if dec == 0.0 or abs(dec - tau) < _TIME_TOL:
+            continue
+        near = (r["controller"], _condition(r), delay_kind(r), round(tau, 9))
+        ref = reference.get((r["controller"], _condition(r)))
+        ok, why = _verdict(r, ref)
+        wrong.append(
+            {
+                "controller": r["controller"],
+                "condition": label[_condition(r)],
+                "delay": delay_kind(r),
+                "declared": dec,
+                "true": tau,
+                "flies": ok,
+                "why": why,
+                "status": r["status"],
+                "rms_e": _num(r["rms_e"]),
+                "rms_ratio": _num(r["rms_e"]) / _num(ref["rms_e"]) if ref else math.nan,
+                "c5_held": _c5_held(r) if r["status"] == "completed" else False,
+                "declared_right": _run_rms(by_key.get((*near, round(tau, 9)))),
+                "declared_none": _run_rms(by_key.get((*near, 0.0))),
+            }
+        )
+    wrong.sort(
+        key=lambda w: (
+            w["controller"],
+            w["condition"],
+            w["delay"],
+            w["true"],
+            w["declared"],
+        )
+    )
+    return {"rms_factor": RMS_FACTOR, "margins": margins, "declared_wrong": wrong}
+
+
+def _margin(
+    ctrl: str,
+    condition: str,
+    kind: str,
+    mode: str,
+    series: Sequence[dict[str, Any]],
+    ref: dict[str, Any] | None,
+) -> dict[str, Any]:
+    margin: float | None = None
+    first_fail: dict[str, Any] | None = None
+    beyond: list[float] = []
+    points = []
+    for r in series:
+        ok, why = _verdict(r, ref)
+        tau = true_latency(r)
+        if first_fail is None and ok:
+            margin = tau
+        elif first_fail is None:
+            first_fail = {"latency": tau, "why": why}
+        elif ok:
+            beyond.append(tau)
+        points.append(
+            {
+                "latency": tau,
+                "status": r["status"],
+                "rms_e": _num(r["rms_e"]),
+                "rms_ratio": _num(r["rms_e"]) / _num(ref["rms_e"]) if ref else math.nan,
+                "c5_held": _c5_held(r) if r["status"] == "completed" else False,
+                "flies": ok,
+                "why": why,
+            }
+        )
+    return {
+        "controller": ctrl,
+        "condition": condition,
+        "delay": kind,
+        "mode": mode,
+        "step": _num(series[0]["sc.step"]),
+        "margin": margin,
+        "largest_flown": true_latency(series[-1]),
+        "first_failure": first_fail,
+        "flies_beyond": beyond,
+        "zero_latency_rms_e": _num(ref["rms_e"]) if ref else math.nan,
+        "series": points,
+    }
+
+
+def _run_rms(r: dict[str, Any] | None) -> str:
+    """A neighbour run for the wrong-declaration table: its RMS ‖e‖, or how it ended."""
+    if r is None:
+        return "not flown"
+    if r["status"] != "completed":
+        return f"{r['status']} {_num(r['stop_time']):.3g} s"
+    return f"{_num(r['rms_e']):.4g}"
+
+
+def _ms(t: float | None) -> str:
+    return "—" if t is None else f"{1e3 * t:.0f}"
+
+
+def _margin_text(m: dict[str, Any]) -> str:
+    """The margin in ms; with the grid's end or its next point when the grid says no more (coarser than 1 ms)."""
+    margin = _ms(m["margin"])
+    if m["first_failure"] is None:
+        return f"≥ {margin} (all flown)"
+    lost = m["first_failure"]["latency"]
+    if m["margin"] is not None and lost - m["margin"] > 1e-3 + _TIME_TOL:
+        return f"≥ {margin}, < {_ms(lost)}"
+    return margin
+
+
+def _at_ticks(m: dict[str, Any], n: int) -> str:
+    """RMS ‖e‖ over the zero-latency run's at a latency of n communication steps, or how that run ended."""
+    for p in m["series"]:
+        if abs(p["latency"] - n * m["step"]) < _TIME_TOL:
+            if p["status"] != "completed" or p["why"] == "C5 violated":
+                return str(p["why"])
+            return f"{p['rms_ratio']:.2f}"
+    return "—"
+
+
+def _latency_markdown(lat: dict[str, Any]) -> list[str]:
+    lines = [
+        "",
+        "## Latency: the delay margin",
+        "",
+        f"The largest true latency (measurement + actuator delay, ms) up to which every run flew the whole mission: "
+        f"completed, C5 held (funnel), RMS ‖e‖ ≤ {lat['rms_factor']:g}× the zero-latency run's. Uncompensated: "
+        "`declared_latency` = 0; compensated: the FMU's `latency` = the true latency.",
+        "",
+        "| controller | condition | delay | compensation | margin (ms) | first failure (ms): why "
+        "| flies again at (ms) | zero-latency RMS ‖e‖ | RMS ‖e‖ × at 1 tick | at 2 ticks |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for m in lat["margins"]:
+        margin = _margin_text(m)
+        fail = "—"
+        if m["first_failure"] is not None:
+            fail = f"{_ms(m['first_failure']['latency'])}: {m['first_failure']['why']}"
+        beyond = ", ".join(_ms(t) for t in m["flies_beyond"]) or "—"
+        lines.append(
+            f"| {m['controller']} | {m['condition']} | {m['delay']} | {m['mode']} | {margin} | {fail} | {beyond} "
+            f"| {m['zero_latency_rms_e']:.4g} | {_at_ticks(m, 1)} | {_at_ticks(m, 2)} |"
+        )
+    if lat["declared_wrong"]:
+        lines += [
+            "",
+            "## Declared ≠ true latency: what a wrong `latency` does",
+            "",
+            "Each run that declared a latency other than the true one, beside the same condition declared right "
+            "and not declared at all (RMS ‖e‖, or how the run ended).",
+            "",
+            "| controller | condition | delay | declared (ms) | true (ms) | flies | RMS ‖e‖ | × zero-latency | C5 "
+            "| declared right | not declared |",
+            "|---|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for w in lat["declared_wrong"]:
+            flies = "yes" if w["flies"] else f"no: {w['why']}"
+            c5 = "—" if w["controller"] != "funnel" or w["status"] != "completed" else (
+                "held" if w["c5_held"] else "violated")  # fmt: skip
+            lines.append(
+                f"| {w['controller']} | {w['condition']} | {w['delay']} | {_ms(w['declared'])} | {_ms(w['true'])} "
+                f"| {flies} | {w['rms_e']:.4g} | {w['rms_ratio']:.2f} | {c5} | {w['declared_right']} "
+                f"| {w['declared_none']} |"
+            )
+    return lines
+
+
+def _latency_figure(lat: dict[str, Any], fig_dir: Path) -> Path | None:
+    """RMS ‖e‖ over its zero-latency value against the true latency: one panel per condition (rows) and delay
+    kind (columns), a line per controller and compensation; a run lost without completing is an × in a band above
+    the plot (one row per controller), one that completed but no longer flies an × on its line."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    conditions = list(dict.fromkeys(m["condition"] for m in lat["margins"]))
+    kinds = list(dict.fromkeys(m["delay"] for m in lat["margins"]))
+    if not conditions:
+        return None
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    fig, axes = plt.subplots(len(conditions), len(kinds), figsize=(6.5 * len(kinds), 4.2 * len(conditions)),
+                             squeeze=False)  # fmt: skip
+    band = {c: RMS_FACTOR * 4.0 * 1.5**i for i, c in enumerate(COLORS)}
+    top = max(band.values()) * 1.5
+    for (r, cond), (c, kind) in itertools.product(
+        enumerate(conditions), enumerate(kinds)
+    ):
+        ax = axes[r, c]
+        for m in lat["margins"]:
+            if (m["condition"], m["delay"]) != (cond, kind):
+                continue
+            xs = np.array([1e3 * p["latency"] for p in m["series"]])
+            ys = np.array(
+                [
+                    p["rms_ratio"] if p["status"] == "completed" else np.nan
+                    for p in m["series"]
+                ]
+            )
+            color = COLORS.get(m["controller"])
+            margin = f"{_margin_text(m)} ms"
+            ax.plot(xs, np.minimum(ys, top), "-" if m["mode"] == "uncompensated" else "--", marker="o", ms=3,
+                    color=color, label=f"{m['controller']}, {m['mode']}: margin {margin}")  # fmt: skip
+            lost = [
+                (x, y)
+                for x, y, p in zip(xs, ys, m["series"], strict=True)
+                if not p["flies"]
+            ]
+            ax.scatter([x for x, _ in lost], [min(y, top) if np.isfinite(y) else band.get(m["controller"], top)
+                       for _, y in lost], marker="x", color=color, s=30)  # fmt: skip
+        ax.axhline(RMS_FACTOR, color="black", lw=0.8, ls=":")
+        ax.set_yscale("log")
+        ax.set_ylim(0.8, top * 1.2)
+        ax.set_xlabel(f"true latency (ms), {kind} delay")
+        ax.set_ylabel("RMS ‖e‖ / zero-latency RMS ‖e‖")
+        ax.set_title(cond, fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left")
+    fig.suptitle(
+        f"delay margin: × = the run no longer flies (on the line: C5 violated or RMS above {RMS_FACTOR:g}×, "
+        "dotted; in the top band: lost before the end)",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    path = fig_dir / "latency_margin.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def _markdown(
     name: str,
     rows: Sequence[dict[str, Any]],
@@ -146,6 +505,8 @@ def _markdown(
             f"| {_pct(s['c4_in_band_after_transient'], s['completed'])} "
             f"| {s['median_rms_e']:.4g} | {s['median_max_e']:.4g} |"
         )
+    if comp.get("latency"):
+        lines += _latency_markdown(comp["latency"])
     bad = [r for r in rows if r["status"] != "completed"]
     if bad:
         lines += [
@@ -267,6 +628,12 @@ def write_summary(
 
     comp = comparisons(rows)
     figs = _figures(rows, swept, directory / "figures") if rows and figures else []
+    lat = latency_margins(rows)
+    if lat is not None:
+        comp["latency"] = lat
+        fig = _latency_figure(lat, directory / "figures") if figures else None
+        if fig is not None:
+            figs.insert(0, fig)
     md = directory / "summary.md"
     md.write_text(_markdown(name, rows, comp, swept, figs))
     markdown_page(md)  # report.html: the same, self-contained (figures embedded)
