@@ -13,8 +13,11 @@ Engines (5-ms step, the run's SSD variant promoted to SystemStructure.ssd, see :
 
 **Exchange semantics.** sim/master.py is Gauss-Seidel: u_k = C(y_k), then the plant flies [t_k, t_k + h] with
 u_k. libcosim and fmpy.ssp are Jacobi: every FMU steps from the values exchanged after the previous step, so the
-plant flies [t_k, t_k + h] with u_{k−1} (u_0 for the first two steps): a one-step (5 ms) input delay in the loop.
-The comparison reports it; it is the engines' documented semantics, not a bug of either FMU.
+plant flies [t_k, t_k + h] with u_{k−1} (u_0 for the first two steps): a one-step (5 ms) input delay in the loop,
+exactly the master's ``RunConfig.actuator_delay`` = h (tested). It is the engines' documented semantics, not a bug
+of either FMU. So the Jacobi engines fly the SSP's ``-jacobi`` variants, which declare that step to the controller
+as its ``latency`` (its prediction over the delay); ``--compensation off`` flies the plain variants instead, and
+``--step`` shortens the step (and with it the delay) for the macro-step comparison.
 
 Stock libcosimpy 0.0.6 ignores FMI Enumeration variables ("Enumeration variable type not supported"), so
 the SSD's ``controller`` parameter is dropped by libcosim with a warning and the controller comes from the String
@@ -38,13 +41,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sim.runs import PAPER_RUNS, RunConfig
-from sim.system_args import ENGINES, SYSTEM_DESCRIPTION, add_arguments
-from sim.system_ssp import CONTROLLER, PLANT, run_ssp
+from sim.system_args import ENGINES, JACOBI_ENGINES, SYSTEM_DESCRIPTION, add_arguments
+from sim.system_ssp import CONTROLLER, PLANT, bound_latency, run_ssp
 
 POSITION = ("pos.x", "pos.y", "pos.z")
 NS = 1_000_000_000
 TOLERANCE = 1e-6
 """m; an engine "matches" sim/master.py when max_k ‖Δp(t_k)‖ stays below this (fmpy-gs: ≈ 1e-10 m over 21.5 s)."""
+RECORDED = ("error.norm", "funnel.weighted_error", "funnel.diameter")
+"""The controller outputs recorded per step: the tracking error (RMS ‖e‖) and C5's two sides."""
 
 
 @dataclass
@@ -60,6 +65,23 @@ class EngineRun:
     wall_time: float
     failure: str | None = None
     extra: dict[str, NDArray[np.float64]] = field(default_factory=dict)
+    """Per t_k: the controller's :data:`RECORDED` outputs of its tick at t_k and ``floor.z`` (the plant's)."""
+    latency: float = 0.0
+    """s the SSD declared to the controller (its ``latency``): one step in a compensated Jacobi variant."""
+
+
+def loop_metrics(
+    controller: str, extra: dict[str, NDArray[np.float64]]
+) -> tuple[float, bool | None]:
+    """RMS ‖e‖ over the recorded ticks and, for the funnel, whether C5 (weighted error < diameter) held at each."""
+    e = extra.get("error.norm", np.array([]))
+    e = e[np.isfinite(e)]
+    rms = float(np.sqrt(np.mean(e * e))) if e.size else math.nan
+    if controller != "funnel":
+        return rms, None
+    margin = extra["funnel.diameter"] - extra["funnel.weighted_error"]
+    margin = margin[np.isfinite(margin)]
+    return rms, bool(margin.size and np.all(margin > 0.0))
 
 
 class EngineError(RuntimeError):
@@ -81,15 +103,14 @@ def _fly_libcosim(ssp: Path, config: RunConfig) -> EngineRun:
     pos_vrs = [vrs[n] for n in POSITION]
     floor_vr = vrs[_floor_signal(config)]
     ctl = slaves[CONTROLLER]
-    err_vr = {v.name.decode(): v.reference for v in execution.slave_variables(ctl)}[
-        "error.norm"
-    ]
+    ctl_vrs = {v.name.decode(): v.reference for v in execution.slave_variables(ctl)}
+    rec_vrs = [ctl_vrs[name] for name in RECORDED]
     last = CosimObserver.create_last_value()
     execution.add_observer(observer=last)
     n = config.n_steps
     pos = np.full((n + 1, 3), np.nan)
     floor_z = np.full(n + 1, np.nan)
-    err = np.full(n + 1, np.nan)
+    rec = np.full((n + 1, len(RECORDED)), np.nan)
     failure = None
     k = 0
     for k in range(n):
@@ -98,7 +119,7 @@ def _fly_libcosim(ssp: Path, config: RunConfig) -> EngineRun:
             break
         pos[k + 1] = last.last_real_values(plant, pos_vrs)
         floor_z[k + 1] = last.last_real_values(plant, [floor_vr])[0]
-        err[k] = last.last_real_values(ctl, [err_vr])[0]
+        rec[k] = last.last_real_values(ctl, rec_vrs)
     else:
         k = n
     wall = time.perf_counter() - t0
@@ -114,7 +135,11 @@ def _fly_libcosim(ssp: Path, config: RunConfig) -> EngineRun:
         failure is None,
         wall,
         failure,
-        {"error.norm": err[: k + 1], "floor.z": floor_z[: k + 1]},
+        {
+            **{name: rec[: k + 1, i] for i, name in enumerate(RECORDED)},
+            "floor.z": floor_z[: k + 1],
+        },
+        bound_latency(ssp),
     )
 
 
@@ -184,7 +209,7 @@ def _fly_fmpy(ssp: Path, config: RunConfig, gauss_seidel: bool) -> EngineRun:
     h = config.step
     pos = np.full((n + 1, 3), np.nan)
     floor_z = np.full(n + 1, np.nan)
-    err = np.full(n + 1, np.nan)
+    rec = np.full((n + 1, len(RECORDED)), np.nan)
     failure = None
     k = 0
     try:
@@ -217,9 +242,8 @@ def _fly_fmpy(ssp: Path, config: RunConfig, gauss_seidel: bool) -> EngineRun:
         floor_conn = next(
             c for c in plant.connectors if c.name == _floor_signal(config)
         )
-        err_conn = next(
-            c for c in by_name[CONTROLLER].connectors if c.name == "error.norm"
-        )
+        ctl_conns = {c.name: c for c in by_name[CONTROLLER].connectors}
+        rec_conns = [ctl_conns[name] for name in RECORDED]
         floor_z[0] = floor_conn.value
         for k in range(n):
             t = k * h
@@ -241,7 +265,7 @@ def _fly_fmpy(ssp: Path, config: RunConfig, gauss_seidel: bool) -> EngineRun:
                     b.value = a.value
             pos[k + 1] = [c.value for c in pos_conns]
             floor_z[k + 1] = floor_conn.value
-            err[k] = err_conn.value
+            rec[k] = [c.value for c in rec_conns]
         else:
             k = n
     finally:
@@ -268,7 +292,11 @@ def _fly_fmpy(ssp: Path, config: RunConfig, gauss_seidel: bool) -> EngineRun:
         failure is None,
         wall,
         failure,
-        {"error.norm": err[: k + 1], "floor.z": floor_z[: k + 1]},
+        {
+            **{name: rec[: k + 1, i] for i, name in enumerate(RECORDED)},
+            "floor.z": floor_z[: k + 1],
+        },
+        bound_latency(ssp),
     )
 
 
@@ -297,13 +325,17 @@ def _instantiate(comp: object, unzipdir: str, stop_time: float, params: object) 
     comp.fmu.enterInitializationMode()  # type: ignore[attr-defined]
 
 
-def fly(engine: str, ssp: Path, config: RunConfig, workdir: Path) -> EngineRun:
-    """Fly ``config``'s run of ``ssp`` in ``engine``."""
+def fly(
+    engine: str, ssp: Path, config: RunConfig, workdir: Path, compensate: bool = True
+) -> EngineRun:
+    """Fly ``config``'s run of ``ssp`` in ``engine``; a Jacobi engine flies the run's ``-jacobi`` variant (its
+    one-step delay declared to the controller) unless ``compensate`` is false."""
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
     if not ssp.is_file():
         raise FileNotFoundError(f"{ssp} is missing: run `make ssp` first")
-    variant = run_ssp(ssp, config.condition, config.controller, workdir)
+    jacobi = compensate and engine in JACOBI_ENGINES
+    variant = run_ssp(ssp, config.condition, config.controller, workdir, jacobi)
     if engine == "libcosim":
         return _fly_libcosim(variant, config)
     return _fly_fmpy(variant, config, gauss_seidel=engine == "fmpy-gs")
@@ -315,6 +347,8 @@ class MasterRun:
     positions: NDArray[np.float64]
     completed: bool
     wall_time: float
+    extra: dict[str, NDArray[np.float64]] = field(default_factory=dict)
+    """Per t_k: the controller's :data:`RECORDED` outputs."""
 
 
 def fly_master(config: RunConfig, out_dir: Path) -> MasterRun:
@@ -337,10 +371,12 @@ def fly_master(config: RunConfig, out_dir: Path) -> MasterRun:
         data = np.genfromtxt(exc.csv_path, delimiter=",", names=True)
         times = np.atleast_1d(data["time"])
         pos = np.column_stack([np.atleast_1d(data[f"plantpos{a}"]) for a in "xyz"])
-        return MasterRun(times, pos, False, time.perf_counter() - t0)
+        extra = {n: np.atleast_1d(data[n.replace(".", "")]) for n in RECORDED}
+        return MasterRun(times, pos, False, time.perf_counter() - t0, extra)
     times = log.column("time").copy()
     pos = np.column_stack([log.column(f"plant.pos.{a}") for a in "xyz"])
-    return MasterRun(times, pos, True, time.perf_counter() - t0)
+    extra = {n: log.column(n).copy() for n in RECORDED}
+    return MasterRun(times, pos, True, time.perf_counter() - t0, extra)
 
 
 def position_difference(
@@ -385,54 +421,87 @@ def _runs(args: argparse.Namespace) -> list[RunConfig]:
     ]
     return [
         RunConfig(
-            condition=c, controller=k, duration=args.duration, airframe=args.airframe
+            condition=c,
+            controller=k,
+            duration=args.duration,
+            step=args.step,
+            airframe=args.airframe,
         )
         for c, k in runs
     ]
 
 
+COMPENSATION = {"on": (True,), "off": (False,), "both": (False, True)}
+"""--compensation → the Jacobi engines' variants to fly (plain, then -jacobi)."""
+
+
 def run(args: argparse.Namespace) -> int:
     """The ``system`` subcommand: fly, compare, print and write the engine × run table; returns an exit status."""
-    from sim.system_ssp import ssp_path
+    from sim.runs import DEFAULT_STEP
+    from sim.system_ssp import rewritten_for_step, ssp_path
 
     engines = list(ENGINES) if args.engine == "all" else [args.engine]
     args.ssp = args.ssp or ssp_path(args.airframe)
+    if not args.ssp.is_file():
+        raise FileNotFoundError(f"{args.ssp} is missing: run `make ssp` first")
     rows: list[dict[str, object]] = []
     out = Path(args.out) / "system"
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="sim_system_") as tmp:
+        ssp = args.ssp
+        if args.step != DEFAULT_STEP:
+            ssp = rewritten_for_step(args.ssp, args.step, args.airframe, Path(tmp))
         for config in _runs(args):
             master = None
             if not args.no_compare:
                 master = fly_master(config, Path(tmp) / "master")
                 rows.append(_row("master", config, master.completed, master.wall_time))
                 rows[-1]["max_position_difference_m"] = 0.0
+                rows[-1]["rms_e"], rows[-1]["c5_held"] = loop_metrics(
+                    config.controller, master.extra
+                )
+                rows[-1]["rms_vs_master"] = 1.0
                 print(_format(rows[-1]), flush=True)
-            flown: dict[str, EngineRun] = {}
-            for engine in engines:
-                r = flown[engine] = fly(engine, args.ssp, config, Path(tmp))
-                row = _row(engine, config, r.completed, r.wall_time, r.failure)
-                row["flight_diverged"] = flight_divergence(r, config)
-                if master is not None:
-                    row["max_position_difference_m"] = max_position_difference(
-                        r, master
-                    )
-                    row["departs_from_master_at_s"] = first_departure(
-                        r, master, TOLERANCE
-                    )
-                if engine == "libcosim" and "fmpy" in flown:
-                    row["max_position_difference_vs_fmpy_m"] = max_position_difference(
-                        r, flown["fmpy"]
-                    )
-                    row["departs_from_fmpy_at_s"] = first_departure(
-                        r, flown["fmpy"], TOLERANCE
-                    )
-                rows.append(row)
-                print(_format(row), flush=True)
+            for compensate in COMPENSATION[args.compensation]:
+                flown: dict[str, EngineRun] = {}
+                for engine in engines:
+                    if (
+                        engine not in JACOBI_ENGINES
+                        and not compensate
+                        and args.compensation == "both"
+                    ):
+                        continue  # nothing to compensate: flown once
+                    r = flown[engine] = fly(engine, ssp, config, Path(tmp), compensate)
+                    rows.append(_engine_row(engine, config, r, master, flown))
+                    print(_format(rows[-1]), flush=True)
     (out / "table.json").write_text(json.dumps(rows, indent=2) + "\n")
     (out / "table.md").write_text(table_markdown(rows))
     print(table_markdown(rows))
     return 0 if all(r["completed"] for r in rows) else 3
+
+
+def _engine_row(
+    engine: str,
+    config: RunConfig,
+    r: EngineRun,
+    master: MasterRun | None,
+    flown: dict[str, EngineRun],
+) -> dict[str, object]:
+    row = _row(engine, config, r.completed, r.wall_time, r.failure)
+    row["latency_declared_s"] = r.latency
+    row["flight_diverged"] = flight_divergence(r, config)
+    row["rms_e"], row["c5_held"] = loop_metrics(config.controller, r.extra)
+    if master is not None:
+        row["max_position_difference_m"] = max_position_difference(r, master)
+        row["departs_from_master_at_s"] = first_departure(r, master, TOLERANCE)
+        master_rms = loop_metrics(config.controller, master.extra)[0]
+        row["rms_vs_master"] = float(row["rms_e"]) / master_rms  # type: ignore[arg-type]
+    if engine == "libcosim" and "fmpy" in flown:
+        row["max_position_difference_vs_fmpy_m"] = max_position_difference(
+            r, flown["fmpy"]
+        )
+        row["departs_from_fmpy_at_s"] = first_departure(r, flown["fmpy"], TOLERANCE)
+    return row
 
 
 def _row(
@@ -445,6 +514,8 @@ def _row(
     return {
         "engine": engine,
         "run": config.run_id,
+        "step_s": config.step,
+        "latency_declared_s": 0.0,
         "duration": config.stop_time,
         "completed": completed,
         "max_position_difference_m": math.nan,
@@ -454,12 +525,17 @@ def _row(
         "wall_time_s": wall,
         "failure": failure,
         "flight_diverged": None,
+        "rms_e": math.nan,
+        "rms_vs_master": math.nan,
+        "c5_held": None,
     }
 
 
 def _format(row: dict[str, object]) -> str:
     return (
-        f"{row['engine']:9s} {row['run']:22s} completed={row['completed']} "
+        f"{row['engine']:9s} {row['run']:22s} h={1e3 * row['step_s']:g} ms "  # type: ignore[operator]
+        f"latency={1e3 * row['latency_declared_s']:g} ms completed={row['completed']} "  # type: ignore[operator]
+        f"RMS ‖e‖={row['rms_e']:.4g} ({row['rms_vs_master']:.3g}× master) C5={row['c5_held']} "
         f"max|Δp| vs master={row['max_position_difference_m']:.3g} m "
         f"(> 1 µm from t = {row['departs_from_master_at_s']:.3f} s), "
         f"vs fmpy={row['max_position_difference_vs_fmpy_m']:.3g} m, wall={row['wall_time_s']:.1f} s"
@@ -478,17 +554,19 @@ def _num(x: object) -> str:
 
 def table_markdown(rows: Sequence[dict[str, object]]) -> str:
     lines = [
-        "| engine | run | completed | still a flight (master's checks) | max ‖Δp‖ vs sim/master.py (m) "
-        "| ‖Δp‖ > 1 µm from t = (s) | max ‖Δp‖ vs fmpy, Jacobi (m) | ‖Δp‖ vs fmpy > 1 µm from t = (s) "
-        "| wall time (s) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| engine | run | step (ms) | latency declared (ms) | completed | still a flight (master's checks) "
+        "| RMS ‖e‖ | × the master's | C5 | max ‖Δp‖ vs sim/master.py (m) | ‖Δp‖ > 1 µm from t = (s) "
+        "| max ‖Δp‖ vs fmpy, Jacobi (m) | ‖Δp‖ vs fmpy > 1 µm from t = (s) | wall time (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         done = "yes" if r["completed"] else f"no: {r['failure']}"
         flight = f"no: {r['flight_diverged']}" if r["flight_diverged"] else "yes"
+        c5 = "—" if r["c5_held"] is None else ("held" if r["c5_held"] else "violated")
         lines.append(
-            f"| {r['engine']} | {r['run']} | {done} | {flight} | {_num(r['max_position_difference_m'])} "
-            f"| {_num(r['departs_from_master_at_s'])} "
+            f"| {r['engine']} | {r['run']} | {1e3 * r['step_s']:g} | {1e3 * r['latency_declared_s']:g} "  # type: ignore[operator]
+            f"| {done} | {flight} | {r['rms_e']:.4g} | {r['rms_vs_master']:.3g} | {c5} "
+            f"| {_num(r['max_position_difference_m'])} | {_num(r['departs_from_master_at_s'])} "
             f"| {_num(r['max_position_difference_vs_fmpy_m'])} | {_num(r['departs_from_fmpy_at_s'])} "
             f"| {r['wall_time_s']:.1f} |"
         )

@@ -5,10 +5,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from sim.runs import CONDITIONS, DEFAULT_DURATION
+from sim.runs import CONDITIONS, DEFAULT_DURATION, DEFAULT_STEP
 
 ENGINES = ("fmpy", "libcosim", "fmpy-gs")
 """fmpy first: libcosim's trajectory is cross-checked against it (both exchange Jacobi-style)."""
+JACOBI_ENGINES = ("fmpy", "libcosim")
+"""The engines whose exchange holds the thrusts one communication step late (the SSP's ``-jacobi`` variants)."""
 SYSTEM_DESCRIPTION = (
     "Fly build/FunnelMRAC-X8.ssp (both FMUs, `make ssp`) in a co-simulation engine and compare the plant "
     "trajectory with sim/master.py's run; writes <out>/system/table.md and table.json."
@@ -34,6 +36,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         choices=("funnel", "classical", "paper"),
         default="paper",
         help="funnel or classical (the SSP's runs); paper (default) = both",
+    )
+    p.add_argument(
+        "--compensation",
+        choices=("on", "off", "both"),
+        default="on",
+        help="on (default): the Jacobi engines (libcosim, fmpy) fly the SSP's -jacobi variants, which declare the "
+        "exchange's one-step delay as the controller's latency; off: the plain variants, uncompensated; both",
+    )
+    p.add_argument(
+        "--step",
+        type=float,
+        default=DEFAULT_STEP,
+        help=f"communication step, s (default {DEFAULT_STEP}): another one flies the SSP's FMUs in a copy "
+        "rewritten for it (the controller ticks and the plant steps at it; a shorter step, a shorter Jacobi delay)",
     )
     p.add_argument(
         "--duration",

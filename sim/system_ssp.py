@@ -1,9 +1,13 @@
 """The closed loop as an SSP 1.0 package: ``build/FunnelMRAC-X8.ssp`` (``make ssp``), written with pyssp-standard;
 ``--airframe quad``: build/FunnelMRAC-quad.ssp from that airframe's two FMUs (its motor count in the connections).
 
-Contents: both FMUs in resources/, and one SSD per paper run (condition × controller). ``SystemStructure.ssd`` is
+Contents: both FMUs in resources/, and two SSDs per paper run (condition × controller). ``SystemStructure.ssd`` is
 the default run (nominal, funnel); ``<condition>-<controller>.ssd`` are the run variants (an SSP archive may hold
-further SSDs besides SystemStructure.ssd as variants of the system). Every SSD has the same components and
+further SSDs besides SystemStructure.ssd as variants of the system), for a Gauss-Seidel engine (fmpy-gs: the
+master's exchange order); ``<condition>-<controller>-jacobi.ssd`` are the same runs for a Jacobi engine (libcosim,
+fmpy.ssp), whose exchange holds the thrusts one communication step late: they declare that step to the controller
+as its ``latency`` parameter, so that it predicts the state over it (issue 22; an FMU built without the parameter
+gets none, with a warning, and then flies them as the plain variants). Every SSD has the same components and
 connections; only the inline ParameterBindings of the two components differ.
 
 Why variants and not one SSD with several ParameterSets: neither engine lets the user pick a parameter set.
@@ -19,6 +23,7 @@ Strings; the FMU's gains file names the controller, and the FMU resolves the pat
 
 from __future__ import annotations
 
+import logging
 import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Iterable, Mapping
@@ -51,6 +56,8 @@ from sim.master import (
 )
 from sim.runs import PAPER_RUNS, RunConfig
 
+log = logging.getLogger("sim.system_ssp")
+
 DEFAULT_SSP = Path("build/FunnelMRAC-X8.ssp")
 CONTROLLER_FMU = Path("build/FunnelMRAC.fmu")
 PLANT_FMU = Path("build/X8Plant.fmu")
@@ -64,7 +71,17 @@ PLANT_LOGGED: tuple[str, ...] = (
     "rope.stretch",
 )
 """Plant outputs beyond the measurement that the SSD declares (engines record only declared connectors)."""
-CONTROLLER_LOGGED: tuple[str, ...] = ("error.norm", "error.user_norm", "funnel.H")
+CONTROLLER_LOGGED: tuple[str, ...] = (
+    "error.norm",
+    "error.user_norm",
+    "funnel.H",
+    "funnel.weighted_error",
+    "funnel.diameter",
+)
+"""What the engines record of the controller: the tracking error and the funnel (C5: weighted error < diameter)."""
+LATENCY = "latency"
+"""The controller's parameter for the loop's delay (s), declared in the Jacobi variants."""
+JACOBI_SUFFIX = "-jacobi"
 UNITS: dict[str, str] = {
     **{n: "N" for n in THRUST_NAMES},
     "pos.x": "m", "pos.y": "m", "pos.z": "m",
@@ -76,16 +93,32 @@ UNITS: dict[str, str] = {
 }  # fmt: skip
 
 
-def variant_name(condition: str, controller: str) -> str:
-    return f"{condition}-{controller}"
+def variant_name(condition: str, controller: str, jacobi: bool = False) -> str:
+    return f"{condition}-{controller}{JACOBI_SUFFIX if jacobi else ''}"
 
 
-def controller_parameters(config: RunConfig) -> dict[str, int | str]:
-    """FunnelMRAC.fmu parameters of a run (see the module docstring for why the controller appears twice)."""
-    return {
+def controller_parameters(
+    config: RunConfig, latency: float = 0.0
+) -> dict[str, float | int | str]:
+    """FunnelMRAC.fmu parameters of a run (see the module docstring for why the controller appears twice); a
+    non-zero ``latency`` (s) is declared to it."""
+    params: dict[str, float | int | str] = {
         "controller": CONTROLLER_CODES[config.controller],
         "gains_file": config.gains_file or f"gains/{config.controller}.json",
     }
+    if latency:
+        params[LATENCY] = latency
+    return params
+
+
+def declares_latency(controller_fmu: Path) -> bool:
+    """Whether the controller FMU has the ``latency`` parameter (the Jacobi variants can declare the delay)."""
+    from fmpy import read_model_description
+
+    md = read_model_description(str(controller_fmu), validate=False)
+    return any(
+        v.name == LATENCY and v.causality == "parameter" for v in md.modelVariables
+    )
 
 
 def plant_parameters(config: RunConfig) -> dict[str, float | int | bool]:
@@ -153,7 +186,9 @@ def ssp_path(airframe: str) -> Path:
     return built_for(airframe, DEFAULT_SSP, "build/FunnelMRAC-{name}.ssp")
 
 
-def _system(config: RunConfig, controller_fmu: str, plant_fmu: str) -> System:
+def _system(
+    config: RunConfig, controller_fmu: str, plant_fmu: str, latency: float
+) -> System:
     af = load_airframe(config.airframe)
     thrusts = thrust_names(af.n_motors)
     system = System(
@@ -163,7 +198,9 @@ def _system(config: RunConfig, controller_fmu: str, plant_fmu: str) -> System:
     ctl.name, ctl.component_type = CONTROLLER, "application/x-fmu-sharedlibrary"
     ctl.source = f"resources/{controller_fmu}"
     ctl.connectors = _connectors(INPUT_NAMES, (*thrusts, *CONTROLLER_LOGGED))
-    ctl.parameter_bindings = [_binding("controller", controller_parameters(config))]
+    ctl.parameter_bindings = [
+        _binding("controller", controller_parameters(config, latency))
+    ]
     plant = Component()
     plant.name, plant.component_type = PLANT, "application/x-fmu-sharedlibrary"
     plant.source = f"resources/{plant_fmu}"
@@ -193,13 +230,14 @@ def _system(config: RunConfig, controller_fmu: str, plant_fmu: str) -> System:
     return system
 
 
-def _fill_ssd(ssd: SSD, config: RunConfig, fmus: tuple[str, str]) -> None:
+def _fill_ssd(
+    ssd: SSD, config: RunConfig, fmus: tuple[str, str], latency: float = 0.0
+) -> None:
     name = load_airframe(config.airframe).name
-    ssd.name = (
-        f"FunnelMRAC-{'X8' if name == DEFAULT_AIRFRAME else name} {config.run_id}"
-    )
+    exchange = ", Jacobi exchange" if latency else ""
+    ssd.name = f"FunnelMRAC-{'X8' if name == DEFAULT_AIRFRAME else name} {config.run_id}{exchange}"
     ssd.version = "1.0"
-    ssd.system = _system(config, *fmus)
+    ssd.system = _system(config, *fmus, latency)
     exp = DefaultExperiment()
     exp.start_time, exp.stop_time = 0.0, config.stop_time
     ssd.default_experiment = exp
@@ -240,6 +278,13 @@ def write_ssp(
                 f"{fmu} is missing: run `{how}` (for the X8: `make ssp`) first"
             )
     fmus = (controller_fmu.name, plant_fmu.name)
+    compensates = declares_latency(controller_fmu)
+    if not compensates:
+        log.warning(
+            "%s declares no %r parameter: the Jacobi variants cannot declare their one-step delay and fly "
+            "uncompensated (rebuild it with `%s`)",
+            controller_fmu, LATENCY, make_fmu_command(airframe),
+        )  # fmt: skip
     out.parent.mkdir(parents=True, exist_ok=True)
     out.unlink(missing_ok=True)
     with SSP(out, mode="w") as ssp:
@@ -250,6 +295,10 @@ def write_ssp(
         for config in runs:
             with ssp.variants[variant_name(config.condition, config.controller)] as ssd:
                 _fill_ssd(ssd, config, fmus)
+            # a Jacobi engine holds the thrusts one communication step late: that step is the loop's latency
+            jacobi = variant_name(config.condition, config.controller, jacobi=True)
+            with ssp.variants[jacobi] as ssd:
+                _fill_ssd(ssd, config, fmus, config.step if compensates else 0.0)
     validate_ssp(out)
     return out
 
@@ -281,10 +330,14 @@ def validate_ssp(path: Path) -> list[str]:
     return names
 
 
-def run_ssp(ssp: Path, condition: str, controller: str, workdir: Path) -> Path:
-    """A copy of ``ssp`` whose SystemStructure.ssd is the variant of the run (what both engines read)."""
-    variant = f"{variant_name(condition, controller)}.ssd"
-    out = workdir / f"{variant_name(condition, controller)}.ssp"
+def run_ssp(
+    ssp: Path, condition: str, controller: str, workdir: Path, jacobi: bool = False
+) -> Path:
+    """A copy of ``ssp`` whose SystemStructure.ssd is the variant of the run (what both engines read); ``jacobi``:
+    the variant that declares the Jacobi exchange's one-step delay to the controller."""
+    name = variant_name(condition, controller, jacobi)
+    variant = f"{name}.ssd"
+    out = workdir / f"{name}.ssp"
     with zipfile.ZipFile(ssp) as src:
         if variant not in src.namelist():
             have = sorted(n[:-4] for n in src.namelist() if n.endswith(".ssd"))
@@ -296,6 +349,43 @@ def run_ssp(ssp: Path, condition: str, controller: str, workdir: Path) -> Path:
                 data = src.read(variant if name == "SystemStructure.ssd" else name)
                 dst.writestr(name, data)
     return out
+
+
+def bound_latency(ssp: Path) -> float:
+    """The ``latency`` (s) SystemStructure.ssd binds on the controller, 0 when it binds none."""
+    ssv = ModelicaStandard.namespaces["ssv"]
+    with zipfile.ZipFile(ssp) as zf:
+        root = ET.fromstring(zf.read("SystemStructure.ssd"))
+    for param in root.iter(f"{{{ssv}}}Parameter"):
+        if param.get("name") == LATENCY:
+            real = param.find(f"{{{ssv}}}Real")
+            if real is not None:
+                return float(real.get("value", "0"))
+    return 0.0
+
+
+def rewritten_for_step(ssp: Path, step: float, airframe: str, workdir: Path) -> Path:
+    """The paper runs of ``ssp`` (built for ``airframe``) at another communication step, the controller's tick and
+    the plant's solver step alike: the same two FMUs, taken from its resources/, in a new SSP under ``workdir``."""
+    with zipfile.ZipFile(ssp) as zf:
+        fmus = [
+            n
+            for n in zf.namelist()
+            if n.startswith("resources/") and n.endswith(".fmu")
+        ]
+        root = ET.fromstring(zf.read("SystemStructure.ssd"))
+        zf.extractall(workdir, members=fmus)
+    sources = {
+        c.get("name"): c.get("source", "")
+        for c in root.iter(f"{{{ModelicaStandard.namespaces['ssd']}}}Component")
+    }
+    controller = workdir / sources[CONTROLLER]
+    plant = workdir / sources[PLANT]
+    configs = [
+        RunConfig(condition=c, controller=k, step=step, airframe=airframe)
+        for c, k in PAPER_RUNS
+    ]
+    return write_ssp(workdir / f"step-{step:g}-{ssp.name}", configs, controller, plant)
 
 
 def main(argv: list[str] | None = None) -> int:

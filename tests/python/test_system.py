@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import json
 import zipfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from sim import cli
-from sim.runs import RunConfig
+from sim.runs import PAPER_RUNS, RunConfig
 from sim.system import (
     EngineRun,
     first_departure,
@@ -19,7 +20,7 @@ from sim.system import (
     fly_master,
     max_position_difference,
 )
-from sim.system_ssp import DEFAULT_SSP, validate_ssp
+from sim.system_ssp import DEFAULT_SSP, bound_latency, run_ssp, validate_ssp
 
 SSP = DEFAULT_SSP
 
@@ -33,20 +34,33 @@ def ssp() -> Path:
 
 def test_ssp_validates_and_holds_both_fmus_and_every_paper_run(ssp: Path) -> None:
     ssds = validate_ssp(ssp)
+    runs = (
+        "nominal-funnel",
+        "nominal-classical",
+        "offnominal-funnel",
+        "offnominal-classical",
+    )
     assert sorted(ssds) == sorted(
-        [
-            "SystemStructure.ssd",
-            "nominal-funnel.ssd",
-            "nominal-classical.ssd",
-            "offnominal-funnel.ssd",
-            "offnominal-classical.ssd",
-        ]
+        ["SystemStructure.ssd", *(f"{r}{s}.ssd" for r in runs for s in ("", "-jacobi"))]
     )
     names = zipfile.ZipFile(ssp).namelist()
     assert "resources/FunnelMRAC.fmu" in names and "resources/X8Plant.fmu" in names
     text = zipfile.ZipFile(ssp).read("offnominal-classical.ssd").decode()
     assert text.count("<ssd:Connection ") == 8 + 13
     assert 'name="payload"' in text and "gains/classical.json" in text
+    assert 'name="latency"' not in text  # the Gauss-Seidel variant: no delay to declare
+
+
+def test_the_jacobi_variants_declare_one_step_of_latency(
+    ssp: Path, tmp_path: Path
+) -> None:
+    for condition, controller in PAPER_RUNS:
+        plain = run_ssp(ssp, condition, controller, tmp_path)
+        jacobi = run_ssp(ssp, condition, controller, tmp_path, jacobi=True)
+        assert bound_latency(plain) == 0.0
+        assert bound_latency(jacobi) == 0.005
+        text = zipfile.ZipFile(jacobi).read("SystemStructure.ssd").decode()
+        assert f"gains/{controller}.json" in text and "Jacobi exchange" in text
 
 
 def test_fmpy_gauss_seidel_matches_the_master_for_half_a_second(
@@ -75,14 +89,21 @@ def test_libcosim_flies_the_classical_offnominal_run_like_fmpy(
     assert max_position_difference(other, jacobi) > 1e-6
 
 
-def test_the_jacobi_engines_are_one_step_late_against_the_master(
+def test_the_jacobi_engines_are_the_master_with_one_tick_of_actuator_delay(
     ssp: Path, tmp_path: Path
 ) -> None:
-    """libcosim and fmpy exchange after every FMU has stepped: the plant flies [t_k, t_k + h] with u_(k-1)."""
-    config = RunConfig(condition="nominal", controller="funnel", duration=0.5)
-    master = fly_master(config, tmp_path / "master")
-    cosim = fly("libcosim", ssp, config, tmp_path)
-    assert first_departure(cosim, master, 1e-9) <= 0.02
+    """libcosim and fmpy exchange after every FMU has stepped: the plant flies [t_k, t_k + h] with u_(k−1) (u_0
+    first), which is the master's actuator_delay = h; on time, the master departs from them at once."""
+    delayed = RunConfig(
+        condition="nominal", controller="funnel", duration=0.5, actuator_delay=0.005
+    )
+    master = fly_master(delayed, tmp_path / "master")
+    on_time = fly_master(replace(delayed, actuator_delay=0.0), tmp_path / "on-time")
+    for engine in ("libcosim", "fmpy"):
+        jacobi = fly(engine, ssp, delayed, tmp_path, compensate=False)
+        assert jacobi.latency == 0.0
+        assert max_position_difference(jacobi, master) < 1e-9
+        assert first_departure(jacobi, on_time, 1e-9) <= 0.02
 
 
 def test_an_engine_flight_past_the_masters_bounds_is_flagged() -> None:
@@ -118,10 +139,32 @@ def test_the_system_subcommand_writes_the_table(ssp: Path, tmp_path: Path) -> No
     rows = json.loads((tmp_path / "system" / "table.json").read_text())
     assert [r["engine"] for r in rows] == ["master", "libcosim"]
     assert all(r["completed"] for r in rows)
+    assert [r["latency_declared_s"] for r in rows] == [0.0, 0.005]
+    assert rows[1]["c5_held"] and 0.5 < rows[1]["rms_vs_master"] < 2.0
+    # engine, run, step (ms), latency declared (ms), completed, still a flight
     assert (
-        "| libcosim | nominal/funnel | yes | yes |"
+        "| libcosim | nominal/funnel | 5 | 5 | yes | yes |"
         in (tmp_path / "system" / "table.md").read_text()
     )
+
+
+def test_a_shorter_step_flies_a_copy_of_the_ssp_rewritten_for_it(
+    ssp: Path, tmp_path: Path
+) -> None:
+    """The macro-step route: at h = 2.5 ms the controller ticks and the plant steps at 2.5 ms, the Jacobi delay
+    is 2.5 ms, and the master it is compared with flies the same step."""
+    status = cli.main(
+        ["system", "--engine", "libcosim", "--condition", "nominal", "--controller", "classical",
+         "--duration", "0.05", "--step", "0.0025", "--compensation", "off", "--out", str(tmp_path)]
+    )  # fmt: skip
+    assert status == 0
+    rows = json.loads((tmp_path / "system" / "table.json").read_text())
+    assert [(r["engine"], r["step_s"], r["latency_declared_s"]) for r in rows] == [
+        ("master", 0.0025, 0.0),
+        ("libcosim", 0.0025, 0.0),
+    ]
+    assert rows[1]["duration"] == pytest.approx(0.05)
+    assert 0.0 < rows[1]["max_position_difference_m"] < 1e-3
 
 
 def test_stock_fmpy_simulate_ssp_cannot_start_this_loop(ssp: Path) -> None:
