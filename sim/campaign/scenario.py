@@ -70,8 +70,8 @@ FIELDS: dict[str, FieldSpec] = {
                                   "acts from t_k + τ; a multiple of step / plant_substeps"),
     "plant_substeps": FieldSpec(int, 1, 20, "", "plant solver steps per communication step (5 at 5 ms: the 1-ms "
                                 "grid actuator_latency switches on)"),
-    "declared_latency": FieldSpec(float, 0.0, 0.1, "s", "loop latency declared to the controller FMU (its `latency` "
-                                  "parameter, compensation); 0 = not set"),
+    "declared_latency": FieldSpec(float, 0.0, 0.05, "s", "loop latency declared to the controller FMU (its `latency` "
+                                  "parameter, compensation, its range); 0 = not set"),
     "seed": FieldSpec(int, 0, 2**32 - 1, "", "noise and gust seed; by default derived from the other fields"),
 }  # fmt: skip
 
