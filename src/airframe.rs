@@ -143,10 +143,17 @@ impl Airframe {
         Ok(())
     }
 
-    /// Columns of the effectiveness matrix B (4 × n, thrusts → [u1, u2, u3, u4]): (1, −y_i, x_i, −σ_i c_t) for
-    /// `mixer_position` (x_i, y_i) and spin σ_i.
+    /// Columns of the effectiveness matrix B (4 × n, thrusts → [u1, u2, u3, u4]) the allocation assumes:
+    /// (1, −y_i, x_i, −σ_i c_t) for `mixer_position` (x_i, y_i), spin σ_i and c_t = `yaw_torque_coefficient`.
     pub fn effectiveness_columns(&self) -> Vec<[f64; 4]> {
         self.columns(Layout::Mixer)
+    }
+
+    /// The same matrix for what the thrusts do to the vehicle: the physical `position`s and
+    /// `reaction_torque_coefficient` K_τ/K_ω (thrust T_i at (x_i, y_i) along −z_body gives the moment (−y_i T_i,
+    /// x_i T_i, 0) about the COM, whatever its height).
+    pub fn vehicle_effectiveness_columns(&self) -> Vec<[f64; 4]> {
+        self.columns(Layout::Plant)
     }
 
     /// The effectiveness matrix B as D·S with D = diag(row maxima), so that S's rows have comparable size.

@@ -14,11 +14,45 @@ use crate::airframe::Airframe;
 use crate::error::ConfigError;
 use crate::motors::{MotorValues, MAX_MOTORS};
 
+/// An effectiveness matrix (4 × n, thrusts → [u1, u2, u3, u4]) in fixed-capacity columns: the allocation's
+/// ([`Airframe::effectiveness_columns`]) or the vehicle's ([`Airframe::vehicle_effectiveness_columns`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Effectiveness {
+    count: usize,
+    columns: [[f64; 4]; MAX_MOTORS],
+}
+
+impl Effectiveness {
+    /// The first [`MAX_MOTORS`] of `columns` (all of them for any valid airframe).
+    pub fn new(columns: &[[f64; 4]]) -> Self {
+        let mut fixed = [[0.0; 4]; MAX_MOTORS];
+        for (column, b) in fixed.iter_mut().zip(columns) {
+            *column = *b;
+        }
+        Self {
+            count: columns.len().min(MAX_MOTORS),
+            columns: fixed,
+        }
+    }
+
+    /// [u1, u2, u3, u4] = B·T.
+    #[inline]
+    pub fn forward(&self, thrusts: &[f64]) -> [f64; 4] {
+        let mut u = [0.0; 4];
+        for (t, b) in thrusts.iter().zip(&self.columns[..self.count]) {
+            for k in 0..4 {
+                u[k] += b[k] * t;
+            }
+        }
+        u
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mixer {
     count: usize,
-    /// Columns of B: (1, −y_i, x_i, −σ_i c_t).
-    effectiveness: [[f64; 4]; MAX_MOTORS],
+    /// B: columns (1, −y_i, x_i, −σ_i c_t).
+    effectiveness: Effectiveness,
     /// D: the largest |entry| of each row of B.
     row_scale: [f64; 4],
     /// Rows of S⁺ = Sᵀ(SSᵀ)⁻¹.
@@ -34,10 +68,7 @@ impl Mixer {
         airframe.validate()?;
         let count = airframe.motors.len();
         let (s, row_scale) = airframe.scaled_effectiveness()?;
-        let mut effectiveness = [[0.0; 4]; MAX_MOTORS];
-        for (column, b) in effectiveness.iter_mut().zip(airframe.effectiveness_columns()) {
-            *column = b;
-        }
+        let effectiveness = Effectiveness::new(&airframe.effectiveness_columns());
         let pseudo_inverse = if count == 4 {
             Matrix4::from_fn(|k, i| s[(k, i)])
                 .try_inverse()
@@ -83,13 +114,7 @@ impl Mixer {
 
     /// [u1, u2, u3, u4] = B·T, as the mixer models the vehicle.
     pub fn forward(&self, thrusts: &[f64]) -> [f64; 4] {
-        let mut u = [0.0; 4];
-        for (t, b) in thrusts.iter().zip(&self.effectiveness[..self.count]) {
-            for k in 0..4 {
-                u[k] += b[k] * t;
-            }
-        }
-        u
+        self.effectiveness.forward(thrusts)
     }
 
     #[inline]
