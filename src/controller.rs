@@ -21,7 +21,9 @@ use crate::config::{Check, ControllerKind, Gains};
 use crate::differentiator::Differentiator;
 use crate::error::ConfigError;
 use crate::funnel::{Funnel, FunnelConstraint};
+use crate::latency::{CommandHistory, Predictor};
 use crate::lyapunov::{max_real_eigenvalue, solve_continuous_lyapunov};
+pub use crate::measurement::Measurement;
 use crate::mixer::Mixer;
 use crate::motors::MotorValues;
 use crate::safety::SafetyMechanism;
@@ -30,19 +32,6 @@ use crate::trajectory::{Mission, Trajectory, TrajectorySample};
 use crate::yaw::{mission_sample, YawReference, YawShaperState, YawTargetKind};
 
 mod state_check;
-
-/// What the vehicle's estimator reports at the start of a tick.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Measurement {
-    /// Tracking-point position, NED, m.
-    pub position: Vector3<f64>,
-    /// Tracking-point velocity, NED, m/s.
-    pub velocity: Vector3<f64>,
-    /// Attitude quaternion (w, x, y, z), body FRD → NED.
-    pub quaternion: [f64; 4],
-    /// Body rates, FRD, rad/s.
-    pub omega: Vector3<f64>,
-}
 
 /// A user trajectory supplied from outside instead of the mission (FMU parameter `reference = external`).
 /// Yaw rate and acceleration are taken as zero.
@@ -156,7 +145,10 @@ pub struct InnerState {
 }
 
 /// The whole controller state, advanced once per tick.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// Serialized by hand (below) only so that `commands` is left out of human-readable formats while it is empty:
+/// a state without latency compensation writes the JSON it wrote before the field existed.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 pub struct ControllerState {
     /// Controller time, s.
     pub time: f64,
@@ -172,6 +164,33 @@ pub struct ControllerState {
     pub held_yaw: f64,
     /// The smooth yaw reference's offset (unused with `tangent_step`).
     pub yaw_shaper: YawShaperState,
+    /// The commands issued during the declared latency, newest first (empty without latency compensation).
+    #[serde(default)]
+    pub commands: CommandHistory,
+}
+
+impl Serialize for ControllerState {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        // Compact formats (the FMU state's bincode) are not self-describing: every field is always written.
+        let commands = !(serializer.is_human_readable() && self.commands.is_empty());
+        let mut s = serializer.serialize_struct("ControllerState", 10 + usize::from(commands))?;
+        s.serialize_field("time", &self.time)?;
+        s.serialize_field("outer", &self.outer)?;
+        s.serialize_field("eta", &self.eta)?;
+        s.serialize_field("lambda_sat_eigenvector", &self.lambda_sat_eigenvector)?;
+        s.serialize_field("inner", &self.inner)?;
+        s.serialize_field("roll_ref_differentiator", &self.roll_ref_differentiator)?;
+        s.serialize_field("pitch_ref_differentiator", &self.pitch_ref_differentiator)?;
+        s.serialize_field("held_yaw", &self.held_yaw)?;
+        s.serialize_field("yaw_shaper", &self.yaw_shaper)?;
+        if commands {
+            s.serialize_field("commands", &self.commands)?;
+        } else {
+            s.skip_field("commands")?;
+        }
+        s.end()
+    }
 }
 
 /// Why a tick was refused; the state is left as it was.
@@ -282,6 +301,8 @@ pub struct Controller {
     differentiator: Differentiator,
     inner: InnerParams,
     mixer: Mixer,
+    /// Latency compensation (beyond the paper): off unless [`Controller::with_latency`] declares a latency.
+    predictor: Predictor,
     trajectory: Option<Trajectory>,
     yaw_reference: YawReference,
     state: Box<ControllerState>,
@@ -514,6 +535,7 @@ impl Controller {
             differentiator: Differentiator::new(&gains.differentiator)?,
             inner: InnerParams::new(gains)?,
             mixer: Mixer::new(airframe)?,
+            predictor: Predictor::new(mass, gravity, inertia, airframe)?,
             trajectory,
             yaw_reference: gains.yaw_reference,
             state: Box::new(ControllerState::initial(None)),
@@ -523,6 +545,28 @@ impl Controller {
         controller.reset();
         controller.spare = Some(controller.state.clone());
         Ok(controller)
+    }
+
+    /// Declares the loop's latency τ (s, 0 … [`MAX_LATENCY`](crate::latency::MAX_LATENCY)): the time from the
+    /// instant a tick's measurement was taken to the instant the thrust computed from it starts to act. With
+    /// τ > 0 each tick runs on the measurement predicted over τ (`crate::latency`, beyond the paper); τ = 0, the
+    /// default, is the paper's controller bit for bit. A configuration: the controller restarts at t = 0.
+    pub fn with_latency(mut self, latency: f64) -> Result<Self, ConfigError> {
+        self.predictor.set_latency(latency)?;
+        self.reset();
+        if let Some(spare) = self.spare.as_mut() {
+            spare.commands.clear();
+        }
+        Ok(self)
+    }
+
+    /// The declared latency τ, s.
+    pub fn latency(&self) -> f64 {
+        self.predictor.latency()
+    }
+
+    pub fn predictor(&self) -> &Predictor {
+        &self.predictor
     }
 
     pub fn kind(&self) -> ControllerKind {
@@ -606,6 +650,18 @@ impl Controller {
                 (external.sample(), YawTargetKind::Input)
             }
         };
+        // Latency compensation (beyond the paper): the tick acts on the state at the instant its thrust will act.
+        let predicted;
+        let (measurement, quaternion) = if self.predictor.is_active() {
+            let measured = Measurement {
+                quaternion,
+                ..*measurement
+            };
+            predicted = self.predictor.predict(&measured, &self.state.commands);
+            (&predicted, predicted.quaternion)
+        } else {
+            (measurement, quaternion)
+        };
         let rotation = rotation_from_quaternion(&quaternion);
         // The yaw shaper and the inner loop both need them: three libm calls, taken once.
         let attitude = euler_from_rotation(&rotation);
@@ -617,6 +673,12 @@ impl Controller {
         let funnel = self.funnel_update(&outer, extraction.thrust, h);
         let inner = self.inner_loop(measurement.omega, &attitude, &extraction, &user, h, next);
         let allocation = self.allocate(extraction.thrust, &inner.moment);
+        if self.predictor.is_active() {
+            self.predictor
+                .record(&self.state.commands, &mut next.commands, h, &allocation.thrust);
+        } else if !next.commands.is_empty() {
+            next.commands.clear();
+        }
 
         let state = &self.state.outer;
         let (p, v) = (measurement.position, measurement.velocity);
@@ -964,6 +1026,7 @@ impl ControllerState {
             pitch_ref_differentiator: DifferentiatorState::default(),
             held_yaw: 0.0,
             yaw_shaper: YawShaperState::default(),
+            commands: CommandHistory::default(),
         }
     }
 }

@@ -2,6 +2,7 @@
 //! state a flight reaches passes, and each broken invariant is refused naming the quantity and the rule,
 //! leaving the controller's own state untouched.
 use funnel_mrac::controller::{ControllerState, ReferenceInput};
+use funnel_mrac::latency::{CommandHistory, IssuedCommand};
 use funnel_mrac::{Controller, ControllerKind};
 use support::flight::{record_ticks, reference_controller};
 
@@ -225,4 +226,66 @@ fn non_finite_values_and_a_negative_time_are_refused() {
         "yaw_shaper.previous.value",
         "finite",
     );
+}
+
+/// A command history the declared latency cannot have left (latency compensation, beyond the paper), or one
+/// with a non-finite or empty command, is refused.
+#[test]
+fn a_command_history_inconsistent_with_the_latency_is_refused() {
+    let kind = ControllerKind::Funnel;
+    let measurements = record_ticks(kind, 20);
+    let mut compensated = reference_controller(kind).with_latency(0.01).unwrap();
+    for m in &measurements {
+        compensated.step(m, &ReferenceInput::Mission, 0.005).unwrap();
+    }
+    let history = compensated.state().commands;
+    assert_eq!(history.commands().len(), 2);
+    let mut plain = flown(kind, 20);
+    assert_refused(
+        &mut plain,
+        |s| s.commands = history,
+        "commands",
+        "must be empty: no latency is declared (latency = 0)",
+    );
+    let mut longer = history.commands().to_vec();
+    longer.push(longer[1]);
+    assert_refused(
+        &mut compensated,
+        |s| s.commands = CommandHistory::from_slice(&longer),
+        "commands",
+        "holds command 2 although the 2 newer ones already cover the declared latency 0.01 s",
+    );
+    let forged = |f: fn(&mut IssuedCommand)| {
+        let mut commands = history.commands().to_vec();
+        f(&mut commands[1]);
+        CommandHistory::from_slice(&commands)
+    };
+    for (forge, quantity, rule) in [
+        (
+            forged(|c| c.thrust = f64::NAN),
+            "commands[1].thrust",
+            "must be finite",
+        ),
+        (
+            forged(|c| c.moment.z = f64::INFINITY),
+            "commands[1].moment",
+            "entry 2 is inf",
+        ),
+        (
+            forged(|c| c.duration = 0.0),
+            "commands[1].duration",
+            "must be a finite tick length > 0 s",
+        ),
+        (
+            forged(|c| c.duration = f64::NAN),
+            "commands[1].duration",
+            "must be a finite tick length > 0 s",
+        ),
+    ] {
+        assert_refused(&mut compensated, |s| s.commands = forge, quantity, rule);
+    }
+    // Shorter than the window (the first τ of a run) is a state a flight reaches.
+    let mut s = compensated.state().clone();
+    s.commands = CommandHistory::from_slice(&history.commands()[..1]);
+    s.validate(&compensated).unwrap();
 }

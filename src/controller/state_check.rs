@@ -4,9 +4,10 @@ use super::{Controller, ControllerState};
 use crate::error::InvalidState;
 
 impl ControllerState {
-    /// Checks this state against `controller` (its funnel bounds and projection sets): every value finite, a
-    /// non-negative time, η present exactly with a funnel and inside its bounds, and each adaptive gain block
-    /// inside its projection set. The error names the first quantity that breaks a rule, and the rule.
+    /// Checks this state against `controller` (its funnel bounds, projection sets and latency): every value
+    /// finite, a non-negative time, η present exactly with a funnel and inside its bounds, each adaptive gain block
+    /// inside its projection set, and a command history the declared latency can have left. The error names the
+    /// first quantity that breaks a rule, and the rule.
     pub fn validate(&self, controller: &Controller) -> Result<(), InvalidState> {
         InvalidState::finite("time", &[self.time])?;
         if self.time < 0.0 {
@@ -97,7 +98,7 @@ impl ControllerState {
         if let Some(previous) = &shaper.previous {
             InvalidState::finite("yaw_shaper.previous.value", &previous.value)?;
         }
-        Ok(())
+        controller.predictor.check(&self.commands)
     }
 }
 

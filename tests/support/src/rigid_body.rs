@@ -72,6 +72,18 @@ impl RigidBody {
         }
     }
 
+    /// The measurement of the body point at `offset` (FRD, m, from the point `position` tracks): p + R·offset and
+    /// v + R(ω × offset), as a tracking marker away from the COM reports them.
+    pub fn measurement_at(&self, offset: &Vector3<f64>) -> Measurement {
+        let q = self.attitude.quaternion();
+        Measurement {
+            position: self.position + self.attitude * offset,
+            velocity: self.velocity + self.attitude * self.omega.cross(offset),
+            quaternion: [q.w, q.i, q.j, q.k],
+            omega: self.omega,
+        }
+    }
+
     /// Semi-implicit Euler over `h` in `substeps` pieces with the thrusts held.
     pub fn advance(&mut self, thrusts: &[f64], h: f64, substeps: usize) {
         assert_eq!(thrusts.len(), self.motors.len(), "one thrust per motor");
