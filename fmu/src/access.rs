@@ -101,13 +101,14 @@ impl Model {
         if self.flat.is_none() && vrs.iter().any(|vr| matches!(slot(vr), RealSlot::Output(_))) {
             self.output_source(F)?; // computes `flat` with the outputs
         }
-        let (inputs, gains) = (&self.data.inputs.0, &self.data.parameters.gains);
+        let (inputs, parameters) = (&self.data.inputs.0, &self.data.parameters);
         // Without outputs computed, no output was asked for (checked above).
         let flat = self.flat.as_ref().unwrap_or(&[0.0; N_REAL_OUTPUTS]);
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
             *value = match slot(vr) {
                 RealSlot::Input(i) => inputs[i as usize],
-                RealSlot::Gain(g) => gains[g as usize].value,
+                RealSlot::Gain(g) => parameters.gains[g as usize].value,
+                RealSlot::Latency => parameters.latency,
                 RealSlot::Output(o) => flat[o as usize],
                 RealSlot::NotReal => return Err(Self::not_real(F, *vr)),
             };
@@ -148,9 +149,15 @@ impl Model {
     }
 
     fn set_real_general(&mut self, vrs: &[u32], values: &[f64]) -> FmiResult {
-        let finite = |var: &Var, value: f64| match (value.is_finite(), var.range) {
+        let finite = |var: &Var, value: f64| {
+            match (value.is_finite(), var.range) {
             (false, _) => Err(fail!(
                 "fmi2SetReal: `{}` = {value} rejected: the value must be finite; nothing was stored",
+                var.name
+            )),
+            (true, Some((min, max))) if var.role == Role::Latency && !(min..=max).contains(&value) => Err(fail!(
+                "fmi2SetReal: `{}` = {value} s rejected: the latency compensation is declared for [{min}, {max}] s \
+                 (0 = off; fmu/README.md, \"Latency compensation\"); nothing was stored",
                 var.name
             )),
             (true, Some((min, max))) if !(min..=max).contains(&value) => Err(fail!(
@@ -159,6 +166,7 @@ impl Model {
                 var.name
             )),
             _ => Ok(()),
+        }
         };
         self.set_all(
             "fmi2SetReal",
@@ -173,6 +181,10 @@ impl Model {
                 }
                 Role::Gain(g) => {
                     m.data.parameters.gains[g as usize] = Overridable::set(value);
+                    m.invalidate_configuration();
+                }
+                Role::Latency => {
+                    m.data.parameters.latency = value;
                     m.invalidate_configuration();
                 }
                 _ => unreachable!("only Real roles pass the type check"),

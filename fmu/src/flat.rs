@@ -20,6 +20,8 @@ pub enum RealSlot {
     Input(u8),
     /// Index into `Parameters::gains`.
     Gain(u8),
+    /// `Parameters::latency`.
+    Latency,
     /// Index into [`FlatOutputs`].
     Output(u8),
     /// Not a Real variable: the caller reports why.
@@ -34,6 +36,7 @@ pub fn real_slots() -> &'static [RealSlot] {
     let slot = |v: &vars::Var| match v.role {
         Role::Input(i) => RealSlot::Input(i),
         Role::Gain(g) => RealSlot::Gain(g as u8),
+        Role::Latency => RealSlot::Latency,
         Role::Output { flat, .. } => RealSlot::Output(flat),
         _ => RealSlot::NotReal,
     };

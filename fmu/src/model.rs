@@ -4,7 +4,7 @@
 //! The FFI layer (`ffi.rs`) only converts pointers to slices and strings and calls in here, so the whole
 //! behaviour is testable without C.
 use funnel_mrac::controller::{ControllerState, StepOutput};
-use funnel_mrac::{Airframe, Controller, ControllerKind, Gains, Mission, ReferenceInput};
+use funnel_mrac::{Airframe, ConfigError, Controller, ControllerKind, Gains, Mission, ReferenceInput};
 use serde::{Deserialize, Serialize};
 use strum::VariantArray;
 
@@ -23,6 +23,15 @@ pub struct Configuration {
     pub airframe: Airframe,
     pub mission: Option<Mission>,
     pub reference: ReferenceSource,
+    /// The declared latency, s (parameter `latency`).
+    pub latency: f64,
+}
+
+impl Configuration {
+    /// The controller this configuration describes, at t = 0.
+    fn controller(&self) -> Result<Controller, ConfigError> {
+        Controller::new(&self.gains, &self.airframe, self.mission.as_ref())?.with_latency(self.latency)
+    }
 }
 
 /// Everything that makes up the instance's model state (and therefore an FMU state snapshot); the
@@ -301,20 +310,23 @@ impl Model {
             }
         };
         let airframe = self.resources.load_airframe(&self.logger)?;
-        let controller = Controller::new(&gains, &airframe, mission.as_ref())
-            .map_err(|e| config_failure(&p, &e, &source))?;
-        let controller = Box::new(controller);
-        self.logger.event(&format!(
-            "configured controller = {} from {source}",
-            gains.controller.name()
-        ));
-        self.data.configuration = Some(Configuration {
+        let configuration = Configuration {
             gains,
             airframe,
             mission,
             reference,
-        });
-        self.controller = Some(controller);
+            latency: p.latency,
+        };
+        let controller = configuration
+            .controller()
+            .map_err(|e| config_failure(&p, &e, &source))?;
+        self.logger.event(&format!(
+            "configured controller = {} from {source}, latency = {} s",
+            configuration.gains.controller.name(),
+            configuration.latency
+        ));
+        self.data.configuration = Some(configuration);
+        self.controller = Some(Box::new(controller));
         Ok(status)
     }
 
@@ -549,7 +561,7 @@ impl Model {
                 let mut controller = if reuse {
                     self.controller.take().expect("checked above")
                 } else {
-                    Box::new(Controller::new(&config.gains, &config.airframe, config.mission.as_ref()).map_err(|e| {
+                    Box::new(config.controller().map_err(|e| {
                         fail!(
                             "fmi2SetFMUstate: the saved configuration no longer validates: {e}"
                         )
@@ -582,8 +594,8 @@ impl Model {
 }
 
 /// A restored state is checked like the inputs it carries: finite times, a time the instance can continue
-/// from (in [startTime, stopTime], the controller's matching it), every Real input finite and within its
-/// declared range, and finite outputs. (An enumeration value that is no item does not decode; the controller
+/// from (in [startTime, stopTime], the controller's matching it), every Real input and the `latency` parameter
+/// finite and within its declared range, and finite outputs. (An enumeration value that is no item does not decode; the controller
 /// state's own invariants are the core's to check: `ControllerState::validate`, called by `Model::restore`.)
 pub fn validate_restored(data: &ModelData) -> FmiResult<()> {
     let fail = |what: String| Err(fail!("fmi2SetFMUstate: the state is refused: {what}"));
@@ -619,14 +631,16 @@ pub fn validate_restored(data: &ModelData) -> FmiResult<()> {
         }
     }
     for v in vars::variables() {
-        if let Role::Input(i) = v.role {
-            let x = data.inputs.0[i as usize];
-            if !x.is_finite() || v.range.is_some_and(|(lo, hi)| !(lo..=hi).contains(&x)) {
-                return fail(format!(
-                    "input `{}` = {x} is not finite or outside its declared range",
-                    v.name
-                ));
-            }
+        let (what, x) = match v.role {
+            Role::Input(i) => ("input", data.inputs.0[i as usize]),
+            Role::Latency => ("parameter", data.parameters.latency),
+            _ => continue,
+        };
+        if !x.is_finite() || v.range.is_some_and(|(lo, hi)| !(lo..=hi).contains(&x)) {
+            return fail(format!(
+                "{what} `{}` = {x} is not finite or outside its declared range",
+                v.name
+            ));
         }
     }
     if let Some((name, x)) = data

@@ -11,7 +11,7 @@ use crate::vars;
 
 pub const MAGIC: [u8; 8] = *b"FMRACST\0";
 /// Bump whenever `Snapshot` (or anything inside it) changes shape.
-pub const FORMAT_VERSION: u32 = 5;
+pub const FORMAT_VERSION: u32 = 6;
 
 /// Why a blob was refused.
 #[derive(Debug, Clone, PartialEq, Eq)]

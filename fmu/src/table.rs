@@ -5,6 +5,7 @@ use funnel_mrac::controller::StepOutput;
 use funnel_mrac::ControllerKind;
 
 use crate::global::Global;
+use funnel_mrac::latency::MAX_LATENCY;
 use strum::{EnumMessage, VariantArray};
 
 use crate::vocabulary::Unit::*;
@@ -44,7 +45,8 @@ struct Group {
     unit: Option<Unit>,
     start: &'static [Start],
     description: &'static str,
-    /// `(min, max)` of a Real input: values far outside any flight are refused naming the variable.
+    /// `(min, max)` of a Real input (values far outside any flight are refused naming the variable) or of the
+    /// `latency` parameter (what the prediction is declared for).
     range: Option<(f64, f64)>,
 }
 
@@ -71,8 +73,12 @@ const fn g(
 
 impl Group {
     const fn within(self, bound: f64) -> Group {
+        self.between(-bound, bound)
+    }
+
+    const fn between(self, min: f64, max: f64) -> Group {
         Group {
-            range: Some((-bound, bound)),
+            range: Some((min, max)),
             ..self
         }
     }
@@ -134,6 +140,7 @@ static GROUPS: &[Group] = &[
     // Added after the first release: at the end, so that no earlier value reference moves.
     g("funnel.warn_on_violation", One, VarType::Boolean, Fixed(Role::WarnOnViolation), None, &[Start::Boolean(true)], "true: a funnel violation (H ≤ 0) makes fmi2DoStep return fmi2Warning; false: it is logged as an event (logEvents) and the step returns fmi2OK, for masters that stop at the first warning"),
     g("yaw_reference", One, VarType::Enumeration(&YAW_REFERENCE_TYPE), Fixed(Role::YawReference), None, &[Start::Integer(1)], "yaw reference: smooth (C², default) or tangent_step (the reference simulator's steps); when set it overrides the gains file's `yaw_reference` field"),
+    g("latency", One, Real, Fixed(Role::Latency), Some(Second), ZERO, "beyond the paper: the loop's latency, from the instant the measurement inputs were taken to the instant the thrust computed from them starts to act; > 0 predicts the measurement over it (fmu/README.md, \"Latency compensation\"); 0 = the paper's controller").between(0.0, MAX_LATENCY),
 ];
 
 /// Causality, variability and `initial` follow from the role.

@@ -98,6 +98,8 @@ pub struct Parameters {
     pub gains_file: String,
     pub mission_file: String,
     pub warn_on_violation: bool,
+    /// s; 0 = no latency compensation.
+    pub latency: f64,
     /// Indexed by `GainParameter as usize`.
     pub gains: [Overridable<f64>; GainParameter::VARIANTS.len()],
 }
@@ -125,6 +127,10 @@ impl Default for Parameters {
             gains_file: string(Role::File(FileParameter::Gains)),
             mission_file: string(Role::File(FileParameter::Mission)),
             warn_on_violation: matches!(start(Role::WarnOnViolation), Some(Start::Boolean(true))),
+            latency: match start(Role::Latency) {
+                Some(Start::Real(x)) => x,
+                _ => unreachable!("latency has a Real start"),
+            },
             gains: std::array::from_fn(|i| GainParameter::VARIANTS[i]).map(|g| match start(Role::Gain(g)) {
                 Some(Start::Real(x)) => Overridable::start(x),
                 _ => unreachable!("gain parameters have a Real start"),

@@ -50,6 +50,7 @@ pub enum Unit {
     #[strum(serialize = "N")] Newton,
     #[strum(serialize = "N.m")] NewtonMetre,
     #[strum(serialize = "kg")] Kilogram,
+    #[strum(serialize = "s")] Second,
 }
 
 /// An FMI enumeration type (`<TypeDefinitions>`); item values start at 1.
@@ -254,6 +255,8 @@ pub enum Role {
     File(FileParameter),
     /// Whether a funnel violation makes fmi2DoStep return fmi2Warning (else it is a logged event).
     WarnOnViolation,
+    /// The loop's latency the controller compensates (beyond the paper), s.
+    Latency,
 }
 
 /// One row of the table.
@@ -271,6 +274,6 @@ pub struct Var {
     /// Required for inputs and parameters, absent for calculated outputs.
     pub start: Option<Start>,
     pub role: Role,
-    /// Declared `min`/`max` (Real inputs only).
+    /// Declared `min`/`max` (Real inputs and the `latency` parameter).
     pub range: Option<(f64, f64)>,
 }

@@ -63,9 +63,15 @@ fn parameters_are_fixed_with_the_shipped_defaults() {
     for name in ["gains_file", "mission_file"] {
         assert_eq!(var(name).ty, VarType::String, "{name}");
     }
-    for name in FUNNEL_SCALARS.iter().chain(&["vehicle.mass"]) {
+    for name in FUNNEL_SCALARS.iter().chain(&["vehicle.mass", "latency"]) {
         assert_eq!(var(name).ty, VarType::Real, "{name}");
     }
+    // Latency compensation is off unless declared, within what the prediction is declared for.
+    assert_eq!(var("latency").start, Some(Start::Real(0.0)));
+    assert_eq!(
+        var("latency").range,
+        Some((0.0, funnel_mrac::latency::MAX_LATENCY))
+    );
     for v in vars::variables()
         .iter()
         .filter(|v| v.causality == Causality::Parameter)
@@ -118,6 +124,7 @@ fn every_variable_is_described_and_units_are_si() {
         ("N.m", [1, 2, -2, 0]),
         ("rad", [0, 0, 0, 1]),
         ("kg", [1, 0, 0, 0]),
+        ("s", [0, 0, 1, 0]),
     ]);
     let mut expected: Vec<(String, &str)> = Vec::new();
     for (group, unit) in [
@@ -139,6 +146,7 @@ fn every_variable_is_described_and_units_are_si() {
         ("cmd.yaw".into(), "rad"),
         ("user.yaw".into(), "rad"),
         ("vehicle.mass".into(), "kg"),
+        ("latency".into(), "s"),
     ]);
     for (name, want) in expected {
         let unit = var(&name).unit.unwrap_or_else(|| panic!("{name} has no unit"));

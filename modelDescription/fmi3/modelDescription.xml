@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from fmu/src/table.rs by the write-model-description binary of funnel-mrac-fmu-tools; do not edit. -->
-<fmiModelDescription fmiVersion="3.0" modelName="FunnelMRAC" instantiationToken="{1819b137-94b9-576c-b549-c5829527fc51}" description="Robust multi-constraint funnel MRAC flight controller for the X8 octocopter (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="3.0" modelName="FunnelMRAC" instantiationToken="{1e371ea0-f1b7-50a1-b5e8-c6329272d519}" description="Robust multi-constraint funnel MRAC flight controller for the X8 octocopter (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured">
   <CoSimulation modelIdentifier="FunnelMRAC"
     needsExecutionTool="false"
     canBeInstantiatedOnlyOncePerProcess="false"
@@ -40,6 +40,9 @@
     <Unit name="kg">
       <BaseUnit kg="1"/>
     </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
   </UnitDefinitions>
   <TypeDefinitions>
     <Float64Type name="Metre" unit="m"/>
@@ -50,6 +53,7 @@
     <Float64Type name="Newton" unit="N"/>
     <Float64Type name="NewtonMetre" unit="N.m"/>
     <Float64Type name="Kilogram" unit="kg"/>
+    <Float64Type name="Second" unit="s"/>
     <EnumerationType name="ControllerKind">
       <Item name="funnel" value="1" description="robust MRAC with the funnel constraint (Theorem IV.1)"/>
       <Item name="classical" value="2" description="the same MRAC without the funnel (H = 1)"/>
@@ -171,6 +175,7 @@
     <Float64 name="vehicle.mass" valueReference="90" description="m̂, the vehicle mass the controller assumes; overrides the gains file when set (start = the shipped funnel gains)" causality="parameter" variability="fixed" initial="exact" declaredType="Kilogram" start="2.025"/>
     <Boolean name="funnel.warn_on_violation" valueReference="91" description="true: a funnel violation (H ≤ 0) makes fmi3DoStep return fmi3Warning; false: it is logged as an event (logEvents) and the step returns fmi3OK, for masters that stop at the first warning" causality="parameter" variability="fixed" initial="exact" start="true"/>
     <Enumeration name="yaw_reference" valueReference="92" description="yaw reference: smooth (C², default) or tangent_step (the reference simulator's steps); when set it overrides the gains file's `yaw_reference` field" causality="parameter" variability="fixed" initial="exact" declaredType="YawReference" start="1"/>
+    <Float64 name="latency" valueReference="93" description="beyond the paper: the loop's latency, from the instant the measurement inputs were taken to the instant the thrust computed from them starts to act; &gt; 0 predicts the measurement over it (fmu/README.md, &quot;Latency compensation&quot;); 0 = the paper's controller" causality="parameter" variability="fixed" initial="exact" declaredType="Second" min="0e0" max="5e-2" start="0"/>
     <Clock name="tick" valueReference="1000001" description="the controller's tick: activated in Event Mode at time t, the outputs are the tick at t from the inputs set in that event" causality="input" variability="discrete" intervalVariability="constant" intervalDecimal="0.005"/>
   </ModelVariables>
   <ModelStructure>

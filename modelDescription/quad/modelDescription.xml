@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from fmu/src/table.rs by the write-model-description binary of funnel-mrac-fmu-tools; do not edit. -->
-<fmiModelDescription fmiVersion="2.0" modelName="FunnelMRAC" guid="{3579509f-ee20-5291-b892-de2ad01fd448}" description="Robust multi-constraint funnel MRAC flight controller for the airframe `quad` (4 motors) (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FunnelMRAC" guid="{d43ba8c1-59de-59d5-8d8c-116ac97a2bfe}" description="Robust multi-constraint funnel MRAC flight controller for the airframe `quad` (4 motors) (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FunnelMRAC"
     needsExecutionTool="false"
     canHandleVariableCommunicationStepSize="true"
@@ -35,6 +35,9 @@
     </Unit>
     <Unit name="kg">
       <BaseUnit kg="1"/>
+    </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
     </Unit>
   </UnitDefinitions>
   <TypeDefinitions>
@@ -390,6 +393,10 @@
     <!-- index 81 -->
     <ScalarVariable name="yaw_reference" valueReference="80" description="yaw reference: smooth (C², default) or tangent_step (the reference simulator's steps); when set it overrides the gains file's `yaw_reference` field" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="YawReference" start="1"/>
+    </ScalarVariable>
+    <!-- index 82 -->
+    <ScalarVariable name="latency" valueReference="81" description="beyond the paper: the loop's latency, from the instant the measurement inputs were taken to the instant the thrust computed from them starts to act; &gt; 0 predicts the measurement over it (fmu/README.md, &quot;Latency compensation&quot;); 0 = the paper's controller" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0e0" max="5e-2" start="0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -78,6 +78,14 @@ pub fn documented_names() -> Vec<String> {
     n.push(INTEGER_OUTPUT.into());
     n.extend(["controller", "reference", "gains_file", "mission_file"].map(String::from));
     n.extend(FUNNEL_SCALARS.map(String::from));
-    n.extend(["vehicle.mass", "funnel.warn_on_violation", "yaw_reference"].map(String::from));
+    n.extend(
+        [
+            "vehicle.mass",
+            "funnel.warn_on_violation",
+            "yaw_reference",
+            "latency",
+        ]
+        .map(String::from),
+    );
     n
 }

@@ -62,6 +62,7 @@ pub fn base_units(unit: Unit) -> &'static [(&'static str, i32)] {
         Unit::Newton => &[("kg", 1), ("m", 1), ("s", -2)],
         Unit::NewtonMetre => &[("kg", 1), ("m", 2), ("s", -2)],
         Unit::Kilogram => &[("kg", 1)],
+        Unit::Second => &[("s", 1)],
     }
 }
 
