@@ -101,26 +101,28 @@ impl Model {
         if self.flat.is_none() && vrs.iter().any(|vr| matches!(slot(vr), RealSlot::Output(_))) {
             self.output_source(F)?; // computes `flat` with the outputs
         }
-        let (inputs, parameters) = (&self.data.inputs.0, &self.data.parameters);
+        let (inputs, gains) = (&self.data.inputs.0, &self.data.parameters.gains);
         // Without outputs computed, no output was asked for (checked above).
         let flat = self.flat.as_ref().unwrap_or(&[0.0; N_REAL_OUTPUTS]);
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
             *value = match slot(vr) {
                 RealSlot::Input(i) => inputs[i as usize],
-                RealSlot::Gain(g) => parameters.gains[g as usize].value,
-                RealSlot::Latency => parameters.latency,
+                RealSlot::Gain(g) => gains[g as usize].value,
                 RealSlot::Output(o) => flat[o as usize],
-                RealSlot::NotReal => return Err(Self::not_real(F, *vr)),
+                RealSlot::Latency | RealSlot::NotReal => self.rare_real(*vr)?,
             };
         }
         Ok(Status::Ok)
     }
 
-    /// Why `vr` has no Real slot (out of line: it keeps fmi2GetReal's loop short).
+    /// The slots fmi2GetReal reads out of line, to keep its loop short: `latency`, and why `vr` has no Real slot.
     #[cold]
-    fn not_real(function: &str, vr: u32) -> Failure {
-        Self::lookup(function, vr, VarType::Real)
-            .expect_err("a value reference without a Real slot fails the lookup")
+    fn rare_real(&self, vr: u32) -> FmiResult<f64> {
+        match real_slots().get(vr as usize) {
+            Some(RealSlot::Latency) => Ok(self.data.parameters.latency),
+            _ => Err(Self::lookup("fmi2GetReal", vr, VarType::Real)
+                .expect_err("a value reference without a Real slot fails the lookup")),
+        }
     }
 
     /// The every-tick case, inputs only, without per-variable dispatch; anything else takes the general

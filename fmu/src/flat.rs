@@ -20,7 +20,8 @@ pub enum RealSlot {
     Input(u8),
     /// Index into `Parameters::gains`.
     Gain(u8),
-    /// `Parameters::latency`.
+    /// `Parameters::latency`: read out of line with `NotReal`, as a fifth arm of fmi2GetReal's match made every
+    /// value ≈ 1–2 instructions dearer (callgrind: 1 076 instead of 969 for the 52 outputs).
     Latency,
     /// Index into [`FlatOutputs`].
     Output(u8),
