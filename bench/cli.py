@@ -284,6 +284,15 @@ def main(argv: list[str] | None = None) -> int:
             )
             for k in ("funnel", "classical")
         }
+        for n in ins.LATENCY_TICKS:
+            doc["instructions_per_tick"][ins.latency_key(n)] = ins.count_kind(
+                harness,
+                require_fmu(args.fmu),
+                "funnel",
+                work / "callgrind",
+                ticks,
+                latency=n * ins.TICK,
+            )
 
     def fmpy() -> None:
         from bench.fmpy_step import fmpy_step_us

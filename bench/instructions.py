@@ -17,6 +17,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 MISSION_TICKS = 4300
+LATENCY_TICKS = (1, 2)
+"""Latency compensation is counted for the funnel law at these latencies, in 5-ms ticks."""
+TICK = 0.005
+
+
+def latency_key(ticks: int) -> str:
+    """The ``instructions_per_tick`` entry of the funnel law with ``ticks`` ticks of latency compensation."""
+    return f"funnel, latency {ticks} tick{'s' if ticks > 1 else ''}"
+
+
 C_ABI_FUNCTIONS = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal", "fmi2GetInteger")
 CORE_STEP = "funnel_mrac::controller::Controller::step"
 _NAMED = re.compile(r"^c?fn=\((\d+)\)(?: (.*))?$")
@@ -65,11 +75,17 @@ def calls_by_function(callgrind_out: Path) -> dict[str, Calls]:
 
 
 def count_kind(
-    harness: Path, fmu: Path, kind: str, work: Path, ticks: int = MISSION_TICKS
+    harness: Path,
+    fmu: Path,
+    kind: str,
+    work: Path,
+    ticks: int = MISSION_TICKS,
+    latency: float = 0.0,
 ) -> dict[str, float]:
-    """Instructions per tick: each C-ABI call, their sum, and the core ``Controller::step``."""
+    """Instructions per tick: each C-ABI call, their sum, and the core ``Controller::step``; ``latency`` (s) is the
+    FMU's parameter of that name (latency compensation; 0 leaves it unset)."""
     work.mkdir(parents=True, exist_ok=True)
-    out_file = work / f"callgrind-{kind}.out"
+    out_file = work / f"callgrind-{kind}-latency{latency:g}.out"
     proc = subprocess.run(
         [
             "valgrind",
@@ -88,6 +104,8 @@ def count_kind(
             str(ticks),
             # One pass more would change the calls per tick the counts are divided by.
             "--no-thrusts-only",
+            "--latency",
+            repr(latency),
         ],
         capture_output=True,
         text=True,

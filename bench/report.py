@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from bench.instructions import LATENCY_TICKS, latency_key
 from bench.targets import Check, evaluate
 from sim.master import LOOP_PARTS
 
@@ -155,6 +156,21 @@ def rows(doc: Mapping[str, Any], checks: Sequence[Check]) -> list[Row]:
                         n,
                         n,
                         instruction_checks.get((key, kind)),
+                    )
+                )
+    # Latency compensation's cost (no target of its own: the ≤ 12 000 is for the paper's controller).
+    for ticks in LATENCY_TICKS:
+        c = counts.get(latency_key(ticks))
+        if isinstance(c, dict):
+            for key, label in (("core_step", "core"), ("c_abi_tick", "C-ABI")):
+                n = float(c[key])
+                out.append(
+                    Row(
+                        f"instructions/tick {label} {latency_key(ticks)} (callgrind)",
+                        "instr",
+                        n,
+                        n,
+                        n,
                     )
                 )
     out.append(

@@ -12,6 +12,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from bench.instructions import LATENCY_TICKS, latency_key
 from bench.report import schema_problems
 from bench.stats import Summary
 from bench.targets import evaluate, plant_scaling
@@ -58,6 +59,9 @@ def test_quick_bench_writes_every_figure(tmp_path: Path) -> None:
             c = counts[kind]
             # The C-ABI tick wraps one core step, so it must count more instructions than the step alone.
             assert 0 < c["core_step"] < c["fmi2DoStep"] < c["c_abi_tick"], (kind, c)
+        # Latency compensation predicts over one command per tick of latency: each costs instructions.
+        ticks = [counts[latency_key(n)]["c_abi_tick"] for n in LATENCY_TICKS]
+        assert counts["funnel"]["c_abi_tick"] < ticks[0] < ticks[1], ticks
     assert _positive_summary(doc["fmpy_step_us"])
     assert all(_positive_summary(s) for s in doc["plant_step_us"].values())
     for run_id, m in doc["missions"].items():

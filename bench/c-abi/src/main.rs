@@ -67,6 +67,10 @@ struct Args {
     /// extra pass would change the calls per tick).
     #[arg(long)]
     no_thrusts_only: bool,
+    /// The FMU's `latency` parameter, s (latency compensation; the core it is checked against gets the same);
+    /// 0 leaves the parameter at its start value.
+    #[arg(long, default_value_t = 0.0)]
+    latency: f64,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -113,6 +117,8 @@ struct Io {
     thrusts: Vec<u32>,
     /// Value reference of the `controller` parameter, if the FMU has one.
     kind_parameter: Option<u32>,
+    /// Value reference of the `latency` parameter, if the FMU has one.
+    latency_parameter: Option<u32>,
 }
 
 impl Io {
@@ -164,6 +170,11 @@ impl Io {
             Err(_) => None,
         };
         let thrusts = thrust_slots.iter().map(|i| reals[*i]).collect();
+        let latency_parameter = md
+            .model_variable_by_name("latency")
+            .ok()
+            .filter(|v| matches!(v.elem, ScalarVariableElement::Real(_)))
+            .map(|v| v.value_reference);
         Ok(Self {
             inputs,
             reals,
@@ -171,6 +182,7 @@ impl Io {
             thrust_slots,
             thrusts,
             kind_parameter,
+            latency_parameter,
         })
     }
 }
@@ -191,6 +203,7 @@ fn start_run(
     fmu: &mut InstanceCS,
     io: &Io,
     kind: ControllerKind,
+    latency: f64,
     first: &Measurement,
     reset: bool,
 ) -> Result<(), String> {
@@ -203,6 +216,13 @@ fn start_run(
     if let Some(vr) = io.kind_parameter {
         fmu.set_integer(&[vr], &[kind_value(kind)])
             .map_err(fail("fmi2SetInteger(controller)"))?;
+    }
+    if latency > 0.0 {
+        let vr = io
+            .latency_parameter
+            .ok_or("--latency: the FMU declares no Real parameter `latency`")?;
+        fmu.set_real(&[vr], &[latency])
+            .map_err(fail("fmi2SetReal(latency)"))?;
     }
     Common::setup_experiment(fmu, None, 0.0, Some(flight::HORIZON)).map_err(fail("fmi2SetupExperiment"))?;
     Common::enter_initialization_mode(fmu).map_err(fail("fmi2EnterInitializationMode"))?;
@@ -259,8 +279,10 @@ fn bench_kind(
     let mut ints: Vec<i32> = vec![0; io.integers.len()];
 
     // Verification pass (untimed): the FMU must fly the same numbers as the core crate.
-    let mut core = flight::reference_controller(kind);
-    start_run(fmu, io, kind, &ticks[0], !*first_run)?;
+    let mut core = flight::reference_controller(kind)
+        .with_latency(args.latency)
+        .map_err(|e| format!("--latency: {e}"))?;
+    start_run(fmu, io, kind, args.latency, &ticks[0], !*first_run)?;
     *first_run = false;
     let mut max_diff = 0.0f64;
     for (k, m) in ticks.iter().enumerate() {
@@ -286,7 +308,7 @@ fn bench_kind(
         // The same mission reading only the 8 thrusts, in the same sample so that the two figures share
         // the machine's conditions.
         let elapsed_thrusts = if !args.no_thrusts_only {
-            start_run(fmu, io, kind, &ticks[0], true)?;
+            start_run(fmu, io, kind, args.latency, &ticks[0], true)?;
             let start = Instant::now();
             for (k, x) in inputs.iter().enumerate() {
                 fmu.set_real(&io.inputs, x).map_err(|e| e.to_string())?;
@@ -302,7 +324,7 @@ fn bench_kind(
             None
         };
 
-        start_run(fmu, io, kind, &ticks[0], true)?;
+        start_run(fmu, io, kind, args.latency, &ticks[0], true)?;
         let start = Instant::now();
         for (k, x) in inputs.iter().enumerate() {
             fmu.set_real(&io.inputs, x).map_err(|e| e.to_string())?;
@@ -324,7 +346,7 @@ fn bench_kind(
 
     // Where the time of a tick goes: one more mission with every call timed on its own. The clock reads add
     // ≈ 20–40 ns per call, so these means sum to a little more than the batch figure above.
-    start_run(fmu, io, kind, &ticks[0], true)?;
+    start_run(fmu, io, kind, args.latency, &ticks[0], true)?;
     let mut parts = [0u128; 4];
     for (k, m) in ticks.iter().enumerate() {
         let x = inputs_of(m);
