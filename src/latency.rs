@@ -37,10 +37,11 @@ use crate::error::{ConfigError, InvalidState};
 use crate::measurement::Measurement;
 use crate::mixer::Effectiveness;
 
-/// The longest latency the prediction is declared for, s: ten ticks of 5 ms, five times the two ticks a Jacobi
-/// engine plus a sensor delay make. The prediction runs open loop over τ on a model without drag or payload, so
-/// what it misses grows with τ; on the rigid X8 (no such mismatch) it still flies the mission at 100 ms
-/// (`cargo run --release --example latency_figures`), which says nothing about a real vehicle.
+/// The longest latency the prediction is declared for, s: ten ticks of 5 ms. The prediction runs open loop over τ
+/// on a model without drag or payload, so what it misses grows with τ: on the exudyn X8 alone both laws still fly the
+/// mission at 50 ms, but with the paper's ball, which the model lacks, the funnel law flies 20 ms and is lost at 30 ms
+/// (fmu/README.md, "Latency compensation"); the rigid X8, which lacks nothing the model has, flew it at 100 ms
+/// with the bound raised for the measurement.
 pub const MAX_LATENCY: f64 = 0.05;
 
 /// Commands the history holds: a latency of [`MAX_LATENCY`] at ticks down to 0.78 ms. With shorter ticks the

@@ -157,6 +157,10 @@ fn the_prediction_uses_the_vehicle_yaw_moment_not_the_mixers() {
     let exact_yaw_rate = (end.omega.z - start.omega.z).abs();
     let ours = gap(&c.predictor().predict(&start, &history(&c, 2)), &end);
     let mixers = gap(&m.predictor().predict(&start, &history(&m, 2)), &end);
+    eprintln!(
+        "rate off by {:.2e} (vehicle's K) and {:.2e} rad/s (mixer's c_t) of a yaw-rate change of {exact_yaw_rate:.2e}",
+        ours.omega, mixers.omega
+    );
     assert!(ours.omega < 1e-7, "{}", ours.omega);
     assert!(
         mixers.omega > 0.3 * exact_yaw_rate && mixers.omega > 100.0 * ours.omega,
