@@ -109,17 +109,20 @@ impl Model {
                 RealSlot::Input(i) => inputs[i as usize],
                 RealSlot::Gain(g) => gains[g as usize].value,
                 RealSlot::Output(o) => flat[o as usize],
-                RealSlot::NotReal => return Err(Self::not_real(F, *vr)),
+                RealSlot::Latency | RealSlot::NotReal => self.rare_real(*vr)?,
             };
         }
         Ok(Status::Ok)
     }
 
-    /// Why `vr` has no Real slot (out of line: it keeps fmi2GetReal's loop short).
+    /// The slots fmi2GetReal reads out of line, to keep its loop short: `latency`, and why `vr` has no Real slot.
     #[cold]
-    fn not_real(function: &str, vr: u32) -> Failure {
-        Self::lookup(function, vr, VarType::Real)
-            .expect_err("a value reference without a Real slot fails the lookup")
+    fn rare_real(&self, vr: u32) -> FmiResult<f64> {
+        match real_slots().get(vr as usize) {
+            Some(RealSlot::Latency) => Ok(self.data.parameters.latency),
+            _ => Err(Self::lookup("fmi2GetReal", vr, VarType::Real)
+                .expect_err("a value reference without a Real slot fails the lookup")),
+        }
     }
 
     /// The every-tick case, inputs only, without per-variable dispatch; anything else takes the general
@@ -148,9 +151,15 @@ impl Model {
     }
 
     fn set_real_general(&mut self, vrs: &[u32], values: &[f64]) -> FmiResult {
-        let finite = |var: &Var, value: f64| match (value.is_finite(), var.range) {
+        let finite = |var: &Var, value: f64| {
+            match (value.is_finite(), var.range) {
             (false, _) => Err(fail!(
                 "fmi2SetReal: `{}` = {value} rejected: the value must be finite; nothing was stored",
+                var.name
+            )),
+            (true, Some((min, max))) if var.role == Role::Latency && !(min..=max).contains(&value) => Err(fail!(
+                "fmi2SetReal: `{}` = {value} s rejected: the latency compensation is declared for [{min}, {max}] s \
+                 (0 = off; fmu/README.md, \"Latency compensation\"); nothing was stored",
                 var.name
             )),
             (true, Some((min, max))) if !(min..=max).contains(&value) => Err(fail!(
@@ -159,6 +168,7 @@ impl Model {
                 var.name
             )),
             _ => Ok(()),
+        }
         };
         self.set_all(
             "fmi2SetReal",
@@ -173,6 +183,10 @@ impl Model {
                 }
                 Role::Gain(g) => {
                     m.data.parameters.gains[g as usize] = Overridable::set(value);
+                    m.invalidate_configuration();
+                }
+                Role::Latency => {
+                    m.data.parameters.latency = value;
                     m.invalidate_configuration();
                 }
                 _ => unreachable!("only Real roles pass the type check"),
