@@ -18,6 +18,7 @@ from sim.system import (
     flight_divergence,
     fly,
     fly_master,
+    loop_metrics,
     max_position_difference,
 )
 from sim.system_ssp import DEFAULT_SSP, bound_latency, run_ssp, validate_ssp
@@ -104,6 +105,22 @@ def test_the_jacobi_engines_are_the_master_with_one_tick_of_actuator_delay(
         assert jacobi.latency == 0.0
         assert max_position_difference(jacobi, master) < 1e-9
         assert first_departure(jacobi, on_time, 1e-9) <= 0.02
+
+
+def test_the_declared_latency_restores_the_funnel_in_a_jacobi_engine(
+    ssp: Path, tmp_path: Path
+) -> None:
+    """fmpy (Jacobi), nominal funnel, 1.5 s: without the -jacobi variant's latency the roll loop's limit cycle has
+    set in (docs/latency.md) and C5 breaks; with it the run tracks like the master's."""
+    config = RunConfig(condition="nominal", controller="funnel", duration=1.5)
+    master_rms = loop_metrics("funnel", fly_master(config, tmp_path / "m").extra)[0]
+    late = fly("fmpy", ssp, config, tmp_path, compensate=False)
+    rms, c5 = loop_metrics("funnel", late.extra)
+    assert rms > 2.0 * master_rms and c5 is False
+    compensated = fly("fmpy", ssp, config, tmp_path)
+    assert compensated.latency == 0.005
+    rms, c5 = loop_metrics("funnel", compensated.extra)
+    assert rms == pytest.approx(master_rms, rel=0.2) and c5 is True
 
 
 def test_an_engine_flight_past_the_masters_bounds_is_flagged() -> None:
