@@ -199,6 +199,50 @@ class ThrustStats(JsonRecord):
     total_max: float | None = None
 
 
+def true_error(log: Mapping[str, ArrayLike], actuator_delay: float = 0.0) -> FloatArray:
+    """‖x(t_k + τ_a) − x_ref(t_k)‖: the plant's true marker state (p, v) at the instant tick k's thrust starts to
+    act, against the reference model's state that tick tracked (``ref.pos``, ``ref.vel``).
+
+    Without a delay, noise or compensation it is ``error.norm`` exactly. With them ``error.norm`` is the error of
+    what the controller was given or predicted, this one of the vehicle: a prediction that is wrong cannot hide in
+    it. τ_a (the actuator delay, s) is taken between the logged steps by linear interpolation; ticks whose t_k + τ_a
+    lies past the log are left out. The vehicle flying the mission τ_a late is not in it (:func:`mission_error`)."""
+    t = np.asarray(log[TIME], dtype=float)
+    plant = np.column_stack(
+        [
+            np.asarray(log[f"plant.{q}.{a}"], dtype=float)
+            for q in ("pos", "vel")
+            for a in "xyz"
+        ]
+    )
+    ref = np.column_stack(
+        [
+            np.asarray(log[f"ref.{q}.{a}"], dtype=float)
+            for q in ("pos", "vel")
+            for a in "xyz"
+        ]
+    )
+    keep = np.isfinite(t) & np.isfinite(plant).all(axis=1)
+    t, plant, ref = t[keep], plant[keep], ref[keep]
+    if actuator_delay and t.size:
+        plant = np.column_stack(
+            [np.interp(t + actuator_delay, t, plant[:, i]) for i in range(6)]
+        )
+        inside = t + actuator_delay <= t[-1] + 1e-12
+        plant, ref = plant[inside], ref[inside]
+    e: FloatArray = np.linalg.norm(plant - ref, axis=1)
+    return e[np.isfinite(e)]
+
+
+def mission_error(log: Mapping[str, ArrayLike]) -> FloatArray:
+    """‖p(t) − p_mission(t)‖: the plant's true marker position against the mission at the same instant (``user.pos``
+    of the logged tick), which also holds the lag by which a delayed vehicle flies the mission."""
+    p = np.column_stack([np.asarray(log[f"plant.pos.{a}"], dtype=float) for a in "xyz"])
+    u = np.column_stack([np.asarray(log[f"user.pos.{a}"], dtype=float) for a in "xyz"])
+    e: FloatArray = np.linalg.norm(p - u, axis=1)
+    return e[np.isfinite(e)]
+
+
 @dataclass(frozen=True)
 class MarginStats(JsonRecord):
     """(η_max − η²) − eᵀMe per step: its minimum, where it occurs and how many steps are ≤ 0."""

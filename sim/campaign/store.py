@@ -53,6 +53,8 @@ SCHEMA = pa.schema(
         ("max_e", _F),
         ("l2_e", _F),
         ("rms_user_e", _F),
+        ("rms_true_e", _F),
+        ("rms_mission_e", _F),
         ("min_H", _F),
         ("c5_margin_min", _F),
         ("c5_violations", _I),

@@ -154,6 +154,14 @@ def _condition_labels(keys: Sequence[tuple[tuple[str, Any], ...]]) -> dict[Any, 
     return out
 
 
+def true_rms(r: dict[str, Any]) -> float:
+    """RMS ‖e‖ of the vehicle's true state (``rms_true_e``, :func:`sim.metrics.true_error`), which a latency
+    verdict is made on: the controller's own ``rms_e`` is of the state it was given or predicted. Rows stored before
+    that column existed fall back to ``rms_e``."""
+    v = _num(r.get("rms_true_e"))
+    return v if math.isfinite(v) else _num(r["rms_e"])
+
+
 def _c5_held(r: dict[str, Any]) -> bool:
     return bool(r["c5_violations"] == 0 and _num(r["c5_margin_min"]) > 0)
 
@@ -167,7 +175,7 @@ def _verdict(r: dict[str, Any], reference: dict[str, Any] | None) -> tuple[bool,
         return False, "C5 violated"
     if reference is None or reference["status"] != "completed":
         return False, "no completed zero-latency run to compare with"
-    ratio = _num(r["rms_e"]) / _num(reference["rms_e"])
+    ratio = true_rms(r) / true_rms(reference)
     if not ratio <= RMS_FACTOR:
         return False, f"RMS ‖e‖ {ratio:.2f}× the zero-latency run's"
     return True, ""
@@ -254,8 +262,10 @@ def latency_margins(rows: Sequence[dict[str, Any]]) -> dict[str, Any] | None:
                 "flies": ok,
                 "why": why,
                 "status": r["status"],
-                "rms_e": _num(r["rms_e"]),
-                "rms_ratio": _num(r["rms_e"]) / _num(ref["rms_e"]) if ref else math.nan,
+                "rms_e": true_rms(r),
+                "rms_controller_e": _num(r["rms_e"]),
+                "rms_mission_e": _num(r.get("rms_mission_e")),
+                "rms_ratio": true_rms(r) / true_rms(ref) if ref else math.nan,
                 "c5_held": _c5_held(r) if r["status"] == "completed" else False,
                 "declared_right": _run_rms(by_key.get((*near, round(tau, 9)))),
                 "declared_none": _run_rms(by_key.get((*near, 0.0))),
@@ -298,8 +308,10 @@ def _margin(
             {
                 "latency": tau,
                 "status": r["status"],
-                "rms_e": _num(r["rms_e"]),
-                "rms_ratio": _num(r["rms_e"]) / _num(ref["rms_e"]) if ref else math.nan,
+                "rms_e": true_rms(r),
+                "rms_controller_e": _num(r["rms_e"]),
+                "rms_mission_e": _num(r.get("rms_mission_e")),
+                "rms_ratio": true_rms(r) / true_rms(ref) if ref else math.nan,
                 "c5_held": _c5_held(r) if r["status"] == "completed" else False,
                 "flies": ok,
                 "why": why,
@@ -315,7 +327,7 @@ def _margin(
         "largest_flown": true_latency(series[-1]),
         "first_failure": first_fail,
         "flies_beyond": beyond,
-        "zero_latency_rms_e": _num(ref["rms_e"]) if ref else math.nan,
+        "zero_latency_rms_e": true_rms(ref) if ref else math.nan,
         "series": points,
     }
 
@@ -326,7 +338,7 @@ def _run_rms(r: dict[str, Any] | None) -> str:
         return "not flown"
     if r["status"] != "completed":
         return f"{r['status']} {_num(r['stop_time']):.3g} s"
-    return f"{_num(r['rms_e']):.4g}"
+    return f"{true_rms(r):.4g}"
 
 
 def _ms(t: float | None) -> str:
@@ -361,7 +373,9 @@ def _latency_markdown(lat: dict[str, Any]) -> list[str]:
         "",
         f"The largest true latency (measurement + actuator delay, ms) up to which every run flew the whole mission: "
         f"completed, C5 held (funnel), RMS ‖e‖ ≤ {lat['rms_factor']:g}× the zero-latency run's. Uncompensated: "
-        "`declared_latency` = 0; compensated: the FMU's `latency` = the true latency.",
+        "`declared_latency` = 0; compensated: the FMU's `latency` = the true latency. ‖e‖ here is the vehicle's "
+        "true error (`rms_true_e`: its state when the tick's thrust starts to act against the reference the tick "
+        "tracked), not the controller's `error.norm` of the state it was given or predicted.",
         "",
         "| controller | condition | delay | compensation | margin (ms) | first failure (ms): why "
         "| flies again at (ms) | zero-latency RMS ‖e‖ | RMS ‖e‖ × at 1 tick | at 2 ticks |",

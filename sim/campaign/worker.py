@@ -188,9 +188,12 @@ def _read_csv(path: Path) -> dict[str, NDArray[np.float64]]:
     }
 
 
-def metrics_row(log: Mapping[str, NDArray[np.float64]]) -> dict[str, float | int]:
-    """The campaign's metrics of one (possibly partial) run log."""
-    from sim.metrics import run_metrics
+def metrics_row(
+    log: Mapping[str, NDArray[np.float64]], actuator_delay: float = 0.0
+) -> dict[str, float | int]:
+    """The campaign's metrics of one (possibly partial) run log; ``actuator_delay`` (s) aligns the true error
+    (:func:`sim.metrics.true_error`)."""
+    from sim.metrics import mission_error, rms, run_metrics, true_error
 
     nan = float("nan")
     if len(log.get("time", ())) == 0:
@@ -203,6 +206,8 @@ def metrics_row(log: Mapping[str, NDArray[np.float64]]) -> dict[str, float | int
         "max_e": m.error.max,
         "l2_e": m.error.l2,
         "rms_user_e": m.user_error.rms,
+        "rms_true_e": rms(true_error(log, actuator_delay)),
+        "rms_mission_e": rms(mission_error(log)),
         "min_H": nan if m.min_H is None else m.min_H,
         "c5_margin_min": nan if margin is None else margin.min,
         "c5_violations": 0 if margin is None else margin.violations,
@@ -274,7 +279,7 @@ def fly(task: RunTask, fmu_bytes: bytes) -> dict[str, Any]:
             # Theorem IV.1 condition); its own message says which.
             row.update(cause="fmu_refused", stop_time=0.0, message=str(exc))
         if series is not None:
-            row.update(metrics_row(series))
+            row.update(metrics_row(series, sc.actuator_delay))
     except Exception as exc:  # one broken run is a row, not the end of the campaign
         row.update(
             status="error",

@@ -349,3 +349,33 @@ def test_c3_is_undecided_when_a_run_ends_before_the_cut() -> None:
     )
     c3 = _kind(evaluate_claims(runs), "C3", NotDecided)
     assert c3.holds is False and "ends before" in c3.reason
+
+
+def _tracking_log(n: int, lag: float) -> dict[str, np.ndarray]:
+    """The plant's marker moving along p(t) = (t, 2t, −t) with v = (1, 2, −1), `lag` s behind the reference's."""
+    t = np.arange(n) * 0.005
+    log: dict[str, np.ndarray] = {"time": t}
+    for i, (a, slope) in enumerate(zip("xyz", (1.0, 2.0, -1.0), strict=True)):
+        log[f"ref.pos.{a}"] = slope * t
+        log[f"ref.vel.{a}"] = np.full(n, slope)
+        log[f"plant.pos.{a}"] = slope * (t - lag)
+        log[f"plant.vel.{a}"] = np.full(n, slope)
+        log[f"user.pos.{a}"] = slope * t + (0.01 if i == 0 else 0.0)
+    return log
+
+
+def test_the_true_error_is_taken_when_the_thrust_acts() -> None:
+    true_error, mission_error = metrics.true_error, metrics.mission_error
+    lag = 0.003  # the plant flies the reference 3 ms late: what an actuator delay of 3 ms does
+    log = _tracking_log(40, lag)
+    np.testing.assert_allclose(
+        true_error(log), np.sqrt(6.0) * lag * np.ones(40), rtol=1e-12
+    )
+    aligned = true_error(log, actuator_delay=lag)
+    assert aligned.size == 39  # t_k + 3 ms past the last row: left out
+    np.testing.assert_allclose(aligned, 0.0, atol=1e-15)
+    np.testing.assert_allclose(
+        mission_error(log), np.hypot(0.01 + lag, np.hypot(2 * lag, lag)), rtol=1e-12
+    )
+    log["plant.pos.x"][-3:] = np.nan  # a diverged run's last rows
+    assert true_error(log).size == 37
