@@ -45,11 +45,18 @@ from sim.system_args import ENGINES, JACOBI_ENGINES, SYSTEM_DESCRIPTION, add_arg
 from sim.system_ssp import CONTROLLER, PLANT, bound_latency, run_ssp
 
 POSITION = ("pos.x", "pos.y", "pos.z")
+VELOCITY = ("vel.x", "vel.y", "vel.z")
 NS = 1_000_000_000
 TOLERANCE = 1e-6
 """m; an engine "matches" sim/master.py when max_k ‖Δp(t_k)‖ stays below this (fmpy-gs: ≈ 1e-10 m over 21.5 s)."""
-RECORDED = ("error.norm", "funnel.weighted_error", "funnel.diameter")
-"""The controller outputs recorded per step: the tracking error (RMS ‖e‖) and C5's two sides."""
+RECORDED = (
+    "error.norm",
+    "funnel.weighted_error",
+    "funnel.diameter",
+    *(f"ref.{q}.{a}" for q in ("pos", "vel") for a in "xyz"),
+)
+"""The controller outputs recorded per step: its tracking error, C5's two sides, and the reference model's state
+(with the plant's, the vehicle's true error, :func:`sim.metrics.true_error`)."""
 
 
 @dataclass
@@ -65,23 +72,46 @@ class EngineRun:
     wall_time: float
     failure: str | None = None
     extra: dict[str, NDArray[np.float64]] = field(default_factory=dict)
-    """Per t_k: the controller's :data:`RECORDED` outputs of its tick at t_k and ``floor.z`` (the plant's)."""
+    """Per t_k: the controller's :data:`RECORDED` outputs of its tick at t_k, the plant's ``plant.vel.*`` and
+    ``floor.z``."""
     latency: float = 0.0
     """s the SSD declared to the controller (its ``latency``): one step in a compensated Jacobi variant."""
 
 
+@dataclass(frozen=True)
+class LoopMetrics:
+    rms_e: float
+    """RMS ‖e‖ of the vehicle's true state (:func:`sim.metrics.true_error`): what the verdicts use."""
+    rms_controller_e: float
+    """RMS of the controller's own error.norm (of the state it was given or, with a latency, predicted)."""
+    c5_held: bool | None
+    """Funnel only: weighted error < diameter at every tick."""
+
+
 def loop_metrics(
-    controller: str, extra: dict[str, NDArray[np.float64]]
-) -> tuple[float, bool | None]:
-    """RMS ‖e‖ over the recorded ticks and, for the funnel, whether C5 (weighted error < diameter) held at each."""
-    e = extra.get("error.norm", np.array([]))
-    e = e[np.isfinite(e)]
-    rms = float(np.sqrt(np.mean(e * e))) if e.size else math.nan
-    if controller != "funnel":
-        return rms, None
-    margin = extra["funnel.diameter"] - extra["funnel.weighted_error"]
-    margin = margin[np.isfinite(margin)]
-    return rms, bool(margin.size and np.all(margin > 0.0))
+    controller: str,
+    times: NDArray[np.float64],
+    positions: NDArray[np.float64],
+    extra: dict[str, NDArray[np.float64]],
+    actuator_delay: float = 0.0,
+) -> LoopMetrics:
+    """The run's RMS ‖e‖, true and the controller's, and for the funnel whether C5 held at every recorded tick;
+    ``actuator_delay``: s from a tick to its thrust acting (one step in a Jacobi engine)."""
+    from sim.metrics import rms, true_error
+
+    n = min(len(times), len(positions))
+    log = {
+        "time": times[:n],
+        **{f"plant.pos.{a}": positions[:n, i] for i, a in enumerate("xyz")},
+        **{k: v[:n] for k, v in extra.items()},
+    }
+    e = extra["error.norm"]
+    c5 = None
+    if controller == "funnel":
+        margin = extra["funnel.diameter"] - extra["funnel.weighted_error"]
+        margin = margin[np.isfinite(margin)]
+        c5 = bool(margin.size and np.all(margin > 0.0))
+    return LoopMetrics(rms(true_error(log, actuator_delay)), rms(e[np.isfinite(e)]), c5)
 
 
 class EngineError(RuntimeError):
@@ -101,6 +131,7 @@ def _fly_libcosim(ssp: Path, config: RunConfig) -> EngineRun:
     plant = slaves[PLANT]
     vrs = {v.name.decode(): v.reference for v in execution.slave_variables(plant)}
     pos_vrs = [vrs[n] for n in POSITION]
+    vel_vrs = [vrs[n] for n in VELOCITY]
     floor_vr = vrs[_floor_signal(config)]
     ctl = slaves[CONTROLLER]
     ctl_vrs = {v.name.decode(): v.reference for v in execution.slave_variables(ctl)}
@@ -109,6 +140,7 @@ def _fly_libcosim(ssp: Path, config: RunConfig) -> EngineRun:
     execution.add_observer(observer=last)
     n = config.n_steps
     pos = np.full((n + 1, 3), np.nan)
+    vel = np.zeros((n + 1, 3))  # at rest at t = 0, where the observer has no sample
     floor_z = np.full(n + 1, np.nan)
     rec = np.full((n + 1, len(RECORDED)), np.nan)
     failure = None
@@ -118,6 +150,7 @@ def _fly_libcosim(ssp: Path, config: RunConfig) -> EngineRun:
             failure = f"libcosim step {k} (t = {k * config.step:.3f} s) failed (its log is on stderr)"
             break
         pos[k + 1] = last.last_real_values(plant, pos_vrs)
+        vel[k + 1] = last.last_real_values(plant, vel_vrs)
         floor_z[k + 1] = last.last_real_values(plant, [floor_vr])[0]
         rec[k] = last.last_real_values(ctl, rec_vrs)
     else:
@@ -137,6 +170,7 @@ def _fly_libcosim(ssp: Path, config: RunConfig) -> EngineRun:
         failure,
         {
             **{name: rec[: k + 1, i] for i, name in enumerate(RECORDED)},
+            **{f"plant.{name}": vel[: k + 1, i] for i, name in enumerate(VELOCITY)},
             "floor.z": floor_z[: k + 1],
         },
         bound_latency(ssp),
@@ -208,6 +242,7 @@ def _fly_fmpy(ssp: Path, config: RunConfig, gauss_seidel: bool) -> EngineRun:
     n = config.n_steps
     h = config.step
     pos = np.full((n + 1, 3), np.nan)
+    vel = np.full((n + 1, 3), np.nan)
     floor_z = np.full(n + 1, np.nan)
     rec = np.full((n + 1, len(RECORDED)), np.nan)
     failure = None
@@ -238,7 +273,11 @@ def _fly_fmpy(ssp: Path, config: RunConfig, gauss_seidel: bool) -> EngineRun:
         pos_conns = [
             next(c for c in plant.connectors if c.name == name) for name in POSITION
         ]
+        vel_conns = [
+            next(c for c in plant.connectors if c.name == name) for name in VELOCITY
+        ]
         pos[0] = [c.value for c in pos_conns]
+        vel[0] = [c.value for c in vel_conns]
         floor_conn = next(
             c for c in plant.connectors if c.name == _floor_signal(config)
         )
@@ -264,6 +303,7 @@ def _fly_fmpy(ssp: Path, config: RunConfig, gauss_seidel: bool) -> EngineRun:
                 for a, b in connections:
                     b.value = a.value
             pos[k + 1] = [c.value for c in pos_conns]
+            vel[k + 1] = [c.value for c in vel_conns]
             floor_z[k + 1] = floor_conn.value
             rec[k] = [c.value for c in rec_conns]
         else:
@@ -294,6 +334,7 @@ def _fly_fmpy(ssp: Path, config: RunConfig, gauss_seidel: bool) -> EngineRun:
         failure,
         {
             **{name: rec[: k + 1, i] for i, name in enumerate(RECORDED)},
+            **{f"plant.{name}": vel[: k + 1, i] for i, name in enumerate(VELOCITY)},
             "floor.z": floor_z[: k + 1],
         },
         bound_latency(ssp),
@@ -341,6 +382,9 @@ def fly(
     return _fly_fmpy(variant, config, gauss_seidel=engine == "fmpy-gs")
 
 
+MASTER_RECORDED = (*RECORDED, *(f"plant.{n}" for n in VELOCITY))
+
+
 @dataclass
 class MasterRun:
     times: NDArray[np.float64]
@@ -348,7 +392,7 @@ class MasterRun:
     completed: bool
     wall_time: float
     extra: dict[str, NDArray[np.float64]] = field(default_factory=dict)
-    """Per t_k: the controller's :data:`RECORDED` outputs."""
+    """Per t_k: the controller's :data:`RECORDED` outputs and the plant's ``plant.vel.*``."""
 
 
 def fly_master(config: RunConfig, out_dir: Path) -> MasterRun:
@@ -371,11 +415,11 @@ def fly_master(config: RunConfig, out_dir: Path) -> MasterRun:
         data = np.genfromtxt(exc.csv_path, delimiter=",", names=True)
         times = np.atleast_1d(data["time"])
         pos = np.column_stack([np.atleast_1d(data[f"plantpos{a}"]) for a in "xyz"])
-        extra = {n: np.atleast_1d(data[n.replace(".", "")]) for n in RECORDED}
+        extra = {n: np.atleast_1d(data[n.replace(".", "")]) for n in MASTER_RECORDED}
         return MasterRun(times, pos, False, time.perf_counter() - t0, extra)
     times = log.column("time").copy()
     pos = np.column_stack([log.column(f"plant.pos.{a}") for a in "xyz"])
-    extra = {n: log.column(n).copy() for n in RECORDED}
+    extra = {n: log.column(n).copy() for n in MASTER_RECORDED}
     return MasterRun(times, pos, True, time.perf_counter() - t0, extra)
 
 
@@ -457,8 +501,11 @@ def run(args: argparse.Namespace) -> int:
                 master = fly_master(config, Path(tmp) / "master")
                 rows.append(_row("master", config, master.completed, master.wall_time))
                 rows[-1]["max_position_difference_m"] = 0.0
-                rows[-1]["rms_e"], rows[-1]["c5_held"] = loop_metrics(
-                    config.controller, master.extra
+                _metrics_into(
+                    rows[-1],
+                    loop_metrics(
+                        config.controller, master.times, master.positions, master.extra
+                    ),
                 )
                 rows[-1]["rms_vs_master"] = 1.0
                 print(_format(rows[-1]), flush=True)
@@ -490,18 +537,30 @@ def _engine_row(
     row = _row(engine, config, r.completed, r.wall_time, r.failure)
     row["latency_declared_s"] = r.latency
     row["flight_diverged"] = flight_divergence(r, config)
-    row["rms_e"], row["c5_held"] = loop_metrics(config.controller, r.extra)
+    delay = config.step if engine in JACOBI_ENGINES else 0.0
+    metrics = loop_metrics(config.controller, r.times, r.positions, r.extra, delay)
+    _metrics_into(row, metrics)
     if master is not None:
         row["max_position_difference_m"] = max_position_difference(r, master)
         row["departs_from_master_at_s"] = first_departure(r, master, TOLERANCE)
-        master_rms = loop_metrics(config.controller, master.extra)[0]
-        row["rms_vs_master"] = float(row["rms_e"]) / master_rms  # type: ignore[arg-type]
+        reference = loop_metrics(
+            config.controller, master.times, master.positions, master.extra
+        )
+        row["rms_vs_master"] = metrics.rms_e / reference.rms_e
     if engine == "libcosim" and "fmpy" in flown:
         row["max_position_difference_vs_fmpy_m"] = max_position_difference(
             r, flown["fmpy"]
         )
         row["departs_from_fmpy_at_s"] = first_departure(r, flown["fmpy"], TOLERANCE)
     return row
+
+
+def _metrics_into(row: dict[str, object], m: LoopMetrics) -> None:
+    row["rms_e"], row["rms_controller_e"], row["c5_held"] = (
+        m.rms_e,
+        m.rms_controller_e,
+        m.c5_held,
+    )
 
 
 def _row(
@@ -526,6 +585,7 @@ def _row(
         "failure": failure,
         "flight_diverged": None,
         "rms_e": math.nan,
+        "rms_controller_e": math.nan,
         "rms_vs_master": math.nan,
         "c5_held": None,
     }
@@ -555,7 +615,7 @@ def _num(x: object) -> str:
 def table_markdown(rows: Sequence[dict[str, object]]) -> str:
     lines = [
         "| engine | run | step (ms) | latency declared (ms) | completed | still a flight (master's checks) "
-        "| RMS ‖e‖ | × the master's | C5 | max ‖Δp‖ vs sim/master.py (m) | ‖Δp‖ > 1 µm from t = (s) "
+        "| RMS ‖e‖ (true state) | × the master's | C5 | max ‖Δp‖ vs sim/master.py (m) | ‖Δp‖ > 1 µm from t = (s) "
         "| max ‖Δp‖ vs fmpy, Jacobi (m) | ‖Δp‖ vs fmpy > 1 µm from t = (s) | wall time (s) |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]

@@ -77,8 +77,10 @@ CONTROLLER_LOGGED: tuple[str, ...] = (
     "funnel.H",
     "funnel.weighted_error",
     "funnel.diameter",
+    *(f"ref.{q}.{a}" for q in ("pos", "vel") for a in "xyz"),
 )
-"""What the engines record of the controller: the tracking error and the funnel (C5: weighted error < diameter)."""
+"""What the engines record of the controller: the tracking error, the funnel (C5: weighted error < diameter) and
+the reference model's state (against the plant's, the vehicle's true error)."""
 LATENCY = "latency"
 """The controller's parameter for the loop's delay (s), declared in the Jacobi variants."""
 JACOBI_SUFFIX = "-jacobi"
@@ -90,6 +92,8 @@ UNITS: dict[str, str] = {
     "com.x": "m", "com.y": "m", "com.z": "m",
     "ball.x": "m", "ball.y": "m", "ball.z": "m",
     "rope.tension": "N",
+    "ref.pos.x": "m", "ref.pos.y": "m", "ref.pos.z": "m",
+    "ref.vel.x": "m/s", "ref.vel.y": "m/s", "ref.vel.z": "m/s",
 }  # fmt: skip
 
 

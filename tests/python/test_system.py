@@ -113,14 +113,18 @@ def test_the_declared_latency_restores_the_funnel_in_a_jacobi_engine(
     """fmpy (Jacobi), nominal funnel, 1.5 s: without the -jacobi variant's latency the roll loop's limit cycle has
     set in (docs/latency.md) and C5 breaks; with it the run tracks like the master's."""
     config = RunConfig(condition="nominal", controller="funnel", duration=1.5)
-    master_rms = loop_metrics("funnel", fly_master(config, tmp_path / "m").extra)[0]
+    m = fly_master(config, tmp_path / "m")
+    master = loop_metrics("funnel", m.times, m.positions, m.extra)
+    assert master.rms_e == pytest.approx(master.rms_controller_e, rel=1e-9)
     late = fly("fmpy", ssp, config, tmp_path, compensate=False)
-    rms, c5 = loop_metrics("funnel", late.extra)
-    assert rms > 2.0 * master_rms and c5 is False
+    lost = loop_metrics("funnel", late.times, late.positions, late.extra, 0.005)
+    assert lost.rms_e > 2.0 * master.rms_e and lost.c5_held is False
     compensated = fly("fmpy", ssp, config, tmp_path)
     assert compensated.latency == 0.005
-    rms, c5 = loop_metrics("funnel", compensated.extra)
-    assert rms == pytest.approx(master_rms, rel=0.2) and c5 is True
+    flown = loop_metrics(
+        "funnel", compensated.times, compensated.positions, compensated.extra, 0.005
+    )
+    assert flown.rms_e == pytest.approx(master.rms_e, rel=0.2) and flown.c5_held
 
 
 def test_an_engine_flight_past_the_masters_bounds_is_flagged() -> None:
