@@ -142,15 +142,22 @@ def _condition(r: dict[str, Any]) -> tuple[tuple[str, Any], ...]:
 
 
 def _condition_labels(keys: Sequence[tuple[tuple[str, Any], ...]]) -> dict[Any, str]:
-    """Each condition named by the scenario fields that differ between the conditions (``ball_mass 0.53`` …)."""
-    varying = sorted(
-        {k for key in keys for k, v in key if len({dict(o).get(k) for o in keys}) > 1}
-    )
+    """Each condition named by the scenario fields that differ between the conditions (``ball_mass 0.53`` …), those
+    at 0 left out unless all of them are (``ball_mass 0``: the X8 alone; not a list of every noise field at 0)."""
+    varying = [
+        k
+        for k in dict.fromkeys(k for key in keys for k, _ in key)
+        if len({dict(o).get(k) for o in keys}) > 1
+    ]
+
+    def text(k: str, v: Any) -> str:
+        return f"{k[3:]} {v:g}" if isinstance(v, float | int) else f"{k[3:]} {v}"
+
     out = {}
     for key in keys:
         d = dict(key)
-        out[key] = ", ".join(f"{k[3:]} {d[k]:g}" if isinstance(d[k], float | int) else f"{k[3:]} {d[k]}"
-                             for k in varying) or "as in [base]"  # fmt: skip
+        shown = [k for k in varying if d.get(k)] or varying[:1]
+        out[key] = ", ".join(text(k, d.get(k)) for k in shown) or "as in [base]"
     return out
 
 

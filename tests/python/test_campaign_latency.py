@@ -297,3 +297,22 @@ def test_a_campaign_without_latency_gets_no_margin_section(tmp_path: Path) -> No
     assert latency_margins(rows) is None
     md, comp = write_summary(tmp_path, "plain", rows, ["ball_mass"], figures=False)
     assert "Latency" not in md.read_text() and "latency" not in comp
+
+
+def test_conditions_are_named_by_what_differs_and_is_not_zero() -> None:
+    rows = [
+        _row("funnel", 0.0),
+        _row("funnel", 0.005, declared=0.005),
+        _row("funnel", 0.0, ball=0.53),
+        _row("funnel", 0.005, declared=0.005, ball=0.53),
+    ]
+    noisy = [{**r, "sc.noise_rate": 0.02} for r in rows[2:]]
+    for r in rows:
+        r["sc.noise_rate"] = 0.0
+    lat = latency_margins([*rows, *noisy])
+    assert lat is not None
+    assert {m["condition"] for m in lat["margins"]} == {
+        "ball_mass 0",
+        "ball_mass 0.53",
+        "ball_mass 0.53, noise_rate 0.02",
+    }
