@@ -444,6 +444,11 @@ def _latency_figure(lat: dict[str, Any], fig_dir: Path) -> Path | None:
         enumerate(conditions), enumerate(kinds)
     ):
         ax = axes[r, c]
+        if not any(
+            (m["condition"], m["delay"]) == (cond, kind) for m in lat["margins"]
+        ):
+            ax.set_axis_off()  # this delay kind was not flown in this condition
+            continue
         for m in lat["margins"]:
             if (m["condition"], m["delay"]) != (cond, kind):
                 continue
