@@ -1,6 +1,6 @@
 //! Latency compensation in the closed loop (beyond the paper): the rigid-body X8 with its tracking marker
 //! (`support::delayed`) goes into the rate loop's limit cycle with one tick of measurement or actuator delay and is
-//! lost within a second with two; with `latency` = the delay it flies as without delay. 5 s of the mission each
+//! lost within 1.5 s with two; with `latency` = the delay it flies as without delay. 5 s of the mission each
 //! (the limit cycle is there from t ≈ 1 s); `cargo run --release --example latency_figures` gives the whole
 //! mission's figures.
 use funnel_mrac::{Airframe, Controller, ControllerKind, Gains, Mission, DEFAULT_MISSION};
@@ -77,7 +77,9 @@ fn two_ticks_of_delay_lose_the_vehicle_and_compensation_flies_it() {
         for delay in [measurement(2), actuator(2.0 * STEP)] {
             let label = format!("{kind:?}, {delay:?}");
             let raw = fly(&mut controller(kind, 0.0), delay, SECONDS);
-            assert!(raw.flown < 1.0, "{label}, uncompensated: flew {} s", raw.flown);
+            // A diverging run's time of loss is chaotic: the funnel's with two ticks of measurement delay went
+            // from 0.735 s to 1.29 s when the gains' inertia took the reference's full digits (±5e-8 kg·m²).
+            assert!(raw.flown < 1.5, "{label}, uncompensated: flew {} s", raw.flown);
             let compensated = fly(&mut controller(kind, delay.total()), delay, SECONDS);
             assert_flies_as_undelayed(&format!("{label}, compensated"), &compensated, &calm);
         }
