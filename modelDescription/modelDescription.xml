@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from fmu/src/table.rs by the write-model-description binary of funnel-mrac-fmu-tools; do not edit. -->
-<fmiModelDescription fmiVersion="2.0" modelName="FunnelMRAC" guid="{0b5e5bbe-902f-53af-be99-a3fb3ccab934}" description="Robust multi-constraint funnel MRAC flight controller for the X8 octocopter (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FunnelMRAC" guid="{b56fd7ef-0dc0-5ae9-9f19-949d773ba3fe}" description="Robust multi-constraint funnel MRAC flight controller for the X8 octocopter (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FunnelMRAC"
     needsExecutionTool="false"
     canHandleVariableCommunicationStepSize="true"
@@ -446,6 +446,10 @@
     <ScalarVariable name="latency" valueReference="93" description="beyond the paper: the loop's latency, from the instant the measurement inputs were taken to the instant the thrust computed from them starts to act; &gt; 0 predicts the measurement over it (fmu/README.md, &quot;Latency compensation&quot;); 0 = the paper's controller" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0e0" max="5e-2" start="0"/>
     </ScalarVariable>
+    <!-- index 95 -->
+    <ScalarVariable name="gains.source" valueReference="94" description="the gains file the configuration in force was loaded from, as the FMU resolved it (gains_file, or resources/gains/&lt;controller&gt;.json when it is empty), or &quot;the built-in default gains&quot; without a usable resource location; computed at fmi2ExitInitializationMode (or when read in initialization mode)" causality="output" variability="discrete" initial="calculated">
+      <String/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -502,6 +506,7 @@
       <Unknown index="74" dependencies=""/>
       <Unknown index="75" dependencies=""/>
       <Unknown index="76" dependencies=""/>
+      <Unknown index="95" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="24"/>
@@ -557,6 +562,7 @@
       <Unknown index="74"/>
       <Unknown index="75"/>
       <Unknown index="76"/>
+      <Unknown index="95"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

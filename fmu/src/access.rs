@@ -240,9 +240,16 @@ impl Model {
 
     pub fn get_string(&mut self, vrs: &[u32]) -> FmiResult<Vec<String>> {
         let mut values = vec![String::new(); vrs.len()];
-        self.get_all("fmi2GetString", VarType::String, vrs, &mut values, |m, var| {
-            Ok(m.file_parameter(var.role).clone())
-        })?;
+        self.get_all(
+            "fmi2GetString",
+            VarType::String,
+            vrs,
+            &mut values,
+            |m, var| match var.role {
+                Role::GainsSource => m.gains_source("fmi2GetString"),
+                role => Ok(m.file_parameter(role).clone()),
+            },
+        )?;
         Ok(values)
     }
 

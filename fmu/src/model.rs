@@ -25,6 +25,10 @@ pub struct Configuration {
     pub reference: ReferenceSource,
     /// The declared latency, s (parameter `latency`).
     pub latency: f64,
+    /// Where the gains came from (output `gains.source`): the file as resolved, or the built-in copy. Absent
+    /// from FMU states saved before it existed, which restore with it empty.
+    #[serde(default)]
+    pub gains_source: String,
 }
 
 impl Configuration {
@@ -316,6 +320,7 @@ impl Model {
             mission,
             reference,
             latency: p.latency,
+            gains_source: source.clone(),
         };
         let controller = configuration
             .controller()
@@ -514,6 +519,24 @@ impl Model {
     /// The outputs are recomputed when next read.
     pub(crate) fn clear_output(&mut self) {
         (self.data.output, self.flat) = (None, None);
+    }
+
+    /// The output `gains.source`: in initialization mode the configuration is built on demand, as the other
+    /// outputs' tick is.
+    pub(crate) fn gains_source(&mut self, function: &str) -> FmiResult<String> {
+        if self.data.machine == MachineState::InitializationMode {
+            self.ensure_configured()?;
+        }
+        self.data
+            .configuration
+            .as_ref()
+            .map(|c| c.gains_source.clone())
+            .ok_or_else(|| {
+                fail!(
+                    "{function}: gains.source is not available in state {}: nothing was configured yet",
+                    self.data.machine
+                )
+            })
     }
 
     /// Outputs need a computed tick; in initialization mode it is computed on demand.

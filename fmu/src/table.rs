@@ -141,6 +141,7 @@ static GROUPS: &[Group] = &[
     g("funnel.warn_on_violation", One, VarType::Boolean, Fixed(Role::WarnOnViolation), None, &[Start::Boolean(true)], "true: a funnel violation (H ≤ 0) makes fmi2DoStep return fmi2Warning; false: it is logged as an event (logEvents) and the step returns fmi2OK, for masters that stop at the first warning"),
     g("yaw_reference", One, VarType::Enumeration(&YAW_REFERENCE_TYPE), Fixed(Role::YawReference), None, &[Start::Integer(1)], "yaw reference: smooth (C², default) or tangent_step (the reference simulator's steps); when set it overrides the gains file's `yaw_reference` field"),
     g("latency", One, Real, Fixed(Role::Latency), Some(Second), ZERO, "beyond the paper: the loop's latency, from the instant the measurement inputs were taken to the instant the thrust computed from them starts to act; > 0 predicts the measurement over it (fmu/README.md, \"Latency compensation\"); 0 = the paper's controller").between(0.0, MAX_LATENCY),
+    g("gains.source", One, VarType::String, Fixed(Role::GainsSource), None, NONE, "the gains file the configuration in force was loaded from, as the FMU resolved it (gains_file, or resources/gains/<controller>.json when it is empty), or \"the built-in default gains\" without a usable resource location; computed at fmi2ExitInitializationMode (or when read in initialization mode)"),
 ];
 
 /// Causality, variability and `initial` follow from the role.
@@ -152,7 +153,7 @@ fn attributes(role: Role) -> (Causality, Variability, Option<Initial>) {
             Variability::Continuous,
             Some(Initial::Calculated),
         ),
-        Role::EtaCase => (
+        Role::EtaCase | Role::GainsSource => (
             Causality::Output,
             Variability::Discrete,
             Some(Initial::Calculated),

@@ -257,6 +257,8 @@ pub enum Role {
     WarnOnViolation,
     /// The loop's latency the controller compensates (beyond the paper), s.
     Latency,
+    /// The String output `gains.source`: where the configuration in force took its gains from.
+    GainsSource,
 }
 
 /// One row of the table.

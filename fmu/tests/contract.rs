@@ -2,7 +2,7 @@
 //! fmpy, asserted once here through the exported functions (each test names the Python test it replaces).
 mod common;
 
-use std::ffi::c_int;
+use std::ffi::{c_char, c_int};
 use std::path::PathBuf;
 use std::ptr::null;
 
@@ -445,6 +445,43 @@ fn the_shipped_files_given_by_path_fly_like_the_defaults() {
         );
     });
     assert_eq!(bits(&builtin.run(0, 100)), bits(&explicit.run(0, 100)));
+}
+
+/// `gains.source` names the file the gains in force came from, so a master need not repeat the lookup: the
+/// default resource, a path as given, nothing before the configuration exists.
+#[test]
+fn the_gains_source_output_names_the_file_the_gains_came_from() {
+    let fmu = Fmu::new();
+    let vr = vr("gains.source");
+    let mut ptr: *const c_char = std::ptr::null();
+    assert_eq!(
+        ffi::fmi2GetString(fmu.c, &vr, 1, &mut ptr),
+        ERROR,
+        "not configured yet"
+    );
+    assert_logged_error(&fmu, "not allowed in state instantiated");
+    let mut default = Fmu::new();
+    default.initialize(|f| {
+        assert_eq!(f.set_integer("controller", 2), OK);
+        // In initialization mode the configuration is built when the output is read.
+        let classical = f.resources.join("gains/classical.json");
+        assert_eq!(f.get_string("gains.source"), classical.display().to_string());
+    });
+    let classical = default.resources.join("gains/classical.json");
+    assert_eq!(
+        default.get_string("gains.source"),
+        classical.display().to_string()
+    );
+    let path = repo_file("config/gains/funnel.json");
+    let mut explicit = Fmu::new();
+    explicit.initialize(|f| assert_eq!(f.set_string("gains_file", &path), OK));
+    assert_eq!(explicit.get_string("gains.source"), path);
+    assert_eq!(ffi::fmi2Reset(explicit.c), OK);
+    assert_eq!(
+        ffi::fmi2GetString(explicit.c, &vr, 1, &mut ptr),
+        ERROR,
+        "reset forgets it"
+    );
 }
 
 /// test_fmu_lifecycle.py: full run, thrust band, terminate, reset, second run; reset from step mode;

@@ -7,7 +7,7 @@ use std::path::Path;
 
 mod documented;
 
-use documented::{motors, real_inputs, real_outputs, xyz, FUNNEL_SCALARS, INTEGER_OUTPUT};
+use documented::{motors, real_inputs, real_outputs, xyz, FUNNEL_SCALARS, INTEGER_OUTPUT, STRING_OUTPUT};
 use fmu_tools::model_description;
 use FunnelMRAC::vars::{
     self, Causality, Start, Var, VarType, Variability, CONTROLLER_KIND_TYPE, REFERENCE_SOURCE_TYPE,
@@ -51,8 +51,17 @@ fn outputs_are_the_issue_list() {
         (var("funnel.case").ty, var("funnel.case").causality),
         (VarType::Integer, Causality::Output)
     );
+    assert_eq!(
+        (
+            var(STRING_OUTPUT).ty,
+            var(STRING_OUTPUT).causality,
+            var(STRING_OUTPUT).variability
+        ),
+        (VarType::String, Causality::Output, Variability::Discrete)
+    );
     let mut expected: BTreeSet<String> = real_outputs().into_iter().collect();
     expected.insert(INTEGER_OUTPUT.into());
+    expected.insert(STRING_OUTPUT.into());
     assert_eq!(names(Causality::Output), expected);
 }
 

@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from fmu/src/table.rs by the write-model-description binary of funnel-mrac-fmu-tools; do not edit. -->
-<fmiModelDescription fmiVersion="2.0" modelName="FunnelMRAC" guid="{d43ba8c1-59de-59d5-8d8c-116ac97a2bfe}" description="Robust multi-constraint funnel MRAC flight controller for the airframe `quad` (4 motors) (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FunnelMRAC" guid="{64e6cbe5-bef5-5bc5-a7cf-0a8a92264749}" description="Robust multi-constraint funnel MRAC flight controller for the airframe `quad` (4 motors) (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="FunnelMRAC"
     needsExecutionTool="false"
     canHandleVariableCommunicationStepSize="true"
@@ -398,6 +398,10 @@
     <ScalarVariable name="latency" valueReference="81" description="beyond the paper: the loop's latency, from the instant the measurement inputs were taken to the instant the thrust computed from them starts to act; &gt; 0 predicts the measurement over it (fmu/README.md, &quot;Latency compensation&quot;); 0 = the paper's controller" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0e0" max="5e-2" start="0"/>
     </ScalarVariable>
+    <!-- index 83 -->
+    <ScalarVariable name="gains.source" valueReference="82" description="the gains file the configuration in force was loaded from, as the FMU resolved it (gains_file, or resources/gains/&lt;controller&gt;.json when it is empty), or &quot;the built-in default gains&quot; without a usable resource location; computed at fmi2ExitInitializationMode (or when read in initialization mode)" causality="output" variability="discrete" initial="calculated">
+      <String/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -442,6 +446,7 @@
       <Unknown index="62" dependencies=""/>
       <Unknown index="63" dependencies=""/>
       <Unknown index="64" dependencies=""/>
+      <Unknown index="83" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="24"/>
@@ -485,6 +490,7 @@
       <Unknown index="62"/>
       <Unknown index="63"/>
       <Unknown index="64"/>
+      <Unknown index="83"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -69,6 +69,8 @@ pub fn real_outputs() -> Vec<String> {
 
 /// The Integer output beside the Real ones.
 pub const INTEGER_OUTPUT: &str = "funnel.case";
+/// The String output: where the gains in force came from.
+pub const STRING_OUTPUT: &str = "gains.source";
 
 /// Every variable: the inputs, the outputs and the parameters.
 // table.rs checks the whole list; interface.rs, which checks its parts name by name, does not call it.
@@ -84,6 +86,7 @@ pub fn documented_names() -> Vec<String> {
             "funnel.warn_on_violation",
             "yaw_reference",
             "latency",
+            STRING_OUTPUT,
         ]
         .map(String::from),
     );

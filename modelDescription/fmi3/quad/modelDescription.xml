@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from fmu/src/table.rs by the write-model-description binary of funnel-mrac-fmu-tools; do not edit. -->
-<fmiModelDescription fmiVersion="3.0" modelName="FunnelMRAC" instantiationToken="{a0233ec0-ecda-5e4d-a591-bbace5dd9449}" description="Robust multi-constraint funnel MRAC flight controller for the airframe `quad` (4 motors) (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="3.0" modelName="FunnelMRAC" instantiationToken="{1de80e3c-1831-5cb0-a984-213fc67261ac}" description="Robust multi-constraint funnel MRAC flight controller for the airframe `quad` (4 motors) (Theorem IV.1)" author="funnel-mrac" version="0.1.0" generationTool="funnel-mrac-fmu 0.1.0" variableNamingConvention="structured">
   <CoSimulation modelIdentifier="FunnelMRAC"
     needsExecutionTool="false"
     canBeInstantiatedOnlyOncePerProcess="false"
@@ -164,6 +164,7 @@
     <Boolean name="funnel.warn_on_violation" valueReference="79" description="true: a funnel violation (H ≤ 0) makes fmi3DoStep return fmi3Warning; false: it is logged as an event (logEvents) and the step returns fmi3OK, for masters that stop at the first warning" causality="parameter" variability="fixed" initial="exact" start="true"/>
     <Enumeration name="yaw_reference" valueReference="80" description="yaw reference: smooth (C², default) or tangent_step (the reference simulator's steps); when set it overrides the gains file's `yaw_reference` field" causality="parameter" variability="fixed" initial="exact" declaredType="YawReference" start="1"/>
     <Float64 name="latency" valueReference="81" description="beyond the paper: the loop's latency, from the instant the measurement inputs were taken to the instant the thrust computed from them starts to act; &gt; 0 predicts the measurement over it (fmu/README.md, &quot;Latency compensation&quot;); 0 = the paper's controller" causality="parameter" variability="fixed" initial="exact" declaredType="Second" min="0e0" max="5e-2" start="0"/>
+    <String name="gains.source" valueReference="82" description="the gains file the configuration in force was loaded from, as the FMU resolved it (gains_file, or resources/gains/&lt;controller&gt;.json when it is empty), or &quot;the built-in default gains&quot; without a usable resource location; computed at fmi3ExitInitializationMode (or when read in initialization mode)" causality="output" variability="discrete" initial="calculated"/>
     <Clock name="tick" valueReference="1000001" description="the controller's tick: activated in Event Mode at time t, the outputs are the tick at t from the inputs set in that event" causality="input" variability="discrete" intervalVariability="constant" intervalDecimal="0.005"/>
   </ModelVariables>
   <ModelStructure>
@@ -208,6 +209,7 @@
     <Output valueReference="61" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
     <Output valueReference="62" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
     <Output valueReference="63" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
+    <Output valueReference="82" dependencies="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
     <InitialUnknown valueReference="23"/>
     <InitialUnknown valueReference="24"/>
     <InitialUnknown valueReference="25"/>
@@ -249,5 +251,6 @@
     <InitialUnknown valueReference="61"/>
     <InitialUnknown valueReference="62"/>
     <InitialUnknown valueReference="63"/>
+    <InitialUnknown valueReference="82"/>
   </ModelStructure>
 </fmiModelDescription>
