@@ -21,21 +21,21 @@ from fmpy.fmi2 import FMU2Slave
 from numpy.typing import NDArray
 
 from bench.stats import Summary
-from sim.master import INPUT_NAMES
+from sim.master import measurement_inputs
 
 STEP = 0.005
 
 
 def load_measurements(path: Path) -> NDArray[np.float64]:
-    """Rows of the 13 inputs written by ``c-abi-bench --dump-measurements``."""
-    header = path.read_text().split("\n", 1)[0].split(",")
-    if tuple(header) != INPUT_NAMES:
+    """Rows of the 13 measurement inputs written by ``c-abi-bench --dump-measurements`` (in the FMU's order)."""
+    header = tuple(path.read_text().split("\n", 1)[0].split(","))
+    if measurement_inputs(header) != header:
         raise ValueError(
-            f"{path}: header {header} is not the 13 FMU inputs {INPUT_NAMES}"
+            f"{path}: header {header} is not the FMU's measurement inputs {measurement_inputs(header)}"
         )
     data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    if data.shape[1] != len(INPUT_NAMES) or not np.isfinite(data).all():
-        raise ValueError(f"{path}: expected finite rows of {len(INPUT_NAMES)} values")
+    if data.shape[1] != len(header) or not np.isfinite(data).all():
+        raise ValueError(f"{path}: expected finite rows of {len(header)} values")
     return data
 
 
@@ -52,9 +52,9 @@ class _Fmu:
 def _open(fmu_dir: Path, name: str) -> _Fmu:
     md = read_model_description(str(fmu_dir / "modelDescription.xml"))
     by_name = {v.name: v for v in md.modelVariables}
-    missing = [n for n in INPUT_NAMES if n not in by_name]
-    if missing:
-        raise KeyError(f"{fmu_dir}: the FMU declares no input {missing[0]!r}")
+    measured = measurement_inputs(
+        v.name for v in md.modelVariables if v.causality == "input"
+    )
     outputs = [v for v in md.modelVariables if v.causality == "output"]
     controller = by_name.get("controller")
     items: dict[str, int] = {}
@@ -69,7 +69,7 @@ def _open(fmu_dir: Path, name: str) -> _Fmu:
     slave.instantiate(loggingOn=False)
     return _Fmu(
         slave=slave,
-        inputs=[by_name[n].valueReference for n in INPUT_NAMES],
+        inputs=[by_name[n].valueReference for n in measured],
         reals=[v.valueReference for v in outputs if v.type == "Real"],
         integers=[
             v.valueReference for v in outputs if v.type in ("Integer", "Enumeration")

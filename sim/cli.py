@@ -13,6 +13,7 @@ import logging
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from sim.airframe import DEFAULT_AIRFRAME, known_airframes
 from sim.runs import (
@@ -27,6 +28,9 @@ from sim.runs import (
     ControllerName,
     RunConfig,
 )
+
+if TYPE_CHECKING:
+    from sim.fmu_slave import FmuSlave
 
 EXIT_OK = 0
 EXIT_SOFTWARE = 1
@@ -323,8 +327,9 @@ def _config(
     )
 
 
-def _fly(args: argparse.Namespace, config: RunConfig) -> int:
-    """One run; returns an exit status. Imports the plant lazily so that ``--help`` stays fast."""
+def _fly(args: argparse.Namespace, config: RunConfig, fmu: FmuSlave) -> int:
+    """One run, an instance of ``fmu`` (the archive read once for every run); returns an exit status. Imports the
+    plant lazily so that ``--help`` stays fast."""
     from sim.fmu_slave import FmuError, FmuNotFoundError
     from sim.master import FmuAirframeMismatch, SimulationDiverged, run_mission
 
@@ -335,6 +340,7 @@ def _fly(args: argparse.Namespace, config: RunConfig) -> int:
             out_dir=args.out,
             progress=not args.no_progress,
             fmu_logging="all" if args.verbose else "warnings",
+            slave_factory=lambda _path, name: fmu.sibling(name),
             rope_series=True,  # for `python -m sim animate`; the CSV is the same without it
         )
     except SimulationDiverged as exc:
@@ -400,6 +406,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         from sim.system import run as run_system
 
         return run_system(args)
+    from sim.fmu_slave import FmuError, FmuSlave
     from sim.master import (
         FmuAirframeMismatch,
         check_fmu_airframe,
@@ -419,20 +426,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         return EXIT_SOFTWARE
     try:
-        check_fmu_airframe(args.fmu, args.airframe)
-    except FmuAirframeMismatch as exc:
-        log.error("%s", exc)
-        return EXIT_SOFTWARE
-    try:
         if args.command == "run":
             configs = [_config(args, args.condition, args.controller)]
         else:
             configs = [_config(args, c, k) for c, k in ALL_RUNS]
     except ValueError as exc:  # e.g. a duration shorter than one step
         parser.error(str(exc))
-    if args.command == "run":
-        return _fly(args, configs[0])
-    statuses = [_fly(args, c) for c in configs]
+    try:
+        fmu = FmuSlave(args.fmu, instance_name="interface")
+    except (FmuError, OSError) as exc:
+        log.error("%s cannot be read: %s", args.fmu, exc)
+        return EXIT_SOFTWARE
+    with fmu:
+        try:
+            check_fmu_airframe(fmu, args.airframe)
+        except FmuAirframeMismatch as exc:
+            log.error("%s", exc)
+            return EXIT_SOFTWARE
+        if args.command == "run":
+            return _fly(args, configs[0], fmu)
+        statuses = [_fly(args, c, fmu) for c in configs]
     software = [
         c.run_id for c, s in zip(configs, statuses, strict=True) if s == EXIT_SOFTWARE
     ]

@@ -1,7 +1,11 @@
 """Thin typed wrapper over fmpy's FMU2Slave and FMU3Slave for the controller FMU (FMI 2.0 or 3.0 Co-Simulation).
 
-* The FMU is read (modelDescription, validated) and extracted once per :class:`FmuSlave`; the directory goes away
-  with :meth:`FmuSlave.close`.
+* The FMU archive is read once per :class:`FmuSlave` (its SHA-256 and the extraction come from the same bytes;
+  the modelDescription is read, validated, from the extracted copy); the directory goes away with
+  :meth:`FmuSlave.close`. :meth:`FmuSlave.sibling` is another instance on the same extraction (a master flying
+  several runs, a campaign worker process), which closing does not remove.
+* The FMU's interface is read from its modelDescription, never restated: variables, their units and enumeration
+  items, and (:meth:`FmuSlave.archive_relative`) where a file the FMU reports lies inside the archive.
 * Variables are looked up by name; value references always come from the modelDescription. An FMI 3.0 FMU's types
   are reported in FMI 2.0's words (Float64 → Real, Int32 → Integer; Enumeration, Boolean, String as they are), so a
   master is written once for both; FMI 3.0 without Event Mode behaves as FMI 2.0 (fmu/README.md, "FMI 3.0").
@@ -19,6 +23,8 @@
 from __future__ import annotations
 
 import ctypes
+import hashlib
+import io
 import itertools
 import logging
 import shutil
@@ -210,6 +216,8 @@ class Variable:
     start: str | None
     items: Mapping[str, int] | None = None
     """Enumeration items (name → value), None for other types."""
+    unit: str | None = None
+    """The declared unit (FMI 3.0: of the declared type), None for none."""
 
 
 class RealBlock:
@@ -249,15 +257,26 @@ class FmuSlave:
         self.path = Path(path)
         if not self.path.is_file():
             raise FmuNotFoundError(f"{self.path} not found: run `make fmu`")
-        self.model_description = read_model_description(
-            str(self.path), validate=validate
-        )
-        if self.model_description.coSimulation is None:
-            raise FmuError(
-                "read_model_description",
-                None,
-                [f"{self.path} is not a Co-Simulation FMU"],
+        data = self.path.read_bytes()
+        self.sha256 = hashlib.sha256(data).hexdigest()
+        """Of the archive's bytes as read (the run record's FMU hash)."""
+        # fmpy's extract (its path checks, then ZipFile.extractall, which takes a file object) on the bytes already
+        # read and hashed
+        self._unzip_dir: str | None = str(extract(io.BytesIO(data)))
+        self._owns_archive = True
+        try:
+            self.model_description = read_model_description(
+                self._unzip_dir, validate=validate
             )
+            if self.model_description.coSimulation is None:
+                raise FmuError(
+                    "read_model_description",
+                    None,
+                    [f"{self.path} is not a Co-Simulation FMU"],
+                )
+        except BaseException:
+            shutil.rmtree(self._unzip_dir, ignore_errors=True)
+            raise
         self.fmi3 = str(self.model_description.fmiVersion).startswith("3.")
         self.instance_name = instance_name
         self.log = logging.getLogger(logger_name)
@@ -268,6 +287,9 @@ class FmuSlave:
             items = None
             if v.type == "Enumeration" and v.declaredType is not None:
                 items = {str(it.name): int(it.value) for it in v.declaredType.items}
+            unit = v.unit or (
+                v.declaredType.unit if v.declaredType is not None else None
+            )
             self.variables[v.name] = Variable(
                 name=v.name,
                 vr=int(v.valueReference),
@@ -277,8 +299,8 @@ class FmuSlave:
                 initial=None if v.initial is None else str(v.initial),
                 start=None if v.start is None else str(v.start),
                 items=items,
+                unit=None if unit is None else str(unit),
             )
-        self._unzip_dir: str | None = extract(str(self.path))
         self._fmu: FMU2Slave | FMU3Slave | None = None
         self._hot: dict[str, Callable[..., int]] = {}
         self._component: object = None
@@ -322,6 +344,20 @@ class FmuSlave:
             for v in self.variables.values()
             if v.causality == causality and v.type in wanted
         ]
+
+    def units(self) -> dict[str, str]:
+        """Variable name → declared unit, for the variables that declare one."""
+        return {v.name: v.unit for v in self.variables.values() if v.unit}
+
+    def archive_relative(self, path: str) -> str:
+        """A path the FMU reports (e.g. its output ``gains.source``) relative to the archive's root when it lies
+        in this extraction (``resources/gains/funnel.json``: the same in every run), else as reported."""
+        if self._unzip_dir is None:
+            return path
+        try:
+            return Path(path).relative_to(self._unzip_dir).as_posix()
+        except ValueError:
+            return path
 
     def enumeration_items(self, name: str) -> dict[str, int]:
         v = self.variable(name)
@@ -491,8 +527,28 @@ class FmuSlave:
         """``fmi2Reset``: back to the instantiated state with every start value."""
         self._call("reset")
 
+    def sibling(self, instance_name: str) -> FmuSlave:
+        """Another, not yet instantiated instance of the same FMU on this extraction (no second read of the
+        archive); closing it frees its instance and leaves the extraction to this slave."""
+        s = object.__new__(FmuSlave)
+        s.__dict__.update(self.__dict__)
+        s.instance_name = instance_name
+        s.messages = deque(maxlen=self.messages.maxlen)
+        s.records = deque(maxlen=self.records.maxlen)
+        s._owns_archive = False
+        s._fmu, s._hot, s._component, s._callbacks, s._env = None, {}, None, None, None
+        s._step_out = (
+            ctypes.c_bool(),
+            ctypes.c_bool(),
+            ctypes.c_bool(),
+            ctypes.c_double(),
+        )
+        s._step_refs = tuple(ctypes.byref(x) for x in s._step_out)
+        return s
+
     def close(self) -> None:
-        """Free the instance (if any), unload the library and remove the extracted archive. Idempotent."""
+        """Free the instance (if any), unload the library and remove the extracted archive (if this slave
+        extracted it). Idempotent."""
         if self._fmu is not None:
             fmu, self._fmu = self._fmu, None
             self._hot, self._component = {}, None
@@ -507,7 +563,7 @@ class FmuSlave:
         if self._env is not None:
             LOG_ROUTER.unregister(self._env)
             self._env = None
-        if self._unzip_dir is not None:
+        if self._unzip_dir is not None and self._owns_archive:
             shutil.rmtree(self._unzip_dir, ignore_errors=True)
             self._unzip_dir = None
 

@@ -26,7 +26,6 @@ the time and cause, and :class:`SimulationDiverged` is raised. The master's caus
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
 import math
@@ -34,8 +33,7 @@ import platform
 import subprocess
 import sys
 import time
-import zipfile
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import asdict, dataclass, field, is_dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -62,12 +60,25 @@ from sim.vehicle import PayloadParams, VehicleParams
 log = logging.getLogger("sim.master")
 
 DEFAULT_FMU = Path("build/FunnelMRAC.fmu")
-INPUT_NAMES: tuple[str, ...] = (
-    "pos.x", "pos.y", "pos.z",
-    "vel.x", "vel.y", "vel.z",
-    "quat.w", "quat.x", "quat.y", "quat.z",
-    "omega.x", "omega.y", "omega.z",
-)  # fmt: skip
+MEASURED: tuple[str, ...] = ("pos", "vel", "quat", "omega")
+"""The plant's measurement, in :class:`sim.plant.PlantState` order (position, velocity, attitude quaternion, body
+rate of the tracking marker): the FMU's input groups it feeds. Their members come from the FMU."""
+GAINS_SOURCE = "gains.source"
+"""The controller FMU's String output naming the gains file its configuration was loaded from."""
+
+
+def measurement_inputs(input_names: Iterable[str]) -> tuple[str, ...]:
+    """The FMU inputs the master feeds from the plant (``pos.x`` … ``omega.z``): of ``input_names`` (an FMU's, in
+    modelDescription order) the members of each :data:`MEASURED` group, group by group."""
+    names = list(input_names)
+    out = tuple(n for g in MEASURED for n in names if n.startswith(f"{g}."))
+    missing = [g for g in MEASURED if not any(n.startswith(f"{g}.") for n in out)]
+    if missing:
+        raise ValueError(
+            f"the FMU declares no inputs {', '.join(f'{g}.*' for g in missing)} (its inputs: {', '.join(names)}): "
+            "it is not the FunnelMRAC controller this master flies; rebuild it with `make fmu`"
+        )
+    return out
 
 
 def thrust_names(n_motors: int) -> tuple[str, ...]:
@@ -75,10 +86,6 @@ def thrust_names(n_motors: int) -> tuple[str, ...]:
     return tuple(f"motor.thrust[{i}]" for i in range(1, n_motors + 1))
 
 
-THRUST_NAMES: tuple[str, ...] = thrust_names(8)
-"""The X8's (the SSP and the plant FMU are built for the X8)."""
-CONTROLLER_CODES: Mapping[str, int] = {"funnel": 1, "classical": 2, "baseline": 3}
-"""Used only when ``controller`` is a plain Integer; an Enumeration is resolved from its declared items."""
 OPTIONAL_PARAMETERS = frozenset({"reference"})
 """Set only when the FMU declares them (their default is already the mission)."""
 
@@ -109,24 +116,23 @@ class FmuAirframeMismatch(ValueError):
     """The controller FMU was built for another motor count than the run's airframe."""
 
 
-def fmu_motor_count(fmu_path: Path | str) -> int:
+def fmu_motor_count(slave: FmuSlave) -> int:
     """How many ``motor.thrust[i]`` outputs the FMU's modelDescription declares (its airframe's motors)."""
-    from fmpy import read_model_description
-
-    md = read_model_description(str(fmu_path), validate=False)
     return sum(
-        1
-        for v in md.modelVariables
-        if v.causality == "output" and v.name.startswith("motor.thrust[")
+        1 for n in slave.names("output", ("Real",)) if n.startswith("motor.thrust[")
     )
 
 
-def check_fmu_airframe(fmu_path: Path | str, airframe: str) -> None:
-    """Refuse, before anything runs, an FMU built for another motor count than ``airframe``'s."""
-    n, declared = load_airframe(airframe).n_motors, fmu_motor_count(fmu_path)
+def check_fmu_airframe(
+    slave: FmuSlave, airframe: str, n_motors: int | None = None
+) -> None:
+    """Refuse, before anything flies, an FMU built for another motor count than ``airframe``'s (``n_motors``,
+    read from the airframe file when not given)."""
+    n = load_airframe(airframe).n_motors if n_motors is None else n_motors
+    declared = fmu_motor_count(slave)
     if n != declared:
         raise FmuAirframeMismatch(
-            f"{fmu_path} has {declared} motor.thrust outputs but airframe {airframe!r} has {n} motors: "
+            f"{slave.path} has {declared} motor.thrust outputs but airframe {airframe!r} has {n} motors: "
             f"fly it with its own FMU (`{make_fmu_command(airframe)}`, then --fmu {default_fmu(airframe)})"
         )
 
@@ -300,29 +306,21 @@ def _git_commit() -> str | None:
     return rev + ("+dirty" if dirty else "")
 
 
-def _sha256(path: Path | str) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
-GAINS_DIR = "resources/gains"
-"""Where the FMU ships one gains file per controller (``<controller>.json``, used when ``gains_file`` is empty)."""
-
-
-def gains_used(fmu_path: Path | str, config: RunConfig) -> GainsRecord:
-    """The gains file the run's FMU instance loaded, with its parsed content (or why it could not be read), so
-    the report can check the shared-gains premise from the run's JSON without opening the FMU.
-
-    ``gains_file`` empty: the shipped ``resources/gains/<controller>.json``; otherwise that path as the FMU resolves
-    it (the working directory, then ``resources/``)."""
-    source = config.gains_file or f"{GAINS_DIR}/{config.controller}.json"
-    inside = f"resources/{config.gains_file}" if config.gains_file else source
+def gains_loaded(slave: FmuSlave) -> GainsRecord:
+    """The gains file the configured FMU instance loaded, as the FMU reports it (output :data:`GAINS_SOURCE`,
+    archive-relative when it is the FMU's own resource), with its parsed content (or why it could not be read), so
+    the report can check the shared-gains premise from the run's JSON without opening the FMU. Read while the
+    instance and its extraction are alive."""
+    if GAINS_SOURCE not in slave.variables:
+        return GainsRecord(
+            "unknown",
+            error=f"{slave.path} declares no output {GAINS_SOURCE}: rebuild it with `make fmu`",
+        )
+    path = slave.get_string(GAINS_SOURCE)
+    source = slave.archive_relative(path)
     try:
-        if config.gains_file and Path(source).is_file():
-            values = json.loads(Path(source).read_text())
-        else:
-            with zipfile.ZipFile(fmu_path) as z:
-                values = json.loads(z.read(inside))
-    except (OSError, KeyError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
+        values = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as exc:
         return GainsRecord(source, error=f"cannot read {source}: {exc}")
     if not isinstance(values, dict):
         return GainsRecord(source, error=f"{source} is not a JSON object")
@@ -332,16 +330,13 @@ def gains_used(fmu_path: Path | str, config: RunConfig) -> GainsRecord:
 def _resolve_parameters(
     slave: FmuSlave, params: Mapping[str, float | int | str | bool]
 ) -> dict[str, float | int | str | bool]:
-    """Drop optional parameters the FMU does not declare; map ``controller`` names for a plain Integer."""
+    """Drop optional parameters the FMU does not declare (an Enumeration's item names are the FMU's to resolve)."""
     out: dict[str, float | int | str | bool] = {}
     for name, value in params.items():
         if name not in slave.variables:
             if name in OPTIONAL_PARAMETERS:
                 continue
             raise KeyError(f"{slave.path.name} declares no parameter {name!r}")
-        v = slave.variables[name]
-        if name == "controller" and isinstance(value, str) and v.type == "Integer":
-            value = CONTROLLER_CODES[value]
         out[name] = value
     return out
 
@@ -367,10 +362,11 @@ def run_mission(
     ``python -m sim system --engine fmpy-gs`` reproduces this master through it (tests/python/test_system.py).
     fmu_logging: "warnings" (the FMU's errors and warnings reach Python logging), "all" (every category it
     declares, for debugging) or "off" (loggingOn = false: FMI then forbids the FMU to call the logger at all).
-    measure: sensor model, applied to the 13 FMU inputs (INPUT_NAMES order) at every step; the log keeps the true
-      plant state. actuate: actuator model, applied to the n commanded thrusts before the plant (a motor at
-      efficiency k delivering k·T); the log keeps what the controller commanded. An actuator dead time is the
-      config's ``actuator_delay`` (the plant switches the thrusts in late; row k still logs the u_k of t_k).
+    measure: sensor model, applied to the 13 measurement inputs (:func:`measurement_inputs` order) at every step;
+      the log keeps the true plant state. actuate: actuator model, applied to the n commanded thrusts before the
+      plant (a motor at efficiency k delivering k·T); the log keeps what the controller commanded. An actuator dead
+      time is the config's ``actuator_delay`` (the plant switches the thrusts in late; row k still logs the u_k of
+      t_k).
     rope_series: with a payload, also log the rope's node positions every step and write them beside the CSV
       (``<controller>.rope.parquet``, :mod:`sim.rope_series`; the CSV is the same either way), for the animation.
     Raises :class:`SimulationDiverged` (after writing the partial log) or :class:`sim.fmu_slave.FmuNotFoundError`.
@@ -402,19 +398,14 @@ def run_mission(
     )
     divergence: Divergence | None = None
     initial_thrust: list[float] | None = None
+    gains: GainsRecord | None = None
     try:
-        inputs = slave.real_block(INPUT_NAMES)
+        inputs = slave.real_block(measurement_inputs(slave.names("input", ("Real",))))
         real_names = slave.names("output", ("Real",))
         int_names = slave.names("output", ("Integer", "Enumeration"))
         plant = plant_factory(config)
         names = thrust_names(plant.n_motors)
-        declared = sum(1 for r in real_names if r.startswith("motor.thrust["))
-        if declared != plant.n_motors or any(t not in real_names for t in names):
-            raise FmuAirframeMismatch(
-                f"{fmu_path} has {declared} motor.thrust outputs but airframe {config.airframe!r} has "
-                f"{plant.n_motors} motors: fly it with its own FMU (`{make_fmu_command(config.airframe)}`, "
-                f"then --fmu {default_fmu(config.airframe)})"
-            )
+        check_fmu_airframe(slave, config.airframe, plant.n_motors)
         outputs = slave.real_block(real_names)
         ints = slave.integer_block(int_names) if int_names else None
         thrust_idx = [real_names.index(t) for t in names]
@@ -442,6 +433,7 @@ def run_mission(
         state0 = plant.state()
         slave.set_real(inputs, _inputs(state0))
         slave.exit_initialization_mode()
+        gains = gains_loaded(slave)
         timers.setup = time.perf_counter() - t_start
 
         meas: NDArray[np.float64] = inputs.buffer  # type: ignore[assignment]
@@ -558,12 +550,12 @@ def run_mission(
         else math.nan,
         fmu=FmuRecord(
             path=str(fmu_path),
-            sha256=_sha256(fmu_path),
+            sha256=slave.sha256,
             guid=slave.guid,
             model_identifier=slave.model_identifier,
             generation_tool=slave.model_description.generationTool,
             parameters=dict(params),
-            gains=gains_used(fmu_path, config),
+            gains=gains,
         ),
         plant=_plant_metadata(plant),
         versions=_versions(),
@@ -578,13 +570,14 @@ def run_mission(
 
 
 def _inputs(state: PlantState) -> NDArray[np.float64]:
-    v = np.zeros(len(INPUT_NAMES))
-    _fill_inputs(v, state)
-    return v
+    return np.concatenate(
+        (state.position, state.velocity, state.quaternion, state.omega)
+    )
 
 
 def _fill_inputs(buf: NDArray[np.float64], state: PlantState) -> None:
-    """The 13 inputs in INPUT_NAMES order, written into ``buf`` (one numpy call, not four slice assignments)."""
+    """The 13 measurement inputs in :data:`MEASURED` order, written into ``buf`` (one numpy call, not four slice
+    assignments)."""
     np.concatenate(
         (state.position, state.velocity, state.quaternion, state.omega), out=buf
     )

@@ -27,6 +27,7 @@ import logging
 import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 import xmlschema
@@ -46,12 +47,11 @@ from pyssp_standard.ssv import SSVElem
 from pyssp_standard.standard import ModelicaStandard
 
 from sim.airframe import DEFAULT_AIRFRAME, built_for, load_airframe
+from sim.fmu_slave import FmuSlave
 from sim.master import (
-    CONTROLLER_CODES,
-    INPUT_NAMES,
-    THRUST_NAMES,
     default_fmu,
     make_fmu_command,
+    measurement_inputs,
     thrust_names,
 )
 from sim.runs import PAPER_RUNS, RunConfig
@@ -84,17 +84,36 @@ the reference model's state (against the plant's, the vehicle's true error)."""
 LATENCY = "latency"
 """The controller's parameter for the loop's delay (s), declared in the Jacobi variants."""
 JACOBI_SUFFIX = "-jacobi"
-UNITS: dict[str, str] = {
-    **{n: "N" for n in THRUST_NAMES},
-    "pos.x": "m", "pos.y": "m", "pos.z": "m",
-    "vel.x": "m/s", "vel.y": "m/s", "vel.z": "m/s",
-    "omega.x": "rad/s", "omega.y": "rad/s", "omega.z": "rad/s",
-    "com.x": "m", "com.y": "m", "com.z": "m",
-    "ball.x": "m", "ball.y": "m", "ball.z": "m",
-    "rope.tension": "N",
-    "ref.pos.x": "m", "ref.pos.y": "m", "ref.pos.z": "m",
-    "ref.vel.x": "m/s", "ref.vel.y": "m/s", "ref.vel.z": "m/s",
-}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Interface:
+    """What the SSD takes from the two FMUs' modelDescriptions (read once per SSP, never restated here)."""
+
+    measurement: tuple[str, ...]
+    """The controller's measurement inputs, which the plant outputs under the same names."""
+    controller_units: Mapping[str, str]
+    plant_units: Mapping[str, str]
+    controller_codes: Mapping[str, int]
+    """The controller FMU's ``controller`` enumeration: item name → value."""
+    declares_latency: bool
+    """Whether the controller FMU has the ``latency`` parameter (the Jacobi variants can declare the delay)."""
+
+    @classmethod
+    def of(cls, controller_fmu: Path, plant_fmu: Path) -> Interface:
+        with (
+            FmuSlave(controller_fmu, validate=False) as ctl,
+            FmuSlave(plant_fmu, validate=False) as plant,
+        ):
+            latency = ctl.variables.get(LATENCY)
+            return cls(
+                measurement=measurement_inputs(ctl.names("input", ("Real",))),
+                controller_units=ctl.units(),
+                plant_units=plant.units(),
+                controller_codes=ctl.enumeration_items("controller"),
+                declares_latency=latency is not None
+                and latency.causality == "parameter",
+            )
 
 
 def variant_name(condition: str, controller: str, jacobi: bool = False) -> str:
@@ -102,27 +121,17 @@ def variant_name(condition: str, controller: str, jacobi: bool = False) -> str:
 
 
 def controller_parameters(
-    config: RunConfig, latency: float = 0.0
+    config: RunConfig, codes: Mapping[str, int], latency: float = 0.0
 ) -> dict[str, float | int | str]:
-    """FunnelMRAC.fmu parameters of a run (see the module docstring for why the controller appears twice); a
-    non-zero ``latency`` (s) is declared to it."""
+    """FunnelMRAC.fmu parameters of a run (see the module docstring for why the controller appears twice; ``codes``
+    its ``controller`` enumeration); a non-zero ``latency`` (s) is declared to it."""
     params: dict[str, float | int | str] = {
-        "controller": CONTROLLER_CODES[config.controller],
+        "controller": codes[config.controller],
         "gains_file": config.gains_file or f"gains/{config.controller}.json",
     }
     if latency:
         params[LATENCY] = latency
     return params
-
-
-def declares_latency(controller_fmu: Path) -> bool:
-    """Whether the controller FMU has the ``latency`` parameter (the Jacobi variants can declare the delay)."""
-    from fmpy import read_model_description
-
-    md = read_model_description(str(controller_fmu), validate=False)
-    return any(
-        v.name == LATENCY and v.causality == "parameter" for v in md.modelVariables
-    )
 
 
 def plant_parameters(config: RunConfig) -> dict[str, float | int | bool]:
@@ -157,8 +166,6 @@ def _binding(
         if kind == "String":
             text = value  # type: ignore[assignment]
         attrs: dict[str, str] = {"value": text}
-        if kind == "Real" and UNITS.get(pname):
-            attrs["unit"] = UNITS[pname]
         ptype = ParameterType(kind, attrs)
         # pyssp-standard keeps absent optional attributes as None, which lxml cannot write
         ptype.parameter = {k: v for k, v in ptype.parameter.items() if v is not None}
@@ -167,13 +174,17 @@ def _binding(
 
 
 def _connectors(
-    inputs: Iterable[str], outputs: Iterable[str], integer_outputs: Iterable[str] = ()
+    inputs: Iterable[str],
+    outputs: Iterable[str],
+    units: Mapping[str, str],
+    integer_outputs: Iterable[str] = (),
 ) -> list[Connector]:
+    """One FMU's connectors, each Real with the unit that FMU declares for it."""
     out = [
-        Connector(name=n, kind="input", type_=TypeReal(UNITS.get(n))) for n in inputs
+        Connector(name=n, kind="input", type_=TypeReal(units.get(n))) for n in inputs
     ]
     out += [
-        Connector(name=n, kind="output", type_=TypeReal(UNITS.get(n))) for n in outputs
+        Connector(name=n, kind="output", type_=TypeReal(units.get(n))) for n in outputs
     ]
     out += [
         Connector(name=n, kind="output", type_=TypeInteger()) for n in integer_outputs
@@ -191,7 +202,11 @@ def ssp_path(airframe: str) -> Path:
 
 
 def _system(
-    config: RunConfig, controller_fmu: str, plant_fmu: str, latency: float
+    config: RunConfig,
+    controller_fmu: str,
+    plant_fmu: str,
+    latency: float,
+    iface: Interface,
 ) -> System:
     af = load_airframe(config.airframe)
     thrusts = thrust_names(af.n_motors)
@@ -201,14 +216,21 @@ def _system(
     ctl = Component()
     ctl.name, ctl.component_type = CONTROLLER, "application/x-fmu-sharedlibrary"
     ctl.source = f"resources/{controller_fmu}"
-    ctl.connectors = _connectors(INPUT_NAMES, (*thrusts, *CONTROLLER_LOGGED))
+    ctl.connectors = _connectors(
+        iface.measurement, (*thrusts, *CONTROLLER_LOGGED), iface.controller_units
+    )
     ctl.parameter_bindings = [
-        _binding("controller", controller_parameters(config, latency))
+        _binding(
+            "controller",
+            controller_parameters(config, iface.controller_codes, latency),
+        )
     ]
     plant = Component()
     plant.name, plant.component_type = PLANT, "application/x-fmu-sharedlibrary"
     plant.source = f"resources/{plant_fmu}"
-    plant.connectors = _connectors(thrusts, (*INPUT_NAMES, *PLANT_LOGGED))
+    plant.connectors = _connectors(
+        thrusts, (*iface.measurement, *PLANT_LOGGED), iface.plant_units
+    )
     plant.parameter_bindings = [_binding("plant", plant_parameters(config))]
     system.elements = [ctl, plant]
     system.connections = [
@@ -228,20 +250,24 @@ def _system(
                 end_element=CONTROLLER,
                 end_connector=n,
             )
-            for n in INPUT_NAMES
+            for n in iface.measurement
         ),
     ]
     return system
 
 
 def _fill_ssd(
-    ssd: SSD, config: RunConfig, fmus: tuple[str, str], latency: float = 0.0
+    ssd: SSD,
+    config: RunConfig,
+    fmus: tuple[str, str],
+    iface: Interface,
+    latency: float = 0.0,
 ) -> None:
     name = load_airframe(config.airframe).name
     exchange = ", Jacobi exchange" if latency else ""
     ssd.name = f"FunnelMRAC-{'X8' if name == DEFAULT_AIRFRAME else name} {config.run_id}{exchange}"
     ssd.version = "1.0"
-    ssd.system = _system(config, *fmus, latency)
+    ssd.system = _system(config, *fmus, latency, iface)
     exp = DefaultExperiment()
     exp.start_time, exp.stop_time = 0.0, config.stop_time
     ssd.default_experiment = exp
@@ -282,7 +308,8 @@ def write_ssp(
                 f"{fmu} is missing: run `{how}` (for the X8: `make ssp`) first"
             )
     fmus = (controller_fmu.name, plant_fmu.name)
-    compensates = declares_latency(controller_fmu)
+    iface = Interface.of(controller_fmu, plant_fmu)
+    compensates = iface.declares_latency
     if not compensates:
         log.warning(
             "%s declares no %r parameter: the Jacobi variants cannot declare their one-step delay and fly "
@@ -295,14 +322,14 @@ def write_ssp(
         ssp.add_resource(controller_fmu)
         ssp.add_resource(plant_fmu)
         with ssp.system_structure as ssd:
-            _fill_ssd(ssd, runs[0], fmus)
+            _fill_ssd(ssd, runs[0], fmus, iface)
         for config in runs:
             with ssp.variants[variant_name(config.condition, config.controller)] as ssd:
-                _fill_ssd(ssd, config, fmus)
+                _fill_ssd(ssd, config, fmus, iface)
             # a Jacobi engine holds the thrusts one communication step late: that step is the loop's latency
             jacobi = variant_name(config.condition, config.controller, jacobi=True)
             with ssp.variants[jacobi] as ssd:
-                _fill_ssd(ssd, config, fmus, config.step if compensates else 0.0)
+                _fill_ssd(ssd, config, fmus, iface, config.step if compensates else 0.0)
     validate_ssp(out)
     return out
 

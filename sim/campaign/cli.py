@@ -112,6 +112,7 @@ def _sweep_main(args: argparse.Namespace) -> int:
     from sim.campaign.execute import Interrupted
     from sim.campaign.spec import SpecError, campaign_airframe
     from sim.campaign.sweep import prepare, sweep
+    from sim.fmu_slave import FmuSlave
     from sim.html_page import REPORT_NAME
     from sim.master import check_fmu_airframe, default_fmu, make_fmu_command
 
@@ -122,7 +123,9 @@ def _sweep_main(args: argparse.Namespace) -> int:
         if not args.fmu.is_file():
             log.error("%s not found: run `%s`", args.fmu, make_fmu_command(airframe))
             return EXIT_SOFTWARE
-        check_fmu_airframe(args.fmu, airframe)
+        # once per campaign (each worker process reads its copy once more, sim.campaign.worker)
+        with FmuSlave(args.fmu, instance_name="interface", validate=False) as fmu:
+            check_fmu_airframe(fmu, airframe)
         campaign, store, fmu_bytes = prepare(
             args.spec, args.fmu, args.out, args.keep_series
         )

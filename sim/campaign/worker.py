@@ -23,7 +23,6 @@ import socket
 import tempfile
 import time
 import traceback
-from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -90,28 +89,6 @@ def _workdir() -> Path:
         atexit.register(shutil.rmtree, d, True)
         _WORKDIR.append(d)
     return _WORKDIR[0]
-
-
-class _SharedSlave(FmuSlave):
-    """An :class:`FmuSlave` on the process's extracted archive: closing frees the instance, keeps the archive."""
-
-    @classmethod
-    def from_template(cls, template: FmuSlave, instance_name: str) -> _SharedSlave:
-        s = cls.__new__(cls)
-        s.__dict__.update(template.__dict__)
-        s.instance_name = instance_name
-        s.messages = deque(maxlen=template.messages.maxlen)
-        s._fmu = None
-        s._callbacks = None
-        s._env = None
-        return s
-
-    def close(self) -> None:
-        unzip, self._unzip_dir = self._unzip_dir, None
-        try:
-            super().close()
-        finally:
-            self._unzip_dir = unzip
 
 
 def cached_fmu(fmu_bytes: bytes, sha256: str) -> _Extracted:
@@ -255,9 +232,7 @@ def fly(task: RunTask, fmu_bytes: bytes) -> dict[str, Any]:
                 plant_factory=models.build_plant,
                 measure=models.measure,
                 actuate=_with_fault_injection(models.actuate),
-                slave_factory=lambda _p, name: _SharedSlave.from_template(
-                    fmu.template, name
-                ),
+                slave_factory=lambda _p, name: fmu.template.sibling(name),
                 fmu_logging="warnings",
             )
             series = result.log.as_dict()

@@ -8,7 +8,6 @@ import math
 import subprocess
 import sys
 import tomllib
-import zipfile
 from dataclasses import replace
 from pathlib import Path
 
@@ -315,25 +314,6 @@ def _run_with_gains(rid: str, gains: GainsRecord | None) -> RunData:
     record = RunRecord.from_json({"run": rid})
     fmu = FmuRecord("F.fmu", "abc", None, None, None, {}, gains)
     return RunData(condition, controller, {}, replace(record, fmu=fmu), Path("x.csv"))
-
-
-def test_the_master_records_the_gains_the_fmu_ships_for_the_controller(
-    tmp_path: Path,
-) -> None:
-    from sim.master import gains_used
-    from sim.runs import RunConfig
-
-    fmu = tmp_path / "F.fmu"
-    with zipfile.ZipFile(fmu, "w") as z:
-        for name, content in _gains(5.5).items():
-            z.writestr(f"resources/gains/{name}.json", json.dumps(content))
-    got = gains_used(fmu, RunConfig("nominal", "classical"))
-    assert got == GainsRecord(
-        "resources/gains/classical.json", values=_gains(5.5)["classical"]
-    )
-    missing = gains_used(fmu, RunConfig("nominal", "baseline"))
-    assert missing.values is None and missing.error is not None
-    assert "resources/gains/baseline.json" in missing.error
 
 
 @pytest.mark.parametrize(("kp", "identical"), [(5.0, True), (5.5, False)])

@@ -14,12 +14,13 @@ import pytest
 
 from sim.fmu_slave import FmuError
 from sim.master import (
-    INPUT_NAMES,
     LOOP_PARTS,
-    THRUST_NAMES,
     RunResult,
     SimulationDiverged,
+    gains_loaded,
+    measurement_inputs,
     run_mission,
+    thrust_names,
 )
 from sim.metrics import THRUST_MAX, THRUST_MIN
 from sim.runlog import PLANT_COLUMNS
@@ -31,6 +32,7 @@ FMU = REPO / "build" / "FunnelMRAC.fmu"
 WEIGHT = VehicleParams().weight
 PAYLOAD_WEIGHT = PayloadParams().total_mass * VehicleParams().gravity
 
+THRUST_NAMES = thrust_names(8)
 FMU_OUTPUTS = (
     *THRUST_NAMES,
     *(f"motor.requested[{i}]" for i in range(1, 9)),
@@ -211,8 +213,39 @@ def test_the_master_feeds_every_measurement_input(fmu: Path) -> None:
     from sim.fmu_slave import FmuSlave
 
     with FmuSlave(fmu) as slave:
-        inputs = set(slave.names("input", ("Real",)))
-    assert set(INPUT_NAMES) <= inputs
+        inputs = slave.names("input", ("Real",))
+    measured = measurement_inputs(inputs)
+    # every input but the external reference's (cmd.*), as many as the plant state packs
+    assert measured == tuple(n for n in inputs if not n.startswith("cmd."))
+    assert len(measured) == 13
+    with pytest.raises(ValueError, match=r"no inputs quat\.\*"):
+        measurement_inputs(n for n in inputs if not n.startswith("quat."))
+
+
+@pytest.mark.parametrize("own", [True, False])
+def test_the_run_records_the_gains_the_fmu_reports_it_loaded(
+    fmu: Path, own: bool
+) -> None:
+    from sim.fmu_slave import FmuSlave
+
+    shipped = REPO / "config/gains/classical.json"
+    with FmuSlave(fmu) as template:
+        slave = template.sibling("classical")
+        slave.instantiate()
+        slave.setup_experiment(0.0, 1.0)
+        slave.set_parameters(
+            {"controller": "classical", "gains_file": "" if own else str(shipped)}
+        )
+        slave.enter_initialization_mode()
+        slave.exit_initialization_mode()
+        got = gains_loaded(slave)
+        slave.close()
+        assert Path(str(template._unzip_dir)).is_dir(), (
+            "the sibling left the extraction to its template"
+        )
+    # the FMU's own resource archive-relative (the same in every run), a file of the user's as the FMU resolved it
+    assert got.source == ("resources/gains/classical.json" if own else str(shipped))
+    assert got.values == json.loads(shipped.read_text())
 
 
 def test_sim_all_end_to_end(

@@ -13,7 +13,7 @@ import pytest
 from sim.airframe import load_airframe
 from sim.delay_margin import GAINS, axis_loops
 from sim.fmu_slave import FmuSlave
-from sim.master import INPUT_NAMES
+from sim.master import measurement_inputs
 
 FMU = Path(__file__).resolve().parents[2] / "build" / "FunnelMRAC.fmu"
 H = 0.005
@@ -33,7 +33,7 @@ def test_the_linear_roll_loop_is_the_fmus_controller_at_small_amplitude() -> Non
     plant = np.vstack([np.zeros(4), rng.normal(0.0, 1e-4, (n - 1, 4))])
     slave = FmuSlave(FMU, instance_name="linear")
     try:
-        inputs = slave.real_block(INPUT_NAMES)
+        inputs = slave.real_block(measurement_inputs(slave.names("input", ("Real",))))
         moment = slave.real_block(["u.moment.x"])
         slave.instantiate()
         slave.setup_experiment(0.0, n * H)

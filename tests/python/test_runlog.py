@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.master import INPUT_NAMES, _inputs
+from sim.master import MEASURED, _inputs
 from sim.plant import PACKED_FIELDS, PACKED_WIDTH_WITH_BALL, PlantState
 from sim.runlog import PLANT_COLUMNS, RunLog, euler_columns, quaternion_to_euler
 
@@ -71,9 +71,10 @@ def test_a_row_holds_the_state_then_the_outputs() -> None:
     )
     log.record_plant(1, state)
     assert _inputs(state).tolist() == [*range(1, 7), 1.0, 0.0, 0.0, 0.0, 7.0, 8.0, 9.0]
-    assert [f"plant.{n}" for n in INPUT_NAMES] == [
-        c for c in PLANT_COLUMNS if c in {f"plant.{n}" for n in INPUT_NAMES}
-    ]
+    # the log's plant columns hold the measurement in the order the master feeds it to the FMU
+    groups = [c.split(".")[1] for c in PLANT_COLUMNS if c.startswith("plant.")]
+    groups = [g for g in groups if g in MEASURED]
+    assert list(dict.fromkeys(groups)) == list(MEASURED)
     log.record_fmu(1, np.array([0.5, 0.25]), np.array([3], dtype=np.int32))
     assert log.rows == 2
     row = dict(zip(log.columns, log.data[1].tolist(), strict=True))
