@@ -81,7 +81,7 @@ def fly(
     substeps = max(1, round(step / TICK)) if plant_at_tick else 1
     config = RunConfig(
         condition=condition,  # type: ignore[arg-type]  # checked by RunConfig
-        controller=controller,  # type: ignore[arg-type]
+        controller=controller,  # type: ignore[arg-type]  # as condition
         step=step,
         substeps=substeps,
     )

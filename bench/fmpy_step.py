@@ -59,7 +59,9 @@ def _open(fmu_dir: Path, name: str) -> _Fmu:
     controller = by_name.get("controller")
     items: dict[str, int] = {}
     if controller is not None and controller.declaredType is not None:
-        items = {str(i.name): int(i.value) for i in controller.declaredType.items}
+        items = {str(i.name): int(str(i.value)) for i in controller.declaredType.items}
+    if md.coSimulation is None:
+        raise ValueError(f"{fmu_dir}: not a Co-Simulation FMU")
     slave = FMU2Slave(
         guid=md.guid,
         unzipDirectory=str(fmu_dir),

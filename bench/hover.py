@@ -46,4 +46,5 @@ class HoverController:
         vz = float(state.velocity[2])
         thrust = self._mass * (self._g + ALTITUDE_KP * dz + ALTITUDE_KD * vz)
         wrench = np.array([thrust, *moment])
-        return np.clip(self._pinv @ wrench, 0.0, None)
+        thrusts: NDArray[np.float64] = np.clip(self._pinv @ wrench, 0.0, None)
+        return thrusts

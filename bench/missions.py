@@ -96,7 +96,7 @@ def time_run(config: RunConfig, fmu: Path, out_dir: Path) -> Sample:
     result = run_mission(config, fmu_path=fmu, out_dir=out_dir, progress=False)
     cpu = time.process_time() - cpu0
     t = result.timers
-    simulated = float(result.metadata["simulated_time"])  # type: ignore[arg-type]
+    simulated = float(result.metadata["simulated_time"])  # type: ignore[arg-type]  # a float in the JSON
     return Sample(
         wall_s=t.total,
         simulated_s=simulated,

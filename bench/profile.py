@@ -52,12 +52,15 @@ def profile_run(
     """Flies ``run_id`` once under pyinstrument; writes a text and an HTML report; returns the top self times."""
     condition, controller = run_id.split("/")
     kwargs = {} if duration is None else {"duration": duration}
+    # ignored by mypy below: duration: a float
     config = RunConfig(condition=condition, controller=controller, **kwargs)  # type: ignore[arg-type]
     profiler = Profiler(interval=0.0005)
     profiler.start()
     sample = time_run(config, fmu, out_dir / "runs")
     profiler.stop()
     session = profiler.last_session
+    if session is None:
+        raise RuntimeError("pyinstrument recorded no session")
     root = session.root_frame()
     if root is None:
         raise RuntimeError(f"pyinstrument recorded nothing while flying {run_id}")

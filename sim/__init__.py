@@ -13,4 +13,4 @@ import sys as _sys
 # (docs/performance.md, "exudyn's fast module"). EXUDYN_MODULE=fast selects it before anything imports exudyn;
 # a process that set sys.exudynFast itself is left alone.
 if _os.environ.get("EXUDYN_MODULE") == "fast" and not hasattr(_sys, "exudynFast"):
-    _sys.exudynFast = True  # type: ignore[attr-defined]
+    _sys.exudynFast = True  # type: ignore[attr-defined]  # exudyn reads this flag on sys

@@ -117,13 +117,14 @@ class LogRouter:
         name = instance.decode("utf-8", "replace") if instance else ""
         cat = category.decode("utf-8", "replace") if category else ""
         text = message.decode("utf-8", "replace") if message else ""
-        sink = self._sinks.get(int(env)) if env else None
+        env_id = int(env) if env else 0
+        sink = self._sinks.get(env_id) if env_id else None
         if sink is None:
             # A message from an instance we did not create (or after it was freed) is not dropped silently.
             self.orphans.append(f"{name} [{cat}] {text}")
             logging.getLogger(LOGGER_NAME).warning("%s [%s] %s", name, cat, text)
             return
-        sink(int(env), status, name, cat, text)
+        sink(env_id, status, name, cat, text)
 
 
 LOG_ROUTER = LogRouter()
@@ -262,7 +263,7 @@ class FmuSlave:
         """Of the archive's bytes as read (the run record's FMU hash)."""
         # fmpy's extract (its path checks, then ZipFile.extractall, which takes a file object) on the bytes already
         # read and hashed
-        self._unzip_dir: str | None = str(extract(io.BytesIO(data)))
+        self._unzip_dir: str | None = str(extract(io.BytesIO(data)))  # type: ignore[arg-type]  # see above
         self._owns_archive = True
         try:
             self.model_description = read_model_description(
@@ -286,7 +287,9 @@ class FmuSlave:
         for v in self.model_description.modelVariables:
             items = None
             if v.type == "Enumeration" and v.declaredType is not None:
-                items = {str(it.name): int(it.value) for it in v.declaredType.items}
+                items = {
+                    str(it.name): int(str(it.value)) for it in v.declaredType.items
+                }
             unit = v.unit or (
                 v.declaredType.unit if v.declaredType is not None else None
             )
@@ -328,7 +331,9 @@ class FmuSlave:
 
     @property
     def model_identifier(self) -> str:
-        return str(self.model_description.coSimulation.modelIdentifier)
+        cs = self.model_description.coSimulation
+        assert cs is not None, "checked to be a Co-Simulation FMU when read"
+        return str(cs.modelIdentifier)
 
     def variable(self, name: str) -> Variable:
         try:
@@ -625,7 +630,7 @@ class FmuSlave:
     def get_real(self, block: RealBlock) -> NDArray[np.float64]:
         """Current values of ``block``'s Real variables; the returned array is the block's buffer (copy to keep)."""
         self._hot_call("fmi2GetReal", block._vr, block.n, block._ptr, *block.n_values)
-        return block.buffer  # type: ignore[return-value]
+        return block.buffer  # type: ignore[return-value]  # a Real block's buffer is float64
 
     def get_real_into(self, block: RealBlock, address: int) -> None:
         """fmi2GetReal of ``block``'s variables into the ``block.n`` doubles at ``address``: memory the caller owns
@@ -640,7 +645,7 @@ class FmuSlave:
         self._hot_call(
             "fmi2GetInteger", block._vr, block.n, block._ptr, *block.n_values
         )
-        return block.buffer  # type: ignore[return-value]
+        return block.buffer  # type: ignore[return-value]  # an integer block's buffer is int32
 
     def get_string(self, name: str) -> str:
         fmu = self._require()

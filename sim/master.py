@@ -436,6 +436,7 @@ def run_mission(
         gains = gains_loaded(slave)
         timers.setup = time.perf_counter() - t_start
 
+        # ignored by mypy below: a Real block's buffer is float64 (RealBlock types it for either kind)
         meas: NDArray[np.float64] = inputs.buffer  # type: ignore[assignment]
         floor = config.floor_z_ned
         max_err = config.max_error_norm

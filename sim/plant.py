@@ -92,6 +92,8 @@ from sim.vehicle import PayloadParams, VehicleParams
 _OV = exu.OutputVariableType
 _DEFAULT_VEHICLE = VehicleParams()
 _ZERO3 = (0.0, 0.0, 0.0)
+Vector = Sequence[float] | NDArray[np.float64]
+"""Numbers the plant takes (thrusts, forces): a sequence or a float array; it copies them as floats."""
 _ORIGIN = [0.0, 0.0, 0.0]
 _NodeOutput = Callable[[Any, Any], NDArray[np.float64]]
 
@@ -672,7 +674,7 @@ class X8Plant:
         return self._rope_reference + q[self._rope_index]
 
     def set_disturbance(
-        self, uav_force: Sequence[float] = _ZERO3, ball_force: Sequence[float] = _ZERO3
+        self, uav_force: Vector = _ZERO3, ball_force: Vector = _ZERO3
     ) -> None:
         """Hold external NED forces (N) on the UAV COM and on the ball centre from the next step on (gusts, pushes).
 
@@ -712,7 +714,7 @@ class X8Plant:
             )
         self._efficiency = None if all(e == 1.0 for e in eff) else eff
 
-    def step(self, thrusts: Sequence[float]) -> PlantState:
+    def step(self, thrusts: Vector) -> PlantState:
         """Hold the n motor thrusts (N, airframe file order, along -z_body) for one step and advance by `step` s."""
         if self._ran:
             raise RuntimeError(
@@ -740,7 +742,8 @@ class X8Plant:
         t_end = (self._k + 1) * self.h
         solver.it.endTime = t_end
         try:
-            ok = solver.SolveSteps(self._mbs, self._settings)
+            # exudyn 1.13.6's stubs declare SolveSteps and InitializeSolver without self
+            ok = solver.SolveSteps(self._mbs, self._settings)  # type: ignore[call-arg]
         except Exception as exc:  # exudyn raises ModelError/InternalError/RuntimeError on a failed solve
             raise self._divergence(
                 PlantDivergence.SOLVER,
@@ -764,7 +767,7 @@ class X8Plant:
     def run(
         self,
         n_steps: int,
-        controller: Callable[[PlantState], Sequence[float]],
+        controller: Callable[[PlantState], Vector],
         *,
         input_delay: int = 0,
     ) -> None:
@@ -854,7 +857,7 @@ class X8Plant:
                 PlantDivergence.SOLVER, self.time, f"exudyn raised {exc!r}"
             ) from exc
         finally:
-            mbs.SetPreStepUserFunction(0)
+            mbs.SetPreStepUserFunction(0)  # type: ignore[arg-type]  # 0 removes it; the stub admits a function only
         if pending:
             raise pending[0]
         if not ok:
@@ -872,7 +875,7 @@ class X8Plant:
         self._apply_loads(thrusts)
         solver = exu.MainSolverImplicitSecondOrder()
         try:
-            solver.InitializeSolver(self._mbs, self._settings)
+            solver.InitializeSolver(self._mbs, self._settings)  # type: ignore[call-arg]  # stubs: no self
         except Exception as exc:
             raise self._divergence(
                 PlantDivergence.SOLVER,
@@ -996,7 +999,7 @@ class X8Plant:
             f"plant diverged at t = {t:.6g} s: {what}; try {hint}", time=t, cause=cause
         )
 
-    def _checked_thrusts(self, thrusts: Sequence[float]) -> list[float]:
+    def _checked_thrusts(self, thrusts: Vector) -> list[float]:
         t_now = self.time
         n = self.n_motors
         what = f"X8Plant at t = {t_now:.6g} s: thrusts must be {n} numbers (N, motors 1..{n})"
@@ -1020,7 +1023,7 @@ class X8Plant:
         )
 
     @staticmethod
-    def _checked_vector(name: str, value: Sequence[float]) -> np.ndarray:
+    def _checked_vector(name: str, value: Vector) -> np.ndarray:
         try:
             f = np.array(value, dtype=float)
         except (TypeError, ValueError):

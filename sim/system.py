@@ -348,22 +348,22 @@ def _instantiate(comp: object, unzipdir: str, stop_time: float, params: object) 
     from fmpy.fmi2 import FMU2Slave
     from fmpy.ssp.simulation import set_parameters
 
-    fmu_file = str(Path(unzipdir) / comp.source)  # type: ignore[attr-defined]
-    comp.unzipdir = extract(fmu_file)  # type: ignore[attr-defined]
+    fmu_file = str(Path(unzipdir) / comp.source)  # type: ignore[attr-defined]  # fmpy.ssp's untyped Component
+    comp.unzipdir = extract(fmu_file)  # type: ignore[attr-defined]  # as above
     md = read_model_description(fmu_file, validate=False)
     if md.coSimulation is None:
         raise ValueError(f"{fmu_file} has no Co-Simulation interface")
-    comp.variables = {v.name: v for v in md.modelVariables}  # type: ignore[attr-defined]
-    comp.fmu = FMU2Slave(  # type: ignore[attr-defined]
+    comp.variables = {v.name: v for v in md.modelVariables}  # type: ignore[attr-defined]  # as above
+    comp.fmu = FMU2Slave(  # type: ignore[attr-defined]  # as above
         guid=md.guid,
-        unzipDirectory=comp.unzipdir,  # type: ignore[attr-defined]
+        unzipDirectory=comp.unzipdir,  # type: ignore[attr-defined]  # as above
         modelIdentifier=md.coSimulation.modelIdentifier,
-        instanceName=comp.name,  # type: ignore[attr-defined]
+        instanceName=comp.name,  # type: ignore[attr-defined]  # as above
     )
-    comp.fmu.instantiate()  # type: ignore[attr-defined]
-    comp.fmu.setupExperiment(startTime=0.0, stopTime=stop_time)  # type: ignore[attr-defined]
+    comp.fmu.instantiate()  # type: ignore[attr-defined]  # as above
+    comp.fmu.setupExperiment(startTime=0.0, stopTime=stop_time)  # type: ignore[attr-defined]  # as above
     set_parameters(comp, params)
-    comp.fmu.enterInitializationMode()  # type: ignore[attr-defined]
+    comp.fmu.enterInitializationMode()  # type: ignore[attr-defined]  # as above
 
 
 def fly(
@@ -593,7 +593,9 @@ def _row(
 
 def _format(row: dict[str, object]) -> str:
     return (
+        # ignored by mypy below: rows hold floats as object
         f"{row['engine']:9s} {row['run']:22s} h={1e3 * row['step_s']:g} ms "  # type: ignore[operator]
+        # ignored by mypy below: as above
         f"latency={1e3 * row['latency_declared_s']:g} ms completed={row['completed']} "  # type: ignore[operator]
         f"RMS ‖e‖={row['rms_e']:.4g} ({row['rms_vs_master']:.3g}× master) C5={row['c5_held']} "
         f"max|Δp| vs master={row['max_position_difference_m']:.3g} m "
@@ -624,6 +626,7 @@ def table_markdown(rows: Sequence[dict[str, object]]) -> str:
         flight = f"no: {r['flight_diverged']}" if r["flight_diverged"] else "yes"
         c5 = "—" if r["c5_held"] is None else ("held" if r["c5_held"] else "violated")
         lines.append(
+            # ignored by mypy below: rows hold floats as object
             f"| {r['engine']} | {r['run']} | {1e3 * r['step_s']:g} | {1e3 * r['latency_declared_s']:g} "  # type: ignore[operator]
             f"| {done} | {flight} | {r['rms_e']:.4g} | {r['rms_vs_master']:.3g} | {c5} "
             f"| {_num(r['max_position_difference_m'])} | {_num(r['departs_from_master_at_s'])} "

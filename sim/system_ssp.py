@@ -164,7 +164,7 @@ def _binding(
         kind = _ssv_type(value)
         text = str(value).lower() if kind == "Boolean" else repr(value)
         if kind == "String":
-            text = value  # type: ignore[assignment]
+            text = str(value)
         attrs: dict[str, str] = {"value": text}
         ptype = ParameterType(kind, attrs)
         # pyssp-standard keeps absent optional attributes as None, which lxml cannot write
@@ -278,7 +278,7 @@ def paper_configs(
 ) -> list[RunConfig]:
     kwargs = {} if duration is None else {"duration": duration}
     return [
-        RunConfig(condition=c, controller=k, airframe=airframe, **kwargs)  # type: ignore[arg-type]
+        RunConfig(condition=c, controller=k, airframe=airframe, **kwargs)  # type: ignore[arg-type]  # duration: a float
         for c, k in PAPER_RUNS
     ]
 

@@ -114,7 +114,7 @@ class VehicleParams:
             "airframe": af.name,
         }
         values.update(changes)
-        return cls(**values)  # type: ignore[arg-type]
+        return cls(**values)  # type: ignore[arg-type]  # each field's value from the airframe, checked by __post_init__
 
     @property
     def n_motors(self) -> int:
@@ -164,7 +164,10 @@ class VehicleParams:
     @property
     def initial_com_position(self) -> np.ndarray:
         """NED start of the COM, the rigid body's reference point (level start, so FRD offsets map 1:1)."""
-        return np.asarray(self.initial_marker_position) - np.asarray(self.marker_offset)
+        com: np.ndarray = np.asarray(self.initial_marker_position) - np.asarray(
+            self.marker_offset
+        )
+        return com
 
     @property
     def inertia_matrix(self) -> np.ndarray:

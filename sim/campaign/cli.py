@@ -86,6 +86,7 @@ def register(
     tu.set_defaults(campaign_main=_tune_main)
 
 
+# ignored by mypy below: returns ClusterOptions, imported lazily with dask
 def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
     from sim.campaign.cluster import ClusterOptions
 
@@ -144,8 +145,9 @@ def _sweep_main(args: argparse.Namespace) -> int:
     print(f"summary: {res['summary']}")
     print(f"report: {Path(str(res['summary'])).with_name(REPORT_NAME)}")
     print(
+        # ignored by mypy below: the summary's comparisons are a JSON mapping
         f"funnel < classical on RMS ‖e‖: {comp['funnel_beats_classical_rms']}/{comp['pairs_both_completed']}; "  # type: ignore[index]
-        f"C5 held: {comp['c5_held']}/{comp['funnel_runs']}"  # type: ignore[index]
+        f"C5 held: {comp['c5_held']}/{comp['funnel_runs']}"  # type: ignore[index]  # as above
     )
     return EXIT_OK
 

@@ -52,7 +52,7 @@ class ClusterOptions:
         if self.workers is not None and self.workers < 1:
             raise ValueError(f"--workers must be ≥ 1, got {self.workers}")
 
-    def security(self):  # type: ignore[no-untyped-def]
+    def security(self):  # type: ignore[no-untyped-def]  # a distributed Security, imported lazily
         if self.tls_ca_file is None:
             return None
         from distributed.security import Security
@@ -65,6 +65,7 @@ class ClusterOptions:
         )
 
 
+# ignored by mypy below: distributed's LocalCluster, imported lazily
 def local_cluster(n_workers: int | None = None, dashboard: bool = False):  # type: ignore[no-untyped-def]
     """One single-threaded worker process per core (or ``n_workers``), everything on 127.0.0.1."""
     from distributed import LocalCluster

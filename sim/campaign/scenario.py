@@ -178,7 +178,7 @@ class Scenario:
             airframe=self.airframe,
             airframe_overrides=self.airframe_overrides(),
             condition="offnominal" if self.has_payload else "nominal",
-            controller=controller,  # type: ignore[arg-type]
+            controller=controller,  # type: ignore[arg-type]  # a ControllerName, checked by RunConfig
             duration=self.duration,
             step=self.step,
             rope_elements=self.rope_elements,
@@ -280,6 +280,7 @@ def scenario_from_mapping(
     for name, value in values.items():
         _check(name, value, where)
     clean: dict[str, Any] = {
+        # ignored by mypy below: values checked by _check above
         k: v if k == AIRFRAME else (float(v) if FIELDS[k].kind is float else int(v))  # type: ignore[arg-type, call-overload]
         for k, v in values.items()
     }

@@ -150,7 +150,7 @@ def _with_fault_injection(actuate: Any) -> Any:
     def hooked(t: float, thrusts: NDArray[np.float64]) -> NDArray[np.float64]:
         if t >= KILL_AT:
             _maybe_kill_self()
-        return actuate(t, thrusts)  # type: ignore[no-any-return]
+        return actuate(t, thrusts)  # type: ignore[no-any-return]  # the wrapped hook is Any
 
     return hooked
 

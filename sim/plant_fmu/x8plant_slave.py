@@ -358,6 +358,7 @@ class X8Plant(Fmi2Slave):
         if p["payload"]:
             try:
                 payload = PayloadParams(
+                    # ignored by mypy below: checked by __post_init__
                     **{f.name: p[f"payload.{f.name}"] for f in fields(PayloadParams)}  # type: ignore[arg-type]
                 )
             except ValueError as exc:

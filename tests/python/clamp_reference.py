@@ -90,8 +90,9 @@ def rigid_ball_clamped_plant(payload: PayloadParams, **kwargs: Any) -> X8Plant:
             markerNumbers=[mq_ball, mq_end],
             scalingMarker0=np.zeros((2, 7)),
             scalingMarker1=np.zeros((2, 6)),
-            constraintUserFunction=_clamp_constraint,
-            jacobianUserFunction=_clamp_jacobian,
+            # exudyn 1.13.6's stubs type user functions as its own callback classes; it calls plain functions
+            constraintUserFunction=_clamp_constraint,  # type: ignore[arg-type]
+            jacobianUserFunction=_clamp_jacobian,  # type: ignore[arg-type]
         )
     )
     mbs.Assemble()

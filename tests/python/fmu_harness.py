@@ -205,7 +205,7 @@ class FmuInfo:
         v = self.var(name)
         assert v.type == "Enumeration", f"{name} is a {v.type}, not an Enumeration"
         assert v.declaredType is not None, f"{name} has no declaredType"
-        return {str(item.name): int(item.value) for item in v.declaredType.items}
+        return {str(item.name): int(str(item.value)) for item in v.declaredType.items}
 
 
 def load_fmu_info(

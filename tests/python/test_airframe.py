@@ -68,7 +68,8 @@ def _counting_checker(monkeypatch: pytest.MonkeyPatch) -> list[list[str]]:
         calls.append(args)
         return run(args, **kwargs)
 
-    monkeypatch.setattr(airframe.subprocess, "run", counted)
+    # sim.airframe calls subprocess.run through the module: patching the module's attribute counts its calls
+    monkeypatch.setattr(subprocess, "run", counted)
     return calls
 
 

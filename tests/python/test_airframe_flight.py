@@ -104,4 +104,4 @@ def test_a_failed_motor_changes_the_flight_and_the_controller_is_not_told(
     pb = np.column_stack([_col(b, f"plant.pos.{c}") for c in "xyz"])
     np.testing.assert_array_equal(pa[0], pb[0])
     assert np.abs(pa - pb).max() > 1e-3
-    assert b.record.plant["vehicle"]["efficiency"][0] == 0.0  # type: ignore[index]
+    assert b.record.plant["vehicle"]["efficiency"][0] == 0.0  # type: ignore[index]  # plant metadata is JSON

@@ -91,7 +91,7 @@ def test_summary_and_targets_on_known_figures() -> None:
         f"offnominal_{n}": {"median": 7.0 * n, "min": 0, "max": 0}
         for n in (4, 10, 20, 40)
     }
-    assert math.isclose(plant_scaling(linear)["max_slope"], 1.0)  # type: ignore[index]
+    assert math.isclose(plant_scaling(linear)["max_slope"], 1.0)  # type: ignore[index]  # a JSON mapping
     quadratic = {k: {**v, "median": v["median"] ** 2} for k, v in linear.items()}
     doc = {
         "c_abi_step_ns": {"funnel": {"median": 2500.0}, "classical": {"median": 800.0}},

@@ -55,8 +55,8 @@ def test_clamped_ball_swings_like_the_rigid_ball() -> None:
     hover = np.full(8, VEHICLE.mass * G / 8.0)
     new = _fly(X8Plant(payload=payload, hold_uav=True), hover, 300)
     ref = _fly(rigid_ball_clamped_plant(payload, hold_uav=True), hover, 300)
-    y0 = ref[0].ball_position[1]  # type: ignore[index]
-    swing = max(abs(s.ball_position[1] - y0) for s in ref)  # type: ignore[index]
+    y0 = ref[0].ball_position[1]  # type: ignore[index]  # with a payload
+    swing = max(abs(s.ball_position[1] - y0) for s in ref)  # type: ignore[index]  # with a payload
     assert (
         0.002 < swing < 0.02
     )  # it really swings (a 1.5-s run of the 1.32-Hz pendulum)
@@ -81,9 +81,9 @@ def test_free_flight_with_the_clamped_ball_follows_the_rigid_ball() -> None:
     # What lets the product drop the ball's spin: the rigid ball does not spin about its (rope) axis (zero in
     # exact arithmetic; 2e-6 of the swing rate here, from Newton's tolerance).
     mbs = ref_plant._mbs
-    axis = mbs.GetNodeOutput(ref_plant._ball_node, OV.RotationMatrix).reshape(3, 3)[
-        :, 2
-    ]
+    axis = np.asarray(
+        mbs.GetNodeOutput(ref_plant._ball_node, OV.RotationMatrix)
+    ).reshape(3, 3)[:, 2]
     spin = float(mbs.GetNodeOutput(ref_plant._ball_node, OV.AngularVelocity) @ axis)
     swing_rate = float(
         np.linalg.norm(mbs.GetNodeOutput(ref_plant._ball_node, OV.AngularVelocity))
@@ -103,7 +103,7 @@ def test_the_product_ball_sits_on_the_unit_end_tangent() -> None:
         mbs.GetNodeOutput(plant._rope_nodes[-1], OV.Position),
         q[3:] + np.array([0.0, 0.0, 1.0]),
     )
-    arm = plant.state().ball_position - r  # type: ignore[operator]
+    arm = plant.state().ball_position - r  # type: ignore[operator]  # with a payload
     assert abs(float(np.linalg.norm(arm)) - payload.ball_radius) < 1e-12
     assert float(np.linalg.norm(np.cross(arm, s))) < 1e-12 * float(np.linalg.norm(s))
     assert float(arm @ s) > 0.0  # below the rope end, not above it
@@ -119,9 +119,11 @@ def _end_tangent_to_ball_axis(plant: X8Plant) -> float:
     thrusts[[0, 1, 4, 5]] += 0.15
     plant.run(120, lambda s: thrusts)
     mbs = plant._mbs
-    slope = mbs.GetNodeOutput(plant._rope_nodes[-1], OV.Coordinates)[3:]
+    slope = np.asarray(mbs.GetNodeOutput(plant._rope_nodes[-1], OV.Coordinates)[3:])
     slope = slope + np.array([0.0, 0.0, 1.0])
-    axis = mbs.GetNodeOutput(plant._ball_node, OV.RotationMatrix).reshape(3, 3)[:, 2]
+    axis = np.asarray(mbs.GetNodeOutput(plant._ball_node, OV.RotationMatrix)).reshape(
+        3, 3
+    )[:, 2]
     return math.atan2(float(np.linalg.norm(np.cross(slope, axis))), float(slope @ axis))
 
 

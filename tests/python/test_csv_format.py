@@ -37,7 +37,8 @@ def formatter(request: pytest.FixtureRequest, tmp_path: Path) -> Formatter:
 
 def _cpython(rows: np.ndarray) -> bytes:
     line = ",".join([FORMAT] * rows.shape[1]) + "\n"
-    return ((line * rows.shape[0]) % tuple(rows.ravel().tolist())).encode()
+    text: str = (line * rows.shape[0]) % tuple(rows.ravel().tolist())
+    return text.encode()
 
 
 def _near_ties(rng: np.random.Generator, n: int) -> np.ndarray:

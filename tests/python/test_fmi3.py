@@ -34,9 +34,10 @@ def test_fmpy_validates_the_fmi3_fmu(fmu3_path: Path) -> None:
 def test_fmpy_simulates_the_fmi3_fmu_as_the_fmi2_fmu(fmu3_path: Path) -> None:
     two = simulate_fmu(str(FMU_PATH), output_interval=STEP_SIZE)
     three = simulate_fmu(str(fmu3_path), output_interval=STEP_SIZE)
-    assert three.dtype.names == two.dtype.names
+    names = two.dtype.names
+    assert names is not None and three.dtype.names == names
     assert len(three) == len(two) == round(21.5 / STEP_SIZE) + 1
-    for name in two.dtype.names:
+    for name in names:
         assert np.array_equal(three[name], two[name]), name
 
 
@@ -51,7 +52,9 @@ def test_fmpy_event_mode_enters_every_tick_and_records_the_same_values(
         str(fmu3_path), output_interval=STEP_SIZE, stop_time=1.0, use_event_mode=True
     )
     assert len(three) == 2 * len(two) - 1
-    for name in two.dtype.names:
+    names = two.dtype.names
+    assert names is not None
+    for name in names:
         assert np.array_equal(three[name][0::2], two[name]), name
         assert np.array_equal(three[name][1::2], two[name][1:]), name
 

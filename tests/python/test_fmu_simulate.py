@@ -34,7 +34,9 @@ def _assert_whole_run(result: np.ndarray, what: str) -> None:
     assert len(time) == round(STOP_TIME / STEP_SIZE) + 1, (
         f"{what}: {len(time)} samples, expected one per 5 ms"
     )
-    bad = [name for name in result.dtype.names if not np.isfinite(result[name]).all()]
+    names = result.dtype.names
+    assert names is not None, f"{what}: no recorded variables"
+    bad = [name for name in names if not np.isfinite(result[name]).all()]
     assert not bad, f"{what}: non-finite outputs {bad}"
     thrust = np.column_stack([result[n] for n in MOTOR_THRUST])
     assert thrust.min() >= THRUST_MIN - 1e-12 and thrust.max() <= THRUST_MAX + 1e-12, (
@@ -68,7 +70,7 @@ def test_simulate_fmu_runs_the_default_experiment(
     )
     # η stays in [√δ1, √(η_max − δ3)], so the diameter η_max − η² stays in [δ3, η_max − δ1] (the defaults).
     eta_max, delta1, delta3 = (
-        float(fmu_info.var(f"funnel.{n}").start)
+        float(str(fmu_info.var(f"funnel.{n}").start))
         for n in ("eta_max", "delta1", "delta3")
     )
     eta = result["funnel.eta"]
@@ -156,4 +158,5 @@ def test_fmpy_simulate_cli_runs_the_default_experiment(
         len(table) == round(STOP_TIME / STEP_SIZE) + 1
         and abs(table["time"][-1] - STOP_TIME) < 1e-9
     )
-    assert all(np.isfinite(table[name]).all() for name in table.dtype.names)
+    names = table.dtype.names
+    assert names is not None and all(np.isfinite(table[n]).all() for n in names)

@@ -308,6 +308,6 @@ def test_co_simulation_capabilities_needed_by_the_suites(fmu_info: FmuInfo) -> N
     de = fmu_info.md.defaultExperiment
     assert de is not None, "no DefaultExperiment"
     assert float(de.startTime or 0.0) == 0.0
-    assert float(de.stopTime) == STOP_TIME
-    assert float(de.stepSize) == STEP_SIZE
+    assert de.stopTime is not None and float(de.stopTime) == STOP_TIME
+    assert de.stepSize is not None and float(de.stepSize) == STEP_SIZE
     assert "logStatusError" in fmu_info.log_categories, fmu_info.log_categories

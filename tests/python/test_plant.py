@@ -105,12 +105,12 @@ def test_lateral_push_swings_the_ball_with_the_compound_pendulum_period() -> Non
     assert 1.0 / expected == pytest.approx(
         1.32, abs=0.02
     )  # the reference's own figure (§11)
-    y0 = plant.state().ball_position[1]  # type: ignore[index]
+    y0 = plant.state().ball_position[1]  # type: ignore[index]  # with a payload
     plant.set_disturbance(ball_force=(0.0, 1.0, 0.0))
-    ys = [steps(plant, HOVER, 4).ball_position[1] - y0]  # type: ignore[index]
+    ys = [steps(plant, HOVER, 4).ball_position[1] - y0]  # type: ignore[index]  # with a payload
     plant.set_disturbance()
     for _ in range(520):
-        ys.append(plant.step(HOVER).ball_position[1] - y0)  # type: ignore[index]
+        ys.append(plant.step(HOVER).ball_position[1] - y0)  # type: ignore[index]  # with a payload
     y = np.array(ys)
     t = 4 * H + H * np.arange(len(y))
     assert (
@@ -244,6 +244,7 @@ def test_step_and_run_agree() -> None:
     assert np.abs(sa.omega).max() > 0.05
     np.testing.assert_allclose(sa.position, sb.position, atol=1e-7)
     np.testing.assert_allclose(sa.omega, sb.omega, atol=1e-6)
+    # ignored by mypy below: with a payload
     np.testing.assert_allclose(sa.ball_position, sb.ball_position, atol=1e-7)  # type: ignore[arg-type]
 
 
@@ -260,7 +261,7 @@ def test_bad_plant_settings_name_the_setting(
     kwargs: dict[str, float], message: str
 ) -> None:
     with pytest.raises(ValueError, match=message):
-        X8Plant(**kwargs)  # type: ignore[arg-type]
+        X8Plant(**kwargs)  # type: ignore[arg-type]  # bad settings on purpose
 
 
 @pytest.mark.parametrize(
@@ -275,7 +276,7 @@ def test_bad_payload_parameters_name_the_field(
     kwargs: dict[str, float], message: str
 ) -> None:
     with pytest.raises(ValueError, match=message):
-        PayloadParams(**kwargs)  # type: ignore[arg-type]
+        PayloadParams(**kwargs)  # type: ignore[arg-type]  # bad settings on purpose
 
 
 def test_bad_inertia_is_refused() -> None:
@@ -413,7 +414,7 @@ def test_an_input_delay_of_whole_steps_is_the_thrust_sequence_shifted() -> None:
 @pytest.mark.parametrize("bad", [-1, 1.5, True])
 def test_a_bad_input_delay_is_refused(bad: object) -> None:
     with pytest.raises(ValueError, match="input_delay must be an integer >= 0"):
-        X8Plant().run(2, lambda s: HOVER, input_delay=bad)  # type: ignore[arg-type]
+        X8Plant().run(2, lambda s: HOVER, input_delay=bad)  # type: ignore[arg-type]  # bad on purpose
 
 
 def _tilting_flight_with_payload(n: int = 60, clamped: bool = True) -> X8Plant:
@@ -439,7 +440,7 @@ def test_state_reading_matches_exudyns_own_kinematics() -> None:
     a = mbs.GetNodeOutput(plant._rope_nodes[0], OV.Position)
     b = mbs.GetNodeOutput(plant._rope_nodes[-1], OV.Position)
     assert s.rope_stretch == pytest.approx(
-        float(np.linalg.norm(b - a)) / 0.115, rel=1e-14
+        float(np.linalg.norm(np.asarray(b) - np.asarray(a))) / 0.115, rel=1e-14
     )
     assert s.rope_tension == pytest.approx(5.4, abs=1.0)
 
@@ -501,9 +502,14 @@ def test_a_state_is_one_packed_vector_with_its_fields_as_views(
     arrays = (*fields, *(() if s.ball_position is None else (s.ball_position,)))
     assert all(np.shares_memory(a, s.packed) for a in arrays)
     # the same state built from its fields packs to the same values
+    position, velocity, quaternion, omega, com = (a.copy() for a in fields)
     copied = PlantState(
         s.time,
-        *(a.copy() for a in fields),
+        position,
+        velocity,
+        quaternion,
+        omega,
+        com,
         None if s.ball_position is None else s.ball_position.copy(),
         s.rope_tension,
         s.rope_stretch,

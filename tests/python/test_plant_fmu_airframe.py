@@ -31,7 +31,7 @@ def test_the_quad_plant_fmu_has_four_thrust_inputs_and_hovers(quad_fmu: Path) ->
     assert "quad airframe (4 motors" in (md.description or "")
     quad = load_airframe("quad")
     start = {
-        v.name: float(v.start) for v in md.modelVariables if v.causality == "input"
+        v.name: float(str(v.start)) for v in md.modelVariables if v.causality == "input"
     }
     assert list(start.values()) == pytest.approx([quad.mass * 9.80665 / 4] * 4)
     out = fmpy.simulate_fmu(

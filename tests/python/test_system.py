@@ -129,7 +129,7 @@ def test_the_declared_latency_restores_the_funnel_in_a_jacobi_engine(
 
 def test_an_engine_flight_past_the_masters_bounds_is_flagged() -> None:
     config = RunConfig(condition="nominal", controller="funnel", duration=0.02)
-    times = np.arange(5) * config.step
+    times = np.arange(5, dtype=float) * config.step
     ok = {"error.norm": np.zeros(5), "floor.z": np.zeros(5)}
     run = EngineRun(
         "x", "nominal", "funnel", times, np.zeros((5, 3)), True, 0.0, None, ok

@@ -95,7 +95,9 @@ def test_log_cholesky_covers_only_spd_matrices() -> None:
     codec = GainsCodec(doc, [e])
     assert codec.dim == 21
     np.testing.assert_allclose(
-        codec.decode(codec.start())["funnel"]["q_m"], doc["funnel"]["q_m"], atol=1e-12
+        codec.decode(codec.start().tolist())["funnel"]["q_m"],
+        doc["funnel"]["q_m"],
+        atol=1e-12,
     )
     rng = np.random.default_rng(0)
     for _ in range(50):
