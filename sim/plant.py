@@ -48,11 +48,25 @@ rope's joints and would need h ≲ 1e-6 s). Two drivers over the same model, sam
 
 * `run(n, controller)` is the product driver: exudyn owns the loop through a pre-step callback and keeps its
   Jacobian between steps, 2–4× cheaper than `step` with the rope. The controller sees the start-of-step state.
-  `adaptiveStep` is off (exactly one callback per step), so a Newton failure ends the run instead of cutting it.
+  `adaptiveStep` is off (exactly one callback per step); a Newton failure there is rescued (below).
 * `step(thrusts)` is the per-step API for a master that must own the loop (an FMI plant FMU's `doStep`): one
   persistent `MainSolverImplicitSecondOrder`, `SolveSteps` up to (k+1)·h per call, which refactorises the
   Jacobian every call. `adaptiveStep` stays on: with it off, repeated `SolveSteps` calls are silently wrong; with
   it on, a Newton failure is retried with a cut step (counted in `reduced_steps`).
+
+**Rescue of a failed step** (beyond the paper: an instrument's safeguard, not a model change). When Newton fails
+in `run`, the flight goes on from the start of the failed step on the per-step solver (a fresh
+`MainSolverImplicitSecondOrder` started from that state, cut steps allowed, the same held thrust): the
+restart re-derives the generalized-α accelerations from the equations of motion instead of carrying the
+algorithmic ones. On the plant of issue 25 (commit a8f43f4, before the rotation-vector node) the payload
+campaign's 0.25-kg ball on the 0.1-m rope failed at t = 3.38–3.83 s under all three controllers; one restart each
+flew the mission through (the plant of today flies that point without one). `step` gets the same restart after
+its cut steps fail. Should the restarted step fail too, it is
+tried again at 10× and then 100× the relative Newton tolerance, that step only (the next one is back at the
+plant's own). Each retry is counted in `retries` and logged (logger `sim.plant`); a run that needs none takes
+none, so it is bit-identical with the plant before the rescue existed. A step that none of this solves raises
+`PlantDivergence` with cause `solver_failure`: the plant, not the controller, failed (the campaign's
+`plant_failure`).
 
 **Newton tolerance.** With 20 or 40 elements of the reference rope (EI/l_e³ = 2e7 and 1.6e8 N/m) exudyn's default
 relative tolerance 1e-8 lies below the residual's round-off floor: Newton stalls and the run fails at any step size.
@@ -74,6 +88,7 @@ strain beyond `max_rope_strain`.
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -88,7 +103,9 @@ from numpy.typing import NDArray
 
 from sim.vehicle import PayloadParams, VehicleParams
 
+log = logging.getLogger("sim.plant")
 _OV = exu.OutputVariableType
+_CONFIG = exu.ConfigurationType
 _DEFAULT_VEHICLE = VehicleParams()
 _ZERO3 = (0.0, 0.0, 0.0)
 _ORIGIN = [0.0, 0.0, 0.0]
@@ -343,6 +360,23 @@ def _quaternion(r: Sequence[float], near: Quaternion) -> Quaternion:
     return (-q[0], -q[1], -q[2], -q[3])
 
 
+RELAXED_TOLERANCE_FACTORS = (10.0, 100.0)
+"""Multiples of the plant's Newton tolerance a failed step is retried at once a restart alone did not solve it
+(module docstring, "Rescue of a failed step"); 1e-6 instead of 1e-8 moved a 10-element flight by < 3 µm."""
+
+
+@dataclass(frozen=True)
+class PlantRetry:
+    """One rescue of a failed step (module docstring, "Rescue of a failed step")."""
+
+    time: float
+    """s, the start of the step that failed (a cut step's, with cut steps)."""
+    action: str
+    """``restart`` (a fresh solver from that state) or ``relaxed_tolerance`` (the same at a looser tolerance)."""
+    detail: str
+    """What failed, and the tolerance the retry used."""
+
+
 _STIFF_ELEMENT = 5e6
 """N/m, EI/l_e³ above which exudyn's default Newton tolerance stalls at round-off (module docstring)."""
 _CLAMPED_TOLERANCE = 1e-7
@@ -428,6 +462,8 @@ class X8Plant:
         self.newton_tolerance = float(newton_tolerance)
         self.reduced_steps = 0
         """Communication steps in which exudyn had to cut the step (Newton failed at the full step); `step` only."""
+        self.retries: list[PlantRetry] = []
+        """Every rescue of a failed step, in order (module docstring, "Rescue of a failed step")."""
         self._failure: PlantDivergence | None = None
         self.vehicle = vehicle
         self.payload = payload
@@ -704,31 +740,95 @@ class X8Plant:
             self._initialize_solver(t)
         else:
             self._apply_loads(t)
+        self._finish_step()
+        return self._state
+
+    def _finish_step(self) -> None:
+        """Solve the communication step k → k + 1 under the loads set now (cut steps allowed), rescuing a failure."""
         solver = self._solver
         assert solver is not None
         t_end = (self._k + 1) * self.h
+        failure = self._solve_to(t_end)
+        if failure is None:
+            # exudyn restarts its step index at 1 on every SolveSteps call: more than `substeps` steps = a cut step.
+            if solver.it.currentStepIndex - 1 > self.substeps:
+                self.reduced_steps += 1
+        else:
+            self._rescue(t_end, f"{failure} even with a cut step")
+        self._k += 1
+        self._state = self._read_state()
+
+    def _solve_to(self, t_end: float) -> str | None:
+        """Run the per-step solver to ``t_end``; None, or what failed."""
+        solver = self._solver
+        assert solver is not None
         solver.it.endTime = t_end
         try:
             ok = solver.SolveSteps(self._mbs, self._settings)
         except Exception as exc:  # exudyn raises ModelError/InternalError/RuntimeError on a failed solve
+            return f"exudyn raised {exc!r}"
+        return None if ok else "Newton did not converge"
+
+    def _rescue(self, t_end: float, failure: str) -> None:
+        """A step to ``t_end`` failed (``failure``): restart from the start of the failed step, then at looser
+        tolerances (module docstring, "Rescue of a failed step"); raise PlantDivergence when nothing solves it."""
+        tried = [failure]
+        for factor in (1.0, *RELAXED_TOLERANCE_FACTORS):
+            tolerance = self.newton_tolerance * factor
+            t_fail = self._restart_solver(_CONFIG.StartOfStep, tolerance)
+            action = "restart" if factor == 1.0 else "relaxed_tolerance"
+            detail = f"{tried[-1]} at t = {t_fail:.6g} s; retried from there at Newton tolerance {tolerance:g}"
+            log.warning("plant: %s step to t = %.6g s: %s", action, t_end, detail)
+            self.retries.append(PlantRetry(t_fail, action, detail))
+            failure_now = self._solve_to(t_end)
+            if failure_now is None:
+                if (
+                    factor != 1.0
+                ):  # the next step is solved at the plant's own tolerance again
+                    self._restart_solver(_CONFIG.Current, self.newton_tolerance)
+                return
+            tried.append(failure_now)
+        raise self._divergence(
+            PlantDivergence.SOLVER,
+            self.time,
+            f"the step to t = {t_end:.6g} s failed ({tried[0]}); restarted from its start and at "
+            f"{', '.join(f'{f:g}' for f in RELAXED_TOLERANCE_FACTORS)}× the Newton tolerance "
+            f"{self.newton_tolerance:g}, it still failed ({tried[-1]})",
+        )
+
+    def _restart_solver(self, configuration: Any, tolerance: float) -> float:
+        """A fresh per-step solver started from the system's ``configuration`` (its state and time), at
+        ``tolerance``, cut steps allowed; returns that time. The held loads stay as they are."""
+        mbs = self._mbs
+        sd = mbs.systemData
+        t = float(sd.GetTime(configuration))
+        for get, put in (
+            (sd.GetODE2Coordinates, sd.SetODE2Coordinates),
+            (sd.GetODE2Coordinates_t, sd.SetODE2Coordinates_t),
+            (sd.GetAECoordinates, sd.SetAECoordinates),
+            (sd.GetDataCoordinates, sd.SetDataCoordinates),
+        ):
+            put(get(configuration=configuration), configuration=_CONFIG.Initial)
+        ss = exu.SimulationSettings()
+        ss.SetDictionary(self._settings.GetDictionary())
+        ti = ss.timeIntegration
+        ti.startTime = t
+        ti.endTime = (
+            t + self.h
+        )  # the solver's step is (end − start) / numberOfSteps: h / substeps, as before
+        ti.newton.relativeTolerance = tolerance
+        ti.adaptiveStep = True
+        solver = exu.MainSolverImplicitSecondOrder()
+        try:
+            solver.InitializeSolver(mbs, ss)
+        except Exception as exc:
             raise self._divergence(
                 PlantDivergence.SOLVER,
                 self.time,
-                f"the step to t = {t_end:.6g} s failed, exudyn raised {exc!r}",
+                f"the solver could not be restarted at t = {t:.6g} s: {exc!r}",
             ) from exc
-        if not ok:
-            raise self._divergence(
-                PlantDivergence.SOLVER,
-                self.time,
-                f"the step to t = {t_end:.6g} s failed (Newton did not converge "
-                "even with a cut step)",
-            )
-        # exudyn restarts its step index at 1 on every SolveSteps call: more than `substeps` steps = a cut step.
-        if solver.it.currentStepIndex - 1 > self.substeps:
-            self.reduced_steps += 1
-        self._k += 1
-        self._state = self._read_state()
-        return self._state
+        self._solver, self._settings = solver, ss
+        return t
 
     def run(
         self, n_steps: int, controller: Callable[[PlantState], Sequence[float]]
@@ -781,26 +881,30 @@ class X8Plant:
         ss.timeIntegration.numberOfSteps = n_steps * n_sub
         ss.timeIntegration.adaptiveStep = False  # exactly one callback per substep
         mbs.SetPreStepUserFunction(prestep)
+        failure = None
         try:
-            ok = mbs.SolveDynamic(ss)
+            if not mbs.SolveDynamic(ss):
+                failure = "SolveDynamic returned False (Newton failed)"
         except Exception as exc:
             if pending:
                 raise pending[0] from None
-            raise self._divergence(
-                PlantDivergence.SOLVER, self.time, f"exudyn raised {exc!r}"
-            ) from exc
+            failure = f"exudyn raised {exc!r}"
         finally:
             mbs.SetPreStepUserFunction(0)
         if pending:
             raise pending[0]
-        if not ok:
-            raise self._divergence(
-                PlantDivergence.SOLVER,
-                self.time,
-                "SolveDynamic returned False (Newton failed)",
-            )
-        self._k = n_steps
+        if failure is None:
+            self._k = n_steps
+            self._state = self._read_state()
+            return
+        # Newton failed in communication step k, whose thrusts are applied: rescue it on the per-step solver,
+        # then fly the rest there (module docstring, "Rescue of a failed step").
+        self._rescue((self._k + 1) * self.h, failure)
+        self._k += 1
         self._state = self._read_state()
+        while self._k < n_steps:
+            self._apply_loads(self._checked_thrusts(controller(self._state)))
+            self._finish_step()
 
     # ----------------------------------------------------------------------------------------------------------------
     # internals

@@ -6,6 +6,7 @@ plant's own tables, so a sign or lever-arm slip in sim/plant.py or sim/vehicle.p
 
 from __future__ import annotations
 
+import logging
 import math
 
 import exudyn as exu
@@ -321,14 +322,54 @@ def test_solver_failure_in_step_raises_divergence_and_keeps_the_last_good_state(
         plant.step(thrusts)
 
 
-def test_solver_failure_in_run_raises_divergence() -> None:
+def test_a_newton_failure_in_run_is_rescued_by_a_restart_and_counted(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    # SolveDynamic fails the second 0.1-s step of the roll (at t = 0.1 s with exudyn 1.13.6); restarted from that
+    # step's start on the per-step solver, the flight goes on to the end.
     payload = PayloadParams()
     plant = X8Plant(payload=payload, step=0.1)
     thrusts = _rolling_thrust(payload)
+    seen: list[float] = []
+
+    def controller(state: PlantState) -> np.ndarray:
+        seen.append(state.time)
+        return thrusts
+
+    with caplog.at_level(logging.WARNING, logger="sim.plant"):
+        plant.run(10, controller)
+    assert plant.time == pytest.approx(1.0)
+    # the controller was asked once per step, the rescued step's thrusts were not asked for twice
+    assert seen == pytest.approx([0.1 * k for k in range(10)])
+    assert [r.action for r in plant.retries] == ["restart"]
+    retry = plant.retries[0]
+    assert 0.0 < retry.time < 1.0 and "retried from there" in retry.detail
+    assert any("restart" in m and f"{retry.time:.6g}" in m for m in caplog.messages)
+
+
+def test_a_step_that_no_rescue_solves_ends_the_run_as_a_solver_failure() -> None:
+    # The pinned ball's roll at 0.1-s steps (the step driver's case above) defeats restarts and looser tolerances.
+    payload = PayloadParams(clamped=False)
+    plant = X8Plant(payload=payload, step=0.1)
+    thrusts = _rolling_thrust(payload)
     with pytest.raises(PlantDivergence, match=r"diverged at t = [\d.]+ s") as info:
-        plant.run(10, lambda s: thrusts)
-    assert info.value.cause == PlantDivergence.SOLVER
-    assert 0.0 < info.value.time < 1.0
+        plant.run(25, lambda s: thrusts)
+    err = info.value
+    assert err.cause == PlantDivergence.SOLVER
+    assert "10, 100× the Newton tolerance" in str(err)
+    actions = [r.action for r in plant.retries]
+    assert actions[-3:] == ["restart", "relaxed_tolerance", "relaxed_tolerance"]
+    assert plant.retries[-1].time >= err.time
+
+
+def test_a_flight_that_never_fails_takes_no_retry() -> None:
+    plant = X8Plant(payload=PayloadParams())
+    hover = np.full(8, (VEHICLE.mass + PayloadParams().total_mass) * G / 8.0)
+    plant.run(40, lambda s: hover)
+    stepped = X8Plant(payload=PayloadParams())
+    for _ in range(40):
+        stepped.step(hover)
+    assert plant.retries == [] and stepped.retries == [] and stepped.reduced_steps == 0
 
 
 def test_newton_tolerance_is_loosened_for_stiff_elements_and_the_clamped_ball() -> None:
