@@ -21,7 +21,9 @@ initialization mode) is needed, and nothing can make the plant's initial thrust 
 (NED z > ``floor_z_ned``), ‖e‖ > ``max_error_norm``, or an FMU call failing stops the run. The CSV up to and including
 the last logged row is still written, the sidecar (:class:`sim.run_record.RunRecord`) says ``"diverged": true`` with
 the time and cause, and :class:`SimulationDiverged` is raised. The master's causes are
-:class:`sim.run_record.MasterCause`; those that are software failures rather than findings, ``SOFTWARE_CAUSES``.
+:class:`sim.run_record.MasterCause`; those that are software failures rather than findings, ``SOFTWARE_CAUSES``; a
+plant that could not go on (``PLANT_FAILURE_CAUSES``) makes the sidecar's ``"status"`` ``plant_failure``, not
+``diverged``, and its ``"plant_retries"`` lists every rescue of a failed plant step.
 """
 
 from __future__ import annotations
@@ -138,8 +140,11 @@ class SimulationDiverged(RuntimeError):
     ) -> None:
         where = f"; partial log {csv_path}" if csv_path is not None else ""
         d = divergence
+        what = (
+            "stopped by a plant failure" if d.status == "plant_failure" else "diverged"
+        )
         super().__init__(
-            f"{run_id} diverged at t = {d.time:.4f} s: {d.cause} ({d.detail}){where}"
+            f"{run_id} {what} at t = {d.time:.4f} s: {d.cause} ({d.detail}){where}"
         )
         self.run_id = run_id
         self.divergence = divergence
@@ -553,6 +558,7 @@ def run_mission(
             gains=gains_used(fmu_path, config),
         ),
         plant=_plant_metadata(plant),
+        plant_retries=[asdict(r) for r in plant.retries],
         versions=_versions(),
         git_commit=_git_commit(),
         created=time.strftime("%Y-%m-%dT%H:%M:%S%z"),

@@ -34,7 +34,18 @@ SOFTWARE_CAUSES: frozenset[str] = frozenset(
     {MasterCause.FMU_ERROR, MasterCause.FMU_NON_FINITE}
 )
 """Divergence causes that are software failures (the FMU failed), a bug to fix: ``python -m sim`` exits non-zero for
-them. Every other cause is a plant that left physics, a finding."""
+them. Every other cause is a plant that left physics, a finding, except the plant failures below."""
+PLANT_FAILURE_CAUSES: frozenset[str] = frozenset({"solver_failure"})
+"""Causes where the instrument, not the controller, could not go on: exudyn's Newton failed even after the plant's
+rescue (``sim.plant.PlantDivergence.SOLVER``; sim/plant.py, "Rescue of a failed step"). Such a run says nothing
+about the controller, so its status is ``plant_failure``, counted apart from ``diverged``."""
+
+
+def stop_status(cause: str) -> str:
+    """The status of a run stopped early for ``cause``: ``error`` (software), ``plant_failure`` or ``diverged``."""
+    if cause in SOFTWARE_CAUSES:
+        return "error"
+    return "plant_failure" if cause in PLANT_FAILURE_CAUSES else "diverged"
 
 
 @dataclass(frozen=True)
@@ -48,6 +59,11 @@ class Divergence(JsonRecord):
     @property
     def is_software(self) -> bool:
         return self.cause in SOFTWARE_CAUSES
+
+    @property
+    def status(self) -> str:
+        """:func:`stop_status` of the cause."""
+        return stop_status(self.cause)
 
     def text(self) -> str:
         return f"stopped at t = {self.time:.3f} s: {self.cause} ({self.detail})"
@@ -151,6 +167,9 @@ class RunRecord(JsonRecord):
     real_time_factor: float | None
     fmu: FmuRecord | None
     plant: dict[str, object] | None
+    plant_retries: list[dict[str, object]] | None
+    """Each rescue of a failed plant step (``sim.plant.PlantRetry``: time, action, detail); [] when none was needed,
+    None in sidecars written before the plant had the rescue."""
     versions: dict[str, str] | None
     git_commit: str | None
     created: str | None
@@ -163,6 +182,11 @@ class RunRecord(JsonRecord):
     def diverged(self) -> bool:
         return self.divergence is not None
 
+    @property
+    def status(self) -> str:
+        """``completed``, or the :func:`stop_status` of why it stopped."""
+        return "completed" if self.divergence is None else self.divergence.status
+
     def wall_total(self) -> float | None:
         w = self.wall_time
         total = w.get("total") if w is not None else None
@@ -174,6 +198,7 @@ class RunRecord(JsonRecord):
             if key in ("run", "config"):
                 continue
             if key == "divergence":
+                out["status"] = self.status
                 out["diverged"] = self.diverged
             out[key] = value
             if key == "initial_thrust":
@@ -200,7 +225,11 @@ class RunRecord(JsonRecord):
 
         thrust = d.get("initial_thrust")
         versions = mapping("versions")
-        known = set(cls.__dataclass_fields__) | {"diverged", "initial_thrust_note"}
+        known = set(cls.__dataclass_fields__) | {
+            "status",
+            "diverged",
+            "initial_thrust_note",
+        }
         diverged = d.get("diverged")
         divergence = Divergence.from_json(d.get("divergence"))
         if isinstance(diverged, bool) and diverged != (divergence is not None):
@@ -224,6 +253,9 @@ class RunRecord(JsonRecord):
             real_time_factor=_float(d, "real_time_factor"),
             fmu=FmuRecord.from_json(d.get("fmu")),
             plant=mapping("plant"),
+            plant_retries=[dict(r) for r in retries if isinstance(r, Mapping)]
+            if isinstance(retries := d.get("plant_retries"), list)
+            else None,
             versions={str(k): str(v) for k, v in versions.items()}
             if versions is not None
             else None,

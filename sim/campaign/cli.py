@@ -109,8 +109,10 @@ def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
 
 
 def _sweep_main(args: argparse.Namespace) -> int:
+    from sim.campaign.cluster import SchedulerLost
     from sim.campaign.execute import Interrupted
     from sim.campaign.spec import SpecError, campaign_airframe
+    from sim.campaign.store import ResultsNotWritable
     from sim.campaign.sweep import prepare, sweep
     from sim.master import check_fmu_airframe, default_fmu, make_fmu_command
 
@@ -125,6 +127,9 @@ def _sweep_main(args: argparse.Namespace) -> int:
         campaign, store, fmu_bytes = prepare(
             args.spec, args.fmu, args.out, args.keep_series
         )
+    except ResultsNotWritable as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_SOFTWARE
     except (SpecError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
@@ -133,6 +138,9 @@ def _sweep_main(args: argparse.Namespace) -> int:
     except Interrupted as exc:
         log.warning("%s", exc)
         return EXIT_INTERRUPTED
+    except (ResultsNotWritable, SchedulerLost) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_SOFTWARE
     comp = res["comparisons"]
     print(
         f"{campaign.name}: {res['flown']} flown, {res['skipped']} skipped, {res['rows']} rows -> {store.parts}"
@@ -140,7 +148,8 @@ def _sweep_main(args: argparse.Namespace) -> int:
     print(f"summary: {res['summary']}")
     print(
         f"funnel < classical on RMS ‖e‖: {comp['funnel_beats_classical_rms']}/{comp['pairs_both_completed']}; "  # type: ignore[index]
-        f"C5 held: {comp['c5_held']}/{comp['funnel_runs']}"  # type: ignore[index]
+        f"C5 held: {comp['c5_held']}/{comp['funnel_runs']}; "  # type: ignore[index]
+        f"plant failures: {comp['plant_failures']}"  # type: ignore[index]
     )
     return EXIT_OK
 

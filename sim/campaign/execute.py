@@ -4,6 +4,9 @@
   times); only when that is exhausted does the run become an ``error`` row (cause ``KilledWorker``).
 * Raising run: :func:`sim.campaign.worker.fly` never raises; its row says ``error`` and why.
 * Ctrl-C: pending tasks are cancelled, every finished row is already on disk; :class:`Interrupted` is raised.
+* Lost scheduler: :class:`sim.campaign.cluster.SchedulerLost` (address, what to do); the runs it took along are
+  not rows (nothing is known of them), so a rerun flies exactly those.
+* A row that cannot be stored (:class:`sim.campaign.store.ResultsNotWritable`): the rest is cancelled.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from typing import Any
 
 from tqdm import tqdm
 
+from sim.campaign.cluster import SchedulerLost
 from sim.campaign.worker import RunTask, fly
 
 
@@ -37,6 +41,16 @@ class Outcome:
     @property
     def failures(self) -> int:
         return sum(r["status"] == "error" for r in self.rows)
+
+
+def _scheduler_lost(client: Any, exc: BaseException) -> bool:
+    """Whether a task's failure is the client having lost its scheduler (distributed cancels every future then)."""
+    reason = getattr(exc, "reason", None)
+    return reason == "scheduler-connection-lost" or client.status in (
+        "connecting",
+        "closing",
+        "closed",
+    )
 
 
 def _lost_row(task: RunTask, exc: BaseException) -> dict[str, Any]:
@@ -79,9 +93,10 @@ def run_tasks(
             task = by_key[fut.key]
             try:
                 row = fut.result()
-            except (
-                Exception
-            ) as exc:  # KilledWorker after too many retries, a lost scheduler, …
+            except Exception as exc:  # KilledWorker after too many retries, …
+                if _scheduler_lost(client, exc):
+                    address = client.scheduler.address if client.scheduler else "?"
+                    raise SchedulerLost(address, len(out.rows), len(tasks)) from None
                 row = _lost_row(task, exc)
             on_row(row)
             row.pop("_series", None)
@@ -90,10 +105,17 @@ def run_tasks(
             bar.set_postfix(
                 failures=out.failures,
                 diverged=sum(r["status"] == "diverged" for r in out.rows),
+                plant_failures=sum(r["status"] == "plant_failure" for r in out.rows),
             )
     except KeyboardInterrupt:
         client.cancel(futures)
         raise Interrupted(len(out.rows), len(tasks)) from None
+    except SchedulerLost:
+        raise  # nothing to cancel: the scheduler that had the tasks is gone
+    except BaseException:
+        # e.g. a row that could not be stored: nothing more is flown for nothing
+        client.cancel(futures)
+        raise
     finally:
         bar.close()
     out.wall_time = time.perf_counter() - t0

@@ -7,14 +7,20 @@
   flight; every part on disk is complete.
 * ``spec.json`` (the spec as read), ``hashes.json`` (FMU and gains SHA-256), ``series/<run_id>.parquet``
   (``--keep-series``), then ``summary.md``, ``summary.json`` and ``figures/``.
+* A write that fails (a full filesystem, a read-only or unwritable directory) raises :class:`ResultsNotWritable`
+  naming the file and what to do; the part being written is removed, every part already renamed into place stays
+  complete and readable, and a rerun resumes from them.
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import json
 import math
+import os
 import time
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -24,9 +30,10 @@ import pyarrow.parquet as pq
 
 from sim.campaign.scenario import FIELDS
 
-STATUSES = ("completed", "diverged", "error")
+STATUSES = ("completed", "diverged", "plant_failure", "error")
 FINISHED = frozenset({"completed", "diverged"})
-"""Statuses a resumed campaign skips; an ``error`` (a software failure) is tried again."""
+"""Statuses a resumed campaign skips; an ``error`` (a software failure) and a ``plant_failure`` (the instrument
+failed, not the controller: a newer plant may fly it) are tried again."""
 
 _F, _I, _S = pa.float64(), pa.int64(), pa.string()
 SCHEMA = pa.schema(
@@ -49,6 +56,10 @@ SCHEMA = pa.schema(
         ("cause", _S),
         ("stop_time", _F),
         ("message", _S),
+        (
+            "plant_retries",
+            _I,
+        ),  # null in campaigns before the plant's rescue of failed steps
         ("rms_e", _F),
         ("max_e", _F),
         ("l2_e", _F),
@@ -76,6 +87,41 @@ def campaign_dir(out: Path, name: str) -> Path:
     return out / "campaigns" / name
 
 
+class ResultsNotWritable(RuntimeError):
+    """A campaign's results could not be written to ``path``: the rows already stored are kept."""
+
+    def __init__(self, path: Path, exc: OSError) -> None:
+        code = errno.errorcode.get(exc.errno or 0, "")
+        if exc.errno == errno.ENOSPC:
+            hint = "the filesystem is full: free space there, or give another --out"
+        elif exc.errno in (errno.EROFS, errno.EACCES, errno.EPERM):
+            hint = "the results directory is not writable: make it writable, or give another --out"
+        else:
+            hint = "check the results directory, or give another --out"
+        super().__init__(
+            f"cannot write {path}: {exc.strerror or exc} ({code or exc.errno}); {hint}. Every run stored "
+            "before this one is kept, and running the same command again resumes from them"
+        )
+        self.path = path
+        self.errno = exc.errno
+
+
+@contextlib.contextmanager
+def writing(path: Path, tmp: Path | None = None) -> Iterator[None]:
+    """Turn an OSError while writing ``path`` (or the file the error names) into :class:`ResultsNotWritable`,
+    removing the half-written ``tmp``."""
+    try:
+        yield
+    except OSError as exc:
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+        named = exc.filename if isinstance(exc.filename, str) else None
+        raise ResultsNotWritable(
+            path if tmp is not None or named is None else Path(named), exc
+        ) from exc
+
+
 def _cell(value: Any, typ: pa.DataType) -> Any:
     if value is None:
         return None
@@ -100,23 +146,28 @@ class RunStore:
         self.dir = directory
         self.parts = directory / "runs.parquet"
         self.series = directory / "series"
-        self.parts.mkdir(parents=True, exist_ok=True)
+        with writing(self.parts):
+            self.parts.mkdir(parents=True, exist_ok=True)
 
     def append(self, row: Mapping[str, Any]) -> Path:
         row = {**row, "finished_at": time.time()}
         table = row_table(row)
         name = f"part-{row['run_id']}-{time.time_ns()}.parquet"
         tmp = self.parts / f".{name}.tmp"
-        pq.write_table(table, tmp)
         final = self.parts / name
-        tmp.replace(final)
+        # the series first: a row on disk always has the series it promises
         series = row.get("_series")
         if series is not None:
-            self.series.mkdir(exist_ok=True)
-            t = pa.table({k: np.asarray(v, dtype=float) for k, v in series.items()})
+            target = self.series / f"{row['run_id']}.parquet"
             stmp = self.series / f".{row['run_id']}.tmp"
-            pq.write_table(t, stmp)
-            stmp.replace(self.series / f"{row['run_id']}.parquet")
+            with writing(target, stmp):
+                self.series.mkdir(exist_ok=True)
+                t = pa.table({k: np.asarray(v, dtype=float) for k, v in series.items()})
+                pq.write_table(t, stmp)
+                stmp.replace(target)
+        with writing(final, tmp):
+            pq.write_table(table, tmp)
+            tmp.replace(final)
         return final
 
     def read(self) -> pa.Table:
@@ -130,7 +181,12 @@ class RunStore:
 
     def write_json(self, name: str, data: Any) -> Path:
         p = self.dir / name
-        p.write_text(json.dumps(data, indent=2, sort_keys=True, default=str) + "\n")
+        tmp = self.dir / f".{name}.tmp"
+        with writing(p, tmp):
+            tmp.write_text(
+                json.dumps(data, indent=2, sort_keys=True, default=str) + "\n"
+            )
+            tmp.replace(p)
         return p
 
 

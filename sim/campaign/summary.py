@@ -4,6 +4,8 @@ refresh them, and a partial campaign summarises what it has).
 The paper's comparisons, generalised over the scenarios: for every scenario flown by both controllers, does funnel
 beat classical on RMS ‖e‖ (C1/C2's metric) and on L2; over the funnel runs, did C5 (eᵀMe < η_max − η² at every
 step) hold; per controller, did the requested thrust stay in the band (C4) and how often did the run diverge.
+Plant failures (the exudyn plant could not go on, sim/campaign/worker.py) are counted apart: they are not the
+controller's, and a scenario with one is in no comparison.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ COLORS = {"funnel": "tab:blue", "classical": "tab:red", "baseline": "tab:gray"}
 STATUS_MARK = {
     "completed": ("o", "tab:green"),
     "diverged": ("x", "tab:red"),
+    "plant_failure": ("^", "tab:orange"),
     "error": ("s", "black"),
 }
 
@@ -78,6 +81,8 @@ def comparisons(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
             "runs": len(rs),
             "completed": len(ok),
             "diverged": sum(r["status"] == "diverged" for r in rs),
+            "plant_failure": sum(r["status"] == "plant_failure" for r in rs),
+            "plant_retries": sum(int(r.get("plant_retries") or 0) for r in rs),
             "error": sum(r["status"] == "error" for r in rs),
             "c4_in_band": sum(_num(r["saturated_fraction"]) == 0.0 for r in ok),
             "c4_in_band_after_transient": sum(
@@ -99,6 +104,7 @@ def comparisons(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "only_classical_completed": only_classical,
         "funnel_runs": len(funnel),
         "c5_held": len(c5),
+        "plant_failures": sum(r["status"] == "plant_failure" for r in rows),
         "per_controller": per_ctrl,
     }
 
@@ -133,17 +139,23 @@ def _markdown(
     )
     lines.append("")
     lines.append(
-        "| controller | runs | completed | diverged | error | C4 (requested thrust in band) "
+        "| controller | runs | completed | diverged | plant failure | error | C4 (requested thrust in band) "
         "| C4 after the transient | median RMS ‖e‖ | median max ‖e‖ |"
     )
-    lines.append("|---|---|---|---|---|---|---|---|---|")
+    lines.append("|---|---|---|---|---|---|---|---|---|---|")
     for c, s in comp["per_controller"].items():
         lines.append(
-            f"| {c} | {s['runs']} | {s['completed']} | {s['diverged']} | {s['error']} | "
+            f"| {c} | {s['runs']} | {s['completed']} | {s['diverged']} | {s['plant_failure']} | {s['error']} | "
             f"{_pct(s['c4_in_band'], s['completed'])} "
             f"| {_pct(s['c4_in_band_after_transient'], s['completed'])} "
             f"| {s['median_rms_e']:.4g} | {s['median_max_e']:.4g} |"
         )
+    retries = sum(s["plant_retries"] for s in comp["per_controller"].values())
+    lines += [
+        "",
+        f"Plant failures (the exudyn plant could not go on; not the controller's): {comp['plant_failures']}. "
+        f"Failed plant steps rescued by a restart or a looser tolerance: {retries}.",
+    ]
     bad = [r for r in rows if r["status"] != "completed"]
     if bad:
         lines += [

@@ -8,7 +8,7 @@ from pathlib import Path
 from sim.campaign.cluster import ClusterOptions, connect
 from sim.campaign.execute import Interrupted, run_tasks
 from sim.campaign.spec import Campaign, load_campaign
-from sim.campaign.store import RunStore, campaign_dir
+from sim.campaign.store import RunStore, campaign_dir, writing
 from sim.campaign.summary import write_summary
 
 log = logging.getLogger("sim.campaign")
@@ -71,9 +71,10 @@ def sweep(
                 interrupted = exc
     ids = {t.run_id for t in campaign.tasks}
     rows = [r for r in store.read().to_pylist() if r["run_id"] in ids]
-    md, comp = write_summary(
-        store.dir, campaign.name, rows, campaign.swept, figures=figures
-    )
+    with writing(store.dir):
+        md, comp = write_summary(
+            store.dir, campaign.name, rows, campaign.swept, figures=figures
+        )
     if interrupted is not None:
         raise interrupted
     return {"flown": len(todo), "skipped": len(unique & done), "rows": len(rows), "wall_time": wall,

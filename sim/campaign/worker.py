@@ -6,9 +6,11 @@ writes and extracts them once, reads the modelDescription once and keeps the sha
 ``dlopen`` held for the process's life, so every later instance finds it mapped). Later tasks with the same hash
 reuse all of that: :data:`STATS` counts extractions and reuses. The plant is built per task.
 
-**Outcomes.** ``completed``, ``diverged`` (a physics result: cause and time from the master) or ``error``
-(a software failure, including gains the FMU refuses at initialisation, with the FMU's own message). An exception
-never escapes :func:`fly`, so one bad run cannot stop a campaign.
+**Outcomes.** ``completed``, ``diverged`` (a physics result: cause and time from the master), ``plant_failure``
+(the exudyn plant could not go on even after its rescue of failed steps: says nothing about the controller) or
+``error`` (a software failure, including gains the FMU refuses at initialisation, with the FMU's own message). An
+exception never escapes :func:`fly`, so one bad run cannot stop a campaign. ``plant_retries`` counts the failed
+plant steps the run survived (sim/plant.py, "Rescue of a failed step").
 """
 
 from __future__ import annotations
@@ -221,7 +223,7 @@ def fly(task: RunTask, fmu_bytes: bytes) -> dict[str, Any]:
     from sim.campaign.hooks import ScenarioModels
     from sim.campaign.scenario import scenario_from_mapping
     from sim.master import SimulationDiverged, run_mission
-    from sim.run_record import SOFTWARE_CAUSES
+    from sim.run_record import stop_status
 
     t0 = time.perf_counter()
     c0 = time.process_time()
@@ -258,8 +260,9 @@ def fly(task: RunTask, fmu_bytes: bytes) -> dict[str, Any]:
             series = result.log.as_dict()
             row["status"] = "completed"
             row["run_wall_time"] = float(result.timers.total)
+            row["plant_retries"] = len(result.record.plant_retries or ())
         except SimulationDiverged as exc:
-            row["status"] = "error" if exc.cause in SOFTWARE_CAUSES else "diverged"
+            row["status"] = stop_status(exc.cause)
             row.update(cause=exc.cause, stop_time=float(exc.time), message=exc.detail)
             if exc.csv_path is not None and exc.csv_path.is_file():
                 series = _read_csv(exc.csv_path)
@@ -267,8 +270,9 @@ def fly(task: RunTask, fmu_bytes: bytes) -> dict[str, Any]:
                 if meta.is_file():
                     import json
 
-                    wall = json.loads(meta.read_text())["wall_time"]["total"]
-                    row["run_wall_time"] = float(wall)
+                    sidecar = json.loads(meta.read_text())
+                    row["run_wall_time"] = float(sidecar["wall_time"]["total"])
+                    row["plant_retries"] = len(sidecar.get("plant_retries") or ())
         except FmuError as exc:
             # Raised before the first doStep: the FMU refused the configuration (e.g. gains breaking a
             # Theorem IV.1 condition); its own message says which.
