@@ -4,6 +4,15 @@
 //! Every function taking an instance goes through [`guarded`]: instance pointer check, the state-machine
 //! guard, `catch_unwind` (a panic becomes fmi2Fatal and never unwinds into the master), logging of every
 //! failure, and the Error/Fatal state transitions.
+//!
+//! **The logger is called outside the panic barrier.** A host may end a thread from inside its logger
+//! callback: CPython does (`pthread_exit`) when a daemon thread calls back into an interpreter that is
+//! finalising. That forced unwind has to pass through the FMU to the thread's start. Inside `catch_unwind`
+//! it was caught as a foreign exception and the process aborted ("FATAL: exception not rethrown", found for
+//! issue 25 by tests/python/test_fmu_exit.py). So a call's messages are queued while it runs and handed to
+//! the logger when it returns ([`CLogSink::flush`]), from the exports, which are `extern "C-unwind"` for
+//! that reason alone: no panic leaves them (they catch every one), only the host's own unwinding passes.
+use std::cell::RefCell;
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -21,8 +30,9 @@ pub type Fmi2ValueReference = c_uint;
 pub const FMI2_TRUE: Fmi2Boolean = 1;
 pub const FMI2_COSIMULATION: c_int = 1;
 
-/// `fmi2CallbackLogger`: variadic, `message` is a printf format.
-pub type LoggerFn = unsafe extern "C" fn(
+/// `fmi2CallbackLogger`: variadic, `message` is a printf format; "C-unwind": the host may unwind out of it
+/// (module docs).
+pub type LoggerFn = unsafe extern "C-unwind" fn(
     component_environment: *mut c_void,
     instance_name: *const c_char,
     status: Fmi2Status,
@@ -48,9 +58,11 @@ pub const STATUS_KIND_TERMINATED: c_int = 3;
 
 /// The master's logger, copied at fmi2Instantiate (the callback struct is only valid during that call).
 pub struct CLogSink {
-    pub logger: LoggerFn,
-    pub environment: *mut c_void,
-    pub instance_name: CString,
+    logger: LoggerFn,
+    environment: *mut c_void,
+    instance_name: CString,
+    /// The messages of the call in progress (status, category, text), for [`CLogSink::flush`].
+    pending: RefCell<Vec<(Fmi2Status, CString, CString)>>,
 }
 
 // SAFETY: FMI lets the master call an instance from any thread (one at a time), and the logger callback
@@ -61,22 +73,48 @@ pub fn c_string(text: &str) -> CString {
     CString::new(text.replace('\0', " ")).expect("NUL bytes were replaced")
 }
 
+impl CLogSink {
+    pub fn new(logger: LoggerFn, environment: *mut c_void, instance_name: CString) -> Self {
+        Self {
+            logger,
+            environment,
+            instance_name,
+            pending: RefCell::new(Vec::new()),
+        }
+    }
+}
+
 impl LogSink for CLogSink {
     fn log(&self, status: Status, category: LogCategory, message: &str) {
         // `#` starts a value-reference escape in FMI messages; a literal one is written `##`.
         let message = c_string(&message.replace('#', "##"));
         let category = c_string(category.into());
-        // SAFETY: the logger is the master's callback; "%s" with one C string argument matches the
-        // printf contract, so no `%` in the text is ever interpreted.
-        unsafe {
-            (self.logger)(
-                self.environment,
-                self.instance_name.as_ptr(),
-                status as Fmi2Status,
-                category.as_ptr(),
-                c"%s".as_ptr(),
-                message.as_ptr(),
-            )
+        if let Ok(mut pending) = self.pending.try_borrow_mut() {
+            pending.push((status as Fmi2Status, category, message));
+        }
+    }
+
+    /// Hands the queued messages to the master's logger, in order. Called by the exports after their
+    /// panic barrier (module docs); nothing here panics.
+    fn flush(&self) {
+        let Ok(mut pending) = self.pending.try_borrow_mut() else {
+            return;
+        };
+        let batch = std::mem::take(&mut *pending);
+        drop(pending);
+        for (status, category, message) in batch {
+            // SAFETY: the logger is the master's callback; "%s" with one C string argument matches the
+            // printf contract, so no `%` in the text is ever interpreted.
+            unsafe {
+                (self.logger)(
+                    self.environment,
+                    self.instance_name.as_ptr(),
+                    status,
+                    category.as_ptr(),
+                    c"%s".as_ptr(),
+                    message.as_ptr(),
+                )
+            }
         }
     }
 }
@@ -153,6 +191,7 @@ pub fn guarded(
         }
     };
     inst.model.after_call(status);
+    inst.model.logger.flush(); // outside the panic barrier (module docs)
     status as Fmi2Status
 }
 

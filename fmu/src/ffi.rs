@@ -26,8 +26,9 @@ use crate::vars::{self, LogCategory};
 /// An exported function whose name is written once: the body sees it, through `stringify!`, as `$name`.
 macro_rules! named {
     (fn $f:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)?, |$name:ident| $body:expr) => {
+        // "C-unwind" lets a host's forced unwind out of its logger pass (crate::abi); no panic leaves.
         #[no_mangle]
-        pub extern "C" fn $f($($arg: $ty),*) $(-> $ret)? {
+        pub extern "C-unwind" fn $f($($arg: $ty),*) $(-> $ret)? {
             let $name = stringify!($f);
             $body
         }
@@ -60,21 +61,20 @@ fn instantiate(
     functions: *const CallbackFunctions,
     logging_on: Fmi2Boolean,
     F: &str,
-) -> Option<Box<Instance>> {
+) -> Result<Box<Instance>, Option<CLogSink>> {
     // SAFETY: a non-null `functions` points to the master's callback struct, valid during this call;
     // the logger pointer and environment are copied out of it. The strings are NUL-terminated or NULL.
     let (callbacks, instance_name) =
         unsafe { (functions.as_ref(), string_arg(name, "instanceName", F).ok()) };
     let sink = callbacks.and_then(|cb| {
-        cb.logger.map(|logger| CLogSink {
-            logger,
-            environment: cb.component_environment,
-            instance_name: c_string(instance_name.as_deref().unwrap_or("?")),
+        cb.logger.map(|logger| {
+            let name = c_string(instance_name.as_deref().unwrap_or("?"));
+            CLogSink::new(logger, cb.component_environment, name)
         })
     });
+    // The refusal is queued in the sink, which fmi2Instantiate flushes outside its panic barrier.
     let fail = |sink: Option<CLogSink>, message: String| {
-        sink.inspect(|sink| sink.log(Status::Error, LogCategory::StatusError, &message));
-        None
+        Err(sink.inspect(|sink| sink.log(Status::Error, LogCategory::StatusError, &message)))
     };
     if instance_name.is_none_or(|n| n.is_empty()) {
         return fail(sink, format!("{F}: instanceName must be a non-empty string"));
@@ -106,7 +106,7 @@ fn instantiate(
         ));
     }
     let resources = Resources { dir, location: uri };
-    Some(Box::new(Instance {
+    Ok(Box::new(Instance {
         magic: INSTANCE_MAGIC,
         model: Model::new(resources, logger),
         string_buffer: Vec::new(),
@@ -120,11 +120,18 @@ named!(fn fmi2Instantiate(instance_name: *const c_char, fmu_type: c_int, fmu_gui
         instantiate(instance_name, fmu_type, fmu_guid, fmu_resource_location, functions, logging_on, name)
     }));
     match made {
-        Ok(Some(instance)) => {
+        Ok(Ok(instance)) => {
+            instance.model.logger.flush();
             crate::unload::LIVE_INSTANCES.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
             Box::into_raw(instance) as Fmi2Component
         }
-        _ => std::ptr::null_mut(),
+        Ok(Err(sink)) => {
+            if let Some(sink) = sink {
+                sink.flush();
+            }
+            std::ptr::null_mut()
+        }
+        Err(_) => std::ptr::null_mut(),
     }
 });
 

@@ -50,6 +50,8 @@ pub(crate) use {bail, fail};
 /// Where log messages go. The FFI layer wraps the master's callback; tests capture into a vector.
 pub trait LogSink: Send {
     fn log(&self, status: Status, category: LogCategory, message: &str);
+    /// Delivers what `log` queued; a sink that delivers at once has nothing to do.
+    fn flush(&self) {}
 }
 
 /// The logger plus the categories the master enabled.
@@ -72,6 +74,13 @@ impl Logger {
         let always = matches!(category, LogCategory::StatusError | LogCategory::StatusFatal);
         if let (true, Some(sink)) = (always || self.enabled[category as usize], &self.sink) {
             sink.log(status, category, message);
+        }
+    }
+
+    /// What the sink queued during the call (`crate::abi`, "The logger is called outside the panic barrier").
+    pub fn flush(&self) {
+        if let Some(sink) = &self.sink {
+            sink.flush();
         }
     }
 

@@ -11,6 +11,7 @@ in Rust (fmu/tests).
 from __future__ import annotations
 
 import math
+import os
 import tempfile
 import zipfile
 from collections.abc import Mapping, Sequence
@@ -23,6 +24,8 @@ from fmpy.model_description import ModelDescription, ModelVariable
 
 from sim.fmu_slave import FmuSlave
 
+SLOWDOWN = 50 if os.environ.get("MEMCHECK_PY") else 1
+"""Timeouts are multiplied by this under `make memcheck-py` (valgrind runs the suites ≈ 30–50× slower)."""
 REPO_ROOT = Path(__file__).resolve().parents[2]
 FMU_PATH = REPO_ROOT / "build" / "FunnelMRAC.fmu"
 MODEL_IDENTIFIER = "FunnelMRAC"
