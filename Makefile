@@ -106,6 +106,43 @@ memcheck: debs fmu
 	valgrind -q --leak-check=full --show-leak-kinds=definite,indirect --errors-for-leak-kinds=definite,indirect \
 	  --error-exitcode=1 target/release/examples/memcheck target/release/libFunnelMRAC.so 200 20
 
+# valgrind memcheck over the FMU inside a real host: the Python FMU suites (tests/python/test_fmu_*.py, fmpy,
+# fmutool and libcosim loading it) and the co-simulation suite, in CPython with PYTHONMALLOC=malloc (so that
+# every Python object is a malloc block memcheck sees), every Python child traced. Suppressions only for CPython,
+# numpy, exudyn and the loader (tests/python/valgrind-python.supp); tests/python/valgrind_report.py reads the
+# XML reports and fails on any memory error with a frame in FunnelMRAC.so. Not in make test: ≈ 45 min.
+.PHONY: memcheck-py
+MEMCHECK_PY_DIR := build/memcheck-py
+MEMCHECK_PY_TESTS := $(wildcard tests/python/test_fmu_*.py) tests/python/test_cosim.py
+memcheck-py: debs venv fmu flight-csv
+	rm -rf $(MEMCHECK_PY_DIR) && mkdir -p $(MEMCHECK_PY_DIR)
+	PYTHONMALLOC=malloc MEMCHECK_PY=1 valgrind --tool=memcheck --leak-check=no --num-callers=40 \
+	  --xml=yes --xml-file=$(MEMCHECK_PY_DIR)/%p.xml --log-file=$(MEMCHECK_PY_DIR)/%p.log \
+	  --suppressions=tests/python/valgrind-python.supp \
+	  --trace-children=yes --trace-children-skip='*/git,*/flight-csv,*/cargo,*/rustc,*/uname,*/ldconfig*,*/sh' \
+	  $(PY) -m pytest -q -p no:cacheprovider $(MEMCHECK_PY_TESTS)
+	$(PY) tests/python/valgrind_report.py $(MEMCHECK_PY_DIR)/*.xml
+
+# AddressSanitizer build of the FMU (its own target dir), driven by the memcheck harness (200 life cycles, 20
+# load/unload cycles, the illegal-call and corrupt-state cases) and by the fuzzer at 1600 sequences. The stable
+# toolchain ships the ASan runtime; -Zsanitizer is unstable, hence RUSTC_BOOTSTRAP=1 (this target only, never for
+# a product build) and an explicit --target (build scripts and proc macros stay uninstrumented). The standard
+# library is not rebuilt, so ASan sees the FMU's and the core's code and every heap block (its malloc), not
+# std's inner accesses. The harness exports the ASan runtime it links (--export-dynamic), so that the instrumented
+# library it dlopens finds it. Any ASan report (invalid access, double free, use after free, leak) exits non-zero.
+.PHONY: asan
+ASAN_TARGET := $(shell rustc -vV | sed -n 's/^host: //p')
+ASAN_ENV := RUSTC_BOOTSTRAP=1 RUSTFLAGS="-Zsanitizer=address" CARGO_TARGET_DIR=target/asan
+ASAN_OPTIONS_RUN := ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:detect_stack_use_after_return=1
+asan: debs
+	$(ASAN_ENV) $(CARGO) build --release -q --target $(ASAN_TARGET) -p funnel-mrac-fmu --lib
+	$(ASAN_ENV) $(CARGO) rustc --release -q --target $(ASAN_TARGET) -p funnel-mrac-fmu --example memcheck \
+	  -- -C link-arg=-Wl,--export-dynamic
+	$(ASAN_OPTIONS_RUN) target/asan/$(ASAN_TARGET)/release/examples/memcheck \
+	  target/asan/$(ASAN_TARGET)/release/libFunnelMRAC.so 200 20
+	$(ASAN_ENV) $(ASAN_OPTIONS_RUN) FUZZ_CASES=1600 $(CARGO) test --release -q --target $(ASAN_TARGET) \
+	  -p funnel-mrac-fmu --test fuzz -- --nocapture
+
 # The C-ABI state-machine fuzzer (fmu/tests/fuzz.rs) at ≥ 1,000,000 calls (make test runs it at ≥ 10,000);
 # prints calls/s and any failing sequence, shrunk.
 .PHONY: fuzz fuzz-smoke

@@ -12,6 +12,7 @@ from fmpy import simulate_fmu
 from fmu_harness import (
     MOTOR_COMMAND,
     MOTOR_THRUST,
+    SLOWDOWN,
     STEP_SIZE,
     STOP_TIME,
     THRUST_MAX,
@@ -145,7 +146,7 @@ def test_fmpy_simulate_cli_runs_the_default_experiment(
         ],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=120 * SLOWDOWN,
         check=False,
     )
     assert cli.returncode == 0, (

@@ -7,7 +7,7 @@ import threading
 from collections.abc import Callable
 
 import numpy as np
-from fmu_harness import assert_bit_identical, initialize, run_steps
+from fmu_harness import SLOWDOWN, assert_bit_identical, initialize, run_steps
 
 from sim.fmu_slave import FmuSlave
 
@@ -59,7 +59,7 @@ def test_eight_instances_in_eight_threads_match_a_single_instance(
     for t in threads:
         t.start()
     for t in threads:
-        t.join(timeout=60)
+        t.join(timeout=60 * SLOWDOWN)
     assert not any(t.is_alive() for t in threads), "a worker thread hung"
     assert not failures, f"worker failures: {failures!r}"
     for i, got in enumerate(results):

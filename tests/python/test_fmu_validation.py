@@ -24,6 +24,7 @@ from fmu_harness import (
     FMI2_CS_FUNCTIONS,
     MODEL_IDENTIFIER,
     REPO_ROOT,
+    SLOWDOWN,
     STEP_SIZE,
     STOP_TIME,
     FmuInfo,
@@ -43,7 +44,9 @@ def _tool(name: str) -> str:
 
 
 def _run(*cmd: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=120, check=False)
+    return subprocess.run(
+        cmd, capture_output=True, text=True, timeout=120 * SLOWDOWN, check=False
+    )
 
 
 # --- the registry checkers -------------------------------------------------------------------------------------
