@@ -178,17 +178,15 @@ def _quiet_closing_heartbeat(dask_worker: Any) -> None:
 
 def close_local_cluster(client: Any, cluster: Any, wait_for_tasks: bool = True) -> None:
     """The client, every worker process, then the scheduler (module docstring, "Shutdown, in order")."""
-    with contextlib.suppress(
-        Exception
-    ):  # a worker already gone has nothing left to log
+    # a worker already gone has nothing left to log
+    with contextlib.suppress(Exception):
         client.run(_quiet_closing_heartbeat)
     client.close()
 
     async def workers_first() -> None:
         async def stop(nanny: Any) -> None:
-            nanny.close_gracefully(
-                reason="campaign-finished"
-            )  # its worker's exit is then not restarted
+            # its worker's exit is then not taken for a crash to restart from
+            nanny.close_gracefully(reason="campaign-finished")
             process = nanny.process
             if process is not None:
                 await process.kill(
