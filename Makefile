@@ -116,7 +116,8 @@ MEMCHECK_PY_DIR := build/memcheck-py
 MEMCHECK_PY_TESTS := $(wildcard tests/python/test_fmu_*.py) tests/python/test_cosim.py
 memcheck-py: debs venv fmu flight-csv
 	rm -rf $(MEMCHECK_PY_DIR) && mkdir -p $(MEMCHECK_PY_DIR)
-	PYTHONMALLOC=malloc MEMCHECK_PY=1 valgrind --tool=memcheck --leak-check=no --num-callers=40 \
+	PYTHONMALLOC=malloc MEMCHECK_PY=1 valgrind --tool=memcheck --leak-check=no --show-leak-kinds=none \
+	  --num-callers=40 --child-silent-after-fork=yes \
 	  --xml=yes --xml-file=$(MEMCHECK_PY_DIR)/%p.xml --log-file=$(MEMCHECK_PY_DIR)/%p.log \
 	  --suppressions=tests/python/valgrind-python.supp \
 	  --trace-children=yes --trace-children-skip='*/git,*/flight-csv,*/cargo,*/rustc,*/uname,*/ldconfig*,*/sh' \

@@ -66,3 +66,18 @@ def test_a_truncated_or_missing_report_is_refused(tmp_path: Path) -> None:
     assert main([str(xml)]) == 2
     assert main([str(tmp_path / "absent.xml")]) == 2
     assert main([]) == 2
+
+
+def test_a_process_that_exec_d_leaves_two_documents_and_both_count(
+    tmp_path: Path,
+) -> None:
+    xml = tmp_path / "3.xml"
+    # the first image's document stops where exec replaced it; the second is whole
+    first = _report(_error("InvalidWrite", FMU), complete=False)
+    xml.write_text(first + _report(_error("UninitCondition", PYTHON)))
+    report = read([xml])
+    assert report.files == 2 and [e.kind for e in report.errors] == [
+        "InvalidWrite",
+        "UninitCondition",
+    ]
+    assert main([str(xml)]) == 1

@@ -115,34 +115,45 @@ def read(paths: list[Path]) -> Report:
     report = Report()
     for path in paths:
         text = path.read_text(errors="replace")
-        if not text.strip():
-            continue  # a process that exec'd another program before writing anything
-        if "</valgrindoutput>" not in text:
-            raise ValueError(
-                f"{path}: the valgrind report is truncated (the process was killed?); "
-                "re-run `make memcheck-py`"
-            )
-        root = ET.fromstring(text)
-        report.files += 1
-        for err in root.findall("error"):
-            kind = err.findtext("kind") or "?"
-            if kind.startswith("Leak_"):
-                report.leaks += 1
-                continue
-            what = err.findtext("what") or err.findtext("xwhat/text") or ""
-            frames = tuple(
-                frame for stack in err.findall("stack") for frame in _frames(stack)
-            )
-            e = Error(kind, what, frames)
-            report.errors.append(e)
-            report.fmu_frames += sum(f.in_fmu for f in frames)
-        for pair in root.findall("suppcounts/pair"):
-            name = pair.findtext("name") or "?"
-            report.suppressed[name] += int(pair.findtext("count") or 0)
-        argv = root.find("args/argv")
-        words = [] if argv is None else [w.text or "" for w in argv]
-        report.commands[" ".join(Path(w).name[:40] for w in words[:3])] += 1
+        # One document per process image: a process that exec'd another program (a console script's Python)
+        # leaves its document open and the new image starts one in the same file. Only the last must be whole.
+        documents = ["<?xml" + d for d in text.split("<?xml")[1:]]
+        for i, document in enumerate(documents):
+            if "</valgrindoutput>" not in document:
+                if i == len(documents) - 1:
+                    raise ValueError(
+                        f"{path}: the valgrind report is truncated (the process was killed?); "
+                        "re-run `make memcheck-py`"
+                    )
+                cut = document.rfind("</error>")
+                document = (
+                    document[: cut + len("</error>")] if cut >= 0 else document
+                ) + "</valgrindoutput>"
+            _read_document(report, document)
     return report
+
+
+def _read_document(report: Report, text: str) -> None:
+    root = ET.fromstring(text)
+    report.files += 1
+    for err in root.findall("error"):
+        kind = err.findtext("kind") or "?"
+        if kind.startswith("Leak_"):
+            report.leaks += 1
+            continue
+        what = err.findtext("what") or err.findtext("xwhat/text") or ""
+        frames = tuple(
+            frame for stack in err.findall("stack") for frame in _frames(stack)
+        )
+        e = Error(kind, what, frames)
+        report.errors.append(e)
+        report.fmu_frames += sum(f.in_fmu for f in frames)
+    for pair in root.findall("suppcounts/pair"):
+        name = pair.findtext("name") or "?"
+        report.suppressed[name] += int(pair.findtext("count") or 0)
+    argv = root.find("args/argv")
+    words = [] if argv is None else [w.text or "" for w in argv]
+    report.commands[" ".join(Path(w).name[:40] for w in words[:3])] += 1
 
 
 def main(argv: list[str]) -> int:
