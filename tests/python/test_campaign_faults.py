@@ -203,14 +203,18 @@ def test_a_failing_run_and_ctrl_c_leave_stderr_clean(tmp_path: Path) -> None:
         "completed",
     }
 
-    long = _spec(tmp_path, "long", SPEC.replace("duration = 0.2", "duration = 20.0"))
+    # two short runs and two of 20 s: Ctrl-C once a short one is stored, so the cluster is up (SIGINT is
+    # ignored while it starts) and the long ones are in flight
+    mixed = SPEC.replace("duration = 0.2\n", "").replace(
+        "ball_mass = [0.0, 0.53]", "ball_mass = [0.53]\nduration = [0.2, 20.0]"
+    )
+    long = _spec(tmp_path, "long", mixed)
     proc = _sweep([str(long), "--workers", "2", "--out", str(tmp_path)])
-    # Ctrl-C once the workers fly (a terminal sends SIGINT to the client; local_cluster's workers ignore it)
     deadline = time.monotonic() + 300
-    while not list((tmp_path / "campaigns" / "long").glob("spec.json")):
-        assert time.monotonic() < deadline and proc.poll() is None
+    while not list(_parts(tmp_path, "long").glob("part-*.parquet")):
+        assert time.monotonic() < deadline and proc.poll() is None, proc.communicate()
         time.sleep(0.2)
-    time.sleep(4.0)
+    # what a terminal sends the client; local_cluster's workers ignore it
     proc.send_signal(signal.SIGINT)
     _out, err = proc.communicate(timeout=300)
     assert proc.returncode == 130, err
