@@ -10,6 +10,8 @@ CARGO ?= cargo
 AIRFRAME ?= x8
 AIRFRAME_NAME := $(basename $(notdir $(AIRFRAME)))
 FMU := build/FunnelMRAC$(if $(filter-out x8,$(AIRFRAME_NAME)),-$(AIRFRAME_NAME)).fmu
+# The FMI 3.0 Co-Simulation FMU of the same library and table (`make fmu3`): build/FunnelMRAC-fmi3.fmu for the X8.
+FMU3 := $(FMU:.fmu=-fmi3.fmu)
 QUAD_FMU := build/FunnelMRAC-quad.fmu
 PLANT_FMU := build/X8Plant.fmu
 SSP := build/FunnelMRAC-X8.ssp
@@ -17,10 +19,12 @@ SSP := build/FunnelMRAC-X8.ssp
 # runs anything depends on `debs` first (tests/python/test_makefile.py checks each target's dry run). libgl1: exudyn's wheel links
 # libGL.so.1 (-> libGLX, libX11) even when nothing is drawn. libclang-dev: the fmi crate (the Rust importer of
 # bench/c-abi and tests/fmu-import) runs bindgen on the official FMI headers. valgrind: make bench's
-# instruction counts per tick (callgrind).
-DEBS := libgl1 libclang-dev valgrind
+# instruction counts per tick (callgrind). ffmpeg: `python -m sim animate` encodes its MP4 (H.264) with it, for
+# make sim's report. chromium: the browser test of the HTML reports (tests/python/test_report_browser.py) drives
+# Debian's Chromium through Playwright, which is not allowed to download a browser of its own.
+DEBS := libgl1 libclang-dev valgrind ffmpeg chromium
 
-.PHONY: all debs venv fmu flight-csv funnel-mrac sim test rust-test rust-lint fmu-check py-test py-lint py-typecheck bench clean
+.PHONY: all debs venv fmu fmu3 flight-csv funnel-mrac sim test rust-test rust-lint fmu-check py-test py-lint py-typecheck bench clean
 
 all: fmu
 
@@ -46,6 +50,11 @@ $(VENV)/.installed: sim/requirements.txt pyproject.toml | debs
 fmu: debs
 	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) build --release -p funnel-mrac-fmu
 	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) run --release -q -p funnel-mrac-fmu-tools --bin package-fmu -- --out $(FMU)
+
+# The same release library packed as FMI 3.0 (package-fmu --fmi3): its modelDescription, binaries/x86_64-linux/.
+fmu3: debs
+	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) build --release -p funnel-mrac-fmu
+	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) run --release -q -p funnel-mrac-fmu-tools --bin package-fmu -- --fmi3 --out $(FMU3)
 
 # The master's CSV writer (sim/flight-csv): sim.csv_writer runs target/release/flight-csv, or falls back to numpy.
 flight-csv: debs
@@ -73,15 +82,17 @@ rust-lint: debs
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
 
-# The importer tests in tests/fmu-import load $(FMU), so it is built first.
-rust-test: debs fmu
+# The importer tests in tests/fmu-import load $(FMU) and $(FMU3), so they are built first.
+rust-test: debs fmu fmu3
 	$(CARGO) test --workspace
 	FUNNEL_MRAC_AIRFRAME=quad $(CARGO) test -q -p funnel-mrac-fmu --test table --test airframe
 	FUNNEL_MRAC_AIRFRAME=quad $(CARGO) test -q -p funnel-mrac-fmu-tools --test generated_files
 
-fmu-check: venv fmu fmu-quad
+fmu-check: venv fmu fmu3 fmu-quad
 	$(VENV)/bin/fmpy validate $(FMU)
 	$(VENV)/bin/fmutool -input $(FMU) -check
+	$(VENV)/bin/fmpy validate $(FMU3)
+	$(VENV)/bin/fmutool -input $(FMU3) -check
 	$(VENV)/bin/fmpy validate $(QUAD_FMU)
 	$(VENV)/bin/fmutool -input $(QUAD_FMU) -check
 
@@ -93,7 +104,7 @@ py-lint: venv
 py-typecheck: venv
 	$(VENV)/bin/mypy
 
-py-test: venv fmu fmu-quad ssp flight-csv
+py-test: venv fmu fmu3 fmu-quad ssp flight-csv
 	$(PY) -m pytest -q tests/python
 
 # valgrind memcheck over the released library, driven through dlopen by fmu/examples/memcheck.rs: 200 life
@@ -107,14 +118,15 @@ memcheck: debs fmu
 	  --error-exitcode=1 target/release/examples/memcheck target/release/libFunnelMRAC.so 200 20
 
 # valgrind memcheck over the FMU inside a real host: the Python FMU suites (tests/python/test_fmu_*.py, fmpy,
-# fmutool and libcosim loading it) and the co-simulation suite, in CPython with PYTHONMALLOC=malloc (so that
-# every Python object is a malloc block memcheck sees), every Python child traced. Suppressions only for CPython,
-# numpy, exudyn and the loader (tests/python/valgrind-python.supp); tests/python/valgrind_report.py reads the
-# XML reports and fails on any memory error with a frame in FunnelMRAC.so. Not in make test: ≈ 45 min.
+# fmutool and libcosim loading it), the FMI 3.0 FMU's (tests/python/test_fmi3.py) and the co-simulation suite,
+# in CPython with PYTHONMALLOC=malloc (so that every Python object is a malloc block memcheck sees), every Python
+# child traced. Suppressions only for CPython, numpy, exudyn and the loader (tests/python/valgrind-python.supp);
+# tests/python/valgrind_report.py reads the XML reports and fails on any memory error with a frame in
+# FunnelMRAC.so. Not in make test: ≈ 45 min.
 .PHONY: memcheck-py
 MEMCHECK_PY_DIR := build/memcheck-py
-MEMCHECK_PY_TESTS := $(wildcard tests/python/test_fmu_*.py) tests/python/test_cosim.py
-memcheck-py: debs venv fmu flight-csv
+MEMCHECK_PY_TESTS := $(wildcard tests/python/test_fmu_*.py) tests/python/test_fmi3.py tests/python/test_cosim.py
+memcheck-py: debs venv fmu fmu3 flight-csv
 	rm -rf $(MEMCHECK_PY_DIR) && mkdir -p $(MEMCHECK_PY_DIR)
 	PYTHONMALLOC=malloc MEMCHECK_PY=1 valgrind --tool=memcheck --leak-check=no --show-leak-kinds=none \
 	  --num-callers=40 --child-silent-after-fork=yes \
@@ -125,12 +137,13 @@ memcheck-py: debs venv fmu flight-csv
 	$(PY) tests/python/valgrind_report.py $(MEMCHECK_PY_DIR)/*.xml
 
 # AddressSanitizer build of the FMU (its own target dir), driven by the memcheck harness (200 life cycles, 20
-# load/unload cycles, the illegal-call and corrupt-state cases) and by the fuzzer at 1600 sequences. The stable
-# toolchain ships the ASan runtime; -Zsanitizer is unstable, hence RUSTC_BOOTSTRAP=1 (this target only, never for
-# a product build) and an explicit --target (build scripts and proc macros stay uninstrumented). The standard
-# library is not rebuilt, so ASan sees the FMU's and the core's code and every heap block (its malloc), not
-# std's inner accesses. The harness exports the ASan runtime it links (--export-dynamic), so that the instrumented
-# library it dlopens finds it. Any ASan report (invalid access, double free, use after free, leak) exits non-zero.
+# load/unload cycles, the illegal-call and corrupt-state cases, both interfaces) and by the FMI 2.0 and FMI 3.0
+# fuzzers at 1600 sequences each. The stable toolchain ships the ASan runtime; -Zsanitizer is unstable, hence
+# RUSTC_BOOTSTRAP=1 (this target only, never for a product build) and an explicit --target (build scripts and
+# proc macros stay uninstrumented). The standard library is not rebuilt, so ASan sees the FMU's and the core's
+# code and every heap block (its malloc), not std's inner accesses. The harness exports the ASan runtime it links
+# (--export-dynamic), so that the instrumented library it dlopens finds it. Any ASan report (invalid access,
+# double free, use after free, leak) exits non-zero.
 .PHONY: asan
 ASAN_TARGET := $(shell rustc -vV | sed -n 's/^host: //p')
 ASAN_ENV := RUSTC_BOOTSTRAP=1 RUSTFLAGS="-Zsanitizer=address" CARGO_TARGET_DIR=target/asan
@@ -142,16 +155,16 @@ asan: debs
 	$(ASAN_OPTIONS_RUN) target/asan/$(ASAN_TARGET)/release/examples/memcheck \
 	  target/asan/$(ASAN_TARGET)/release/libFunnelMRAC.so 200 20
 	$(ASAN_ENV) $(ASAN_OPTIONS_RUN) FUZZ_CASES=1600 $(CARGO) test --release -q --target $(ASAN_TARGET) \
-	  -p funnel-mrac-fmu --test fuzz -- --nocapture
+	  -p funnel-mrac-fmu --test fuzz --test fuzz3 -- --nocapture
 
-# The C-ABI state-machine fuzzer (fmu/tests/fuzz.rs) at ≥ 1,000,000 calls (make test runs it at ≥ 10,000);
-# prints calls/s and any failing sequence, shrunk.
+# The C-ABI state-machine fuzzers, FMI 2.0 (fmu/tests/fuzz.rs) and FMI 3.0 (fmu/tests/fuzz3.rs), at ≥ 1,000,000
+# calls each (make test runs each at ≥ 10,000); they print calls/s and any failing sequence, shrunk.
 .PHONY: fuzz fuzz-smoke
 fuzz: debs
-	FUZZ_CASES=1600 $(CARGO) test --release -q -p funnel-mrac-fmu --test fuzz -- --nocapture
+	FUZZ_CASES=1600 $(CARGO) test --release -q -p funnel-mrac-fmu --test fuzz --test fuzz3 -- --nocapture
 
 fuzz-smoke: debs
-	$(CARGO) test --release -q -p funnel-mrac-fmu --test fuzz -- --nocapture
+	$(CARGO) test --release -q -p funnel-mrac-fmu --test fuzz --test fuzz3 -- --nocapture
 
 test: debs rust-lint rust-test fmu-check memcheck fuzz-smoke py-lint py-typecheck py-test
 

@@ -1,5 +1,7 @@
-//! The C side of the FMI boundary: the fmi2 types, the master's logger, what the opaque pointers point
-//! to, the call guard and the pointer-to-slice conversions.
+//! The C side of the FMI boundary, shared by the FMI 2.0 (`ffi.rs`) and FMI 3.0 (`fmi3.rs`) exports: the fmi2
+//! types, the master's logger, what the opaque pointers point to, the call guard, the export macros, the
+//! pointer-to-slice conversions, and the bodies of the functions both interfaces share (freeing an instance,
+//! the FMU-state functions).
 //!
 //! Every function taking an instance goes through [`guarded`]: instance pointer check, the state-machine
 //! guard, `catch_unwind` (a panic becomes fmi2Fatal and never unwinds into the master), logging of every
@@ -10,8 +12,10 @@
 //! finalising. That forced unwind has to pass through the FMU to the thread's start. Inside `catch_unwind`
 //! it was caught as a foreign exception and the process aborted ("FATAL: exception not rethrown", found for
 //! issue 25 by tests/python/test_fmu_exit.py). So a call's messages are queued while it runs and handed to
-//! the logger when it returns ([`CLogSink::flush`]), from the exports, which are `extern "C-unwind"` for
-//! that reason alone: no panic leaves them (they catch every one), only the host's own unwinding passes.
+//! the logger when it returns ([`Pending`]; FMI 2.0's [`CLogSink`] and FMI 3.0's `fmi3::Fmi3LogSink` both
+//! queue there), from the exports, which are `extern "C-unwind"` for that reason alone (`named!`, the one
+//! macro every export of both interfaces is written with): no panic leaves them (they catch every one), only
+//! the host's own unwinding passes.
 use std::cell::RefCell;
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -19,6 +23,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use crate::logging::{bail, fail, FmiResult, LogSink, Status};
 use crate::machine::Func;
 use crate::model::{Model, Snapshot};
+use crate::snapshot;
 use crate::vars::LogCategory;
 
 pub type Fmi2Component = *mut c_void;
@@ -56,13 +61,38 @@ pub struct CallbackFunctions {
 pub const STATUS_KIND_LAST_SUCCESSFUL_TIME: c_int = 2;
 pub const STATUS_KIND_TERMINATED: c_int = 3;
 
+/// The messages of the call in progress (status, category, text), queued by a sink's `log` and handed to the
+/// importer's logger by its `flush`, after the panic barrier (module docs).
+#[derive(Default)]
+pub struct Pending(RefCell<Vec<(c_int, CString, CString)>>);
+
+impl Pending {
+    pub fn push(&self, status: Status, category: LogCategory, message: CString) {
+        if let Ok(mut pending) = self.0.try_borrow_mut() {
+            pending.push((status as c_int, c_string(category.into()), message));
+        }
+    }
+
+    /// Hands each queued message to `deliver`, in order, and empties the queue; nothing here panics. The
+    /// queue is released before the first delivery, so a host that unwinds out of `deliver` leaves it usable.
+    pub fn drain(&self, mut deliver: impl FnMut(c_int, &CStr, &CStr)) {
+        let Ok(mut pending) = self.0.try_borrow_mut() else {
+            return;
+        };
+        let batch = std::mem::take(&mut *pending);
+        drop(pending);
+        for (status, category, message) in &batch {
+            deliver(*status, category, message);
+        }
+    }
+}
+
 /// The master's logger, copied at fmi2Instantiate (the callback struct is only valid during that call).
 pub struct CLogSink {
     logger: LoggerFn,
     environment: *mut c_void,
     instance_name: CString,
-    /// The messages of the call in progress (status, category, text), for [`CLogSink::flush`].
-    pending: RefCell<Vec<(Fmi2Status, CString, CString)>>,
+    pending: Pending,
 }
 
 // SAFETY: FMI lets the master call an instance from any thread (one at a time), and the logger callback
@@ -79,7 +109,7 @@ impl CLogSink {
             logger,
             environment,
             instance_name,
-            pending: RefCell::new(Vec::new()),
+            pending: Pending::default(),
         }
     }
 }
@@ -87,22 +117,12 @@ impl CLogSink {
 impl LogSink for CLogSink {
     fn log(&self, status: Status, category: LogCategory, message: &str) {
         // `#` starts a value-reference escape in FMI messages; a literal one is written `##`.
-        let message = c_string(&message.replace('#', "##"));
-        let category = c_string(category.into());
-        if let Ok(mut pending) = self.pending.try_borrow_mut() {
-            pending.push((status as Fmi2Status, category, message));
-        }
+        self.pending
+            .push(status, category, c_string(&message.replace('#', "##")));
     }
 
-    /// Hands the queued messages to the master's logger, in order. Called by the exports after their
-    /// panic barrier (module docs); nothing here panics.
     fn flush(&self) {
-        let Ok(mut pending) = self.pending.try_borrow_mut() else {
-            return;
-        };
-        let batch = std::mem::take(&mut *pending);
-        drop(pending);
-        for (status, category, message) in batch {
+        self.pending.drain(|status, category, message| {
             // SAFETY: the logger is the master's callback; "%s" with one C string argument matches the
             // printf contract, so no `%` in the text is ever interpreted.
             unsafe {
@@ -115,9 +135,32 @@ impl LogSink for CLogSink {
                     message.as_ptr(),
                 )
             }
-        }
+        });
     }
 }
+
+/// An exported function whose name is written once: the body sees it, through `stringify!`, as `$name`.
+macro_rules! named {
+    (fn $f:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)?, |$name:ident| $body:expr) => {
+        // "C-unwind" lets a host's forced unwind out of its logger pass (module docs); no panic leaves.
+        #[no_mangle]
+        pub extern "C-unwind" fn $f($($arg: $ty),*) $(-> $ret)? {
+            let $name = stringify!($f);
+            $body
+        }
+    };
+}
+
+/// An exported function that takes an instance: its name reaches the guard (and the body, as `$name`).
+macro_rules! export {
+    (fn $f:ident($c:ident $(, $arg:ident: $ty:ty)* $(,)?) as $func:ident, |$inst:pat_param, $name:ident| $body:expr) => {
+        $crate::abi::named!(fn $f($c: $crate::abi::Fmi2Component $(, $arg: $ty)*) -> $crate::abi::Fmi2Status, |$name| {
+            $crate::abi::guarded($c, $name, $crate::machine::Func::$func, |$inst| $body)
+        });
+    };
+}
+
+pub(crate) use {export, named};
 
 pub const INSTANCE_MAGIC: u64 = 0x464d_5241_4349_4e53; // "FMRACINS"
 pub const STATE_MAGIC: u64 = 0x464d_5241_4353_5441; // "FMRACSTA"
@@ -242,5 +285,155 @@ pub unsafe fn write_out<T>(ptr: *mut T, value: T, what: &str, function: &str) ->
         bail!("{function}: {what} is NULL");
     }
     *ptr = value;
+    Ok(Status::Ok)
+}
+
+/// fmi2Instantiate / fmi3InstantiateCoSimulation (and the FMI 3.0 interfaces it refuses): runs `make` inside
+/// the panic barrier; outside it, delivers the messages `make` queued (the new instance's, or the refusal's in
+/// its sink) and then hands the instance to the master, counted as live (see `unload.rs`).
+pub fn instantiated<S: LogSink>(make: impl FnOnce() -> Result<Box<Instance>, Option<S>>) -> Fmi2Component {
+    match catch_unwind(AssertUnwindSafe(make)) {
+        Ok(Ok(instance)) => {
+            instance.model.logger.flush();
+            crate::unload::LIVE_INSTANCES.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+            Box::into_raw(instance) as Fmi2Component
+        }
+        Ok(Err(refusal)) => {
+            if let Some(sink) = refusal {
+                sink.flush();
+            }
+            std::ptr::null_mut()
+        }
+        Err(_) => std::ptr::null_mut(),
+    }
+}
+
+/// fmi2FreeInstance / fmi3FreeInstance.
+pub fn free_instance(c: Fmi2Component, name: &str) {
+    let status = guarded(c, name, Func::FREE_INSTANCE, |inst| {
+        inst.model.logger.event("freeing the instance");
+        Ok(Status::Ok)
+    });
+    if status <= Status::Warning as Fmi2Status || status == Status::Fatal as Fmi2Status {
+        let ptr = c as *mut Instance;
+        // SAFETY: `guarded` verified the pointer; it came from Box::into_raw in `instantiated`.
+        // Clearing the magic first makes a second free of the same pointer fail the check (best effort).
+        let _ = catch_unwind(AssertUnwindSafe(|| unsafe {
+            (*ptr).magic = 0;
+            drop(Box::from_raw(ptr));
+        }));
+        crate::unload::LIVE_INSTANCES.fetch_sub(1, std::sync::atomic::Ordering::SeqCst);
+    }
+}
+
+/// # Safety
+/// `state` must be NULL or a pointer returned by fmi2GetFMUstate/fmi2DeSerializeFMUstate and not freed.
+pub unsafe fn state_ref<'a>(state: Fmi2FmuState, function: &str) -> FmiResult<&'a StateBox> {
+    let ptr = state as *const StateBox;
+    if ptr.is_null() || (*ptr).magic != STATE_MAGIC {
+        bail!("{function}: FMUstate is not a state of this FMU (NULL or freed)");
+    }
+    Ok(&*ptr)
+}
+
+pub fn new_state(snapshot: Snapshot) -> Fmi2FmuState {
+    Box::into_raw(Box::new(StateBox {
+        magic: STATE_MAGIC,
+        snapshot,
+    })) as Fmi2FmuState
+}
+
+/// Get FMU state: a new state, or the master's earlier one overwritten in place.
+///
+/// # Safety
+/// A non-null `state` points to the master's FMU-state variable.
+pub unsafe fn get_fmu_state(inst: &mut Instance, state: *mut Fmi2FmuState, name: &str) -> FmiResult {
+    if state.is_null() {
+        bail!("{name}: the FMUstate pointer is NULL");
+    }
+    let snapshot = inst.model.snapshot();
+    let existing = *state;
+    if existing.is_null() {
+        *state = new_state(snapshot);
+    } else {
+        // A non-NULL state is one we returned earlier: FMI says to overwrite it in place.
+        // Checked by state_ref; exclusive because the master hands it back to us.
+        state_ref(existing, name)?;
+        (*(existing as *mut StateBox)).snapshot = snapshot;
+    }
+    inst.model
+        .logger
+        .event(&format!("FMU state saved at t = {} s", inst.model.data.time));
+    Ok(Status::Ok)
+}
+
+/// # Safety
+/// As for [`state_ref`].
+pub unsafe fn set_fmu_state(inst: &mut Instance, state: Fmi2FmuState, name: &str) -> FmiResult {
+    let saved = state_ref(state, name)?;
+    inst.model.restore(&saved.snapshot)
+}
+
+/// # Safety
+/// A non-null `state` points to the master's FMU-state variable, which holds NULL or one of our states.
+pub unsafe fn free_fmu_state(state: *mut Fmi2FmuState, name: &str) -> FmiResult {
+    let ptr = if state.is_null() {
+        std::ptr::null_mut()
+    } else {
+        *state
+    };
+    if ptr.is_null() {
+        return Ok(Status::Ok);
+    }
+    // Checked by state_ref; the box came from Box::into_raw in new_state.
+    state_ref(ptr, name)?;
+    let boxed = ptr as *mut StateBox;
+    (*boxed).magic = 0;
+    drop(Box::from_raw(boxed));
+    *state = std::ptr::null_mut();
+    Ok(Status::Ok)
+}
+
+/// # Safety
+/// As for [`state_ref`]; a non-null `size` points to the master's size_t.
+pub unsafe fn serialized_state_size(state: Fmi2FmuState, size: *mut usize, name: &str) -> FmiResult {
+    let saved = state_ref(state, name)?;
+    write_out(size, snapshot::encode(&saved.snapshot).len(), "size", name)
+}
+
+/// # Safety
+/// As for [`state_ref`]; a non-null `bytes` points to `size` writable bytes.
+pub unsafe fn serialize_state(state: Fmi2FmuState, bytes: *mut u8, size: usize, name: &str) -> FmiResult {
+    let saved = state_ref(state, name)?;
+    let blob = snapshot::encode(&saved.snapshot);
+    if size != blob.len() {
+        bail!(
+            "{name}: the buffer has {size} bytes, the state needs exactly {} (ask fmi2SerializedFMUstateSize)",
+            blob.len()
+        );
+    }
+    let out = slice_mut(bytes, size, "serializedState", name)?;
+    out.copy_from_slice(&blob);
+    Ok(Status::Ok)
+}
+
+/// # Safety
+/// A non-null `bytes` points to `size` bytes; a non-null `state` to the master's FMU-state variable.
+pub unsafe fn deserialize_state(
+    inst: &mut Instance,
+    bytes: *const u8,
+    size: usize,
+    state: *mut Fmi2FmuState,
+    name: &str,
+) -> FmiResult {
+    if state.is_null() {
+        bail!("{name}: the FMUstate pointer is NULL");
+    }
+    let blob = slice(bytes, size, "serializedState", name)?;
+    let snapshot =
+        snapshot::decode(blob).map_err(|e| fail!("{name}: the {size}-byte state was rejected: {}", e.0))?;
+    // A fresh state every time: the incoming value may be uninitialized.
+    *state = new_state(snapshot);
+    inst.model.logger.event("FMU state deserialized");
     Ok(Status::Ok)
 }
