@@ -20,6 +20,9 @@ pub enum RealSlot {
     Input(u8),
     /// Index into `Parameters::gains`.
     Gain(u8),
+    /// `Parameters::latency`: read out of line with `NotReal`, as a fifth arm of fmi2GetReal's match made every
+    /// value ≈ 1–2 instructions dearer (callgrind: 1 076 instead of 969 for the 52 outputs).
+    Latency,
     /// Index into [`FlatOutputs`].
     Output(u8),
     /// Not a Real variable: the caller reports why.
@@ -34,6 +37,7 @@ pub fn real_slots() -> &'static [RealSlot] {
     let slot = |v: &vars::Var| match v.role {
         Role::Input(i) => RealSlot::Input(i),
         Role::Gain(g) => RealSlot::Gain(g as u8),
+        Role::Latency => RealSlot::Latency,
         Role::Output { flat, .. } => RealSlot::Output(flat),
         _ => RealSlot::NotReal,
     };
