@@ -19,7 +19,7 @@ import pytest
 from fmu_harness import SLOWDOWN
 
 CHILD = r"""
-import sys, threading, time
+import os, sys, threading, time
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
@@ -79,14 +79,16 @@ elif case == "dlclose":
         s = started(f"round{round}")
         fly(s, 20)
         s.terminate()
-        s.freeInstance()
+        # the instance only: fmpy's freeInstance also closes the library, which this case does itself
+        s.fmi2FreeInstance(s.component)
         s.freeLibrary()
     alive = started("alive")  # then unloaded under a live instance: the finaliser must leave the globals
     fly(alive, 20)
     alive.freeLibrary()
 else:
     raise SystemExit(f"unknown case {case}")
-print("done", case, flush=True)
+# one write(2), not print(): the daemon threads' log lines could split print's pieces ("done", " threads")
+os.write(1, f"done {case}\n".encode())
 """
 HEAP_ABORTS = (
     "corrupted",
