@@ -11,9 +11,10 @@ use FunnelMRAC::machine::MachineState;
 
 use super::{measurement, real_output_vrs, resources_dir, vr, Record, MEASUREMENT, OK, WARNING};
 
-type Log = Mutex<Vec<Record>>;
+pub type Log = Mutex<Vec<Record>>;
 
-unsafe extern "C-unwind" fn capture(
+/// The importer's logger: appends each message to the `Log` its environment points to.
+pub unsafe extern "C-unwind" fn capture(
     env: *mut c_void,
     status: c_int,
     category: *const c_char,
