@@ -8,7 +8,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
-from fmu_harness import FMU_PATH, FmuInfo, load_fmu_info
+from fmu_harness import FMU3_PATH, FMU_PATH, FmuInfo, load_fmu_info
 
 from sim.fmu_slave import FmuSlave
 
@@ -19,6 +19,14 @@ def fmu_path() -> Path:
     if not FMU_PATH.is_file():
         pytest.fail(f"{FMU_PATH} is missing: run `make fmu` first", pytrace=False)
     return FMU_PATH
+
+
+@pytest.fixture(scope="session")
+def fmu3_path() -> Path:
+    """build/FunnelMRAC-fmi3.fmu; a missing FMU is a failure, not a skip."""
+    if not FMU3_PATH.is_file():
+        pytest.fail(f"{FMU3_PATH} is missing: run `make fmu3` first", pytrace=False)
+    return FMU3_PATH
 
 
 @pytest.fixture(scope="session")

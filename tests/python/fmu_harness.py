@@ -29,6 +29,7 @@ SLOWDOWN = 50 if os.environ.get("MEMCHECK_PY") else 1
 """Timeouts are multiplied by this under `make memcheck-py` (valgrind runs the suites ≈ 30–50× slower)."""
 REPO_ROOT = Path(__file__).resolve().parents[2]
 FMU_PATH = REPO_ROOT / "build" / "FunnelMRAC.fmu"
+FMU3_PATH = REPO_ROOT / "build" / "FunnelMRAC-fmi3.fmu"
 MODEL_IDENTIFIER = "FunnelMRAC"
 
 #: The controller's fixed rate (200 Hz) and the DefaultExperiment horizon.

@@ -9,22 +9,11 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pytest
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 from fmu_harness import FMU_PATH, REPO_ROOT, STEP_SIZE
 
 from sim.fmu_slave import FmuSlave
-
-FMU3_PATH = REPO_ROOT / "build" / "FunnelMRAC-fmi3.fmu"
-
-
-@pytest.fixture(scope="module")
-def fmu3_path() -> Path:
-    """build/FunnelMRAC-fmi3.fmu; a missing FMU is a failure, not a skip."""
-    if not FMU3_PATH.is_file():
-        pytest.fail(f"{FMU3_PATH} is missing: run `make fmu3` first", pytrace=False)
-    return FMU3_PATH
 
 
 def test_fmpy_validates_the_fmi3_fmu(fmu3_path: Path) -> None:
