@@ -60,7 +60,9 @@ in `run`, the flight goes on from the start of the failed step on the per-step s
 restart re-derives the generalized-α accelerations from the equations of motion instead of carrying the
 algorithmic ones. On the plant of issue 25 (commit a8f43f4, before the rotation-vector node) the payload
 campaign's 0.25-kg ball on the 0.1-m rope failed at t = 3.38–3.83 s under all three controllers; one restart each
-flew the mission through (the plant of today flies that point without one). `step` gets the same restart after
+flew the mission through (the plant of today flies that point without one). An actuator dead time (`run`'s
+`input_delay`) carries over: the thrusts still on their way switch in at the same substeps as before the failure
+(a step with a switch mid-step is solved in two spans). `step` gets the same restart after
 its cut steps fail. Should the restarted step fail too, it is
 tried again at 10× and then 100× the relative Newton tolerance, that step only (the next one is back at the
 plant's own). Each retry is counted in `retries` and logged (logger `sim.plant`); a run that needs none takes
@@ -774,20 +776,27 @@ class X8Plant:
         self._finish_step()
         return self._state
 
-    def _finish_step(self) -> None:
-        """Solve the communication step k → k + 1 under the loads set now (cut steps allowed), rescuing a failure."""
+    def _finish_step(self, solver_steps: int | None = None) -> None:
+        """Solve the communication step k → k + 1 under the loads set now (cut steps allowed), rescuing a failure.
+
+        solver_steps: how many solver steps are left of it (`substeps`, fewer after a dead time's mid-step switch).
+        """
+        self._solve_span((self._k + 1) * self.h, solver_steps or self.substeps)
+        self._k += 1
+        self._state = self._read_state()
+
+    def _solve_span(self, t_end: float, solver_steps: int) -> None:
+        """Solve to ``t_end``, ``solver_steps`` solver steps on, under the loads set now: a cut step is counted in
+        `reduced_steps`, a failure rescued."""
         solver = self._solver
         assert solver is not None
-        t_end = (self._k + 1) * self.h
         failure = self._solve_to(t_end)
         if failure is None:
-            # exudyn restarts its step index at 1 on every SolveSteps call: more than `substeps` steps = a cut step.
-            if solver.it.currentStepIndex - 1 > self.substeps:
+            # exudyn restarts its step index at 1 on every SolveSteps call: more steps than asked = a cut step.
+            if solver.it.currentStepIndex - 1 > solver_steps:
                 self.reduced_steps += 1
         else:
             self._rescue(t_end, f"{failure} even with a cut step")
-        self._k += 1
-        self._state = self._read_state()
 
     def _solve_to(self, t_end: float) -> str | None:
         """Run the per-step solver to ``t_end``; None, or what failed."""
@@ -907,10 +916,11 @@ class X8Plant:
         in_flight: deque[list[float]] = deque()
         acting = [t0]
         phase = input_delay % n_sub
+        last = [0]  # the substep computed last: after a failure, the one that failed
 
         def prestep(mbs_: exu.MainSystem, t: float) -> bool:
             # t is the END time of the (sub)step about to be computed; the state is the start-of-step state.
-            i = round(t * n_sub / self.h) - 1  # 0-based substep index
+            i = last[0] = round(t * n_sub / self.h) - 1  # 0-based substep index
             j = i % n_sub
             if j and (not input_delay or j != phase):
                 return True
@@ -962,13 +972,38 @@ class X8Plant:
             self._state = self._read_state()
             return
         # Newton failed in communication step k, whose thrusts are applied: rescue it on the per-step solver,
-        # then fly the rest there (module docstring, "Rescue of a failed step").
-        self._rescue((self._k + 1) * self.h, failure)
-        self._k += 1
-        self._state = self._read_state()
+        # then fly the rest there (module docstring, "Rescue of a failed step"), the dead time's thrusts switched
+        # in at the same substeps as in `prestep`.
+        # the substep from which step k's due thrust acts
+        switch = self._k * n_sub + phase
+        if phase and last[0] < switch and switch >= input_delay:
+            # failed before that switch: rescued up to it, then switched, then on to the step's end
+            self._rescue(switch * self.h / n_sub, failure)
+            acting[0] = in_flight.popleft()
+            self._apply_loads(acting[0])
+            self._finish_step(n_sub - phase)
+        else:
+            self._rescue((self._k + 1) * self.h, failure)
+            self._k += 1
+            self._state = self._read_state()
         while self._k < n_steps:
-            self._apply_loads(self._checked_thrusts(controller(self._state)))
-            self._finish_step()
+            thr = self._checked_thrusts(controller(self._state))
+            if not input_delay:
+                self._apply_loads(thr)
+                self._finish_step()
+                continue
+            in_flight.append(thr)
+            switch = self._k * n_sub + phase
+            if not phase and switch >= input_delay:
+                acting[0] = in_flight.popleft()
+            self._apply_loads(acting[0])
+            if phase and switch >= input_delay:
+                self._solve_span(switch * self.h / n_sub, phase)
+                acting[0] = in_flight.popleft()
+                self._apply_loads(acting[0])
+                self._finish_step(n_sub - phase)
+            else:
+                self._finish_step()
 
     # ----------------------------------------------------------------------------------------------------------------
     # internals

@@ -451,6 +451,53 @@ def test_an_input_delay_of_whole_steps_is_the_thrust_sequence_shifted() -> None:
     np.testing.assert_array_equal(late.state().pack(), shifted.state().pack())
 
 
+def test_a_rescued_run_keeps_its_input_delay_of_whole_steps() -> None:
+    """The rolling flight's Newton failure at t = 0.1 s (above), flown two steps late: after the rescue the thrusts
+    still arrive two steps late, bit for bit the shifted sequence's flight (which fails and is rescued the same)."""
+    payload = PayloadParams()
+    roll = _rolling_thrust(payload)
+    u = [roll + 0.01 * k for k in range(8)]
+    late, shifted = (
+        X8Plant(payload=payload, step=0.1),
+        X8Plant(payload=payload, step=0.1),
+    )
+    late.run(8, lambda s: u[round(s.time / 0.1)], input_delay=2)
+    shifted.run(8, lambda s: u[max(0, round(s.time / 0.1) - 2)])
+    assert [r.action for r in late.retries] == ["restart"]
+    np.testing.assert_array_equal(late.state().pack(), shifted.state().pack())
+
+
+@pytest.mark.parametrize(("delay", "n"), [(2, 2), (4, 3), (5, 3)])
+def test_a_rescued_run_switches_each_thrust_in_at_its_substep(
+    delay: int, n: int
+) -> None:
+    # 0.3-s steps of 3 substeps: the roll fails in substep 1 (t = 0.1 s) of step 0, whose thrust is due in substep
+    # 2 (delay 2: before it switched in), 1 (delay 4: after) or in step 1 (delay 5). Rescued, each later thrust u_k
+    # must still act from t_k + delay · 0.1 s (the coarse step overstretches the rope by t = 0.9 s at delay 2).
+    payload = PayloadParams()
+    roll = _rolling_thrust(payload)
+    plant = X8Plant(payload=payload, step=0.3, substeps=3)
+    since: dict[int, float] = {}
+    apply = plant._apply_loads
+
+    def recorded(thrusts: list[float]) -> None:
+        # outside SolveDynamic (after the rescue) the current time is the time the loads act from
+        now = plant._mbs.systemData.GetTime(exu.ConfigurationType.Current)
+        since.setdefault(round((thrusts[7] - roll[7]) / 0.01), now)
+        apply(thrusts)
+
+    plant._apply_loads = recorded  # type: ignore[method-assign]
+    plant.run(
+        n,
+        lambda s: roll + np.r_[np.zeros(7), 0.01 * round(s.time / 0.3)],
+        input_delay=delay,
+    )
+    assert [(r.action, round(r.time, 9)) for r in plant.retries] == [("restart", 0.1)]
+    late = {k: t for k, t in since.items() if k > 0}
+    due = {k: 0.3 * k + 0.1 * delay for k in range(1, n)}
+    assert late == pytest.approx({k: t for k, t in due.items() if t < 0.3 * n})
+
+
 @pytest.mark.parametrize("bad", [-1, 1.5, True])
 def test_a_bad_input_delay_is_refused(bad: object) -> None:
     with pytest.raises(ValueError, match="input_delay must be an integer >= 0"):
