@@ -211,7 +211,8 @@ def latency_margins(rows: Sequence[dict[str, Any]]) -> dict[str, Any] | None:
     campaign varies no latency.
 
     The margin is the largest flown true latency up to which *every* flown latency flies (:func:`_verdict`): a run
-    that flies again beyond the first failure does not extend it (it is listed, ``flies_beyond``)."""
+    that flies again beyond the first failure does not extend it (it is listed, ``flies_beyond``). A plant failure
+    is a latency not flown (it stays in the series, with its cause), not the controller's failure."""
     rows = [r for r in rows if r["status"] != "error"]
     if not any(true_latency(r) > 0 or declared_latency(r) > 0 for r in rows):
         return None
@@ -311,7 +312,9 @@ def _margin(
     for r in series:
         ok, why = _verdict(r, ref)
         tau = true_latency(r)
-        if first_fail is None and ok:
+        if r["status"] == "plant_failure":
+            pass  # the plant, not the controller, could not go on: a latency not flown neither ends nor extends it
+        elif first_fail is None and ok:
             margin = tau
         elif first_fail is None:
             first_fail = {"latency": tau, "why": why}

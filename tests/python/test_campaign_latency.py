@@ -249,6 +249,24 @@ def test_the_margin_is_the_last_latency_before_the_first_failure() -> None:
     assert ("classical", "compensated") not in by  # nothing declared for classical
 
 
+def test_a_plant_failure_neither_ends_nor_extends_the_margin() -> None:
+    rows = [
+        _row("classical", 0.0, rms=0.03),
+        _row("classical", 0.001, rms=0.04),
+        # the solver's failure, not the controller's
+        _row("classical", 0.002, status="plant_failure"),
+        _row("classical", 0.003, rms=0.05),
+        _row("classical", 0.004, status="diverged"),
+    ]
+    lat = latency_margins(rows)
+    assert lat is not None
+    (m,) = lat["margins"]
+    assert m["margin"] == 0.003 and m["first_failure"]["latency"] == 0.004
+    assert m["flies_beyond"] == []
+    (lost,) = [p for p in m["series"] if p["latency"] == 0.002]
+    assert not lost["flies"] and lost["why"].startswith("plant_failure 3.5 s")
+
+
 def test_each_wrong_declaration_is_shown_beside_the_right_and_the_missing_one() -> None:
     rows = [
         _row("funnel", 0.0, ball=0.53, rms=0.06),
