@@ -66,8 +66,10 @@ def plant_fails_at_0_1_s(monkeypatch: pytest.MonkeyPatch) -> None:
     """The plant flies 0.1 s, then a step that no rescue solves (the rescue itself: tests/python/test_plant.py)."""
     original = X8Plant.run
 
-    def run(self: X8Plant, n_steps: int, controller: Any) -> None:
-        original(self, 20, controller)
+    def run(
+        self: X8Plant, n_steps: int, controller: Any, *, input_delay: int = 0
+    ) -> None:
+        original(self, 20, controller, input_delay=input_delay)
         raise self._divergence(
             PlantDivergence.SOLVER, self.time, "the step failed (test)"
         )
