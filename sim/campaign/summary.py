@@ -9,7 +9,7 @@ step) hold; per controller, did the requested thrust stay in the band (C4) and h
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +39,20 @@ def _pct(a: int, b: int) -> str:
     return f"{100.0 * a / b:.0f} % ({a}/{b})" if b else "n/a (0 pairs)"
 
 
+def c5_held(r: Mapping[str, Any]) -> bool:
+    """C5 (eᵀMe < η_max − η² at every step) over the whole horizon: a run that stopped early did not hold it."""
+    return bool(
+        r["status"] == "completed"
+        and r["c5_violations"] == 0
+        and _num(r["c5_margin_min"]) > 0
+    )
+
+
+def c4_after_transient(r: Mapping[str, Any]) -> bool:
+    """C4 after the take-off transient: every requested thrust in the band from then on."""
+    return _num(r.get("saturated_fraction_after_transient")) == 0.0
+
+
 def comparisons(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     by: dict[tuple[str, str], dict[str, Any]] = {
         (r["scenario_id"], r["controller"]): r for r in rows
@@ -63,13 +77,7 @@ def comparisons(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         c["status"] == "completed" and f["status"] == "diverged" for f, c in pairs
     )
     funnel = [r for r in rows if r["controller"] == "funnel" and r["status"] != "error"]
-    c5 = [
-        r
-        for r in funnel
-        if r["status"] == "completed"
-        and r["c5_violations"] == 0
-        and _num(r["c5_margin_min"]) > 0
-    ]
+    c5 = [r for r in funnel if c5_held(r)]
     per_ctrl: dict[str, Any] = {}
     for ctrl in sorted({r["controller"] for r in rows}):
         rs = [r for r in rows if r["controller"] == ctrl]
@@ -80,9 +88,7 @@ def comparisons(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
             "diverged": sum(r["status"] == "diverged" for r in rs),
             "error": sum(r["status"] == "error" for r in rs),
             "c4_in_band": sum(_num(r["saturated_fraction"]) == 0.0 for r in ok),
-            "c4_in_band_after_transient": sum(
-                _num(r.get("saturated_fraction_after_transient")) == 0.0 for r in ok
-            ),
+            "c4_in_band_after_transient": sum(c4_after_transient(r) for r in ok),
             "median_rms_e": float(np.nanmedian([_num(r["rms_e"]) for r in ok]))
             if ok
             else math.nan,
