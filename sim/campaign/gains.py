@@ -1,7 +1,13 @@
 """The tuner's decision vector ↔ a gains JSON the FMU loads through ``gains_file``.
 
-Each tuned entry is a dotted path into the gains JSON (``funnel.eta_max``, ``outer.k_p``, ``funnel.q_m``…) and one
-of three kinds:
+Each tuned entry is a dotted path into the gains JSON, with ``[i]`` for one element: every number of the file can
+be tuned, the outer loop (``outer.k_p``, ``outer.q``), the funnel (``funnel.eta_max``, ``funnel.q_m``), the inner
+(rotational) loop — its PI and rate gains, reference model, adaptation rates Γ (``inner.gamma_x``), dead zone and
+projection bounds (``inner.projection.semi_axis_kx``) — and the yaw loop, which is the third (z) component of the
+inner loop's vectors (``inner.k_p_rate[2]``, ``inner.k_p_angle[2]``; ``inner.gamma_theta`` orders its six entries
+as the core does). Switches (``safety.enabled``), names and ``null`` (``funnel.e_min`` computed from eq. 11) are
+refused: they are not gains. :func:`numeric_paths` lists a file's tunable paths. An entry is one of three kinds
+(by default the value's shape says which: a number, a list, a square matrix):
 
 * ``scalar`` / ``vector``: ``scale = "log"`` (default) tunes a multiplier exp(x) of the starting value, x within
   [ln lo, ln hi] (``range = [lo, hi]``, e.g. [0.5, 2]: halve to double; the sign of a gain never flips); ``scale =
@@ -15,8 +21,10 @@ of three kinds:
 from __future__ import annotations
 
 import copy
+import difflib
 import json
 import math
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -31,21 +39,100 @@ class GainsSpecError(ValueError):
     """A tuned entry that cannot be encoded (named path and what is wrong)."""
 
 
+def _parts(path: str) -> list[str | int]:
+    """``inner.k_p_rate[2]`` → ["inner", "k_p_rate", 2]."""
+    out: list[str | int] = []
+    for part in path.split("."):
+        m = _PART.fullmatch(part)
+        if m is None:
+            raise GainsSpecError(
+                f"{path!r} is not a gains path: allowed dotted names with optional [i] "
+                "indices, e.g. 'funnel.eta_max' or 'inner.k_p_rate[2]'"
+            )
+        out.append(m.group(1))
+        out += [int(i) for i in re.findall(r"\[(\d+)\]", m.group(2))]
+    return out
+
+
+_PART = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)")
+
+
 def _get(doc: Mapping[str, Any], path: str) -> Any:
     node: Any = doc
-    for part in path.split("."):
-        if not isinstance(node, Mapping) or part not in node:
-            raise GainsSpecError(f"gains have no entry {path!r} (missing {part!r})")
+    for part in _parts(path):
+        if isinstance(part, int):
+            if not isinstance(node, list) or part >= len(node):
+                what = (
+                    f"a list of {len(node)}" if isinstance(node, list) else "not a list"
+                )
+                raise GainsSpecError(
+                    f"gains have no entry {path!r} (index [{part}]: {what})"
+                )
+        elif not isinstance(node, Mapping) or part not in node:
+            close = difflib.get_close_matches(path, [p for p, _ in numeric_paths(doc)])
+            hint = f"; did you mean {', '.join(close)}?" if close else ""
+            raise GainsSpecError(
+                f"gains have no entry {path!r} (missing {part!r}){hint}"
+            )
         node = node[part]
     return node
 
 
 def _set(doc: dict[str, Any], path: str, value: Any) -> None:
-    parts = path.split(".")
-    node = doc
+    parts = _parts(path)
+    node: Any = doc
     for part in parts[:-1]:
         node = node[part]
     node[parts[-1]] = value
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _shape(v: Any) -> str | None:
+    """The kind a value can be tuned as (``scalar``, ``vector``, ``spd`` for a square matrix), None if none."""
+    if _is_number(v):
+        return "scalar"
+    if isinstance(v, list) and v and all(_is_number(x) for x in v):
+        return "vector"
+    if (
+        isinstance(v, list)
+        and v
+        and all(isinstance(r, list) and len(r) == len(v) for r in v)
+        and all(_is_number(x) for r in v for x in r)
+    ):
+        return "spd"
+    return None
+
+
+def numeric_paths(doc: Mapping[str, Any], prefix: str = "") -> list[tuple[str, str]]:
+    """Every tunable (path, kind) of a gains document, in file order (switches, names and nulls left out)."""
+    out: list[tuple[str, str]] = []
+    for k, v in doc.items():
+        path = f"{prefix}{k}"
+        if isinstance(v, Mapping):
+            out += numeric_paths(v, f"{path}.")
+        elif (kind := _shape(v)) is not None:
+            out.append((path, kind))
+    return out
+
+
+def _refuse_non_numeric(where: str, path: str, value: Any) -> None:
+    if isinstance(value, bool):
+        what = "a switch (true/false)"
+    elif value is None:
+        what = (
+            "null (the core computes it, e.g. funnel.e_min from eq. 11; "
+            "write a number into the starting gains to tune it)"
+        )
+    elif isinstance(value, str):
+        what = f"a name ({value!r})"
+    elif isinstance(value, Mapping):
+        what = f"a section (tune one of its entries: {', '.join(f'{path}.{k}' for k in value)})"
+    else:
+        what = "not a number, a list of numbers or a square matrix"
+    raise GainsSpecError(f"{where}: {path} is {what}, not a numeric gain")
 
 
 @dataclass(frozen=True)
@@ -89,7 +176,14 @@ def make_entry(doc: Mapping[str, Any], spec: Mapping[str, Any], where: str) -> E
         raise GainsSpecError(
             f"{where}.path must be a dotted gains path such as 'funnel.eta_max', got {path!r}"
         )
-    kind = spec.get("kind", "scalar")
+    try:
+        value = _get(doc, path)
+    except GainsSpecError as exc:
+        raise GainsSpecError(f"{where}.path: {exc}") from None
+    shape = _shape(value)
+    if shape is None:
+        _refuse_non_numeric(where, path, value)
+    kind = spec.get("kind", shape)
     if kind not in KINDS:
         raise GainsSpecError(f"{where}.kind = {kind!r}: allowed {', '.join(KINDS)}")
     scale = spec.get("scale", "log")
@@ -108,7 +202,6 @@ def make_entry(doc: Mapping[str, Any], spec: Mapping[str, Any], where: str) -> E
         raise GainsSpecError(
             f"{where}.range = {rng!r}: allowed [lo, hi] with lo < hi (and lo > 0 for a log scale)"
         )
-    value = _get(doc, path)
     if kind == "spd":
         m = np.asarray(value, dtype=float)
         if m.ndim != 2 or m.shape[0] != m.shape[1]:
@@ -148,6 +241,15 @@ def make_entry(doc: Mapping[str, Any], spec: Mapping[str, Any], where: str) -> E
 
 class GainsCodec:
     def __init__(self, doc: Mapping[str, Any], entries: Sequence[Entry]) -> None:
+        for a in entries:
+            for b in entries:
+                if a is not b and (
+                    a.path == b.path or b.path.startswith((f"{a.path}.", f"{a.path}["))
+                ):
+                    raise GainsSpecError(
+                        f"parameters {a.path!r} and {b.path!r} overlap: one would overwrite "
+                        "the other; tune the whole entry or its parts, not both"
+                    )
         self.doc = dict(doc)
         self.entries = list(entries)
         self.lower = np.concatenate([e.lo for e in entries])
