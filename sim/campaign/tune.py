@@ -244,15 +244,23 @@ def load_tuning(path: Path, fmu_bytes: bytes, root: Path = Path(".")) -> TuningJ
 # optimisers behind one ask/tell interface, seeded per generation (so a resumed tuner asks the same candidates)
 
 
+def _global_randn(*shape: int) -> np.ndarray:
+    """numpy's global generator, looked up at each call: cma's default ``np.random.randn`` is a bound method of
+    that generator, which pickles as a *copy*, so an unpickled optimiser ignored the per-generation seed and a
+    resumed tuner asked other candidates than the uninterrupted run did (test_tune.py)."""
+    return np.random.randn(*shape)
+
+
 class _Cma:
     def __init__(self, job: TuningJob) -> None:
         import cma
 
         c = job.codec
+        # no `seed` option: cma applies it only to np.random.randn itself, and every ask is seeded in tune()
         self.es = cma.CMAEvolutionStrategy(
             c.start(),
             job.sigma0,
-            {"popsize": job.population, "bounds": [c.lower.tolist(), c.upper.tolist()], "seed": job.seed + 1,
+            {"popsize": job.population, "bounds": [c.lower.tolist(), c.upper.tolist()], "randn": _global_randn,
              "verbose": -9},
         )  # fmt: skip
 

@@ -81,6 +81,26 @@ def test_quick_tuner_resumes_and_writes_gains_the_fmu_accepts(
         tune(load_tuning(changed, fmu), tmp_path / "out", opts, fmu, progress=False)
 
 
+@pytest.mark.parametrize("spec", ["quick.toml", "funnel-robust.toml"])
+def test_an_unpickled_optimiser_asks_what_the_running_one_asks(spec: str) -> None:
+    """What a tuner resumed from its checkpoint relies on: after the same seeding, the optimiser restored from
+    the pickle asks the same next generation as the one that never stopped."""
+    import pickle
+
+    from sim.campaign.tune import _optimizer
+
+    job = load_tuning_text((REPO / "config" / "tuning" / spec).read_text())
+    opt = _optimizer(job)
+    np.random.seed(1)
+    x = opt.ask()
+    opt.tell(x, np.random.default_rng(0).random((len(x), len(job.objectives))))
+    restored = pickle.loads(pickle.dumps(opt))
+    np.random.seed(2)
+    running = opt.ask()
+    np.random.seed(2)
+    np.testing.assert_array_equal(restored.ask(), running)
+
+
 def test_log_cholesky_covers_only_spd_matrices() -> None:
     doc = json.loads((REPO / "config" / "gains" / "funnel.json").read_text())
     e = make_entry(
