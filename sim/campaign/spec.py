@@ -224,22 +224,33 @@ def design_points(where: str, design: Any) -> tuple[list[dict[str, Any]], list[s
     seed = design.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise SpecError(f"{where}.design.seed = {seed!r}: allowed an integer ≥ 0")
+    points = []
+    for row in unit_design(kind, n, len(names), seed):
+        p: dict[str, Any] = {}
+        for u, name in zip(row, names, strict=True):
+            lo, hi = fields_[name]
+            p[name] = field_value(name, lo, hi, float(u))
+        points.append(p)
+    return points, names
+
+
+def unit_design(kind: str, n: int, d: int, seed: Any) -> Any:
+    """n points in [0, 1)^d: ``lhs`` (Latin hypercube), ``random`` (uniform) or ``sobol`` (scrambled; n must be
+    a power of 2, where its balance holds). ``seed``: an int or a numpy Generator."""
     import numpy as np
     from scipy.stats import qmc
 
     if kind == "lhs":
-        unit = qmc.LatinHypercube(d=len(names), seed=seed).random(n)
-    else:
-        unit = np.random.default_rng(seed).random((n, len(names)))
-    points = []
-    for row in unit:
-        p: dict[str, Any] = {}
-        for u, name in zip(row, names, strict=True):
-            lo, hi = fields_[name]
-            v = lo + float(u) * (hi - lo)
-            p[name] = round(v) if FIELDS[name].kind is int else float(v)
-        points.append(p)
-    return points, names
+        return qmc.LatinHypercube(d=d, seed=seed).random(n)
+    if kind == "sobol":
+        return qmc.Sobol(d=d, scramble=True, seed=seed).random_base2(n.bit_length() - 1)
+    return np.random.default_rng(seed).random((n, d))
+
+
+def field_value(name: str, lo: float, hi: float, u: float) -> float | int:
+    """A scenario field's value at the unit coordinate ``u`` of a design over [lo, hi] (integers rounded)."""
+    v = lo + u * (hi - lo)
+    return round(v) if FIELDS[name].kind is int else float(v)
 
 
 @dataclass

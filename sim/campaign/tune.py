@@ -1,36 +1,54 @@
-"""``python -m sim tune SPEC``: robust gain tuning of one controller over a scenario set, on Dask.
+"""``python -m sim tune SPEC``: robust gain tuning of one controller over a scenario envelope, on Dask.
 
 ```toml
 controller = "funnel"
 gains = "config/gains/funnel.json"       # the starting gains (and everything not tuned)
 optimizer = "cma"                        # "cma" (cma.CMAEvolutionStrategy, 1 objective) | "nsga2" (pymoo, ≥ 2)
-objectives = ["rms_e"]                   # run metrics (sim.campaign.worker.metrics_row), averaged over the set
+objectives = [{ metric = "rms_e", aggregate = "cvar", alpha = 0.25 }]   # sim.campaign.objectives
 generations = 10
 population = 8
 seed = 1
 sigma0 = 0.3                             # cma: initial step in the (mostly log) decision space
-divergence_penalty = 10.0                # objective value of a diverged run
+divergence_penalty = 10.0                # a diverged run: this × (1 + fraction of the horizon lost)
 infeasible_penalty = 100.0               # every objective of a candidate the FMU refuses
-[[parameters]]                           # sim.campaign.gains: scalar / vector / spd (log-Cholesky)
-path = "funnel.eta_max"
+[constraints]                            # fractions of the tuning runs (sim.campaign.objectives)
+completion = 1.0
+c5 = 1.0
+[[parameters]]                           # sim.campaign.gains: any numeric path, scalar / vector / spd
+path = "inner.k_p_rate[2]"               # (log-Cholesky); here the yaw rate loop's P gain
 range = [0.5, 2.0]
 [base]                                   # scenario fields shared by both sets
 duration = 5.0
-[[tuning]]                               # the scenarios the optimiser sees
+[validation_base]                        # and over them, for the validation set only (e.g. the whole mission)
+duration = 21.5
+[envelope]                               # sim.campaign.envelope: a seeded space-filling design, drawn into
+sampler = "sobol"                        # a tuning set and an independent, disjoint validation set
+seed = 7
+tuning = 16
+validation = 64
+[envelope.fields]
+ball_mass = [0.0, 1.0]
+[[tuning]]                               # hand-listed scenarios, added to the drawn ones (or instead of them)
 ball_mass = 0.53
 [[validation]]                           # scenarios it never sees: start vs tuned gains are flown on them
 ball_mass = 0.8
 ```
 
+**Common random numbers.** Every candidate of every generation flies the same tuning scenarios with the same
+noise and gust seeds (a scenario's seed is derived from its fields), so candidates differ by their gains only.
+
 **Infeasible candidates.** Nothing here re-implements Theorem IV.1: every candidate's gains file is given to the
 FMU, and a candidate the core's validation refuses (``fmi2ExitInitializationMode`` returning Error with the core's
-message, e.g. ``eta_max must be > delta1 + delta3``) is scored ``infeasible_penalty`` on every objective and
-counted; its message is kept in the history.
+message, e.g. ``eta_max must be > delta1 + delta3``) is scored ``infeasible_penalty`` on every objective, violates
+every constraint and is counted; its message is kept in the history.
 
 **Resume.** After every generation the optimiser's state is pickled to ``checkpoint.pkl`` (with a hash of the spec,
-so a changed spec is refused rather than mixed in). Sampling is seeded per generation, and every run is stored in
-``runs.parquet`` under its configuration hash, so a tuner killed mid-generation re-asks the same candidates and
-re-flies only the runs that had not finished.
+the drawn scenario sets, the gains and the FMU, so a changed spec is refused rather than mixed in). Sampling is
+seeded per generation, and every run is stored in ``runs.parquet`` under its configuration hash, so a tuner killed
+mid-generation re-asks the same candidates and re-flies only the runs that had not finished.
+
+**Validation** (:mod:`sim.campaign.validation`): starting and best gains on the validation set, paired by
+scenario, with a Wilcoxon signed-rank test and a plain verdict in ``summary.md``.
 """
 
 from __future__ import annotations
@@ -49,9 +67,18 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from sim.campaign import validation as val
 from sim.campaign.cluster import ClusterOptions, connect
+from sim.campaign.envelope import Envelope, check_disjoint, load_envelope
 from sim.campaign.execute import run_tasks
 from sim.campaign.gains import GainsCodec, GainsSpecError, make_entry
+from sim.campaign.objectives import (
+    Constraints,
+    Objective,
+    parse_constraints,
+    parse_objectives,
+    score,
+)
 from sim.campaign.scenario import ScenarioError, scenario_from_mapping
 from sim.campaign.spec import (
     SpecError,
@@ -67,18 +94,14 @@ from sim.runs import CONTROLLERS
 
 log = logging.getLogger("sim.campaign.tune")
 
-OBJECTIVES = (
-    "rms_e",
-    "max_e",
-    "l2_e",
-    "rms_user_e",
-    "saturated_fraction",
-    "max_rope_tension",
-)
 KEYS = {
     "name", "description", "controller", "gains", "optimizer", "objectives", "generations", "population", "seed",
-    "sigma0", "divergence_penalty", "infeasible_penalty", "parameters", "base", "tuning", "validation",
+    "sigma0", "divergence_penalty", "infeasible_penalty", "parameters", "base", "tuning", "validation", "envelope",
+    "constraints", "validation_base",
 }  # fmt: skip
+SCORING = 2
+"""Version of how runs become objectives (2: aggregates, lost-horizon penalty, constraints), in the spec hash:
+a checkpoint scored otherwise is refused, not continued."""
 
 
 @dataclass
@@ -91,7 +114,8 @@ class TuningJob:
     gains_bytes: bytes
     codec: GainsCodec
     optimizer: str
-    objectives: list[str]
+    objectives: list[Objective]
+    constraints: Constraints
     generations: int
     population: int
     seed: int
@@ -101,6 +125,11 @@ class TuningJob:
     tuning: list[dict[str, Any]]
     validation: list[dict[str, Any]]
     fmu_sha256: str
+    envelope: Envelope | None = None
+
+    @property
+    def labels(self) -> list[str]:
+        return [o.label for o in self.objectives]
 
     @property
     def spec_hash(self) -> str:
@@ -115,6 +144,10 @@ class TuningJob:
                 "doc": doc,
                 "gains": sha256_bytes(self.gains_bytes),
                 "fmu": self.fmu_sha256,
+                # the drawn sets themselves: another scipy could draw other points from the same seed
+                "tuning": self.tuning,
+                "validation": self.validation,
+                "scoring": SCORING,
             },
             sort_keys=True,
         )
@@ -137,24 +170,46 @@ def _float(where: str, v: Any, lo: float, hi: float) -> float:
     return float(v)
 
 
-def _scenarios(where: str, value: Any, base: Mapping[str, Any]) -> list[dict[str, Any]]:
-    if (
-        not isinstance(value, list)
-        or not value
-        or not all(isinstance(s, dict) for s in value)
-    ):
+def _scenarios(
+    where: str, listed: Any, drawn: Sequence[Mapping[str, Any]], base: Mapping[str, Any]
+) -> list[dict[str, Any]]:
+    """The hand-listed scenario tables, then the envelope's points, each over ``base`` and range-checked."""
+    name = where.rsplit(".", 1)[-1]
+    if listed is None and drawn:
+        listed = []
+    if not isinstance(listed, list) or not all(isinstance(s, dict) for s in listed):
         raise SpecError(
-            f"{where} must be a non-empty array of scenario tables ([[{where.rsplit('.', 1)[-1]}]])"
+            f"{where} must be a non-empty array of scenario tables ([[{name}]]) or drawn from [envelope]"
+        )
+    if not listed and not drawn:
+        raise SpecError(
+            f"{where}: no scenarios; list [[{name}]] tables or give an [envelope]"
         )
     out = []
-    for i, s in enumerate(value):
+    items = [(f"{where}[{i}]", s) for i, s in enumerate(listed)]
+    items += [(f"{where} (envelope point {i})", s) for i, s in enumerate(drawn)]
+    for w, s in items:
         values = {**base, **s}
         try:
-            scenario_from_mapping(values, f"{where}[{i}]")
+            scenario_from_mapping(values, w)
         except ScenarioError as exc:
             raise SpecError(str(exc)) from None
         out.append(values)
     return out
+
+
+def _validation_base(where: str, value: Any, base: Mapping[str, Any]) -> dict[str, Any]:
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise SpecError(
+            f"{where}.validation_base must be a table of scenario fields, got {value!r}"
+        )
+    try:
+        scenario_from_mapping({**base, **value}, f"{where}.validation_base")
+    except ScenarioError as exc:
+        raise SpecError(str(exc)) from None
+    return dict(value)
 
 
 def load_tuning(path: Path, fmu_bytes: bytes, root: Path = Path(".")) -> TuningJob:
@@ -185,32 +240,38 @@ def load_tuning(path: Path, fmu_bytes: bytes, root: Path = Path(".")) -> TuningJ
             f"{w}.parameters must be a non-empty array of tables ([[parameters]] path = …)"
         )
     try:
-        entries = [
-            make_entry(gdoc, p, f"{w}.parameters[{i}]") for i, p in enumerate(params)
-        ]
+        codec = GainsCodec(
+            gdoc,
+            [make_entry(gdoc, p, f"{w}.parameters[{i}]") for i, p in enumerate(params)],
+        )
     except GainsSpecError as exc:
         raise SpecError(str(exc)) from None
     optimizer = doc.get("optimizer", "cma")
     if optimizer not in ("cma", "nsga2"):
         raise SpecError(f"{w}.optimizer = {optimizer!r}: allowed 'cma' or 'nsga2'")
-    objectives = doc.get("objectives", ["rms_e"])
-    if (
-        not isinstance(objectives, list)
-        or not objectives
-        or any(o not in OBJECTIVES for o in objectives)
-    ):
-        raise SpecError(
-            f"{w}.objectives = {objectives!r}: allowed a list of {', '.join(OBJECTIVES)}"
-        )
+    objectives = parse_objectives(f"{w}.objectives", doc.get("objectives", ["rms_e"]))
     if optimizer == "cma" and len(objectives) != 1:
         raise SpecError(
-            f"{w}.objectives: cma optimises exactly one objective, got {objectives}; use nsga2"
+            f"{w}.objectives: cma optimises exactly one objective, got "
+            f"{[o.label for o in objectives]}; use nsga2"
         )
     if optimizer == "nsga2" and len(objectives) < 2:
         raise SpecError(
-            f"{w}.objectives: nsga2 needs ≥ 2 objectives, got {objectives}; use cma for one"
+            f"{w}.objectives: nsga2 needs ≥ 2 objectives, got "
+            f"{[o.label for o in objectives]}; use cma for one"
         )
+    constraints = parse_constraints(
+        f"{w}.constraints", doc.get("constraints"), controller
+    )
     base = check_base(w, doc.get("base"))
+    envelope = load_envelope(f"{w}.envelope", doc.get("envelope"))
+    drawn_tuning, drawn_validation = envelope.draw() if envelope else ([], [])
+    tuning = _scenarios(f"{w}.tuning", doc.get("tuning"), drawn_tuning, base)
+    vbase = {**base, **_validation_base(w, doc.get("validation_base"), base)}
+    validation = _scenarios(
+        f"{w}.validation", doc.get("validation"), drawn_validation, vbase
+    )
+    check_disjoint(w, tuning, validation)
     name = doc.get("name", path.stem)
     if not isinstance(name, str) or not name or "/" in name:
         raise SpecError(f"{w}.name = {name!r}: allowed a non-empty string without '/'")
@@ -221,9 +282,10 @@ def load_tuning(path: Path, fmu_bytes: bytes, root: Path = Path(".")) -> TuningJ
         controller=controller,
         gains_name=gname,
         gains_bytes=gbytes,
-        codec=GainsCodec(gdoc, entries),
+        codec=codec,
         optimizer=optimizer,
-        objectives=list(objectives),
+        objectives=objectives,
+        constraints=constraints,
         generations=_int(f"{w}.generations", doc.get("generations", 10), 1, 10_000),
         population=_int(f"{w}.population", doc.get("population", 8), 2, 10_000),
         seed=_int(f"{w}.seed", doc.get("seed", 1), 0, 2**31 - 1),
@@ -234,9 +296,10 @@ def load_tuning(path: Path, fmu_bytes: bytes, root: Path = Path(".")) -> TuningJ
         infeasible_penalty=_float(
             f"{w}.infeasible_penalty", doc.get("infeasible_penalty", 100.0), 0.0, 1e12
         ),
-        tuning=_scenarios(f"{w}.tuning", doc.get("tuning"), base),
-        validation=_scenarios(f"{w}.validation", doc.get("validation"), base),
+        tuning=tuning,
+        validation=validation,
         fmu_sha256=sha256_bytes(fmu_bytes),
+        envelope=envelope,
     )
 
 
@@ -256,6 +319,7 @@ class _Cma:
         import cma
 
         c = job.codec
+        self.penalty = job.constraints.penalty
         # no `seed` option: cma applies it only to np.random.randn itself, and every ask is seeded in tune()
         self.es = cma.CMAEvolutionStrategy(
             c.start(),
@@ -267,8 +331,10 @@ class _Cma:
     def ask(self) -> np.ndarray:
         return np.asarray(self.es.ask())
 
-    def tell(self, x: np.ndarray, f: np.ndarray) -> None:
-        self.es.tell(list(x), f[:, 0].tolist())
+    def tell(self, x: np.ndarray, f: np.ndarray, g: np.ndarray) -> None:
+        # CMA-ES has no constraints: a violated one costs `penalty` per unit (objectives module docstring)
+        violation = np.clip(g, 0.0, None).sum(axis=1) if g.size else 0.0
+        self.es.tell(list(x), (f[:, 0] + self.penalty * violation).tolist())
 
 
 class _Nsga2:
@@ -278,7 +344,11 @@ class _Nsga2:
 
         c = job.codec
         self.problem = Problem(
-            n_var=c.dim, n_obj=len(job.objectives), xl=c.lower, xu=c.upper
+            n_var=c.dim,
+            n_obj=len(job.objectives),
+            n_ieq_constr=len(job.constraints.names),
+            xl=c.lower,
+            xu=c.upper,
         )
         self.algorithm = NSGA2(pop_size=job.population)
         self.algorithm.setup(self.problem, termination=("n_gen", 10**9), seed=job.seed)
@@ -288,11 +358,13 @@ class _Nsga2:
         self._pop = self.algorithm.ask()
         return np.asarray(self._pop.get("X"))
 
-    def tell(self, x: np.ndarray, f: np.ndarray) -> None:
+    def tell(self, x: np.ndarray, f: np.ndarray, g: np.ndarray) -> None:
         from pymoo.core.evaluator import Evaluator
         from pymoo.problems.static import StaticProblem
 
-        Evaluator().eval(StaticProblem(self.problem, F=f), self._pop)
+        # pymoo's constraint domination: G ≤ 0 is feasible; infeasible ones rank by their total violation
+        out = {"F": f, "G": g} if self.problem.n_ieq_constr else {"F": f}
+        Evaluator().eval(StaticProblem(self.problem, **out), self._pop)
         self.algorithm.tell(infills=self._pop)
 
 
@@ -303,24 +375,15 @@ def _optimizer(job: TuningJob) -> _Cma | _Nsga2:
 # ------------------------------------------------------------------------------------------------------------------
 
 
-def score(job: TuningJob, runs: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    """Objectives of one candidate from its runs over the tuning set (mean per objective)."""
-    refused = [r for r in runs if r["status"] == "error"]
-    diverged = sum(r["status"] == "diverged" for r in runs)
-    if refused:
-        f = [job.infeasible_penalty] * len(job.objectives)
-        return {
-            "objectives": f,
-            "feasible": False,
-            "diverged": diverged,
-            "message": str(refused[0]["message"])[:500],
-        }
-    f = []
-    for o in job.objectives:
-        vals = [float(r[o]) if r["status"] == "completed" and r[o] is not None and math.isfinite(float(r[o]))
-                else job.divergence_penalty for r in runs]  # fmt: skip
-        f.append(float(np.mean(vals)))
-    return {"objectives": f, "feasible": True, "diverged": diverged, "message": ""}
+def score_runs(job: TuningJob, runs: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """A candidate's objectives and constraints from its runs over one scenario set."""
+    return score(
+        job.objectives,
+        job.constraints,
+        runs,
+        job.divergence_penalty,
+        job.infeasible_penalty,
+    )
 
 
 def _tasks(
@@ -408,6 +471,9 @@ def tune(
             "gains": {"file": job.gains_name, "sha256": sha256_bytes(job.gains_bytes)},
         },
     )
+    store.write_json(
+        "scenarios.json", {"tuning": job.tuning, "validation": job.validation}
+    )
     stop = (
         job.generations
         if max_generations is None
@@ -439,9 +505,10 @@ def tune(
                 progress,
                 f"{job.name} gen {g}",
             )
-            scores = [score(job, [rows[t.run_id] for t in ts]) for ts in per_cand]
+            scores = [score_runs(job, [rows[t.run_id] for t in ts]) for ts in per_cand]
             f = np.array([s["objectives"] for s in scores], dtype=float)
-            opt.tell(x, f)
+            gm = np.array([s["constraints"] for s in scores], dtype=float)
+            opt.tell(x, f, gm.reshape(len(scores), len(job.constraints.names)))
             for i, (xi, s) in enumerate(zip(x, scores, strict=True)):
                 state["candidates"].append({"generation": g, "candidate": i, "x": [float(v) for v in xi],
                                             "gains_sha256": sha256_bytes(gains[i]), **s})  # fmt: skip
@@ -450,9 +517,11 @@ def tune(
             tmp.write_bytes(pickle.dumps(state))
             tmp.replace(ckpt)
             _write_history(d, job, state["candidates"])
-            feas = [s for s in scores if s["feasible"]]
-            log.info("%s gen %d: best %s, %d infeasible", job.name, g,
-                     min((s["objectives"][0] for s in feas), default=math.nan), len(scores) - len(feas))  # fmt: skip
+            ok = [s for s in scores if s["feasible"] and s["violation"] <= 0]
+            log.info("%s gen %d: best %s, %d refused, %d violate constraints", job.name, g,
+                     min((s["objectives"][0] for s in ok), default=math.nan),
+                     sum(not s["feasible"] for s in scores),
+                     sum(s["feasible"] and s["violation"] > 0 for s in scores))  # fmt: skip
         cands = state["candidates"]
         best = _best(job, cands)
         best_bytes = (
@@ -477,41 +546,35 @@ def tune(
             progress,
             f"{job.name} validation",
         )
+    comparison = val.compare(
+        job.validation,
+        [vrows[t.run_id] for t in start_tasks],
+        [vrows[t.run_id] for t in best_tasks],
+        job.controller,
+    )
     validation = {
-        "start_on_tuning_set": score(job, [vrows[t.run_id] for t in start_tuning]),
-        "start": score(job, [vrows[t.run_id] for t in start_tasks]),
-        "tuned": score(job, [vrows[t.run_id] for t in best_tasks]),
-        "per_scenario": [
-            {
-                "scenario": job.validation[i],
-                "start": _brief(vrows[a.run_id], job),
-                "tuned": _brief(vrows[b.run_id], job),
-            }
-            for i, (a, b) in enumerate(zip(start_tasks, best_tasks, strict=True))
-        ],
+        "start_on_tuning_set": score_runs(job, [vrows[t.run_id] for t in start_tuning]),
+        "start": score_runs(job, [vrows[t.run_id] for t in start_tasks]),
+        "tuned": score_runs(job, [vrows[t.run_id] for t in best_tasks]),
+        "comparison": comparison,
     }
-    figs = _plots(d, job, cands)
+    figs = _plots(d, job, cands) + val.write(d, comparison)
     summary = _write_summary(d, job, state, best, validation, figs)
     return {"best_gains": str(d / "best_gains.json"), "summary": str(summary), "validation": validation,
             "generations": state["generation"], "best": best, "dir": str(d)}  # fmt: skip
 
 
-def _brief(r: Mapping[str, Any], job: TuningJob) -> dict[str, Any]:
-    return {
-        "status": r["status"],
-        **{o: r[o] for o in job.objectives},
-        "cause": r["cause"],
-    }
-
-
 def _best(job: TuningJob, cands: Sequence[Mapping[str, Any]]) -> dict[str, Any] | None:
-    """cma: the lowest objective; nsga2: of the feasible non-dominated candidates, the lowest first objective."""
+    """Of the candidates the FMU accepted, those meeting the constraints (else the least violating ones); then
+    cma: the lowest objective; nsga2: of their non-dominated ones, the lowest first objective."""
     feas = [c for c in cands if c["feasible"]]
     if not feas:
         return None
+    least = min(c["violation"] for c in feas)
+    pool = [c for c in feas if c["violation"] <= max(0.0, least)]
     if job.optimizer == "nsga2":
-        feas = pareto(feas)
-    return dict(min(feas, key=lambda c: c["objectives"][0]))
+        pool = pareto(pool)
+    return dict(min(pool, key=lambda c: c["objectives"][0]))
 
 
 def pareto(cands: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
@@ -530,13 +593,17 @@ def _write_history(d: Path, job: TuningJob, cands: Sequence[Mapping[str, Any]]) 
             "generation",
             "candidate",
             "feasible",
+            "completed",
             "diverged",
+            "violation",
             "message",
             "gains_sha256",
         )
     }
-    for i, o in enumerate(job.objectives):
-        cols[o] = [float(c["objectives"][i]) for c in cands]
+    for i, label in enumerate(job.labels):
+        cols[label] = [float(c["objectives"][i]) for c in cands]
+    for i, name in enumerate(job.constraints.names):
+        cols[f"g.{name}"] = [float(c["constraints"][i]) for c in cands]
     cols["x"] = [list(c["x"]) for c in cands]
     pq.write_table(pa.table(cols), d / "history.parquet")
 
@@ -550,25 +617,29 @@ def _plots(d: Path, job: TuningJob, cands: Sequence[Mapping[str, Any]]) -> list[
     figs = []
     gens = sorted({c["generation"] for c in cands})
     fig, ax = plt.subplots(figsize=(6, 4))
-    best, med, infeas = [], [], []
+    best, med, refused, violating = [], [], [], []
     run_best = math.inf
     for g in gens:
-        fs = [
-            c["objectives"][0] for c in cands if c["generation"] == g and c["feasible"]
-        ]
-        run_best = min([run_best, *fs])
+        gen = [c for c in cands if c["generation"] == g]
+        fs = [c["objectives"][0] for c in gen if c["feasible"]]
+        met = [c["objectives"][0] for c in gen if c["feasible"] and c["violation"] <= 0]
+        run_best = min([run_best, *met])
         best.append(run_best)
         med.append(float(np.median(fs)) if fs else math.nan)
-        infeas.append(
-            sum(1 for c in cands if c["generation"] == g and not c["feasible"])
-        )
-    ax.plot(gens, best, "-o", label="best so far")
-    ax.plot(gens, med, "--s", label="generation median (feasible)")
-    for g, n in zip(gens, infeas, strict=True):
-        if n:
-            ax.annotate(f"{n} infeasible", (g, best[gens.index(g)]), fontsize=7)
+        refused.append(sum(not c["feasible"] for c in gen))
+        violating.append(sum(c["feasible"] and c["violation"] > 0 for c in gen))
+    ax.plot(gens, best, "-o", label="best so far (constraints met)")
+    ax.plot(gens, med, "--s", label="generation median (FMU accepted)")
+    for i, g in enumerate(gens):
+        note = ", ".join(
+            t for n, t in ((refused[i], "refused"), (violating[i], "violate")) if n
+            for t in [f"{n} {t}"]
+        )  # fmt: skip
+        if note:
+            y = best[i] if math.isfinite(best[i]) else med[i]
+            ax.annotate(note, (g, y), fontsize=7)
     ax.set_xlabel("generation")
-    ax.set_ylabel(f"{job.objectives[0]} (mean over tuning set)")
+    ax.set_ylabel(f"{job.labels[0]} over the {len(job.tuning)} tuning scenarios")
     ax.legend()
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -577,24 +648,28 @@ def _plots(d: Path, job: TuningJob, cands: Sequence[Mapping[str, Any]]) -> list[
     plt.close(fig)
     if len(job.objectives) >= 2:
         feas = [c for c in cands if c["feasible"]]
-        front = pareto(feas) if feas else []
+        met = [c for c in feas if c["violation"] <= 0]
+        front = pareto(met) if met else []
         fig, ax = plt.subplots(figsize=(6, 4))
-        ax.scatter(
-            [c["objectives"][0] for c in feas],
-            [c["objectives"][1] for c in feas],
-            s=12,
-            c="0.6",
-            label="feasible",
-        )
-        ax.scatter(
-            [c["objectives"][0] for c in front],
-            [c["objectives"][1] for c in front],
-            s=25,
-            c="tab:blue",
-            label="Pareto front",
-        )
-        ax.set_xlabel(job.objectives[0])
-        ax.set_ylabel(job.objectives[1])
+        for group, color, label, size in (
+            (
+                [c for c in feas if c["violation"] > 0],
+                "0.8",
+                "constraints violated",
+                10,
+            ),
+            (met, "0.45", "constraints met", 12),
+            (front, "tab:blue", "Pareto front", 25),
+        ):
+            ax.scatter(
+                [c["objectives"][0] for c in group],
+                [c["objectives"][1] for c in group],
+                s=size,
+                c=color,
+                label=label,
+            )
+        ax.set_xlabel(job.labels[0])
+        ax.set_ylabel(job.labels[1])
         ax.legend()
         ax.grid(alpha=0.3)
         fig.tight_layout()
@@ -606,8 +681,8 @@ def _plots(d: Path, job: TuningJob, cands: Sequence[Mapping[str, Any]]) -> list[
                 {
                     "x": [list(c["x"]) for c in front],
                     **{
-                        o: [c["objectives"][i] for c in front]
-                        for i, o in enumerate(job.objectives)
+                        label: [c["objectives"][i] for c in front]
+                        for i, label in enumerate(job.labels)
                     },
                 }
             ),
@@ -616,59 +691,80 @@ def _plots(d: Path, job: TuningJob, cands: Sequence[Mapping[str, Any]]) -> list[
     return figs
 
 
+def _objectives_text(job: TuningJob, score: Mapping[str, Any]) -> str:
+    text = ", ".join(
+        f"{label} = {v:.4g}"
+        for label, v in zip(job.labels, score["objectives"], strict=True)
+    )
+    return f"{text} ({score['completed']} completed, {score['diverged']} diverged)"
+
+
 def _write_summary(d: Path, job: TuningJob, state: Mapping[str, Any], best: Mapping[str, Any] | None,
                    validation: Mapping[str, Any], figs: Sequence[Path]) -> Path:  # fmt: skip
     cands = state["candidates"]
-    infeasible = [c for c in cands if not c["feasible"]]
+    refused = [c for c in cands if not c["feasible"]]
+    violating = [c for c in cands if c["feasible"] and c["violation"] > 0]
+    sets = (
+        f"{len(job.tuning)} tuning scenarios"
+        if job.envelope is None
+        else f"{len(job.tuning)} tuning scenarios ({job.envelope.sampler} design, seed {job.envelope.seed}; "
+        f"validation on {len(job.validation)} others)"
+    )
     lines = [f"# Tuning `{job.name}` ({job.optimizer}, {job.controller})", ""]
-    lines.append(f"{state['generation']} generations × {job.population} candidates over {len(job.tuning)} tuning "
-                 f"scenarios; {len(infeasible)} of {len(cands)} candidates refused by the FMU "
-                 "(infeasible).")  # fmt: skip
-    if infeasible:
-        lines.append(
-            f"First refusal: `{infeasible[0]['message'].splitlines()[0] if infeasible[0]['message'] else ''}`"
-        )
+    lines.append(f"{state['generation']} generations × {job.population} candidates over {sets}; "
+                 f"{len(refused)} of {len(cands)} candidates refused by the FMU (infeasible), "
+                 f"{len(violating)} violated a constraint "
+                 f"({', '.join(job.constraints.names) or 'none set'}).")  # fmt: skip
+    if refused:
+        msg = refused[0]["message"]
+        lines.append(f"First refusal: `{msg.splitlines()[0] if msg else ''}`")
     lines.append("")
     if best is not None:
-        lines.append(f"Best (generation {best['generation']}, candidate {best['candidate']}): "
-                     + ", ".join(f"{o} = {v:.4g}"
-                                 for o, v in zip(job.objectives, best["objectives"], strict=True)))  # fmt: skip
+        met = (
+            ""
+            if best["violation"] <= 0
+            else " — no candidate met the constraints; the least violating"
+        )
+        lines.append(f"Best (generation {best['generation']}, candidate {best['candidate']}){met}: "
+                     + _objectives_text(job, best) + ".")  # fmt: skip
     else:
         lines.append("No feasible candidate: best_gains.json = the starting gains.")
-    ref = validation["start_on_tuning_set"]
     lines.append(
         "Starting gains on the same tuning set: "
-        + ", ".join(
-            f"{o} = {v:.4g}"
-            for o, v in zip(job.objectives, ref["objectives"], strict=True)
-        )
-        + f" ({ref['diverged']} diverged)."
+        + _objectives_text(job, validation["start_on_tuning_set"])
+        + "."
     )
     lines += ["", "## Validation (scenarios the tuner never saw)", ""]
-    s, t = validation["start"], validation["tuned"]
-    lines.append("| | " + " | ".join(job.objectives) + " | diverged |")
-    lines.append("|---|" + "---|" * (len(job.objectives) + 1))
-    for label, v in (("starting gains", s), ("tuned gains", t)):
-        lines.append(
-            f"| {label} | "
-            + " | ".join(f"{x:.4g}" for x in v["objectives"])
-            + f" | {v['diverged']} |"
-        )
-    lines += ["", "| scenario | start | tuned |", "|---|---|---|"]
-    for p in validation["per_scenario"]:
-        sc = ", ".join(f"{k}={v}" for k, v in p["scenario"].items())
-
-        def fmt(r: dict[str, Any]) -> str:
-            return f"{r['status']} " + " ".join(
-                f"{o}={r[o]:.4g}" if r[o] is not None else f"{o}=–"
-                for o in job.objectives
+    comp = validation["comparison"]
+    lines += val.markdown(comp)
+    flips = [
+        p for p in comp["pairs"] if (p["start_status"] == "completed") != (p["tuned_status"] == "completed")
+    ]  # fmt: skip
+    if flips:
+        lines += ["", "| scenario | starting gains | tuned gains |", "|---|---|---|"]
+        for p in flips:
+            sc = ", ".join(
+                f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}"
+                for k, v in p["scenario"].items()
             )
-
-        lines.append(f"| {sc} | {fmt(p['start'])} | {fmt(p['tuned'])} |")
+            lines.append(
+                " | ".join(
+                    [f"| {sc}"]
+                    + [
+                        f"{p[f'{side}_status']} at {p[f'{side}_stop_time']:.3g} s"
+                        if p[f"{side}_status"] != "completed"
+                        else f"completed, RMS {p[f'{side}_rms_e']:.4g}"
+                        for side in val.SIDES
+                    ]
+                )
+                + " |"
+            )
+    lines += ["", "Every pair: `validation.parquet`."]
     if figs:
         lines += [""] + [f"![{p.stem}]({p.name})" for p in figs]
     md = d / "summary.md"
     md.write_text("\n".join(lines) + "\n")
-    (d / "summary.json").write_text(json.dumps({"validation": validation, "best": best, "infeasible": len(infeasible),
-                                                "candidates": len(cands)}, indent=2, default=str) + "\n")  # fmt: skip
+    (d / "summary.json").write_text(json.dumps({"validation": validation, "best": best, "infeasible": len(refused),
+                                                "violating": len(violating), "candidates": len(cands)},
+                                               indent=2, default=str) + "\n")  # fmt: skip
     return md

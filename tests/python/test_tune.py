@@ -1,10 +1,13 @@
 """The quick tuner: infeasible candidates counted, stopped after one generation and resumed from its checkpoint
-(generation 0 not flown again), and a best-gains file the FMU accepts. Also the log-Cholesky encoding."""
+(generation 0 not flown again), and a best-gains file the FMU accepts. An envelope tuner interrupted in the middle
+of a generation asks the same candidates again and writes the paired validation. Also the log-Cholesky encoding."""
 
 from __future__ import annotations
 
 import hashlib
 import json
+import pickle
+from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -14,8 +17,10 @@ import pyarrow.parquet as pq
 import pytest
 
 from sim.campaign.cluster import ClusterOptions, local_cluster
+from sim.campaign.execute import Interrupted
 from sim.campaign.gains import GainsCodec, make_entry
 from sim.campaign.spec import SpecError
+from sim.campaign.store import RunStore, read_runs
 from sim.campaign.tune import load_tuning, tune
 from sim.campaign.worker import RunTask, fly
 
@@ -81,6 +86,79 @@ def test_quick_tuner_resumes_and_writes_gains_the_fmu_accepts(
         tune(load_tuning(changed, fmu), tmp_path / "out", opts, fmu, progress=False)
 
 
+ENVELOPE = f"""
+controller = "funnel"
+gains = "{REPO / "config" / "gains" / "funnel.json"}"
+optimizer = "cma"
+objectives = [{{ metric = "rms_e", aggregate = "cvar", alpha = 0.5 }}]
+generations = 2
+population = 4
+seed = 5
+[constraints]
+completion = 1.0
+[[parameters]]
+path = "inner.k_p_rate[2]"
+[[parameters]]
+path = "outer.k_p"
+[base]
+duration = 0.2
+[envelope]
+seed = 2
+tuning = 2
+validation = 4
+[envelope.fields]
+ball_mass = [0.3, 0.9]
+noise_position = [0.0, 0.005]
+"""
+
+
+def test_envelope_tuner_interrupted_mid_generation_asks_the_same_candidates(
+    cluster: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    fmu = FMU.read_bytes()
+    spec = tmp_path / "envelope.toml"
+    spec.write_text(ENVELOPE)
+    opts = ClusterOptions(scheduler=cluster.scheduler_address)
+    # Ctrl-C after 3 of generation 1's 8 runs are on disk (SIGKILL leaves the same: generation 0's checkpoint)
+    stored: list[dict[str, Any]] = []
+    append = RunStore.append
+
+    def append_then_interrupt(self: RunStore, row: dict[str, Any]) -> Path:
+        out = append(self, row)
+        if row.get("generation") == 1:
+            stored.append(row)
+            if len(stored) == 3:
+                raise KeyboardInterrupt
+        return out
+
+    monkeypatch.setattr(RunStore, "append", append_then_interrupt)
+    with pytest.raises(Interrupted):
+        tune(load_tuning(spec, fmu), tmp_path / "out", opts, fmu, progress=False)
+    monkeypatch.undo()
+    d = tmp_path / "out" / "tuning" / "envelope"
+    assert pickle.loads((d / "checkpoint.pkl").read_bytes())["generation"] == 1
+    res = tune(load_tuning(spec, fmu), tmp_path / "out", opts, fmu, progress=False)
+    assert res["generations"] == 2
+    hist = pq.read_table(d / "history.parquet").to_pylist()
+    asked = {h["gains_sha256"] for h in hist if h["generation"] == 1}
+    assert len(asked) == 4 and {r["gains_sha256"] for r in stored} <= asked
+    # nothing stored before the interrupt was flown again
+    per_run = Counter(p.name.split("-")[1] for p in (d / "runs.parquet").glob("part-*"))
+    assert all(per_run[r["run_id"]] == 1 for r in stored)
+    assert set(hist[0]) >= {"rms_e.cvar50", "g.completion", "violation", "completed"}
+    runs = read_runs(d / "runs.parquet").to_pylist()
+    assert len({r["run_id"] for r in runs if r["generation"] == 1}) == 4 * 2
+    comp = res["validation"]["comparison"]
+    assert comp["scenarios"] == 4 and len(comp["pairs"]) == 4
+    assert comp["verdict"] in ("better", "worse", "mixed", "not distinguishable")
+    assert comp["start"]["completed"] + comp["tuned"]["completed"] >= 1
+    assert pq.read_table(d / "validation.parquet").num_rows == 4
+    assert (d / "validation_rms.png").is_file()
+    text = (d / "summary.md").read_text()
+    assert f"Verdict: {comp['verdict']}." in text and "Wilcoxon" in text
+    assert "sobol design, seed 2" in text
+
+
 @pytest.mark.parametrize("spec", ["quick.toml", "funnel-robust.toml"])
 def test_an_unpickled_optimiser_asks_what_the_running_one_asks(spec: str) -> None:
     """What a tuner resumed from its checkpoint relies on: after the same seeding, the optimiser restored from
@@ -93,7 +171,8 @@ def test_an_unpickled_optimiser_asks_what_the_running_one_asks(spec: str) -> Non
     opt = _optimizer(job)
     np.random.seed(1)
     x = opt.ask()
-    opt.tell(x, np.random.default_rng(0).random((len(x), len(job.objectives))))
+    f = np.random.default_rng(0).random((len(x), len(job.objectives)))
+    opt.tell(x, f, np.zeros((len(x), len(job.constraints.names))))
     restored = pickle.loads(pickle.dumps(opt))
     np.random.seed(2)
     running = opt.ask()
@@ -141,7 +220,7 @@ def test_bad_tuning_spec_refused(
 def test_nsga2_ask_tell_survives_a_checkpoint_round_trip() -> None:
     import pickle
 
-    from sim.campaign.tune import _Nsga2, pareto, score
+    from sim.campaign.tune import _Nsga2, pareto, score_runs
 
     text = (REPO / "config" / "tuning" / "funnel-robust.toml").read_text()
     job = load_tuning_text(text)
@@ -150,7 +229,7 @@ def test_nsga2_ask_tell_survives_a_checkpoint_round_trip() -> None:
     assert x.shape == (job.population, job.codec.dim)
     assert np.all(x >= job.codec.lower) and np.all(x <= job.codec.upper)
     f = np.random.default_rng(1).random((job.population, 2))
-    opt.tell(x, f)
+    opt.tell(x, f, np.zeros((job.population, 0)))
     again = pickle.loads(pickle.dumps(opt))
     assert again.ask().shape == x.shape
     front = pareto([{"objectives": list(fi)} for fi in f])
@@ -161,7 +240,7 @@ def test_nsga2_ask_tell_survives_a_checkpoint_round_trip() -> None:
         "rms_e": None,
         "max_e": None,
     }
-    s = score(job, [refused])
+    s = score_runs(job, [refused])
     assert not s["feasible"] and s["objectives"] == [job.infeasible_penalty] * 2
 
 
