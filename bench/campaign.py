@@ -35,6 +35,16 @@ def _tasks(fmu_sha: str, runs: int, duration: float) -> list[Any]:
     return make_tasks("bench", ["funnel"], scenarios, {}, fmu_sha)
 
 
+def warm_up(client: Any, fmu: bytes, n_workers: int) -> float:
+    """One 0.05-s run per worker (process start, imports, the FMU's extraction); returns its wall time, s."""
+    from sim.campaign.execute import run_tasks
+
+    t0 = time.perf_counter()
+    warm = _tasks(hashlib.sha256(fmu).hexdigest(), n_workers, 0.05)
+    run_tasks(client, warm, fmu, lambda _r: None, progress=False)
+    return time.perf_counter() - t0
+
+
 def _one(fmu: bytes, n_workers: int, runs: int, duration: float) -> dict[str, Any]:
     from distributed import Client
 
@@ -45,10 +55,7 @@ def _one(fmu: bytes, n_workers: int, runs: int, duration: float) -> dict[str, An
     cluster = local_cluster(n_workers)
     client = Client(cluster)
     try:
-        t0 = time.perf_counter()
-        warm = _tasks(sha, n_workers, 0.05)
-        run_tasks(client, warm, fmu, lambda _r: None, progress=False)
-        warmup = time.perf_counter() - t0
+        warmup = warm_up(client, fmu, n_workers)
         out = run_tasks(
             client, _tasks(sha, runs, duration), fmu, lambda _r: None, progress=False
         )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import hashlib
 import logging
 import os
@@ -11,7 +12,7 @@ import subprocess
 import sys
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -30,6 +31,7 @@ PHASES: tuple[str, ...] = (
     "missions",
     "profile",
     "campaign",
+    "tune",
 )
 
 
@@ -397,13 +399,29 @@ def main(argv: list[str] | None = None) -> int:
             return
         from bench.campaign import campaign_figures
 
-        # It measures scaling across cores: its Dask workers must not inherit the one-CPU pin of the Python
+        with all_cpus():
+            doc["campaign"] = campaign_figures(require_fmu(args.fmu))
+
+    def tune() -> None:
+        """The tuner's runs/min on 1 and 2 local Dask workers (bench/tune.py); skipped by --quick, as the
+        campaign is (tests/python/test_tune.py exercises the tuner)."""
+        if args.quick:
+            doc["tune"] = {"skipped": "quick mode"}
+            return
+        from bench.tune import tune_figures
+
+        with all_cpus():
+            doc["tune"] = tune_figures(require_fmu(args.fmu), work / "tune", REPO)
+
+    @contextlib.contextmanager
+    def all_cpus() -> Iterator[None]:
+        # What measures scaling across cores: its Dask workers must not inherit the one-CPU pin of the Python
         # benchmarks (pinned, two workers share one core: a "speed-up" of ≈ 0.85×, measured).
         pinned_to = os.sched_getaffinity(0) if unpinned is not None else None
         if unpinned is not None:
             os.sched_setaffinity(0, unpinned)
         try:
-            doc["campaign"] = campaign_figures(require_fmu(args.fmu))
+            yield
         finally:
             if pinned_to is not None:
                 os.sched_setaffinity(0, pinned_to)
@@ -423,6 +441,7 @@ def main(argv: list[str] | None = None) -> int:
     phase("missions", missions)
     phase("profile", profile)
     phase("campaign", campaign)
+    phase("tune", tune)
     doc["total_seconds"] = round(time.perf_counter() - t_all, 1)
     core_ns, c_abi_ns = doc.get("core_step_ns") or {}, doc.get("c_abi_step_ns") or {}
     # What the FMU glue and the C call cost on top of the core's own tick (1 = nothing).

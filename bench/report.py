@@ -244,6 +244,14 @@ def rows(doc: Mapping[str, Any], checks: Sequence[Check]) -> list[Row]:
                 replay["mission_over_bare_plant_cpu"],
             )
         )
+    tuner = doc.get("tune") or {}
+    for key, label in (("one_worker", "1 worker"), ("two_workers", "2 workers")):
+        rate = (tuner.get(key) or {}).get("runs_per_minute")
+        if rate is not None:
+            out.append(Row(f"tuner throughput, {label}", "runs/min", rate, rate, rate))
+    if "speedup" in tuner:
+        r = tuner["speedup"]
+        out.append(Row("tuner speed-up 2 ÷ 1 workers", "×", r, r, r))
     return out
 
 
