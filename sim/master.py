@@ -367,7 +367,8 @@ def run_mission(
     declares, for debugging) or "off" (loggingOn = false: FMI then forbids the FMU to call the logger at all).
     measure: sensor model, applied to the 13 FMU inputs (INPUT_NAMES order) at every step; the log keeps the true
       plant state. actuate: actuator model, applied to the n commanded thrusts before the plant (a motor at
-      efficiency k delivering k·T); the log keeps what the controller commanded.
+      efficiency k delivering k·T); the log keeps what the controller commanded. An actuator dead time is the
+      config's ``actuator_delay`` (the plant switches the thrusts in late; row k still logs the u_k of t_k).
     Raises :class:`SimulationDiverged` (after writing the partial log) or :class:`sim.fmu_slave.FmuNotFoundError`.
     """
     if fmu_logging not in FMU_LOG_CATEGORIES:
@@ -505,7 +506,7 @@ def run_mission(
             t0 = pc()
             before = timers.loop
             try:
-                plant.run(n, tick)
+                plant.run(n, tick, input_delay=config.input_delay_substeps)
             finally:
                 # the callbacks' own parts, timed inside plant.run
                 inside = timers.loop - before

@@ -75,6 +75,7 @@ strain beyond `max_rope_strain`.
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, cast
@@ -731,13 +732,22 @@ class X8Plant:
         return self._state
 
     def run(
-        self, n_steps: int, controller: Callable[[PlantState], Sequence[float]]
+        self,
+        n_steps: int,
+        controller: Callable[[PlantState], Sequence[float]],
+        *,
+        input_delay: int = 0,
     ) -> None:
         """Fly `n_steps` communication steps with `controller` in the loop, exudyn owning the loop.
 
         Same semantics as calling `step(controller(plant.state()))` n times (the controller sees the start-of-step
         state), 2–4× cheaper in the plant, but only from a fresh plant and only once: exudyn's SolveDynamic
         restarts from the initial configuration.
+
+        input_delay: an actuator dead time in solver substeps (h / substeps each): the thrusts returned for step k
+          act from substep k·substeps + input_delay on, i.e. from t_k + input_delay·h/substeps, and until the first
+          of them arrives the first thrust acts (the vehicle held at rest by it before t = 0, as the solver's initial
+          accelerations assume). A latency that is not a whole number of steps switches the thrust mid-step.
         """
         if self._ran or self._k != 0:
             raise RuntimeError(
@@ -745,6 +755,14 @@ class X8Plant:
             )
         if isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 0:
             raise ValueError(f"n_steps must be an integer >= 0, got {n_steps!r}")
+        if (
+            isinstance(input_delay, bool)
+            or not isinstance(input_delay, int)
+            or input_delay < 0
+        ):
+            raise ValueError(
+                f"input_delay must be an integer >= 0 (solver substeps), got {input_delay!r}"
+            )
         if n_steps == 0:
             return
         self._ran = True
@@ -755,21 +773,37 @@ class X8Plant:
         self._apply_loads(t0)
         pending: list[BaseException] = []
         first = [True]
+        # With a dead time the thrusts wait here from their step's first substep to the one they act from.
+        in_flight: deque[list[float]] = deque()
+        acting = [t0]
+        phase = input_delay % n_sub
 
         def prestep(mbs_: exu.MainSystem, t: float) -> bool:
             # t is the END time of the (sub)step about to be computed; the state is the start-of-step state.
             i = round(t * n_sub / self.h) - 1  # 0-based substep index
-            if i % n_sub:
+            j = i % n_sub
+            if j and (not input_delay or j != phase):
                 return True
             try:
-                if first[0]:
-                    first[0] = False
-                    thr = t0
-                else:
-                    self._k = i // n_sub
-                    self._state = self._read_state()
-                    thr = self._checked_thrusts(controller(self._state))
-                self._apply_loads(thr)
+                if j == 0:
+                    if first[0]:
+                        first[0] = False
+                        thr = t0
+                    else:
+                        self._k = i // n_sub
+                        self._state = self._read_state()
+                        thr = self._checked_thrusts(controller(self._state))
+                    if not input_delay:
+                        self._apply_loads(thr)
+                        return True
+                    in_flight.append(thr)
+                if j == phase and i >= input_delay:
+                    # the thrusts of step (i − input_delay) / substeps: the oldest still waiting
+                    acting[0] = in_flight.popleft()
+                    self._apply_loads(acting[0])
+                elif j == 0:
+                    # no new thrust yet, but the drag follows this step's state as it does without a delay
+                    self._apply_loads(acting[0])
             except BaseException as exc:  # re-raised once SolveDynamic has returned
                 pending.append(exc)
                 return False

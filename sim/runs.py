@@ -8,6 +8,7 @@ the horizon and the communication step, and the divergence bounds that stop a ru
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Literal, get_args
@@ -71,6 +72,10 @@ class RunConfig:
     rope_elements: int = DEFAULT_ROPE_ELEMENTS
     substeps: int = 1
     """Plant solver substeps per communication step (thrusts held across them)."""
+    actuator_delay: float = 0.0
+    """s; the plant's actuator dead time: the thrusts the FMU computed at t_k act from t_k + this (the first thrust
+    until then). A whole number of solver substeps (step / substeps each), so that the plant can switch the thrust
+    exactly there (:meth:`sim.plant.X8Plant.run`'s ``input_delay``). 0: the thrusts act over [t_k, t_k + h]."""
     floor_z_ned: float = DEFAULT_FLOOR_Z_NED
     max_rope_strain: float = DEFAULT_MAX_ROPE_STRAIN
     max_error_norm: float = DEFAULT_MAX_ERROR_NORM
@@ -106,6 +111,19 @@ class RunConfig:
             )
         if int(self.substeps) != self.substeps or self.substeps < 1:
             raise ValueError(f"substeps must be an integer >= 1, got {self.substeps!r}")
+        if not (math.isfinite(self.actuator_delay) and self.actuator_delay >= 0.0):
+            raise ValueError(
+                f"actuator_delay must be a finite number >= 0 s, got {self.actuator_delay!r}"
+            )
+        grid = self.step / self.substeps
+        if abs(self.input_delay_substeps * grid - self.actuator_delay) > 1e-9 * max(
+            grid, self.actuator_delay
+        ):
+            raise ValueError(
+                f"actuator_delay = {self.actuator_delay!r} s is not a whole number of plant substeps "
+                f"(step / substeps = {grid:g} s): the plant switches the thrust only at a substep; "
+                f"raise substeps (e.g. {round(self.step / 0.001)} for a 1-ms grid) or round the delay"
+            )
         # refused here, before any FMU is loaded or plant built (AirframeError is a ValueError)
         load_airframe(self.airframe, self.airframe_overrides)
 
@@ -122,6 +140,11 @@ class RunConfig:
     def n_steps(self) -> int:
         """Communication steps k = 0..N−1, each from t_k = k·h to t_k + h; N·h is the horizon rounded to a step."""
         return max(1, round(self.duration / self.step))
+
+    @property
+    def input_delay_substeps(self) -> int:
+        """:attr:`actuator_delay` in plant solver substeps."""
+        return round(self.actuator_delay * self.substeps / self.step)
 
     @property
     def stop_time(self) -> float:
@@ -151,6 +174,7 @@ class RunConfig:
             "n_steps": self.n_steps,
             "rope_elements": self.rope_elements if self.has_payload else None,
             "substeps": self.substeps,
+            "actuator_delay": self.actuator_delay,
             "payload": self.has_payload,
             "payload_overrides": dict(self.payload_overrides),
             "airframe": self.airframe,

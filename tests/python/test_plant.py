@@ -373,6 +373,42 @@ def test_held_thrust_step_lags_by_half_a_solver_step(substeps: int) -> None:
     assert delay == pytest.approx(H / (2 * substeps), rel=0.05)
 
 
+@pytest.mark.parametrize("delay", [0, 1, 3, 5, 7])
+def test_an_input_delay_switches_each_thrust_in_that_many_substeps_late(
+    delay: int,
+) -> None:
+    # The thrust step commanded at t_k = 0.1 s acts from t_k + delay·h/5 (plus generalized-α's h/10 lag, as above);
+    # the controller is still called once per step with the start-of-step state.
+    plant = X8Plant(substeps=5)
+    seen: list[float] = []
+
+    def controller(state: PlantState) -> np.ndarray:
+        seen.append(state.time)
+        return HOVER + (1.0 / 8.0 if state.time >= 20 * H - 1e-12 else 0.0)
+
+    plant.run(120, controller, input_delay=delay)
+    np.testing.assert_allclose(seen, np.arange(120) * H, atol=1e-12)
+    dz = plant.state().com_position[2] - VEHICLE.initial_com_position[2]
+    onset = 120 * H - math.sqrt(2.0 * dz / (-1.0 / VEHICLE.mass))
+    assert onset - 20 * H == pytest.approx(delay * H / 5 + H / 10, abs=2e-5)
+
+
+def test_an_input_delay_of_whole_steps_is_the_thrust_sequence_shifted() -> None:
+    """Two steps late = the same thrusts, the first one held two steps longer: bit for bit."""
+    rng = np.random.default_rng(3)
+    u = [HOVER + rng.normal(0.0, 0.05, 8) for _ in range(40)]
+    late, shifted = X8Plant(substeps=2), X8Plant(substeps=2)
+    late.run(40, lambda s: u[round(s.time / H)], input_delay=4)
+    shifted.run(40, lambda s: u[max(0, round(s.time / H) - 2)])
+    np.testing.assert_array_equal(late.state().pack(), shifted.state().pack())
+
+
+@pytest.mark.parametrize("bad", [-1, 1.5, True])
+def test_a_bad_input_delay_is_refused(bad: object) -> None:
+    with pytest.raises(ValueError, match="input_delay must be an integer >= 0"):
+        X8Plant().run(2, lambda s: HOVER, input_delay=bad)  # type: ignore[arg-type]
+
+
 def _tilting_flight_with_payload(n: int = 60, clamped: bool = True) -> X8Plant:
     # Uneven thrust rolls and yaws the vehicle and swings the ball, so every term of the marker kinematics is non-zero.
     payload = PayloadParams(elements=4, clamped=clamped)
