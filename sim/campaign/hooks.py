@@ -7,6 +7,10 @@
   efficiency of that motor (the airframe file's ``motors[i].efficiency``) is set to k, from the start through the
   airframe override, later by ``X8Plant.set_efficiency``. That is physically what a weaker motor/propeller does
   (same command, less thrust); the controller is not told, and the log keeps what it commanded.
+* Actuator delay (``actuator_delay_steps`` steps + ``actuator_latency`` s): not a hook but the plant's, through
+  ``RunConfig.actuator_delay``: :meth:`sim.plant.X8Plant.run` switches the thrusts of t_k in at t_k + delay, on its
+  solver-substep grid (``plant_substeps``), u_0 until then. The FMU is told a latency only by
+  ``declared_latency`` (its ``latency`` parameter), which may differ from the true one on purpose.
 * Airframe: the scenario's airframe with its plant-only overrides (mass and inertia scale), as
   :func:`sim.master.plant_vehicle` builds it; the controller FMU keeps its nominal airframe.
 * Plant: payload, rope and floor from the scenario, the initial position offset moves the whole vehicle (and the

@@ -64,6 +64,14 @@ FIELDS: dict[str, FieldSpec] = {
     "noise_attitude": FieldSpec(float, 0.0, 0.5, "rad", "σ of a random rotation about each body axis"),
     "noise_rate": FieldSpec(float, 0.0, 2.0, "rad/s", "σ on each body rate"),
     "delay_steps": FieldSpec(int, 0, 50, "steps", "measurement delay (the FMU sees the state of n steps ago)"),
+    "actuator_delay_steps": FieldSpec(int, 0, 50, "steps",
+                                      "actuator delay: the thrust computed at t_k acts from t_(k+n) (u_0 before)"),
+    "actuator_latency": FieldSpec(float, 0.0, 0.1, "s", "actuator latency τ, added to the steps': the thrust of t_k "
+                                  "acts from t_k + τ; a multiple of step / plant_substeps"),
+    "plant_substeps": FieldSpec(int, 1, 20, "", "plant solver steps per communication step (5 at 5 ms: the 1-ms "
+                                "grid actuator_latency switches on)"),
+    "declared_latency": FieldSpec(float, 0.0, 0.1, "s", "loop latency declared to the controller FMU (its `latency` "
+                                  "parameter, compensation); 0 = not set"),
     "seed": FieldSpec(int, 0, 2**32 - 1, "", "noise and gust seed; by default derived from the other fields"),
 }  # fmt: skip
 
@@ -103,6 +111,10 @@ class Scenario:
     noise_attitude: float = 0.0
     noise_rate: float = 0.0
     delay_steps: int = 0
+    actuator_delay_steps: int = 0
+    actuator_latency: float = 0.0
+    plant_substeps: int = 1
+    declared_latency: float = 0.0
     mass_scale: float = 1.0
     inertia_scale: float = 1.0
     seed: int = 0
@@ -120,6 +132,27 @@ class Scenario:
             raise ScenarioError(
                 f"duration = {self.duration!r} s is shorter than step = {self.step!r} s: allowed duration ≥ step"
             )
+        grid = self.step / self.plant_substeps
+        if (
+            abs(round(self.actuator_latency / grid) * grid - self.actuator_latency)
+            > 1e-9 * grid
+        ):
+            raise ScenarioError(
+                f"actuator_latency = {self.actuator_latency!r} s is not a multiple of step / plant_substeps = "
+                f"{grid:g} s: the plant switches the thrust in only at a solver substep; set plant_substeps = "
+                f"{max(1, round(self.step / 0.001))} for a 1-ms grid, or round the latency"
+            )
+
+    @property
+    def actuator_delay(self) -> float:
+        """s, the thrust's whole dead time: ``actuator_delay_steps`` steps plus ``actuator_latency``."""
+        return self.actuator_delay_steps * self.step + self.actuator_latency
+
+    @property
+    def true_latency(self) -> float:
+        """s, from the measured instant to the thrust acting: measurement delay plus actuator delay (what a
+        correct ``declared_latency`` is)."""
+        return self.delay_steps * self.step + self.actuator_delay
 
     @property
     def has_payload(self) -> bool:
@@ -149,9 +182,15 @@ class Scenario:
             duration=self.duration,
             step=self.step,
             rope_elements=self.rope_elements,
+            substeps=self.plant_substeps,
+            actuator_delay=self.actuator_delay,
             floor_z_ned=floor,
             max_error_norm=max_error_norm,
             gains_file=gains_file,
+            # only when declared: an FMU without the parameter still flies every other scenario, bit for bit
+            fmu_parameters={"latency": self.declared_latency}
+            if self.declared_latency
+            else {},
             payload_overrides=overrides,
         )
 
@@ -173,8 +212,9 @@ class Scenario:
         return asdict(self)
 
     def identity(self) -> dict[str, Any]:
-        """What the run id and the derived seed hash: the fields, the airframe ones only when not at their
-        defaults, so that the ids and seeds of campaigns written before airframes existed stay what they were."""
+        """What the run id and the derived seed hash: the fields, those added later (airframe, scales, latency)
+        only when not at their defaults, so that the ids and seeds of campaigns written before them stay what they
+        were."""
         return {
             k: v
             for k, v in asdict(self).items()
@@ -186,6 +226,10 @@ _LATER_DEFAULTS: dict[str, object] = {
     AIRFRAME: DEFAULT_AIRFRAME,
     "mass_scale": 1.0,
     "inertia_scale": 1.0,
+    "actuator_delay_steps": 0,
+    "actuator_latency": 0.0,
+    "plant_substeps": 1,
+    "declared_latency": 0.0,
 }
 
 

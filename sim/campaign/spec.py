@@ -12,8 +12,14 @@ duration = 2.0
 kind = "grid"                             # grid: every combination of the listed values
 [design.fields]
 ball_mass = [0.0, 0.5, 1.0]
+[design.zip]                              # grid only: fields varied together, one axis of the grid (equal lengths)
+actuator_latency = [0.0, 0.005, 0.005]
+declared_latency = [0.0, 0.0, 0.005]
 # kind = "lhs" | "random": samples = N, seed = S, fields = {name = [lo, hi]}; integer fields are rounded
 ```
+
+``[[design]]`` (an array of such tables) flies the union of their points: several designs in one campaign, e.g. a
+dense sweep in one condition and a few cross-checks in another.
 
 Everything is checked here, before a cluster is started: :class:`SpecError` names the file, the key, the value and
 what is allowed (the CLI exits 2).
@@ -54,7 +60,7 @@ TOP_KEYS = {
     "description",
     "airframe",
 }
-DESIGN_KEYS = {"kind", "fields", "samples", "seed"}
+DESIGN_KEYS = {"kind", "fields", "zip", "samples", "seed"}
 
 
 class SpecError(ValueError):
@@ -177,53 +183,96 @@ def _positive_int(where: str, value: Any, hi: int = 100_000) -> int:
 
 
 def design_points(where: str, design: Any) -> tuple[list[dict[str, Any]], list[str]]:
-    """The design's points (field → value) and the swept field names."""
+    """The design's points (field → value) and the swept field names; a list of designs: the union of theirs."""
     if design is None:
         return [{}], []
+    if isinstance(design, list):
+        if not design:
+            raise SpecError(f"{where}.design: an empty list of designs")
+        points: list[dict[str, Any]] = []
+        names: list[str] = []
+        for i, d in enumerate(design):
+            p, n = _design_points(f"{where}.design[{i}]", d)
+            points += p
+            names += [x for x in n if x not in names]
+        return points, names
+    return _design_points(f"{where}.design", design)
+
+
+def _checked_values(w: str, name: str, spec: Any, kind: str) -> None:
+    if name not in FIELDS:
+        raise SpecError(f"{w}: unknown scenario field; allowed: {', '.join(FIELDS)}")
+    if not isinstance(spec, list) or not spec:
+        raise SpecError(
+            f"{w} must be a list ({'values' if kind == 'grid' else '[lo, hi]'}), got {spec!r}"
+        )
+    for v in spec:
+        try:
+            check_field(name, v, w)
+        except ScenarioError as exc:
+            raise SpecError(str(exc)) from None
+
+
+def _design_points(w: str, design: Any) -> tuple[list[dict[str, Any]], list[str]]:
     if not isinstance(design, dict):
-        raise SpecError(f"{where}.design must be a table, got {design!r}")
-    unknown_keys(f"{where}.design", design, DESIGN_KEYS)
+        raise SpecError(f"{w} must be a table, got {design!r}")
+    unknown_keys(w, design, DESIGN_KEYS)
     kind = design.get("kind", "grid")
     if kind not in DESIGNS:
-        raise SpecError(f"{where}.design.kind = {kind!r}: allowed {', '.join(DESIGNS)}")
+        raise SpecError(f"{w}.kind = {kind!r}: allowed {', '.join(DESIGNS)}")
     fields_ = design.get("fields", {})
-    if not isinstance(fields_, dict) or not fields_:
+    zipped = design.get("zip", {})
+    if not isinstance(zipped, dict) or (kind != "grid" and zipped):
         raise SpecError(
-            f"{where}.design.fields must be a non-empty table of scenario fields"
+            f"{w}.zip must be a table of equally long value lists, in a grid design only"
         )
+    if not isinstance(fields_, dict) or not (fields_ or zipped):
+        raise SpecError(f"{w}.fields must be a non-empty table of scenario fields")
     names = list(fields_)
     for name, spec in fields_.items():
-        w = f"{where}.design.fields.{name}"
-        if name not in FIELDS:
-            raise SpecError(
-                f"{w}: unknown scenario field; allowed: {', '.join(FIELDS)}"
-            )
-        if not isinstance(spec, list) or not spec:
-            raise SpecError(
-                f"{w} must be a list ({'values' if kind == 'grid' else '[lo, hi]'}), got {spec!r}"
-            )
+        _checked_values(f"{w}.fields.{name}", name, spec, kind)
         if kind != "grid" and len(spec) != 2:
-            raise SpecError(f"{w} = {spec!r}: a {kind} design needs [lo, hi]")
-        for v in spec:
-            try:
-                check_field(name, v, w)
-            except ScenarioError as exc:
-                raise SpecError(str(exc)) from None
+            raise SpecError(
+                f"{w}.fields.{name} = {spec!r}: a {kind} design needs [lo, hi]"
+            )
         if kind != "grid" and not spec[0] < spec[1]:
-            raise SpecError(f"{w} = {spec!r}: allowed lo < hi")
+            raise SpecError(f"{w}.fields.{name} = {spec!r}: allowed lo < hi")
+    for name, spec in zipped.items():
+        _checked_values(f"{w}.zip.{name}", name, spec, kind)
+        if name in fields_:
+            raise SpecError(
+                f"{w}.zip.{name}: already in {w}.fields; a field is swept once"
+            )
+    lengths = {name: len(v) for name, v in zipped.items()}
+    if len(set(lengths.values())) > 1:
+        raise SpecError(
+            f"{w}.zip: its lists are varied together and must be equally long, got "
+            + ", ".join(f"{k} {n}" for k, n in lengths.items())
+        )
     if kind == "grid":
         if "samples" in design or "seed" in design:
             raise SpecError(
-                f"{where}.design: samples/seed apply to lhs and random designs, not to a grid"
+                f"{w}: samples/seed apply to lhs and random designs, not to a grid"
             )
-        return [
-            dict(zip(names, combo, strict=True))
-            for combo in itertools.product(*fields_.values())
-        ], names
-    n = _positive_int(f"{where}.design.samples", design.get("samples"))
+        axes = list(fields_.values())
+        if zipped:
+            axes.append(
+                [
+                    dict(zip(zipped, values, strict=True))
+                    for values in zip(*zipped.values(), strict=True)
+                ]
+            )
+        points: list[dict[str, Any]] = []
+        for combo in itertools.product(*axes):
+            point = dict(zip(names, combo[: len(names)], strict=True))
+            if zipped:
+                point.update(combo[-1])
+            points.append(point)
+        return points, names + list(zipped)
+    n = _positive_int(f"{w}.samples", design.get("samples"))
     seed = design.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise SpecError(f"{where}.design.seed = {seed!r}: allowed an integer ≥ 0")
+        raise SpecError(f"{w}.seed = {seed!r}: allowed an integer ≥ 0")
     import numpy as np
     from scipy.stats import qmc
 

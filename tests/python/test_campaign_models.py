@@ -132,3 +132,30 @@ def test_help_of_campaign_commands(
         "--out",
     ):
         assert option in out
+
+
+def test_the_readme_field_table_is_the_scenario_fields() -> None:
+    """README.md's "all fields" table: one row per field of sim.campaign.scenario.FIELDS, with its unit, range,
+    default and description as the code has them (the seed's range and default are written out in words)."""
+    import re
+    from dataclasses import fields as dc_fields
+    from pathlib import Path
+
+    from sim.campaign.scenario import FIELDS
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    rows = dict(
+        (m.group(1), [c.strip() for c in m.group(2).split("|")])
+        for m in re.finditer(r"^\s*\| `(\w+)` \|(.*)\|\s*$", readme, re.M)
+        if m.group(1) in FIELDS
+    )
+    assert list(rows) == list(FIELDS)
+    defaults = {f.name: f.default for f in dc_fields(Scenario)}
+    for name, spec in FIELDS.items():
+        unit, span, default, doc = rows[name]
+        assert unit == (spec.unit or "–"), name
+        assert doc == spec.doc, name
+        if name == "seed":
+            continue
+        assert span == f"{spec.lo:g} … {spec.hi:g}", name
+        assert default == f"{defaults[name]:g}", name
