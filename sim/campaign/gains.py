@@ -16,6 +16,8 @@ refused: they are not gains. :func:`numeric_paths` lists a file's tunable paths.
   L_ii = L0_ii exp(d_i), d_i ∈ [ln lo, ln hi], and L_ij = L0_ij + o_ij √(L0_ii L0_jj), o_ij ∈ [−offdiag, offdiag]
   (L0 = chol of the starting matrix). Every point of the box is SPD by construction, so the optimiser never
   proposes an indefinite M or Q; the remaining conditions of Theorem IV.1 are left to the core's own validation.
+* ``uniform = true`` (a vector or an spd matrix): one log multiplier for the whole entry, its shape kept — one
+  decision variable instead of n (or n(n+1)/2), what a tuner with a small budget can afford.
 """
 
 from __future__ import annotations
@@ -144,12 +146,16 @@ class Entry:
     hi: NDArray[np.float64]
     scale: str = "log"
     chol: NDArray[np.float64] | None = None
+    uniform: bool = False
+    """One multiplier for every element (the vector's or matrix's shape kept, its size tuned)."""
 
     @property
     def size(self) -> int:
         return int(self.lo.size)
 
     def decode(self, x: NDArray[np.float64]) -> Any:
+        if self.uniform:
+            return (self.base * math.exp(float(x[0]))).tolist()
         if self.kind == "spd":
             assert self.chol is not None
             n = self.chol.shape[0]
@@ -165,7 +171,7 @@ class Entry:
 
 
 def make_entry(doc: Mapping[str, Any], spec: Mapping[str, Any], where: str) -> Entry:
-    allowed = {"path", "kind", "range", "scale", "offdiag"}
+    allowed = {"path", "kind", "range", "scale", "offdiag", "uniform"}
     extra = sorted(set(spec) - allowed)
     if extra:
         raise GainsSpecError(
@@ -202,6 +208,30 @@ def make_entry(doc: Mapping[str, Any], spec: Mapping[str, Any], where: str) -> E
         raise GainsSpecError(
             f"{where}.range = {rng!r}: allowed [lo, hi] with lo < hi (and lo > 0 for a log scale)"
         )
+    uniform = spec.get("uniform", False)
+    if not isinstance(uniform, bool) or (
+        uniform and (kind == "scalar" or scale != "log")
+    ):
+        raise GainsSpecError(
+            f"{where}.uniform = {uniform!r}: allowed true or false; true scales a vector or "
+            "matrix by one multiplier (log scale)"
+        )
+    if uniform:
+        if "offdiag" in spec:
+            raise GainsSpecError(
+                f"{where}.offdiag: a uniform scale keeps the matrix's shape; no off-diagonal steps"
+            )
+        base = np.asarray(value, dtype=float)
+        if kind == "spd" and np.linalg.eigvalsh((base + base.T) / 2.0)[0] <= 0:
+            raise GainsSpecError(
+                f"{where}: the starting {path} is not positive definite"
+            )
+        if not np.any(base):
+            raise GainsSpecError(
+                f"{where}: {path} is all 0; a multiplier leaves it 0 (tune its entries on a linear scale)"
+            )
+        lo, hi = np.array([math.log(rng[0])]), np.array([math.log(rng[1])])
+        return Entry(path, kind, base, lo, hi, "log", uniform=True)
     if kind == "spd":
         m = np.asarray(value, dtype=float)
         if m.ndim != 2 or m.shape[0] != m.shape[1]:

@@ -10,6 +10,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from sim.campaign.gains import GainsCodec, GainsSpecError, make_entry, numeric_paths
@@ -116,3 +117,30 @@ def test_an_inner_loop_candidate_the_fmu_refuses_is_infeasible_with_its_message(
     assert rows[0]["status"] == "completed", rows[0]["message"]
     assert rows[1]["status"] == "error" and rows[1]["cause"] == "fmu_refused"
     assert "inner.dead_zone" in rows[1]["message"]
+
+
+def test_a_uniform_entry_scales_a_whole_vector_or_matrix_by_one_multiplier() -> None:
+    doc = json.loads((GAINS / "funnel.json").read_text())
+    codec = GainsCodec(
+        doc,
+        [
+            make_entry(doc, {"path": "inner.k_p_rate", "uniform": True}, "t"),
+            make_entry(
+                doc, {"path": "funnel.q_m", "uniform": True, "range": [0.25, 2.0]}, "t"
+            ),
+        ],
+    )
+    assert codec.dim == 2
+    out = codec.decode([math.log(0.5), math.log(1.5)])
+    assert out["inner"]["k_p_rate"] == pytest.approx([22.5, 22.5, 11.25])
+    q = np.array(out["funnel"]["q_m"])
+    np.testing.assert_allclose(q, 1.5 * np.array(doc["funnel"]["q_m"]), rtol=1e-15)
+    assert _close(codec.decode(codec.start()), doc)
+    for spec, needle in [
+        ({"path": "funnel.eta_max", "uniform": True}, "uniform"),
+        ({"path": "inner.k_p_rate", "uniform": True, "scale": "linear"}, "uniform"),
+        ({"path": "funnel.q_m", "uniform": True, "offdiag": 0.1}, "offdiag"),
+        ({"path": "inner.k_p_rate", "uniform": "yes"}, "uniform"),
+    ]:
+        with pytest.raises(GainsSpecError, match=needle):
+            make_entry(doc, spec, "t")
