@@ -276,3 +276,11 @@ def test_constrained_candidates_in_both_optimisers_and_the_best(tmp_path: Path) 
     # CMA-ES saw f + penalty × violation: the violating candidate ranked last
     worst = 1.0 + cma_job.constraints.penalty * 0.25
     assert sorted(es.es.fit.fit) == [1.0] * (len(x) - 1) + [worst]
+
+
+@pytest.mark.parametrize(
+    "spec", sorted(p.name for p in (REPO / "config" / "tuning").glob("*.toml"))
+)
+def test_every_shipped_tuning_spec_loads(spec: str) -> None:
+    job = load_tuning(REPO / "config" / "tuning" / spec, FMU.read_bytes(), root=REPO)
+    assert job.tuning and job.validation and job.codec.dim >= 1
