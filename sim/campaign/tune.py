@@ -617,27 +617,37 @@ def _plots(d: Path, job: TuningJob, cands: Sequence[Mapping[str, Any]]) -> list[
     figs = []
     gens = sorted({c["generation"] for c in cands})
     fig, ax = plt.subplots(figsize=(6, 4))
-    best, med, refused, violating = [], [], [], []
-    run_best = math.inf
+    best, best_met, med, refused, violating = [], [], [], [], []
+    run_best = run_best_met = math.inf
     for g in gens:
         gen = [c for c in cands if c["generation"] == g]
         fs = [c["objectives"][0] for c in gen if c["feasible"]]
         met = [c["objectives"][0] for c in gen if c["feasible"] and c["violation"] <= 0]
-        run_best = min([run_best, *met])
+        run_best = min([run_best, *fs])
+        run_best_met = min([run_best_met, *met])
         best.append(run_best)
+        best_met.append(run_best_met)
         med.append(float(np.median(fs)) if fs else math.nan)
         refused.append(sum(not c["feasible"] for c in gen))
         violating.append(sum(c["feasible"] and c["violation"] > 0 for c in gen))
-    ax.plot(gens, best, "-o", label="best so far (constraints met)")
-    ax.plot(gens, med, "--s", label="generation median (FMU accepted)")
+    ax.plot(gens, best, "-o", label="best so far")
+    if any(math.isfinite(b) for b in best_met):
+        ax.plot(gens, best_met, "-^", label="best so far meeting the constraints")
+    ax.plot(gens, med, "--s", label="generation median")
     for i, g in enumerate(gens):
         note = ", ".join(
-            t for n, t in ((refused[i], "refused"), (violating[i], "violate")) if n
-            for t in [f"{n} {t}"]
-        )  # fmt: skip
+            f"{n} {t}"
+            for n, t in ((refused[i], "refused"), (violating[i], "violate"))
+            if n
+        )
         if note:
-            y = best[i] if math.isfinite(best[i]) else med[i]
-            ax.annotate(note, (g, y), fontsize=7)
+            ax.annotate(
+                note, (g, med[i] if math.isfinite(med[i]) else best[i]), fontsize=7
+            )
+    finite = [v for v in best + med if math.isfinite(v) and v > 0]
+    # penalties next to metrics: a log axis shows both
+    if finite and max(finite) > 10 * min(finite):
+        ax.set_yscale("log")
     ax.set_xlabel("generation")
     ax.set_ylabel(f"{job.labels[0]} over the {len(job.tuning)} tuning scenarios")
     ax.legend()
