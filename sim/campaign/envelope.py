@@ -41,6 +41,7 @@ import numpy as np
 
 from sim.campaign.scenario import (
     FIELDS,
+    Scenario,
     ScenarioError,
     check_field,
     scenario_from_mapping,
@@ -114,6 +115,26 @@ class Envelope:
             raw["wind_n"] = round(speed * math.cos(heading), 12)
             raw["wind_e"] = round(speed * math.sin(heading), 12)
         return raw
+
+    def coordinates(self, values: Mapping[str, Any]) -> dict[str, float]:
+        """Where a scenario lies on each of the envelope's ranges: range name → value (the polar wind recovered
+        from ``wind_n``/``wind_e``, the heading within [lo, lo + 360); a field the scenario leaves out at the
+        scenario's default, as for a hand-listed one)."""
+        default = Scenario()
+
+        def get(name: str) -> float:
+            return float(values.get(name, getattr(default, name)))
+
+        out = {}
+        for r in self.ranges:
+            if r.name == WIND_SPEED:
+                out[r.name] = math.hypot(get("wind_n"), get("wind_e"))
+            elif r.name == WIND_HEADING:
+                heading = math.degrees(math.atan2(get("wind_e"), get("wind_n")))
+                out[r.name] = r.lo + (heading - r.lo) % 360.0
+            else:
+                out[r.name] = get(r.name)
+        return out
 
 
 def _bounds(where: str, spec: Any) -> tuple[float, float, float | None]:

@@ -48,7 +48,8 @@ seeded per generation, and every run is stored in ``runs.parquet`` under its con
 mid-generation re-asks the same candidates and re-flies only the runs that had not finished.
 
 **Validation** (:mod:`sim.campaign.validation`): starting and best gains on the validation set, paired by
-scenario, with a Wilcoxon signed-rank test and a plain verdict in ``summary.md``.
+scenario, with a Wilcoxon signed-rank test, a plain verdict and (for an envelope) the completions in each half of
+every range in ``summary.md``.
 """
 
 from __future__ import annotations
@@ -552,12 +553,19 @@ def tune(
         [vrows[t.run_id] for t in best_tasks],
         job.controller,
     )
-    validation = {
+    validation: dict[str, Any] = {
         "start_on_tuning_set": score_runs(job, [vrows[t.run_id] for t in start_tuning]),
         "start": score_runs(job, [vrows[t.run_id] for t in start_tasks]),
         "tuned": score_runs(job, [vrows[t.run_id] for t in best_tasks]),
         "comparison": comparison,
     }
+    if job.envelope is not None:
+        # split at each range's midpoint: where in the envelope each side stopped flying
+        validation["halves"] = val.halves(
+            comparison,
+            [job.envelope.coordinates(sc) for sc in job.validation],
+            {r.name: (r.lo + r.hi) / 2 for r in job.envelope.ranges},
+        )
     figs = _plots(d, job, cands) + val.write(d, comparison)
     summary = _write_summary(d, job, state, best, validation, figs)
     return {"best_gains": str(d / "best_gains.json"), "summary": str(summary), "validation": validation,
@@ -747,15 +755,27 @@ def _write_summary(d: Path, job: TuningJob, state: Mapping[str, Any], best: Mapp
     lines += ["", "## Validation (scenarios the tuner never saw)", ""]
     comp = validation["comparison"]
     lines += val.markdown(comp)
+    if "halves" in validation:
+        lines += [
+            "",
+            "Completed in each half of the envelope's ranges (split at the midpoint):",
+            "",
+        ]
+        lines += val.halves_markdown(validation["halves"])
     flips = [
         p for p in comp["pairs"] if (p["start_status"] == "completed") != (p["tuned_status"] == "completed")
     ]  # fmt: skip
     if flips:
-        lines += ["", "| scenario | starting gains | tuned gains |", "|---|---|---|"]
+        # the fields the validation set varies (the base's are the same in every row)
+        varied = [k for k in comp["pairs"][0]["scenario"]
+                  if len({repr(p["scenario"].get(k)) for p in comp["pairs"]}) > 1]  # fmt: skip
+        lines += ["", "Scenarios only one of them completed:", "",
+                  "| scenario | starting gains | tuned gains |", "|---|---|---|"]  # fmt: skip
         for p in flips:
             sc = ", ".join(
                 f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}"
                 for k, v in p["scenario"].items()
+                if k in varied
             )
             lines.append(
                 " | ".join(

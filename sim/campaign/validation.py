@@ -13,6 +13,11 @@ held over the whole horizon (funnel); C4 after the take-off transient (completed
   at p < 0.05 without completing more; ``mixed`` when they complete more but the test finds them higher; otherwise
   ``not distinguishable``.
 
+Where the scenarios vary over ranges (an envelope), :func:`halves` splits the completions by each range: how many
+of the scenarios below and above a split value (the range's midpoint in the summary) each side completed, so that
+a reader sees where in the envelope the starting gains fail and whether the tuned ones fail there too (e.g. an
+uncompensated actuator latency beyond the delay margin).
+
 ``validation.parquet`` holds the pairs (scenario fields, each side's status, RMS, max ‖e‖, C5, C4), and
 ``validation_rms.png`` plots tuned against starting RMS ‖e‖ per scenario.
 """
@@ -188,6 +193,45 @@ def markdown(comp: Mapping[str, Any]) -> list[str]:
         f"scenario(s), only the tuned gains {c['only_tuned_completed']} (sign test p = "
         f"{_fmt(c['sign_test_p_value'], 3)}).",
     ]
+    return lines
+
+
+def halves(
+    comp: Mapping[str, Any],
+    points: Sequence[Mapping[str, float]],
+    splits: Mapping[str, float],
+) -> list[dict[str, Any]]:
+    """Completions per side below (≤) and above each split: ``points[i]`` = pair i's value of each split field."""
+    pairs = comp["pairs"]
+    if len(points) != len(pairs):
+        raise ValueError(
+            f"halves: {len(points)} points for {len(pairs)} validation pairs; give one per pair, in order"
+        )
+    rows = []
+    for name, split in splits.items():
+        row: dict[str, Any] = {"field": name, "split": split}
+        below = [float(x[name]) <= split for x in points]
+        for half, want in (("below", True), ("above", False)):
+            sel = [p for p, b in zip(pairs, below, strict=True) if b is want]
+            row[half] = {"scenarios": len(sel)} | {
+                side: sum(p[f"{side}_status"] == "completed" for p in sel) for side in SIDES
+            }  # fmt: skip
+        rows.append(row)
+    return rows
+
+
+def halves_markdown(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The completions by range, as the summary's table: starting → tuned gains completed of the scenarios."""
+    lines = [
+        "| range | split | ≤ split: completed, starting → tuned | > split: completed, starting → tuned |",
+        "|---|---|---|---|",
+    ]
+    for r in rows:
+        cells = [
+            f"{r[h]['start']} → {r[h]['tuned']} of {r[h]['scenarios']}"
+            for h in ("below", "above")
+        ]
+        lines.append(f"| {r['field']} | {r['split']:.4g} | {cells[0]} | {cells[1]} |")
     return lines
 
 

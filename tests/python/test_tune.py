@@ -157,6 +157,17 @@ def test_envelope_tuner_interrupted_mid_generation_asks_the_same_candidates(
     text = (d / "summary.md").read_text()
     assert f"Verdict: {comp['verdict']}." in text and "Wilcoxon" in text
     assert "sobol design, seed 2" in text
+    # where in the envelope each side completed: both ranges, split at their midpoints, every pair counted once
+    halves = res["validation"]["halves"]
+    assert [(h["field"], h["split"]) for h in halves] == [
+        ("ball_mass", 0.6),
+        ("noise_position", 0.0025),
+    ]
+    for h in halves:
+        assert h["below"]["scenarios"] + h["above"]["scenarios"] == 4
+        for side in ("start", "tuned"):
+            assert h["below"][side] + h["above"][side] == comp[side]["completed"]
+    assert "| ball_mass | 0.6 |" in text
 
 
 @pytest.mark.parametrize("spec", ["quick.toml", "funnel-robust.toml"])

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from sim.campaign import validation as val
 from sim.campaign.envelope import load_envelope
 from sim.campaign.objectives import (
     lost_fraction,
@@ -109,6 +110,40 @@ def test_envelope_is_seeded_independent_disjoint_and_in_range() -> None:
     # space-filling: a Sobol design of 16 puts one point in each sixteenth of every axis
     masses = sorted(p["ball_mass"] for p in validation)
     assert [math.floor(16 * m) for m in masses] == list(range(16))
+
+
+def test_completions_split_by_each_range_of_the_envelope() -> None:
+    env = load_envelope("e", ENVELOPE)
+    assert env is not None
+    _, validation = env.draw()
+    points = [env.coordinates(p) for p in validation]
+    for p, x in zip(validation, points, strict=True):
+        assert set(x) == {r.name for r in env.ranges}
+        assert x["ball_mass"] == p["ball_mass"] and x["delay_steps"] == p["delay_steps"]
+        # the polar wind the sampler drew, recovered from wind_n / wind_e
+        speed, heading = x["wind_speed"], math.radians(x["wind_heading"])
+        assert 0.0 <= x["wind_heading"] < 360.0
+        assert speed * math.cos(heading) == pytest.approx(p["wind_n"], abs=1e-9)
+        assert speed * math.sin(heading) == pytest.approx(p["wind_e"], abs=1e-9)
+    # a hand-listed scenario that leaves a field out sits at the scenario's default
+    assert env.coordinates({"ball_mass": 0.2})["gust_intensity"] == 0.0
+    # the starting gains complete the light half, the tuned gains everything but the heaviest plant
+    heaviest = max(p["ball_mass"] for p in validation)
+    pairs = [
+        {"start_status": "completed" if p["ball_mass"] <= 0.5 else "diverged",
+         "tuned_status": "diverged" if p["ball_mass"] == heaviest else "completed"}
+        for p in validation
+    ]  # fmt: skip
+    rows = val.halves({"pairs": pairs}, points, {"ball_mass": 0.5, "wind_speed": 5.0})
+    assert rows[0] == {"field": "ball_mass", "split": 0.5,
+                       "below": {"scenarios": 8, "start": 8, "tuned": 8},
+                       "above": {"scenarios": 8, "start": 0, "tuned": 7}}  # fmt: skip
+    assert rows[1]["below"] == {"scenarios": 16, "start": 8, "tuned": 15}
+    assert rows[1]["above"] == {"scenarios": 0, "start": 0, "tuned": 0}
+    text = "\n".join(val.halves_markdown(rows))
+    assert "| ball_mass | 0.5 | 8 → 8 of 8 | 0 → 7 of 8 |" in text
+    with pytest.raises(ValueError, match="one per pair"):
+        val.halves({"pairs": pairs}, points[:3], {"ball_mass": 0.5})
 
 
 def test_tuning_spec_draws_both_sets_and_keeps_hand_listed_ones(tmp_path: Path) -> None:
