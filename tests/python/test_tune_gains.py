@@ -144,3 +144,18 @@ def test_a_uniform_entry_scales_a_whole_vector_or_matrix_by_one_multiplier() -> 
     ]:
         with pytest.raises(GainsSpecError, match=needle):
             make_entry(doc, spec, "t")
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in GAINS.glob("*-envelope.json")))
+def test_shipped_envelope_gains_fly(name: str) -> None:
+    """The tuned gains shipped beside the paper's (issue 23's envelope tuning) load in the FMU and fly."""
+    fmu = FMU.read_bytes()
+    gains = (GAINS / name).read_bytes()
+    controller = json.loads(gains)["controller"]
+    assert name == f"{controller}-envelope.json"
+    row = fly(
+        RunTask(name, "t", controller, {"duration": 0.1}, hashlib.sha256(fmu).hexdigest(), name, gains,
+                hashlib.sha256(gains).hexdigest()),
+        fmu,
+    )  # fmt: skip
+    assert row["status"] == "completed", row["message"]
