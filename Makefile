@@ -10,6 +10,8 @@ CARGO ?= cargo
 AIRFRAME ?= x8
 AIRFRAME_NAME := $(basename $(notdir $(AIRFRAME)))
 FMU := build/FunnelMRAC$(if $(filter-out x8,$(AIRFRAME_NAME)),-$(AIRFRAME_NAME)).fmu
+# The FMI 3.0 Co-Simulation FMU of the same library and table (`make fmu3`): build/FunnelMRAC-fmi3.fmu for the X8.
+FMU3 := $(FMU:.fmu=-fmi3.fmu)
 QUAD_FMU := build/FunnelMRAC-quad.fmu
 PLANT_FMU := build/X8Plant.fmu
 SSP := build/FunnelMRAC-X8.ssp
@@ -17,10 +19,12 @@ SSP := build/FunnelMRAC-X8.ssp
 # runs anything depends on `debs` first (tests/python/test_makefile.py checks each target's dry run). libgl1: exudyn's wheel links
 # libGL.so.1 (-> libGLX, libX11) even when nothing is drawn. libclang-dev: the fmi crate (the Rust importer of
 # bench/c-abi and tests/fmu-import) runs bindgen on the official FMI headers. valgrind: make bench's
-# instruction counts per tick (callgrind).
-DEBS := libgl1 libclang-dev valgrind
+# instruction counts per tick (callgrind). ffmpeg: `python -m sim animate` encodes its MP4 (H.264) with it, for
+# make sim's report. chromium: the browser test of the HTML reports (tests/python/test_report_browser.py) drives
+# Debian's Chromium through Playwright, which is not allowed to download a browser of its own.
+DEBS := libgl1 libclang-dev valgrind ffmpeg chromium
 
-.PHONY: all debs venv fmu flight-csv sim test rust-test rust-lint fmu-check py-test py-lint py-typecheck bench clean
+.PHONY: all debs venv fmu fmu3 flight-csv funnel-mrac sim test rust-test rust-lint fmu-check py-test py-lint py-typecheck bench clean
 
 all: fmu
 
@@ -33,8 +37,9 @@ debs:
 	fi
 
 # The pins (requirements.txt), then this checkout as an editable package (pyproject.toml): `python -m sim` and the
-# console script `funnel-sim` both run the working tree.
-venv: debs $(VENV)/.installed
+# console script `funnel-sim` both run the working tree. The airframe checker comes with it: sim.airframe asks it
+# about every airframe file, so every target that runs the venv's Python has it through `venv`.
+venv: debs funnel-mrac $(VENV)/.installed
 $(VENV)/.installed: sim/requirements.txt pyproject.toml | debs
 	python3 -m venv $(VENV)
 	$(VENV)/bin/pip install --disable-pip-version-check -q -r sim/requirements.txt -e .
@@ -46,9 +51,18 @@ fmu: debs
 	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) build --release -p funnel-mrac-fmu
 	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) run --release -q -p funnel-mrac-fmu-tools --bin package-fmu -- --out $(FMU)
 
+# The same release library packed as FMI 3.0 (package-fmu --fmi3): its modelDescription, binaries/x86_64-linux/.
+fmu3: debs
+	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) build --release -p funnel-mrac-fmu
+	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) run --release -q -p funnel-mrac-fmu-tools --bin package-fmu -- --fmi3 --out $(FMU3)
+
 # The master's CSV writer (sim/flight-csv): sim.csv_writer runs target/release/flight-csv, or falls back to numpy.
 flight-csv: debs
 	$(CARGO) build --release -q -p funnel-mrac-flight-csv
+
+# The core's airframe checks as a program (cli/, `funnel-mrac check-airframe FILE --json`), which sim.airframe runs.
+funnel-mrac: debs
+	$(CARGO) build --release -q -p funnel-mrac-cli
 
 .PHONY: fmu-quad
 fmu-quad: debs
@@ -68,15 +82,17 @@ rust-lint: debs
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
 
-# The importer tests in tests/fmu-import load $(FMU), so it is built first.
-rust-test: debs fmu
+# The importer tests in tests/fmu-import load $(FMU) and $(FMU3), so they are built first.
+rust-test: debs fmu fmu3
 	$(CARGO) test --workspace
 	FUNNEL_MRAC_AIRFRAME=quad $(CARGO) test -q -p funnel-mrac-fmu --test table --test airframe
 	FUNNEL_MRAC_AIRFRAME=quad $(CARGO) test -q -p funnel-mrac-fmu-tools --test generated_files
 
-fmu-check: venv fmu fmu-quad
+fmu-check: venv fmu fmu3 fmu-quad
 	$(VENV)/bin/fmpy validate $(FMU)
 	$(VENV)/bin/fmutool -input $(FMU) -check
+	$(VENV)/bin/fmpy validate $(FMU3)
+	$(VENV)/bin/fmutool -input $(FMU3) -check
 	$(VENV)/bin/fmpy validate $(QUAD_FMU)
 	$(VENV)/bin/fmutool -input $(QUAD_FMU) -check
 
@@ -88,7 +104,7 @@ py-lint: venv
 py-typecheck: venv
 	$(VENV)/bin/mypy
 
-py-test: venv fmu fmu-quad ssp flight-csv
+py-test: venv fmu fmu3 fmu-quad ssp flight-csv
 	$(PY) -m pytest -q tests/python
 
 # valgrind memcheck over the released library, driven through dlopen by fmu/examples/memcheck.rs: 200 life
@@ -101,14 +117,14 @@ memcheck: debs fmu
 	valgrind -q --leak-check=full --show-leak-kinds=definite,indirect --errors-for-leak-kinds=definite,indirect \
 	  --error-exitcode=1 target/release/examples/memcheck target/release/libFunnelMRAC.so 200 20
 
-# The C-ABI state-machine fuzzer (fmu/tests/fuzz.rs) at ≥ 1,000,000 calls (make test runs it at ≥ 10,000);
-# prints calls/s and any failing sequence, shrunk.
+# The C-ABI state-machine fuzzers, FMI 2.0 (fmu/tests/fuzz.rs) and FMI 3.0 (fmu/tests/fuzz3.rs), at ≥ 1,000,000
+# calls each (make test runs each at ≥ 10,000); they print calls/s and any failing sequence, shrunk.
 .PHONY: fuzz fuzz-smoke
 fuzz: debs
-	FUZZ_CASES=1600 $(CARGO) test --release -q -p funnel-mrac-fmu --test fuzz -- --nocapture
+	FUZZ_CASES=1600 $(CARGO) test --release -q -p funnel-mrac-fmu --test fuzz --test fuzz3 -- --nocapture
 
 fuzz-smoke: debs
-	$(CARGO) test --release -q -p funnel-mrac-fmu --test fuzz -- --nocapture
+	$(CARGO) test --release -q -p funnel-mrac-fmu --test fuzz --test fuzz3 -- --nocapture
 
 test: debs rust-lint rust-test fmu-check memcheck fuzz-smoke py-lint py-typecheck py-test
 
