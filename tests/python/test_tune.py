@@ -72,10 +72,14 @@ def test_quick_tuner_resumes_and_writes_gains_the_fmu_accepts(
     for f in ("best_gains.json", "convergence.png", "checkpoint.pkl", "summary.md"):
         assert (d / f).is_file(), f
     assert "Validation" in (d / "summary.md").read_text()
-    # report.html: the summary as one page, the convergence plot inside it and its validation table
+    # report.html: the summary as one page, the convergence and validation plots inside it and its validation table
     page = (d / "report.html").read_text()
-    assert page.count('src="data:image/png;base64,') == 1 and "<h2>Validation" in page
-    assert page.count("<table>") == 2
+    assert page.count('src="data:image/png;base64,') == 2 and "<h2>Validation" in page
+    assert 'alt="convergence"' in page and 'alt="validation_rms"' in page
+    # the validation table, and the scenarios only one side completed when there are such
+    flips = second["validation"]["comparison"]["completion_pairs"]
+    one_sided = flips["only_start_completed"] + flips["only_tuned_completed"]
+    assert page.count("<table>") == 1 + (one_sided > 0)
     best = (d / "best_gains.json").read_bytes()
     row = fly(
         RunTask("best", "t", "funnel", {"duration": 0.2}, hashlib.sha256(fmu).hexdigest(), "best",
