@@ -1,4 +1,4 @@
-//! The figures of latency compensation on the rigid-body X8 with its tracking marker (README, "Beyond the paper:
+//! The figures of latency compensation on the rigid-body X8 with its tracking marker (docs/controller.md, "Beyond the paper:
 //! latency compensation"): every law through measurement and actuator delays, without and with `latency` = the
 //! delay, the mission-time lead for an actuator-side delay, the mixer's yaw coefficient in the prediction, and how
 //! long a measurement delay the compensation carries (the bound `latency::MAX_LATENCY`).

@@ -915,7 +915,7 @@ impl Controller {
         if self.kind != ControllerKind::Baseline {
             // Plain MRAC, deliberately: the reference's inner-loop funnel weights this by (P + V_e M)/H_rot, but
             // its η_rot is never initialised (η_rot ≡ 0, H_rot ≈ 1.00658 at the X8 gains), so it is this law
-            // scaled by ≈ 0.9935 (reference §14 item 5; README, the choices after the equation table).
+            // scaled by ≈ 0.9935 (reference §14 item 5; docs/controller.md, the choices after the equation table).
             let g_rot: SMatrix<f64, 1, 3> = e_rot.transpose() * inner.p;
             let dz = inner.law.dead_zone.factor(e_rot.norm());
             projection = inner.law.advance(

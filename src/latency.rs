@@ -1,6 +1,6 @@
 //! Latency compensation, **beyond the paper** (it has no equation for a delay in the loop): each tick is computed
 //! from the measured state predicted forward over the loop's latency τ with the controller's own nominal model and
-//! the commands it issued meanwhile. The equations are in the README ("Beyond the paper: latency compensation");
+//! the commands it issued meanwhile. The equations are in docs/controller.md ("Beyond the paper: latency compensation");
 //! with τ = 0 (the default) nothing here runs and the controller is the paper's, bit for bit.
 //!
 //! **Timing.** Tick k's measurement is taken at s_k; the thrusts computed from it act from s_k + τ until those of
@@ -11,7 +11,7 @@
 //! through them, oldest first, and the tick runs on the state at s_k + τ, the instant its own thrust starts to act.
 //! Before a run's first command (its first τ) the vehicle is taken as unaccelerated. The mission keeps being
 //! sampled at the controller's clock: where the latency sits (sensor or actuator side) is not declared, and for a
-//! sensor-side delay the clock is already the prediction's instant (README, "the mission time").
+//! sensor-side delay the clock is already the prediction's instant (docs/controller.md, "the mission is not sampled τ ahead").
 //!
 //! **Model** (NED, body FRD). m̂, Ĵ and g are the gains file's `vehicle` block. A command is the tick's saturated
 //! thrusts mapped through the airframe's *vehicle* effectiveness matrix (physical motor positions and the

@@ -6,7 +6,7 @@ The FMU carries the slave script, a copy of the plant's modules (``sim/plant.py`
 needs (``config/airframes/``) with the checker's verdicts on them (``config/airframes/checked/``: the FMU has no
 ``funnel-mrac`` to run, and its files are fixed when it is built) and ``plant_airframe.txt`` naming its airframe in
 resources/; pythonfmu's ``binaries/linux64/X8Plant.so`` runs them in the Python of the process that loads the FMU
-(see the README, "Use it in your FMI toolchain"). pythonfmu writes no units, so they are added to the
+(see docs/fmi-system.md, "Runtime needs of X8Plant.fmu"). pythonfmu writes no units, so they are added to the
 modelDescription afterwards from the slave's variable table.
 
 The copies are not a package named ``sim``: pythonfmu puts resources/ first on ``sys.path`` and leaves it there, so

@@ -135,7 +135,7 @@ def test_help_of_campaign_commands(
 
 
 def test_the_readme_field_table_is_the_scenario_fields() -> None:
-    """README.md's "all fields" table: one row per field of sim.campaign.scenario.FIELDS, with its unit, range,
+    """docs/campaigns.md's "all fields" table: one row per field of sim.campaign.scenario.FIELDS, with its unit, range,
     default and description as the code has them (the seed's range and default are written out in words)."""
     import re
     from dataclasses import fields as dc_fields
@@ -143,7 +143,7 @@ def test_the_readme_field_table_is_the_scenario_fields() -> None:
 
     from sim.campaign.scenario import FIELDS
 
-    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    readme = (Path(__file__).resolve().parents[2] / "docs" / "campaigns.md").read_text()
     rows = dict(
         (m.group(1), [c.strip() for c in m.group(2).split("|")])
         for m in re.finditer(r"^\s*\| `(\w+)` \|(.*)\|\s*$", readme, re.M)
