@@ -23,6 +23,8 @@ SSP := build/FunnelMRAC-X8.ssp
 # make sim's report. chromium: the browser test of the HTML reports (tests/python/test_report_browser.py) drives
 # Debian's Chromium through Playwright, which is not allowed to download a browser of its own.
 DEBS := libgl1 libclang-dev valgrind ffmpeg chromium
+# Wait for another apt/dpkg (unattended-upgrades, a second make) instead of failing on its lock.
+APT_LOCK := -o DPkg::Lock::Timeout=600
 
 .PHONY: all debs venv fmu fmu3 flight-csv funnel-mrac sim test rust-test rust-lint fmu-check py-test py-lint py-typecheck bench clean
 
@@ -32,8 +34,8 @@ debs:
 	@missing=""; for p in $(DEBS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
 	if [ -n "$$missing" ]; then \
 	  echo "installing Debian packages:$$missing"; \
-	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq $$missing; \
-	  else sudo apt-get update -qq && sudo apt-get install -y -qq $$missing; fi; \
+	  if [ "$$(id -u)" = 0 ]; then apt-get $(APT_LOCK) update -qq && apt-get $(APT_LOCK) install -y -qq $$missing; \
+	  else sudo apt-get $(APT_LOCK) update -qq && sudo apt-get $(APT_LOCK) install -y -qq $$missing; fi; \
 	fi
 
 # The pins (requirements.txt), then this checkout as an editable package (pyproject.toml): `python -m sim` and the
