@@ -23,6 +23,8 @@ SSP := build/FunnelMRAC-X8.ssp
 # make sim's report. chromium: the browser test of the HTML reports (tests/python/test_report_browser.py) drives
 # Debian's Chromium through Playwright, which is not allowed to download a browser of its own.
 DEBS := libgl1 libclang-dev valgrind ffmpeg chromium
+# A package counts as installed only in dpkg's state "install ok installed": `dpkg -s` also succeeds for one
+# removed with its configuration files left ("deinstall ok config-files"), which is not there to run.
 # Wait for another apt/dpkg (unattended-upgrades, a second make) instead of failing on its lock.
 APT_LOCK := -o DPkg::Lock::Timeout=600
 
@@ -31,7 +33,8 @@ APT_LOCK := -o DPkg::Lock::Timeout=600
 all: fmu
 
 debs:
-	@missing=""; for p in $(DEBS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	@missing=""; for p in $(DEBS); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q '^install ok installed$$' || missing="$$missing $$p"; done; \
 	if [ -n "$$missing" ]; then \
 	  echo "installing Debian packages:$$missing"; \
 	  if [ "$$(id -u)" = 0 ]; then apt-get $(APT_LOCK) update -qq && apt-get $(APT_LOCK) install -y -qq $$missing; \

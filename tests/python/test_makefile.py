@@ -21,7 +21,7 @@ REPO = Path(__file__).resolve().parents[2]
 MAKEFILE = REPO / "Makefile"
 
 # The package check is the `debs` recipe: the only place that asks dpkg what is installed.
-PACKAGE_CHECK = "dpkg -s"
+PACKAGE_CHECK = "dpkg-query -W"
 # Commands that need a Debian package somewhere below them (directly, or through a crate or wheel they build
 # or import). Anything run from the venv counts: the venv's Python loads exudyn, and fmpy/fmutool/ruff/mypy
 # start that Python.
@@ -158,13 +158,13 @@ def test_a_target_without_the_package_check_is_caught() -> None:
     """The rule above can fail: a dry run that starts cargo before dpkg is named, one that checks first is not."""
     late = [
         "cargo build --release -p funnel-mrac-fmu",
-        'missing=""; for p in x; do dpkg -s $p; done',
+        "missing=\"\"; for p in x; do dpkg-query -W -f='${Status}' $p; done",
     ]
     problem = package_check_problem("fmu", late)
     assert problem is not None and "cargo build" in problem and "`fmu`" in problem
     assert package_check_problem("fmu", late[::-1]) is None
     assert package_check_problem("clean", ["rm -rf build target .venv"]) is None
-    venv_first = [".venv/bin/ruff check sim", "dpkg -s x"]
+    venv_first = [".venv/bin/ruff check sim", "dpkg-query -W x"]
     assert package_check_problem("py-lint", venv_first) is not None
     assert needs_packages("FUNNEL_MRAC_AIRFRAME=quad cargo test -q")
     assert needs_packages(".venv/bin/fmpy validate build/FunnelMRAC.fmu")
