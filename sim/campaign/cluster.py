@@ -43,7 +43,7 @@ class SchedulerLost(RuntimeError):
     def __init__(self, address: str, done: int, total: int) -> None:
         super().__init__(
             f"lost the Dask scheduler at {address} after {done} of {total} runs; the {done} finished runs are "
-            'stored. Start a scheduler and its workers again (README, "A real cluster") and run the same '
+            'stored. Start a scheduler and its workers again (docs/campaigns.md, "A real cluster") and run the same '
             "command with --scheduler set to its address: it flies only the runs still missing"
         )
         self.address = address
