@@ -6,6 +6,17 @@
 //! Every function taking an instance goes through [`guarded`]: instance pointer check, the state-machine
 //! guard, `catch_unwind` (a panic becomes fmi2Fatal and never unwinds into the master), logging of every
 //! failure, and the Error/Fatal state transitions.
+//!
+//! **The logger is called outside the panic barrier.** A host may end a thread from inside its logger
+//! callback: CPython does (`pthread_exit`) when a daemon thread calls back into an interpreter that is
+//! finalising. That forced unwind has to pass through the FMU to the thread's start. Inside `catch_unwind`
+//! it was caught as a foreign exception and the process aborted ("FATAL: exception not rethrown", found for
+//! issue 25 by tests/python/test_fmu_exit.py). So a call's messages are queued while it runs and handed to
+//! the logger when it returns ([`Pending`]; FMI 2.0's [`CLogSink`] and FMI 3.0's `fmi3::Fmi3LogSink` both
+//! queue there), from the exports, which are `extern "C-unwind"` for that reason alone (`named!`, the one
+//! macro every export of both interfaces is written with): no panic leaves them (they catch every one), only
+//! the host's own unwinding passes.
+use std::cell::RefCell;
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -24,8 +35,9 @@ pub type Fmi2ValueReference = c_uint;
 pub const FMI2_TRUE: Fmi2Boolean = 1;
 pub const FMI2_COSIMULATION: c_int = 1;
 
-/// `fmi2CallbackLogger`: variadic, `message` is a printf format.
-pub type LoggerFn = unsafe extern "C" fn(
+/// `fmi2CallbackLogger`: variadic, `message` is a printf format; "C-unwind": the host may unwind out of it
+/// (module docs).
+pub type LoggerFn = unsafe extern "C-unwind" fn(
     component_environment: *mut c_void,
     instance_name: *const c_char,
     status: Fmi2Status,
@@ -49,11 +61,38 @@ pub struct CallbackFunctions {
 pub const STATUS_KIND_LAST_SUCCESSFUL_TIME: c_int = 2;
 pub const STATUS_KIND_TERMINATED: c_int = 3;
 
+/// The messages of the call in progress (status, category, text), queued by a sink's `log` and handed to the
+/// importer's logger by its `flush`, after the panic barrier (module docs).
+#[derive(Default)]
+pub struct Pending(RefCell<Vec<(c_int, CString, CString)>>);
+
+impl Pending {
+    pub fn push(&self, status: Status, category: LogCategory, message: CString) {
+        if let Ok(mut pending) = self.0.try_borrow_mut() {
+            pending.push((status as c_int, c_string(category.into()), message));
+        }
+    }
+
+    /// Hands each queued message to `deliver`, in order, and empties the queue; nothing here panics. The
+    /// queue is released before the first delivery, so a host that unwinds out of `deliver` leaves it usable.
+    pub fn drain(&self, mut deliver: impl FnMut(c_int, &CStr, &CStr)) {
+        let Ok(mut pending) = self.0.try_borrow_mut() else {
+            return;
+        };
+        let batch = std::mem::take(&mut *pending);
+        drop(pending);
+        for (status, category, message) in &batch {
+            deliver(*status, category, message);
+        }
+    }
+}
+
 /// The master's logger, copied at fmi2Instantiate (the callback struct is only valid during that call).
 pub struct CLogSink {
-    pub logger: LoggerFn,
-    pub environment: *mut c_void,
-    pub instance_name: CString,
+    logger: LoggerFn,
+    environment: *mut c_void,
+    instance_name: CString,
+    pending: Pending,
 }
 
 // SAFETY: FMI lets the master call an instance from any thread (one at a time), and the logger callback
@@ -64,31 +103,48 @@ pub fn c_string(text: &str) -> CString {
     CString::new(text.replace('\0', " ")).expect("NUL bytes were replaced")
 }
 
+impl CLogSink {
+    pub fn new(logger: LoggerFn, environment: *mut c_void, instance_name: CString) -> Self {
+        Self {
+            logger,
+            environment,
+            instance_name,
+            pending: Pending::default(),
+        }
+    }
+}
+
 impl LogSink for CLogSink {
     fn log(&self, status: Status, category: LogCategory, message: &str) {
         // `#` starts a value-reference escape in FMI messages; a literal one is written `##`.
-        let message = c_string(&message.replace('#', "##"));
-        let category = c_string(category.into());
-        // SAFETY: the logger is the master's callback; "%s" with one C string argument matches the
-        // printf contract, so no `%` in the text is ever interpreted.
-        unsafe {
-            (self.logger)(
-                self.environment,
-                self.instance_name.as_ptr(),
-                status as Fmi2Status,
-                category.as_ptr(),
-                c"%s".as_ptr(),
-                message.as_ptr(),
-            )
-        }
+        self.pending
+            .push(status, category, c_string(&message.replace('#', "##")));
+    }
+
+    fn flush(&self) {
+        self.pending.drain(|status, category, message| {
+            // SAFETY: the logger is the master's callback; "%s" with one C string argument matches the
+            // printf contract, so no `%` in the text is ever interpreted.
+            unsafe {
+                (self.logger)(
+                    self.environment,
+                    self.instance_name.as_ptr(),
+                    status,
+                    category.as_ptr(),
+                    c"%s".as_ptr(),
+                    message.as_ptr(),
+                )
+            }
+        });
     }
 }
 
 /// An exported function whose name is written once: the body sees it, through `stringify!`, as `$name`.
 macro_rules! named {
     (fn $f:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)?, |$name:ident| $body:expr) => {
+        // "C-unwind" lets a host's forced unwind out of its logger pass (module docs); no panic leaves.
         #[no_mangle]
-        pub extern "C" fn $f($($arg: $ty),*) $(-> $ret)? {
+        pub extern "C-unwind" fn $f($($arg: $ty),*) $(-> $ret)? {
             let $name = stringify!($f);
             $body
         }
@@ -178,6 +234,7 @@ pub fn guarded(
         }
     };
     inst.model.after_call(status);
+    inst.model.logger.flush(); // outside the panic barrier (module docs)
     status as Fmi2Status
 }
 
@@ -231,10 +288,24 @@ pub unsafe fn write_out<T>(ptr: *mut T, value: T, what: &str, function: &str) ->
     Ok(Status::Ok)
 }
 
-/// Hands a new instance to the master, counted as live (see `unload.rs`).
-pub fn into_component(instance: Box<Instance>) -> Fmi2Component {
-    crate::unload::LIVE_INSTANCES.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-    Box::into_raw(instance) as Fmi2Component
+/// fmi2Instantiate / fmi3InstantiateCoSimulation (and the FMI 3.0 interfaces it refuses): runs `make` inside
+/// the panic barrier; outside it, delivers the messages `make` queued (the new instance's, or the refusal's in
+/// its sink) and then hands the instance to the master, counted as live (see `unload.rs`).
+pub fn instantiated<S: LogSink>(make: impl FnOnce() -> Result<Box<Instance>, Option<S>>) -> Fmi2Component {
+    match catch_unwind(AssertUnwindSafe(make)) {
+        Ok(Ok(instance)) => {
+            instance.model.logger.flush();
+            crate::unload::LIVE_INSTANCES.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+            Box::into_raw(instance) as Fmi2Component
+        }
+        Ok(Err(refusal)) => {
+            if let Some(sink) = refusal {
+                sink.flush();
+            }
+            std::ptr::null_mut()
+        }
+        Err(_) => std::ptr::null_mut(),
+    }
 }
 
 /// fmi2FreeInstance / fmi3FreeInstance.
@@ -245,7 +316,7 @@ pub fn free_instance(c: Fmi2Component, name: &str) {
     });
     if status <= Status::Warning as Fmi2Status || status == Status::Fatal as Fmi2Status {
         let ptr = c as *mut Instance;
-        // SAFETY: `guarded` verified the pointer; it came from Box::into_raw in `into_component`.
+        // SAFETY: `guarded` verified the pointer; it came from Box::into_raw in `instantiated`.
         // Clearing the magic first makes a second free of the same pointer fail the check (best effort).
         let _ = catch_unwind(AssertUnwindSafe(|| unsafe {
             (*ptr).magic = 0;

@@ -6,7 +6,6 @@
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
 use std::ffi::{c_char, c_int};
-use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use crate::abi::{
     self, c_string, export, named, slice, slice_mut, string_arg, write_out, CLogSink, Instance,
@@ -39,21 +38,20 @@ fn instantiate(
     functions: *const CallbackFunctions,
     logging_on: Fmi2Boolean,
     F: &str,
-) -> Option<Box<Instance>> {
+) -> Result<Box<Instance>, Option<CLogSink>> {
     // SAFETY: a non-null `functions` points to the master's callback struct, valid during this call;
     // the logger pointer and environment are copied out of it. The strings are NUL-terminated or NULL.
     let (callbacks, instance_name) =
         unsafe { (functions.as_ref(), string_arg(name, "instanceName", F).ok()) };
     let sink = callbacks.and_then(|cb| {
-        cb.logger.map(|logger| CLogSink {
-            logger,
-            environment: cb.component_environment,
-            instance_name: c_string(instance_name.as_deref().unwrap_or("?")),
+        cb.logger.map(|logger| {
+            let name = c_string(instance_name.as_deref().unwrap_or("?"));
+            CLogSink::new(logger, cb.component_environment, name)
         })
     });
+    // The refusal is queued in the sink, which `abi::instantiated` flushes outside the panic barrier.
     let fail = |sink: Option<CLogSink>, message: String| {
-        sink.inspect(|sink| sink.log(Status::Error, LogCategory::StatusError, &message));
-        None
+        Err(sink.inspect(|sink| sink.log(Status::Error, LogCategory::StatusError, &message)))
     };
     if instance_name.is_none_or(|n| n.is_empty()) {
         return fail(sink, format!("{F}: instanceName must be a non-empty string"));
@@ -85,7 +83,7 @@ fn instantiate(
         ));
     }
     let resources = Resources { dir, location: uri };
-    Some(Box::new(Instance {
+    Ok(Box::new(Instance {
         magic: INSTANCE_MAGIC,
         model: Model::new(resources, logger),
         string_buffer: Vec::new(),
@@ -95,13 +93,9 @@ fn instantiate(
 named!(fn fmi2Instantiate(instance_name: *const c_char, fmu_type: c_int, fmu_guid: *const c_char,
     fmu_resource_location: *const c_char, functions: *const CallbackFunctions, _visible: Fmi2Boolean,
     logging_on: Fmi2Boolean) -> Fmi2Component, |name| {
-    let made = catch_unwind(AssertUnwindSafe(|| {
+    abi::instantiated(|| {
         instantiate(instance_name, fmu_type, fmu_guid, fmu_resource_location, functions, logging_on, name)
-    }));
-    match made {
-        Ok(Some(instance)) => abi::into_component(instance),
-        _ => std::ptr::null_mut(),
-    }
+    })
 });
 
 named!(fn fmi2FreeInstance(c: Fmi2Component), |name| abi::free_instance(c, name));

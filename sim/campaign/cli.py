@@ -110,8 +110,10 @@ def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
 
 
 def _sweep_main(args: argparse.Namespace) -> int:
+    from sim.campaign.cluster import SchedulerLost
     from sim.campaign.execute import Interrupted
     from sim.campaign.spec import SpecError, campaign_airframe
+    from sim.campaign.store import ResultsNotWritable
     from sim.campaign.sweep import prepare, sweep
     from sim.fmu_slave import FmuSlave
     from sim.html_page import REPORT_NAME
@@ -130,6 +132,9 @@ def _sweep_main(args: argparse.Namespace) -> int:
         campaign, store, fmu_bytes = prepare(
             args.spec, args.fmu, args.out, args.keep_series
         )
+    except ResultsNotWritable as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_SOFTWARE
     except (SpecError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
@@ -138,6 +143,9 @@ def _sweep_main(args: argparse.Namespace) -> int:
     except Interrupted as exc:
         log.warning("%s", exc)
         return EXIT_INTERRUPTED
+    except (ResultsNotWritable, SchedulerLost) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_SOFTWARE
     comp = res["comparisons"]
     print(
         f"{campaign.name}: {res['flown']} flown, {res['skipped']} skipped, {res['rows']} rows -> {store.parts}"
@@ -147,7 +155,8 @@ def _sweep_main(args: argparse.Namespace) -> int:
     print(
         # ignored by mypy below: the summary's comparisons are a JSON mapping
         f"funnel < classical on RMS ‖e‖: {comp['funnel_beats_classical_rms']}/{comp['pairs_both_completed']}; "  # type: ignore[index]
-        f"C5 held: {comp['c5_held']}/{comp['funnel_runs']}"  # type: ignore[index]  # as above
+        f"C5 held: {comp['c5_held']}/{comp['funnel_runs']}; "  # type: ignore[index]  # as above
+        f"plant failures: {comp['plant_failures']}"  # type: ignore[index]  # as above
     )
     return EXIT_OK
 

@@ -4,6 +4,8 @@ refresh them, and a partial campaign summarises what it has).
 The paper's comparisons, generalised over the scenarios: for every scenario flown by both controllers, does funnel
 beat classical on RMS ‖e‖ (C1/C2's metric) and on L2; over the funnel runs, did C5 (eᵀMe < η_max − η² at every
 step) hold; per controller, did the requested thrust stay in the band (C4) and how often did the run diverge.
+Plant failures (the exudyn plant could not go on, sim/campaign/worker.py) are counted apart: they are not the
+controller's, and a scenario with one is in no comparison.
 
 A campaign that varies the loop's latency (:data:`LATENCY_FIELDS`) also gets its delay margin (:func:`latency_margins`):
 per controller, condition and compensation, the largest true latency up to which every run still flies the mission,
@@ -14,7 +16,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +36,7 @@ COLORS = {"funnel": "tab:blue", "classical": "tab:red", "baseline": "tab:gray"}
 STATUS_MARK = {
     "completed": ("o", "tab:green"),
     "diverged": ("x", "tab:red"),
+    "plant_failure": ("^", "tab:orange"),
     "error": ("s", "black"),
 }
 
@@ -44,6 +47,20 @@ def _num(v: Any) -> float:
 
 def _pct(a: int, b: int) -> str:
     return f"{100.0 * a / b:.0f} % ({a}/{b})" if b else "n/a (0 pairs)"
+
+
+def c5_held(r: Mapping[str, Any]) -> bool:
+    """C5 (eᵀMe < η_max − η² at every step) over the whole horizon: a run that stopped early did not hold it."""
+    return bool(
+        r["status"] == "completed"
+        and r["c5_violations"] == 0
+        and _num(r["c5_margin_min"]) > 0
+    )
+
+
+def c4_after_transient(r: Mapping[str, Any]) -> bool:
+    """C4 after the take-off transient: every requested thrust in the band from then on."""
+    return _num(r.get("saturated_fraction_after_transient")) == 0.0
 
 
 def comparisons(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
@@ -70,13 +87,7 @@ def comparisons(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         c["status"] == "completed" and f["status"] == "diverged" for f, c in pairs
     )
     funnel = [r for r in rows if r["controller"] == "funnel" and r["status"] != "error"]
-    c5 = [
-        r
-        for r in funnel
-        if r["status"] == "completed"
-        and r["c5_violations"] == 0
-        and _num(r["c5_margin_min"]) > 0
-    ]
+    c5 = [r for r in funnel if c5_held(r)]
     per_ctrl: dict[str, Any] = {}
     for ctrl in sorted({r["controller"] for r in rows}):
         rs = [r for r in rows if r["controller"] == ctrl]
@@ -85,11 +96,11 @@ def comparisons(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
             "runs": len(rs),
             "completed": len(ok),
             "diverged": sum(r["status"] == "diverged" for r in rs),
+            "plant_failure": sum(r["status"] == "plant_failure" for r in rs),
+            "plant_retries": sum(int(r.get("plant_retries") or 0) for r in rs),
             "error": sum(r["status"] == "error" for r in rs),
             "c4_in_band": sum(_num(r["saturated_fraction"]) == 0.0 for r in ok),
-            "c4_in_band_after_transient": sum(
-                _num(r.get("saturated_fraction_after_transient")) == 0.0 for r in ok
-            ),
+            "c4_in_band_after_transient": sum(c4_after_transient(r) for r in ok),
             "median_rms_e": float(np.nanmedian([_num(r["rms_e"]) for r in ok]))
             if ok
             else math.nan,
@@ -106,6 +117,7 @@ def comparisons(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "only_classical_completed": only_classical,
         "funnel_runs": len(funnel),
         "c5_held": len(c5),
+        "plant_failures": sum(r["status"] == "plant_failure" for r in rows),
         "per_controller": per_ctrl,
     }
 
@@ -205,7 +217,8 @@ def latency_margins(rows: Sequence[dict[str, Any]]) -> dict[str, Any] | None:
     campaign varies no latency.
 
     The margin is the largest flown true latency up to which *every* flown latency flies (:func:`_verdict`): a run
-    that flies again beyond the first failure does not extend it (it is listed, ``flies_beyond``)."""
+    that flies again beyond the first failure does not extend it (it is listed, ``flies_beyond``). A plant failure
+    is a latency not flown (it stays in the series, with its cause), not the controller's failure."""
     rows = [r for r in rows if r["status"] != "error"]
     if not any(true_latency(r) > 0 or declared_latency(r) > 0 for r in rows):
         return None
@@ -305,7 +318,9 @@ def _margin(
     for r in series:
         ok, why = _verdict(r, ref)
         tau = true_latency(r)
-        if first_fail is None and ok:
+        if r["status"] == "plant_failure":
+            pass  # the plant, not the controller, could not go on: a latency not flown neither ends nor extends it
+        elif first_fail is None and ok:
             margin = tau
         elif first_fail is None:
             first_fail = {"latency": tau, "why": why}
@@ -520,17 +535,23 @@ def _markdown(
     )
     lines.append("")
     lines.append(
-        "| controller | runs | completed | diverged | error | C4 (requested thrust in band) "
+        "| controller | runs | completed | diverged | plant failure | error | C4 (requested thrust in band) "
         "| C4 after the transient | median RMS ‖e‖ | median max ‖e‖ |"
     )
-    lines.append("|---|---|---|---|---|---|---|---|---|")
+    lines.append("|---|---|---|---|---|---|---|---|---|---|")
     for c, s in comp["per_controller"].items():
         lines.append(
-            f"| {c} | {s['runs']} | {s['completed']} | {s['diverged']} | {s['error']} | "
+            f"| {c} | {s['runs']} | {s['completed']} | {s['diverged']} | {s['plant_failure']} | {s['error']} | "
             f"{_pct(s['c4_in_band'], s['completed'])} "
             f"| {_pct(s['c4_in_band_after_transient'], s['completed'])} "
             f"| {s['median_rms_e']:.4g} | {s['median_max_e']:.4g} |"
         )
+    retries = sum(s["plant_retries"] for s in comp["per_controller"].values())
+    lines += [
+        "",
+        f"Plant failures (the exudyn plant could not go on; not the controller's): {comp['plant_failures']}. "
+        f"Failed plant steps rescued by a restart or a looser tolerance: {retries}.",
+    ]
     if comp.get("latency"):
         lines += _latency_markdown(comp["latency"])
     bad = [r for r in rows if r["status"] != "completed"]
