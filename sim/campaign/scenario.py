@@ -11,7 +11,8 @@ import hashlib
 import json
 import math
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import Field, asdict, dataclass, field, fields, replace
+from pathlib import Path
 from typing import Any
 
 from sim.airframe import DEFAULT_AIRFRAME, INERTIA_SCALE, AirframeError, load_airframe
@@ -27,53 +28,40 @@ class ScenarioError(ValueError):
     """A scenario field refused before any run: names the field, the value and the allowed range."""
 
 
+SPEC = "scenario_field"
+"""The key of a :class:`Scenario` field's metadata that declares it (:func:`_field`)."""
+
+
 @dataclass(frozen=True)
 class FieldSpec:
+    """One numeric scenario field as :class:`Scenario` declares it: its type, allowed range, unit, meaning, default."""
+
     kind: type
     lo: float
     hi: float
     unit: str
     doc: str
+    default: float
+    range_text: str = ""
+    """The range as the table writes it, when ``lo … hi`` in %g is not how to say it."""
+    default_text: str = ""
+    """The default as the table writes it, when the declared value is not what a run gets."""
 
 
-FIELDS: dict[str, FieldSpec] = {
-    "duration": FieldSpec(float, 0.01, 60.0, "s", "simulated horizon (the mission is the FMU's lemniscate)"),
-    "step": FieldSpec(float, 0.001, 0.02, "s", "communication step = controller tick"),
-    "ball_mass": FieldSpec(float, 0.0, 2.0, "kg", "slung ball; 0 = no payload (X8 alone, rope fields unused)"),
-    "rope_length": FieldSpec(float, 0.05, 2.0, "m", "unstretched rope length"),
-    "rope_elements": FieldSpec(int, 1, 40, "", "ANCF cable elements"),
-    "rope_youngs_modulus": FieldSpec(float, 1e7, 1e11, "Pa", "rope stiffness (Ø 14 mm rope)"),
-    "wind_n": FieldSpec(float, -15.0, 15.0, "m/s", "mean wind, NED north (air velocity)"),
-    "wind_e": FieldSpec(float, -15.0, 15.0, "m/s", "mean wind, NED east"),
-    "wind_d": FieldSpec(float, -5.0, 5.0, "m/s", "mean wind, NED down"),
-    "gust_intensity": FieldSpec(float, 0.0, 5.0, "m/s", "Dryden σ_u = σ_v (horizontal gust RMS); 0 = no gusts"),
-    "gust_altitude": FieldSpec(float, 1.0, 300.0, "m", "altitude of the Dryden low-altitude scale lengths"),
-    "motor_fault_index": FieldSpec(int, 0, 16, "", "faulty motor 1..n (airframe file order); 0 = none"),
-    "motor_fault_efficiency": FieldSpec(float, 0.0, 1.0, "", "the faulty motor's efficiency (delivered / commanded)"),
-    "mass_scale": FieldSpec(float, 0.2, 5.0, "", "plant mass = this × the airframe file's (controller not told)"),
-    "inertia_scale": FieldSpec(float, 0.2, 5.0, "", "plant inertia tensor = this × the file's (not told either)"),
-    "motor_fault_time": FieldSpec(float, 0.0, 60.0, "s", "time the fault starts"),
-    "offset_n": FieldSpec(float, -2.0, 2.0, "m", "initial position offset, NED north"),
-    "offset_e": FieldSpec(float, -2.0, 2.0, "m", "initial position offset, NED east"),
-    "offset_d": FieldSpec(float, -2.0, 0.2, "m", "initial position offset, NED down (+ = lower)"),
-    "offset_vn": FieldSpec(float, -3.0, 3.0, "m/s", "initial velocity offset, NED north"),
-    "offset_ve": FieldSpec(float, -3.0, 3.0, "m/s", "initial velocity offset, NED east"),
-    "offset_vd": FieldSpec(float, -3.0, 3.0, "m/s", "initial velocity offset, NED down"),
-    "noise_position": FieldSpec(float, 0.0, 1.0, "m", "σ of white measurement noise on each position axis"),
-    "noise_velocity": FieldSpec(float, 0.0, 2.0, "m/s", "σ on each velocity axis"),
-    "noise_attitude": FieldSpec(float, 0.0, 0.5, "rad", "σ of a random rotation about each body axis"),
-    "noise_rate": FieldSpec(float, 0.0, 2.0, "rad/s", "σ on each body rate"),
-    "delay_steps": FieldSpec(int, 0, 50, "steps", "measurement delay (the FMU sees the state of n steps ago)"),
-    "actuator_delay_steps": FieldSpec(int, 0, 50, "steps",
-                                      "actuator delay: the thrust computed at t_k acts from t_(k+n) (u_0 before)"),
-    "actuator_latency": FieldSpec(float, 0.0, 0.1, "s", "actuator latency τ, added to the steps': the thrust of t_k "
-                                  "acts from t_k + τ; a multiple of step / plant_substeps"),
-    "plant_substeps": FieldSpec(int, 1, 20, "", "plant solver steps per communication step (5 at 5 ms: the 1-ms "
-                                "grid actuator_latency switches on)"),
-    "declared_latency": FieldSpec(float, 0.0, 0.05, "s", "loop latency declared to the controller FMU (its `latency` "
-                                  "parameter, compensation, its range); 0 = not set"),
-    "seed": FieldSpec(int, 0, 2**32 - 1, "", "noise and gust seed; by default derived from the other fields"),
-}  # fmt: skip
+def _field(
+    default: float,
+    lo: float,
+    hi: float,
+    unit: str,
+    doc: str,
+    *,
+    range_text: str = "",
+    default_text: str = "",
+) -> Any:
+    """A :class:`Scenario` field with everything said about it in one place: default, allowed [lo, hi], unit and
+    meaning. :data:`FIELDS` and docs/campaigns.md's field table (:func:`fields_table`) are generated from these."""
+    meta = {SPEC: (lo, hi, unit, doc, range_text, default_text)}
+    return field(default=default, metadata=meta)
 
 
 AIRFRAME = "airframe"
@@ -82,42 +70,54 @@ AIRFRAME = "airframe"
 
 @dataclass(frozen=True)
 class Scenario:
-    """Defaults: the paper's off-nominal plant (reference ball and rope), still air, no fault, no noise, 2 s."""
+    """Defaults: the paper's off-nominal plant (reference ball and rope), still air, no fault, no noise, 2 s.
 
+    Each numeric field is declared here once, with its range, unit and meaning (:func:`_field`); their order is
+    :data:`FIELDS`'s, and so the campaign store's column order (sim.campaign.store) and the table's."""
+
+    # fmt: off
     airframe: str = DEFAULT_AIRFRAME
     """A name in config/airframes/ (or a file); the FMU flying it must be built for it (same motor count)."""
-    duration: float = 2.0
-    step: float = 0.005
-    ball_mass: float = PayloadParams().ball_mass
-    rope_length: float = REFERENCE_ROPE_LENGTH
-    rope_elements: int = 10
-    rope_youngs_modulus: float = PayloadParams().youngs_modulus
-    wind_n: float = 0.0
-    wind_e: float = 0.0
-    wind_d: float = 0.0
-    gust_intensity: float = 0.0
-    gust_altitude: float = 3.0
-    motor_fault_index: int = 0
-    motor_fault_efficiency: float = 1.0
-    motor_fault_time: float = 0.0
-    offset_n: float = 0.0
-    offset_e: float = 0.0
-    offset_d: float = 0.0
-    offset_vn: float = 0.0
-    offset_ve: float = 0.0
-    offset_vd: float = 0.0
-    noise_position: float = 0.0
-    noise_velocity: float = 0.0
-    noise_attitude: float = 0.0
-    noise_rate: float = 0.0
-    delay_steps: int = 0
-    actuator_delay_steps: int = 0
-    actuator_latency: float = 0.0
-    plant_substeps: int = 1
-    declared_latency: float = 0.0
-    mass_scale: float = 1.0
-    inertia_scale: float = 1.0
-    seed: int = 0
+    duration: float = _field(2.0, 0.01, 60.0, "s", "simulated horizon (the mission is the FMU's lemniscate)")
+    step: float = _field(0.005, 0.001, 0.02, "s", "communication step = controller tick")
+    ball_mass: float = _field(PayloadParams().ball_mass, 0.0, 2.0, "kg",
+                              "slung ball; 0 = no payload (X8 alone, rope fields unused)")
+    rope_length: float = _field(REFERENCE_ROPE_LENGTH, 0.05, 2.0, "m", "unstretched rope length")
+    rope_elements: int = _field(10, 1, 40, "", "ANCF cable elements")
+    rope_youngs_modulus: float = _field(PayloadParams().youngs_modulus, 1e7, 1e11, "Pa",
+                                        "rope stiffness (Ø 14 mm rope)")
+    wind_n: float = _field(0.0, -15.0, 15.0, "m/s", "mean wind, NED north (air velocity)")
+    wind_e: float = _field(0.0, -15.0, 15.0, "m/s", "mean wind, NED east")
+    wind_d: float = _field(0.0, -5.0, 5.0, "m/s", "mean wind, NED down")
+    gust_intensity: float = _field(0.0, 0.0, 5.0, "m/s", "Dryden σ_u = σ_v (horizontal gust RMS); 0 = no gusts")
+    gust_altitude: float = _field(3.0, 1.0, 300.0, "m", "altitude of the Dryden low-altitude scale lengths")
+    motor_fault_index: int = _field(0, 0, 16, "", "faulty motor 1..n (airframe file order); 0 = none")
+    motor_fault_efficiency: float = _field(1.0, 0.0, 1.0, "", "the faulty motor's efficiency (delivered / commanded)")
+    mass_scale: float = _field(1.0, 0.2, 5.0, "", "plant mass = this × the airframe file's (controller not told)")
+    inertia_scale: float = _field(1.0, 0.2, 5.0, "", "plant inertia tensor = this × the file's (not told either)")
+    motor_fault_time: float = _field(0.0, 0.0, 60.0, "s", "time the fault starts")
+    offset_n: float = _field(0.0, -2.0, 2.0, "m", "initial position offset, NED north")
+    offset_e: float = _field(0.0, -2.0, 2.0, "m", "initial position offset, NED east")
+    offset_d: float = _field(0.0, -2.0, 0.2, "m", "initial position offset, NED down (+ = lower)")
+    offset_vn: float = _field(0.0, -3.0, 3.0, "m/s", "initial velocity offset, NED north")
+    offset_ve: float = _field(0.0, -3.0, 3.0, "m/s", "initial velocity offset, NED east")
+    offset_vd: float = _field(0.0, -3.0, 3.0, "m/s", "initial velocity offset, NED down")
+    noise_position: float = _field(0.0, 0.0, 1.0, "m", "σ of white measurement noise on each position axis")
+    noise_velocity: float = _field(0.0, 0.0, 2.0, "m/s", "σ on each velocity axis")
+    noise_attitude: float = _field(0.0, 0.0, 0.5, "rad", "σ of a random rotation about each body axis")
+    noise_rate: float = _field(0.0, 0.0, 2.0, "rad/s", "σ on each body rate")
+    delay_steps: int = _field(0, 0, 50, "steps", "measurement delay (the FMU sees the state of n steps ago)")
+    actuator_delay_steps: int = _field(0, 0, 50, "steps",
+                                       "actuator delay: the thrust computed at t_k acts from t_(k+n) (u_0 before)")
+    actuator_latency: float = _field(0.0, 0.0, 0.1, "s", "actuator latency τ, added to the steps': the thrust of t_k "
+                                     "acts from t_k + τ; a multiple of step / plant_substeps")
+    plant_substeps: int = _field(1, 1, 20, "", "plant solver steps per communication step (5 at 5 ms: the 1-ms grid "
+                                 "actuator_latency switches on)")
+    declared_latency: float = _field(0.0, 0.0, 0.05, "s", "loop latency declared to the controller FMU (its `latency` "
+                                     "parameter, compensation, its range); 0 = not set")
+    seed: int = _field(0, 0, 2**32 - 1, "", "noise and gust seed; by default derived from the other fields",
+                       range_text="0 … 2³²−1", default_text="derived from the other fields")
+    # fmt: on
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -222,6 +222,58 @@ class Scenario:
         }
 
 
+def _spec(f: Field[Any]) -> FieldSpec:
+    lo, hi, unit, doc, range_text, default_text = f.metadata[SPEC]
+    kind = int if f.type in ("int", int) else float
+    if not isinstance(f.default, int | float):
+        raise TypeError(f"Scenario.{f.name} is declared without a numeric default")
+    return FieldSpec(kind, lo, hi, unit, doc, f.default, range_text, default_text)
+
+
+FIELDS: dict[str, FieldSpec] = {
+    f.name: _spec(f) for f in fields(Scenario) if SPEC in f.metadata
+}
+"""Every numeric scenario field, in :class:`Scenario`'s order (where each is declared)."""
+
+FIELDS_DOC = Path(__file__).resolve().parents[2] / "docs" / "campaigns.md"
+"""The page whose field table :func:`write_fields_table` generates."""
+TABLE_BEGIN = (
+    "<!-- BEGIN scenario fields: generated from sim/campaign/scenario.py by "
+    "`python -m sim.campaign.scenario`; do not edit -->"
+)
+TABLE_END = "<!-- END scenario fields -->"
+
+
+def fields_table(indent: str = "  ") -> str:
+    """The Markdown table of every field: unit, range, default, meaning (indented as the page's list item)."""
+    rows = ["| field | unit | range | default | meaning |", "|---|---|---|---|---|"]
+    for name, s in FIELDS.items():
+        span = s.range_text or f"{s.lo:g} … {s.hi:g}"
+        default = s.default_text or f"{s.default:g}"
+        rows.append(f"| `{name}` | {s.unit or '–'} | {span} | {default} | {s.doc} |")
+    return "\n".join(indent + r for r in rows)
+
+
+def with_fields_table(text: str) -> str:
+    """``text`` with the part between :data:`TABLE_BEGIN` and :data:`TABLE_END` generated again."""
+    if text.count(TABLE_BEGIN) != 1 or text.count(TABLE_END) != 1:
+        raise ValueError(
+            f"{FIELDS_DOC} needs one {TABLE_BEGIN!r} line and one {TABLE_END!r} line around the field table"
+        )
+    head, rest = text.split(TABLE_BEGIN)
+    _, tail = rest.split(TABLE_END)
+    return f"{head}{TABLE_BEGIN}\n\n{fields_table()}\n\n  {TABLE_END}{tail}"
+
+
+def write_fields_table(path: Path = FIELDS_DOC) -> bool:
+    """Regenerate the table in ``path``; True when it changed."""
+    text = path.read_text()
+    new = with_fields_table(text)
+    if new != text:
+        path.write_text(new)
+    return new != text
+
+
 _LATER_DEFAULTS: dict[str, object] = {
     AIRFRAME: DEFAULT_AIRFRAME,
     "mass_scale": 1.0,
@@ -299,3 +351,8 @@ def scenario_from_mapping(
         ).digest()
         sc = replace(sc, seed=int.from_bytes(digest[:4], "little"))
     return sc
+
+
+if __name__ == "__main__":
+    changed = write_fields_table()
+    print(f"{FIELDS_DOC}: {'written' if changed else 'up to date'}")

@@ -134,28 +134,27 @@ def test_help_of_campaign_commands(
         assert option in out
 
 
-def test_the_readme_field_table_is_the_scenario_fields() -> None:
-    """docs/campaigns.md's "all fields" table: one row per field of sim.campaign.scenario.FIELDS, with its unit, range,
-    default and description as the code has them (the seed's range and default are written out in words)."""
-    import re
-    from dataclasses import fields as dc_fields
-    from pathlib import Path
-
-    from sim.campaign.scenario import FIELDS
-
-    readme = (Path(__file__).resolve().parents[2] / "docs" / "campaigns.md").read_text()
-    rows = dict(
-        (m.group(1), [c.strip() for c in m.group(2).split("|")])
-        for m in re.finditer(r"^\s*\| `(\w+)` \|(.*)\|\s*$", readme, re.M)
-        if m.group(1) in FIELDS
+def test_the_docs_field_table_is_generated_from_the_scenario_fields() -> None:
+    """docs/campaigns.md's "all fields" table is what sim.campaign.scenario generates from the fields' declarations
+    (as modelDescription.xml and fmu/README.md's interface table are the variable table's)."""
+    from sim.campaign.scenario import (
+        FIELDS,
+        FIELDS_DOC,
+        fields_table,
+        with_fields_table,
     )
-    assert list(rows) == list(FIELDS)
-    defaults = {f.name: f.default for f in dc_fields(Scenario)}
-    for name, spec in FIELDS.items():
-        unit, span, default, doc = rows[name]
-        assert unit == (spec.unit or "–"), name
-        assert doc == spec.doc, name
-        if name == "seed":
-            continue
-        assert span == f"{spec.lo:g} … {spec.hi:g}", name
-        assert default == f"{defaults[name]:g}", name
+
+    text = FIELDS_DOC.read_text()
+    assert with_fields_table(text) == text, (
+        f"{FIELDS_DOC}'s scenario field table is stale: run `python -m sim.campaign.scenario`"
+    )
+    table = fields_table()
+    assert [line.split("`")[1] for line in table.splitlines()[2:]] == list(FIELDS)
+    assert "| `ball_mass` | kg | 0 … 2 | 0.53 | slung ball;" in table
+    # the check can fail: an edited row is regenerated, a page without the markers is refused
+    edited = text.replace(
+        "| `ball_mass` | kg | 0 … 2 | 0.53 |", "| `ball_mass` | kg | 0 … 3 | 0.53 |"
+    )
+    assert edited != text and with_fields_table(edited) == text
+    with pytest.raises(ValueError, match="BEGIN scenario fields"):
+        with_fields_table("no table here")
