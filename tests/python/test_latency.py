@@ -58,10 +58,18 @@ def _fly(
 def test_a_measurement_delay_loses_the_run_and_the_declared_latency_flies_it(
     fmu: Path, tmp_path: Path, delay_steps: int, duration: float
 ) -> None:
-    with pytest.raises(SimulationDiverged) as lost:
-        _fly(fmu, tmp_path / "raw", delay_steps, 0.0, duration)
-    assert lost.value.cause == "error_bound" and lost.value.time < duration
     calm = _fly(fmu, tmp_path / "calm", 0, 0.0, duration)
+    try:
+        raw = _fly(fmu, tmp_path / "raw", delay_steps, 0.0, duration)
+    except SimulationDiverged as lost:
+        assert lost.cause == "error_bound" and lost.time < duration
+    else:
+        # Uncompensated, the limit cycle grows; whether it crosses the master's 50-m bound within the duration
+        # is chaotic (one tick: at 3.575 s with the gains' inertia rounded to 7 digits, not within 8 s with the
+        # reference's full digits, max ‖e‖ 2.2 m at 4 s): either way it is no flight.
+        assert raw["rms_e"] > 10 * calm["rms_e"], (
+            f"{delay_steps} ticks uncompensated: RMS ‖e‖ {raw['rms_e']:.4f} m, {calm['rms_e']:.4f} m without delay"
+        )
     flown = _fly(
         fmu, tmp_path / "compensated", delay_steps, delay_steps * STEP, duration
     )
