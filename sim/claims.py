@@ -15,9 +15,8 @@ from typing import ClassVar
 
 from sim.metrics import (
     L2_TRANSIENT_CUT,
-    THRUST_MAX,
-    THRUST_MIN,
     THRUST_TRANSIENT_CUT,
+    Band,
     BandStats,
     CurveReading,
     ErrorStats,
@@ -269,10 +268,10 @@ class RequestedThrustInBand(Claim):
 def claim_requested_thrust_in_band(
     runs: Runs,
     run_ids: list[str],
+    band: Band,
     thrust_cut: float = THRUST_TRANSIENT_CUT,
-    band: tuple[float, float] = (THRUST_MIN, THRUST_MAX),
 ) -> RequestedThrustInBand | NotDecided:
-    """C4: every motor's *requested* (pre-saturation) thrust stays within [THRUST_MIN, THRUST_MAX] N.
+    """C4: every motor's *requested* (pre-saturation) thrust stays within the airframe's ``band`` [min, max] N.
 
     ``holds`` is the paper's literal claim, over the whole run; ``holds_after_transient`` restricts it to
     t ≥ ``thrust_cut``. Counts are of requested-thrust violations; the applied thrust is clipped into the band by
@@ -373,7 +372,7 @@ def evaluate_claims(
     *,
     t_cut: float = L2_TRANSIENT_CUT,
     thrust_cut: float = THRUST_TRANSIENT_CUT,
-    band: tuple[float, float] = (THRUST_MIN, THRUST_MAX),
+    band: Band,
 ) -> dict[str, Claim]:
     """C1–C5 over the paper runs (``"<condition>/<controller>"`` keys); baseline runs are ignored. ``band``: the
     flown airframe's thrust limits (the runs' metrics were computed against it)."""
@@ -381,6 +380,6 @@ def evaluate_claims(
         "C1": claim_funnel_beats_classical(runs, "nominal"),
         "C2": claim_funnel_beats_classical(runs, "offnominal"),
         "C3": claim_offnominal_funnel_beats_nominal_classical(runs, t_cut),
-        "C4": claim_requested_thrust_in_band(runs, PAPER_RUN_IDS, thrust_cut, band),
+        "C4": claim_requested_thrust_in_band(runs, PAPER_RUN_IDS, band, thrust_cut),
         "C5": claim_funnel_constraint(runs, ["nominal/funnel", "offnominal/funnel"]),
     }

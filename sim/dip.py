@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sim.airframe import load_airframe
-from sim.metrics import THRUST_MIN
+from sim.results import thrust_band
 
 Table = dict[str, NDArray[np.float64]]
 ROOT = Path(__file__).resolve().parent.parent
@@ -91,6 +91,7 @@ def analyse(
     )
     # the X8's mixer arms l_y, l_x and c_t: its airframe file (the gains files no longer carry a mixer)
     x8 = load_airframe("x8")
+    floor = thrust_band(x8)[0]
     lx, ly = (abs(c) for c in x8.motors[0].mixer_position)
     arms = np.array([ly, lx, x8.yaw_torque_coefficient])
     # e_z = x_z − x_ref,z; μ_PD,z = m̂(v̇_ref,z − K_P e_p,z − K_D e_v,z), so the feed-forward is what remains.
@@ -128,7 +129,8 @@ def analyse(
             )
         },
         "safety_scale_min": float(np.min(r["safety_scale"])),
-        "ticks_below_floor": int(np.sum(r["motor"] < THRUST_MIN)),
+        "thrust_floor": floor,
+        "ticks_below_floor": int(np.sum(r["motor"] < floor)),
     }
     return r, facts
 
@@ -148,7 +150,8 @@ def figure(results: Sequence[tuple[str, Table, dict[str, float]]], out: Path) ->
             ("from.u4", "yaw u4"),
         ):
             a.plot(t, r[n], label=name)
-        a.axhline(THRUST_MIN, color="r", ls="--", lw=1, label=f"floor {THRUST_MIN} N")
+        floor = f["thrust_floor"]
+        a.axhline(floor, color="r", ls="--", lw=1, label=f"floor {floor} N")
         a.set_ylabel("N")
         a.set_title(
             f"{label}: lowest request {f['min_request']:.3f} N at t = {f['t_min']:.3f} s"

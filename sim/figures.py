@@ -171,7 +171,7 @@ def fig5_thrust(
     runs: Mapping[str, RunData],
     condition: str,
     path: Path,
-    band: tuple[float, float] = (metrics.THRUST_MIN, metrics.THRUST_MAX),
+    band: metrics.Band,
 ) -> Path:
     """Fig. 5: total thrust u1, then each motor's applied (solid) and requested (dotted) thrust with the band."""
     cruns = [

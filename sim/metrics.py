@@ -25,11 +25,8 @@ from sim.records import JsonRecord
 
 FloatArray = NDArray[np.float64]
 
-THRUST_MIN = 0.6275
-"""N, per-motor lower saturation (reference §2.4)."""
-THRUST_MAX = 10.625
-"""N, per-motor upper saturation."""
-N_MOTORS = 8
+Band = tuple[float, float]
+"""(thrust_min, thrust_max) per motor, N: the flown airframe's (:func:`sim.results.thrust_band`), never assumed."""
 
 L2_TRANSIENT_CUT = 2.0
 """s; C3 compares L2 accumulated over t ≥ this. The first waypoint (1.8 m climb) is reached at 1.2 s and the
@@ -45,8 +42,8 @@ USER_ERROR = "error.user_norm"
 TIME = "time"
 
 
-def thrust_columns(kind: str, n_motors: int = N_MOTORS) -> list[str]:
-    """``motor.<kind>[1..n]`` column names (kind: thrust, requested, command); n = 8 for the X8."""
+def thrust_columns(kind: str, n_motors: int) -> list[str]:
+    """``motor.<kind>[1..n]`` column names (kind: thrust, requested, command) of an n-motor airframe."""
     return [f"motor.{kind}[{i}]" for i in range(1, n_motors + 1)]
 
 
@@ -110,9 +107,7 @@ def _min(x: ArrayLike) -> float:
     return float(np.min(a)) if a.size else math.nan
 
 
-def outside_band(
-    values: ArrayLike, lo: float = THRUST_MIN, hi: float = THRUST_MAX
-) -> NDArray[np.bool_]:
+def outside_band(values: ArrayLike, lo: float, hi: float) -> NDArray[np.bool_]:
     """Element-wise: outside [lo, hi] by more than :data:`SATURATION_TOL`."""
     v = np.asarray(values, dtype=float)
     return (v < lo - SATURATION_TOL) | (v > hi + SATURATION_TOL)
@@ -143,18 +138,14 @@ class BandStats(JsonRecord):
 
 
 def thrust_band_stats(
-    t: ArrayLike,
-    requested: ArrayLike,
-    t_from: float = 0.0,
-    lo: float = THRUST_MIN,
-    hi: float = THRUST_MAX,
+    t: ArrayLike, requested: ArrayLike, band: Band, t_from: float = 0.0
 ) -> BandStats:
     """Requested (pre-saturation) thrusts, shape (samples, motors), against the band over t ≥ ``t_from``."""
     t_ = np.asarray(t, dtype=float)
     r = np.atleast_2d(np.asarray(requested, dtype=float))
     keep = t_ >= t_from - 1e-12
     r = r[keep]
-    out = outside_band(r, lo, hi)
+    out = outside_band(r, *band)
     per_step = out.any(axis=1) if r.size else np.zeros(0, dtype=bool)
     t_bad = t_[keep][per_step] if per_step.size else np.zeros(0)
     return BandStats(
@@ -279,7 +270,7 @@ def run_metrics(
     wall_time: float | None = None,
     t_cut: float = L2_TRANSIENT_CUT,
     thrust_cut: float = THRUST_TRANSIENT_CUT,
-    band: tuple[float, float] = (THRUST_MIN, THRUST_MAX),
+    band: Band,
 ) -> RunMetrics:
     """Metrics of one run from its logged columns (``time``, ``error.norm``, ``error.user_norm``,
     ``motor.thrust[i]``, ``motor.requested[i]``, optionally ``funnel.H``, ``funnel.weighted_error``,
@@ -295,12 +286,14 @@ def run_metrics(
         return values
 
     user = column(USER_ERROR) if USER_ERROR in log else np.full_like(t, math.nan)
-    n = motor_count(log) or N_MOTORS
+    n = motor_count(log)
+    if n == 0:
+        raise ValueError(
+            "the log has no motor.thrust[1..n] columns: not a controller FMU's run log"
+        )
     thrust = np.column_stack([column(c) for c in thrust_columns("thrust", n)])
     requested = np.column_stack([column(c) for c in thrust_columns("requested", n)])
-    lo, hi = band
-
-    whole = thrust_band_stats(t, requested, 0.0, lo, hi)
+    whole = thrust_band_stats(t, requested, band)
     total = column("u.thrust") if "u.thrust" in log else None
     thrust_stats = ThrustStats(
         applied_min=_min(thrust),
@@ -309,7 +302,7 @@ def run_metrics(
         requested_max=_max(requested),
         saturated_fraction=whole.saturated_fraction,
         whole_run=whole,
-        after_transient=thrust_band_stats(t, requested, thrust_cut, lo, hi),
+        after_transient=thrust_band_stats(t, requested, band, thrust_cut),
         total_min=_min(total) if total is not None else None,
         total_max=_max(total) if total is not None else None,
     )

@@ -31,7 +31,7 @@ CONVENTIONS: Mapping[str, object] = {
     "l2": "√(cumtrapz(t, ‖e‖²)) over the logged run",
     "l2_transient_cut_s": metrics.L2_TRANSIENT_CUT,
     "thrust_transient_cut_s": metrics.THRUST_TRANSIENT_CUT,
-    "thrust_band_N": [metrics.THRUST_MIN, metrics.THRUST_MAX],
+    "thrust_band_N": None,  # the flown airframe's, set by summarize
     "baseline": "adaptation off; reported beside the paper's runs, not part of any claim",
 }
 
@@ -80,9 +80,7 @@ class RunEntry(JsonRecord):
         return "| " + " | ".join(cells) + " |"
 
 
-def run_summary(
-    run: RunData, band: tuple[float, float] = (metrics.THRUST_MIN, metrics.THRUST_MAX)
-) -> tuple[RunEntry, RunSummary]:
+def run_summary(run: RunData, band: metrics.Band) -> tuple[RunEntry, RunSummary]:
     """The run's entry of ``summary.json`` and what the claims need of it (``band``: the airframe's, N)."""
     m = metrics.run_metrics(run.columns, wall_time=run.record.wall_total(), band=band)
     entry = RunEntry(

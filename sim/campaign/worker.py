@@ -33,7 +33,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from sim.airframe import load_airframe
 from sim.fmu_slave import FmuError, FmuSlave
+from sim.metrics import Band
 
 KILL_ONCE_ENV = "SIM_CAMPAIGN_KILL_ONCE"
 """Fault injection for the tests: a path; the first run that finds it absent creates it and SIGKILLs its own
@@ -122,6 +124,13 @@ def cached_fmu(fmu_bytes: bytes, sha256: str) -> _Extracted:
     return entry
 
 
+def _band(airframe: str) -> Band:
+    """The airframe's per-motor thrust band, N (what the run's requested thrusts are judged against)."""
+    from sim.results import thrust_band
+
+    return thrust_band(load_airframe(airframe))
+
+
 def _gains_path(task: RunTask) -> str:
     if task.gains_bytes is None:
         return ""
@@ -168,16 +177,18 @@ def _read_csv(path: Path) -> dict[str, NDArray[np.float64]]:
 
 
 def metrics_row(
-    log: Mapping[str, NDArray[np.float64]], actuator_delay: float = 0.0
+    log: Mapping[str, NDArray[np.float64]],
+    band: Band,
+    actuator_delay: float = 0.0,
 ) -> dict[str, float | int]:
-    """The campaign's metrics of one (possibly partial) run log; ``actuator_delay`` (s) aligns the true error
-    (:func:`sim.metrics.true_error`)."""
+    """The campaign's metrics of one (possibly partial) run log against the flown airframe's thrust ``band``;
+    ``actuator_delay`` (s) aligns the true error (:func:`sim.metrics.true_error`)."""
     from sim.metrics import mission_error, rms, run_metrics, true_error
 
     nan = float("nan")
     if len(log.get("time", ())) == 0:
         return {}
-    m = run_metrics(log)
+    m = run_metrics(log, band=band)
     margin = m.funnel_margin
     tension = np.asarray(log.get("plant.rope.tension", [nan]), dtype=float)
     return {
@@ -258,7 +269,7 @@ def fly(task: RunTask, fmu_bytes: bytes) -> dict[str, Any]:
             # Theorem IV.1 condition); its own message says which.
             row.update(cause="fmu_refused", stop_time=0.0, message=str(exc))
         if series is not None:
-            row.update(metrics_row(series, sc.actuator_delay))
+            row.update(metrics_row(series, _band(sc.airframe), sc.actuator_delay))
     except Exception as exc:  # one broken run is a row, not the end of the campaign
         row.update(
             status="error",

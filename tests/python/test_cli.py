@@ -14,8 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim import cli, metrics
-from sim.results import RunData
+from sim import cli
+from sim.airframe import load_airframe
+from sim.results import RunData, thrust_band
 from sim.run_record import FmuRecord, GainsRecord, RunRecord
 from sim.runlog import PLANT_COLUMNS
 from sim.runs import parse_run_id
@@ -152,9 +153,7 @@ def _write_run(
         if late_saturation:
             req[t.size // 2] = 11.0
         cols[f"motor.requested[{i}]"] = req
-        cols[f"motor.thrust[{i}]"] = np.clip(
-            req, metrics.THRUST_MIN, metrics.THRUST_MAX
-        )
+        cols[f"motor.thrust[{i}]"] = np.clip(req, *thrust_band(load_airframe("x8")))
     funnel = controller == "funnel"
     cols["funnel.diameter"] = np.full_like(t, 0.8 if funnel else 1.0)
     cols["funnel.weighted_error"] = np.full_like(t, error**2 if funnel else 0.0)

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sim.airframe import load_airframe
 from sim.fmu_slave import FmuError
 from sim.master import (
     LOOP_PARTS,
@@ -22,10 +23,13 @@ from sim.master import (
     run_mission,
     thrust_names,
 )
-from sim.metrics import THRUST_MAX, THRUST_MIN
+from sim.results import thrust_band
 from sim.runlog import PLANT_COLUMNS
 from sim.runs import Condition, ControllerName, RunConfig
 from sim.vehicle import PayloadParams, VehicleParams
+
+THRUST_MIN, THRUST_MAX = thrust_band(load_airframe("x8"))
+"""The X8's per-motor thrust band, N."""
 
 REPO = Path(__file__).resolve().parents[2]
 FMU = REPO / "build" / "FunnelMRAC.fmu"

@@ -13,10 +13,12 @@ from pathlib import Path
 
 import pytest
 
+from sim.airframe import load_airframe
 from sim.campaign.hooks import ScenarioModels
 from sim.campaign.scenario import Scenario
 from sim.campaign.worker import metrics_row
 from sim.master import SimulationDiverged, run_mission
+from sim.results import thrust_band
 
 REPO = Path(__file__).resolve().parents[2]
 FMU = REPO / "build" / "FunnelMRAC.fmu"
@@ -49,7 +51,7 @@ def _fly(
         measure=models.measure,
         actuate=models.actuate,
     )
-    row = metrics_row(result.log.as_dict())
+    row = metrics_row(result.log.as_dict(), thrust_band(load_airframe(sc.airframe)))
     assert row["t_end"] == pytest.approx(duration - STEP)
     return row
 

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from sim import metrics
+from sim.airframe import load_airframe
 from sim.claims import (
     Claim,
     FunnelBeatsClassical,
@@ -19,7 +20,10 @@ from sim.claims import (
     RunSummary,
     evaluate_claims,
 )
+from sim.results import thrust_band
 
+BAND = thrust_band(load_airframe("x8"))
+"""The X8's per-motor thrust band, N (the synthetic runs' motors saturate in it)."""
 H = 0.005
 
 
@@ -81,7 +85,7 @@ def test_band_fraction_counts_steps_with_any_motor_outside() -> None:
     t = _t(0.045)  # 10 samples
     r = _requested(t, [1, 2])
     r[2, 5] = 0.1  # same step, second motor: one step, two motor samples
-    stats = metrics.thrust_band_stats(t, r)
+    stats = metrics.thrust_band_stats(t, r, BAND)
     assert stats.samples == 10
     assert stats.violating_steps == 2
     assert stats.violating_motor_samples == 3
@@ -90,15 +94,15 @@ def test_band_fraction_counts_steps_with_any_motor_outside() -> None:
     assert stats.requested_max == 12.0 and stats.requested_min == 0.1
     assert stats.first_violation_time == pytest.approx(t[1])
     assert stats.last_violation_time == pytest.approx(t[2])
-    after = metrics.thrust_band_stats(t, r, t_from=0.015)
+    after = metrics.thrust_band_stats(t, r, BAND, t_from=0.015)
     assert after.samples == 7 and after.within_band is True
     assert after.saturated_fraction == 0.0
     assert after.first_violation_time is None
 
 
 def test_band_edges_are_inside() -> None:
-    r = np.array([[metrics.THRUST_MIN] * 4 + [metrics.THRUST_MAX] * 4])
-    assert metrics.thrust_band_stats([0.0], r).within_band is True
+    r = np.array([[BAND[0]] * 4 + [BAND[1]] * 4])
+    assert metrics.thrust_band_stats([0.0], r, BAND).within_band is True
 
 
 def synthetic_log(
@@ -119,9 +123,7 @@ def synthetic_log(
     req = _requested(t, list(bad_thrust_steps))
     for i in range(8):
         log[f"motor.requested[{i + 1}]"] = req[:, i]
-        log[f"motor.thrust[{i + 1}]"] = np.clip(
-            req[:, i], metrics.THRUST_MIN, metrics.THRUST_MAX
-        )
+        log[f"motor.thrust[{i + 1}]"] = np.clip(req[:, i], BAND[0], BAND[1])
     if with_funnel:
         weighted = np.full_like(t, error**2)
         diameter = np.full_like(t, 0.5)
@@ -139,7 +141,7 @@ def synthetic_log(
 
 def test_run_metrics_of_a_known_run() -> None:
     log = synthetic_log(error=0.05, bad_thrust_steps=(3, 4))
-    m = metrics.run_metrics(log, wall_time=1.5)
+    m = metrics.run_metrics(log, wall_time=1.5, band=BAND)
     assert m.samples == 801 and m.t_end == pytest.approx(4.0)
     err = m.error
     assert err.rms == pytest.approx(0.05) and err.max == pytest.approx(0.05)
@@ -147,7 +149,7 @@ def test_run_metrics_of_a_known_run() -> None:
     assert err.l2_after_cut == pytest.approx(0.05 * math.sqrt(2.0))
     assert m.user_error.rms == pytest.approx(0.1)
     th = m.thrust
-    assert th.applied_max == metrics.THRUST_MAX and th.requested_max == 12.0
+    assert th.applied_max == BAND[1] and th.requested_max == 12.0
     assert th.whole_run.violating_steps == 2 and th.whole_run.within_band is False
     assert th.after_transient.within_band is True  # steps 3, 4 are before 0.5 s
     assert th.total_min == pytest.approx(19.86)
@@ -164,13 +166,13 @@ def test_run_metrics_drop_a_trailing_nan_row() -> None:
             log[name][-1] = (
                 math.nan
             )  # the row of a divergence: plant logged, FMU outputs missing
-    m = metrics.run_metrics(log)
+    m = metrics.run_metrics(log, band=BAND)
     assert m.samples == log["time"].size - 1
     assert math.isfinite(m.error.l2)
 
 
 def test_funnel_margin_reports_the_violation() -> None:
-    m = metrics.run_metrics(synthetic_log(margin_dip=0.01))
+    m = metrics.run_metrics(synthetic_log(margin_dip=0.01), band=BAND)
     fm = m.funnel_margin
     assert fm is not None
     assert fm.violations == 1
@@ -184,7 +186,7 @@ def test_funnel_margin_reports_the_violation() -> None:
 
 
 def _summary(log: dict[str, np.ndarray], diverged: str | None = None) -> RunSummary:
-    m = metrics.run_metrics(log)
+    m = metrics.run_metrics(log, band=BAND)
     t, e = log["time"], log["error.norm"]
     return RunSummary(
         m, diverged is not None, diverged, (t, metrics.l2_norm_history(t, e))
@@ -203,7 +205,7 @@ def paper_runs(**override: RunSummary) -> dict[str, RunSummary]:
 
 
 def test_all_claims_hold_on_a_good_experiment() -> None:
-    claims = evaluate_claims(paper_runs())
+    claims = evaluate_claims(paper_runs(), band=BAND)
     assert {k: c.holds for k, c in claims.items()} == dict.fromkeys(
         ("C1", "C2", "C3", "C4", "C5"), True
     )
@@ -223,7 +225,7 @@ def test_all_claims_hold_on_a_good_experiment() -> None:
 
 def test_c1_fails_when_the_funnel_error_is_larger() -> None:
     runs = paper_runs(**{"nominal/funnel": _summary(synthetic_log(error=0.05))})
-    c1 = _kind(evaluate_claims(runs), "C1", FunnelBeatsClassical)
+    c1 = _kind(evaluate_claims(runs, band=BAND), "C1", FunnelBeatsClassical)
     assert c1.holds is False
     assert c1.rms.holds is False and c1.l2.holds is False
     assert c1.user_error.funnel_smaller_on_both is False
@@ -234,7 +236,9 @@ def test_c1_needs_both_rms_and_l2() -> None:
     short_classical = _summary(
         synthetic_log(duration=0.5, error=0.04, with_funnel=False)
     )
-    claims = evaluate_claims(paper_runs(**{"nominal/classical": short_classical}))
+    claims = evaluate_claims(
+        paper_runs(**{"nominal/classical": short_classical}), band=BAND
+    )
     c1 = _kind(claims, "C1", FunnelBeatsClassical)
     assert c1.rms.holds is True and c1.l2.holds is False
     assert c1.holds is False
@@ -249,7 +253,7 @@ def test_a_diverged_run_voids_its_claims_with_the_reason() -> None:
             )
         }
     )
-    claims = evaluate_claims(runs)
+    claims = evaluate_claims(runs, band=BAND)
     c2 = _kind(claims, "C2", NotDecided)
     assert c2.holds is False and why in c2.reason
     c4 = _kind(claims, "C4", NotDecided)
@@ -263,7 +267,7 @@ def test_a_diverged_run_voids_its_claims_with_the_reason() -> None:
 def test_a_missing_run_is_named() -> None:
     runs = paper_runs()
     del runs["offnominal/funnel"]
-    claims = evaluate_claims(runs)
+    claims = evaluate_claims(runs, band=BAND)
     for cid in ("C2", "C3", "C4", "C5"):
         c = _kind(claims, cid, NotDecided)
         assert c.holds is False
@@ -276,7 +280,7 @@ def test_c3_compares_the_l2_after_the_cut() -> None:
     log = synthetic_log(error=0.03)
     log["error.norm"] = np.where(log["time"] < 1.0, 0.5, 0.03)
     runs = paper_runs(**{"offnominal/funnel": _summary(log)})
-    c3 = _kind(evaluate_claims(runs), "C3", OffnominalBeatsNominal)
+    c3 = _kind(evaluate_claims(runs, band=BAND), "C3", OffnominalBeatsNominal)
     assert c3.holds is True  # after 2 s: 0.03 < 0.04
     assert c3.l2_whole_run["offnominal/funnel"] > c3.l2_whole_run["nominal/classical"]
     cr = c3.curve_reading
@@ -288,7 +292,10 @@ def test_c3_compares_the_l2_after_the_cut() -> None:
 
 def test_c3_fails_when_the_offnominal_funnel_is_worse() -> None:
     runs = paper_runs(**{"offnominal/funnel": _summary(synthetic_log(error=0.06))})
-    assert _kind(evaluate_claims(runs), "C3", OffnominalBeatsNominal).holds is False
+    assert (
+        _kind(evaluate_claims(runs, band=BAND), "C3", OffnominalBeatsNominal).holds
+        is False
+    )
 
 
 def test_c4_separates_the_whole_run_from_after_the_transient() -> None:
@@ -299,7 +306,7 @@ def test_c4_separates_the_whole_run_from_after_the_transient() -> None:
             )
         }
     )
-    c4 = _kind(evaluate_claims(runs), "C4", RequestedThrustInBand)
+    c4 = _kind(evaluate_claims(runs, band=BAND), "C4", RequestedThrustInBand)
     assert c4.holds is False
     assert c4.holds_after_transient is True
     whole = c4.runs["nominal/funnel"].whole_run
@@ -309,7 +316,9 @@ def test_c4_separates_the_whole_run_from_after_the_transient() -> None:
 
 def test_c4_fails_after_the_transient_too_when_a_late_request_leaves_the_band() -> None:
     late = synthetic_log(error=0.02, bad_thrust_steps=(600,))
-    claims = evaluate_claims(paper_runs(**{"offnominal/funnel": _summary(late)}))
+    claims = evaluate_claims(
+        paper_runs(**{"offnominal/funnel": _summary(late)}), band=BAND
+    )
     c4 = _kind(claims, "C4", RequestedThrustInBand)
     assert c4.holds is False and c4.holds_after_transient is False
 
@@ -318,7 +327,7 @@ def test_c5_fails_on_a_single_step_outside_the_funnel() -> None:
     runs = paper_runs(
         **{"offnominal/funnel": _summary(synthetic_log(error=0.03, margin_dip=1e-4))}
     )
-    c5 = _kind(evaluate_claims(runs), "C5", FunnelConstraint)
+    c5 = _kind(evaluate_claims(runs, band=BAND), "C5", FunnelConstraint)
     assert c5.holds is False
     assert c5.runs["offnominal/funnel"].violations == 1
     assert c5.runs["nominal/funnel"].holds is True
@@ -328,14 +337,14 @@ def test_c5_needs_the_funnel_columns() -> None:
     runs = paper_runs(
         **{"nominal/funnel": _summary(synthetic_log(error=0.02, with_funnel=False))}
     )
-    c5 = _kind(evaluate_claims(runs), "C5", NotDecided)
+    c5 = _kind(evaluate_claims(runs, band=BAND), "C5", NotDecided)
     assert c5.holds is False and "funnel.weighted_error" in c5.reason
 
 
 def test_eta_case_shares() -> None:
     log = synthetic_log(duration=0.995)  # 200 samples
     log["funnel.case"] = np.repeat([2.0, 4.0], [150, 50])
-    m = metrics.run_metrics(log)
+    m = metrics.run_metrics(log, band=BAND)
     assert m.eta_case_fraction == {"2": 0.75, "4": 0.25}
 
 
@@ -347,7 +356,7 @@ def test_c3_is_undecided_when_a_run_ends_before_the_cut() -> None:
             )
         }
     )
-    c3 = _kind(evaluate_claims(runs), "C3", NotDecided)
+    c3 = _kind(evaluate_claims(runs, band=BAND), "C3", NotDecided)
     assert c3.holds is False and "ends before" in c3.reason
 
 

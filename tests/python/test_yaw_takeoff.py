@@ -11,11 +11,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sim.airframe import load_airframe
 from sim.master import run_mission
-from sim.metrics import THRUST_MAX, THRUST_MIN
-from sim.results import load_runs
+from sim.results import load_runs, thrust_band
 from sim.runs import ALL_RUNS, Condition, ControllerName, RunConfig, YawReferenceName
 from sim.summary import summarize
+
+THRUST_MIN, THRUST_MAX = thrust_band(load_airframe("x8"))
+"""The X8's per-motor thrust band, N."""
 
 REPO = Path(__file__).resolve().parents[2]
 FMU = REPO / "build" / "FunnelMRAC.fmu"
