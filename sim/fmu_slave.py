@@ -279,10 +279,9 @@ class FmuSlave:
             shutil.rmtree(self._unzip_dir, ignore_errors=True)
             raise
         self.fmi3 = str(self.model_description.fmiVersion).startswith("3.")
-        self.instance_name = instance_name
         self.log = logging.getLogger(logger_name)
-        self.messages: deque[str] = deque(maxlen=keep_messages)
-        self.records: deque[LogRecord] = deque(maxlen=keep_messages)
+        self._keep_messages = keep_messages
+        self._new_instance(instance_name)
         self.variables: dict[str, Variable] = {}
         for v in self.model_description.modelVariables:
             items = None
@@ -304,6 +303,12 @@ class FmuSlave:
                 items=items,
                 unit=None if unit is None else str(unit),
             )
+
+    def _new_instance(self, instance_name: str) -> None:
+        """The state of one instance (none instantiated yet): its name, log and FMI handles."""
+        self.instance_name = instance_name
+        self.messages: deque[str] = deque(maxlen=self._keep_messages)
+        self.records: deque[LogRecord] = deque(maxlen=self._keep_messages)
         self._fmu: FMU2Slave | FMU3Slave | None = None
         self._hot: dict[str, Callable[..., int]] = {}
         self._component: object = None
@@ -537,18 +542,8 @@ class FmuSlave:
         archive); closing it frees its instance and leaves the extraction to this slave."""
         s = object.__new__(FmuSlave)
         s.__dict__.update(self.__dict__)
-        s.instance_name = instance_name
-        s.messages = deque(maxlen=self.messages.maxlen)
-        s.records = deque(maxlen=self.records.maxlen)
         s._owns_archive = False
-        s._fmu, s._hot, s._component, s._callbacks, s._env = None, {}, None, None, None
-        s._step_out = (
-            ctypes.c_bool(),
-            ctypes.c_bool(),
-            ctypes.c_bool(),
-            ctypes.c_double(),
-        )
-        s._step_refs = tuple(ctypes.byref(x) for x in s._step_out)
+        s._new_instance(instance_name)
         return s
 
     def close(self) -> None:
