@@ -281,12 +281,7 @@ def latency_margins(rows: Sequence[dict[str, Any]]) -> dict[str, Any] | None:
                 "true": tau,
                 "flies": ok,
                 "why": why,
-                "status": r["status"],
-                "rms_e": true_rms(r),
-                "rms_controller_e": _num(r["rms_e"]),
-                "rms_mission_e": _num(r.get("rms_mission_e")),
-                "rms_ratio": true_rms(r) / true_rms(ref) if ref else math.nan,
-                "c5_held": _c5_held(r) if r["status"] == "completed" else False,
+                **_latency_run(r, ref),
                 "declared_right": _run_rms(by_key.get((*near, round(tau, 9)))),
                 "declared_none": _run_rms(by_key.get((*near, 0.0))),
             }
@@ -301,6 +296,18 @@ def latency_margins(rows: Sequence[dict[str, Any]]) -> dict[str, Any] | None:
         )
     )
     return {"rms_factor": RMS_FACTOR, "margins": margins, "declared_wrong": wrong}
+
+
+def _latency_run(r: dict[str, Any], ref: dict[str, Any] | None) -> dict[str, Any]:
+    """What the latency tables show of one run: how it ended and its errors, RMS against the zero-latency run's."""
+    return {
+        "status": r["status"],
+        "rms_e": true_rms(r),
+        "rms_controller_e": _num(r["rms_e"]),
+        "rms_mission_e": _num(r.get("rms_mission_e")),
+        "rms_ratio": true_rms(r) / true_rms(ref) if ref else math.nan,
+        "c5_held": _c5_held(r) if r["status"] == "completed" else False,
+    }
 
 
 def _margin(
@@ -329,12 +336,7 @@ def _margin(
         points.append(
             {
                 "latency": tau,
-                "status": r["status"],
-                "rms_e": true_rms(r),
-                "rms_controller_e": _num(r["rms_e"]),
-                "rms_mission_e": _num(r.get("rms_mission_e")),
-                "rms_ratio": true_rms(r) / true_rms(ref) if ref else math.nan,
-                "c5_held": _c5_held(r) if r["status"] == "completed" else False,
+                **_latency_run(r, ref),
                 "flies": ok,
                 "why": why,
             }

@@ -14,7 +14,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import re
 import signal
 import subprocess
 import sys
@@ -24,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from waiting import wait_for
 
 from sim import cli
 from sim.campaign.cluster import local_cluster
@@ -227,18 +227,6 @@ def test_a_failing_run_and_ctrl_c_leave_stderr_clean(tmp_path: Path) -> None:
 # -- the scheduler killed mid-sweep ---------------------------------------------------------------------------------
 
 
-def _wait_for(path: Path, pattern: str, timeout: float = 120.0) -> str:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        m = re.search(pattern, path.read_text() if path.exists() else "")
-        if m:
-            return m.group(1)
-        time.sleep(0.2)
-    raise TimeoutError(
-        f"{pattern!r} not in {path} after {timeout} s:\n{path.read_text()}"
-    )
-
-
 class _Cluster:
     """A ``dask scheduler`` and one ``dask worker`` on 127.0.0.1, as processes this test can kill."""
 
@@ -252,7 +240,9 @@ class _Cluster:
                 stdout=f, stderr=subprocess.STDOUT, cwd=d, env=env,
             )  # fmt: skip
         self.procs.append(self.scheduler)
-        self.address = _wait_for(slog, r"Scheduler at:\s+(tcp://127\.0\.0\.1:\d+)")
+        self.address = wait_for(
+            slog, r"Scheduler at:\s+(tcp://127\.0\.0\.1:\d+)", timeout=120.0
+        )
         wlog = d / "worker.log"
         with wlog.open("wb") as f:
             self.procs.append(subprocess.Popen(
@@ -260,7 +250,7 @@ class _Cluster:
                  "--no-dashboard"],
                 stdout=f, stderr=subprocess.STDOUT, cwd=d, env=env,
             ))  # fmt: skip
-        _wait_for(wlog, r"(Registered to):")
+        wait_for(wlog, r"(Registered to):", timeout=120.0)
 
     def stop(self) -> None:
         for p in reversed(self.procs):

@@ -5,14 +5,13 @@ from __future__ import annotations
 
 import hashlib
 import os
-import re
 import subprocess
 import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from waiting import wait_for
 
 from sim import cli
 from sim.campaign.store import read_runs
@@ -36,18 +35,6 @@ ball_mass = [0.2, 1.0]
 """
 
 
-def _wait_for(path: Path, pattern: str, timeout: float = 60.0) -> str:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        m = re.search(pattern, path.read_text() if path.exists() else "")
-        if m:
-            return m.group(1)
-        time.sleep(0.2)
-    raise TimeoutError(
-        f"{pattern!r} not in {path} after {timeout} s:\n{path.read_text()}"
-    )
-
-
 @pytest.fixture(scope="module")
 def scheduler(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     d = tmp_path_factory.mktemp("dask")
@@ -60,7 +47,7 @@ def scheduler(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
                 [str(DASK), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard"],
                 stdout=f, stderr=subprocess.STDOUT, cwd=d, env=env,
             ))  # fmt: skip
-        address = _wait_for(slog, r"Scheduler at:\s+(tcp://127\.0\.0\.1:\d+)")
+        address = wait_for(slog, r"Scheduler at:\s+(tcp://127\.0\.0\.1:\d+)")
         for i in range(2):
             wlog = d / f"worker{i}.log"
             with wlog.open("wb") as f:
@@ -70,7 +57,7 @@ def scheduler(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
                     stdout=f, stderr=subprocess.STDOUT, cwd=d, env=env,
                 ))  # fmt: skip
         for i in range(2):
-            _wait_for(d / f"worker{i}.log", r"(Registered to):")
+            wait_for(d / f"worker{i}.log", r"(Registered to):")
         yield address
     finally:
         for p in reversed(procs):
