@@ -77,7 +77,7 @@ impl Logger {
         }
     }
 
-    /// What the sink queued during the call (`crate::abi`, "The logger is called outside the panic barrier").
+    /// What the sink queued during the call, for the host once the call is past its panic barrier (`abi.rs`).
     pub fn flush(&self) {
         if let Some(sink) = &self.sink {
             sink.flush();
