@@ -37,7 +37,7 @@ debs:
 	fi
 
 # The pins (requirements.txt), then this checkout as an editable package (pyproject.toml): `python -m sim` and the
-# console script `funnel-sim` both run the working tree. The airframe checker comes with it: sim.airframe asks it
+# console script `funnel-sim` both run the working tree. The airframe checker comes with it: sim.plant.airframe asks it
 # about every airframe file, so every target that runs the venv's Python has it through `venv`.
 venv: debs funnel-mrac $(VENV)/.installed
 $(VENV)/.installed: sim/requirements.txt pyproject.toml | debs
@@ -56,11 +56,11 @@ fmu3: debs
 	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) build --release -p funnel-mrac-fmu
 	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) run --release -q -p funnel-mrac-fmu-tools --bin package-fmu -- --fmi3 --out $(FMU3)
 
-# The master's CSV writer (sim/flight-csv): sim.csv_writer runs target/release/flight-csv, or falls back to numpy.
+# The master's CSV writer (sim/flight-csv): sim.run.csv_writer runs target/release/flight-csv, or falls back to numpy.
 flight-csv: debs
 	$(CARGO) build --release -q -p funnel-mrac-flight-csv
 
-# The core's airframe checks as a program (cli/, `funnel-mrac check-airframe FILE --json`), which sim.airframe runs.
+# The core's airframe checks as a program (cli/, `funnel-mrac check-airframe FILE --json`), which sim.plant.airframe runs.
 funnel-mrac: debs
 	$(CARGO) build --release -q -p funnel-mrac-cli
 
@@ -68,15 +68,15 @@ funnel-mrac: debs
 fmu-quad: debs
 	$(MAKE) --no-print-directory fmu AIRFRAME=quad
 
-# The exudyn plant as an FMU (pythonfmu; sim/plant_fmu/), then the closed loop as an SSP with both FMUs and one
-# SSD variant per paper run (sim/system_ssp.py); `python -m sim system` flies it in libcosim and fmpy.
+# The exudyn plant as an FMU (pythonfmu; sim/system/plant_fmu/), then the closed loop as an SSP with both FMUs and one
+# SSD variant per paper run (sim/system/ssp.py); `python -m sim system` flies it in libcosim and fmpy.
 .PHONY: plant-fmu ssp
 plant-fmu: debs venv
-	$(PY) -m sim.plant_fmu.build --out $(PLANT_FMU)
+	$(PY) -m sim.system.plant_fmu.build --out $(PLANT_FMU)
 	$(VENV)/bin/fmpy validate $(PLANT_FMU)
 
 ssp: debs venv fmu plant-fmu
-	$(PY) -m sim.system_ssp --out $(SSP)
+	$(PY) -m sim.system.ssp --out $(SSP)
 
 rust-lint: debs
 	$(CARGO) fmt --all -- --check

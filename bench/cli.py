@@ -315,7 +315,7 @@ def main(argv: list[str] | None = None) -> int:
         doc["fmpy_detail"] = {
             "controller": "funnel",
             "steps_per_sample": r.steps_per_sample,
-            "per_step": "setReal + doStep + getReal (every Real output) + getInteger, as sim.master",
+            "per_step": "setReal + doStep + getReal (every Real output) + getInteger, as sim.run.master",
         }
 
     def plant() -> None:

@@ -2,7 +2,7 @@
 
 ``python -m bench.comm_step [--steps 0.005 0.01 ...] [--conditions offnominal] [--out build/comm-step]``
 
-Flies the lemniscate through the real master (:func:`sim.master.run_mission`) with communication steps h: the FMU
+Flies the lemniscate through the real master (:func:`sim.run.master.run_mission`) with communication steps h: the FMU
 splits a step longer than 5 ms into 5-ms controller ticks with the measurements held, and the plant advances h
 per master step with its solver at 5 ms (``substeps`` = h / 5 ms), so what changes between rows is only how long
 the loop runs open between measurements (``--plant-solver-step comm``: the solver steps h instead, which
@@ -24,10 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.master import DEFAULT_FMU, SimulationDiverged, run_mission
-from sim.metrics import rms
-from sim.results import FloatArray, read_csv
-from sim.runs import CONDITIONS, RunConfig
+from sim.report.metrics import rms
+from sim.report.results import FloatArray, read_csv
+from sim.run.config import CONDITIONS, RunConfig
+from sim.run.master import DEFAULT_FMU, SimulationDiverged, run_mission
 
 TICK = 0.005
 """s; the FMU's controller tick."""

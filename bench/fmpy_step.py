@@ -1,4 +1,4 @@
-"""The controller tick through fmpy's ``FMU2Slave``, the way ``sim.master`` drives it.
+"""The controller tick through fmpy's ``FMU2Slave``, the way ``sim.run.master`` drives it.
 
 The master keeps ctypes arrays of value references and a numpy buffer per block and calls the raw
 ``fmi2SetReal`` / ``fmi2DoStep`` / ``fmi2GetReal`` / ``fmi2GetInteger`` wrappers of ``FMU2Slave``; this bench does
@@ -21,7 +21,7 @@ from fmpy.fmi2 import FMU2Slave
 from numpy.typing import NDArray
 
 from bench.stats import Summary
-from sim.master import INPUT_NAMES
+from sim.run.master import INPUT_NAMES
 
 STEP = 0.005
 

@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from sim.plant import PlantState
-from sim.vehicle import VehicleParams
+from sim.plant.exudyn_plant import PlantState
+from sim.plant.vehicle import VehicleParams
 
 # Attitude loop at ≈ 15 rad/s with ζ ≈ 0.7 on the X8 inertia (≈ 0.022 kg m²); altitude at ≈ 4 rad/s.
 ATTITUDE_KP = 5.0

@@ -1,4 +1,4 @@
-"""The four paper runs through the real co-simulation master (``sim.master.run_mission``), timed.
+"""The four paper runs through the real co-simulation master (``sim.run.master.run_mission``), timed.
 
 Per run and repetition: wall time (``Timers.total``: FMU load and setup, the loop, the CSV write), the real-time
 factor (simulated seconds per wall second) and the share of that same run's wall time spent in the FMU + fmpy
@@ -17,8 +17,8 @@ from pathlib import Path
 from tqdm import tqdm
 
 from bench.stats import Summary
-from sim.master import LOOP_PARTS, PLANT_DRIVER, SimulationDiverged, run_mission
-from sim.runs import PAPER_RUNS, RunConfig, parse_run_id
+from sim.run.config import PAPER_RUNS, RunConfig, parse_run_id
+from sim.run.master import LOOP_PARTS, PLANT_DRIVER, SimulationDiverged, run_mission
 
 RUN_IDS: tuple[str, ...] = tuple(f"{c}/{k}" for c, k in PAPER_RUNS)
 

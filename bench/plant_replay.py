@@ -6,7 +6,7 @@ output tick by tick (read back from the mission's CSV), gives the floor that mas
 ``mission_over_bare_plant`` = mission wall ÷ replay wall. Each replay follows its mission directly, in the same
 process, so the two share the machine's conditions; the figure is the median of the per-pair ratios.
 
-Only the plant's public API is used (``sim.master.build_plant``, ``X8Plant.run``/``step``), so this works with any
+Only the plant's public API is used (``sim.run.master.build_plant``, ``X8Plant.run``/``step``), so this works with any
 plant implementation behind it. The replay's wall time includes building the plant, as the mission's includes it.
 """
 
@@ -23,9 +23,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bench.stats import Summary
-from sim.master import build_plant
-from sim.plant import PlantState
-from sim.runs import RunConfig
+from sim.plant.exudyn_plant import PlantState
+from sim.run.config import RunConfig
+from sim.run.master import build_plant
 
 REPLAYED_RUN = "offnominal/funnel"
 THRUST_COLUMNS: tuple[str, ...] = tuple(f"motor.thrust[{i}]" for i in range(1, 9))

@@ -21,8 +21,8 @@ from numpy.typing import NDArray
 
 from bench.hover import HoverController
 from bench.stats import Summary
-from sim.plant import PlantState, X8Plant
-from sim.vehicle import PayloadParams, VehicleParams
+from sim.plant.exudyn_plant import PlantState, X8Plant
+from sim.plant.vehicle import PayloadParams, VehicleParams
 
 ROPE_ELEMENTS: tuple[int, ...] = (4, 10, 20, 40)
 STEP = 0.005

@@ -10,7 +10,7 @@ from pyinstrument import Profiler
 from pyinstrument.frame import Frame
 
 from bench.missions import time_run
-from sim.runs import RunConfig
+from sim.run.config import RunConfig
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ from typing import Any
 
 from bench.instructions import LATENCY_TICKS, latency_key
 from bench.targets import Check, evaluate
-from sim.master import LOOP_PARTS
+from sim.run.master import LOOP_PARTS
 
 SUMMARY_KEYS = ("median", "min", "max")
 REQUIRED: Mapping[str, Sequence[str]] = {

@@ -4,7 +4,7 @@
 //!
 //! Usage: `cargo run --release --example replay_diagnostics -- <run.csv> <funnel|classical|baseline>
 //!         <smooth|tangent_step> [t_from] [t_to]`
-//! (used by `python -m sim.dip`, which draws docs/figures/offnominal_funnel_dip.png).
+//! (used by `python -m sim.analysis.dip`, which draws docs/figures/offnominal_funnel_dip.png).
 use std::process::ExitCode;
 
 use funnel_mrac::controller::{Measurement, ReferenceInput};

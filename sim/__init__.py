@@ -1,7 +1,9 @@
-"""The X8 funnel-MRAC experiment: the exudyn plant (``plant``, ``vehicle``), the controller FMU wrapper
-(``fmu_slave``), the co-simulation master (``master``; what a run is: ``runs``; what it records: ``run_record``),
-metrics and claims (``metrics``, ``claims``), the report (``results`` read back, ``summary``, ``figures``, tied
-together by ``report``) and the command line (``cli``; ``python -m sim`` or ``funnel-sim``)."""
+"""The X8 funnel-MRAC experiment, one subpackage per concern: the vehicle and its exudyn plant (``plant``), one
+run flown by the co-simulation master and what it records (``run``), metrics, claims and the report (``report``),
+the closed loop as an FMI system (``system``), studies beyond the paper's report (``analysis``) and campaigns and
+the gain tuner on Dask (``campaign``). At the top level only what all of them share: the command line (``cli``;
+``python -m sim`` or ``funnel-sim``), the result records' JSON rendering (``records``, used by ``run`` and
+``report``) and the lookup of this workspace's compiled programs (``programs``, used by ``plant`` and ``run``)."""
 
 import os as _os
 import sys as _sys

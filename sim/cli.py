@@ -14,8 +14,8 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from sim.airframe import DEFAULT_AIRFRAME, known_airframes
-from sim.runs import (
+from sim.plant.airframe import DEFAULT_AIRFRAME, known_airframes
+from sim.run.config import (
     ALL_RUNS,
     CONDITIONS,
     CONTROLLERS,
@@ -120,7 +120,7 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
 
 
 def _airframe(text: str) -> str:
-    from sim.airframe import AirframeError, load_airframe
+    from sim.plant.airframe import AirframeError, load_airframe
 
     try:
         load_airframe(text)
@@ -131,7 +131,7 @@ def _airframe(text: str) -> str:
 
 def results_dir(airframe: str) -> Path:
     """results/ for the X8 (the paper's experiment), results/<name>/ for any other airframe."""
-    from sim.airframe import load_airframe
+    from sim.plant.airframe import load_airframe
 
     name = load_airframe(airframe).name
     return Path("results") if name == DEFAULT_AIRFRAME else Path("results") / name
@@ -202,7 +202,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_common(rep)
     _add_animation_option(rep)
     _add_animate_parser(sub)
-    from sim.system_args import add_system_parser  # issue 13: the SSP in FMI engines
+    from sim.system.args import add_system_parser  # issue 13: the SSP in FMI engines
 
     add_system_parser(sub)
     from sim.campaign.cli import register as register_campaigns
@@ -221,7 +221,7 @@ def _add_animation_option(p: argparse.ArgumentParser) -> None:
 
 
 def _add_animate_parser(sub: argparse._SubParsersAction) -> None:
-    from sim.animation import CAMERAS, DEFAULT_FPS
+    from sim.report.animation import CAMERAS, DEFAULT_FPS
 
     an = sub.add_parser(
         "animate",
@@ -269,7 +269,7 @@ def _add_animate_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _animate(args: argparse.Namespace) -> int:
-    from sim.animation import (
+    from sim.report.animation import (
         AnimationError,
         AnimationOptions,
         default_output,
@@ -325,8 +325,8 @@ def _config(
 
 def _fly(args: argparse.Namespace, config: RunConfig) -> int:
     """One run; returns an exit status. Imports the plant lazily so that ``--help`` stays fast."""
-    from sim.fmu_slave import FmuError, FmuNotFoundError
-    from sim.master import FmuAirframeMismatch, SimulationDiverged, run_mission
+    from sim.run.fmu_slave import FmuError, FmuNotFoundError
+    from sim.run.master import FmuAirframeMismatch, SimulationDiverged, run_mission
 
     try:
         result = run_mission(
@@ -356,9 +356,9 @@ def _fly(args: argparse.Namespace, config: RunConfig) -> int:
 
 
 def _report(out: Path, animate: bool = True, progress: bool = False) -> int:
-    from sim.html_page import PageError
-    from sim.report import build_report
-    from sim.results import ReportError
+    from sim.report.build import build_report
+    from sim.report.html_page import PageError
+    from sim.report.results import ReportError
 
     try:
         rep = build_report(out, html=True, animate=animate, progress=progress)
@@ -397,10 +397,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command == "animate":
         return _animate(args)
     if args.command == "system":
-        from sim.system import run as run_system
+        from sim.system.engines import run as run_system
 
         return run_system(args)
-    from sim.master import (
+    from sim.run.master import (
         FmuAirframeMismatch,
         check_fmu_airframe,
         default_fmu,

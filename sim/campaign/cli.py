@@ -112,8 +112,8 @@ def _sweep_main(args: argparse.Namespace) -> int:
     from sim.campaign.execute import Interrupted
     from sim.campaign.spec import SpecError, campaign_airframe
     from sim.campaign.sweep import prepare, sweep
-    from sim.html_page import REPORT_NAME
-    from sim.master import check_fmu_airframe, default_fmu, make_fmu_command
+    from sim.report.html_page import REPORT_NAME
+    from sim.run.master import check_fmu_airframe, default_fmu, make_fmu_command
 
     try:
         opts = _options(args)
@@ -151,7 +151,7 @@ def _tune_main(args: argparse.Namespace) -> int:
     from sim.campaign.execute import Interrupted
     from sim.campaign.spec import SpecError
     from sim.campaign.tune import load_tuning, tune
-    from sim.html_page import REPORT_NAME
+    from sim.report.html_page import REPORT_NAME
 
     try:
         opts = _options(args)

@@ -1,4 +1,4 @@
-"""A scenario's sensor, actuator and plant models, as the hooks :func:`sim.master.run_mission` accepts.
+"""A scenario's sensor, actuator and plant models, as the hooks :func:`sim.run.master.run_mission` accepts.
 
 * Sensor (``measure``): the FMU sees the plant state of ``delay_steps`` steps ago (the initial state until then)
   plus seeded white noise: N(0, σ²) on each position, velocity and rate component, and a random rotation
@@ -8,11 +8,11 @@
   airframe override, later by ``X8Plant.set_efficiency``. That is physically what a weaker motor/propeller does
   (same command, less thrust); the controller is not told, and the log keeps what it commanded.
 * Actuator delay (``actuator_delay_steps`` steps + ``actuator_latency`` s): not a hook but the plant's, through
-  ``RunConfig.actuator_delay``: :meth:`sim.plant.X8Plant.run` switches the thrusts of t_k in at t_k + delay, on its
-  solver-substep grid (``plant_substeps``), u_0 until then. The FMU is told a latency only by
+  ``RunConfig.actuator_delay``: :meth:`sim.plant.exudyn_plant.X8Plant.run` switches the thrusts of t_k in at t_k +
+  delay, on its solver-substep grid (``plant_substeps``), u_0 until then. The FMU is told a latency only by
   ``declared_latency`` (its ``latency`` parameter), which may differ from the true one on purpose.
 * Airframe: the scenario's airframe with its plant-only overrides (mass and inertia scale), as
-  :func:`sim.master.plant_vehicle` builds it; the controller FMU keeps its nominal airframe.
+  :func:`sim.run.master.plant_vehicle` builds it; the controller FMU keeps its nominal airframe.
 * Plant: payload, rope and floor from the scenario, the initial position offset moves the whole vehicle (and the
   hanging rope and ball with it), the wind enters the drag law (:mod:`.wind`). The initial *velocity* offset is an
   impulse over the first communication step on the vehicle and on the ball (the rope's mass split between them):
@@ -32,10 +32,10 @@ from numpy.typing import NDArray
 
 from sim.campaign.scenario import Scenario
 from sim.campaign.wind import air_velocity_function
-from sim.master import plant_vehicle
-from sim.plant import X8Plant
-from sim.runs import RunConfig
-from sim.vehicle import PayloadParams
+from sim.plant.exudyn_plant import X8Plant
+from sim.plant.vehicle import PayloadParams
+from sim.run.config import RunConfig
+from sim.run.master import plant_vehicle
 
 IMPULSE_GAIN = 1.5
 """Velocity change per F h / m of a force held over one step, measured on this plant (module docstring)."""

@@ -14,9 +14,14 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
-from sim.airframe import DEFAULT_AIRFRAME, INERTIA_SCALE, AirframeError, load_airframe
-from sim.runs import DEFAULT_FLOOR_Z_NED, RunConfig
-from sim.vehicle import PayloadParams
+from sim.plant.airframe import (
+    DEFAULT_AIRFRAME,
+    INERTIA_SCALE,
+    AirframeError,
+    load_airframe,
+)
+from sim.plant.vehicle import PayloadParams
+from sim.run.config import DEFAULT_FLOOR_Z_NED, RunConfig
 
 REFERENCE_ROPE_LENGTH = PayloadParams().length
 """m; with a longer rope the floor is moved down by the difference, so the ball starts as high above it as in the
@@ -195,7 +200,7 @@ class Scenario:
         )
 
     def airframe_overrides(self) -> dict[str, float]:
-        """The plant-only changes to the airframe file (sim.airframe.load_airframe): mass and inertia scale, and a
+        """The plant-only changes to the airframe file (sim.plant.airframe.load_airframe): mass and inertia scale, and a
         motor failed from t = 0 (a later fault is switched on in flight by the hooks)."""
         out: dict[str, float] = {}
         if self.mass_scale != 1.0:

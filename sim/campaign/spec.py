@@ -36,7 +36,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sim.airframe import DEFAULT_AIRFRAME
 from sim.campaign.scenario import (
     FIELDS,
     ScenarioError,
@@ -47,7 +46,8 @@ from sim.campaign.scenario import (
     check_airframe as check_scenario_airframe,
 )
 from sim.campaign.worker import RunTask
-from sim.runs import CONTROLLERS
+from sim.plant.airframe import DEFAULT_AIRFRAME
+from sim.run.config import CONTROLLERS
 
 DESIGNS = ("grid", "lhs", "random")
 TOP_KEYS = {

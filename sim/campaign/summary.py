@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from sim.html_page import markdown_page
+from sim.report.html_page import markdown_page
 
 METRICS: tuple[tuple[str, str], ...] = (
     ("rms_e", "RMS ‖e‖"),
@@ -168,7 +168,7 @@ def _condition_labels(keys: Sequence[tuple[tuple[str, Any], ...]]) -> dict[Any, 
 
 
 def true_rms(r: dict[str, Any]) -> float:
-    """RMS ‖e‖ of the vehicle's true state (``rms_true_e``, :func:`sim.metrics.true_error`), which a latency
+    """RMS ‖e‖ of the vehicle's true state (``rms_true_e``, :func:`sim.report.metrics.true_error`), which a latency
     verdict is made on: the controller's own ``rms_e`` is of the state it was given or predicted. Rows stored before
     that column existed fall back to ``rms_e``."""
     v = _num(r.get("rms_true_e"))

@@ -91,8 +91,8 @@ from sim.campaign.spec import (
 )
 from sim.campaign.store import RunStore
 from sim.campaign.worker import RunTask
-from sim.html_page import markdown_page
-from sim.runs import CONTROLLERS
+from sim.report.html_page import markdown_page
+from sim.run.config import CONTROLLERS
 
 log = logging.getLogger("sim.campaign.tune")
 

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from sim.fmu_slave import FmuError, FmuSlave
+from sim.run.fmu_slave import FmuError, FmuSlave
 
 KILL_ONCE_ENV = "SIM_CAMPAIGN_KILL_ONCE"
 """Fault injection for the tests: a path; the first run that finds it absent creates it and SIGKILLs its own
@@ -192,8 +192,8 @@ def metrics_row(
     log: Mapping[str, NDArray[np.float64]], actuator_delay: float = 0.0
 ) -> dict[str, float | int]:
     """The campaign's metrics of one (possibly partial) run log; ``actuator_delay`` (s) aligns the true error
-    (:func:`sim.metrics.true_error`)."""
-    from sim.metrics import mission_error, rms, run_metrics, true_error
+    (:func:`sim.report.metrics.true_error`)."""
+    from sim.report.metrics import mission_error, rms, run_metrics, true_error
 
     nan = float("nan")
     if len(log.get("time", ())) == 0:
@@ -225,8 +225,8 @@ def fly(task: RunTask, fmu_bytes: bytes) -> dict[str, Any]:
     """Fly one run and return its row; never raises (an exception becomes an ``error`` row)."""
     from sim.campaign.hooks import ScenarioModels
     from sim.campaign.scenario import scenario_from_mapping
-    from sim.master import SimulationDiverged, run_mission
-    from sim.run_record import SOFTWARE_CAUSES
+    from sim.run.master import SimulationDiverged, run_mission
+    from sim.run.record import SOFTWARE_CAUSES
 
     t0 = time.perf_counter()
     c0 = time.process_time()

@@ -1,6 +1,6 @@
 """Test-only reference for the clamped payload: a rigid ball pinned to the rope end, its axis clamped to the end
 tangent by a coordinate constraint with Python constraint and Jacobian functions (the product plant's formulation
-before the ball became a generalized mass on the end node, see sim/plant.py, "Payload").
+before the ball became a generalized mass on the end node, see sim/plant/exudyn_plant.py, "Payload").
 
 Exact rigid-ball physics, but Python inside exudyn's Newton loop (≈ 8 calls a step, and exudyn's allocation warning),
 which is why it lives here and not in the product.
@@ -16,8 +16,8 @@ import exudyn as exu
 import exudyn.itemInterface as eii
 import numpy as np
 
-from sim.plant import X8Plant
-from sim.vehicle import PayloadParams
+from sim.plant.exudyn_plant import X8Plant
+from sim.plant.vehicle import PayloadParams
 
 
 def _ball_axes(q: Sequence[float]) -> tuple[list[float], list[float]]:

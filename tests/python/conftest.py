@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from fmu_harness import FMU_PATH, FmuInfo, load_fmu_info
 
-from sim.fmu_slave import FmuSlave
+from sim.run.fmu_slave import FmuSlave
 
 
 @pytest.fixture(scope="session")

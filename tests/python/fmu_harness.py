@@ -4,7 +4,7 @@ in Rust (fmu/tests).
 
 * :func:`load_fmu_info` extracts the FMU once and reads its modelDescription (the session fixture ``fmu_info``
   in ``conftest.py`` calls it and *fails* when the FMU has not been built);
-* instances are the product's one FMU wrapper, :class:`sim.fmu_slave.FmuSlave` (fixture ``make_instance``);
+* instances are the product's one FMU wrapper, :class:`sim.run.fmu_slave.FmuSlave` (fixture ``make_instance``);
   :func:`initialize` and :func:`run_steps` drive one through a run.
 """
 
@@ -22,7 +22,7 @@ import numpy as np
 from fmpy import read_model_description
 from fmpy.model_description import ModelDescription, ModelVariable
 
-from sim.fmu_slave import FmuSlave
+from sim.run.fmu_slave import FmuSlave
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 FMU_PATH = REPO_ROOT / "build" / "FunnelMRAC.fmu"

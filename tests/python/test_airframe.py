@@ -13,18 +13,19 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sim import airframe, cli
-from sim.airframe import (
+from sim import cli
+from sim.campaign.scenario import Scenario, ScenarioError
+from sim.plant import airframe
+from sim.plant.airframe import (
     AirframeError,
     CheckerError,
     airframe_path,
     known_airframes,
     load_airframe,
 )
-from sim.campaign.scenario import Scenario, ScenarioError
-from sim.master import build_plant
-from sim.runs import RunConfig
-from sim.vehicle import VehicleParams
+from sim.plant.vehicle import VehicleParams
+from sim.run.config import RunConfig
+from sim.run.master import build_plant
 
 X8_FILE = Path(__file__).resolve().parents[2] / "config" / "airframes" / "x8.json"
 

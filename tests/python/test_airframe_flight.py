@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.master import RunResult, default_fmu, run_mission
-from sim.runs import RunConfig
+from sim.run.config import RunConfig
+from sim.run.master import RunResult, default_fmu, run_mission
 
 REPO = Path(__file__).resolve().parents[2]
 AIRFRAMES = ("x8", "quad")

@@ -13,7 +13,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import to_rgba
 
 from sim import cli
-from sim.animation import (
+from sim.report.animation import (
     AnimationOptions,
     frame_times,
     frames_at,
@@ -21,11 +21,11 @@ from sim.animation import (
     quaternion_matrices,
     video_duration,
 )
-from sim.animation_scene import OUT_OF_BAND, Scene
-from sim.master import default_fmu, run_mission
-from sim.rope_series import read as read_rope
-from sim.rope_series import series_path
-from sim.runs import RunConfig
+from sim.report.animation_scene import OUT_OF_BAND, Scene
+from sim.run.config import RunConfig
+from sim.run.master import default_fmu, run_mission
+from sim.run.rope_series import read as read_rope
+from sim.run.rope_series import series_path
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -171,8 +171,8 @@ def test_bad_runs_are_named(
 
 
 def test_the_vehicle_is_drawn_in_the_attitude_the_plant_flew() -> None:
-    """quaternion_matrices inverts the plant's rotation matrix → quaternion (sim.plant._quaternion)."""
-    from sim.plant import _quaternion
+    """quaternion_matrices inverts the plant's rotation matrix → quaternion (sim.plant.exudyn_plant._quaternion)."""
+    from sim.plant.exudyn_plant import _quaternion
 
     rng = np.random.default_rng(26)
     for _ in range(50):

@@ -16,7 +16,7 @@ from bench.instructions import LATENCY_TICKS, latency_key
 from bench.report import schema_problems
 from bench.stats import Summary
 from bench.targets import evaluate, plant_scaling
-from sim.master import LOOP_PARTS
+from sim.run.master import LOOP_PARTS
 
 REPO = Path(__file__).resolve().parents[2]
 

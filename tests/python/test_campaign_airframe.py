@@ -13,7 +13,7 @@ import pytest
 from sim import cli
 from sim.campaign.cluster import ClusterOptions, local_cluster
 from sim.campaign.sweep import prepare, sweep
-from sim.master import default_fmu
+from sim.run.master import default_fmu
 
 REPO = Path(__file__).resolve().parents[2]
 AIRFRAME = "quad"  # the X8's campaigns: test_campaign.py

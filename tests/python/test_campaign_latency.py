@@ -13,7 +13,7 @@ import pytest
 from sim.campaign.scenario import Scenario, ScenarioError, scenario_from_mapping
 from sim.campaign.spec import SpecError, design_points, load_campaign
 from sim.campaign.summary import latency_margins, write_summary
-from sim.runs import RunConfig
+from sim.run.config import RunConfig
 
 REPO = Path(__file__).resolve().parents[2]
 

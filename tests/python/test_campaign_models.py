@@ -9,8 +9,8 @@ import pytest
 from sim.campaign.hooks import ScenarioModels, Sensor
 from sim.campaign.scenario import Scenario, ScenarioError, scenario_from_mapping
 from sim.campaign.wind import dryden_gusts
-from sim.plant import X8Plant
-from sim.vehicle import VehicleParams
+from sim.plant.exudyn_plant import X8Plant
+from sim.plant.vehicle import VehicleParams
 
 
 def test_dryden_gusts_have_the_requested_rms_and_are_seeded() -> None:

@@ -1,7 +1,8 @@
 """The product's clamped ball (rope end node + auxiliary unit tangent, exudyn-only equations) against the exact rigid
 ball clamped by a Python constraint (tests/python/clamp_reference.py).
 
-Both have the same equations of motion (sim/plant.py, "Payload": the rigid ball's spin about the rope axis stays
+Both have the same equations of motion (sim/plant/exudyn_plant.py, "Payload": the rigid ball's spin about the rope axis
+stays
 zero, which the product leaves out); what differs is Newton's stopping point (relative tolerance 1e-7 against 1e-8)
 and round-off. The bound 1e-7 m is the issue's 1e-6 m with a margin of 10 (measured: ≤ 2e-8 m); the linear
 "ball on r + R·s" formulation considered first misses it by 90× (9e-6 m in the swing below).
@@ -15,8 +16,8 @@ import exudyn as exu
 import numpy as np
 from clamp_reference import rigid_ball_clamped_plant
 
-from sim.plant import PlantState, X8Plant
-from sim.vehicle import PayloadParams, VehicleParams
+from sim.plant.exudyn_plant import PlantState, X8Plant
+from sim.plant.vehicle import PayloadParams, VehicleParams
 
 G = 9.80665
 VEHICLE = VehicleParams()

@@ -15,12 +15,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim import cli, metrics
-from sim.results import RunData
-from sim.run_record import FmuRecord, GainsRecord, RunRecord
-from sim.runlog import PLANT_COLUMNS
-from sim.runs import parse_run_id
-from sim.summary import shared_gains_check
+from sim import cli
+from sim.report import metrics
+from sim.report.results import RunData
+from sim.report.summary import shared_gains_check
+from sim.run.config import parse_run_id
+from sim.run.log import PLANT_COLUMNS
+from sim.run.record import FmuRecord, GainsRecord, RunRecord
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -320,8 +321,8 @@ def _run_with_gains(rid: str, gains: GainsRecord | None) -> RunData:
 def test_the_master_records_the_gains_the_fmu_ships_for_the_controller(
     tmp_path: Path,
 ) -> None:
-    from sim.master import gains_used
-    from sim.runs import RunConfig
+    from sim.run.config import RunConfig
+    from sim.run.master import gains_used
 
     fmu = tmp_path / "F.fmu"
     with zipfile.ZipFile(fmu, "w") as z:

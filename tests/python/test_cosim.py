@@ -12,8 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.fmu_slave import FmuError
-from sim.master import (
+from sim.plant.vehicle import PayloadParams, VehicleParams
+from sim.report.metrics import THRUST_MAX, THRUST_MIN
+from sim.run.config import Condition, ControllerName, RunConfig
+from sim.run.fmu_slave import FmuError
+from sim.run.log import PLANT_COLUMNS
+from sim.run.master import (
     INPUT_NAMES,
     LOOP_PARTS,
     THRUST_NAMES,
@@ -21,10 +25,6 @@ from sim.master import (
     SimulationDiverged,
     run_mission,
 )
-from sim.metrics import THRUST_MAX, THRUST_MIN
-from sim.runlog import PLANT_COLUMNS
-from sim.runs import Condition, ControllerName, RunConfig
-from sim.vehicle import PayloadParams, VehicleParams
 
 REPO = Path(__file__).resolve().parents[2]
 FMU = REPO / "build" / "FunnelMRAC.fmu"
@@ -208,7 +208,7 @@ def test_unknown_parameter_is_refused_before_flying(fmu: Path, tmp_path: Path) -
 
 
 def test_the_master_feeds_every_measurement_input(fmu: Path) -> None:
-    from sim.fmu_slave import FmuSlave
+    from sim.run.fmu_slave import FmuSlave
 
     with FmuSlave(fmu) as slave:
         inputs = set(slave.names("input", ("Real",)))
@@ -283,7 +283,7 @@ def test_sim_run_exits_3_when_the_run_diverges(
 
 def test_fmu_messages_reach_the_instance_that_logged_them(fmu: Path) -> None:
     """fmpy's logger proxy is one C global; the wrapper's router must still keep two instances apart."""
-    from sim.fmu_slave import FmuSlave
+    from sim.run.fmu_slave import FmuSlave
 
     with (
         FmuSlave(fmu, instance_name="good") as good,

@@ -1,5 +1,5 @@
-"""Both CSV formatters, the compiled ``flight-csv`` and sim.g10 (numpy), write every value byte for byte as CPython's
-``%.10g`` (what the CSVs always held)."""
+"""Both CSV formatters, the compiled ``flight-csv`` and sim.run.g10 (numpy), write every value byte for byte as
+CPython's ``%.10g`` (what the CSVs always held)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from numpy.typing import NDArray
 
-from sim import csv_writer
-from sim.g10 import FORMAT, format_rows
+from sim.run import csv_writer
+from sim.run.g10 import FORMAT, format_rows
 
 Formatter = Callable[[NDArray[np.float64]], bytes]
 

@@ -1,4 +1,4 @@
-"""sim.csv_writer: which formatter writes the log, and what a failure of the compiled one looks like."""
+"""sim.run.csv_writer: which formatter writes the log, and what a failure of the compiled one looks like."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim import csv_writer
-from sim.runlog import RunLog
+from sim.run import csv_writer
+from sim.run.log import RunLog
 
 COLUMNS = ["a", "b", "c"]
 ROWS = np.array([[1.5, -0.0, np.nan], [1e-7, 12345678905.0, 1 / 3]])
@@ -36,7 +36,7 @@ def test_without_the_program_numpy_writes_the_same_bytes_and_says_how_to_build_i
 ) -> None:
     monkeypatch.delenv(csv_writer.PROGRAM_ENV, raising=False)
     monkeypatch.setattr(csv_writer, "BUILT_PROGRAM", tmp_path / "no-such-program")
-    with caplog.at_level(logging.WARNING, logger="sim.csv_writer"):
+    with caplog.at_level(logging.WARNING, logger="sim.run.csv_writer"):
         csv_writer.write(tmp_path / "x.csv", COLUMNS, ROWS)
         csv_writer.write(tmp_path / "y.csv", COLUMNS, ROWS)
     assert (tmp_path / "x.csv").read_bytes() == TEXT

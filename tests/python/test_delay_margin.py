@@ -1,4 +1,4 @@
-"""sim.delay_margin's linear attitude loop: it is the FMU's controller at small amplitude, and its margins are
+"""sim.analysis.delay_margin's linear attitude loop: it is the FMU's controller at small amplitude, and its margins are
 where its closed loop loses stability."""
 
 from __future__ import annotations
@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.airframe import load_airframe
-from sim.delay_margin import GAINS, axis_loops
-from sim.fmu_slave import FmuSlave
-from sim.master import INPUT_NAMES
+from sim.analysis.delay_margin import GAINS, axis_loops
+from sim.plant.airframe import load_airframe
+from sim.run.fmu_slave import FmuSlave
+from sim.run.master import INPUT_NAMES
 
 FMU = Path(__file__).resolve().parents[2] / "build" / "FunnelMRAC.fmu"
 H = 0.005

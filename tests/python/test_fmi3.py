@@ -14,7 +14,7 @@ from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 from fmu_harness import FMU_PATH, REPO_ROOT, STEP_SIZE
 
-from sim.fmu_slave import FmuSlave
+from sim.run.fmu_slave import FmuSlave
 
 FMU3_PATH = REPO_ROOT / "build" / "FunnelMRAC-fmi3.fmu"
 

@@ -32,7 +32,7 @@ from libcosimpy.CosimExecution import CosimExecution
 from libcosimpy.CosimObserver import CosimObserver
 from libcosimpy.CosimSlave import CosimLocalSlave
 
-from sim.fmu_slave import FmuSlave
+from sim.run.fmu_slave import FmuSlave
 
 STEP_NS = 5_000_000
 STEPS = 400

@@ -9,7 +9,7 @@ from collections.abc import Callable
 import numpy as np
 from fmu_harness import assert_bit_identical, initialize, run_steps
 
-from sim.fmu_slave import FmuSlave
+from sim.run.fmu_slave import FmuSlave
 
 N_THREADS = 8
 N_STEPS = 300

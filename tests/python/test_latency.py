@@ -16,7 +16,7 @@ import pytest
 from sim.campaign.hooks import ScenarioModels
 from sim.campaign.scenario import Scenario
 from sim.campaign.worker import metrics_row
-from sim.master import SimulationDiverged, run_mission
+from sim.run.master import SimulationDiverged, run_mission
 
 REPO = Path(__file__).resolve().parents[2]
 FMU = REPO / "build" / "FunnelMRAC.fmu"

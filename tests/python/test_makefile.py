@@ -115,7 +115,7 @@ def test_every_target_checks_its_packages_before_it_builds_or_runs(target: str) 
     assert problem is None, problem
 
 
-# sim.airframe runs the airframe checker (cli/) on every airframe it loads, and the venv's Python imports it.
+# sim.plant.airframe runs the airframe checker (cli/) on every airframe it loads, and the venv's Python imports it.
 CHECKER_BUILD = "cargo build --release -q -p funnel-mrac-cli"
 
 

@@ -8,8 +8,8 @@ from typing import TypeVar
 import numpy as np
 import pytest
 
-from sim import metrics
-from sim.claims import (
+from sim.report import metrics
+from sim.report.claims import (
     Claim,
     FunnelBeatsClassical,
     FunnelConstraint,

@@ -1,7 +1,7 @@
 """The exudyn X8 plant alone: hover, rope statics, pendulum period, motor geometry, drag, divergence.
 
 Expected values come from the reference geometry (reference §2, §11) and from first principles, never from the
-plant's own tables, so a sign or lever-arm slip in sim/plant.py or sim/vehicle.py fails here.
+plant's own tables, so a sign or lever-arm slip in sim/plant/exudyn_plant.py or sim/plant/vehicle.py fails here.
 """
 
 from __future__ import annotations
@@ -13,9 +13,15 @@ import numpy as np
 import pytest
 from exudyn.rigidBodyUtilities import EulerParameters2RotationMatrix
 
-from sim.airframe import AirframeError, load_airframe
-from sim.plant import PlantDivergence, PlantInputError, PlantState, X8Plant, _quaternion
-from sim.vehicle import PayloadParams, VehicleParams
+from sim.plant.airframe import AirframeError, load_airframe
+from sim.plant.exudyn_plant import (
+    PlantDivergence,
+    PlantInputError,
+    PlantState,
+    X8Plant,
+    _quaternion,
+)
+from sim.plant.vehicle import PayloadParams, VehicleParams
 
 G = 9.80665
 H = 0.005
@@ -333,7 +339,7 @@ def test_solver_failure_in_run_raises_divergence() -> None:
 
 def test_newton_tolerance_is_loosened_for_stiff_elements_and_the_clamped_ball() -> None:
     # EI/l_e³: reference rope 2.5e6 N/m at 10 elements (exudyn's 1e-8 works), 2.0e7 at 20 (1e-8 stalls); the clamped
-    # ball's auxiliary coordinates stall 1e-8 too (sim/plant.py, "Newton tolerance").
+    # ball's auxiliary coordinates stall 1e-8 too (sim/plant/exudyn_plant.py, "Newton tolerance").
     assert X8Plant().newton_tolerance == 1e-8
     assert X8Plant(payload=PayloadParams(elements=10)).newton_tolerance == 1e-7
     pinned = PayloadParams(elements=10, clamped=False)
@@ -428,7 +434,8 @@ def _tilting_flight_with_payload(n: int = 60, clamped: bool = True) -> X8Plant:
 
 
 def test_state_reading_matches_exudyns_own_kinematics() -> None:
-    # sim.plant computes p = c + R o and v = v_c + R (ω × o) itself on floats; exudyn's body outputs are the reference.
+    # sim.plant.exudyn_plant computes p = c + R o and v = v_c + R (ω × o) itself on floats; exudyn's body outputs are
+    # the reference.
     plant = _tilting_flight_with_payload()
     s, mbs = plant.state(), plant._mbs
     off = list(VEHICLE.marker_offset)

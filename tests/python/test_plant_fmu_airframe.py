@@ -1,5 +1,5 @@
-"""The plant FMU of another airframe (``python -m sim.plant_fmu.build --airframe quad``): its own motor count in the
-interface, the airframe's vehicle inside (it hovers on its own hover thrust)."""
+"""The plant FMU of another airframe (``python -m sim.system.plant_fmu.build --airframe quad``): its own motor count in
+the interface, the airframe's vehicle inside (it hovers on its own hover thrust)."""
 
 from __future__ import annotations
 
@@ -13,8 +13,8 @@ import fmpy
 import pytest
 from fmpy.validation import validate_fmu
 
-from sim.airframe import PROGRAM_ENV, load_airframe
-from sim.plant_fmu.build import build
+from sim.plant.airframe import PROGRAM_ENV, load_airframe
+from sim.system.plant_fmu.build import build
 
 
 @pytest.fixture(scope="module")

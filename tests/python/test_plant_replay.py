@@ -10,8 +10,8 @@ import pytest
 from bench.missions import config_of, default_plant_loop
 from bench.plant_replay import recorded_thrusts, replay
 from bench.targets import evaluate
-from sim.master import run_mission
-from sim.plant import PlantState
+from sim.plant.exudyn_plant import PlantState
+from sim.run.master import run_mission
 
 FMU = Path(__file__).resolve().parents[2] / "build" / "FunnelMRAC.fmu"
 POSITION = ("plant.pos.x", "plant.pos.y", "plant.pos.z")

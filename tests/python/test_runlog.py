@@ -6,9 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.master import INPUT_NAMES, _inputs
-from sim.plant import PACKED_FIELDS, PACKED_WIDTH_WITH_BALL, PlantState
-from sim.runlog import PLANT_COLUMNS, RunLog, euler_columns, quaternion_to_euler
+from sim.plant.exudyn_plant import PACKED_FIELDS, PACKED_WIDTH_WITH_BALL, PlantState
+from sim.run.log import PLANT_COLUMNS, RunLog, euler_columns, quaternion_to_euler
+from sim.run.master import INPUT_NAMES, _inputs
 
 
 def _awkward_values(rng: np.random.Generator, shape: tuple[int, int]) -> np.ndarray:

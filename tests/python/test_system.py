@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from sim import cli
-from sim.runs import PAPER_RUNS, RunConfig
-from sim.system import (
+from sim.run.config import PAPER_RUNS, RunConfig
+from sim.system.engines import (
     EngineRun,
     first_departure,
     flight_divergence,
@@ -21,7 +21,7 @@ from sim.system import (
     loop_metrics,
     max_position_difference,
 )
-from sim.system_ssp import DEFAULT_SSP, bound_latency, run_ssp, validate_ssp
+from sim.system.ssp import DEFAULT_SSP, bound_latency, run_ssp, validate_ssp
 
 SSP = DEFAULT_SSP
 
@@ -189,9 +189,9 @@ def test_a_shorter_step_flies_a_copy_of_the_ssp_rewritten_for_it(
 
 
 def test_stock_fmpy_simulate_ssp_cannot_start_this_loop(ssp: Path) -> None:
-    """Why sim.system drives fmpy.ssp's primitives itself: simulate_ssp starts every connector at 0.0, so the
+    """Why sim.system.engines drives fmpy.ssp's primitives itself: simulate_ssp starts every connector at 0.0, so the
     controller's first fmi2DoStep sees the quaternion (0, 0, 0, 0) and returns fmi2Error. If a later fmpy fixes
-    this, this test fails and sim.system can fall back to simulate_ssp."""
+    this, this test fails and sim.system.engines can fall back to simulate_ssp."""
     from fmpy.fmi1 import FMICallException
     from fmpy.ssp.simulation import simulate_ssp
 

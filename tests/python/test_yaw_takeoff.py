@@ -11,11 +11,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.master import run_mission
-from sim.metrics import THRUST_MAX, THRUST_MIN
-from sim.results import load_runs
-from sim.runs import ALL_RUNS, Condition, ControllerName, RunConfig, YawReferenceName
-from sim.summary import summarize
+from sim.report.metrics import THRUST_MAX, THRUST_MIN
+from sim.report.results import load_runs
+from sim.report.summary import summarize
+from sim.run.config import (
+    ALL_RUNS,
+    Condition,
+    ControllerName,
+    RunConfig,
+    YawReferenceName,
+)
+from sim.run.master import run_mission
 
 REPO = Path(__file__).resolve().parents[2]
 FMU = REPO / "build" / "FunnelMRAC.fmu"

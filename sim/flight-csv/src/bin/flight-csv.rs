@@ -1,4 +1,4 @@
-//! `flight-csv <columns> <out.csv>`: the CSV of the log that `sim.runlog` streams on stdin (a header line, then
+//! `flight-csv <columns> <out.csv>`: the CSV of the log that `sim.run.log` streams on stdin (a header line, then
 //! float64 rows); see the library for the format. Exit status 2 on bad usage, 1 on bad input or a failed write.
 
 use std::fs::File;

@@ -1,0 +1,611 @@
+"""Co-simulation master: the controller FMU and the exudyn plant, one communication step at a time.
+
+Per step k = 0..N−1 (reference §3, "FMU mapping"):
+
+1. read the plant state at t_k (tracking-marker p, v; quaternion body FRD → NED; ω in FRD);
+2. set the FMU inputs, ``doStep(t_k, h)``: the FMU computes u_k from (y_k, measurements at t_k);
+3. read ``motor.thrust[1..n]`` (after saturation; n = the airframe's motor count, 8 for the X8) and every other
+   Real/Integer output;
+4. ``plant.step(thrusts)``: the thrusts are held (ZOH) over [t_k, t_k + h].
+
+Row k of the log (:mod:`sim.run.log`) is (t_k, plant state at t_k, FMU outputs of doStep(t_k)): the error at t_k
+beside the u_k it caused.
+
+**t = 0 thrust.** The plant defers its solver initialisation (and thus its initial accelerations) to its first step
+and then uses the first thrust it is given; the master builds it with ``initial_thrust=None``, so the solver starts
+with exactly u_0 = the output of ``doStep(0, h)``. No second evaluation of the controller (e.g. reading outputs in
+initialization mode) is needed, and nothing can make the plant's initial thrust disagree with the logged u_0.
+
+**Divergence.** A :class:`sim.plant.exudyn_plant.PlantDivergence` (solver failure, non-finite state, rope strain beyond
+``max_rope_strain``), a non-finite FMU output, the ball centre (offnominal) or the COM (nominal) below the floor
+(NED z > ``floor_z_ned``), ‖e‖ > ``max_error_norm``, or an FMU call failing stops the run. The CSV up to and including
+the last logged row is still written, the sidecar (:class:`sim.run.record.RunRecord`) says ``"diverged": true`` with
+the time and cause, and :class:`SimulationDiverged` is raised. The master's causes are
+:class:`sim.run.record.MasterCause`; those that are software failures rather than findings, ``SOFTWARE_CAUSES``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import math
+import platform
+import subprocess
+import sys
+import time
+import zipfile
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, field, is_dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from tqdm import tqdm
+
+from sim.plant.airframe import DEFAULT_AIRFRAME, built_for, load_airframe
+from sim.plant.exudyn_plant import PlantDivergence, PlantState, X8Plant
+from sim.plant.vehicle import PayloadParams, VehicleParams
+from sim.run.config import RunConfig
+from sim.run.fmu_slave import FmuError, FmuNotFoundError, FmuSlave
+from sim.run.log import RunLog
+from sim.run.record import (
+    Divergence,
+    FmuRecord,
+    GainsRecord,
+    MasterCause,
+    RunRecord,
+)
+from sim.run.rope_series import RopeLog, series_path
+
+log = logging.getLogger("sim.run.master")
+
+DEFAULT_FMU = Path("build/FunnelMRAC.fmu")
+INPUT_NAMES: tuple[str, ...] = (
+    "pos.x", "pos.y", "pos.z",
+    "vel.x", "vel.y", "vel.z",
+    "quat.w", "quat.x", "quat.y", "quat.z",
+    "omega.x", "omega.y", "omega.z",
+)  # fmt: skip
+
+
+def thrust_names(n_motors: int) -> tuple[str, ...]:
+    """The FMU's thrust outputs ``motor.thrust[1..n]`` of an n-motor airframe."""
+    return tuple(f"motor.thrust[{i}]" for i in range(1, n_motors + 1))
+
+
+THRUST_NAMES: tuple[str, ...] = thrust_names(8)
+"""The X8's (the SSP and the plant FMU are built for the X8)."""
+CONTROLLER_CODES: Mapping[str, int] = {"funnel": 1, "classical": 2, "baseline": 3}
+"""Used only when ``controller`` is a plain Integer; an Enumeration is resolved from its declared items."""
+OPTIONAL_PARAMETERS = frozenset({"reference"})
+"""Set only when the FMU declares them (their default is already the mission)."""
+
+FMU_LOG_CATEGORIES: Mapping[str, tuple[str, ...] | None] = {
+    "warnings": (
+        "logStatusError",
+        "logStatusWarning",
+        "logStatusDiscard",
+        "logStatusFatal",
+    ),
+    "all": (),  # () = every category the FMU declares
+    "off": None,
+}
+"""fmu_logging choice → fmi2SetDebugLogging categories (None: instantiate with loggingOn = false)."""
+
+
+def default_fmu(airframe: str) -> Path:
+    """The controller FMU built for an airframe: build/FunnelMRAC.fmu for the X8, build/FunnelMRAC-<name>.fmu else."""
+    return built_for(airframe, DEFAULT_FMU, "build/FunnelMRAC-{name}.fmu")
+
+
+def make_fmu_command(airframe: str) -> str:
+    name = load_airframe(airframe).name
+    return "make fmu" if name == DEFAULT_AIRFRAME else f"make fmu AIRFRAME={name}"
+
+
+class FmuAirframeMismatch(ValueError):
+    """The controller FMU was built for another motor count than the run's airframe."""
+
+
+def fmu_motor_count(fmu_path: Path | str) -> int:
+    """How many ``motor.thrust[i]`` outputs the FMU's modelDescription declares (its airframe's motors)."""
+    from fmpy import read_model_description
+
+    md = read_model_description(str(fmu_path), validate=False)
+    return sum(
+        1
+        for v in md.modelVariables
+        if v.causality == "output" and v.name.startswith("motor.thrust[")
+    )
+
+
+def check_fmu_airframe(fmu_path: Path | str, airframe: str) -> None:
+    """Refuse, before anything runs, an FMU built for another motor count than ``airframe``'s."""
+    n, declared = load_airframe(airframe).n_motors, fmu_motor_count(fmu_path)
+    if n != declared:
+        raise FmuAirframeMismatch(
+            f"{fmu_path} has {declared} motor.thrust outputs but airframe {airframe!r} has {n} motors: "
+            f"fly it with its own FMU (`{make_fmu_command(airframe)}`, then --fmu {default_fmu(airframe)})"
+        )
+
+
+class SimulationDiverged(RuntimeError):
+    """A run stopped early; the partial CSV is at ``csv_path``."""
+
+    def __init__(
+        self, run_id: str, divergence: Divergence, csv_path: Path | None
+    ) -> None:
+        where = f"; partial log {csv_path}" if csv_path is not None else ""
+        d = divergence
+        super().__init__(
+            f"{run_id} diverged at t = {d.time:.4f} s: {d.cause} ({d.detail}){where}"
+        )
+        self.run_id = run_id
+        self.divergence = divergence
+        self.time = d.time
+        self.cause = d.cause
+        self.detail = d.detail
+        self.csv_path = csv_path
+
+    @property
+    def is_software(self) -> bool:
+        return self.divergence.is_software
+
+
+class _Stop(Exception):
+    """Internal: a divergence detected by the master's own checks."""
+
+    def __init__(self, time: float, cause: str, detail: str) -> None:
+        super().__init__(detail)
+        self.divergence = Divergence(time, cause, detail)
+
+
+LOOP_PARTS = ("fmu", "plant", "logging", "master")
+"""The parts a run's stepping loop is timed in (:class:`Timers`)."""
+
+
+@dataclass
+class Timers:
+    """Wall-clock seconds (perf_counter) spent in each part of a run.
+
+    ``logging`` is the per-step log rows (``write`` the CSV at the end); ``master`` is the master's own per-step
+    work between plant and FMU: its plant-state checks, packing the FMU inputs, checking the thrusts and the error
+    bound, the progress bar."""
+
+    setup: float = 0.0
+    fmu: float = 0.0
+    plant: float = 0.0
+    logging: float = 0.0
+    master: float = 0.0
+    write: float = 0.0
+    total: float = 0.0
+
+    @property
+    def loop(self) -> float:
+        """Seconds in the stepping loop: the sum of the parts."""
+        return float(sum(getattr(self, k) for k in LOOP_PARTS))
+
+    def as_dict(self) -> dict[str, object]:
+        loop = self.loop
+        shares = {
+            k: (getattr(self, k) / loop if loop > 0 else math.nan) for k in LOOP_PARTS
+        }
+        return {
+            "setup": self.setup,
+            "fmu": self.fmu,
+            "plant": self.plant,
+            "logging": self.logging,
+            "master": self.master,
+            "write": self.write,
+            "loop": loop,
+            "total": self.total,
+            "shares_of_loop": shares,
+        }
+
+
+@dataclass
+class RunResult:
+    config: RunConfig
+    csv_path: Path
+    json_path: Path
+    record: RunRecord
+    log: RunLog
+    timers: Timers = field(default_factory=Timers)
+
+    @property
+    def metadata(self) -> dict[str, object]:
+        """The run's JSON sidecar as written."""
+        return self.record.to_json()
+
+    @property
+    def diverged(self) -> bool:
+        return self.record.diverged
+
+
+PLANT_DRIVER = "run"
+"""How the master drives the plant: ``X8Plant.run`` with a per-step callback (recorded in each run's JSON)."""
+PlantFactory = Callable[[RunConfig], X8Plant]
+SignalHook = Callable[[float, NDArray[np.float64]], NDArray[np.float64]]
+"""(t_k, vector) → the vector to use instead; must not keep or modify its argument."""
+SlaveFactory = Callable[[Path | str, str], FmuSlave]
+"""(FMU path, instance name) → an :class:`FmuSlave` (e.g. one sharing a per-process extracted archive)."""
+
+
+def build_plant(config: RunConfig) -> X8Plant:
+    """The exudyn plant for ``config``: X8 alone (nominal) or with the rope-slung ball (offnominal).
+
+    ``initial_thrust`` is left None on purpose: the plant then initialises its solver with the first thrust it is
+    stepped with, which is u_0 from ``doStep(0, h)`` (see the module docstring)."""
+    payload = None
+    if config.has_payload:
+        # field names come from the caller's config; replace() rejects unknown ones with a TypeError naming them
+        overrides: dict[str, Any] = dict(config.payload_overrides)
+        payload = replace(PayloadParams(elements=config.rope_elements), **overrides)
+    return X8Plant(
+        vehicle=plant_vehicle(config),
+        payload=payload,
+        step=config.step,
+        initial_thrust=None,
+        substeps=config.substeps,
+        max_rope_strain=config.max_rope_strain,
+    )
+
+
+def plant_vehicle(config: RunConfig) -> VehicleParams:
+    """The vehicle the plant flies: the run's airframe file with its plant-only overrides."""
+    return VehicleParams.from_airframe(
+        load_airframe(config.airframe, config.airframe_overrides)
+    )
+
+
+def _plant_metadata(plant: X8Plant) -> dict[str, object]:
+    out: dict[str, object] = {}
+    for name in ("vehicle", "payload"):
+        p = getattr(plant, name, None)
+        out[name] = asdict(p) if is_dataclass(p) and not isinstance(p, type) else None
+    return out
+
+
+def _versions() -> dict[str, str]:
+    out = {"python": platform.python_version(), "numpy": np.__version__}
+    for mod in ("fmpy", "exudyn"):
+        try:
+            out[mod] = str(__import__(mod).__version__)
+        except (ImportError, AttributeError):  # pragma: no cover - reporting only
+            out[mod] = "unknown"
+    return out
+
+
+def _git_commit() -> str | None:
+    """The checkout's commit (and "+dirty"), so a result can be traced to the code that produced it."""
+    try:
+        rev = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=10,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=10,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return rev + ("+dirty" if dirty else "")
+
+
+def _sha256(path: Path | str) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+GAINS_DIR = "resources/gains"
+"""Where the FMU ships one gains file per controller (``<controller>.json``, used when ``gains_file`` is empty)."""
+
+
+def gains_used(fmu_path: Path | str, config: RunConfig) -> GainsRecord:
+    """The gains file the run's FMU instance loaded, with its parsed content (or why it could not be read), so
+    the report can check the shared-gains premise from the run's JSON without opening the FMU.
+
+    ``gains_file`` empty: the shipped ``resources/gains/<controller>.json``; otherwise that path as the FMU resolves
+    it (the working directory, then ``resources/``)."""
+    source = config.gains_file or f"{GAINS_DIR}/{config.controller}.json"
+    inside = f"resources/{config.gains_file}" if config.gains_file else source
+    try:
+        if config.gains_file and Path(source).is_file():
+            values = json.loads(Path(source).read_text())
+        else:
+            with zipfile.ZipFile(fmu_path) as z:
+                values = json.loads(z.read(inside))
+    except (OSError, KeyError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
+        return GainsRecord(source, error=f"cannot read {source}: {exc}")
+    if not isinstance(values, dict):
+        return GainsRecord(source, error=f"{source} is not a JSON object")
+    return GainsRecord(source, values=values)
+
+
+def _resolve_parameters(
+    slave: FmuSlave, params: Mapping[str, float | int | str | bool]
+) -> dict[str, float | int | str | bool]:
+    """Drop optional parameters the FMU does not declare; map ``controller`` names for a plain Integer."""
+    out: dict[str, float | int | str | bool] = {}
+    for name, value in params.items():
+        if name not in slave.variables:
+            if name in OPTIONAL_PARAMETERS:
+                continue
+            raise KeyError(f"{slave.path.name} declares no parameter {name!r}")
+        v = slave.variables[name]
+        if name == "controller" and isinstance(value, str) and v.type == "Integer":
+            value = CONTROLLER_CODES[value]
+        out[name] = value
+    return out
+
+
+def run_mission(
+    config: RunConfig,
+    *,
+    fmu_path: Path | str = DEFAULT_FMU,
+    out_dir: Path | str = "results",
+    progress: bool = True,
+    plant_factory: PlantFactory = build_plant,
+    fmu_logging: str = "warnings",
+    measure: SignalHook | None = None,
+    actuate: SignalHook | None = None,
+    slave_factory: SlaveFactory | None = None,
+    rope_series: bool = False,
+) -> RunResult:
+    """Fly one run and write ``<out_dir>/<condition>/<controller>.csv`` and ``.json``.
+
+    The plant is driven by ``plant.run`` (the product's one plant driver, :data:`PLANT_DRIVER`): exudyn owns the
+    loop and calls the master back before every step, keeping its Jacobian between steps. ``plant.step`` is the
+    per-step API for masters that must own the loop (the plant FMU, sim/system/plant_fmu); flying the SSP with
+    ``python -m sim system --engine fmpy-gs`` reproduces this master through it (tests/python/test_system.py).
+    fmu_logging: "warnings" (the FMU's errors and warnings reach Python logging), "all" (every category it
+    declares, for debugging) or "off" (loggingOn = false: FMI then forbids the FMU to call the logger at all).
+    measure: sensor model, applied to the 13 FMU inputs (INPUT_NAMES order) at every step; the log keeps the true
+      plant state. actuate: actuator model, applied to the n commanded thrusts before the plant (a motor at
+      efficiency k delivering k·T); the log keeps what the controller commanded. An actuator dead time is the
+      config's ``actuator_delay`` (the plant switches the thrusts in late; row k still logs the u_k of t_k).
+    rope_series: with a payload, also log the rope's node positions every step and write them beside the CSV
+      (``<controller>.rope.parquet``, :mod:`sim.run.rope_series`; the CSV is the same either way), for the animation.
+    Raises :class:`SimulationDiverged` (after writing the partial log) or :class:`sim.run.fmu_slave.FmuNotFoundError`.
+    """
+    if fmu_logging not in FMU_LOG_CATEGORIES:
+        raise ValueError(
+            f"fmu_logging must be one of {', '.join(FMU_LOG_CATEGORIES)}, got {fmu_logging!r}"
+        )
+    timers = Timers()
+    t_start = time.perf_counter()
+    out = Path(out_dir)
+    csv_path = out / config.condition / f"{config.controller}.csv"
+    json_path = csv_path.with_suffix(".json")
+    rope_path = series_path(csv_path)
+    # A run that fails before it flies must not leave an older run's files to be reported as its result.
+    for stale in (csv_path, json_path, rope_path):
+        stale.unlink(missing_ok=True)
+    n, h = config.n_steps, config.step
+
+    if not Path(fmu_path).is_file():
+        raise FmuNotFoundError(
+            f"{fmu_path} not found: build the controller FMU of airframe {config.airframe!r} with "
+            f"`{make_fmu_command(config.airframe)}`"
+        )
+    slave = (
+        slave_factory(fmu_path, config.controller)
+        if slave_factory is not None
+        else FmuSlave(fmu_path, instance_name=config.controller)
+    )
+    divergence: Divergence | None = None
+    initial_thrust: list[float] | None = None
+    try:
+        inputs = slave.real_block(INPUT_NAMES)
+        real_names = slave.names("output", ("Real",))
+        int_names = slave.names("output", ("Integer", "Enumeration"))
+        plant = plant_factory(config)
+        names = thrust_names(plant.n_motors)
+        declared = sum(1 for r in real_names if r.startswith("motor.thrust["))
+        if declared != plant.n_motors or any(t not in real_names for t in names):
+            raise FmuAirframeMismatch(
+                f"{fmu_path} has {declared} motor.thrust outputs but airframe {config.airframe!r} has "
+                f"{plant.n_motors} motors: fly it with its own FMU (`{make_fmu_command(config.airframe)}`, "
+                f"then --fmu {default_fmu(config.airframe)})"
+            )
+        outputs = slave.real_block(real_names)
+        ints = slave.integer_block(int_names) if int_names else None
+        thrust_idx = [real_names.index(t) for t in names]
+        first = thrust_idx[0]
+        # the usual case, a contiguous block: a slice instead of numpy fancy indexing every step
+        thrust_at: slice | NDArray[np.intp] = (
+            slice(first, first + len(thrust_idx))
+            if thrust_idx == list(range(first, first + len(thrust_idx)))
+            else np.array(thrust_idx)
+        )
+        err_idx = real_names.index("error.norm") if "error.norm" in real_names else None
+        runlog = RunLog(n, real_names, int_names)
+        rope_log = (
+            RopeLog(n, plant.rope_nodes) if rope_series and plant.rope_nodes else None
+        )
+        params = _resolve_parameters(slave, config.parameters())
+
+        categories = FMU_LOG_CATEGORIES[fmu_logging]
+        slave.instantiate(logging_on=categories is not None)
+        if categories is not None:
+            slave.set_debug_logging(True, categories or slave.log_categories)
+        slave.setup_experiment(0.0, config.stop_time)
+        slave.set_parameters(params)
+        slave.enter_initialization_mode()
+        state0 = plant.state()
+        slave.set_real(inputs, _inputs(state0))
+        slave.exit_initialization_mode()
+        timers.setup = time.perf_counter() - t_start
+
+        meas: NDArray[np.float64] = inputs.buffer  # type: ignore[assignment]
+        floor = config.floor_z_ned
+        max_err = config.max_error_norm
+        pc = time.perf_counter
+        bar = tqdm(
+            total=n,
+            desc=config.run_id,
+            unit="step",
+            disable=not progress or not sys.stderr.isatty(),
+            mininterval=0.25,
+            leave=False,
+        )
+        k_box = [0]
+
+        def tick(state: PlantState) -> list[float]:
+            """Log the state at t_k, step the FMU, log its outputs, return the thrusts to hold over [t_k, t_k+h]."""
+            nonlocal initial_thrust
+            k = k_box[0]
+            t0 = pc()
+            t_k = k * h
+            runlog.record_plant(k, state)
+            if rope_log is not None:
+                rope_log.record(k, state.time, plant.rope_node_positions())
+            ta = pc()
+            _check_state(state, floor, config.has_payload)
+            _fill_inputs(meas, state)
+            t1 = pc()
+            # meas is the input block's own buffer: set_real sends it without a copy
+            slave.set_real(inputs, meas if measure is None else measure(t_k, meas))
+            slave.do_step(t_k, h)
+            # the outputs land in the log's row k itself: no copy per step
+            try:
+                slave.get_real_into(outputs, runlog.real_address(k))
+                if ints is not None:
+                    slave.get_integer_into(ints, runlog.integer_address(k))
+            except FmuError:
+                runlog.discard_fmu(k)
+                raise
+            t2 = pc()
+            runlog.commit_fmu(k)
+            reals = runlog.fmu_reals(k)
+            tb = pc()
+            thrusts: list[float] = reals[
+                thrust_at
+            ].tolist()  # a copy the plant may keep
+            if not all(map(math.isfinite, thrusts)):
+                raise _Stop(
+                    t_k, MasterCause.FMU_NON_FINITE, f"motor.thrust = {thrusts}"
+                )
+            if err_idx is not None and not (reals[err_idx] <= max_err):
+                raise _Stop(
+                    t_k,
+                    MasterCause.ERROR_BOUND,
+                    f"error.norm = {reals[err_idx]:.4g} > {max_err:g}",
+                )
+            if k == 0:
+                initial_thrust = thrusts
+            if actuate is not None:
+                thrusts = actuate(t_k, np.array(thrusts)).tolist()
+            k_box[0] = k + 1
+            if k % 20 == 0:
+                bar.update(20 if k + 20 <= n else n - k)
+            t3 = pc()
+            timers.fmu += t2 - t1
+            timers.logging += (ta - t0) + (tb - t2)
+            timers.master += (t1 - ta) + (t3 - tb)
+            return thrusts
+
+        try:
+            t0 = pc()
+            before = timers.loop
+            try:
+                plant.run(n, tick, input_delay=config.input_delay_substeps)
+            finally:
+                # the callbacks' own parts, timed inside plant.run
+                inside = timers.loop - before
+                timers.plant += pc() - t0 - inside
+        except PlantDivergence as exc:
+            divergence = Divergence(float(exc.time), str(exc.cause), str(exc))
+        except _Stop as exc:
+            divergence = exc.divergence
+        except FmuError as exc:
+            divergence = Divergence(k_box[0] * h, MasterCause.FMU_ERROR, str(exc))
+        finally:
+            bar.close()
+        if divergence is None:
+            slave.terminate()
+    finally:
+        slave.close()
+
+    t_w = time.perf_counter()
+    runlog.write_csv(csv_path)
+    if rope_log is not None:
+        rope_log.series().write(rope_path)
+    timers.write = time.perf_counter() - t_w
+    timers.total = time.perf_counter() - t_start
+    steps_done = k_box[0]
+    record = RunRecord(
+        run=config.run_id,
+        config=config.metadata(),
+        steps_completed=steps_done,
+        rows=runlog.rows,
+        simulated_time=steps_done * h,
+        divergence=divergence,
+        initial_thrust=initial_thrust,
+        plant_loop=PLANT_DRIVER,
+        csv=str(csv_path),
+        columns=len(runlog.columns),
+        wall_time=timers.as_dict(),
+        real_time_factor=(steps_done * h) / timers.total
+        if timers.total > 0
+        else math.nan,
+        fmu=FmuRecord(
+            path=str(fmu_path),
+            sha256=_sha256(fmu_path),
+            guid=slave.guid,
+            model_identifier=slave.model_identifier,
+            generation_tool=slave.model_description.generationTool,
+            parameters=dict(params),
+            gains=gains_used(fmu_path, config),
+        ),
+        plant=_plant_metadata(plant),
+        versions=_versions(),
+        git_commit=_git_commit(),
+        created=time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    )
+    json_path.write_text(json.dumps(record.to_json(), indent=2, default=str) + "\n")
+    result = RunResult(config, csv_path, json_path, record, runlog, timers)
+    if divergence is not None:
+        raise SimulationDiverged(config.run_id, divergence, csv_path)
+    return result
+
+
+def _inputs(state: PlantState) -> NDArray[np.float64]:
+    v = np.zeros(len(INPUT_NAMES))
+    _fill_inputs(v, state)
+    return v
+
+
+def _fill_inputs(buf: NDArray[np.float64], state: PlantState) -> None:
+    """The 13 inputs in INPUT_NAMES order, written into ``buf`` (one numpy call, not four slice assignments)."""
+    np.concatenate(
+        (state.position, state.velocity, state.quaternion, state.omega), out=buf
+    )
+
+
+def _check_state(state: PlantState, floor_z: float, payload: bool) -> None:
+    """The master's own plant checks (the plant checks finiteness and rope strain itself)."""
+    t = float(state.time)
+    if payload and state.ball_position is not None:
+        z = float(state.ball_position[2])
+        if not (z <= floor_z):
+            raise _Stop(
+                t,
+                MasterCause.BELOW_FLOOR,
+                f"ball centre z_ned = {z:.4f} m > floor {floor_z:g} m",
+            )
+    else:
+        z = float(state.com_position[2])
+        if not (z <= floor_z):
+            raise _Stop(
+                t,
+                MasterCause.BELOW_FLOOR,
+                f"COM z_ned = {z:.4f} m > floor {floor_z:g} m",
+            )
