@@ -13,7 +13,7 @@ FMU := build/FunnelMRAC$(if $(filter-out x8,$(AIRFRAME_NAME)),-$(AIRFRAME_NAME))
 # The FMI 3.0 Co-Simulation FMU of the same library and table (`make fmu3`): build/FunnelMRAC-fmi3.fmu for the X8.
 FMU3 := $(FMU:.fmu=-fmi3.fmu)
 QUAD_FMU := build/FunnelMRAC-quad.fmu
-PLANT_FMU := build/X8Plant.fmu
+PLANT_FMU := build/MultirotorPlant.fmu
 SSP := build/FunnelMRAC-X8.ssp
 # Debian packages the build needs; installed only when missing (CI runs as root). Every target that compiles or
 # runs anything depends on `debs` first (tests/python/test_makefile.py checks each target's dry run). libgl1: exudyn's wheel links

@@ -6,7 +6,8 @@ output tick by tick (read back from the mission's CSV), gives the floor that mas
 ``mission_over_bare_plant`` = mission wall ÷ replay wall. Each replay follows its mission directly, in the same
 process, so the two share the machine's conditions; the figure is the median of the per-pair ratios.
 
-Only the plant's public API is used (``sim.run.master.build_plant``, ``X8Plant.run``/``step``), so this works with any
+Only the plant's public API is used (``sim.run.master.build_plant``, ``MultirotorPlant.run``/``step``), so this works
+with any
 plant implementation behind it. The replay's wall time includes building the plant, as the mission's includes it.
 """
 

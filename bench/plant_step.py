@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from bench.hover import HoverController
 from bench.stats import Summary
-from sim.plant.exudyn_plant import PlantState, X8Plant
+from sim.plant.exudyn_plant import MultirotorPlant, PlantState
 from sim.plant.vehicle import PayloadParams, VehicleParams
 
 ROPE_ELEMENTS: tuple[int, ...] = (4, 10, 20, 40)
@@ -32,12 +32,12 @@ def case_names(elements: Sequence[int] = ROPE_ELEMENTS) -> list[str]:
     return ["nominal", *(f"offnominal_{n}" for n in elements)]
 
 
-def _plant(rope_elements: int | None) -> tuple[X8Plant, HoverController]:
+def _plant(rope_elements: int | None) -> tuple[MultirotorPlant, HoverController]:
     vehicle = VehicleParams()
     payload = None if rope_elements is None else PayloadParams(elements=rope_elements)
     carried = 0.0 if payload is None else payload.total_mass
     hover = [(vehicle.mass + carried) * vehicle.gravity / vehicle.n_motors]
-    plant = X8Plant(
+    plant = MultirotorPlant(
         vehicle=vehicle,
         payload=payload,
         step=STEP,

@@ -5,11 +5,11 @@
   exp(δ), δ ~ N(0, σ² I₃) in body axes, composed onto the attitude quaternion.
 * Actuator (``actuate``): from ``motor_fault_time`` on, motor i delivers k × its commanded thrust: the plant's
   efficiency of that motor (the airframe file's ``motors[i].efficiency``) is set to k, from the start through the
-  airframe override, later by ``X8Plant.set_efficiency``. That is physically what a weaker motor/propeller does
+  airframe override, later by ``MultirotorPlant.set_efficiency``. That is physically what a weaker motor/propeller does
   (same command, less thrust); the controller is not told, and the log keeps what it commanded.
 * Actuator delay (``actuator_delay_steps`` steps + ``actuator_latency`` s): not a hook but the plant's, through
-  ``RunConfig.actuator_delay``: :meth:`sim.plant.exudyn_plant.X8Plant.run` switches the thrusts of t_k in at t_k +
-  delay, on its solver-substep grid (``plant_substeps``), u_0 until then. The FMU is told a latency only by
+  ``RunConfig.actuator_delay``: :meth:`sim.plant.exudyn_plant.MultirotorPlant.run` switches the thrusts of t_k in at
+  t_k + delay, on its solver-substep grid (``plant_substeps``), u_0 until then. The FMU is told a latency only by
   ``declared_latency`` (its ``latency`` parameter), which may differ from the true one on purpose.
 * Airframe: the scenario's airframe with its plant-only overrides (mass and inertia scale), as
   :func:`sim.run.master.plant_vehicle` builds it; the controller FMU keeps its nominal airframe.
@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from sim.campaign.scenario import Scenario
 from sim.campaign.wind import air_velocity_function
-from sim.plant.exudyn_plant import X8Plant
+from sim.plant.exudyn_plant import MultirotorPlant
 from sim.plant.vehicle import PayloadParams
 from sim.run.config import RunConfig
 from sim.run.master import plant_vehicle
@@ -100,7 +100,7 @@ class ScenarioModels:
     def __init__(self, sc: Scenario) -> None:
         self.sc = sc
         self.sensor = Sensor(sc)
-        self.plant: X8Plant | None = None
+        self.plant: MultirotorPlant | None = None
         self._impulse: tuple[list[float], list[float]] | None = None
         self._faulted = False
 
@@ -108,7 +108,7 @@ class ScenarioModels:
     def measure(self) -> Sensor | None:
         return self.sensor if self.sensor.active else None
 
-    def build_plant(self, config: RunConfig) -> X8Plant:
+    def build_plant(self, config: RunConfig) -> MultirotorPlant:
         sc = self.sc
         base = plant_vehicle(config)
         start = (
@@ -131,7 +131,7 @@ class ScenarioModels:
             config.step,
             sc.seed,
         )
-        self.plant = X8Plant(
+        self.plant = MultirotorPlant(
             vehicle=vehicle,
             payload=payload,
             step=config.step,

@@ -359,7 +359,7 @@ def _default_newton_tolerance(payload: PayloadParams | None) -> float:
     return _CLAMPED_TOLERANCE if payload.clamped else 1e-8
 
 
-class X8Plant:
+class MultirotorPlant:
     """Multirotor rigid body (+ ANCF rope and ball) advanced in fixed communication steps with held inputs.
 
     `run` is the product driver (exudyn owns the loop, keeps its Jacobian); `step` is the per-step API for a master
@@ -716,12 +716,12 @@ class X8Plant:
         """Hold the n motor thrusts (N, airframe file order, along -z_body) for one step and advance by `step` s."""
         if self._ran:
             raise RuntimeError(
-                "X8Plant.run() has consumed this plant; build a new one to step it"
+                "MultirotorPlant.run() has consumed this plant; build a new one to step it"
             )
         if self._failure is not None:
             # After a failed solve exudyn's solver state is undefined; stepping on would report fiction.
             raise RuntimeError(
-                f"X8Plant cannot step on after diverging ({self._failure}); build a new plant"
+                f"MultirotorPlant cannot step on after diverging ({self._failure}); build a new plant"
             )
         t = self._checked_thrusts(thrusts)
         try:
@@ -781,7 +781,7 @@ class X8Plant:
         """
         if self._ran or self._k != 0:
             raise RuntimeError(
-                "X8Plant.run() needs a fresh plant (no step() or run() before)"
+                "MultirotorPlant.run() needs a fresh plant (no step() or run() before)"
             )
         if isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 0:
             raise ValueError(f"n_steps must be an integer >= 0, got {n_steps!r}")
@@ -999,7 +999,7 @@ class X8Plant:
     def _checked_thrusts(self, thrusts: Sequence[float]) -> list[float]:
         t_now = self.time
         n = self.n_motors
-        what = f"X8Plant at t = {t_now:.6g} s: thrusts must be {n} numbers (N, motors 1..{n})"
+        what = f"MultirotorPlant at t = {t_now:.6g} s: thrusts must be {n} numbers (N, motors 1..{n})"
         try:
             t = [float(x) for x in thrusts]
         except (TypeError, ValueError):

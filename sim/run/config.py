@@ -75,7 +75,7 @@ class RunConfig:
     actuator_delay: float = 0.0
     """s; the plant's actuator dead time: the thrusts the FMU computed at t_k act from t_k + this (the first thrust
     until then). A whole number of solver substeps (step / substeps each), so that the plant can switch the thrust
-    exactly there (:meth:`sim.plant.exudyn_plant.X8Plant.run`'s ``input_delay``). 0: the thrusts act over
+    exactly there (:meth:`sim.plant.exudyn_plant.MultirotorPlant.run`'s ``input_delay``). 0: the thrusts act over
     [t_k, t_k + h]."""
     floor_z_ned: float = DEFAULT_FLOOR_Z_NED
     max_rope_strain: float = DEFAULT_MAX_ROPE_STRAIN

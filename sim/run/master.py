@@ -45,7 +45,7 @@ from numpy.typing import NDArray
 from tqdm import tqdm
 
 from sim.plant.airframe import DEFAULT_AIRFRAME, built_for, load_airframe
-from sim.plant.exudyn_plant import PlantDivergence, PlantState, X8Plant
+from sim.plant.exudyn_plant import MultirotorPlant, PlantDivergence, PlantState
 from sim.plant.vehicle import PayloadParams, VehicleParams
 from sim.run.config import RunConfig
 from sim.run.fmu_slave import FmuError, FmuNotFoundError, FmuSlave
@@ -225,15 +225,15 @@ class RunResult:
 
 
 PLANT_DRIVER = "run"
-"""How the master drives the plant: ``X8Plant.run`` with a per-step callback (recorded in each run's JSON)."""
-PlantFactory = Callable[[RunConfig], X8Plant]
+"""How the master drives the plant: ``MultirotorPlant.run`` with a per-step callback (recorded in each run's JSON)."""
+PlantFactory = Callable[[RunConfig], MultirotorPlant]
 SignalHook = Callable[[float, NDArray[np.float64]], NDArray[np.float64]]
 """(t_k, vector) → the vector to use instead; must not keep or modify its argument."""
 SlaveFactory = Callable[[Path | str, str], FmuSlave]
 """(FMU path, instance name) → an :class:`FmuSlave` (e.g. one sharing a per-process extracted archive)."""
 
 
-def build_plant(config: RunConfig) -> X8Plant:
+def build_plant(config: RunConfig) -> MultirotorPlant:
     """The exudyn plant for ``config``: X8 alone (nominal) or with the rope-slung ball (offnominal).
 
     ``initial_thrust`` is left None on purpose: the plant then initialises its solver with the first thrust it is
@@ -243,7 +243,7 @@ def build_plant(config: RunConfig) -> X8Plant:
         # field names come from the caller's config; replace() rejects unknown ones with a TypeError naming them
         overrides: dict[str, Any] = dict(config.payload_overrides)
         payload = replace(PayloadParams(elements=config.rope_elements), **overrides)
-    return X8Plant(
+    return MultirotorPlant(
         vehicle=plant_vehicle(config),
         payload=payload,
         step=config.step,
@@ -260,7 +260,7 @@ def plant_vehicle(config: RunConfig) -> VehicleParams:
     )
 
 
-def _plant_metadata(plant: X8Plant) -> dict[str, object]:
+def _plant_metadata(plant: MultirotorPlant) -> dict[str, object]:
     out: dict[str, object] = {}
     for name in ("vehicle", "payload"):
         p = getattr(plant, name, None)

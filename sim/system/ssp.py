@@ -60,7 +60,7 @@ log = logging.getLogger("sim.system.ssp")
 
 DEFAULT_SSP = Path("build/FunnelMRAC-X8.ssp")
 CONTROLLER_FMU = Path("build/FunnelMRAC.fmu")
-PLANT_FMU = Path("build/X8Plant.fmu")
+PLANT_FMU = Path("build/MultirotorPlant.fmu")
 CONTROLLER = "controller"
 PLANT = "plant"
 
@@ -126,7 +126,7 @@ def declares_latency(controller_fmu: Path) -> bool:
 
 
 def plant_parameters(config: RunConfig) -> dict[str, float | int | bool]:
-    """X8Plant.fmu parameters of a run: what sim.run.master.build_plant takes from the RunConfig."""
+    """MultirotorPlant.fmu parameters of a run: what sim.run.master.build_plant takes from the RunConfig."""
     params: dict[str, float | int | bool] = {
         "payload": config.has_payload,
         "step": config.step,
@@ -182,8 +182,9 @@ def _connectors(
 
 
 def plant_fmu_path(airframe: str) -> Path:
-    """The plant FMU of an airframe: build/X8Plant.fmu for the X8, build/X8Plant-<name>.fmu otherwise."""
-    return built_for(airframe, PLANT_FMU, "build/X8Plant-{name}.fmu")
+    """The plant FMU of an airframe: build/MultirotorPlant.fmu for the X8, build/MultirotorPlant-<name>.fmu
+    otherwise."""
+    return built_for(airframe, PLANT_FMU, "build/MultirotorPlant-{name}.fmu")
 
 
 def ssp_path(airframe: str) -> Path:
@@ -397,7 +398,8 @@ def main(argv: list[str] | None = None) -> int:
 
     parser = argparse.ArgumentParser(
         prog="python -m sim.system.ssp",
-        description="Write and validate build/FunnelMRAC-X8.ssp from build/FunnelMRAC.fmu and build/X8Plant.fmu.",
+        description="Write and validate build/FunnelMRAC-X8.ssp from build/FunnelMRAC.fmu and "
+        "build/MultirotorPlant.fmu.",
     )
     parser.add_argument(
         "--out",
@@ -408,7 +410,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--airframe",
         default=DEFAULT_AIRFRAME,
-        help="its controller FMU build/FunnelMRAC[-<name>].fmu and plant FMU build/X8Plant[-<name>].fmu",
+        help="its controller FMU build/FunnelMRAC[-<name>].fmu and plant FMU build/MultirotorPlant[-<name>].fmu",
     )
     args = parser.parse_args(argv)
     path = write_ssp(

@@ -16,7 +16,7 @@ import exudyn as exu
 import exudyn.itemInterface as eii
 import numpy as np
 
-from sim.plant.exudyn_plant import X8Plant
+from sim.plant.exudyn_plant import MultirotorPlant
 from sim.plant.vehicle import PayloadParams
 
 
@@ -79,9 +79,9 @@ def _clamp_jacobian(
     ]
 
 
-def rigid_ball_clamped_plant(payload: PayloadParams, **kwargs: Any) -> X8Plant:
-    """X8Plant with `payload` as a rigid ball: pinned (the product's `clamped=False`) plus the Python clamp."""
-    plant = X8Plant(payload=replace(payload, clamped=False), **kwargs)
+def rigid_ball_clamped_plant(payload: PayloadParams, **kwargs: Any) -> MultirotorPlant:
+    """MultirotorPlant with `payload` as a rigid ball: pinned (the product's `clamped=False`) plus the Python clamp."""
+    plant = MultirotorPlant(payload=replace(payload, clamped=False), **kwargs)
     mbs = plant._mbs
     mq_ball = mbs.AddMarker(eii.MarkerNodeCoordinates(nodeNumber=plant._ball_node))
     mq_end = mbs.AddMarker(eii.MarkerNodeCoordinates(nodeNumber=plant._rope_nodes[-1]))

@@ -9,7 +9,7 @@ import pytest
 from sim.campaign.hooks import ScenarioModels, Sensor
 from sim.campaign.scenario import Scenario, ScenarioError, scenario_from_mapping
 from sim.campaign.wind import dryden_gusts
-from sim.plant.exudyn_plant import X8Plant
+from sim.plant.exudyn_plant import MultirotorPlant
 from sim.plant.vehicle import VehicleParams
 
 
@@ -29,7 +29,7 @@ def test_wind_pushes_a_hovering_vehicle_downwind() -> None:
     drift = {}
     for wind in (None, 5.0):
         air = None if wind is None else (lambda _t, w=wind: (w, 0.0, 0.0))
-        plant = X8Plant(air_velocity=air)
+        plant = MultirotorPlant(air_velocity=air)
         for _ in range(100):
             s = plant.step(hover)
         drift[wind] = float(s.velocity[0])

@@ -16,7 +16,7 @@ import exudyn as exu
 import numpy as np
 from clamp_reference import rigid_ball_clamped_plant
 
-from sim.plant.exudyn_plant import PlantState, X8Plant
+from sim.plant.exudyn_plant import MultirotorPlant, PlantState
 from sim.plant.vehicle import PayloadParams, VehicleParams
 
 G = 9.80665
@@ -28,7 +28,7 @@ TENSION_BOUND = 1e-4
 """N, 2e-5 of the rope's load (measured: ≤ 1.2e-6 N)."""
 
 
-def _fly(plant: X8Plant, thrusts: np.ndarray, n: int) -> list[PlantState]:
+def _fly(plant: MultirotorPlant, thrusts: np.ndarray, n: int) -> list[PlantState]:
     """A 1 N lateral push on the ball for 4 steps, then n − 4 more steps at `thrusts`."""
     plant.set_disturbance(ball_force=(0.0, 1.0, 0.0))
     states = [plant.state()]
@@ -54,7 +54,7 @@ def _worst(new: list[PlantState], ref: list[PlantState]) -> tuple[float, float, 
 def test_clamped_ball_swings_like_the_rigid_ball() -> None:
     payload = PayloadParams()
     hover = np.full(8, VEHICLE.mass * G / 8.0)
-    new = _fly(X8Plant(payload=payload, hold_uav=True), hover, 300)
+    new = _fly(MultirotorPlant(payload=payload, hold_uav=True), hover, 300)
     ref = _fly(rigid_ball_clamped_plant(payload, hold_uav=True), hover, 300)
     y0 = ref[0].ball_position[1]  # type: ignore[index]
     swing = max(abs(s.ball_position[1] - y0) for s in ref)  # type: ignore[index]
@@ -72,7 +72,10 @@ def test_free_flight_with_the_clamped_ball_follows_the_rigid_ball() -> None:
     thrusts = np.full(8, (VEHICLE.mass + payload.total_mass) * G / 8.0)
     thrusts[[0, 1, 4, 5]] += 0.15
     thrusts[[1, 3]] += 0.1
-    new_plant, ref_plant = X8Plant(payload=payload), rigid_ball_clamped_plant(payload)
+    new_plant, ref_plant = (
+        MultirotorPlant(payload=payload),
+        rigid_ball_clamped_plant(payload),
+    )
     new, ref = _fly(new_plant, thrusts, 200), _fly(ref_plant, thrusts, 200)
     assert np.abs(ref[-1].omega).max() > 0.05  # it really rotates
     uav, ball, tension = _worst(new, ref)
@@ -94,7 +97,7 @@ def test_free_flight_with_the_clamped_ball_follows_the_rigid_ball() -> None:
 
 def test_the_product_ball_sits_on_the_unit_end_tangent() -> None:
     payload = PayloadParams(elements=4)
-    plant = X8Plant(payload=payload)
+    plant = MultirotorPlant(payload=payload)
     thrusts = np.full(8, (VEHICLE.mass + payload.total_mass) * G / 8.0)
     thrusts[[0, 1, 4, 5]] += 0.15
     plant.run(120, lambda s: thrusts)
@@ -113,7 +116,7 @@ def test_the_product_ball_sits_on_the_unit_end_tangent() -> None:
     )  # the slope is not unit: the normalisation is real
 
 
-def _end_tangent_to_ball_axis(plant: X8Plant) -> float:
+def _end_tangent_to_ball_axis(plant: MultirotorPlant) -> float:
     """rad between the rope's end tangent and the rigid ball's body z axis, after a tilting flight."""
     assert plant.payload is not None
     thrusts = np.full(8, (VEHICLE.mass + plant.payload.total_mass) * G / 8.0)
@@ -131,5 +134,5 @@ def test_the_reference_keeps_the_rope_end_along_its_ball_axis_and_the_pinned_bal
 ):
     payload = PayloadParams(elements=4)
     assert _end_tangent_to_ball_axis(rigid_ball_clamped_plant(payload)) < 1e-6
-    pinned = X8Plant(payload=PayloadParams(elements=4, clamped=False))
+    pinned = MultirotorPlant(payload=PayloadParams(elements=4, clamped=False))
     assert _end_tangent_to_ball_axis(pinned) > 1e-4

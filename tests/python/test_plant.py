@@ -15,10 +15,10 @@ from exudyn.rigidBodyUtilities import EulerParameters2RotationMatrix
 
 from sim.plant.airframe import AirframeError, load_airframe
 from sim.plant.exudyn_plant import (
+    MultirotorPlant,
     PlantDivergence,
     PlantInputError,
     PlantState,
-    X8Plant,
     _quaternion,
 )
 from sim.plant.vehicle import PayloadParams, VehicleParams
@@ -40,7 +40,7 @@ L_X, L_Y = (
 REACTION_ARM = 5e-8 / 1.4166615e-6  # K_tau / K_omega, m (§2.4)
 
 
-def steps(plant: X8Plant, thrusts: np.ndarray, n: int) -> PlantState:
+def steps(plant: MultirotorPlant, thrusts: np.ndarray, n: int) -> PlantState:
     state = plant.state()
     for _ in range(n):
         state = plant.step(thrusts)
@@ -48,7 +48,7 @@ def steps(plant: X8Plant, thrusts: np.ndarray, n: int) -> PlantState:
 
 
 def test_initial_state_is_the_reference_start() -> None:
-    plant = X8Plant(payload=PayloadParams(elements=4))
+    plant = MultirotorPlant(payload=PayloadParams(elements=4))
     s = plant.state()
     assert s.time == 0.0
     np.testing.assert_allclose(s.position, [0.0293, 0.0, -0.04925], atol=1e-12)
@@ -63,7 +63,7 @@ def test_initial_state_is_the_reference_start() -> None:
 
 
 def test_hover_thrust_keeps_the_uav_still() -> None:
-    plant = X8Plant()
+    plant = MultirotorPlant()
     s0 = plant.state()
     s = steps(plant, HOVER, 200)
     assert s.time == pytest.approx(1.0)
@@ -75,7 +75,7 @@ def test_hover_thrust_keeps_the_uav_still() -> None:
 
 def test_hanging_payload_tension_equals_ball_and_rope_weight() -> None:
     payload = PayloadParams()  # the reference rope: 10 elements, EA ≈ 3.1e5 N
-    plant = X8Plant(payload=payload, hold_uav=True)
+    plant = MultirotorPlant(payload=payload, hold_uav=True)
     s0 = plant.state()
     s = steps(plant, HOVER, 40)
     weight = (0.530 + 1150.0 * math.pi * 0.007**2 * 0.115) * G
@@ -106,7 +106,7 @@ def test_lateral_push_swings_the_ball_with_the_compound_pendulum_period() -> Non
     # The UAV is held fixed: the reference's ≈ 1.32 Hz is the swing about a fixed attachment; a free UAV would recoil
     # and tilt, which shortens the period and mixes in the (uncontrolled) attitude dynamics.
     payload = PayloadParams()
-    plant = X8Plant(payload=payload, hold_uav=True)
+    plant = MultirotorPlant(payload=payload, hold_uav=True)
     expected = _compound_pendulum_period(payload)
     assert 1.0 / expected == pytest.approx(
         1.32, abs=0.02
@@ -134,7 +134,7 @@ def test_single_motor_moment_signs_and_yaw_reaction(motor: int) -> None:
     delta, n = 0.5, 4
     thrusts = HOVER.copy()
     thrusts[motor] += delta
-    plant = X8Plant()
+    plant = MultirotorPlant()
     z0 = plant.state().com_position[2]
     s = steps(plant, thrusts, n)
     # Small rates: the angular momentum change J ω is the applied moment times the elapsed time.
@@ -158,7 +158,7 @@ def test_equal_thrust_on_a_diagonal_pair_gives_pure_yaw() -> None:
     delta, n = 0.5, 4
     thrusts = HOVER.copy()
     thrusts[[0, 2]] += delta
-    s = steps(X8Plant(), thrusts, n)
+    s = steps(MultirotorPlant(), thrusts, n)
     moment = VEHICLE.inertia_matrix @ s.omega / (n * H)
     assert (
         abs(moment[0]) < 1e-6 and abs(moment[1]) < 1e-6
@@ -167,7 +167,7 @@ def test_equal_thrust_on_a_diagonal_pair_gives_pure_yaw() -> None:
 
 
 def test_drag_opposes_velocity_with_the_quadratic_law() -> None:
-    plant = X8Plant()
+    plant = MultirotorPlant()
     push = np.array([3.0, -2.0, 0.0])
     plant.set_disturbance(uav_force=push)
     s_push = steps(plant, HOVER, 100)
@@ -193,7 +193,7 @@ def test_drag_opposes_velocity_with_the_quadratic_law() -> None:
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -1.0, 1e6])
 def test_invalid_thrust_is_refused_before_stepping_with_the_time(bad: float) -> None:
-    plant = X8Plant()
+    plant = MultirotorPlant()
     steps(plant, HOVER, 2)
     before = plant.state()
     thrusts = HOVER.copy()
@@ -212,13 +212,13 @@ def test_invalid_thrust_is_refused_before_stepping_with_the_time(bad: float) -> 
 
 def test_wrong_thrust_shape_is_a_clear_value_error() -> None:
     with pytest.raises(ValueError, match="8 numbers"):
-        X8Plant().step([1.0] * 7)
+        MultirotorPlant().step([1.0] * 7)
 
 
 def test_rope_overstretch_raises_divergence_with_time_and_cause() -> None:
     # A soft rope (EA ≈ 770 N) hangs at 0.7 % strain; a 100 N downward pull on the ball from t = 0.05 s stretches it
     # past the 5 % bound.
-    plant = X8Plant(
+    plant = MultirotorPlant(
         payload=PayloadParams(elements=4, youngs_modulus=5e6), hold_uav=True
     )
     steps(plant, HOVER, 10)
@@ -240,10 +240,10 @@ def test_step_and_run_agree() -> None:
         t[[0, 1, 4, 5]] += 0.05 * math.cos(8.0 * s.time)
         return t
 
-    a = X8Plant(payload=payload)
+    a = MultirotorPlant(payload=payload)
     for _ in range(60):
         a.step(controller(a.state()))
-    b = X8Plant(payload=payload)
+    b = MultirotorPlant(payload=payload)
     b.run(60, controller)
     sa, sb = a.state(), b.state()
     assert sa.time == sb.time == pytest.approx(0.3)
@@ -266,7 +266,7 @@ def test_bad_plant_settings_name_the_setting(
     kwargs: dict[str, float], message: str
 ) -> None:
     with pytest.raises(ValueError, match=message):
-        X8Plant(**kwargs)  # type: ignore[arg-type]
+        MultirotorPlant(**kwargs)  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize(
@@ -308,7 +308,7 @@ def test_solver_failure_in_step_raises_divergence_and_keeps_the_last_good_state(
     # Newton fails even with cut steps (at t = 1.6 s with exudyn 1.13.6). The clamped ball on the UAV's Lie-group
     # node no longer fails there: it overstretches the rope at 0.1 s and flies through at 0.05 and 0.2 s.
     payload = PayloadParams(clamped=False)
-    plant = X8Plant(payload=payload, step=0.1)
+    plant = MultirotorPlant(payload=payload, step=0.1)
     thrusts = _rolling_thrust(payload)
     with pytest.raises(
         PlantDivergence, match=r"diverged at t = [\d.]+ s: the step to t"
@@ -329,7 +329,7 @@ def test_solver_failure_in_step_raises_divergence_and_keeps_the_last_good_state(
 
 def test_solver_failure_in_run_raises_divergence() -> None:
     payload = PayloadParams()
-    plant = X8Plant(payload=payload, step=0.1)
+    plant = MultirotorPlant(payload=payload, step=0.1)
     thrusts = _rolling_thrust(payload)
     with pytest.raises(PlantDivergence, match=r"diverged at t = [\d.]+ s") as info:
         plant.run(10, lambda s: thrusts)
@@ -340,21 +340,21 @@ def test_solver_failure_in_run_raises_divergence() -> None:
 def test_newton_tolerance_is_loosened_for_stiff_elements_and_the_clamped_ball() -> None:
     # EI/l_e³: reference rope 2.5e6 N/m at 10 elements (exudyn's 1e-8 works), 2.0e7 at 20 (1e-8 stalls); the clamped
     # ball's auxiliary coordinates stall 1e-8 too (sim/plant/exudyn_plant.py, "Newton tolerance").
-    assert X8Plant().newton_tolerance == 1e-8
-    assert X8Plant(payload=PayloadParams(elements=10)).newton_tolerance == 1e-7
+    assert MultirotorPlant().newton_tolerance == 1e-8
+    assert MultirotorPlant(payload=PayloadParams(elements=10)).newton_tolerance == 1e-7
     pinned = PayloadParams(elements=10, clamped=False)
-    assert X8Plant(payload=pinned).newton_tolerance == 1e-8
-    assert X8Plant(payload=PayloadParams(elements=20)).newton_tolerance == 1e-6
+    assert MultirotorPlant(payload=pinned).newton_tolerance == 1e-8
+    assert MultirotorPlant(payload=PayloadParams(elements=20)).newton_tolerance == 1e-6
     soft = PayloadParams(elements=40, youngs_modulus=2e7, clamped=False)
-    assert X8Plant(payload=soft).newton_tolerance == 1e-8
-    assert X8Plant(newton_tolerance=1e-5).newton_tolerance == 1e-5
+    assert MultirotorPlant(payload=soft).newton_tolerance == 1e-8
+    assert MultirotorPlant(newton_tolerance=1e-5).newton_tolerance == 1e-5
 
 
 def test_quaternion_is_body_to_ned_and_marker_velocity_matches_its_motion() -> None:
     # Extra thrust on the left motors rolls the vehicle right (φ > 0): its body z axis (down) then leans toward −y.
     thrusts = HOVER.copy()
     thrusts[[0, 1, 4, 5]] += 0.2
-    plant = X8Plant()
+    plant = MultirotorPlant()
     states = [plant.state()] + [plant.step(thrusts) for _ in range(40)]
     s = states[-1]
     w, x, y, z = s.quaternion
@@ -377,7 +377,7 @@ def test_quaternion_is_body_to_ned_and_marker_velocity_matches_its_motion() -> N
 @pytest.mark.parametrize("substeps", [1, 4])
 def test_held_thrust_step_lags_by_half_a_solver_step(substeps: int) -> None:
     # Generalized-α carries the old acceleration into the first step after a load jump (module docstring).
-    plant = X8Plant(substeps=substeps)
+    plant = MultirotorPlant(substeps=substeps)
     steps(plant, HOVER, 20)
     z0 = plant.state().com_position[2]
     s = steps(plant, HOVER + 1.0 / 8.0, 100)
@@ -392,7 +392,7 @@ def test_an_input_delay_switches_each_thrust_in_that_many_substeps_late(
 ) -> None:
     # The thrust step commanded at t_k = 0.1 s acts from t_k + delay·h/5 (plus generalized-α's h/10 lag, as above);
     # the controller is still called once per step with the start-of-step state.
-    plant = X8Plant(substeps=5)
+    plant = MultirotorPlant(substeps=5)
     seen: list[float] = []
 
     def controller(state: PlantState) -> np.ndarray:
@@ -410,7 +410,7 @@ def test_an_input_delay_of_whole_steps_is_the_thrust_sequence_shifted() -> None:
     """Two steps late = the same thrusts, the first one held two steps longer: bit for bit."""
     rng = np.random.default_rng(3)
     u = [HOVER + rng.normal(0.0, 0.05, 8) for _ in range(40)]
-    late, shifted = X8Plant(substeps=2), X8Plant(substeps=2)
+    late, shifted = MultirotorPlant(substeps=2), MultirotorPlant(substeps=2)
     late.run(40, lambda s: u[round(s.time / H)], input_delay=4)
     shifted.run(40, lambda s: u[max(0, round(s.time / H) - 2)])
     np.testing.assert_array_equal(late.state().pack(), shifted.state().pack())
@@ -419,16 +419,16 @@ def test_an_input_delay_of_whole_steps_is_the_thrust_sequence_shifted() -> None:
 @pytest.mark.parametrize("bad", [-1, 1.5, True])
 def test_a_bad_input_delay_is_refused(bad: object) -> None:
     with pytest.raises(ValueError, match="input_delay must be an integer >= 0"):
-        X8Plant().run(2, lambda s: HOVER, input_delay=bad)  # type: ignore[arg-type]
+        MultirotorPlant().run(2, lambda s: HOVER, input_delay=bad)  # type: ignore[arg-type]
 
 
-def _tilting_flight_with_payload(n: int = 60, clamped: bool = True) -> X8Plant:
+def _tilting_flight_with_payload(n: int = 60, clamped: bool = True) -> MultirotorPlant:
     # Uneven thrust rolls and yaws the vehicle and swings the ball, so every term of the marker kinematics is non-zero.
     payload = PayloadParams(elements=4, clamped=clamped)
     thrusts = np.full(8, (VEHICLE.mass + payload.total_mass) * G / 8.0)
     thrusts[[0, 1, 4, 5]] += 0.15
     thrusts[[1, 3]] += 0.1
-    plant = X8Plant(payload=payload)
+    plant = MultirotorPlant(payload=payload)
     plant.run(n, lambda s: thrusts)
     return plant
 
@@ -452,7 +452,7 @@ def test_state_reading_matches_exudyns_own_kinematics() -> None:
 
 
 def test_non_finite_state_is_refused_with_the_cause() -> None:
-    plant = X8Plant()
+    plant = MultirotorPlant()
     steps(plant, HOVER, 2)
     q = plant._mbs.systemData.GetODE2Coordinates()
     q[1] = math.nan
@@ -486,7 +486,7 @@ def test_quaternion_from_the_rotation_matrix_takes_the_sign_nearer_the_previous_
 def test_the_quaternion_stays_continuous_through_a_half_turn_of_yaw() -> None:
     # Yawing through ±180° (the mission does): integrated Euler parameters pass to w < 0 continuously, and so
     # must the quaternion read from the Lie-group node's rotation matrix.
-    plant = X8Plant(step=0.005)
+    plant = MultirotorPlant(step=0.005)
     hover = plant.vehicle.mass * plant.vehicle.gravity / len(plant.vehicle.spin)
     yawing = [hover * (1.0 + 0.02 * s) for s in plant.vehicle.spin]
     previous = plant.state().quaternion
@@ -501,7 +501,7 @@ def test_the_quaternion_stays_continuous_through_a_half_turn_of_yaw() -> None:
 def test_a_state_is_one_packed_vector_with_its_fields_as_views(
     payload: PayloadParams | None,
 ) -> None:
-    plant = X8Plant(payload=payload, hold_uav=payload is not None)
+    plant = MultirotorPlant(payload=payload, hold_uav=payload is not None)
     s = steps(plant, HOVER, 3)
     assert s.packed is not None and s.pack() is s.packed
     fields = (s.position, s.velocity, s.quaternion, s.omega, s.com_position)

@@ -1,4 +1,5 @@
-"""X8Plant.fmu (``make plant-fmu``): it validates, flies 1 s under fmpy, refuses bad parameters, reports divergence."""
+"""MultirotorPlant.fmu (``make plant-fmu``): it validates, flies 1 s under fmpy, refuses bad parameters, reports
+divergence."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-PLANT_FMU = Path("build/X8Plant.fmu")
+PLANT_FMU = Path("build/MultirotorPlant.fmu")
 HOVER = 2.025 * 9.80665 / 8.0  # N per motor, the X8 alone
 
 

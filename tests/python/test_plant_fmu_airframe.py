@@ -19,7 +19,7 @@ from sim.system.plant_fmu.build import build
 
 @pytest.fixture(scope="module")
 def quad_fmu(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return build(tmp_path_factory.mktemp("quad") / "X8Plant-quad.fmu", "quad")
+    return build(tmp_path_factory.mktemp("quad") / "MultirotorPlant-quad.fmu", "quad")
 
 
 def test_the_quad_plant_fmu_has_four_thrust_inputs_and_hovers(quad_fmu: Path) -> None:

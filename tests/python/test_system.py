@@ -45,7 +45,9 @@ def test_ssp_validates_and_holds_both_fmus_and_every_paper_run(ssp: Path) -> Non
         ["SystemStructure.ssd", *(f"{r}{s}.ssd" for r in runs for s in ("", "-jacobi"))]
     )
     names = zipfile.ZipFile(ssp).namelist()
-    assert "resources/FunnelMRAC.fmu" in names and "resources/X8Plant.fmu" in names
+    assert (
+        "resources/FunnelMRAC.fmu" in names and "resources/MultirotorPlant.fmu" in names
+    )
     text = zipfile.ZipFile(ssp).read("offnominal-classical.ssd").decode()
     assert text.count("<ssd:Connection ") == 8 + 13
     assert 'name="payload"' in text and "gains/classical.json" in text

@@ -1,13 +1,13 @@
-"""``python -m sim.system.plant_fmu.build``: package the exudyn plant as ``build/X8Plant.fmu`` with pythonfmu
-(``--airframe quad --out build/X8Plant-quad.fmu``: the plant of another airframe, its own thrust inputs).
+"""``python -m sim.system.plant_fmu.build``: package the exudyn plant as ``build/MultirotorPlant.fmu`` with pythonfmu
+(``--airframe quad --out build/MultirotorPlant-quad.fmu``: the plant of another airframe, its own thrust inputs).
 
 The FMU carries the slave script, a copy of the plant's modules (``sim/plant/exudyn_plant.py``,
 ``sim/plant/vehicle.py``,
 ``sim/plant/airframe.py`` and the ``sim/programs.py`` it imports) as the package :data:`PACKAGE`, the airframe files it
 needs (``config/airframes/``) with the checker's verdicts on them (``config/airframes/checked/``: the FMU has no
 ``funnel-mrac`` to run, and its files are fixed when it is built) and ``plant_airframe.txt`` naming its airframe in
-resources/; pythonfmu's ``binaries/linux64/X8Plant.so`` runs them in the Python of the process that loads the FMU
-(see the README, "Use it in your FMI toolchain"). pythonfmu writes no units, so they are added to the
+resources/; pythonfmu's ``binaries/linux64/MultirotorPlant.so`` runs them in the Python of the process that loads the
+FMU (see the README, "Use it in your FMI toolchain"). pythonfmu writes no units, so they are added to the
 modelDescription afterwards from the slave's variable table.
 
 The copies are not a package named ``sim``: pythonfmu puts resources/ first on ``sys.path`` and leaves it there, so
@@ -38,7 +38,7 @@ from sim.plant.airframe import (
 
 HERE = Path(__file__).resolve().parent
 SIM = HERE.parents[1]
-SLAVE = HERE / "x8plant_slave.py"
+SLAVE = HERE / "plant_slave.py"
 PLANT_MODULES = (
     "__init__.py",
     "programs.py",
@@ -47,7 +47,7 @@ PLANT_MODULES = (
     "plant/vehicle.py",
     "plant/airframe.py",
 )
-PACKAGE = "x8plant_sim"
+PACKAGE = "plant_sim"
 """The package the FMU's copies of the plant modules form (their ``from sim.`` imports rewritten to it)."""
 _SIM_IMPORT = re.compile(r"^(\s*)from sim\.", re.MULTILINE)
 
@@ -57,7 +57,7 @@ def _copy_as_package(source: Path, dest: Path) -> None:
     dest.write_text(_SIM_IMPORT.sub(rf"\1from {PACKAGE}.", source.read_text()))
 
 
-DEFAULT_OUT = Path("build/X8Plant.fmu")
+DEFAULT_OUT = Path("build/MultirotorPlant.fmu")
 
 
 def complete_model_description(
@@ -97,12 +97,12 @@ def complete_model_description(
 
 def build(out: Path = DEFAULT_OUT, airframe: str = DEFAULT_AIRFRAME) -> Path:
     """Write the plant FMU of ``airframe`` (a name in config/airframes/ or a file) to ``out``; return its path."""
-    from sim.system.plant_fmu.x8plant_slave import AIRFRAME_RESOURCE, units
+    from sim.system.plant_fmu.plant_slave import AIRFRAME_RESOURCE, units
 
     af = load_airframe(airframe)  # refused here, before anything is packaged
     out = out.resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="x8plant_fmu_") as tmp:
+    with tempfile.TemporaryDirectory(prefix="plant_fmu_") as tmp:
         stage = Path(tmp) / PACKAGE
         stage.mkdir()
         for name in PLANT_MODULES:

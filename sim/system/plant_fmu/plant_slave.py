@@ -1,10 +1,11 @@
-"""pythonfmu slave: the exudyn plant (sim.plant.exudyn_plant.X8Plant) behind the FMI 2.0 Co-Simulation interface.
+"""pythonfmu slave: the exudyn plant (sim.plant.exudyn_plant.MultirotorPlant) behind the FMI 2.0 Co-Simulation
+interface.
 
 The vehicle is the airframe named in resources/plant_airframe.txt (written by the packager, ``--airframe``; absent:
 the X8): the motor count is structural in FMI 2.0, so one plant FMU is built per airframe, its thrust inputs
 ``motor.thrust[1..n]`` matching that airframe's controller FMU.
 
-One fmi2DoStep(t, h) = one ``X8Plant.step(thrusts)`` with the thrusts the master set before the call, held over
+One fmi2DoStep(t, h) = one ``MultirotorPlant.step(thrusts)`` with the thrusts the master set before the call, held over
 [t, t + h]; the outputs are then the plant state at t + h. Before the first step (initialization mode and right
 after it) the outputs are the state at t = 0, so a master can hand the controller its first measurement.
 
@@ -32,8 +33,8 @@ from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, ScalarVariable
 
 from sim.plant.airframe import DEFAULT_AIRFRAME, load_airframe
+from sim.plant.exudyn_plant import MultirotorPlant as _Plant
 from sim.plant.exudyn_plant import PlantDivergence, PlantState
-from sim.plant.exudyn_plant import X8Plant as _Plant
 from sim.plant.vehicle import PayloadParams, VehicleParams
 
 AIRFRAME_RESOURCE = "plant_airframe.txt"
@@ -230,7 +231,7 @@ def units(n_motors: int = 8) -> dict[str, str]:
 UNITS = units(8)
 
 
-class X8Plant(Fmi2Slave):
+class MultirotorPlant(Fmi2Slave):
     author = "funnel-mrac project"
 
     def __init__(self, **kwargs: object) -> None:
@@ -333,7 +334,7 @@ class X8Plant(Fmi2Slave):
         def setter(value: float | int | bool) -> None:
             if self._initialized:
                 raise ValueError(
-                    f"X8Plant: parameter {name} cannot change after fmi2ExitInitializationMode "
+                    f"MultirotorPlant: parameter {name} cannot change after fmi2ExitInitializationMode "
                     "(the plant is built); set it before, or fmi2Reset"
                 )
             self._params[name] = value
@@ -352,7 +353,7 @@ class X8Plant(Fmi2Slave):
         step = float(p["step"])
         if not (math.isfinite(step) and step > 0.0):
             raise ValueError(
-                f"X8Plant: parameter step must be a finite number > 0 s, got {step!r}"
+                f"MultirotorPlant: parameter step must be a finite number > 0 s, got {step!r}"
             )
         payload = None
         if p["payload"]:
@@ -362,7 +363,7 @@ class X8Plant(Fmi2Slave):
                 )
             except ValueError as exc:
                 raise ValueError(
-                    "X8Plant: invalid parameter "
+                    "MultirotorPlant: invalid parameter "
                     + str(exc).replace("PayloadParams.", "payload.")
                 ) from None
         tol = float(p["newton_tolerance"])
@@ -379,7 +380,7 @@ class X8Plant(Fmi2Slave):
                 newton_tolerance=None if tol == 0.0 else tol,
             )
         except ValueError as exc:
-            raise ValueError(f"X8Plant: invalid parameter {exc}") from None
+            raise ValueError(f"MultirotorPlant: invalid parameter {exc}") from None
         self._plant = plant
         self._publish(plant.state())
 
@@ -391,16 +392,18 @@ class X8Plant(Fmi2Slave):
     def do_step(self, current_time: float, step_size: float) -> bool:
         plant = self._plant
         if plant is None:
-            raise RuntimeError("X8Plant: fmi2DoStep before fmi2ExitInitializationMode")
+            raise RuntimeError(
+                "MultirotorPlant: fmi2DoStep before fmi2ExitInitializationMode"
+            )
         h = plant.h
         if abs(step_size - h) > 1e-9 * h:
             raise ValueError(
-                f"X8Plant at t = {current_time:.6g} s: step size {step_size!r} s differs from the step "
+                f"MultirotorPlant at t = {current_time:.6g} s: step size {step_size!r} s differs from the step "
                 f"parameter {h!r} s; set step to the master's communication step"
             )
         if abs(current_time - plant.time) > 1e-9 * max(1.0, plant.time):
             raise ValueError(
-                f"X8Plant: communication point {current_time!r} s is not the end of the previous step "
+                f"MultirotorPlant: communication point {current_time!r} s is not the end of the previous step "
                 f"({plant.time!r} s); the plant cannot go back or skip time"
             )
         if self._failure is not None:
@@ -411,9 +414,7 @@ class X8Plant(Fmi2Slave):
         except PlantDivergence as exc:
             # pythonfmu turns any Python exception into fmi2Fatal; a diverged plant is fmi2Discard (the master
             # reads fmi2LastSuccessfulTime = t and may still get the last outputs) with the cause logged as an error.
-            self._failure = (
-                f"X8Plant diverged at t = {exc.time:.6g} s, cause {exc.cause}: {exc}"
-            )
+            self._failure = f"MultirotorPlant diverged at t = {exc.time:.6g} s, cause {exc.cause}: {exc}"
             self.log(self._failure, Fmi2Status.error)
             return False
         self._publish(state)
