@@ -48,7 +48,7 @@ from sim.plant.airframe import DEFAULT_AIRFRAME, built_for, load_airframe
 from sim.plant.exudyn_plant import MultirotorPlant, PlantDivergence, PlantState
 from sim.plant.vehicle import PayloadParams, VehicleParams
 from sim.run.config import RunConfig
-from sim.run.fmu_slave import FmuError, FmuNotFoundError, FmuSlave
+from sim.run.fmu_slave import FmuError, FmuNotFoundError, FmuSlave, RealBlock
 from sim.run.log import RunLog
 from sim.run.record import (
     Divergence,
@@ -381,15 +381,7 @@ def run_mission(
         )
     timers = Timers()
     t_start = time.perf_counter()
-    out = Path(out_dir)
-    csv_path = out / config.condition / f"{config.controller}.csv"
-    json_path = csv_path.with_suffix(".json")
-    rope_path = series_path(csv_path)
-    # A run that fails before it flies must not leave an older run's files to be reported as its result.
-    for stale in (csv_path, json_path, rope_path):
-        stale.unlink(missing_ok=True)
-    n, h = config.n_steps, config.step
-
+    paths = _RunPaths.of(config, Path(out_dir))
     if not Path(fmu_path).is_file():
         raise FmuNotFoundError(
             f"{fmu_path} not found: build the controller FMU of airframe {config.airframe!r} with "
@@ -400,157 +392,267 @@ def run_mission(
         if slave_factory is not None
         else FmuSlave(fmu_path, instance_name=config.controller)
     )
-    divergence: Divergence | None = None
-    initial_thrust: list[float] | None = None
     try:
-        inputs = slave.real_block(INPUT_NAMES)
-        real_names = slave.names("output", ("Real",))
-        int_names = slave.names("output", ("Integer", "Enumeration"))
-        plant = plant_factory(config)
-        names = thrust_names(plant.n_motors)
-        declared = sum(1 for r in real_names if r.startswith("motor.thrust["))
-        if declared != plant.n_motors or any(t not in real_names for t in names):
-            raise FmuAirframeMismatch(
-                f"{fmu_path} has {declared} motor.thrust outputs but airframe {config.airframe!r} has "
-                f"{plant.n_motors} motors: fly it with its own FMU (`{make_fmu_command(config.airframe)}`, "
-                f"then --fmu {default_fmu(config.airframe)})"
-            )
-        outputs = slave.real_block(real_names)
-        ints = slave.integer_block(int_names) if int_names else None
-        thrust_idx = [real_names.index(t) for t in names]
-        first = thrust_idx[0]
-        # the usual case, a contiguous block: a slice instead of numpy fancy indexing every step
-        thrust_at: slice | NDArray[np.intp] = (
-            slice(first, first + len(thrust_idx))
-            if thrust_idx == list(range(first, first + len(thrust_idx)))
-            else np.array(thrust_idx)
+        flight = _set_up(
+            config, slave, fmu_path, plant_factory, fmu_logging, rope_series
         )
-        err_idx = real_names.index("error.norm") if "error.norm" in real_names else None
-        runlog = RunLog(n, real_names, int_names)
-        rope_log = (
-            RopeLog(n, plant.rope_nodes) if rope_series and plant.rope_nodes else None
-        )
-        params = _resolve_parameters(slave, config.parameters())
-
-        categories = FMU_LOG_CATEGORIES[fmu_logging]
-        slave.instantiate(logging_on=categories is not None)
-        if categories is not None:
-            slave.set_debug_logging(True, categories or slave.log_categories)
-        slave.setup_experiment(0.0, config.stop_time)
-        slave.set_parameters(params)
-        slave.enter_initialization_mode()
-        state0 = plant.state()
-        slave.set_real(inputs, _inputs(state0))
-        slave.exit_initialization_mode()
         timers.setup = time.perf_counter() - t_start
-
-        meas: NDArray[np.float64] = inputs.buffer  # type: ignore[assignment]
-        floor = config.floor_z_ned
-        max_err = config.max_error_norm
-        pc = time.perf_counter
-        bar = tqdm(
-            total=n,
-            desc=config.run_id,
-            unit="step",
-            disable=not progress or not sys.stderr.isatty(),
-            mininterval=0.25,
-            leave=False,
-        )
-        k_box = [0]
-
-        def tick(state: PlantState) -> list[float]:
-            """Log the state at t_k, step the FMU, log its outputs, return the thrusts to hold over [t_k, t_k+h]."""
-            nonlocal initial_thrust
-            k = k_box[0]
-            t0 = pc()
-            t_k = k * h
-            runlog.record_plant(k, state)
-            if rope_log is not None:
-                rope_log.record(k, state.time, plant.rope_node_positions())
-            ta = pc()
-            _check_state(state, floor, config.has_payload)
-            _fill_inputs(meas, state)
-            t1 = pc()
-            # meas is the input block's own buffer: set_real sends it without a copy
-            slave.set_real(inputs, meas if measure is None else measure(t_k, meas))
-            slave.do_step(t_k, h)
-            # the outputs land in the log's row k itself: no copy per step
-            try:
-                slave.get_real_into(outputs, runlog.real_address(k))
-                if ints is not None:
-                    slave.get_integer_into(ints, runlog.integer_address(k))
-            except FmuError:
-                runlog.discard_fmu(k)
-                raise
-            t2 = pc()
-            runlog.commit_fmu(k)
-            reals = runlog.fmu_reals(k)
-            tb = pc()
-            thrusts: list[float] = reals[
-                thrust_at
-            ].tolist()  # a copy the plant may keep
-            if not all(map(math.isfinite, thrusts)):
-                raise _Stop(
-                    t_k, MasterCause.FMU_NON_FINITE, f"motor.thrust = {thrusts}"
-                )
-            if err_idx is not None and not (reals[err_idx] <= max_err):
-                raise _Stop(
-                    t_k,
-                    MasterCause.ERROR_BOUND,
-                    f"error.norm = {reals[err_idx]:.4g} > {max_err:g}",
-                )
-            if k == 0:
-                initial_thrust = thrusts
-            if actuate is not None:
-                thrusts = actuate(t_k, np.array(thrusts)).tolist()
-            k_box[0] = k + 1
-            if k % 20 == 0:
-                bar.update(20 if k + 20 <= n else n - k)
-            t3 = pc()
-            timers.fmu += t2 - t1
-            timers.logging += (ta - t0) + (tb - t2)
-            timers.master += (t1 - ta) + (t3 - tb)
-            return thrusts
-
-        try:
-            t0 = pc()
-            before = timers.loop
-            try:
-                plant.run(n, tick, input_delay=config.input_delay_substeps)
-            finally:
-                # the callbacks' own parts, timed inside plant.run
-                inside = timers.loop - before
-                timers.plant += pc() - t0 - inside
-        except PlantDivergence as exc:
-            divergence = Divergence(float(exc.time), str(exc.cause), str(exc))
-        except _Stop as exc:
-            divergence = exc.divergence
-        except FmuError as exc:
-            divergence = Divergence(k_box[0] * h, MasterCause.FMU_ERROR, str(exc))
-        finally:
-            bar.close()
-        if divergence is None:
+        outcome = _fly(flight, config, timers, progress, measure, actuate)
+        if outcome.divergence is None:
             slave.terminate()
     finally:
         slave.close()
+    record = _record(config, flight, outcome, paths, fmu_path, timers, t_start)
+    result = RunResult(config, paths.csv, paths.json, record, flight.runlog, timers)
+    if outcome.divergence is not None:
+        raise SimulationDiverged(config.run_id, outcome.divergence, paths.csv)
+    return result
 
+
+@dataclass(frozen=True)
+class _RunPaths:
+    """Where a run writes: its CSV, its JSON sidecar and its rope series."""
+
+    csv: Path
+    json: Path
+    rope: Path
+
+    @classmethod
+    def of(cls, config: RunConfig, out: Path) -> _RunPaths:
+        """The run's paths under ``out``, with whatever an older run left there removed: a run that fails before
+        it flies must not leave an older run's files to be reported as its result."""
+        csv_path = out / config.condition / f"{config.controller}.csv"
+        paths = cls(csv_path, csv_path.with_suffix(".json"), series_path(csv_path))
+        for stale in (paths.csv, paths.json, paths.rope):
+            stale.unlink(missing_ok=True)
+        return paths
+
+
+@dataclass
+class _Flight:
+    """A run set up to fly: the FMU initialized at the plant's t = 0 state, the log allocated, the I/O blocks
+    resolved once."""
+
+    slave: FmuSlave
+    plant: MultirotorPlant
+    inputs: RealBlock
+    """The FMU's input block (INPUT_NAMES); its buffer is the one the master fills every step."""
+    outputs: RealBlock
+    ints: RealBlock | None
+    thrust_at: slice | NDArray[np.intp]
+    """Where the thrusts are among the Real outputs."""
+    err_idx: int | None
+    runlog: RunLog
+    rope_log: RopeLog | None
+    params: dict[str, float | int | str | bool]
+
+
+@dataclass
+class _Outcome:
+    """How the loop ended: steps completed, the divergence that stopped it (None: it flew to the end) and u_0."""
+
+    steps_done: int
+    divergence: Divergence | None
+    initial_thrust: list[float] | None
+
+
+def _set_up(
+    config: RunConfig,
+    slave: FmuSlave,
+    fmu_path: Path | str,
+    plant_factory: PlantFactory,
+    fmu_logging: str,
+    rope_series: bool,
+) -> _Flight:
+    """Build the plant, check the FMU flies its airframe, allocate the log and take the FMU through
+    initialization with the plant's state at t = 0."""
+    n = config.n_steps
+    inputs = slave.real_block(INPUT_NAMES)
+    real_names = slave.names("output", ("Real",))
+    int_names = slave.names("output", ("Integer", "Enumeration"))
+    plant = plant_factory(config)
+    names = thrust_names(plant.n_motors)
+    declared = sum(1 for r in real_names if r.startswith("motor.thrust["))
+    if declared != plant.n_motors or any(t not in real_names for t in names):
+        raise FmuAirframeMismatch(
+            f"{fmu_path} has {declared} motor.thrust outputs but airframe {config.airframe!r} has "
+            f"{plant.n_motors} motors: fly it with its own FMU (`{make_fmu_command(config.airframe)}`, "
+            f"then --fmu {default_fmu(config.airframe)})"
+        )
+    outputs = slave.real_block(real_names)
+    ints = slave.integer_block(int_names) if int_names else None
+    thrust_idx = [real_names.index(t) for t in names]
+    first = thrust_idx[0]
+    # the usual case, a contiguous block: a slice instead of numpy fancy indexing every step
+    thrust_at: slice | NDArray[np.intp] = (
+        slice(first, first + len(thrust_idx))
+        if thrust_idx == list(range(first, first + len(thrust_idx)))
+        else np.array(thrust_idx)
+    )
+    err_idx = real_names.index("error.norm") if "error.norm" in real_names else None
+    runlog = RunLog(n, real_names, int_names)
+    rope_log = (
+        RopeLog(n, plant.rope_nodes) if rope_series and plant.rope_nodes else None
+    )
+    params = _resolve_parameters(slave, config.parameters())
+
+    categories = FMU_LOG_CATEGORIES[fmu_logging]
+    slave.instantiate(logging_on=categories is not None)
+    if categories is not None:
+        slave.set_debug_logging(True, categories or slave.log_categories)
+    slave.setup_experiment(0.0, config.stop_time)
+    slave.set_parameters(params)
+    slave.enter_initialization_mode()
+    state0 = plant.state()
+    slave.set_real(inputs, _inputs(state0))
+    slave.exit_initialization_mode()
+    return _Flight(
+        slave,
+        plant,
+        inputs,
+        outputs,
+        ints,
+        thrust_at,
+        err_idx,
+        runlog,
+        rope_log,
+        params,
+    )
+
+
+def _fly(
+    flight: _Flight,
+    config: RunConfig,
+    timers: Timers,
+    progress: bool,
+    measure: SignalHook | None,
+    actuate: SignalHook | None,
+) -> _Outcome:
+    """The stepping loop: ``plant.run`` calls back before every step; a divergence ends it as an outcome, not an
+    exception (the partial log is still to be written)."""
+    slave, plant, runlog, rope_log = (
+        flight.slave,
+        flight.plant,
+        flight.runlog,
+        flight.rope_log,
+    )
+    inputs, outputs, ints = flight.inputs, flight.outputs, flight.ints
+    thrust_at, err_idx = flight.thrust_at, flight.err_idx
+    n, h = config.n_steps, config.step
+    initial_thrust: list[float] | None = None
+    divergence: Divergence | None = None
+    meas: NDArray[np.float64] = inputs.buffer  # type: ignore[assignment]
+    floor = config.floor_z_ned
+    max_err = config.max_error_norm
+    pc = time.perf_counter
+    bar = tqdm(
+        total=n,
+        desc=config.run_id,
+        unit="step",
+        disable=not progress or not sys.stderr.isatty(),
+        mininterval=0.25,
+        leave=False,
+    )
+    k_box = [0]
+
+    def tick(state: PlantState) -> list[float]:
+        """Log the state at t_k, step the FMU, log its outputs, return the thrusts to hold over [t_k, t_k+h]."""
+        nonlocal initial_thrust
+        k = k_box[0]
+        t0 = pc()
+        t_k = k * h
+        runlog.record_plant(k, state)
+        if rope_log is not None:
+            rope_log.record(k, state.time, plant.rope_node_positions())
+        ta = pc()
+        _check_state(state, floor, config.has_payload)
+        _fill_inputs(meas, state)
+        t1 = pc()
+        # meas is the input block's own buffer: set_real sends it without a copy
+        slave.set_real(inputs, meas if measure is None else measure(t_k, meas))
+        slave.do_step(t_k, h)
+        # the outputs land in the log's row k itself: no copy per step
+        try:
+            slave.get_real_into(outputs, runlog.real_address(k))
+            if ints is not None:
+                slave.get_integer_into(ints, runlog.integer_address(k))
+        except FmuError:
+            runlog.discard_fmu(k)
+            raise
+        t2 = pc()
+        runlog.commit_fmu(k)
+        reals = runlog.fmu_reals(k)
+        tb = pc()
+        thrusts: list[float] = reals[thrust_at].tolist()  # a copy the plant may keep
+        if not all(map(math.isfinite, thrusts)):
+            raise _Stop(t_k, MasterCause.FMU_NON_FINITE, f"motor.thrust = {thrusts}")
+        if err_idx is not None and not (reals[err_idx] <= max_err):
+            raise _Stop(
+                t_k,
+                MasterCause.ERROR_BOUND,
+                f"error.norm = {reals[err_idx]:.4g} > {max_err:g}",
+            )
+        if k == 0:
+            initial_thrust = thrusts
+        if actuate is not None:
+            thrusts = actuate(t_k, np.array(thrusts)).tolist()
+        k_box[0] = k + 1
+        if k % 20 == 0:
+            bar.update(20 if k + 20 <= n else n - k)
+        t3 = pc()
+        timers.fmu += t2 - t1
+        timers.logging += (ta - t0) + (tb - t2)
+        timers.master += (t1 - ta) + (t3 - tb)
+        return thrusts
+
+    try:
+        t0 = pc()
+        before = timers.loop
+        try:
+            plant.run(n, tick, input_delay=config.input_delay_substeps)
+        finally:
+            # the callbacks' own parts, timed inside plant.run
+            inside = timers.loop - before
+            timers.plant += pc() - t0 - inside
+    except PlantDivergence as exc:
+        divergence = Divergence(float(exc.time), str(exc.cause), str(exc))
+    except _Stop as exc:
+        divergence = exc.divergence
+    except FmuError as exc:
+        divergence = Divergence(k_box[0] * h, MasterCause.FMU_ERROR, str(exc))
+    finally:
+        bar.close()
+    return _Outcome(k_box[0], divergence, initial_thrust)
+
+
+def _record(
+    config: RunConfig,
+    flight: _Flight,
+    outcome: _Outcome,
+    paths: _RunPaths,
+    fmu_path: Path | str,
+    timers: Timers,
+    t_start: float,
+) -> RunRecord:
+    """Write the log as CSV (and the rope series), then the JSON sidecar that describes the run; return it."""
+    runlog, slave, h = flight.runlog, flight.slave, config.step
     t_w = time.perf_counter()
-    runlog.write_csv(csv_path)
-    if rope_log is not None:
-        rope_log.series().write(rope_path)
+    runlog.write_csv(paths.csv)
+    if flight.rope_log is not None:
+        flight.rope_log.series().write(paths.rope)
     timers.write = time.perf_counter() - t_w
     timers.total = time.perf_counter() - t_start
-    steps_done = k_box[0]
+    steps_done = outcome.steps_done
     record = RunRecord(
         run=config.run_id,
         config=config.metadata(),
         steps_completed=steps_done,
         rows=runlog.rows,
         simulated_time=steps_done * h,
-        divergence=divergence,
-        initial_thrust=initial_thrust,
+        divergence=outcome.divergence,
+        initial_thrust=outcome.initial_thrust,
         plant_loop=PLANT_DRIVER,
-        csv=str(csv_path),
+        csv=str(paths.csv),
         columns=len(runlog.columns),
         wall_time=timers.as_dict(),
         real_time_factor=(steps_done * h) / timers.total
@@ -562,19 +664,16 @@ def run_mission(
             guid=slave.guid,
             model_identifier=slave.model_identifier,
             generation_tool=slave.model_description.generationTool,
-            parameters=dict(params),
+            parameters=dict(flight.params),
             gains=gains_used(fmu_path, config),
         ),
-        plant=_plant_metadata(plant),
+        plant=_plant_metadata(flight.plant),
         versions=_versions(),
         git_commit=_git_commit(),
         created=time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     )
-    json_path.write_text(json.dumps(record.to_json(), indent=2, default=str) + "\n")
-    result = RunResult(config, csv_path, json_path, record, runlog, timers)
-    if divergence is not None:
-        raise SimulationDiverged(config.run_id, divergence, csv_path)
-    return result
+    paths.json.write_text(json.dumps(record.to_json(), indent=2, default=str) + "\n")
+    return record
 
 
 def _inputs(state: PlantState) -> NDArray[np.float64]:
