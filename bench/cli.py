@@ -22,18 +22,6 @@ from bench.report import finish
 from bench.rust import QUICK_CRITERION, CriterionSettings
 from bench.stats import Summary
 
-PHASES: tuple[str, ...] = (
-    "core",
-    "c_abi",
-    "instructions",
-    "fmpy",
-    "plant",
-    "missions",
-    "profile",
-    "campaign",
-    "tune",
-)
-
 
 @dataclass(frozen=True)
 class Settings:
@@ -194,264 +182,292 @@ def _machine(pinned: int | None) -> dict[str, Any]:
     }
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = _parse(argv)
-    logging.basicConfig(
-        level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s"
-    )
-    s = Settings.quick() if args.quick else Settings.full()
-    if args.repetitions is not None:
-        s = Settings(**{**s.__dict__, "mission_repetitions": args.repetitions})
-    doc: dict[str, Any] = {
-        "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        "mode": "quick" if args.quick else "full",
-        "settings": {
-            k: (v.__dict__ if hasattr(v, "__dict__") else v)
-            for k, v in s.__dict__.items()
-        },
-        "errors": {},
-        "phase_seconds": {},
-    }
-    work: Path = args.work
-    work.mkdir(parents=True, exist_ok=True)
-    fmu_dir = work / "fmu"
-    measurements = work / "measurements"
-    state: dict[str, Any] = {}
+@dataclass
+class Bench:
+    """What every phase reads and fills: the arguments, the settings, the report document and the scratch paths."""
 
-    def phase(name: str, body: Callable[[], None]) -> None:
-        if name not in args.phases:
-            return
-        print(f"[bench] {name} …", file=sys.stderr, flush=True)
-        t0 = time.perf_counter()
-        try:
-            body()
-        # One failing benchmark must not lose the others' figures; the error is reported.
-        except Exception as exc:
-            doc["errors"][name] = f"{type(exc).__name__}: {exc}"
-            print(f"[bench] {name} FAILED: {exc}", file=sys.stderr)
-            traceback.print_exc(file=sys.stderr)
-        doc["phase_seconds"][name] = round(time.perf_counter() - t0, 2)
+    args: argparse.Namespace
+    s: Settings
+    doc: dict[str, Any]
+    unpinned: set[int] | None = None
+    """The CPUs this process could use before the Python phases were pinned to one (None: not pinned yet, or
+    unsupported)."""
+    c_abi_done: bool = False
 
-    def core() -> None:
-        from bench.rust import core_step_ns
+    @property
+    def work(self) -> Path:
+        path: Path = self.args.work
+        return path
 
-        figures = core_step_ns(s.criterion, s.cargo_profile_bench)
-        doc["core_step_ns"] = {k: v.as_dict() for k, v in figures.items()}
+    @property
+    def fmu_dir(self) -> Path:
+        return self.work / "fmu"
 
-    def c_abi() -> None:
-        from bench.rust import c_abi_step_ns, extract_fmu
+    @property
+    def measurements(self) -> Path:
+        return self.work / "measurements"
 
-        fmu = require_fmu(args.fmu)
-        doc["fmu"] = {
-            "path": str(fmu),
-            "sha256": hashlib.sha256(fmu.read_bytes()).hexdigest(),
-        }
-        # The harness imports the .fmu itself; the extracted copy is for the fmpy bench.
-        extract_fmu(fmu, fmu_dir)
-        r = c_abi_step_ns(
-            fmu,
-            measurements,
-            s.c_abi_samples,
-            s.c_abi_warmup,
-            s.cargo_profile_release,
-            s.c_abi_ticks,
-        )
-        doc["c_abi_step_ns"] = {k: v.as_dict() for k, v in r.ns_per_step.items()}
-        doc["c_abi_step_ns_thrusts_only"] = {
-            k: v.as_dict() for k, v in r.ns_per_step_thrusts_only.items()
-        }
-        doc["c_abi_detail"] = {
-            "per_step": f"fmi2SetReal(13 inputs) + fmi2DoStep + fmi2GetReal({r.real_outputs} outputs)"
-            f" + fmi2GetInteger({r.integer_outputs} outputs)",
-            "steps_per_sample": r.steps_per_sample,
-            "max_thrust_diff_vs_core_N": r.max_thrust_diff_vs_core,
-            "breakdown_ns_per_call": r.breakdown_ns,
-        }
-        state["c_abi_done"] = True
-
-    def instructions() -> None:
-        from bench import instructions as ins
-        from bench.rust import build_harness
-
-        if not ins.available():
-            doc["instructions_per_tick"] = {
-                "skipped": "valgrind/callgrind_annotate not installed"
-            }
-            return
-        harness = build_harness(s.cargo_profile_release)
-        ticks = s.c_abi_ticks or ins.MISSION_TICKS
-        doc["instructions_per_tick"] = {
-            k: ins.count_kind(
-                harness, require_fmu(args.fmu), k, work / "callgrind", ticks
-            )
-            for k in ("funnel", "classical")
-        }
-        for n in ins.LATENCY_TICKS:
-            doc["instructions_per_tick"][ins.latency_key(n)] = ins.count_kind(
-                harness,
-                require_fmu(args.fmu),
-                "funnel",
-                work / "callgrind",
-                ticks,
-                latency=n * ins.TICK,
-            )
-
-    def fmpy() -> None:
-        from bench.fmpy_step import fmpy_step_us
-
-        if not state.get("c_abi_done"):
-            raise RuntimeError(
-                "the fmpy bench replays the C-ABI harness's inputs: run it with --only c_abi,fmpy"
-            )
-        r = fmpy_step_us(
-            fmu_dir,
-            measurements / "funnel.csv",
-            "funnel",
-            s.fmpy_samples,
-            s.fmpy_max_steps,
-        )
-        doc["fmpy_step_us"] = r.master_path_us.as_dict()
-        doc["fmpy_step_us_list_api"] = r.list_api_us.as_dict()
-        doc["fmpy_detail"] = {
-            "controller": "funnel",
-            "steps_per_sample": r.steps_per_sample,
-            "per_step": "setReal + doStep + getReal (every Real output) + getInteger, as sim.run.master",
-        }
-
-    def plant() -> None:
-        from bench.missions import default_plant_loop
-        from bench.plant_step import plant_step_us
-        from bench.targets import plant_scaling
-
-        default = default_plant_loop()
-        for loop in (default, other_loop(default)):
-            r = plant_step_us(
-                steps=s.plant_steps,
-                warmup=s.plant_warmup,
-                repeats=s.plant_repeats,
-                loop=loop,
-            )
-            suffix = "" if loop == default else f"_{loop}_loop"
-            doc[f"plant_step_us{suffix}"] = {
-                k: v.as_dict() for k, v in r.step_us.items()
-            }
-            doc[f"plant_step_mean_us{suffix}"] = r.mean_us
-        doc["plant_loop"] = {"default": default, "other": other_loop(default)}
-        doc["plant_scaling"] = plant_scaling(doc["plant_step_us"])
-        doc["plant_scaling_other_loop"] = plant_scaling(
-            doc[f"plant_step_us_{other_loop(default)}_loop"]
-        )
-
-    def missions() -> None:
-        from bench.missions import (
-            Sample,
-            config_of,
-            default_plant_loop,
-            mission_figures,
-        )
-        from bench.plant_replay import (
-            REPLAYED_RUN,
-            ReplayFigures,
-            Timing,
-            recorded_thrusts,
-            replay,
-        )
-
-        runs = work / "runs"
-        loop = default_plant_loop()
-        pairs = ReplayFigures(REPLAYED_RUN, loop)
-        config = config_of(REPLAYED_RUN, s.mission_duration)
-
-        def replay_after(run_id: str, sample: Sample) -> None:
-            # Right after its mission, in the same process: the pair shares the machine's conditions.
-            if run_id == REPLAYED_RUN:
-                thrusts = recorded_thrusts(
-                    runs / config.condition / f"{config.controller}.csv"
-                )
-                pairs.add(
-                    Timing(sample.wall_s, sample.cpu_s),
-                    replay(config, thrusts, loop),
-                    sample.simulated_s,
-                )
-
-        figures = mission_figures(
-            require_fmu(args.fmu),
-            runs,
-            s.mission_repetitions,
-            s.mission_duration,
-            on_sample=replay_after,
-        )
-        doc["missions"] = {k: v.as_dict() for k, v in figures.items()}
-        doc["missions_plant_loop"] = loop
-        doc["plant_replay"] = pairs.as_dict()
-        if pairs.ratios:
-            doc["mission_over_bare_plant"] = Summary.of(pairs.ratios).median
-
-    def profile() -> None:
-        from bench.profile import profile_run
-
-        walls = {
-            k: v["wall_s"]["median"]
-            for k, v in (doc.get("missions") or {}).items()
-            if "wall_s" in v
-        }
-        worst = max(walls, key=walls.__getitem__) if walls else "offnominal/funnel"
-        doc["profile"] = profile_run(
-            worst, require_fmu(args.fmu), work, s.profile_duration
-        )
-
-    def campaign() -> None:
-        """The same 8-run campaign on 1 and 2 local Dask workers (bench/campaign.py); skipped by --quick: it
-        starts two clusters, and tests/python/test_campaign*.py already exercise the machinery."""
-        if args.quick:
-            doc["campaign"] = {"skipped": "quick mode"}
-            return
-        from bench.campaign import campaign_figures
-
-        with all_cpus():
-            doc["campaign"] = campaign_figures(require_fmu(args.fmu))
-
-    def tune() -> None:
-        """The tuner's runs/min on 1 and 2 local Dask workers (bench/tune.py); skipped by --quick, as the
-        campaign is (tests/python/test_tune.py exercises the tuner)."""
-        if args.quick:
-            doc["tune"] = {"skipped": "quick mode"}
-            return
-        from bench.tune import tune_figures
-
-        with all_cpus():
-            doc["tune"] = tune_figures(require_fmu(args.fmu), work / "tune", REPO)
+    def fmu(self) -> Path:
+        return require_fmu(self.args.fmu)
 
     @contextlib.contextmanager
-    def all_cpus() -> Iterator[None]:
+    def all_cpus(self) -> Iterator[None]:
         # What measures scaling across cores: its Dask workers must not inherit the one-CPU pin of the Python
         # benchmarks (pinned, two workers share one core: a "speed-up" of ≈ 0.85×, measured).
-        pinned_to = os.sched_getaffinity(0) if unpinned is not None else None
-        if unpinned is not None:
-            os.sched_setaffinity(0, unpinned)
+        pinned_to = os.sched_getaffinity(0) if self.unpinned is not None else None
+        if self.unpinned is not None:
+            os.sched_setaffinity(0, self.unpinned)
         try:
             yield
         finally:
             if pinned_to is not None:
                 os.sched_setaffinity(0, pinned_to)
 
-    t_all = time.perf_counter()
-    # Other processes on the machine inflate every figure: the load averages say how quiet it was.
-    load_at_start = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
-    phase("core", core)
-    phase("c_abi", c_abi)
-    phase("instructions", instructions)
-    unpinned = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
-    pinned = _pin(args.cpu)
-    doc["machine"] = _machine(pinned)
-    doc["machine"]["load_average_at_start"] = load_at_start
-    phase("fmpy", fmpy)
-    phase("plant", plant)
-    phase("missions", missions)
-    phase("profile", profile)
-    phase("campaign", campaign)
-    phase("tune", tune)
-    doc["total_seconds"] = round(time.perf_counter() - t_all, 1)
+
+def _core(r: Bench) -> None:
+    from bench.rust import core_step_ns
+
+    figures = core_step_ns(r.s.criterion, r.s.cargo_profile_bench)
+    r.doc["core_step_ns"] = {k: v.as_dict() for k, v in figures.items()}
+
+
+def _c_abi(r: Bench) -> None:
+    from bench.rust import c_abi_step_ns, extract_fmu
+
+    fmu = r.fmu()
+    r.doc["fmu"] = {
+        "path": str(fmu),
+        "sha256": hashlib.sha256(fmu.read_bytes()).hexdigest(),
+    }
+    # The harness imports the .fmu itself; the extracted copy is for the fmpy bench.
+    extract_fmu(fmu, r.fmu_dir)
+    res = c_abi_step_ns(
+        fmu,
+        r.measurements,
+        r.s.c_abi_samples,
+        r.s.c_abi_warmup,
+        r.s.cargo_profile_release,
+        r.s.c_abi_ticks,
+    )
+    r.doc["c_abi_step_ns"] = {k: v.as_dict() for k, v in res.ns_per_step.items()}
+    r.doc["c_abi_step_ns_thrusts_only"] = {
+        k: v.as_dict() for k, v in res.ns_per_step_thrusts_only.items()
+    }
+    r.doc["c_abi_detail"] = {
+        "per_step": f"fmi2SetReal(13 inputs) + fmi2DoStep + fmi2GetReal({res.real_outputs} outputs)"
+        f" + fmi2GetInteger({res.integer_outputs} outputs)",
+        "steps_per_sample": res.steps_per_sample,
+        "max_thrust_diff_vs_core_N": res.max_thrust_diff_vs_core,
+        "breakdown_ns_per_call": res.breakdown_ns,
+    }
+    r.c_abi_done = True
+
+
+def _instructions(r: Bench) -> None:
+    from bench import instructions as ins
+    from bench.rust import build_harness
+
+    if not ins.available():
+        r.doc["instructions_per_tick"] = {
+            "skipped": "valgrind/callgrind_annotate not installed"
+        }
+        return
+    harness = build_harness(r.s.cargo_profile_release)
+    ticks = r.s.c_abi_ticks or ins.MISSION_TICKS
+    r.doc["instructions_per_tick"] = {
+        k: ins.count_kind(harness, r.fmu(), k, r.work / "callgrind", ticks)
+        for k in ("funnel", "classical")
+    }
+    for n in ins.LATENCY_TICKS:
+        r.doc["instructions_per_tick"][ins.latency_key(n)] = ins.count_kind(
+            harness,
+            r.fmu(),
+            "funnel",
+            r.work / "callgrind",
+            ticks,
+            latency=n * ins.TICK,
+        )
+
+
+def _fmpy(r: Bench) -> None:
+    from bench.fmpy_step import fmpy_step_us
+
+    if not r.c_abi_done:
+        raise RuntimeError(
+            "the fmpy bench replays the C-ABI harness's inputs: run it with --only c_abi,fmpy"
+        )
+    res = fmpy_step_us(
+        r.fmu_dir,
+        r.measurements / "funnel.csv",
+        "funnel",
+        r.s.fmpy_samples,
+        r.s.fmpy_max_steps,
+    )
+    r.doc["fmpy_step_us"] = res.master_path_us.as_dict()
+    r.doc["fmpy_step_us_list_api"] = res.list_api_us.as_dict()
+    r.doc["fmpy_detail"] = {
+        "controller": "funnel",
+        "steps_per_sample": res.steps_per_sample,
+        "per_step": "setReal + doStep + getReal (every Real output) + getInteger, as sim.run.master",
+    }
+
+
+def _plant(r: Bench) -> None:
+    from bench.missions import default_plant_loop
+    from bench.plant_step import plant_step_us
+    from bench.targets import plant_scaling
+
+    doc = r.doc
+    default = default_plant_loop()
+    for loop in (default, other_loop(default)):
+        res = plant_step_us(
+            steps=r.s.plant_steps,
+            warmup=r.s.plant_warmup,
+            repeats=r.s.plant_repeats,
+            loop=loop,
+        )
+        suffix = "" if loop == default else f"_{loop}_loop"
+        doc[f"plant_step_us{suffix}"] = {k: v.as_dict() for k, v in res.step_us.items()}
+        doc[f"plant_step_mean_us{suffix}"] = res.mean_us
+    doc["plant_loop"] = {"default": default, "other": other_loop(default)}
+    doc["plant_scaling"] = plant_scaling(doc["plant_step_us"])
+    doc["plant_scaling_other_loop"] = plant_scaling(
+        doc[f"plant_step_us_{other_loop(default)}_loop"]
+    )
+
+
+def _missions(r: Bench) -> None:
+    from bench.missions import (
+        Sample,
+        config_of,
+        default_plant_loop,
+        mission_figures,
+    )
+    from bench.plant_replay import (
+        REPLAYED_RUN,
+        ReplayFigures,
+        Timing,
+        recorded_thrusts,
+        replay,
+    )
+
+    runs = r.work / "runs"
+    loop = default_plant_loop()
+    pairs = ReplayFigures(REPLAYED_RUN, loop)
+    config = config_of(REPLAYED_RUN, r.s.mission_duration)
+
+    def replay_after(run_id: str, sample: Sample) -> None:
+        # Right after its mission, in the same process: the pair shares the machine's conditions.
+        if run_id == REPLAYED_RUN:
+            thrusts = recorded_thrusts(
+                runs / config.condition / f"{config.controller}.csv"
+            )
+            pairs.add(
+                Timing(sample.wall_s, sample.cpu_s),
+                replay(config, thrusts, loop),
+                sample.simulated_s,
+            )
+
+    figures = mission_figures(
+        r.fmu(),
+        runs,
+        r.s.mission_repetitions,
+        r.s.mission_duration,
+        on_sample=replay_after,
+    )
+    r.doc["missions"] = {k: v.as_dict() for k, v in figures.items()}
+    r.doc["missions_plant_loop"] = loop
+    r.doc["plant_replay"] = pairs.as_dict()
+    if pairs.ratios:
+        r.doc["mission_over_bare_plant"] = Summary.of(pairs.ratios).median
+
+
+def _profile(r: Bench) -> None:
+    from bench.profile import profile_run
+
+    walls = {
+        k: v["wall_s"]["median"]
+        for k, v in (r.doc.get("missions") or {}).items()
+        if "wall_s" in v
+    }
+    worst = max(walls, key=walls.__getitem__) if walls else "offnominal/funnel"
+    r.doc["profile"] = profile_run(worst, r.fmu(), r.work, r.s.profile_duration)
+
+
+def _campaign(r: Bench) -> None:
+    """The same 8-run campaign on 1 and 2 local Dask workers (bench/campaign.py); skipped by --quick: it
+    starts two clusters, and tests/python/test_campaign*.py already exercise the machinery."""
+    if r.args.quick:
+        r.doc["campaign"] = {"skipped": "quick mode"}
+        return
+    from bench.campaign import campaign_figures
+
+    with r.all_cpus():
+        r.doc["campaign"] = campaign_figures(r.fmu())
+
+
+def _tune(r: Bench) -> None:
+    """The tuner's runs/min on 1 and 2 local Dask workers (bench/tune.py); skipped by --quick, as the
+    campaign is (tests/python/test_tune.py exercises the tuner)."""
+    if r.args.quick:
+        r.doc["tune"] = {"skipped": "quick mode"}
+        return
+    from bench.tune import tune_figures
+
+    with r.all_cpus():
+        r.doc["tune"] = tune_figures(r.fmu(), r.work / "tune", REPO)
+
+
+@dataclass(frozen=True)
+class Phase:
+    name: str
+    """What ``--only`` selects it by, and its key in the report's ``errors`` and ``phase_seconds``."""
+    body: Callable[[Bench], None]
+    pinned: bool
+    """Timed pinned to one CPU (``--cpu``): the Python benchmarks. The Rust ones run before the pin, on every CPU
+    (their cargo builds too); the pin is taken at the first pinned phase of the table, selected or not."""
+
+
+PHASE_TABLE: tuple[Phase, ...] = (
+    Phase("core", _core, pinned=False),
+    Phase("c_abi", _c_abi, pinned=False),
+    Phase("instructions", _instructions, pinned=False),
+    Phase("fmpy", _fmpy, pinned=True),
+    Phase("plant", _plant, pinned=True),
+    Phase("missions", _missions, pinned=True),
+    Phase("profile", _profile, pinned=True),
+    Phase("campaign", _campaign, pinned=True),
+    Phase("tune", _tune, pinned=True),
+)
+"""Every benchmark in the order it runs."""
+
+PHASES: tuple[str, ...] = tuple(p.name for p in PHASE_TABLE)
+
+
+def _run_phase(r: Bench, phase: Phase) -> None:
+    if phase.name not in r.args.phases:
+        return
+    print(f"[bench] {phase.name} …", file=sys.stderr, flush=True)
+    t0 = time.perf_counter()
+    try:
+        phase.body(r)
+    # One failing benchmark must not lose the others' figures; the error is reported.
+    except Exception as exc:
+        r.doc["errors"][phase.name] = f"{type(exc).__name__}: {exc}"
+        print(f"[bench] {phase.name} FAILED: {exc}", file=sys.stderr)
+        traceback.print_exc(file=sys.stderr)
+    r.doc["phase_seconds"][phase.name] = round(time.perf_counter() - t0, 2)
+
+
+def _pin_python(r: Bench, load_at_start: list[float] | None) -> None:
+    r.unpinned = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
+    pinned = _pin(r.args.cpu)
+    r.doc["machine"] = _machine(pinned)
+    r.doc["machine"]["load_average_at_start"] = load_at_start
+
+
+def _ratios(doc: dict[str, Any]) -> None:
+    """The figures derived from two phases' figures, where both ran."""
     core_ns, c_abi_ns = doc.get("core_step_ns") or {}, doc.get("c_abi_step_ns") or {}
     # What the FMU glue and the C call cost on top of the core's own tick (1 = nothing).
     ratios = {
@@ -471,6 +487,40 @@ def main(argv: list[str] | None = None) -> int:
     }
     if by_count:
         doc["c_abi_over_core_instructions"] = by_count
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parse(argv)
+    logging.basicConfig(
+        level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s"
+    )
+    s = Settings.quick() if args.quick else Settings.full()
+    if args.repetitions is not None:
+        s = Settings(**{**s.__dict__, "mission_repetitions": args.repetitions})
+    doc: dict[str, Any] = {
+        "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "mode": "quick" if args.quick else "full",
+        "settings": {
+            k: (v.__dict__ if hasattr(v, "__dict__") else v)
+            for k, v in s.__dict__.items()
+        },
+        "errors": {},
+        "phase_seconds": {},
+    }
+    args.work.mkdir(parents=True, exist_ok=True)
+    r = Bench(args, s, doc)
+
+    t_all = time.perf_counter()
+    # Other processes on the machine inflate every figure: the load averages say how quiet it was.
+    load_at_start = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
+    pinned = False
+    for phase in PHASE_TABLE:
+        if phase.pinned and not pinned:
+            _pin_python(r, load_at_start)
+            pinned = True
+        _run_phase(r, phase)
+    doc["total_seconds"] = round(time.perf_counter() - t_all, 1)
+    _ratios(doc)
     doc["machine"]["load_average_at_end"] = (
         list(os.getloadavg()) if hasattr(os, "getloadavg") else None
     )
