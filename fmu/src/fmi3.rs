@@ -10,10 +10,9 @@
 #![allow(clippy::too_many_arguments)]
 
 use std::ffi::{c_char, c_int, c_void, CString};
-use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use crate::abi::{
-    self, c_string, export, named, slice, slice_mut, string_arg, write_out, Instance, INSTANCE_MAGIC,
+    self, c_string, export, named, slice, slice_mut, string_arg, write_out, Instance, Pending, INSTANCE_MAGIC,
 };
 use crate::dialect::{self, fmi3_text, TICK_INTERVAL, TICK_VR, TIME_VR};
 use crate::logging::{bail, fail, FmiResult, LogSink, Logger, Status};
@@ -29,8 +28,9 @@ pub type Fmi3Status = c_int;
 pub type Fmi3Boolean = bool;
 pub type Fmi3ValueReference = u32;
 
-/// `fmi3LogMessageCallback`: not variadic, the message is plain text.
-pub type LogMessageFn = unsafe extern "C" fn(
+/// `fmi3LogMessageCallback`: not variadic, the message is plain text; "C-unwind": the importer may unwind out
+/// of it (`crate::abi`, "The logger is called outside the panic barrier").
+pub type LogMessageFn = unsafe extern "C-unwind" fn(
     environment: *mut c_void,
     status: Fmi3Status,
     category: *const c_char,
@@ -40,29 +40,37 @@ pub type LogMessageFn = unsafe extern "C" fn(
 /// fmi3IntervalQualifier.
 const INTERVAL_UNCHANGED: c_int = 1;
 
-/// The importer's logger; messages are the model's, in FMI 3.0's names.
+/// The importer's logger; messages are the model's, in FMI 3.0's names, queued during a call like FMI 2.0's.
 pub struct Fmi3LogSink {
-    pub callback: LogMessageFn,
-    pub environment: *mut c_void,
+    callback: LogMessageFn,
+    environment: *mut c_void,
+    pending: Pending,
 }
 
 // SAFETY: as for `CLogSink`: FMI lets the importer call an instance from any thread (one at a time), and the
 // callback with its environment is the importer's, valid for the instance's lifetime.
 unsafe impl Send for Fmi3LogSink {}
 
+impl Fmi3LogSink {
+    pub fn new(callback: LogMessageFn, environment: *mut c_void) -> Self {
+        Self {
+            callback,
+            environment,
+            pending: Pending::default(),
+        }
+    }
+}
+
 impl LogSink for Fmi3LogSink {
     fn log(&self, status: Status, category: LogCategory, message: &str) {
-        let message = c_string(&fmi3_text(message));
-        let category = c_string(category.into());
-        // SAFETY: the importer's callback, with two NUL-terminated strings valid during the call.
-        unsafe {
-            (self.callback)(
-                self.environment,
-                status as Fmi3Status,
-                category.as_ptr(),
-                message.as_ptr(),
-            )
-        }
+        self.pending.push(status, category, c_string(&fmi3_text(message)));
+    }
+
+    fn flush(&self) {
+        self.pending.drain(|status, category, message| {
+            // SAFETY: the importer's callback, with two NUL-terminated strings valid during the call.
+            unsafe { (self.callback)(self.environment, status, category.as_ptr(), message.as_ptr()) }
+        });
     }
 }
 
@@ -164,14 +172,11 @@ fn instantiate(
     environment: *mut c_void,
     log_message: Option<LogMessageFn>,
     F: &str,
-) -> Option<Box<Instance>> {
-    let sink = log_message.map(|callback| Fmi3LogSink {
-        callback,
-        environment,
-    });
+) -> Result<Box<Instance>, Option<Fmi3LogSink>> {
+    let sink = log_message.map(|callback| Fmi3LogSink::new(callback, environment));
+    // The refusal is queued in the sink, which `abi::instantiated` flushes outside the panic barrier.
     let fail = |sink: Option<Fmi3LogSink>, message: String| {
-        sink.inspect(|sink| sink.log(Status::Error, LogCategory::StatusError, &message));
-        None
+        Err(sink.inspect(|sink| sink.log(Status::Error, LogCategory::StatusError, &message)))
     };
     // SAFETY: the strings are NUL-terminated or NULL.
     let instance_name = unsafe { string_arg(name, "instanceName", F) }.ok();
@@ -209,7 +214,7 @@ fn instantiate(
         ));
     }
     let resources = Resources { dir, location };
-    Some(Box::new(Instance {
+    Ok(Box::new(Instance {
         magic: INSTANCE_MAGIC,
         model: Model::with_interface(resources, logger, Interface::Fmi3 { event_mode_used }),
         string_buffer: Vec::new(),
@@ -221,14 +226,10 @@ named!(fn fmi3InstantiateCoSimulation(instance_name: *const c_char, instantiatio
     _early_return_allowed: Fmi3Boolean, _required_intermediate_variables: *const Fmi3ValueReference,
     n_required_intermediate_variables: usize, instance_environment: *mut c_void,
     log_message: Option<LogMessageFn>, _intermediate_update: *const c_void) -> Fmi3Instance, |name| {
-    let made = catch_unwind(AssertUnwindSafe(|| {
+    abi::instantiated(|| {
         instantiate(instance_name, instantiation_token, resource_path, logging_on, event_mode_used,
             n_required_intermediate_variables, instance_environment, log_message, name)
-    }));
-    match made {
-        Ok(Some(instance)) => abi::into_component(instance),
-        _ => std::ptr::null_mut(),
-    }
+    })
 });
 
 /// fmi3InstantiateModelExchange / fmi3InstantiateScheduledExecution: NULL, with the reason logged.
@@ -237,18 +238,11 @@ fn other_interface(
     environment: *mut c_void,
     log_message: Option<LogMessageFn>,
 ) -> Fmi3Instance {
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        if let Some(callback) = log_message {
-            let sink = Fmi3LogSink {
-                callback,
-                environment,
-            };
-            let why =
-                format!("{function}: this FMU implements Co-Simulation only (fmi3InstantiateCoSimulation)");
-            sink.log(Status::Error, LogCategory::StatusError, &why);
-        }
-    }));
-    std::ptr::null_mut()
+    abi::instantiated(|| {
+        let why = format!("{function}: this FMU implements Co-Simulation only (fmi3InstantiateCoSimulation)");
+        let sink = log_message.map(|callback| Fmi3LogSink::new(callback, environment));
+        Err(sink.inspect(|sink| sink.log(Status::Error, LogCategory::StatusError, &why)))
+    })
 }
 
 named!(fn fmi3InstantiateModelExchange(_instance_name: *const c_char, _instantiation_token: *const c_char,

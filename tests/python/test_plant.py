@@ -6,6 +6,7 @@ plant's own tables, so a sign or lever-arm slip in sim/plant/exudyn_plant.py or 
 
 from __future__ import annotations
 
+import logging
 import math
 
 import exudyn as exu
@@ -327,14 +328,54 @@ def test_solver_failure_in_step_raises_divergence_and_keeps_the_last_good_state(
         plant.step(thrusts)
 
 
-def test_solver_failure_in_run_raises_divergence() -> None:
+def test_a_newton_failure_in_run_is_rescued_by_a_restart_and_counted(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    # SolveDynamic fails the second 0.1-s step of the roll (at t = 0.1 s with exudyn 1.13.6); restarted from that
+    # step's start on the per-step solver, the flight goes on to the end.
     payload = PayloadParams()
     plant = MultirotorPlant(payload=payload, step=0.1)
     thrusts = _rolling_thrust(payload)
+    seen: list[float] = []
+
+    def controller(state: PlantState) -> np.ndarray:
+        seen.append(state.time)
+        return thrusts
+
+    with caplog.at_level(logging.WARNING, logger="sim.plant.exudyn_plant"):
+        plant.run(10, controller)
+    assert plant.time == pytest.approx(1.0)
+    # the controller was asked once per step, the rescued step's thrusts were not asked for twice
+    assert seen == pytest.approx([0.1 * k for k in range(10)])
+    assert [r.action for r in plant.retries] == ["restart"]
+    retry = plant.retries[0]
+    assert 0.0 < retry.time < 1.0 and "retried from there" in retry.detail
+    assert any("restart" in m and f"{retry.time:.6g}" in m for m in caplog.messages)
+
+
+def test_a_step_that_no_rescue_solves_ends_the_run_as_a_solver_failure() -> None:
+    # The pinned ball's roll at 0.1-s steps (the step driver's case above) defeats restarts and looser tolerances.
+    payload = PayloadParams(clamped=False)
+    plant = MultirotorPlant(payload=payload, step=0.1)
+    thrusts = _rolling_thrust(payload)
     with pytest.raises(PlantDivergence, match=r"diverged at t = [\d.]+ s") as info:
-        plant.run(10, lambda s: thrusts)
-    assert info.value.cause == PlantDivergence.SOLVER
-    assert 0.0 < info.value.time < 1.0
+        plant.run(25, lambda s: thrusts)
+    err = info.value
+    assert err.cause == PlantDivergence.SOLVER
+    assert "10, 100× the Newton tolerance" in str(err)
+    actions = [r.action for r in plant.retries]
+    assert actions[-3:] == ["restart", "relaxed_tolerance", "relaxed_tolerance"]
+    assert plant.retries[-1].time >= err.time
+
+
+def test_a_flight_that_never_fails_takes_no_retry() -> None:
+    plant = MultirotorPlant(payload=PayloadParams())
+    hover = np.full(8, (VEHICLE.mass + PayloadParams().total_mass) * G / 8.0)
+    plant.run(40, lambda s: hover)
+    stepped = MultirotorPlant(payload=PayloadParams())
+    for _ in range(40):
+        stepped.step(hover)
+    assert plant.retries == [] and stepped.retries == [] and stepped.reduced_steps == 0
 
 
 def test_newton_tolerance_is_loosened_for_stiff_elements_and_the_clamped_ball() -> None:
@@ -414,6 +455,53 @@ def test_an_input_delay_of_whole_steps_is_the_thrust_sequence_shifted() -> None:
     late.run(40, lambda s: u[round(s.time / H)], input_delay=4)
     shifted.run(40, lambda s: u[max(0, round(s.time / H) - 2)])
     np.testing.assert_array_equal(late.state().pack(), shifted.state().pack())
+
+
+def test_a_rescued_run_keeps_its_input_delay_of_whole_steps() -> None:
+    """The rolling flight's Newton failure at t = 0.1 s (above), flown two steps late: after the rescue the thrusts
+    still arrive two steps late, bit for bit the shifted sequence's flight (which fails and is rescued the same)."""
+    payload = PayloadParams()
+    roll = _rolling_thrust(payload)
+    u = [roll + 0.01 * k for k in range(8)]
+    late, shifted = (
+        MultirotorPlant(payload=payload, step=0.1),
+        MultirotorPlant(payload=payload, step=0.1),
+    )
+    late.run(8, lambda s: u[round(s.time / 0.1)], input_delay=2)
+    shifted.run(8, lambda s: u[max(0, round(s.time / 0.1) - 2)])
+    assert [r.action for r in late.retries] == ["restart"]
+    np.testing.assert_array_equal(late.state().pack(), shifted.state().pack())
+
+
+@pytest.mark.parametrize(("delay", "n"), [(2, 2), (4, 3), (5, 3)])
+def test_a_rescued_run_switches_each_thrust_in_at_its_substep(
+    delay: int, n: int
+) -> None:
+    # 0.3-s steps of 3 substeps: the roll fails in substep 1 (t = 0.1 s) of step 0, whose thrust is due in substep
+    # 2 (delay 2: before it switched in), 1 (delay 4: after) or in step 1 (delay 5). Rescued, each later thrust u_k
+    # must still act from t_k + delay · 0.1 s (the coarse step overstretches the rope by t = 0.9 s at delay 2).
+    payload = PayloadParams()
+    roll = _rolling_thrust(payload)
+    plant = MultirotorPlant(payload=payload, step=0.3, substeps=3)
+    since: dict[int, float] = {}
+    apply = plant._apply_loads
+
+    def recorded(thrusts: list[float]) -> None:
+        # outside SolveDynamic (after the rescue) the current time is the time the loads act from
+        now = plant._mbs.systemData.GetTime(exu.ConfigurationType.Current)
+        since.setdefault(round((thrusts[7] - roll[7]) / 0.01), now)
+        apply(thrusts)
+
+    plant._apply_loads = recorded  # type: ignore[method-assign]
+    plant.run(
+        n,
+        lambda s: roll + np.r_[np.zeros(7), 0.01 * round(s.time / 0.3)],
+        input_delay=delay,
+    )
+    assert [(r.action, round(r.time, 9)) for r in plant.retries] == [("restart", 0.1)]
+    late = {k: t for k, t in since.items() if k > 0}
+    due = {k: 0.3 * k + 0.1 * delay for k in range(1, n)}
+    assert late == pytest.approx({k: t for k, t in due.items() if t < 0.3 * n})
 
 
 @pytest.mark.parametrize("bad", [-1, 1.5, True])

@@ -1,13 +1,14 @@
-"""``python -m sim.system.plant_fmu.build``: package the exudyn plant as ``build/MultirotorPlant.fmu`` with pythonfmu
-(``--airframe quad --out build/MultirotorPlant-quad.fmu``: the plant of another airframe, its own thrust inputs).
+"""``python -m sim.system.plant_fmu.build``: package the exudyn plant as ``build/MultirotorPlant.fmu`` with
+pythonfmu (``--airframe quad --out build/MultirotorPlant-quad.fmu``: the plant of another airframe, its own thrust
+inputs).
 
 The FMU carries the slave script, a copy of the plant's modules (``sim/plant/exudyn_plant.py``,
-``sim/plant/vehicle.py``,
-``sim/plant/airframe.py`` and the ``sim/programs.py`` it imports) as the package :data:`PACKAGE`, the airframe files it
-needs (``config/airframes/``) with the checker's verdicts on them (``config/airframes/checked/``: the FMU has no
-``funnel-mrac`` to run, and its files are fixed when it is built) and ``plant_airframe.txt`` naming its airframe in
-resources/; pythonfmu's ``binaries/linux64/MultirotorPlant.so`` runs them in the Python of the process that loads the
-FMU (see the README, "Use it in your FMI toolchain"). pythonfmu writes no units, so they are added to the
+``sim/plant/vehicle.py``, ``sim/plant/airframe.py`` and the ``sim/programs.py`` it imports) as the package
+:data:`PACKAGE`, the airframe files it needs (``config/airframes/``) with the checker's verdicts on them
+(``config/airframes/checked/``: the FMU has no ``funnel-mrac`` to run, and its files are fixed when it is built) and
+``plant_airframe.txt`` naming its airframe in resources/; pythonfmu's ``binaries/linux64/MultirotorPlant.so`` runs
+them in the Python of the process that loads the FMU (see docs/fmi-system.md, "Runtime needs of
+MultirotorPlant.fmu"). pythonfmu writes no units, so they are added to the
 modelDescription afterwards from the slave's variable table.
 
 The copies are not a package named ``sim``: pythonfmu puts resources/ first on ``sys.path`` and leaves it there, so
