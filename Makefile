@@ -13,7 +13,7 @@ FMU := build/FunnelMRAC$(if $(filter-out x8,$(AIRFRAME_NAME)),-$(AIRFRAME_NAME))
 # The FMI 3.0 Co-Simulation FMU of the same library and table (`make fmu3`): build/FunnelMRAC-fmi3.fmu for the X8.
 FMU3 := $(FMU:.fmu=-fmi3.fmu)
 QUAD_FMU := build/FunnelMRAC-quad.fmu
-PLANT_FMU := build/X8Plant.fmu
+PLANT_FMU := build/MultirotorPlant.fmu
 SSP := build/FunnelMRAC-X8.ssp
 # Debian packages the build needs; installed only when missing (CI runs as root). Every target that compiles or
 # runs anything depends on `debs` first (tests/python/test_makefile.py checks each target's dry run). libgl1: exudyn's wheel links
@@ -42,7 +42,7 @@ debs:
 	fi
 
 # The pins (requirements.txt), then this checkout as an editable package (pyproject.toml): `python -m sim` and the
-# console script `funnel-sim` both run the working tree. The airframe checker comes with it: sim.airframe asks it
+# console script `funnel-sim` both run the working tree. The airframe checker comes with it: sim.plant.airframe asks it
 # about every airframe file, so every target that runs the venv's Python has it through `venv`.
 venv: debs funnel-mrac $(VENV)/.installed
 $(VENV)/.installed: sim/requirements.txt pyproject.toml | debs
@@ -61,11 +61,11 @@ fmu3: debs
 	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) build --release -p funnel-mrac-fmu
 	FUNNEL_MRAC_AIRFRAME=$(AIRFRAME) $(CARGO) run --release -q -p funnel-mrac-fmu-tools --bin package-fmu -- --fmi3 --out $(FMU3)
 
-# The master's CSV writer (sim/flight-csv): sim.csv_writer runs target/release/flight-csv, or falls back to numpy.
+# The master's CSV writer (sim/flight-csv): sim.run.csv_writer runs target/release/flight-csv, or falls back to numpy.
 flight-csv: debs
 	$(CARGO) build --release -q -p funnel-mrac-flight-csv
 
-# The core's airframe checks as a program (cli/, `funnel-mrac check-airframe FILE --json`), which sim.airframe runs.
+# The core's airframe checks as a program (cli/, `funnel-mrac check-airframe FILE --json`), which sim.plant.airframe runs.
 funnel-mrac: debs
 	$(CARGO) build --release -q -p funnel-mrac-cli
 
@@ -73,15 +73,15 @@ funnel-mrac: debs
 fmu-quad: debs
 	$(MAKE) --no-print-directory fmu AIRFRAME=quad
 
-# The exudyn plant as an FMU (pythonfmu; sim/plant_fmu/), then the closed loop as an SSP with both FMUs and one
-# SSD variant per paper run (sim/system_ssp.py); `python -m sim system` flies it in libcosim and fmpy.
+# The exudyn plant as an FMU (pythonfmu; sim/system/plant_fmu/), then the closed loop as an SSP with both FMUs and one
+# SSD variant per paper run (sim/system/ssp.py); `python -m sim system` flies it in libcosim and fmpy.
 .PHONY: plant-fmu ssp
 plant-fmu: debs venv
-	$(PY) -m sim.plant_fmu.build --out $(PLANT_FMU)
+	$(PY) -m sim.system.plant_fmu.build --out $(PLANT_FMU)
 	$(VENV)/bin/fmpy validate $(PLANT_FMU)
 
 ssp: debs venv fmu plant-fmu
-	$(PY) -m sim.system_ssp --out $(SSP)
+	$(PY) -m sim.system.ssp --out $(SSP)
 
 rust-lint: debs
 	$(CARGO) fmt --all -- --check

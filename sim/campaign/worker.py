@@ -10,7 +10,7 @@ reuse all of that: :data:`STATS` counts extractions and reuses. The plant is bui
 (the exudyn plant could not go on even after its rescue of failed steps: says nothing about the controller) or
 ``error`` (a software failure, including gains the FMU refuses at initialisation, with the FMU's own message). An
 exception never escapes :func:`fly`, so one bad run cannot stop a campaign. ``plant_retries`` counts the failed
-plant steps the run survived (sim/plant.py, "Rescue of a failed step").
+plant steps the run survived (sim/plant/exudyn_plant.py, "Rescue of a failed step").
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from sim.fmu_slave import FmuError, FmuSlave
+from sim.run.fmu_slave import FmuError, FmuSlave
 
 KILL_ONCE_ENV = "SIM_CAMPAIGN_KILL_ONCE"
 """Fault injection for the tests: a path; the first run that finds it absent creates it and SIGKILLs its own
@@ -194,8 +194,8 @@ def metrics_row(
     log: Mapping[str, NDArray[np.float64]], actuator_delay: float = 0.0
 ) -> dict[str, float | int]:
     """The campaign's metrics of one (possibly partial) run log; ``actuator_delay`` (s) aligns the true error
-    (:func:`sim.metrics.true_error`)."""
-    from sim.metrics import mission_error, rms, run_metrics, true_error
+    (:func:`sim.report.metrics.true_error`)."""
+    from sim.report.metrics import mission_error, rms, run_metrics, true_error
 
     nan = float("nan")
     if len(log.get("time", ())) == 0:
@@ -227,8 +227,8 @@ def fly(task: RunTask, fmu_bytes: bytes) -> dict[str, Any]:
     """Fly one run and return its row; never raises (an exception becomes an ``error`` row)."""
     from sim.campaign.hooks import ScenarioModels
     from sim.campaign.scenario import scenario_from_mapping
-    from sim.master import SimulationDiverged, run_mission
-    from sim.run_record import stop_status
+    from sim.run.master import SimulationDiverged, run_mission
+    from sim.run.record import stop_status
 
     t0 = time.perf_counter()
     c0 = time.process_time()

@@ -30,9 +30,9 @@ from sim.campaign.cluster import local_cluster
 from sim.campaign.store import read_runs
 from sim.campaign.summary import comparisons, write_summary
 from sim.campaign.worker import RunTask, fly
-from sim.master import SimulationDiverged, run_mission
-from sim.plant import PlantDivergence, X8Plant
-from sim.runs import RunConfig
+from sim.plant.exudyn_plant import MultirotorPlant, PlantDivergence
+from sim.run.config import RunConfig
+from sim.run.master import SimulationDiverged, run_mission
 
 REPO = Path(__file__).resolve().parents[2]
 FMU = REPO / "build" / "FunnelMRAC.fmu"
@@ -64,17 +64,17 @@ def _parts(out: Path, name: str) -> Path:
 @pytest.fixture
 def plant_fails_at_0_1_s(monkeypatch: pytest.MonkeyPatch) -> None:
     """The plant flies 0.1 s, then a step that no rescue solves (the rescue itself: tests/python/test_plant.py)."""
-    original = X8Plant.run
+    original = MultirotorPlant.run
 
     def run(
-        self: X8Plant, n_steps: int, controller: Any, *, input_delay: int = 0
+        self: MultirotorPlant, n_steps: int, controller: Any, *, input_delay: int = 0
     ) -> None:
         original(self, 20, controller, input_delay=input_delay)
         raise self._divergence(
             PlantDivergence.SOLVER, self.time, "the step failed (test)"
         )
 
-    monkeypatch.setattr(X8Plant, "run", run)
+    monkeypatch.setattr(MultirotorPlant, "run", run)
 
 
 @pytest.mark.usefixtures("plant_fails_at_0_1_s")

@@ -13,7 +13,7 @@ from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 from fmu_harness import FMU_PATH, REPO_ROOT, STEP_SIZE
 
-from sim.fmu_slave import FmuSlave
+from sim.run.fmu_slave import FmuSlave
 
 
 def test_fmpy_validates_the_fmi3_fmu(fmu3_path: Path) -> None:
