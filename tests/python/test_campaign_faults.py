@@ -14,7 +14,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import re
 import signal
 import subprocess
 import sys
@@ -24,15 +23,16 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from waiting import wait_for
 
 from sim import cli
 from sim.campaign.cluster import local_cluster
 from sim.campaign.store import read_runs
 from sim.campaign.summary import comparisons, write_summary
 from sim.campaign.worker import RunTask, fly
-from sim.master import SimulationDiverged, run_mission
-from sim.plant import PlantDivergence, X8Plant
-from sim.runs import RunConfig
+from sim.plant.exudyn_plant import MultirotorPlant, PlantDivergence
+from sim.run.config import RunConfig
+from sim.run.master import SimulationDiverged, run_mission
 
 REPO = Path(__file__).resolve().parents[2]
 FMU = REPO / "build" / "FunnelMRAC.fmu"
@@ -64,17 +64,17 @@ def _parts(out: Path, name: str) -> Path:
 @pytest.fixture
 def plant_fails_at_0_1_s(monkeypatch: pytest.MonkeyPatch) -> None:
     """The plant flies 0.1 s, then a step that no rescue solves (the rescue itself: tests/python/test_plant.py)."""
-    original = X8Plant.run
+    original = MultirotorPlant.run
 
     def run(
-        self: X8Plant, n_steps: int, controller: Any, *, input_delay: int = 0
+        self: MultirotorPlant, n_steps: int, controller: Any, *, input_delay: int = 0
     ) -> None:
         original(self, 20, controller, input_delay=input_delay)
         raise self._divergence(
             PlantDivergence.SOLVER, self.time, "the step failed (test)"
         )
 
-    monkeypatch.setattr(X8Plant, "run", run)
+    monkeypatch.setattr(MultirotorPlant, "run", run)
 
 
 @pytest.mark.usefixtures("plant_fails_at_0_1_s")
@@ -227,18 +227,6 @@ def test_a_failing_run_and_ctrl_c_leave_stderr_clean(tmp_path: Path) -> None:
 # -- the scheduler killed mid-sweep ---------------------------------------------------------------------------------
 
 
-def _wait_for(path: Path, pattern: str, timeout: float = 120.0) -> str:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        m = re.search(pattern, path.read_text() if path.exists() else "")
-        if m:
-            return m.group(1)
-        time.sleep(0.2)
-    raise TimeoutError(
-        f"{pattern!r} not in {path} after {timeout} s:\n{path.read_text()}"
-    )
-
-
 class _Cluster:
     """A ``dask scheduler`` and one ``dask worker`` on 127.0.0.1, as processes this test can kill."""
 
@@ -252,7 +240,9 @@ class _Cluster:
                 stdout=f, stderr=subprocess.STDOUT, cwd=d, env=env,
             )  # fmt: skip
         self.procs.append(self.scheduler)
-        self.address = _wait_for(slog, r"Scheduler at:\s+(tcp://127\.0\.0\.1:\d+)")
+        self.address = wait_for(
+            slog, r"Scheduler at:\s+(tcp://127\.0\.0\.1:\d+)", timeout=120.0
+        )
         wlog = d / "worker.log"
         with wlog.open("wb") as f:
             self.procs.append(subprocess.Popen(
@@ -260,7 +250,7 @@ class _Cluster:
                  "--no-dashboard"],
                 stdout=f, stderr=subprocess.STDOUT, cwd=d, env=env,
             ))  # fmt: skip
-        _wait_for(wlog, r"(Registered to):")
+        wait_for(wlog, r"(Registered to):", timeout=120.0)
 
     def stop(self) -> None:
         for p in reversed(self.procs):

@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 
 from sim import cli
-from sim.airframe import load_airframe
-from sim.results import RunData, thrust_band
-from sim.run_record import FmuRecord, GainsRecord, RunRecord
-from sim.runlog import PLANT_COLUMNS
-from sim.runs import parse_run_id
-from sim.summary import shared_gains_check
+from sim.plant.airframe import load_airframe
+from sim.report.results import RunData, thrust_band
+from sim.report.summary import shared_gains_check
+from sim.run.config import parse_run_id
+from sim.run.log import PLANT_COLUMNS
+from sim.run.record import FmuRecord, GainsRecord, RunRecord
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -12,9 +12,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.airframe import load_airframe
-from sim.fmu_slave import FmuError
-from sim.master import (
+from sim.plant.airframe import load_airframe
+from sim.plant.vehicle import PayloadParams, VehicleParams
+from sim.report.results import thrust_band
+from sim.run.config import Condition, ControllerName, RunConfig
+from sim.run.fmu_slave import FmuError
+from sim.run.log import PLANT_COLUMNS
+from sim.run.master import (
     LOOP_PARTS,
     RunResult,
     SimulationDiverged,
@@ -23,10 +27,6 @@ from sim.master import (
     run_mission,
     thrust_names,
 )
-from sim.results import thrust_band
-from sim.runlog import PLANT_COLUMNS
-from sim.runs import Condition, ControllerName, RunConfig
-from sim.vehicle import PayloadParams, VehicleParams
 
 THRUST_MIN, THRUST_MAX = thrust_band(load_airframe("x8"))
 """The X8's per-motor thrust band, N."""
@@ -214,7 +214,7 @@ def test_unknown_parameter_is_refused_before_flying(fmu: Path, tmp_path: Path) -
 
 
 def test_the_master_feeds_every_measurement_input(fmu: Path) -> None:
-    from sim.fmu_slave import FmuSlave
+    from sim.run.fmu_slave import FmuSlave
 
     with FmuSlave(fmu) as slave:
         inputs = slave.names("input", ("Real",))
@@ -230,7 +230,7 @@ def test_the_master_feeds_every_measurement_input(fmu: Path) -> None:
 def test_the_run_records_the_gains_the_fmu_reports_it_loaded(
     fmu: Path, own: bool
 ) -> None:
-    from sim.fmu_slave import FmuSlave
+    from sim.run.fmu_slave import FmuSlave
 
     shipped = REPO / "config/gains/classical.json"
     with FmuSlave(fmu) as template:
@@ -320,7 +320,7 @@ def test_sim_run_exits_3_when_the_run_diverges(
 
 def test_fmu_messages_reach_the_instance_that_logged_them(fmu: Path) -> None:
     """fmpy's logger proxy is one C global; the wrapper's router must still keep two instances apart."""
-    from sim.fmu_slave import FmuSlave
+    from sim.run.fmu_slave import FmuSlave
 
     with (
         FmuSlave(fmu, instance_name="good") as good,

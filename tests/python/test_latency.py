@@ -13,12 +13,12 @@ from pathlib import Path
 
 import pytest
 
-from sim.airframe import load_airframe
 from sim.campaign.hooks import ScenarioModels
 from sim.campaign.scenario import Scenario
 from sim.campaign.worker import metrics_row
-from sim.master import SimulationDiverged, run_mission
-from sim.results import thrust_band
+from sim.plant.airframe import load_airframe
+from sim.report.results import thrust_band
+from sim.run.master import SimulationDiverged, run_mission
 
 REPO = Path(__file__).resolve().parents[2]
 FMU = REPO / "build" / "FunnelMRAC.fmu"

@@ -8,9 +8,9 @@ from typing import TypeVar
 import numpy as np
 import pytest
 
-from sim import metrics
-from sim.airframe import load_airframe
-from sim.claims import (
+from sim.plant.airframe import load_airframe
+from sim.report import metrics
+from sim.report.claims import (
     Claim,
     FunnelBeatsClassical,
     FunnelConstraint,
@@ -20,7 +20,7 @@ from sim.claims import (
     RunSummary,
     evaluate_claims,
 )
-from sim.results import thrust_band
+from sim.report.results import thrust_band
 
 BAND = thrust_band(load_airframe("x8"))
 """The X8's per-motor thrust band, N (the synthetic runs' motors saturate in it)."""

@@ -11,11 +11,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.airframe import load_airframe
-from sim.master import run_mission
-from sim.results import load_runs, thrust_band
-from sim.runs import ALL_RUNS, Condition, ControllerName, RunConfig, YawReferenceName
-from sim.summary import summarize
+from sim.plant.airframe import load_airframe
+from sim.report.results import load_runs, thrust_band
+from sim.report.summary import summarize
+from sim.run.config import (
+    ALL_RUNS,
+    Condition,
+    ControllerName,
+    RunConfig,
+    YawReferenceName,
+)
+from sim.run.master import run_mission
 
 THRUST_MIN, THRUST_MAX = thrust_band(load_airframe("x8"))
 """The X8's per-motor thrust band, N."""
