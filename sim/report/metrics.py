@@ -26,7 +26,8 @@ from sim.records import JsonRecord
 FloatArray = NDArray[np.float64]
 
 Band = tuple[float, float]
-"""(thrust_min, thrust_max) per motor, N: the flown airframe's (:func:`sim.report.results.thrust_band`), never assumed."""
+"""(thrust_min, thrust_max) per motor, N: the flown airframe's (:func:`sim.report.results.thrust_band`), never
+assumed."""
 
 L2_TRANSIENT_CUT = 2.0
 """s; C3 compares L2 accumulated over t ≥ this. The first waypoint (1.8 m climb) is reached at 1.2 s and the
