@@ -1,5 +1,6 @@
-//! The behaviour contract that tests/python/test_fmu_{illegal,inputs,lifecycle,timing}.py asserted through
-//! fmpy, asserted once here through the exported functions (each test names the Python test it replaces).
+//! The FMU's behaviour contract, asserted once through the exported functions: life cycle, illegal calls,
+//! inputs and timing. (It replaced the fmpy suites that asserted it before, since deleted; the Python side now
+//! checks only what third-party importers show.)
 mod common;
 
 use std::ffi::{c_char, c_int};

@@ -48,7 +48,8 @@ rope's joints and would need h ≲ 1e-6 s). Two drivers over the same model, sam
 
 * `run(n, controller)` is the product driver: exudyn owns the loop through a pre-step callback and keeps its
   Jacobian between steps, 2–4× cheaper than `step` with the rope. The controller sees the start-of-step state.
-  `adaptiveStep` is off (exactly one callback per step); a Newton failure there is rescued (below).
+  `adaptiveStep` is off (exactly one callback per solver step, i.e. per substep); a Newton failure there is
+  rescued (below).
 * `step(thrusts)` is the per-step API for a master that must own the loop (an FMI plant FMU's `doStep`): one
   persistent `MainSolverImplicitSecondOrder`, `SolveSteps` up to (k+1)·h per call, which refactorises the
   Jacobian every call. `adaptiveStep` stays on: with it off, repeated `SolveSteps` calls are silently wrong; with
