@@ -30,43 +30,21 @@ static IN_STATE: [AtomicUsize; 5] = [const { AtomicUsize::new(0) }; 5];
 /// Calls per exported function, to show (and check) that the sequences reach all 34 of FMI 2.0 CS.
 static BY_FUNCTION: Mutex<BTreeMap<&'static str, usize>> = Mutex::new(BTreeMap::new());
 
-/// The 34 functions of the FMI 2.0 Co-Simulation API (fmi2Functions.h).
-const FMI2_CS_FUNCTIONS: [&str; 34] = [
-    "fmi2GetTypesPlatform",
-    "fmi2GetVersion",
-    "fmi2SetDebugLogging",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-]; // fmt: skip
+/// The 34 functions of the FMI 2.0 Co-Simulation API (fmi2Functions.h), listed once for both test suites.
+const FMI2_CS_FUNCTIONS_FILE: &str = include_str!("../../tests/fmi2-cs-functions.txt");
+
+fn fmi2_cs_functions() -> Vec<&'static str> {
+    let names: Vec<&str> = FMI2_CS_FUNCTIONS_FILE
+        .lines()
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        .collect();
+    assert_eq!(
+        names.len(),
+        34,
+        "tests/fmi2-cs-functions.txt must list FMI 2.0 CS's 34 functions"
+    );
+    names
+}
 
 fn note(function: &'static str) {
     *BY_FUNCTION.lock().unwrap().entry(function).or_default() += 1;
@@ -936,9 +914,8 @@ fn random_call_sequences_keep_the_fmi_contract() {
     if let Err(e) = result {
         panic!("{e}");
     }
-    let missed: Vec<&str> = FMI2_CS_FUNCTIONS
-        .iter()
-        .copied()
+    let missed: Vec<&str> = fmi2_cs_functions()
+        .into_iter()
         .filter(|f| !by_function.contains_key(f))
         .collect();
     assert!(cases < 60 || missed.is_empty(), "never called: {missed:?}");

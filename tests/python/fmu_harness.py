@@ -65,44 +65,11 @@ MEASUREMENT = (
 MOTOR_THRUST = _motors("motor.thrust")
 MOTOR_COMMAND = _motors("motor.command")
 
-#: Every function of the FMI 2.0 Co-Simulation interface (FMI 2.0.5 §2.1, §4.2).
+#: Every function of the FMI 2.0 Co-Simulation interface, listed once for the Rust and the Python tests.
 FMI2_CS_FUNCTIONS: frozenset[str] = frozenset(
-    {
-        "fmi2GetTypesPlatform",
-        "fmi2GetVersion",
-        "fmi2SetDebugLogging",
-        "fmi2Instantiate",
-        "fmi2FreeInstance",
-        "fmi2SetupExperiment",
-        "fmi2EnterInitializationMode",
-        "fmi2ExitInitializationMode",
-        "fmi2Terminate",
-        "fmi2Reset",
-        "fmi2GetReal",
-        "fmi2GetInteger",
-        "fmi2GetBoolean",
-        "fmi2GetString",
-        "fmi2SetReal",
-        "fmi2SetInteger",
-        "fmi2SetBoolean",
-        "fmi2SetString",
-        "fmi2GetFMUstate",
-        "fmi2SetFMUstate",
-        "fmi2FreeFMUstate",
-        "fmi2SerializedFMUstateSize",
-        "fmi2SerializeFMUstate",
-        "fmi2DeSerializeFMUstate",
-        "fmi2GetDirectionalDerivative",
-        "fmi2SetRealInputDerivatives",
-        "fmi2GetRealOutputDerivatives",
-        "fmi2DoStep",
-        "fmi2CancelStep",
-        "fmi2GetStatus",
-        "fmi2GetRealStatus",
-        "fmi2GetIntegerStatus",
-        "fmi2GetBooleanStatus",
-        "fmi2GetStringStatus",
-    }
+    line
+    for line in (REPO_ROOT / "tests" / "fmi2-cs-functions.txt").read_text().splitlines()
+    if line and not line.startswith("#")
 )
 
 
