@@ -115,6 +115,38 @@ def loop_metrics(
     return LoopMetrics(rms(true_error(log, actuator_delay)), rms(e[np.isfinite(e)]), c5)
 
 
+def _engine_run(
+    engine: str,
+    ssp: Path,
+    config: RunConfig,
+    k: int,
+    times: NDArray[np.float64],
+    pos: NDArray[np.float64],
+    rec: NDArray[np.float64],
+    vel: NDArray[np.float64],
+    floor_z: NDArray[np.float64],
+    failure: str | None,
+    wall: float,
+) -> EngineRun:
+    """An engine's run from its recorded arrays, cut after t_k (the last step it flew)."""
+    return EngineRun(
+        engine,
+        config.condition,
+        config.controller,
+        times[: k + 1],
+        pos[: k + 1],
+        failure is None,
+        wall,
+        failure,
+        {
+            **{name: rec[: k + 1, i] for i, name in enumerate(RECORDED)},
+            **{f"plant.{name}": vel[: k + 1, i] for i, name in enumerate(VELOCITY)},
+            "floor.z": floor_z[: k + 1],
+        },
+        bound_latency(ssp),
+    )
+
+
 class EngineError(RuntimeError):
     """The engine could not load or run the SSP (not a divergence of the flight)."""
 
@@ -160,21 +192,8 @@ def _fly_libcosim(ssp: Path, config: RunConfig) -> EngineRun:
     # The observer has no sample before the first step; the plant starts at rest at the vehicle's start point.
     pos[0] = _initial_position(config)
     times = np.arange(n + 1, dtype=np.float64) * config.step
-    return EngineRun(
-        "libcosim",
-        config.condition,
-        config.controller,
-        times[: k + 1],
-        pos[: k + 1],
-        failure is None,
-        wall,
-        failure,
-        {
-            **{name: rec[: k + 1, i] for i, name in enumerate(RECORDED)},
-            **{f"plant.{name}": vel[: k + 1, i] for i, name in enumerate(VELOCITY)},
-            "floor.z": floor_z[: k + 1],
-        },
-        bound_latency(ssp),
+    return _engine_run(
+        "libcosim", ssp, config, k, times, pos, rec, vel, floor_z, failure, wall
     )
 
 
@@ -324,21 +343,9 @@ def _fly_fmpy(ssp: Path, config: RunConfig, gauss_seidel: bool) -> EngineRun:
         shutil.rmtree(unzipdir, ignore_errors=True)
     wall = time.perf_counter() - t0
     times = np.arange(n + 1, dtype=np.float64) * h
-    return EngineRun(
-        "fmpy-gs" if gauss_seidel else "fmpy",
-        config.condition,
-        config.controller,
-        times[: k + 1],
-        pos[: k + 1],
-        failure is None,
-        wall,
-        failure,
-        {
-            **{name: rec[: k + 1, i] for i, name in enumerate(RECORDED)},
-            **{f"plant.{name}": vel[: k + 1, i] for i, name in enumerate(VELOCITY)},
-            "floor.z": floor_z[: k + 1],
-        },
-        bound_latency(ssp),
+    engine = "fmpy-gs" if gauss_seidel else "fmpy"
+    return _engine_run(
+        engine, ssp, config, k, times, pos, rec, vel, floor_z, failure, wall
     )
 
 
